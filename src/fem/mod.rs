@@ -1,0 +1,14 @@
+//! The finite-element method: elements, sparse assembly, supports, coupling, damping.
+//! Generic: it knows beams and shells, not erhus.
+
+pub mod assembly;
+pub mod beam;
+pub mod dofs;
+pub mod mesh;
+pub mod shell;
+
+pub use assembly::{assemble, AssemblyError, Sparse, System};
+pub use beam::BeamSection;
+pub use dofs::{Coupling, DofMap};
+pub use mesh::{BeamElement, Mesh, NodeId, ShellElement};
+pub use shell::ShellSection;

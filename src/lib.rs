@@ -1,0 +1,8 @@
+//! erhu: a physically modelled erhu after the FEM method of the paper in `DESIGN.md`.
+//!
+//! Rooms, each depending only on those above it: [`model`] → [`fem`] (generic) →
+//! [`modal`] → engine → plugin / CLI.
+
+pub mod fem;
+pub mod modal;
+pub mod model;
