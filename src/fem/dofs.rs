@@ -1,4 +1,4 @@
-//! Numbering of the equations: six DOFs per node, clamped DOFs removed, and the beam-shell
+//! Numbering of the equations: six DOFs per node, supported DOFs removed, and the beam-shell
 //! ties either eliminated (tied nodes share equations) or kept as Lagrange multipliers.
 
 use super::mesh::{Mesh, NodeId};
@@ -15,7 +15,7 @@ pub enum Coupling {
     Lagrange,
 }
 
-/// One tie equation: `x[a] - x[b] = 0`, with `None` for a clamped side.
+/// One tie equation: `x[a] - x[b] = 0`, with `None` for a held side.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TieRow {
     pub a: Option<usize>,
@@ -25,7 +25,7 @@ pub struct TieRow {
 /// Map from node DOFs to equation numbers.
 #[derive(Clone, Debug)]
 pub struct DofMap {
-    /// Equation of each node DOF (`node * 6 + k`), `None` where clamped.
+    /// Equation of each node DOF (`node * 6 + k`), `None` where held by a support.
     equation: Vec<Option<usize>>,
     /// Number of displacement equations.
     pub n_displacement: usize,
@@ -52,32 +52,37 @@ impl DofMap {
                 owner[ra.max(rb)] = ra.min(rb);
             }
         }
-        let mut clamped = vec![false; n];
-        for &c in &mesh.clamped {
-            let r = find(&mut owner, c);
-            clamped[r] = true;
-        }
-        let mut node_first: Vec<Option<usize>> = vec![None; n];
-        let mut next = 0;
-        for node in 0..n {
-            let r = find(&mut owner, node);
-            if r == node && !clamped[node] {
-                node_first[node] = Some(next);
-                next += NODE_DOFS;
+        // A DOF held anywhere in a merged group is held for the whole group.
+        let mut fixed = vec![false; n * NODE_DOFS];
+        for s in &mesh.supports {
+            let r = find(&mut owner, s.node);
+            for k in 0..NODE_DOFS {
+                fixed[r * NODE_DOFS + k] |= s.fixed[k];
             }
         }
         let mut equation = vec![None; n * NODE_DOFS];
+        let mut next = 0;
+        for node in 0..n {
+            if find(&mut owner, node) == node {
+                for k in 0..NODE_DOFS {
+                    if !fixed[node * NODE_DOFS + k] {
+                        equation[node * NODE_DOFS + k] = Some(next);
+                        next += 1;
+                    }
+                }
+            }
+        }
         for node in 0..n {
             let r = find(&mut owner, node);
-            if let Some(first) = node_first[r] {
+            if r != node {
                 for k in 0..NODE_DOFS {
-                    equation[node * NODE_DOFS + k] = Some(first + k);
+                    equation[node * NODE_DOFS + k] = equation[r * NODE_DOFS + k];
                 }
             }
         }
         let mut ties = Vec::new();
         if coupling == Coupling::Lagrange {
-            // A clamped node keeps the tie as `x[other] = 0`, which holds the other node too.
+            // A held DOF keeps its tie as `x[other] = 0`, which holds the other node too.
             for &[a, b] in &mesh.ties {
                 for k in 0..NODE_DOFS {
                     let row = TieRow {
@@ -101,6 +106,11 @@ impl DofMap {
     /// Equations of a node's six DOFs.
     pub fn node_equations(&self, node: NodeId) -> [Option<usize>; NODE_DOFS] {
         std::array::from_fn(|k| self.equation(node, k))
+    }
+
+    /// Number of mesh nodes the map covers.
+    pub fn node_count(&self) -> usize {
+        self.equation.len() / NODE_DOFS
     }
 
     /// Size of the system: displacements plus multipliers.

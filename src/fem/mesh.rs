@@ -30,6 +30,34 @@ pub struct ShellElement {
     pub part: usize,
 }
 
+/// DOFs of one node held at zero, in global axes (`u, v, w, θx, θy, θz`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Support {
+    pub node: NodeId,
+    pub fixed: [bool; 6],
+}
+
+impl Support {
+    /// All six DOFs held: a clamp.
+    pub fn clamped(node: NodeId) -> Self {
+        Self { node, fixed: [true; 6] }
+    }
+
+    /// Translations held, rotations free: a pin.
+    pub fn pinned(node: NodeId) -> Self {
+        Self { node, fixed: [true, true, true, false, false, false] }
+    }
+
+    /// Only the listed DOFs held.
+    pub fn dofs(node: NodeId, dofs: &[usize]) -> Self {
+        let mut fixed = [false; 6];
+        for &d in dofs {
+            fixed[d] = true;
+        }
+        Self { node, fixed }
+    }
+}
+
 /// Everything the assembler needs.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mesh {
@@ -41,8 +69,8 @@ pub struct Mesh {
     pub shell_sections: Vec<ShellSection>,
     pub beams: Vec<BeamElement>,
     pub shells: Vec<ShellElement>,
-    /// Nodes with all six DOFs held at zero.
-    pub clamped: Vec<NodeId>,
+    /// Supports: DOFs held at zero.
+    pub supports: Vec<Support>,
     /// Pairs of distinct nodes at one place whose six DOFs are equal: where a beam mesh meets
     /// a shell mesh (eq. 13). Coupling either merges them or adds Lagrange multipliers.
     pub ties: Vec<[NodeId; 2]>,

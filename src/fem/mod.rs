@@ -5,10 +5,11 @@ pub mod assembly;
 pub mod beam;
 pub mod dofs;
 pub mod mesh;
+pub mod meshgen;
 pub mod shell;
 
 pub use assembly::{assemble, AssemblyError, Sparse, System};
 pub use beam::BeamSection;
 pub use dofs::{Coupling, DofMap};
-pub use mesh::{BeamElement, Mesh, NodeId, ShellElement};
+pub use mesh::{BeamElement, Mesh, NodeId, ShellElement, Support};
 pub use shell::ShellSection;

@@ -1,1 +1,6 @@
-//! Modal analysis.
+//! Modal analysis: the sparse generalized eigen-solver, mode classification and damping,
+//! and the reduced asset the run-time engine loads.
+
+pub mod analysis;
+pub mod lanczos;
+pub mod shift_invert;

@@ -1,0 +1,97 @@
+//! Eigen-analysis of an assembled system: frequencies, M-normalised mode shapes over the
+//! displacement DOFs, residuals, and the share of each part in each mode's energy.
+
+use super::lanczos::{eigenpairs_in, EigenError, EigenOptions, Progress};
+use super::shift_invert::{LdltShiftInvert, LuShiftInvert, ShiftInvert};
+use crate::fem::{Coupling, Sparse, System};
+use faer::sparse::linalg::matmul::sparse_dense_matmul;
+use faer::{Accum, Col, Mat};
+
+/// The modes of a system below a frequency.
+#[derive(Clone, Debug)]
+pub struct Modes {
+    /// Eigenvalues ω² (rad²/s²), ascending.
+    pub eigenvalues: Vec<f64>,
+    /// Mode shapes over the displacement equations (multipliers dropped), `φᵀ M φ = 1`.
+    pub shapes: Mat<f64>,
+    /// Relative residual of each eigenpair on the full system.
+    pub residuals: Vec<f64>,
+    /// `kinetic[i][p]`: share of part `p` in the kinetic energy `φᵀ M φ` of mode `i`.
+    pub kinetic: Vec<Vec<f64>>,
+    /// `strain[i][p]`: share of part `p` in the strain energy `φᵀ K φ` of mode `i`.
+    pub strain: Vec<Vec<f64>>,
+}
+
+impl Modes {
+    pub fn len(&self) -> usize {
+        self.eigenvalues.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.eigenvalues.is_empty()
+    }
+
+    /// Frequency of mode `i` in Hz.
+    pub fn frequency_hz(&self, i: usize) -> f64 {
+        self.eigenvalues[i].max(0.0).sqrt() / std::f64::consts::TAU
+    }
+
+    pub fn frequencies_hz(&self) -> Vec<f64> {
+        (0..self.len()).map(|i| self.frequency_hz(i)).collect()
+    }
+
+    /// Part holding most of the kinetic energy of mode `i`.
+    pub fn dominant_part(&self, i: usize) -> usize {
+        let k = &self.kinetic[i];
+        (0..k.len()).max_by(|&a, &b| k[a].total_cmp(&k[b])).unwrap_or(0)
+    }
+
+    /// Largest relative residual.
+    pub fn max_residual(&self) -> f64 {
+        self.residuals.iter().copied().fold(0.0, f64::max)
+    }
+}
+
+fn quadratic_forms(parts: &[Sparse], x: &Col<f64>) -> Vec<f64> {
+    let mut y = Mat::<f64>::zeros(x.nrows(), 1);
+    parts
+        .iter()
+        .map(|a| {
+            sparse_dense_matmul(y.as_mut(), Accum::Replace, a.as_ref(), x.as_mat(), 1.0, faer::Par::Seq);
+            x.transpose() * y.col(0)
+        })
+        .collect()
+}
+
+fn shares(v: Vec<f64>) -> Vec<f64> {
+    let total: f64 = v.iter().map(|e| e.max(0.0)).sum();
+    v.into_iter().map(|e| if total > 0.0 { e.max(0.0) / total } else { 0.0 }).collect()
+}
+
+/// All modes with frequency up to `max_freq_hz`.
+pub fn modes_below(
+    system: &System,
+    max_freq_hz: f64,
+    opts: &EigenOptions,
+    progress: Progress<'_>,
+) -> Result<Modes, EigenError> {
+    let upper = (std::f64::consts::TAU * max_freq_hz).powi(2);
+    // Just below zero so that a (mistaken) zero-energy mode is reported, not skipped.
+    let lower = -1e-6 * upper;
+    let (k, m) = (&system.stiffness, &system.mass);
+    let mut op: Box<dyn ShiftInvert + '_> = match system.dofs.coupling {
+        Coupling::Eliminated => Box::new(LdltShiftInvert::new(k, m, opts.par)?),
+        Coupling::Lagrange => Box::new(LuShiftInvert::new(k, m)?),
+    };
+    let pairs = eigenpairs_in(k, m, op.as_mut(), lower, upper, opts, progress)?;
+    let nd = system.dofs.n_displacement;
+    let shapes = pairs.vectors.subrows(0, nd).to_owned();
+    let mut kinetic = Vec::with_capacity(pairs.len());
+    let mut strain = Vec::with_capacity(pairs.len());
+    for i in 0..pairs.len() {
+        let x = shapes.col(i).to_owned();
+        kinetic.push(shares(quadratic_forms(&system.part_mass, &x)));
+        strain.push(shares(quadratic_forms(&system.part_stiffness, &x)));
+    }
+    Ok(Modes { eigenvalues: pairs.values, shapes, residuals: pairs.residuals, kinetic, strain })
+}

@@ -1,0 +1,511 @@
+//! All eigenpairs of `K x = λ M x` in an interval: block shift-invert Lanczos with full
+//! M-orthogonalisation, restarted with locking, over slices of the spectrum whose eigenvalue
+//! counts come from the Sylvester inertia of `K - σM`.
+//!
+//! Why this shape: a single shift converges outward from σ, so eigenvalues far from it come
+//! slowly; slicing keeps every slice near its own shift. The inertia tells each slice how
+//! many eigenvalues it holds, so none is missed and a multiple one (the y and z planes of a
+//! round string) is found in full. Blocks (default 4 vectors) catch multiplicities in one
+//! pass; locking and restarting catches the rest.
+
+use super::shift_invert::{FactorError, ShiftInvert};
+use crate::fem::Sparse;
+use faer::linalg::matmul::matmul;
+use faer::sparse::linalg::matmul::sparse_dense_matmul;
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
+
+/// Tuning of the solver.
+#[derive(Clone, Copy, Debug)]
+pub struct EigenOptions {
+    /// Vectors per Lanczos block.
+    pub block_size: usize,
+    /// Convergence: the Ritz residual of the shift-inverted operator relative to |θ|.
+    pub tolerance: f64,
+    /// Target number of eigenvalues per spectrum slice.
+    pub slice_size: usize,
+    /// Restarts allowed per slice before giving up.
+    pub max_restarts: usize,
+    /// Seed of the start vectors (runs are reproducible).
+    pub seed: u64,
+    /// Slices used when the factorisation gives no inertia (LU on Lagrange systems).
+    pub slices_without_inertia: usize,
+    pub par: Par,
+}
+
+impl Default for EigenOptions {
+    fn default() -> Self {
+        Self {
+            block_size: 4,
+            tolerance: 1e-10,
+            slice_size: 120,
+            max_restarts: 8,
+            seed: 0x5eed_e7b0,
+            slices_without_inertia: 4,
+            par: Par::Seq,
+        }
+    }
+}
+
+/// Eigenpairs, ascending, M-orthonormal vectors in columns.
+#[derive(Clone, Debug)]
+pub struct EigenPairs {
+    /// Eigenvalues λ = ω² (rad²/s²).
+    pub values: Vec<f64>,
+    /// Eigenvectors, `vectors.col(i)` for `values[i]`, with `xᵀ M x = 1`.
+    pub vectors: Mat<f64>,
+    /// `‖K x - λ M x‖ / (‖K x‖ + |λ| ‖M x‖)` for each pair.
+    pub residuals: Vec<f64>,
+}
+
+impl EigenPairs {
+    /// Frequencies `√λ / 2π` in Hz.
+    pub fn frequencies_hz(&self) -> Vec<f64> {
+        self.values.iter().map(|l| l.max(0.0).sqrt() / std::f64::consts::TAU).collect()
+    }
+
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+}
+
+/// Why the solve failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EigenError {
+    #[error(transparent)]
+    Factor(#[from] FactorError),
+    #[error(
+        "eigen-solver did not converge in ({lo:.6e}, {hi:.6e}] rad²/s²: found {found} of {expected} eigenvalues"
+    )]
+    NotConverged { lo: f64, hi: f64, found: usize, expected: usize },
+    #[error("{0} eigenvalues lie below the lower bound: the structure has a mechanism or a negative stiffness")]
+    BelowRange(usize),
+    #[error("bad interval: [{0}, {1}]")]
+    Interval(f64, f64),
+}
+
+/// Deterministic start vectors (SplitMix64).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+
+    fn fill(&mut self, mut m: MatMut<'_, f64>) {
+        for j in 0..m.ncols() {
+            for i in 0..m.nrows() {
+                m[(i, j)] = self.next();
+            }
+        }
+    }
+}
+
+/// Progress callback: `(eigenpairs found so far, total expected if known)`.
+pub type Progress<'p> = &'p mut dyn FnMut(usize, Option<usize>);
+
+/// Eigenpairs of `(K, M)` with `lower < λ ≤ upper`. `op` must factorise `K - σM` for the same
+/// `K`, `M`.
+pub fn eigenpairs_in(
+    k: &Sparse,
+    m: &Sparse,
+    op: &mut dyn ShiftInvert,
+    lower: f64,
+    upper: f64,
+    opts: &EigenOptions,
+    progress: Progress<'_>,
+) -> Result<EigenPairs, EigenError> {
+    if !(lower.is_finite() && upper.is_finite() && upper > lower) {
+        return Err(EigenError::Interval(lower, upper));
+    }
+    let mut solver = SliceSolver { k, m, op, opts: *opts, rng: Rng(opts.seed) };
+    let mut found: Vec<Found> = Vec::new();
+
+    let count_lo = solver.op.factor(lower)?;
+    let count_hi = solver.op.factor(upper)?;
+    match (count_lo, count_hi) {
+        (Some(c_lo), Some(c_hi)) => {
+            if c_lo > 0 && lower <= 0.0 {
+                return Err(EigenError::BelowRange(c_lo));
+            }
+            progress(0, Some(c_hi - c_lo));
+            let mut a = lower;
+            let mut ca = c_lo;
+            while ca < c_hi {
+                let (b, cb) = solver.next_boundary(a, ca, upper, c_hi)?;
+                let want = cb - ca;
+                if want > 0 {
+                    let pairs = solver.solve_slice(a, b, Some(want))?;
+                    found.extend(pairs);
+                    progress(found.len(), Some(c_hi - c_lo));
+                }
+                a = b;
+                ca = cb;
+            }
+        }
+        _ => {
+            // No inertia: a few slices of equal width in ω, each closed by the convergence
+            // rule (converged Ritz values on both sides of the slice).
+            let w_lo = lower.max(0.0).sqrt();
+            let w_hi = upper.sqrt();
+            let slices = opts.slices_without_inertia.max(1);
+            for s in 0..slices {
+                let wa = w_lo + (w_hi - w_lo) * s as f64 / slices as f64;
+                let wb = w_lo + (w_hi - w_lo) * (s + 1) as f64 / slices as f64;
+                let a = if s == 0 { lower } else { wa * wa };
+                let pairs = solver.solve_slice(a, wb * wb, None)?;
+                found.extend(pairs);
+                progress(found.len(), None);
+            }
+        }
+    }
+    found.sort_by(|x, y| x.value.total_cmp(&y.value));
+    let n = k.nrows();
+    let mut vectors = Mat::zeros(n, found.len());
+    for (j, f) in found.iter().enumerate() {
+        vectors.col_mut(j).copy_from(&f.vector);
+    }
+    Ok(EigenPairs {
+        values: found.iter().map(|f| f.value).collect(),
+        residuals: found.iter().map(|f| f.residual).collect(),
+        vectors,
+    })
+}
+
+struct Found {
+    value: f64,
+    vector: Col<f64>,
+    residual: f64,
+}
+
+struct SliceSolver<'s> {
+    k: &'s Sparse,
+    m: &'s Sparse,
+    op: &'s mut dyn ShiftInvert,
+    opts: EigenOptions,
+    rng: Rng,
+}
+
+fn spmm(a: &Sparse, x: MatRef<'_, f64>, out: MatMut<'_, f64>, par: Par) {
+    sparse_dense_matmul(out, Accum::Replace, a.as_ref(), x, 1.0, par);
+}
+
+impl SliceSolver<'_> {
+    /// Chooses the next slice end `b > a` holding about `slice_size` eigenvalues.
+    fn next_boundary(
+        &mut self,
+        a: f64,
+        ca: usize,
+        upper: f64,
+        c_hi: usize,
+    ) -> Result<(f64, usize), EigenError> {
+        let want = self.opts.slice_size.max(1);
+        let left = c_hi - ca;
+        if left * 2 <= want * 3 {
+            return Ok((upper, c_hi));
+        }
+        // Modes of strings and plates are roughly evenly spread in ω (strings) or λ
+        // (plates); interpolate in ω, then correct with the inertia.
+        let wa = a.max(0.0).sqrt();
+        let wu = upper.sqrt();
+        let mut frac = want as f64 / left as f64;
+        let mut best = (upper, c_hi);
+        for _ in 0..6 {
+            let wb = wa + (wu - wa) * frac;
+            let b = wb * wb;
+            let cb = self.op.factor(b)?.expect("inertia is available on this path");
+            let got = cb - ca;
+            best = (b, cb);
+            if got * 2 > want * 3 {
+                frac *= 0.6 * want as f64 / got as f64;
+            } else if got * 2 < want {
+                frac = (frac * 1.6 * want as f64 / got.max(1) as f64).min(1.0);
+            } else {
+                break;
+            }
+            if got > 0 && got <= 3 * want && frac >= 1.0 {
+                break;
+            }
+        }
+        Ok(best)
+    }
+
+    /// Finds the eigenpairs in `(a, b]`: exactly `expected` of them when the count is known,
+    /// else those the convergence rule vouches for.
+    fn solve_slice(&mut self, a: f64, b: f64, expected: Option<usize>) -> Result<Vec<Found>, EigenError> {
+        let n = self.op.dim();
+        let bs = self.opts.block_size.clamp(1, n);
+        let wa = a.max(0.0).sqrt();
+        let wb = b.sqrt();
+        let mut sigma = (0.5 * (wa + wb)).powi(2);
+        // A shift on top of an eigenvalue makes the factor singular: nudge it.
+        let mut tries = 0;
+        while self.op.factor(sigma).is_err() {
+            tries += 1;
+            if tries > 4 {
+                self.op.factor(sigma)?;
+            }
+            sigma *= 1.0 + 1e-4 * tries as f64;
+        }
+
+        let target = expected.unwrap_or(self.opts.slice_size);
+        let max_basis = (3 * target + 10 * bs).clamp(4 * bs, n.saturating_sub(bs).max(bs));
+        let mut locked: Vec<Found> = Vec::new();
+        let mut locked_x = Mat::<f64>::zeros(n, 0);
+        let mut locked_mx = Mat::<f64>::zeros(n, 0);
+
+        for _restart in 0..=self.opts.max_restarts {
+            let outcome = self.lanczos_run(sigma, a, b, expected, &locked, &locked_x, &locked_mx, max_basis, bs)?;
+            let done = outcome.done;
+            for f in outcome.converged {
+                locked.push(f);
+            }
+            if done {
+                return Ok(locked);
+            }
+            locked_x = Mat::zeros(n, locked.len());
+            for (j, f) in locked.iter().enumerate() {
+                locked_x.col_mut(j).copy_from(&f.vector);
+            }
+            locked_mx = Mat::zeros(n, locked.len());
+            spmm(self.m, locked_x.as_ref(), locked_mx.as_mut(), self.opts.par);
+        }
+        Err(EigenError::NotConverged {
+            lo: a,
+            hi: b,
+            found: locked.len(),
+            expected: expected.unwrap_or(locked.len()),
+        })
+    }
+
+    /// Subtracts the components of `w` along `basis` in the M inner product (`mbasis = M·basis`).
+    fn project_out(&self, mut w: MatMut<'_, f64>, basis: MatRef<'_, f64>, mbasis: MatRef<'_, f64>) {
+        if basis.ncols() == 0 {
+            return;
+        }
+        let c = mbasis.transpose() * w.rb();
+        matmul(w.rb_mut(), Accum::Add, basis, c.as_ref(), -1.0, self.opts.par);
+    }
+
+    /// M-orthonormalises the block `w` in place (already projected off the basis), writes
+    /// `M w` into `mw`, and returns `R` with `w_in = w_out R` on the part that was kept.
+    fn orthonormalize_block(
+        &mut self,
+        mut w: MatMut<'_, f64>,
+        mut mw: MatMut<'_, f64>,
+        basis: MatRef<'_, f64>,
+        mbasis: MatRef<'_, f64>,
+        locked_x: &Mat<f64>,
+        locked_mx: &Mat<f64>,
+    ) -> Mat<f64> {
+        let bs = w.ncols();
+        let n = w.nrows();
+        let mut r = Mat::<f64>::zeros(bs, bs);
+        let mut tmp = Mat::<f64>::zeros(n, 1);
+        for c in 0..bs {
+            spmm(self.m, w.rb().col(c).as_mat(), tmp.as_mut(), self.opts.par);
+            let norm_in = w.rb().col(c).transpose() * tmp.col(0);
+            let norm_in = norm_in.max(0.0).sqrt();
+            for _pass in 0..2 {
+                for p in 0..c {
+                    let coef = mw.rb().col(p).transpose() * w.rb().col(c);
+                    r[(p, c)] += coef;
+                    let (src, mut dst) = (w.rb().col(p).to_owned(), w.rb_mut().col_mut(c));
+                    dst -= coef * &src;
+                }
+            }
+            spmm(self.m, w.rb().col(c).as_mat(), tmp.as_mut(), self.opts.par);
+            let mut nrm = (w.rb().col(c).transpose() * tmp.col(0)).max(0.0).sqrt();
+            if !(nrm > 1e-10 * norm_in) || nrm == 0.0 {
+                // Deflation: the Krylov space is exhausted in this direction; carry on with
+                // a fresh random direction orthogonal to everything so far.
+                r[(c, c)] = 0.0;
+                self.rng.fill(w.rb_mut().col_mut(c).as_mat_mut());
+                for _pass in 0..2 {
+                    self.project_out(w.rb_mut().col_mut(c).as_mat_mut(), basis, mbasis);
+                    self.project_out(w.rb_mut().col_mut(c).as_mat_mut(), locked_x.as_ref(), locked_mx.as_ref());
+                    for p in 0..c {
+                        let coef = mw.rb().col(p).transpose() * w.rb().col(c);
+                        let (src, mut dst) = (w.rb().col(p).to_owned(), w.rb_mut().col_mut(c));
+                        dst -= coef * &src;
+                    }
+                }
+                spmm(self.m, w.rb().col(c).as_mat(), tmp.as_mut(), self.opts.par);
+                nrm = (w.rb().col(c).transpose() * tmp.col(0)).max(0.0).sqrt();
+            } else {
+                r[(c, c)] = nrm;
+            }
+            let inv = 1.0 / nrm;
+            let mut wc = w.rb_mut().col_mut(c);
+            wc *= inv;
+            let mut mc = mw.rb_mut().col_mut(c);
+            mc.copy_from(tmp.col(0));
+            mc *= inv;
+        }
+        r
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn lanczos_run(
+        &mut self,
+        sigma: f64,
+        a: f64,
+        b: f64,
+        expected: Option<usize>,
+        locked: &[Found],
+        locked_x: &Mat<f64>,
+        locked_mx: &Mat<f64>,
+        max_basis: usize,
+        bs: usize,
+    ) -> Result<RunOutcome, EigenError> {
+        let n = self.op.dim();
+        let par = self.opts.par;
+        let cap = max_basis + bs;
+        let mut q = Mat::<f64>::zeros(n, cap);
+        let mut p = Mat::<f64>::zeros(n, cap);
+        let mut h = Mat::<f64>::zeros(cap, cap);
+
+        // Start block: random, filtered once through the operator so it lies in the range
+        // of (K - σM)⁻¹ M (this also removes Lagrange-multiplier and massless components).
+        let mut w = Mat::<f64>::zeros(n, bs);
+        self.rng.fill(w.as_mut());
+        let mut mw = Mat::<f64>::zeros(n, bs);
+        spmm(self.m, w.as_ref(), mw.as_mut(), par);
+        w.copy_from(&mw);
+        self.op.solve_in_place(w.as_mut());
+        for _ in 0..2 {
+            self.project_out(w.as_mut(), locked_x.as_ref(), locked_mx.as_ref());
+        }
+        let empty = Mat::<f64>::zeros(n, 0);
+        self.orthonormalize_block(w.as_mut(), mw.as_mut(), empty.as_ref(), empty.as_ref(), locked_x, locked_mx);
+        q.subcols_mut(0, bs).copy_from(&w);
+        p.subcols_mut(0, bs).copy_from(&mw);
+
+        let need = expected.map(|e| e.saturating_sub(locked.len())).unwrap_or(1);
+        let mut j = 0;
+        loop {
+            let m_now = (j + 1) * bs;
+            let cols = j * bs;
+            w.copy_from(p.subcols(cols, bs));
+            self.op.solve_in_place(w.as_mut());
+            let hc = p.subcols(0, m_now).transpose() * &w;
+            h.submatrix_mut(0, cols, m_now, bs).copy_from(&hc);
+            h.submatrix_mut(cols, 0, bs, m_now).copy_from(hc.transpose());
+            matmul(w.as_mut(), Accum::Add, q.subcols(0, m_now), hc.as_ref(), -1.0, par);
+            // Full reorthogonalisation: rounding makes Lanczos vectors lose orthogonality
+            // exactly where Ritz values converge.
+            self.project_out(w.as_mut(), locked_x.as_ref(), locked_mx.as_ref());
+            self.project_out(w.as_mut(), q.subcols(0, m_now), p.subcols(0, m_now));
+            let (basis, mbasis) = (q.subcols(0, m_now).to_owned(), p.subcols(0, m_now).to_owned());
+            let r = self.orthonormalize_block(w.as_mut(), mw.as_mut(), basis.as_ref(), mbasis.as_ref(), locked_x, locked_mx);
+
+            let full = m_now + bs > max_basis;
+            let check = m_now >= need + bs && (j % 2 == 1 || full);
+            if check || full {
+                let rr = self.rayleigh_ritz(h.submatrix(0, 0, m_now, m_now), &r, sigma, a, b, bs);
+                let in_slice_conv = rr.iter().filter(|x| x.in_slice && x.converged).count();
+                let in_slice = rr.iter().filter(|x| x.in_slice).count();
+                let done = match expected {
+                    Some(e) => locked.len() + in_slice_conv >= e,
+                    None => {
+                        let below = a <= 0.0 || rr.iter().any(|x| x.converged && x.lambda <= a);
+                        let above = rr.iter().any(|x| x.converged && x.lambda > b);
+                        in_slice_conv == in_slice && below && above
+                    }
+                };
+                if done || full {
+                    let mut converged = Vec::new();
+                    for x in rr.iter().filter(|x| x.in_slice && x.converged) {
+                        let v = q.subcols(0, m_now) * x.coords.as_ref();
+                        let residual = self.true_residual(&v, x.lambda);
+                        converged.push(Found { value: x.lambda, vector: v, residual });
+                    }
+                    if let Some(e) = expected
+                        && locked.len() + converged.len() > e
+                    {
+                        // More converged than the inertia allows: keep the best `e`.
+                        converged.sort_by(|x, y| x.residual.total_cmp(&y.residual));
+                        converged.truncate(e - locked.len());
+                    }
+                    return Ok(RunOutcome { converged, done });
+                }
+            }
+            q.subcols_mut(m_now, bs).copy_from(&w);
+            p.subcols_mut(m_now, bs).copy_from(&mw);
+            j += 1;
+        }
+    }
+
+    fn rayleigh_ritz(
+        &self,
+        h: MatRef<'_, f64>,
+        r: &Mat<f64>,
+        sigma: f64,
+        a: f64,
+        b: f64,
+        bs: usize,
+    ) -> Vec<Ritz> {
+        let m = h.nrows();
+        let mut sym = h.to_owned();
+        for i in 0..m {
+            for j in 0..i {
+                let v = 0.5 * (sym[(i, j)] + sym[(j, i)]);
+                sym[(i, j)] = v;
+                sym[(j, i)] = v;
+            }
+        }
+        let Ok(evd) = sym.self_adjoint_eigen(Side::Lower) else {
+            return Vec::new();
+        };
+        let s = evd.S();
+        let u = evd.U();
+        let mut out = Vec::with_capacity(m);
+        for i in 0..m {
+            let theta = s[i];
+            if theta == 0.0 {
+                continue;
+            }
+            let lambda = sigma + 1.0 / theta;
+            let last = u.col(i).subrows(m - bs, bs);
+            let est = (r * last).norm_l2();
+            out.push(Ritz {
+                lambda,
+                in_slice: lambda > a && lambda <= b,
+                converged: est <= self.opts.tolerance * theta.abs(),
+                coords: u.col(i).to_owned(),
+            });
+        }
+        out
+    }
+
+    fn true_residual(&self, x: &Col<f64>, lambda: f64) -> f64 {
+        let n = x.nrows();
+        let mut kx = Mat::<f64>::zeros(n, 1);
+        let mut mx = Mat::<f64>::zeros(n, 1);
+        spmm(self.k, x.as_mat(), kx.as_mut(), self.opts.par);
+        spmm(self.m, x.as_mat(), mx.as_mut(), self.opts.par);
+        let num = (&kx - lambda * &mx).norm_l2();
+        num / (kx.norm_l2() + lambda.abs() * mx.norm_l2()).max(f64::MIN_POSITIVE)
+    }
+}
+
+struct Ritz {
+    lambda: f64,
+    in_slice: bool,
+    converged: bool,
+    coords: Col<f64>,
+}
+
+struct RunOutcome {
+    converged: Vec<Found>,
+    done: bool,
+}
