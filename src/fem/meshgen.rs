@@ -63,13 +63,45 @@ pub fn quad_patch(
     section: usize,
     part: usize,
 ) -> Vec<Vec<NodeId>> {
-    let (nu, nv) = (nu.max(1), nv.max(1));
-    let grid: Vec<Vec<NodeId>> = (0..=nu)
-        .map(|i| {
-            let s = i as f64 / nu as f64;
-            (0..=nv)
-                .map(|j| {
-                    let t = j as f64 / nv as f64;
+    quad_patch_graded(mesh, pool, c, &uniform(nu), &uniform(nv), section, part)
+}
+
+/// `n + 1` evenly spaced parameters on [0, 1].
+pub fn uniform(n: usize) -> Vec<f64> {
+    let n = n.max(1);
+    (0..=n).map(|i| i as f64 / n as f64).collect()
+}
+
+/// Parameters on [0, 1] evenly spaced within each of the intervals between `breaks`
+/// (ascending, from 0 to 1), with `counts[i]` elements in interval `i`.
+pub fn graded(breaks: &[f64], counts: &[usize]) -> Vec<f64> {
+    assert_eq!(breaks.len(), counts.len() + 1, "one count per interval");
+    let mut out = vec![breaks[0]];
+    for (w, &n) in breaks.windows(2).zip(counts) {
+        let n = n.max(1);
+        for i in 1..=n {
+            out.push(w[0] + (w[1] - w[0]) * i as f64 / n as f64);
+        }
+    }
+    out
+}
+
+/// As [`quad_patch`], with the node parameters along each direction given explicitly, so a
+/// patch can place nodes where other parts must attach.
+pub fn quad_patch_graded(
+    mesh: &mut Mesh,
+    pool: &mut NodePool,
+    c: [Vector3<f64>; 4],
+    us: &[f64],
+    vs: &[f64],
+    section: usize,
+    part: usize,
+) -> Vec<Vec<NodeId>> {
+    let grid: Vec<Vec<NodeId>> = us
+        .iter()
+        .map(|&s| {
+            vs.iter()
+                .map(|&t| {
                     let p = c[0] * ((1.0 - s) * (1.0 - t))
                         + c[1] * (s * (1.0 - t))
                         + c[2] * (s * t)
@@ -79,8 +111,8 @@ pub fn quad_patch(
                 .collect()
         })
         .collect();
-    for i in 0..nu {
-        for j in 0..nv {
+    for i in 0..us.len() - 1 {
+        for j in 0..vs.len() - 1 {
             mesh.shells.push(ShellElement {
                 nodes: [grid[i][j], grid[i + 1][j], grid[i + 1][j + 1], grid[i][j + 1]],
                 section,

@@ -3,6 +3,7 @@
 
 pub mod assembly;
 pub mod beam;
+pub mod damping;
 pub mod dofs;
 pub mod mesh;
 pub mod meshgen;
@@ -10,6 +11,7 @@ pub mod shell;
 
 pub use assembly::{assemble, AssemblyError, Sparse, System};
 pub use beam::BeamSection;
+pub use damping::Damping;
 pub use dofs::{Coupling, DofMap};
 pub use mesh::{BeamElement, Mesh, NodeId, ShellElement, Support};
 pub use shell::ShellSection;

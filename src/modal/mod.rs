@@ -3,4 +3,5 @@
 
 pub mod analysis;
 pub mod lanczos;
+pub mod report;
 pub mod shift_invert;

@@ -1,1 +1,10 @@
-//! Erhu model.
+//! The erhu itself: dimensions, materials (tables 1-2), and the finite-element mesh.
+//! Knows the instrument's shape; knows nothing of audio.
+
+pub mod dimensions;
+pub mod erhu;
+pub mod materials;
+
+pub use dimensions::Dimensions;
+pub use erhu::{build, ErhuModel, MeshSize, Part, StringId, StringPoints};
+pub use materials::{LossFactors, Materials};

@@ -1,0 +1,103 @@
+//! Subcommands of the `erhu` binary.
+
+mod export;
+mod modes;
+mod reduce;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "erhu", version, about = "A physically modelled erhu: FEM modes, reduction and rendering")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Eigenmodes of the full coupled instrument (the paper's figs. 10-11).
+    Modes(modes::Args),
+    /// Reduce the model to the modal asset the real-time engine runs on.
+    Reduce(reduce::Args),
+    /// Write K, M and C in Matrix Market format with a DOF map.
+    Export(export::Args),
+}
+
+/// Mesh density flag.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum MeshArg {
+    Paper,
+    Coarse,
+}
+
+impl From<MeshArg> for erhu::model::MeshSize {
+    fn from(m: MeshArg) -> Self {
+        match m {
+            MeshArg::Paper => Self::Paper,
+            MeshArg::Coarse => Self::Coarse,
+        }
+    }
+}
+
+/// Coupling flag.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum CouplingArg {
+    /// Tied DOFs merged: the smaller, positive-definite system.
+    Eliminated,
+    /// Lagrange multipliers, as eq. 13.
+    Lagrange,
+}
+
+impl From<CouplingArg> for erhu::fem::Coupling {
+    fn from(c: CouplingArg) -> Self {
+        match c {
+            CouplingArg::Eliminated => Self::Eliminated,
+            CouplingArg::Lagrange => Self::Lagrange,
+        }
+    }
+}
+
+/// Damping preset flag.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum DampingArg {
+    /// Per-part loss factors: strings 4e-4, wood 0.01, skin 0.04, nut 0.05.
+    Default,
+    /// The paper's C = 1e-4 K.
+    Paper,
+}
+
+impl From<DampingArg> for erhu::modal::report::DampingPreset {
+    fn from(d: DampingArg) -> Self {
+        match d {
+            DampingArg::Default => Self::Default,
+            DampingArg::Paper => Self::Paper,
+        }
+    }
+}
+
+/// Parses a positive, finite frequency.
+pub fn positive_hz(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("`{s}` must be a positive frequency in Hz"))
+    }
+}
+
+pub fn run() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Modes(a) => modes::run(a),
+        Command::Reduce(a) => reduce::run(a),
+        Command::Export(a) => export::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

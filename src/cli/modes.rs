@@ -1,0 +1,50 @@
+//! `erhu modes`: the full coupled system's eigenmodes.
+
+use super::{positive_hz, CouplingArg, DampingArg, MeshArg};
+use erhu::modal::report::{full_modes, ModeReport};
+use erhu::model::ErhuModel;
+use std::io::Write;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Mesh density.
+    #[arg(long, value_enum, default_value = "paper")]
+    mesh: MeshArg,
+    /// Highest frequency to report (Hz).
+    #[arg(long, default_value = "2000", value_parser = positive_hz)]
+    max_freq: f64,
+    /// How the beam-shell ties are imposed.
+    #[arg(long, value_enum, default_value = "eliminated")]
+    coupling: CouplingArg,
+    /// Damping preset used for the reported damping ratios.
+    #[arg(long, value_enum, default_value = "default")]
+    damping: DampingArg,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let model = ErhuModel::paper(a.mesh.into());
+    let report: Vec<ModeReport> = full_modes(&model, a.coupling.into(), a.damping.into(), a.max_freq, &mut |_, _| {})?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    if a.json {
+        serde_json::to_writer_pretty(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        writeln!(out, "{:>5} {:>11} {:>10}  {:<13} {:>6}", "index", "freq_hz", "damping", "dominant", "share")?;
+        for m in &report {
+            writeln!(
+                out,
+                "{:>5} {:>11.3} {:>10.2e}  {:<13} {:>5.1}%",
+                m.index,
+                m.freq_hz,
+                m.damping_ratio,
+                m.dominant,
+                100.0 * m.fractions[&m.dominant]
+            )?;
+        }
+    }
+    Ok(())
+}

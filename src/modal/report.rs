@@ -1,0 +1,91 @@
+//! Mode tables of the erhu, as `erhu modes` prints them.
+
+use super::analysis::{modes_below, Modes};
+use super::lanczos::{EigenError, EigenOptions, Progress};
+use crate::fem::{assemble, AssemblyError, Coupling, Damping, System};
+use crate::model::{ErhuModel, LossFactors, Part};
+use std::collections::BTreeMap;
+
+/// The damping presets users choose between.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DampingPreset {
+    /// Per-part loss factors ([`LossFactors`]): a sensible instrument.
+    Default,
+    /// The paper's `C = 1e-4 K`.
+    Paper,
+}
+
+impl DampingPreset {
+    pub fn damping(self) -> Damping {
+        match self {
+            DampingPreset::Default => Damping::LossFactors(LossFactors::default().per_part()),
+            DampingPreset::Paper => Damping::paper(),
+        }
+    }
+}
+
+/// One row of the mode table.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct ModeReport {
+    pub index: usize,
+    pub freq_hz: f64,
+    pub damping_ratio: f64,
+    /// Part holding most of the kinetic energy.
+    pub dominant: String,
+    /// Kinetic-energy share of every part.
+    pub fractions: BTreeMap<String, f64>,
+}
+
+/// Why a mode analysis failed.
+#[derive(Debug, thiserror::Error)]
+pub enum AnalysisError {
+    #[error(transparent)]
+    Assembly(#[from] AssemblyError),
+    #[error(transparent)]
+    Eigen(#[from] EigenError),
+}
+
+/// Assembles the whole instrument and solves for its modes up to `max_freq_hz`.
+pub fn solve_full(
+    model: &ErhuModel,
+    coupling: Coupling,
+    max_freq_hz: f64,
+    progress: Progress<'_>,
+) -> Result<(System, Modes), AnalysisError> {
+    let system = assemble(&model.mesh, coupling)?;
+    let opts = EigenOptions { par: faer::Par::rayon(0), ..Default::default() };
+    let modes = modes_below(&system, max_freq_hz, &opts, progress)?;
+    Ok((system, modes))
+}
+
+/// Rows of the mode table.
+pub fn tabulate(modes: &Modes, damping: &Damping) -> Vec<ModeReport> {
+    (0..modes.len())
+        .map(|i| {
+            let fractions: BTreeMap<String, f64> = Part::ALL
+                .iter()
+                .map(|p| (p.name().to_string(), modes.kinetic[i][p.index()]))
+                .collect();
+            ModeReport {
+                index: i,
+                freq_hz: modes.frequency_hz(i),
+                damping_ratio: damping.ratio(modes.eigenvalues[i].max(0.0).sqrt(), &modes.strain[i]),
+                dominant: Part::ALL[modes.dominant_part(i)].name().to_string(),
+                fractions,
+            }
+        })
+        .collect()
+}
+
+/// The full coupled system's modes as table rows.
+pub fn full_modes(
+    model: &ErhuModel,
+    coupling: Coupling,
+    damping: DampingPreset,
+    max_freq_hz: f64,
+    progress: Progress<'_>,
+) -> Result<Vec<ModeReport>, AnalysisError> {
+    let (_, modes) = solve_full(model, coupling, max_freq_hz, progress)?;
+    Ok(tabulate(&modes, &damping.damping()))
+}
