@@ -9,7 +9,7 @@
 mod common;
 
 use common::{modes, rel};
-use erhu::fem::meshgen::{beam_line, NodePool};
+use erhu::fem::meshgen::{NodePool, beam_line};
 use erhu::fem::{BeamSection, Coupling, Mesh, Support};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
@@ -38,7 +38,16 @@ fn string_mesh(elements: usize, section: BeamSection) -> Mesh {
     // Along global x so the pinned supports can hold exactly the twist (global θx); the
     // cantilever test below is oblique and exercises the element transforms.
     let dir = Vector3::x();
-    let nodes = beam_line(&mut mesh, &mut pool, Vector3::zeros(), dir * LENGTH, elements, sec, Vector3::z(), part);
+    let nodes = beam_line(
+        &mut mesh,
+        &mut pool,
+        Vector3::zeros(),
+        dir * LENGTH,
+        elements,
+        sec,
+        Vector3::z(),
+        part,
+    );
     // Pinned ends: translations and the twist held, bending rotations free.
     for &n in [nodes[0], *nodes.last().unwrap()].iter() {
         mesh.supports.push(Support::dofs(n, &[0, 1, 2, 3]));
@@ -53,7 +62,12 @@ fn kind(system: &erhu::fem::System, m: &erhu::modal::analysis::Modes, i: usize) 
     let mut trans = 0.0;
     let mut twist = 0.0;
     for node in 0..system.dofs.node_count() {
-        let get = |k| system.dofs.equation(node, k).map_or(0.0, |e| m.shapes[(e, i)]);
+        let get = |k| {
+            system
+                .dofs
+                .equation(node, k)
+                .map_or(0.0, |e| m.shapes[(e, i)])
+        };
         let u = Vector3::new(get(0), get(1), get(2));
         let r = Vector3::new(get(3), get(4), get(5));
         let ua = u.dot(&dir);
@@ -61,7 +75,13 @@ fn kind(system: &erhu::fem::System, m: &erhu::modal::analysis::Modes, i: usize) 
         trans += (u - dir * ua).norm_squared();
         twist += r.dot(&dir).powi(2) * 1e-8; // weighted so a pure twist still wins
     }
-    if twist > axial + trans { "torsion" } else if axial > trans { "axial" } else { "transverse" }
+    if twist > axial + trans {
+        "torsion"
+    } else if axial > trans {
+        "axial"
+    } else {
+        "transverse"
+    }
 }
 
 #[test]
@@ -74,8 +94,10 @@ fn tensioned_string_with_stiffness_matches_the_closed_form() {
     let mu = s.linear_density();
     let f0 = (s.tension / mu).sqrt() / (2.0 * LENGTH);
     let b = PI * PI * s.youngs_modulus * s.i_z / (s.tension * LENGTH * LENGTH);
-    let transverse: Vec<f64> =
-        (0..m.len()).filter(|&i| kind(&system, &m, i) == "transverse").map(|i| m.frequency_hz(i)).collect();
+    let transverse: Vec<f64> = (0..m.len())
+        .filter(|&i| kind(&system, &m, i) == "transverse")
+        .map(|i| m.frequency_hz(i))
+        .collect();
     // Two planes per harmonic.
     for n in 1..=10 {
         let want = n as f64 * f0 * (1.0 + b * (n * n) as f64).sqrt();
@@ -87,17 +109,29 @@ fn tensioned_string_with_stiffness_matches_the_closed_form() {
     // First harmonic is the A4 the paper tunes to.
     assert!(rel(transverse[0], 440.0) < 2e-3, "f1 = {}", transverse[0]);
 
-    let axial: Vec<f64> =
-        (0..m.len()).filter(|&i| kind(&system, &m, i) == "axial").map(|i| m.frequency_hz(i)).collect();
+    let axial: Vec<f64> = (0..m.len())
+        .filter(|&i| kind(&system, &m, i) == "axial")
+        .map(|i| m.frequency_hz(i))
+        .collect();
     let c_axial = (s.youngs_modulus / s.density).sqrt();
     assert!(!axial.is_empty());
-    assert!(rel(axial[0], c_axial / (2.0 * LENGTH)) < 1e-3, "axial {}", axial[0]);
+    assert!(
+        rel(axial[0], c_axial / (2.0 * LENGTH)) < 1e-3,
+        "axial {}",
+        axial[0]
+    );
 
-    let torsion: Vec<f64> =
-        (0..m.len()).filter(|&i| kind(&system, &m, i) == "torsion").map(|i| m.frequency_hz(i)).collect();
+    let torsion: Vec<f64> = (0..m.len())
+        .filter(|&i| kind(&system, &m, i) == "torsion")
+        .map(|i| m.frequency_hz(i))
+        .collect();
     let c_torsion = (s.shear_modulus() / s.density).sqrt();
-    assert!(torsion.len() >= 1, "no torsional mode below 7 kHz");
-    assert!(rel(torsion[0], c_torsion / (2.0 * LENGTH)) < 1e-3, "torsion {}", torsion[0]);
+    assert!(!torsion.is_empty(), "no torsional mode below 7 kHz");
+    assert!(
+        rel(torsion[0], c_torsion / (2.0 * LENGTH)) < 1e-3,
+        "torsion {}",
+        torsion[0]
+    );
 }
 
 #[test]
@@ -121,14 +155,28 @@ fn cantilever_bending_matches_euler_bernoulli() {
     // Oblique axis; `up` ⟂ axis fixes the local y axis.
     let axis = Vector3::new(0.3, 1.0, 0.2).normalize();
     let up = Vector3::z().cross(&axis).normalize();
-    let nodes = beam_line(&mut mesh, &mut pool, Vector3::zeros(), axis * len, 40, sec, up, part);
+    let nodes = beam_line(
+        &mut mesh,
+        &mut pool,
+        Vector3::zeros(),
+        axis * len,
+        40,
+        sec,
+        up,
+        part,
+    );
     mesh.supports.push(Support::clamped(nodes[0]));
     let (_system, m) = modes(&mesh, Coupling::Eliminated, 2000.0);
     let beta_l = [1.875_104_068_7, 4.694_091_132_9, 7.854_757_438_2];
     for (inertia, label) in [(s.i_z, "soft plane"), (s.i_y, "stiff plane")] {
         for bl in beta_l {
-            let want = bl * bl / (2.0 * PI * len * len) * (s.youngs_modulus * inertia / (s.density * s.area)).sqrt();
-            let best = m.frequencies_hz().into_iter().map(|f| rel(f, want)).fold(f64::INFINITY, f64::min);
+            let want = bl * bl / (2.0 * PI * len * len)
+                * (s.youngs_modulus * inertia / (s.density * s.area)).sqrt();
+            let best = m
+                .frequencies_hz()
+                .into_iter()
+                .map(|f| rel(f, want))
+                .fold(f64::INFINITY, f64::min);
             assert!(best < 5e-3, "{label} mode βL={bl}: nearest error {best}");
         }
     }

@@ -11,7 +11,7 @@
 mod common;
 
 use common::{modes, rel};
-use erhu::fem::meshgen::{quad_patch, NodePool};
+use erhu::fem::meshgen::{NodePool, quad_patch};
 use erhu::fem::{Coupling, Mesh, ShellSection, Support};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
@@ -42,7 +42,8 @@ fn plate_mesh(n: usize, section: ShellSection) -> Mesh {
 
 fn exact(sec: &ShellSection, m: usize, n: usize) -> f64 {
     let k2 = PI * PI * ((m * m + n * n) as f64) / (SIDE * SIDE);
-    ((sec.tension * k2 + sec.flexural_rigidity() * k2 * k2) / sec.areal_density()).sqrt() / (2.0 * PI)
+    ((sec.tension * k2 + sec.flexural_rigidity() * k2 * k2) / sec.areal_density()).sqrt()
+        / (2.0 * PI)
 }
 
 /// Frequencies of modes (1,1), (1,2), (2,1), (2,2) on an n×n mesh, and the exact values.
@@ -54,7 +55,12 @@ fn frequencies(sec: ShellSection, n: usize) -> ([f64; 4], [f64; 4]) {
     assert!(f.len() >= 4, "only {} modes below {max} Hz", f.len());
     (
         [f[0], f[1], f[2], f[3]],
-        [exact(&sec, 1, 1), exact(&sec, 1, 2), exact(&sec, 2, 1), exact(&sec, 2, 2)],
+        [
+            exact(&sec, 1, 1),
+            exact(&sec, 1, 2),
+            exact(&sec, 2, 1),
+            exact(&sec, 2, 2),
+        ],
     )
 }
 
@@ -64,26 +70,57 @@ fn check_convergence(sec: ShellSection, label: &str) {
     let (f32, want) = frequencies(sec, 32);
     for i in 0..4 {
         let err = rel(f32[i], want[i]);
-        assert!(err < 0.02, "{label} mode {i}: {} Hz vs exact {} Hz ({err})", f32[i], want[i]);
-        assert!(rel(f16[i], want[i]) < 0.02, "{label} mode {i} on 16x16: {} vs {}", f16[i], want[i]);
+        assert!(
+            err < 0.02,
+            "{label} mode {i}: {} Hz vs exact {} Hz ({err})",
+            f32[i],
+            want[i]
+        );
+        assert!(
+            rel(f16[i], want[i]) < 0.02,
+            "{label} mode {i} on 16x16: {} vs {}",
+            f16[i],
+            want[i]
+        );
         let ratio = (f8[i] - f16[i]) / (f16[i] - f32[i]);
-        assert!(ratio > 3.0, "{label} mode {i}: {} → {} → {} Hz converges at ratio {ratio}, not h²", f8[i], f16[i], f32[i]);
+        assert!(
+            ratio > 3.0,
+            "{label} mode {i}: {} → {} → {} Hz converges at ratio {ratio}, not h²",
+            f8[i],
+            f16[i],
+            f32[i]
+        );
         // Conforming-in-energy elements converge from above.
-        assert!(f8[i] > f16[i] && f16[i] > f32[i], "{label} mode {i} not monotone");
+        assert!(
+            f8[i] > f16[i] && f16[i] > f32[i],
+            "{label} mode {i} not monotone"
+        );
     }
 }
 
 #[test]
 fn simply_supported_plate_converges_to_kirchhoff() {
     // The soundbox's wood (table 2), 1 mm: span / thickness = 80.
-    let sec = ShellSection { youngs_modulus: 12.4e9, poisson_ratio: 0.35, density: 1050.0, thickness: 1e-3, tension: 0.0 };
+    let sec = ShellSection {
+        youngs_modulus: 12.4e9,
+        poisson_ratio: 0.35,
+        density: 1050.0,
+        thickness: 1e-3,
+        tension: 0.0,
+    };
     check_convergence(sec, "plate");
 }
 
 #[test]
 fn tensioned_skin_converges_to_the_membrane_with_stiffness() {
     // The python skin of table 2 under T_H = 1,176 N/m.
-    let sec = ShellSection { youngs_modulus: 2e9, poisson_ratio: 0.35, density: 700.0, thickness: 0.8e-3, tension: 1176.0 };
+    let sec = ShellSection {
+        youngs_modulus: 2e9,
+        poisson_ratio: 0.35,
+        density: 700.0,
+        thickness: 0.8e-3,
+        tension: 1176.0,
+    };
     // Tension carries most of the (1,1) stiffness (about 80%): it is a membrane test.
     let k2 = 2.0 * PI * PI / (SIDE * SIDE);
     assert!(sec.tension * k2 > 3.0 * sec.flexural_rigidity() * k2 * k2);

@@ -8,7 +8,11 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "erhu", version, about = "A physically modelled erhu: FEM modes, reduction and rendering")]
+#[command(
+    name = "erhu",
+    version,
+    about = "A physically modelled erhu: FEM modes, reduction and rendering"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -1,7 +1,7 @@
 //! `erhu modes`: the full coupled system's eigenmodes.
 
-use super::{positive_hz, CouplingArg, DampingArg, MeshArg};
-use erhu::modal::report::{full_modes, ModeReport};
+use super::{CouplingArg, DampingArg, MeshArg, positive_hz};
+use erhu::modal::report::{ModeReport, full_modes};
 use erhu::model::ErhuModel;
 use std::io::Write;
 
@@ -26,14 +26,24 @@ pub struct Args {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let model = ErhuModel::paper(a.mesh.into());
-    let report: Vec<ModeReport> = full_modes(&model, a.coupling.into(), a.damping.into(), a.max_freq, &mut |_, _| {})?;
+    let report: Vec<ModeReport> = full_modes(
+        &model,
+        a.coupling.into(),
+        a.damping.into(),
+        a.max_freq,
+        &mut |_, _| {},
+    )?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     if a.json {
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;
     } else {
-        writeln!(out, "{:>5} {:>11} {:>10}  {:<13} {:>6}", "index", "freq_hz", "damping", "dominant", "share")?;
+        writeln!(
+            out,
+            "{:>5} {:>11} {:>10}  {:<13} {:>6}",
+            "index", "freq_hz", "damping", "dominant", "share"
+        )?;
         for m in &report {
             writeln!(
                 out,

@@ -26,7 +26,12 @@ pub struct System {
 #[derive(Debug, thiserror::Error)]
 pub enum AssemblyError {
     #[error("element {kind} #{index} refers to node {node}, but the mesh has {count} nodes")]
-    NodeOutOfRange { kind: &'static str, index: usize, node: usize, count: usize },
+    NodeOutOfRange {
+        kind: &'static str,
+        index: usize,
+        node: usize,
+        count: usize,
+    },
     #[error("element {kind} #{index} has zero length or area")]
     Degenerate { kind: &'static str, index: usize },
     #[error("sparse matrix construction failed: {0}")]
@@ -63,10 +68,20 @@ impl Entries {
     }
 }
 
-fn check_nodes(mesh: &Mesh, kind: &'static str, index: usize, nodes: &[usize]) -> Result<(), AssemblyError> {
+fn check_nodes(
+    mesh: &Mesh,
+    kind: &'static str,
+    index: usize,
+    nodes: &[usize],
+) -> Result<(), AssemblyError> {
     for &n in nodes {
         if n >= mesh.nodes.len() {
-            return Err(AssemblyError::NodeOutOfRange { kind, index, node: n, count: mesh.nodes.len() });
+            return Err(AssemblyError::NodeOutOfRange {
+                kind,
+                index,
+                node: n,
+                count: mesh.nodes.len(),
+            });
         }
     }
     Ok(())
@@ -85,9 +100,18 @@ pub fn assemble(mesh: &Mesh, coupling: Coupling) -> Result<System, AssemblyError
         check_nodes(mesh, "beam", index, &el.nodes)?;
         let (p0, p1) = (mesh.position(el.nodes[0]), mesh.position(el.nodes[1]));
         if (p1 - p0).norm() <= 0.0 {
-            return Err(AssemblyError::Degenerate { kind: "beam", index });
+            return Err(AssemblyError::Degenerate {
+                kind: "beam",
+                index,
+            });
         }
-        let (k, m) = beam::element_matrices(&mesh.beam_sections[el.section], p0, p1, Vector3::from(el.up));
+        let (k, m) = beam::element_matrices_released(
+            &mesh.beam_sections[el.section],
+            p0,
+            p1,
+            Vector3::from(el.up),
+            el.released,
+        );
         let mut eqs = [None; 12];
         for (a, &n) in el.nodes.iter().enumerate() {
             eqs[6 * a..6 * a + 6].copy_from_slice(&dofs.node_equations(n));
@@ -98,7 +122,10 @@ pub fn assemble(mesh: &Mesh, coupling: Coupling) -> Result<System, AssemblyError
         check_nodes(mesh, "shell", index, &el.nodes)?;
         let p = el.nodes.map(|n| mesh.position(n));
         if shell::area(&p) <= 0.0 {
-            return Err(AssemblyError::Degenerate { kind: "shell", index });
+            return Err(AssemblyError::Degenerate {
+                kind: "shell",
+                index,
+            });
         }
         let (k, m) = shell::element_matrices(&mesh.shell_sections[el.section], &p);
         let mut eqs = [None; 24];
@@ -121,7 +148,8 @@ pub fn assemble(mesh: &Mesh, coupling: Coupling) -> Result<System, AssemblyError
                 mt.push(Triplet::new(e.idx[i].row, e.idx[i].col, e.m[i]));
             }
         }
-        part_stiffness.push(Sparse::try_new_from_triplets(n_disp, n_disp, &kt).map_err(sparse_error)?);
+        part_stiffness
+            .push(Sparse::try_new_from_triplets(n_disp, n_disp, &kt).map_err(sparse_error)?);
         part_mass.push(Sparse::try_new_from_triplets(n_disp, n_disp, &mt).map_err(sparse_error)?);
     }
 
@@ -147,10 +175,18 @@ pub fn assemble(mesh: &Mesh, coupling: Coupling) -> Result<System, AssemblyError
         }
     }
     let n = dofs.n_total();
-    let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &e.idx).map_err(sparse_error)?;
-    let stiffness = Sparse::new_from_argsort(symbolic.clone(), &argsort, &e.k).map_err(sparse_error)?;
+    let (symbolic, argsort) =
+        SymbolicSparseColMat::try_new_from_indices(n, n, &e.idx).map_err(sparse_error)?;
+    let stiffness =
+        Sparse::new_from_argsort(symbolic.clone(), &argsort, &e.k).map_err(sparse_error)?;
     let mass = Sparse::new_from_argsort(symbolic, &argsort, &e.m).map_err(sparse_error)?;
-    Ok(System { stiffness, mass, part_stiffness, part_mass, dofs })
+    Ok(System {
+        stiffness,
+        mass,
+        part_stiffness,
+        part_mass,
+        dofs,
+    })
 }
 
 fn mean_diagonal(e: &Entries, n_disp: usize) -> f64 {
@@ -161,5 +197,9 @@ fn mean_diagonal(e: &Entries, n_disp: usize) -> f64 {
         }
     }
     let sum: f64 = diag.iter().map(|d| d.abs()).sum();
-    if n_disp == 0 { 1.0 } else { sum / n_disp as f64 }
+    if n_disp == 0 {
+        1.0
+    } else {
+        sum / n_disp as f64
+    }
 }

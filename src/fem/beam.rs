@@ -109,7 +109,12 @@ pub fn local_stiffness(s: &BeamSection, len: f64) -> BeamMatrix {
     ];
     let l3 = l * l * l;
     scatter_block(&mut k, PLANE_XY, bend, s.youngs_modulus * s.i_z / l3);
-    scatter_block(&mut k, PLANE_XZ, hermite_block(bend, -1.0), s.youngs_modulus * s.i_y / l3);
+    scatter_block(
+        &mut k,
+        PLANE_XZ,
+        hermite_block(bend, -1.0),
+        s.youngs_modulus * s.i_y / l3,
+    );
 
     if s.tension != 0.0 {
         // Consistent geometric stiffness ∫ T N'ᵀ N' dx of the cubic Hermite shape functions.
@@ -152,7 +157,11 @@ pub fn local_frame(p0: Vector3<f64>, p1: Vector3<f64>, up: Vector3<f64>) -> Matr
     let mut ey = up - ex * ex.dot(&up);
     if ey.norm() < 1e-9 * up.norm().max(1.0) {
         // `up` is parallel to the beam: any perpendicular will do.
-        let trial = if ex.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+        let trial = if ex.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
         ey = trial - ex * ex.dot(&trial);
     }
     let ey = ey.normalize();
@@ -176,12 +185,71 @@ pub fn element_matrices(
     p1: Vector3<f64>,
     up: Vector3<f64>,
 ) -> (BeamMatrix, BeamMatrix) {
+    element_matrices_released(s, p0, p1, up, [false, false])
+}
+
+/// As [`element_matrices`], with the bending moment released (a hinge) at the ends marked
+/// `true`: the element's end rotations about its local y and z axes become internal and are
+/// condensed out, statically for K and by the same (Guyan) transform for M. The twist stays
+/// attached. This is how a string resting on a bridge crest or held by the nut can pivot
+/// there instead of being clamped by its own bending stiffness.
+pub fn element_matrices_released(
+    s: &BeamSection,
+    p0: Vector3<f64>,
+    p1: Vector3<f64>,
+    up: Vector3<f64>,
+    released: [bool; 2],
+) -> (BeamMatrix, BeamMatrix) {
     let len = (p1 - p0).norm();
     let r = local_frame(p0, p1, up);
-    (
-        to_global(&local_stiffness(s, len), &r),
-        to_global(&local_mass(s, len), &r),
-    )
+    let (mut k, mut m) = (local_stiffness(s, len), local_mass(s, len));
+    let internal: Vec<usize> = [(0, [4, 5]), (1, [10, 11])]
+        .iter()
+        .filter(|(end, _)| released[*end])
+        .flat_map(|(_, dofs)| *dofs)
+        .collect();
+    if !internal.is_empty() {
+        (k, m) = condense(&k, &m, &internal);
+    }
+    (to_global(&k, &r), to_global(&m, &r))
+}
+
+/// Eliminates the DOFs `internal` (static condensation; Guyan for the mass). The returned
+/// matrices have zero rows and columns there.
+fn condense(k: &BeamMatrix, m: &BeamMatrix, internal: &[usize]) -> (BeamMatrix, BeamMatrix) {
+    use nalgebra::DMatrix;
+    let kept: Vec<usize> = (0..12).filter(|i| !internal.contains(i)).collect();
+    let sub = |a: &BeamMatrix, rows: &[usize], cols: &[usize]| {
+        DMatrix::from_fn(rows.len(), cols.len(), |i, j| a[(rows[i], cols[j])])
+    };
+    let kcc = sub(k, internal, internal);
+    let kck = sub(k, internal, &kept);
+    let kcc_inv = kcc
+        .try_inverse()
+        .expect("released rotations have bending stiffness");
+    // Full DOFs as a function of the kept ones: x = T x_kept.
+    let mut t = DMatrix::<f64>::zeros(12, kept.len());
+    for (j, &i) in kept.iter().enumerate() {
+        t[(i, j)] = 1.0;
+    }
+    let slave = -(&kcc_inv * &kck);
+    for (r, &i) in internal.iter().enumerate() {
+        for j in 0..kept.len() {
+            t[(i, j)] = slave[(r, j)];
+        }
+    }
+    let to_dense = |a: &BeamMatrix| DMatrix::from_fn(12, 12, |i, j| a[(i, j)]);
+    let kr = t.transpose() * to_dense(k) * &t;
+    let mr = t.transpose() * to_dense(m) * &t;
+    let mut k_out = BeamMatrix::zeros();
+    let mut m_out = BeamMatrix::zeros();
+    for (a, &i) in kept.iter().enumerate() {
+        for (b, &j) in kept.iter().enumerate() {
+            k_out[(i, j)] = kr[(a, b)];
+            m_out[(i, j)] = mr[(a, b)];
+        }
+    }
+    (k_out, m_out)
 }
 
 #[cfg(test)]
@@ -220,7 +288,10 @@ mod tests {
     #[test]
     fn rigid_rotation_has_no_elastic_energy() {
         // Without tension, a small rigid rotation about any axis is strain-free.
-        let s = BeamSection { tension: 0.0, ..section() };
+        let s = BeamSection {
+            tension: 0.0,
+            ..section()
+        };
         let p0 = Vector3::new(0.0, 0.0, 0.0);
         let p1 = Vector3::new(0.2, 0.1, -0.05);
         let (k, _) = element_matrices(&s, p0, p1, Vector3::y());
@@ -234,6 +305,33 @@ mod tests {
             }
         }
         assert!((k * u).norm() < 1e-9 * k.norm() * u.norm());
+    }
+
+    #[test]
+    fn released_end_carries_no_moment() {
+        // A cantilever element with a hinge at its tip: turning the tip costs nothing.
+        let s = BeamSection {
+            tension: 0.0,
+            ..section()
+        };
+        let (k, _) = element_matrices_released(
+            &s,
+            Vector3::zeros(),
+            Vector3::x() * 0.1,
+            Vector3::y(),
+            [false, true],
+        );
+        for i in [10, 11] {
+            assert_eq!(k.row(i).norm(), 0.0);
+        }
+        // Tip deflection of a propped (hinged-end) element: stiffness 3EI/L³, not 12EI/L³.
+        let l: f64 = 0.1;
+        let ei = s.youngs_modulus * s.i_z;
+        let k_tip = k[(7, 7)]; // node 0 clamped
+        assert!(
+            (k_tip / (3.0 * ei / l.powi(3)) - 1.0).abs() < 1e-9,
+            "{k_tip}"
+        );
     }
 
     #[test]

@@ -19,7 +19,10 @@ pub enum Damping {
 impl Damping {
     /// The paper's `C = 1e-4 K`.
     pub fn paper() -> Self {
-        Damping::Rayleigh { alpha: 0.0, beta: 1e-4 }
+        Damping::Rayleigh {
+            alpha: 0.0,
+            beta: 1e-4,
+        }
     }
 
     /// Damping ratio of a mode with angular frequency `omega` and the given strain-energy
@@ -34,7 +37,11 @@ impl Damping {
                 }
             }
             Damping::LossFactors(eta) => {
-                0.5 * strain_shares.iter().zip(eta).map(|(s, e)| s * e).sum::<f64>()
+                0.5 * strain_shares
+                    .iter()
+                    .zip(eta)
+                    .map(|(s, e)| s * e)
+                    .sum::<f64>()
             }
         }
     }

@@ -95,7 +95,12 @@ impl DofMap {
                 }
             }
         }
-        Self { equation, n_displacement: next, ties, coupling }
+        Self {
+            equation,
+            n_displacement: next,
+            ties,
+            coupling,
+        }
     }
 
     /// Equation of DOF `k` of `node`.

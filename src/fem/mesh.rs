@@ -18,6 +18,9 @@ pub struct BeamElement {
     pub up: [f64; 3],
     /// Index into [`Mesh::parts`].
     pub part: usize,
+    /// Bending moment released (a hinge) at each end; see `beam::element_matrices_released`.
+    #[serde(default)]
+    pub released: [bool; 2],
 }
 
 /// A four-node flat shell, nodes counter-clockwise about its normal.
@@ -40,12 +43,18 @@ pub struct Support {
 impl Support {
     /// All six DOFs held: a clamp.
     pub fn clamped(node: NodeId) -> Self {
-        Self { node, fixed: [true; 6] }
+        Self {
+            node,
+            fixed: [true; 6],
+        }
     }
 
     /// Translations held, rotations free: a pin.
     pub fn pinned(node: NodeId) -> Self {
-        Self { node, fixed: [true, true, true, false, false, false] }
+        Self {
+            node,
+            fixed: [true, true, true, false, false, false],
+        }
     }
 
     /// Only the listed DOFs held.
@@ -135,10 +144,10 @@ impl Mesh {
 
     /// The node nearest to `p`, among those `keep` accepts.
     pub fn nearest_node(&self, p: Vector3<f64>, keep: impl Fn(NodeId) -> bool) -> Option<NodeId> {
-        (0..self.nodes.len())
-            .filter(|&n| keep(n))
-            .min_by(|&a, &b| {
-                (self.position(a) - p).norm().total_cmp(&(self.position(b) - p).norm())
-            })
+        (0..self.nodes.len()).filter(|&n| keep(n)).min_by(|&a, &b| {
+            (self.position(a) - p)
+                .norm()
+                .total_cmp(&(self.position(b) - p).norm())
+        })
     }
 }

@@ -22,7 +22,10 @@ impl NodePool {
 
     /// The node at `p`, created if none is there yet.
     pub fn node(&mut self, mesh: &mut Mesh, p: Vector3<f64>) -> NodeId {
-        *self.index.entry(Self::key(p)).or_insert_with(|| mesh.add_node(p))
+        *self
+            .index
+            .entry(Self::key(p))
+            .or_insert_with(|| mesh.add_node(p))
     }
 
     /// The node at `p`, if any.
@@ -44,10 +47,17 @@ pub fn beam_line(
     part: usize,
 ) -> Vec<NodeId> {
     let n = n.max(1);
-    let nodes: Vec<NodeId> =
-        (0..=n).map(|i| pool.node(mesh, p0 + (p1 - p0) * (i as f64 / n as f64))).collect();
+    let nodes: Vec<NodeId> = (0..=n)
+        .map(|i| pool.node(mesh, p0 + (p1 - p0) * (i as f64 / n as f64)))
+        .collect();
     for w in nodes.windows(2) {
-        mesh.beams.push(BeamElement { nodes: [w[0], w[1]], section, up: up.into(), part });
+        mesh.beams.push(BeamElement {
+            nodes: [w[0], w[1]],
+            section,
+            up: up.into(),
+            part,
+            released: [false; 2],
+        });
     }
     nodes
 }
@@ -114,7 +124,12 @@ pub fn quad_patch_graded(
     for i in 0..us.len() - 1 {
         for j in 0..vs.len() - 1 {
             mesh.shells.push(ShellElement {
-                nodes: [grid[i][j], grid[i + 1][j], grid[i + 1][j + 1], grid[i][j + 1]],
+                nodes: [
+                    grid[i][j],
+                    grid[i + 1][j],
+                    grid[i + 1][j + 1],
+                    grid[i][j + 1],
+                ],
                 section,
                 part,
             });

@@ -9,7 +9,7 @@ pub mod mesh;
 pub mod meshgen;
 pub mod shell;
 
-pub use assembly::{assemble, AssemblyError, Sparse, System};
+pub use assembly::{AssemblyError, Sparse, System, assemble};
 pub use beam::BeamSection;
 pub use damping::Damping;
 pub use dofs::{Coupling, DofMap};

@@ -63,7 +63,12 @@ const NODE_ETA: [f64; 4] = [-1.0, -1.0, 1.0, 1.0];
 const GAUSS: f64 = 0.577_350_269_189_625_8; // 1/√3
 
 fn gauss_points() -> [(f64, f64); 4] {
-    [(-GAUSS, -GAUSS), (GAUSS, -GAUSS), (GAUSS, GAUSS), (-GAUSS, GAUSS)]
+    [
+        (-GAUSS, -GAUSS),
+        (GAUSS, -GAUSS),
+        (GAUSS, GAUSS),
+        (-GAUSS, GAUSS),
+    ]
 }
 
 /// Bilinear shape functions and their natural derivatives at (ξ, η).
@@ -74,7 +79,11 @@ struct Shape {
 }
 
 fn shape(xi: f64, eta: f64) -> Shape {
-    let mut s = Shape { n: [0.0; 4], dxi: [0.0; 4], deta: [0.0; 4] };
+    let mut s = Shape {
+        n: [0.0; 4],
+        dxi: [0.0; 4],
+        deta: [0.0; 4],
+    };
     for i in 0..4 {
         let (a, b) = (NODE_XI[i], NODE_ETA[i]);
         s.n[i] = 0.25 * (1.0 + a * xi) * (1.0 + b * eta);
@@ -125,7 +134,17 @@ fn add_btdb<const R: usize>(
 fn membrane(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) {
     let nu = sec.poisson_ratio;
     let c = sec.youngs_modulus * sec.thickness / (1.0 - nu * nu);
-    let d = Matrix3::new(c, c * nu, 0.0, c * nu, c, 0.0, 0.0, 0.0, c * 0.5 * (1.0 - nu));
+    let d = Matrix3::new(
+        c,
+        c * nu,
+        0.0,
+        c * nu,
+        c,
+        0.0,
+        0.0,
+        0.0,
+        c * 0.5 * (1.0 - nu),
+    );
     // Taylor's fix: incompatible-mode gradients use the centre Jacobian, scaled by det J0 /
     // det J, so the element passes the patch test on distorted shapes.
     let j0 = jacobian(&shape(0.0, 0.0), x, y);
@@ -221,8 +240,14 @@ fn plate(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) {
         add_btdb(k, &bb, &db, det);
 
         let mut cov = SMatrix::<f64, 2, 24>::zeros();
-        cov.set_row(0, &(tie_a.row(0) * (0.5 * (1.0 + eta)) + tie_c.row(0) * (0.5 * (1.0 - eta))));
-        cov.set_row(1, &(tie_d.row(1) * (0.5 * (1.0 + xi)) + tie_b.row(1) * (0.5 * (1.0 - xi))));
+        cov.set_row(
+            0,
+            &(tie_a.row(0) * (0.5 * (1.0 + eta)) + tie_c.row(0) * (0.5 * (1.0 - eta))),
+        );
+        cov.set_row(
+            1,
+            &(tie_d.row(1) * (0.5 * (1.0 + xi)) + tie_b.row(1) * (0.5 * (1.0 - xi))),
+        );
         let bs = jinv * cov;
         add_btdb(k, &bs, &ds, det);
     }
@@ -302,7 +327,11 @@ pub fn local_frame(p: &[Vector3<f64>; 4]) -> (Matrix3<f64>, [f64; 4], [f64; 4]) 
         x[i] = (p[i] - c).dot(&ex);
         y[i] = (p[i] - c).dot(&ey);
     }
-    (Matrix3::from_rows(&[ex.transpose(), ey.transpose(), normal.transpose()]), x, y)
+    (
+        Matrix3::from_rows(&[ex.transpose(), ey.transpose(), normal.transpose()]),
+        x,
+        y,
+    )
 }
 
 /// Stiffness split in its parts, each in the local frame.
@@ -323,7 +352,11 @@ pub fn local_matrices(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4]) -> LocalSh
     drilling(sec, x, y, &mut elastic);
     let mut geometric = ShellMatrix::zeros();
     tension(sec, x, y, &mut geometric);
-    LocalShell { elastic, geometric, mass: mass(sec, x, y) }
+    LocalShell {
+        elastic,
+        geometric,
+        mass: mass(sec, x, y),
+    }
 }
 
 /// `Tᵀ A T` with `T = diag(R, ..., R)` (8 blocks).
@@ -339,7 +372,10 @@ pub fn to_global(local: &ShellMatrix, r: &Matrix3<f64>) -> ShellMatrix {
 pub fn element_matrices(sec: &ShellSection, p: &[Vector3<f64>; 4]) -> (ShellMatrix, ShellMatrix) {
     let (r, x, y) = local_frame(p);
     let l = local_matrices(sec, &x, &y);
-    (to_global(&(l.elastic + l.geometric), &r), to_global(&l.mass, &r))
+    (
+        to_global(&(l.elastic + l.geometric), &r),
+        to_global(&l.mass, &r),
+    )
 }
 
 /// Area of the quad (exact for a flat quad: two triangles).
@@ -377,20 +413,37 @@ mod tests {
     #[test]
     fn elastic_stiffness_has_exactly_six_rigid_body_modes() {
         let (r, x, y) = local_frame(&distorted());
-        let l = local_matrices(&ShellSection { tension: 0.0, ..skin() }, &x, &y);
+        let l = local_matrices(
+            &ShellSection {
+                tension: 0.0,
+                ..skin()
+            },
+            &x,
+            &y,
+        );
         let k = to_global(&l.elastic, &r);
         let eig = k.symmetric_eigen();
         let mut ev: Vec<f64> = eig.eigenvalues.iter().copied().collect();
         ev.sort_by(f64::total_cmp);
         let scale = ev[23];
         assert!(ev[5].abs() < 1e-10 * scale, "rigid modes: {:?}", &ev[..7]);
-        assert!(ev[6] > 1e-8 * scale, "spurious zero-energy mode: {:?}", &ev[..8]);
+        assert!(
+            ev[6] > 1e-8 * scale,
+            "spurious zero-energy mode: {:?}",
+            &ev[..8]
+        );
     }
 
     #[test]
     fn rigid_rotation_is_strain_free() {
         let p = distorted();
-        let (k, _) = element_matrices(&ShellSection { tension: 0.0, ..skin() }, &p);
+        let (k, _) = element_matrices(
+            &ShellSection {
+                tension: 0.0,
+                ..skin()
+            },
+            &p,
+        );
         let omega = Vector3::new(0.2, -0.4, 0.3);
         let mut u = ShellVector::zeros();
         for (i, pi) in p.iter().enumerate() {
@@ -407,7 +460,10 @@ mod tests {
     fn membrane_patch_constant_strain_is_exact() {
         // A linear in-plane field u = a x + b y, v = c x + d y stores (area · εᵀ C ε / 2).
         let p = distorted();
-        let sec = ShellSection { tension: 0.0, ..skin() };
+        let sec = ShellSection {
+            tension: 0.0,
+            ..skin()
+        };
         let (_, x, y) = local_frame(&p);
         let l = local_matrices(&sec, &x, &y);
         let (a, b, c, d) = (1e-3, 2e-4, -3e-4, 5e-4);
@@ -421,9 +477,13 @@ mod tests {
         let nu = sec.poisson_ratio;
         let cm = sec.youngs_modulus * sec.thickness / (1.0 - nu * nu);
         let (ex, ey, gxy) = (a, d, b + c);
-        let density = 0.5 * cm * (ex * ex + ey * ey + 2.0 * nu * ex * ey + 0.5 * (1.0 - nu) * gxy * gxy);
+        let density =
+            0.5 * cm * (ex * ex + ey * ey + 2.0 * nu * ex * ey + 0.5 * (1.0 - nu) * gxy * gxy);
         let expected = density * area(&p);
-        assert!((energy - expected).abs() < 1e-9 * expected, "{energy} vs {expected}");
+        assert!(
+            (energy - expected).abs() < 1e-9 * expected,
+            "{energy} vs {expected}"
+        );
     }
 
     #[test]

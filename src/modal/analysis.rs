@@ -1,7 +1,7 @@
 //! Eigen-analysis of an assembled system: frequencies, M-normalised mode shapes over the
 //! displacement DOFs, residuals, and the share of each part in each mode's energy.
 
-use super::lanczos::{eigenpairs_in, EigenError, EigenOptions, Progress};
+use super::lanczos::{EigenError, EigenOptions, Progress, eigenpairs_in};
 use super::shift_invert::{LdltShiftInvert, LuShiftInvert, ShiftInvert};
 use crate::fem::{Coupling, Sparse, System};
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
@@ -43,7 +43,9 @@ impl Modes {
     /// Part holding most of the kinetic energy of mode `i`.
     pub fn dominant_part(&self, i: usize) -> usize {
         let k = &self.kinetic[i];
-        (0..k.len()).max_by(|&a, &b| k[a].total_cmp(&k[b])).unwrap_or(0)
+        (0..k.len())
+            .max_by(|&a, &b| k[a].total_cmp(&k[b]))
+            .unwrap_or(0)
     }
 
     /// Largest relative residual.
@@ -57,7 +59,14 @@ fn quadratic_forms(parts: &[Sparse], x: &Col<f64>) -> Vec<f64> {
     parts
         .iter()
         .map(|a| {
-            sparse_dense_matmul(y.as_mut(), Accum::Replace, a.as_ref(), x.as_mat(), 1.0, faer::Par::Seq);
+            sparse_dense_matmul(
+                y.as_mut(),
+                Accum::Replace,
+                a.as_ref(),
+                x.as_mat(),
+                1.0,
+                faer::Par::Seq,
+            );
             x.transpose() * y.col(0)
         })
         .collect()
@@ -65,7 +74,9 @@ fn quadratic_forms(parts: &[Sparse], x: &Col<f64>) -> Vec<f64> {
 
 fn shares(v: Vec<f64>) -> Vec<f64> {
     let total: f64 = v.iter().map(|e| e.max(0.0)).sum();
-    v.into_iter().map(|e| if total > 0.0 { e.max(0.0) / total } else { 0.0 }).collect()
+    v.into_iter()
+        .map(|e| if total > 0.0 { e.max(0.0) / total } else { 0.0 })
+        .collect()
 }
 
 /// All modes with frequency up to `max_freq_hz`.
@@ -93,5 +104,11 @@ pub fn modes_below(
         kinetic.push(shares(quadratic_forms(&system.part_mass, &x)));
         strain.push(shares(quadratic_forms(&system.part_stiffness, &x)));
     }
-    Ok(Modes { eigenvalues: pairs.values, shapes, residuals: pairs.residuals, kinetic, strain })
+    Ok(Modes {
+        eigenvalues: pairs.values,
+        shapes,
+        residuals: pairs.residuals,
+        kinetic,
+        strain,
+    })
 }

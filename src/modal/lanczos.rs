@@ -11,8 +11,8 @@
 use super::shift_invert::{FactorError, ShiftInvert};
 use crate::fem::Sparse;
 use faer::linalg::matmul::matmul;
-use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
 
 /// Tuning of the solver.
@@ -61,7 +61,10 @@ pub struct EigenPairs {
 impl EigenPairs {
     /// Frequencies `√λ / 2π` in Hz.
     pub fn frequencies_hz(&self) -> Vec<f64> {
-        self.values.iter().map(|l| l.max(0.0).sqrt() / std::f64::consts::TAU).collect()
+        self.values
+            .iter()
+            .map(|l| l.max(0.0).sqrt() / std::f64::consts::TAU)
+            .collect()
     }
 
     pub fn len(&self) -> usize {
@@ -81,8 +84,15 @@ pub enum EigenError {
     #[error(
         "eigen-solver did not converge in ({lo:.6e}, {hi:.6e}] rad²/s²: found {found} of {expected} eigenvalues"
     )]
-    NotConverged { lo: f64, hi: f64, found: usize, expected: usize },
-    #[error("{0} eigenvalues lie below the lower bound: the structure has a mechanism or a negative stiffness")]
+    NotConverged {
+        lo: f64,
+        hi: f64,
+        found: usize,
+        expected: usize,
+    },
+    #[error(
+        "{0} eigenvalues lie below the lower bound: the structure has a mechanism or a negative stiffness"
+    )]
     BelowRange(usize),
     #[error("bad interval: [{0}, {1}]")]
     Interval(f64, f64),
@@ -127,7 +137,13 @@ pub fn eigenpairs_in(
     if !(lower.is_finite() && upper.is_finite() && upper > lower) {
         return Err(EigenError::Interval(lower, upper));
     }
-    let mut solver = SliceSolver { k, m, op, opts: *opts, rng: Rng(opts.seed) };
+    let mut solver = SliceSolver {
+        k,
+        m,
+        op,
+        opts: *opts,
+        rng: Rng(opts.seed),
+    };
     let mut found: Vec<Found> = Vec::new();
 
     let count_lo = solver.op.factor(lower)?;
@@ -222,7 +238,10 @@ impl SliceSolver<'_> {
         for _ in 0..6 {
             let wb = wa + (wu - wa) * frac;
             let b = wb * wb;
-            let cb = self.op.factor(b)?.expect("inertia is available on this path");
+            let cb = self
+                .op
+                .factor(b)?
+                .expect("inertia is available on this path");
             let got = cb - ca;
             best = (b, cb);
             if got * 2 > want * 3 {
@@ -241,7 +260,12 @@ impl SliceSolver<'_> {
 
     /// Finds the eigenpairs in `(a, b]`: exactly `expected` of them when the count is known,
     /// else those the convergence rule vouches for.
-    fn solve_slice(&mut self, a: f64, b: f64, expected: Option<usize>) -> Result<Vec<Found>, EigenError> {
+    fn solve_slice(
+        &mut self,
+        a: f64,
+        b: f64,
+        expected: Option<usize>,
+    ) -> Result<Vec<Found>, EigenError> {
         let n = self.op.dim();
         let bs = self.opts.block_size.clamp(1, n);
         let wa = a.max(0.0).sqrt();
@@ -264,7 +288,9 @@ impl SliceSolver<'_> {
         let mut locked_mx = Mat::<f64>::zeros(n, 0);
 
         for _restart in 0..=self.opts.max_restarts {
-            let outcome = self.lanczos_run(sigma, a, b, expected, &locked, &locked_x, &locked_mx, max_basis, bs)?;
+            let outcome = self.lanczos_run(
+                sigma, a, b, expected, &locked, &locked_x, &locked_mx, max_basis, bs,
+            )?;
             let done = outcome.done;
             for f in outcome.converged {
                 locked.push(f);
@@ -293,7 +319,14 @@ impl SliceSolver<'_> {
             return;
         }
         let c = mbasis.transpose() * w.rb();
-        matmul(w.rb_mut(), Accum::Add, basis, c.as_ref(), -1.0, self.opts.par);
+        matmul(
+            w.rb_mut(),
+            Accum::Add,
+            basis,
+            c.as_ref(),
+            -1.0,
+            self.opts.par,
+        );
     }
 
     /// M-orthonormalises the block `w` in place (already projected off the basis), writes
@@ -325,14 +358,18 @@ impl SliceSolver<'_> {
             }
             spmm(self.m, w.rb().col(c).as_mat(), tmp.as_mut(), self.opts.par);
             let mut nrm = (w.rb().col(c).transpose() * tmp.col(0)).max(0.0).sqrt();
-            if !(nrm > 1e-10 * norm_in) || nrm == 0.0 {
+            if nrm.is_nan() || nrm <= 1e-10 * norm_in || nrm == 0.0 {
                 // Deflation: the Krylov space is exhausted in this direction; carry on with
                 // a fresh random direction orthogonal to everything so far.
                 r[(c, c)] = 0.0;
                 self.rng.fill(w.rb_mut().col_mut(c).as_mat_mut());
                 for _pass in 0..2 {
                     self.project_out(w.rb_mut().col_mut(c).as_mat_mut(), basis, mbasis);
-                    self.project_out(w.rb_mut().col_mut(c).as_mat_mut(), locked_x.as_ref(), locked_mx.as_ref());
+                    self.project_out(
+                        w.rb_mut().col_mut(c).as_mat_mut(),
+                        locked_x.as_ref(),
+                        locked_mx.as_ref(),
+                    );
                     for p in 0..c {
                         let coef = mw.rb().col(p).transpose() * w.rb().col(c);
                         let (src, mut dst) = (w.rb().col(p).to_owned(), w.rb_mut().col_mut(c));
@@ -386,11 +423,20 @@ impl SliceSolver<'_> {
             self.project_out(w.as_mut(), locked_x.as_ref(), locked_mx.as_ref());
         }
         let empty = Mat::<f64>::zeros(n, 0);
-        self.orthonormalize_block(w.as_mut(), mw.as_mut(), empty.as_ref(), empty.as_ref(), locked_x, locked_mx);
+        self.orthonormalize_block(
+            w.as_mut(),
+            mw.as_mut(),
+            empty.as_ref(),
+            empty.as_ref(),
+            locked_x,
+            locked_mx,
+        );
         q.subcols_mut(0, bs).copy_from(&w);
         p.subcols_mut(0, bs).copy_from(&mw);
 
-        let need = expected.map(|e| e.saturating_sub(locked.len())).unwrap_or(1);
+        let need = expected
+            .map(|e| e.saturating_sub(locked.len()))
+            .unwrap_or(1);
         let mut j = 0;
         loop {
             let m_now = (j + 1) * bs;
@@ -399,14 +445,32 @@ impl SliceSolver<'_> {
             self.op.solve_in_place(w.as_mut());
             let hc = p.subcols(0, m_now).transpose() * &w;
             h.submatrix_mut(0, cols, m_now, bs).copy_from(&hc);
-            h.submatrix_mut(cols, 0, bs, m_now).copy_from(hc.transpose());
-            matmul(w.as_mut(), Accum::Add, q.subcols(0, m_now), hc.as_ref(), -1.0, par);
+            h.submatrix_mut(cols, 0, bs, m_now)
+                .copy_from(hc.transpose());
+            matmul(
+                w.as_mut(),
+                Accum::Add,
+                q.subcols(0, m_now),
+                hc.as_ref(),
+                -1.0,
+                par,
+            );
             // Full reorthogonalisation: rounding makes Lanczos vectors lose orthogonality
             // exactly where Ritz values converge.
             self.project_out(w.as_mut(), locked_x.as_ref(), locked_mx.as_ref());
             self.project_out(w.as_mut(), q.subcols(0, m_now), p.subcols(0, m_now));
-            let (basis, mbasis) = (q.subcols(0, m_now).to_owned(), p.subcols(0, m_now).to_owned());
-            let r = self.orthonormalize_block(w.as_mut(), mw.as_mut(), basis.as_ref(), mbasis.as_ref(), locked_x, locked_mx);
+            let (basis, mbasis) = (
+                q.subcols(0, m_now).to_owned(),
+                p.subcols(0, m_now).to_owned(),
+            );
+            let r = self.orthonormalize_block(
+                w.as_mut(),
+                mw.as_mut(),
+                basis.as_ref(),
+                mbasis.as_ref(),
+                locked_x,
+                locked_mx,
+            );
 
             let full = m_now + bs > max_basis;
             let check = m_now >= need + bs && (j % 2 == 1 || full);
@@ -427,7 +491,11 @@ impl SliceSolver<'_> {
                     for x in rr.iter().filter(|x| x.in_slice && x.converged) {
                         let v = q.subcols(0, m_now) * x.coords.as_ref();
                         let residual = self.true_residual(&v, x.lambda);
-                        converged.push(Found { value: x.lambda, vector: v, residual });
+                        converged.push(Found {
+                            value: x.lambda,
+                            vector: v,
+                            residual,
+                        });
                     }
                     if let Some(e) = expected
                         && locked.len() + converged.len() > e

@@ -1,8 +1,8 @@
 //! Mode tables of the erhu, as `erhu modes` prints them.
 
-use super::analysis::{modes_below, Modes};
+use super::analysis::{Modes, modes_below};
 use super::lanczos::{EigenError, EigenOptions, Progress};
-use crate::fem::{assemble, AssemblyError, Coupling, Damping, System};
+use crate::fem::{AssemblyError, Coupling, Damping, System, assemble};
 use crate::model::{ErhuModel, LossFactors, Part};
 use std::collections::BTreeMap;
 
@@ -54,7 +54,10 @@ pub fn solve_full(
     progress: Progress<'_>,
 ) -> Result<(System, Modes), AnalysisError> {
     let system = assemble(&model.mesh, coupling)?;
-    let opts = EigenOptions { par: faer::Par::rayon(0), ..Default::default() };
+    let opts = EigenOptions {
+        par: faer::Par::rayon(0),
+        ..Default::default()
+    };
     let modes = modes_below(&system, max_freq_hz, &opts, progress)?;
     Ok((system, modes))
 }
@@ -70,7 +73,8 @@ pub fn tabulate(modes: &Modes, damping: &Damping) -> Vec<ModeReport> {
             ModeReport {
                 index: i,
                 freq_hz: modes.frequency_hz(i),
-                damping_ratio: damping.ratio(modes.eigenvalues[i].max(0.0).sqrt(), &modes.strain[i]),
+                damping_ratio: damping
+                    .ratio(modes.eigenvalues[i].max(0.0).sqrt(), &modes.strain[i]),
                 dominant: Part::ALL[modes.dominant_part(i)].name().to_string(),
                 fractions,
             }

@@ -7,14 +7,14 @@
 
 use crate::fem::Sparse;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::solvers::SolveCore;
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, supernodal, CholeskySymbolicParams, LdltRef,
-    SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
-};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::linalg::solvers::SolveCore;
 use faer::sparse::SparseColMatRef;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, supernodal,
+};
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::{Conj, MatMut, Par, Side};
 
 /// Why a factorisation failed.
@@ -133,9 +133,15 @@ impl ShiftInvert for LdltShiftInvert<'_> {
                 stack,
                 Default::default(),
             )
-            .map_err(|e| FactorError::Numeric { sigma, detail: format!("{e:?}") })?;
+            .map_err(|e| FactorError::Numeric {
+                sigma,
+                detail: format!("{e:?}"),
+            })?;
         if self.factor_values.iter().any(|v| !v.is_finite()) {
-            return Err(FactorError::Numeric { sigma, detail: "non-finite pivot".into() });
+            return Err(FactorError::Numeric {
+                sigma,
+                detail: "non-finite pivot".into(),
+            });
         }
         Ok(Some(self.negative_pivots()))
     }
@@ -168,7 +174,13 @@ impl<'a> LuShiftInvert<'a> {
         }
         let symbolic = SymbolicLu::try_new(k.symbolic())
             .map_err(|e| FactorError::Symbolic(format!("{e:?}")))?;
-        Ok(Self { k, m, shifted: k.val().to_vec(), symbolic, lu: None })
+        Ok(Self {
+            k,
+            m,
+            shifted: k.val().to_vec(),
+            symbolic,
+            lu: None,
+        })
     }
 }
 
@@ -182,8 +194,12 @@ impl ShiftInvert for LuShiftInvert<'_> {
             *s = k - sigma * m;
         }
         let a = SparseColMatRef::new(self.k.symbolic(), &self.shifted);
-        let lu = Lu::try_new_with_symbolic(self.symbolic.clone(), a)
-            .map_err(|e| FactorError::Numeric { sigma, detail: format!("{e:?}") })?;
+        let lu = Lu::try_new_with_symbolic(self.symbolic.clone(), a).map_err(|e| {
+            FactorError::Numeric {
+                sigma,
+                detail: format!("{e:?}"),
+            }
+        })?;
         self.lu = Some(lu);
         Ok(None)
     }

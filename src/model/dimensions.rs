@@ -101,7 +101,9 @@ impl Dimensions {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("dimension {name} must be a positive length, got {v}"));
+                return Err(format!(
+                    "dimension {name} must be a positive length, got {v}"
+                ));
             }
         }
         if self.neck_depth >= self.box_depth {
@@ -112,7 +114,9 @@ impl Dimensions {
         }
         for h in self.peg_heights {
             if h <= self.vibrating_length || h >= self.neck_top() {
-                return Err(format!("peg height {h} must lie between the nut and the neck top"));
+                return Err(format!(
+                    "peg height {h} must lie between the nut and the neck top"
+                ));
             }
         }
         if self.bowing_height >= self.vibrating_length {

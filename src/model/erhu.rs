@@ -3,7 +3,7 @@
 
 use super::dimensions::Dimensions;
 use super::materials::Materials;
-use crate::fem::meshgen::{beam_line, graded, quad_patch_graded, uniform, NodePool};
+use crate::fem::meshgen::{NodePool, beam_line, graded, quad_patch_graded, uniform};
 use crate::fem::{Mesh, NodeId, Support};
 use nalgebra::Vector3;
 
@@ -212,7 +212,10 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
     let part = |p: Part| p.index();
     let sec_neck = mesh.add_beam_section(mats.neck);
     let sec_pegs = mesh.add_beam_section(mats.pegs);
-    let sec_strings = [mesh.add_beam_section(mats.inner_string), mesh.add_beam_section(mats.outer_string)];
+    let sec_strings = [
+        mesh.add_beam_section(mats.inner_string),
+        mesh.add_beam_section(mats.outer_string),
+    ];
     let sec_nut = mesh.add_beam_section(mats.nut);
     let sec_box = mesh.add_shell_section(mats.soundbox);
     let sec_bridge = mesh.add_shell_section(mats.bridge);
@@ -231,7 +234,8 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
 
     // Bridge: a trapezoid standing on the y = 0 line of the skin, strings at its top corners.
     // Its foot spans `bridge_foot` skin elements; its top width is the string spacing.
-    let foot = 2.0 * r * res.bridge_foot as f64 / (res.bridge_foot + 2 * res.skin_beside_foot) as f64;
+    let foot =
+        2.0 * r * res.bridge_foot as f64 / (res.bridge_foot + 2 * res.skin_beside_foot) as f64;
     let foot_frac = foot / (2.0 * r);
     let string_spacing = 0.5 * foot;
     let across = graded(
@@ -245,8 +249,34 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
     );
 
     // Skin: two trapezoids meeting on y = 0.
-    quad_patch_graded(&mut mesh, &mut shells, [vertex(3, 0.0), vertex(0, 0.0), vertex(1, 0.0), vertex(2, 0.0)], &across, &side, sec_skin, part(Part::Skin));
-    quad_patch_graded(&mut mesh, &mut shells, [vertex(3, 0.0), vertex(4, 0.0), vertex(5, 0.0), vertex(0, 0.0)], &side, &across, sec_skin, part(Part::Skin));
+    quad_patch_graded(
+        &mut mesh,
+        &mut shells,
+        [
+            vertex(3, 0.0),
+            vertex(0, 0.0),
+            vertex(1, 0.0),
+            vertex(2, 0.0),
+        ],
+        &across,
+        &side,
+        sec_skin,
+        part(Part::Skin),
+    );
+    quad_patch_graded(
+        &mut mesh,
+        &mut shells,
+        [
+            vertex(3, 0.0),
+            vertex(4, 0.0),
+            vertex(5, 0.0),
+            vertex(0, 0.0),
+        ],
+        &side,
+        &across,
+        sec_skin,
+        part(Part::Skin),
+    );
 
     // Soundbox walls, open at the back. Top (1-2) and bottom (4-5) flats carry the skin's
     // `across` grading so their nodes meet the skin's; the slanted sides carry `side`.
@@ -256,7 +286,12 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
         quad_patch_graded(
             &mut mesh,
             &mut shells,
-            [vertex(a, 0.0), vertex(b, 0.0), vertex(b, -dims.box_depth), vertex(a, -dims.box_depth)],
+            [
+                vertex(a, 0.0),
+                vertex(b, 0.0),
+                vertex(b, -dims.box_depth),
+                vertex(a, -dims.box_depth),
+            ],
             along,
             &depth,
             sec_box,
@@ -281,7 +316,10 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
         sec_bridge,
         part(Part::Bridge),
     );
-    let bridge_top = [bridge_grid[0][res.bridge_up], bridge_grid[res.bridge_foot][res.bridge_up]];
+    let bridge_top = [
+        bridge_grid[0][res.bridge_up],
+        bridge_grid[res.bridge_foot][res.bridge_up],
+    ];
 
     // Neck: a vertical beam at depth `neck_depth`, through the top and bottom walls.
     let zn = -dims.neck_depth;
@@ -298,19 +336,48 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
         if l2 <= 0.0 {
             return Err("vibrating length too short for the neck's depth".into());
         }
-        string_nut[s.index()] = Vector3::new(sign * 0.5 * dims.nut_string_spacing, l2.sqrt(), z_nut);
+        string_nut[s.index()] =
+            Vector3::new(sign * 0.5 * dims.nut_string_spacing, l2.sqrt(), z_nut);
     }
     let y_nut = string_nut[0].y;
     let y_hand = y_nut - dims.hand_below_nut;
-    let mut stations = vec![dims.neck_bottom(), -apothem, apothem, y_hand, y_nut, dims.peg_heights[0], dims.peg_heights[1], dims.neck_top()];
+    let mut stations = [
+        dims.neck_bottom(),
+        -apothem,
+        apothem,
+        y_hand,
+        y_nut,
+        dims.peg_heights[0],
+        dims.peg_heights[1],
+        dims.neck_top(),
+    ];
     stations.sort_by(f64::total_cmp);
     let neck_points: Vec<Vector3<f64>> = stations.iter().map(|&y| neck_at(y)).collect();
     // Local y of the neck along global x: the semi-major axis (I_y) lies front to back.
-    beam_path(&mut mesh, &mut beams, &neck_points, res.neck, sec_neck, Vector3::x(), part(Part::Neck));
+    beam_path(
+        &mut mesh,
+        &mut beams,
+        &neck_points,
+        res.neck,
+        sec_neck,
+        Vector3::x(),
+        part(Part::Neck),
+    );
 
     // Pegs: straight back from the neck.
     for &y in &dims.peg_heights {
-        beam_path(&mut mesh, &mut beams, &[neck_at(y), neck_at(y) - Vector3::new(0.0, 0.0, dims.peg_length)], res.peg, sec_pegs, Vector3::x(), part(Part::Pegs));
+        beam_path(
+            &mut mesh,
+            &mut beams,
+            &[
+                neck_at(y),
+                neck_at(y) - Vector3::new(0.0, 0.0, dims.peg_length),
+            ],
+            res.peg,
+            sec_pegs,
+            Vector3::x(),
+            part(Part::Pegs),
+        );
     }
 
     // Strings: anchor at the neck's foot → bridge → bowing point → nut → peg.
@@ -324,11 +391,36 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
         let sec = sec_strings[s.index()];
         // Local y_S along the skin normal (global z), so z_S = x_S × y_S points along +x.
         let up = Vector3::z();
-        beam_path(&mut mesh, &mut beams, &[anchor, b], res.string_rest, sec, up, p);
+        beam_path(
+            &mut mesh,
+            &mut beams,
+            &[anchor, b],
+            res.string_rest,
+            sec,
+            up,
+            p,
+        );
+        let playing_first = mesh.beams.len();
         let playing = beam_path(&mut mesh, &mut beams, &[b, bow, n], res.playing, sec, up, p);
-        beam_path(&mut mesh, &mut beams, &[n, neck_at(dims.peg_heights[s.index()])], res.string_rest, sec, up, p);
+        let playing_last = mesh.beams.len() - 1;
+        beam_path(
+            &mut mesh,
+            &mut beams,
+            &[n, neck_at(dims.peg_heights[s.index()])],
+            res.string_rest,
+            sec,
+            up,
+            p,
+        );
+        // The string pivots on the bridge crest and in the nut's loop: hinge both segments
+        // there, so the string's own stiffness does not clamp the vibrating length.
+        mesh.beams[playing_first - 1].released[1] = true;
+        mesh.beams[playing_first].released[0] = true;
+        mesh.beams[playing_last].released[1] = true;
+        mesh.beams[playing_last + 1].released[0] = true;
         let frame = crate::fem::beam::local_frame(b, n, up);
-        let node = |pool: &NodePool, q: Vector3<f64>| pool.find(q).expect("string station is a node");
+        let node =
+            |pool: &NodePool, q: Vector3<f64>| pool.find(q).expect("string station is a node");
         strings.push(StringPoints {
             bridge: node(&beams, b),
             bridge_shell: bridge_top[s.index()],
@@ -343,15 +435,30 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
     // Nut (qianjin): a tensioned loop from the neck around both strings.
     let nut_neck = neck_at(y_nut);
     let [inner_nut, outer_nut] = string_nut;
-    for (a, b) in [(nut_neck, inner_nut), (inner_nut, outer_nut), (outer_nut, nut_neck)] {
+    for (a, b) in [
+        (nut_neck, inner_nut),
+        (inner_nut, outer_nut),
+        (outer_nut, nut_neck),
+    ] {
         let n = res.nut;
-        beam_line(&mut mesh, &mut beams, a, b, n, sec_nut, Vector3::y(), part(Part::Nut));
+        beam_line(
+            &mut mesh,
+            &mut beams,
+            a,
+            b,
+            n,
+            sec_nut,
+            Vector3::y(),
+            part(Part::Nut),
+        );
     }
 
     // Ties (eq. 13): neck through the walls, strings on the bridge.
     for y in [-apothem, apothem] {
         let beam = beams.find(neck_at(y)).expect("neck station");
-        let shell = shells.find(neck_at(y)).ok_or("the neck's crossing of the box wall is not a shell node")?;
+        let shell = shells
+            .find(neck_at(y))
+            .ok_or("the neck's crossing of the box wall is not a shell node")?;
         mesh.ties.push([beam, shell]);
     }
     for s in &strings {
@@ -359,11 +466,16 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
     }
 
     // Supports: the left hand on the neck; the thigh under the bottom wall.
-    mesh.supports.push(Support::clamped(beams.find(neck_at(y_hand)).expect("hand station")));
+    mesh.supports.push(Support::clamped(
+        beams.find(neck_at(y_hand)).expect("hand station"),
+    ));
     for n in 0..mesh.nodes.len() {
         let p = mesh.position(n);
         let on_bottom_wall = (p.y + apothem).abs() < 1e-9 && p.z < 0.0;
-        if on_bottom_wall && (p.z - zn).abs() <= dims.thigh_half_width + 1e-9 && shells.find(p) == Some(n) {
+        if on_bottom_wall
+            && (p.z - zn).abs() <= dims.thigh_half_width + 1e-9
+            && shells.find(p) == Some(n)
+        {
             mesh.supports.push(Support::clamped(n));
         }
     }
@@ -381,13 +493,21 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
         .ok_or("no skin node for the receiving point")?;
 
     let strings: [StringPoints; 2] = strings.try_into().map_err(|_| "two strings")?;
-    Ok(ErhuModel { mesh, size, dimensions: *dims, materials: *mats, strings, receiving_point })
+    Ok(ErhuModel {
+        mesh,
+        size,
+        dimensions: *dims,
+        materials: *mats,
+        strings,
+        receiving_point,
+    })
 }
 
 impl ErhuModel {
     /// The paper's instrument at the given mesh density.
     pub fn paper(size: MeshSize) -> Self {
-        build(&Dimensions::default(), &Materials::paper(), size).expect("default dimensions are valid")
+        build(&Dimensions::default(), &Materials::paper(), size)
+            .expect("default dimensions are valid")
     }
 
     pub fn string(&self, s: StringId) -> &StringPoints {

@@ -117,7 +117,11 @@ mod tests {
         let ell = |a: f64, b: f64| (PI * a * b.powi(3) / 4.0, PI * a.powi(3) * b / 4.0);
         let (iz, iy) = ell(10.5e-3, 7.5e-3);
         assert!((m.neck.i_z - iz).abs() / iz < 1e-3 && (m.neck.i_y - iy).abs() / iy < 1e-3);
-        for (s, d) in [(m.inner_string, 0.44e-3), (m.outer_string, 0.26e-3), (m.pegs, 10e-3)] {
+        for (s, d) in [
+            (m.inner_string, 0.44e-3f64),
+            (m.outer_string, 0.26e-3),
+            (m.pegs, 10e-3),
+        ] {
             let i = PI * d.powi(4) / 64.0;
             assert!((s.i_y - i).abs() / i < 2e-3, "{d}: {} vs {i}", s.i_y);
         }
@@ -128,8 +132,16 @@ mod tests {
     fn tensions_tune_d4_and_a4_at_0_387_m() {
         let m = Materials::paper();
         let f = |s: &BeamSection| (s.tension / s.linear_density()).sqrt() / (2.0 * 0.387);
-        assert!((f(&m.inner_string) / 293.66 - 1.0).abs() < 5e-3, "{}", f(&m.inner_string));
-        assert!((f(&m.outer_string) / 440.0 - 1.0).abs() < 5e-3, "{}", f(&m.outer_string));
+        assert!(
+            (f(&m.inner_string) / 293.66 - 1.0).abs() < 5e-3,
+            "{}",
+            f(&m.inner_string)
+        );
+        assert!(
+            (f(&m.outer_string) / 440.0 - 1.0).abs() < 5e-3,
+            "{}",
+            f(&m.outer_string)
+        );
     }
 }
 
@@ -155,7 +167,12 @@ pub struct LossFactors {
 
 impl Default for LossFactors {
     fn default() -> Self {
-        Self { strings: 4e-4, wood: 0.01, skin: 0.04, nut: 0.05 }
+        Self {
+            strings: 4e-4,
+            wood: 0.01,
+            skin: 0.04,
+            nut: 0.05,
+        }
     }
 }
 

@@ -6,5 +6,5 @@ pub mod erhu;
 pub mod materials;
 
 pub use dimensions::Dimensions;
-pub use erhu::{build, ErhuModel, MeshSize, Part, StringId, StringPoints};
+pub use erhu::{ErhuModel, MeshSize, Part, StringId, StringPoints, build};
 pub use materials::{LossFactors, Materials};

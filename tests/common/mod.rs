@@ -1,8 +1,8 @@
 //! Helpers shared by the physics tests.
 #![allow(dead_code)]
 
-use erhu::fem::{assemble, Coupling, Mesh, System};
-use erhu::modal::analysis::{modes_below, Modes};
+use erhu::fem::{Coupling, Mesh, System, assemble};
+use erhu::modal::analysis::{Modes, modes_below};
 use erhu::modal::lanczos::EigenOptions;
 
 /// Assembles `mesh` and returns its modes below `max_hz`.
