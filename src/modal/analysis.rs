@@ -5,7 +5,8 @@ use super::lanczos::{EigenError, EigenOptions, Progress, eigenpairs_in};
 use super::shift_invert::{LdltShiftInvert, LuShiftInvert, ShiftInvert};
 use crate::fem::{Coupling, Sparse, System};
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
-use faer::{Accum, Col, Mat};
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{Accum, Mat, MatRef, Par};
 
 /// The modes of a system below a frequency.
 #[derive(Clone, Debug)]
@@ -54,22 +55,25 @@ impl Modes {
     }
 }
 
-fn quadratic_forms(parts: &[Sparse], x: &Col<f64>) -> Vec<f64> {
-    let mut y = Mat::<f64>::zeros(x.nrows(), 1);
-    parts
-        .iter()
-        .map(|a| {
-            sparse_dense_matmul(
-                y.as_mut(),
-                Accum::Replace,
-                a.as_ref(),
-                x.as_mat(),
-                1.0,
-                faer::Par::Seq,
-            );
-            x.transpose() * y.col(0)
-        })
-        .collect()
+/// `forms[i][p] = xᵢᵀ A_p xᵢ` for every column of `x` and every part matrix, in column
+/// blocks so each sparse product streams the matrix once for many modes.
+fn quadratic_forms(parts: &[Sparse], x: MatRef<'_, f64>, par: Par) -> Vec<Vec<f64>> {
+    const BLOCK: usize = 64;
+    let (n, k) = (x.nrows(), x.ncols());
+    let mut forms = vec![vec![0.0; parts.len()]; k];
+    let mut y = Mat::<f64>::zeros(n, BLOCK.min(k.max(1)));
+    for start in (0..k).step_by(BLOCK) {
+        let w = BLOCK.min(k - start);
+        let xb = x.subcols(start, w);
+        for (p, a) in parts.iter().enumerate() {
+            let mut yb = y.subcols_mut(0, w);
+            sparse_dense_matmul(yb.rb_mut(), Accum::Replace, a.as_ref(), xb, 1.0, par);
+            for c in 0..w {
+                forms[start + c][p] = xb.col(c).transpose() * yb.rb().col(c);
+            }
+        }
+    }
+    forms
 }
 
 fn shares(v: Vec<f64>) -> Vec<f64> {
@@ -97,13 +101,14 @@ pub fn modes_below(
     let pairs = eigenpairs_in(k, m, op.as_mut(), lower, upper, opts, progress)?;
     let nd = system.dofs.n_displacement;
     let shapes = pairs.vectors.subrows(0, nd).to_owned();
-    let mut kinetic = Vec::with_capacity(pairs.len());
-    let mut strain = Vec::with_capacity(pairs.len());
-    for i in 0..pairs.len() {
-        let x = shapes.col(i).to_owned();
-        kinetic.push(shares(quadratic_forms(&system.part_mass, &x)));
-        strain.push(shares(quadratic_forms(&system.part_stiffness, &x)));
-    }
+    let kinetic = quadratic_forms(&system.part_mass, shapes.as_ref(), opts.par)
+        .into_iter()
+        .map(shares)
+        .collect();
+    let strain = quadratic_forms(&system.part_stiffness, shapes.as_ref(), opts.par)
+        .into_iter()
+        .map(shares)
+        .collect();
     Ok(Modes {
         eigenvalues: pairs.values,
         shapes,

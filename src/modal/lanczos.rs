@@ -331,6 +331,7 @@ impl SliceSolver<'_> {
 
     /// M-orthonormalises the block `w` in place (already projected off the basis), writes
     /// `M w` into `mw`, and returns `R` with `w_in = w_out R` on the part that was kept.
+    /// One sparse product for the block; Gram-Schmidt twice within it, carrying `M w` along.
     fn orthonormalize_block(
         &mut self,
         mut w: MatMut<'_, f64>,
@@ -341,23 +342,28 @@ impl SliceSolver<'_> {
         locked_mx: &Mat<f64>,
     ) -> Mat<f64> {
         let bs = w.ncols();
-        let n = w.nrows();
+        let par = self.opts.par;
         let mut r = Mat::<f64>::zeros(bs, bs);
-        let mut tmp = Mat::<f64>::zeros(n, 1);
+        spmm(self.m, w.rb(), mw.rb_mut(), par);
         for c in 0..bs {
-            spmm(self.m, w.rb().col(c).as_mat(), tmp.as_mut(), self.opts.par);
-            let norm_in = w.rb().col(c).transpose() * tmp.col(0);
-            let norm_in = norm_in.max(0.0).sqrt();
+            let norm_in = (w.rb().col(c).transpose() * mw.rb().col(c)).max(0.0).sqrt();
             for _pass in 0..2 {
                 for p in 0..c {
                     let coef = mw.rb().col(p).transpose() * w.rb().col(c);
                     r[(p, c)] += coef;
-                    let (src, mut dst) = (w.rb().col(p).to_owned(), w.rb_mut().col_mut(c));
-                    dst -= coef * &src;
+                    let (wp, mp) = (w.rb().col(p).to_owned(), mw.rb().col(p).to_owned());
+                    let mut wc = w.rb_mut().col_mut(c);
+                    wc -= coef * &wp;
+                    let mut mc = mw.rb_mut().col_mut(c);
+                    mc -= coef * &mp;
                 }
             }
-            spmm(self.m, w.rb().col(c).as_mat(), tmp.as_mut(), self.opts.par);
-            let mut nrm = (w.rb().col(c).transpose() * tmp.col(0)).max(0.0).sqrt();
+            // Refresh M w where cancellation may have eaten its accuracy.
+            let mut nrm = (w.rb().col(c).transpose() * mw.rb().col(c)).max(0.0).sqrt();
+            if nrm < 1e-3 * norm_in {
+                spmm(self.m, w.rb().col(c).as_mat(), mw.rb_mut().col_mut(c).as_mat_mut(), par);
+                nrm = (w.rb().col(c).transpose() * mw.rb().col(c)).max(0.0).sqrt();
+            }
             if nrm.is_nan() || nrm <= 1e-10 * norm_in || nrm == 0.0 {
                 // Deflation: the Krylov space is exhausted in this direction; carry on with
                 // a fresh random direction orthogonal to everything so far.
@@ -370,14 +376,11 @@ impl SliceSolver<'_> {
                         locked_x.as_ref(),
                         locked_mx.as_ref(),
                     );
-                    for p in 0..c {
-                        let coef = mw.rb().col(p).transpose() * w.rb().col(c);
-                        let (src, mut dst) = (w.rb().col(p).to_owned(), w.rb_mut().col_mut(c));
-                        dst -= coef * &src;
-                    }
+                    let (done_w, mut rest) = w.rb_mut().split_at_col_mut(c);
+                    self.project_out(rest.rb_mut().col_mut(0).as_mat_mut(), done_w.rb(), mw.rb().subcols(0, c));
                 }
-                spmm(self.m, w.rb().col(c).as_mat(), tmp.as_mut(), self.opts.par);
-                nrm = (w.rb().col(c).transpose() * tmp.col(0)).max(0.0).sqrt();
+                spmm(self.m, w.rb().col(c).as_mat(), mw.rb_mut().col_mut(c).as_mat_mut(), par);
+                nrm = (w.rb().col(c).transpose() * mw.rb().col(c)).max(0.0).sqrt();
             } else {
                 r[(c, c)] = nrm;
             }
@@ -385,7 +388,6 @@ impl SliceSolver<'_> {
             let mut wc = w.rb_mut().col_mut(c);
             wc *= inv;
             let mut mc = mw.rb_mut().col_mut(c);
-            mc.copy_from(tmp.col(0));
             mc *= inv;
         }
         r
@@ -437,6 +439,8 @@ impl SliceSolver<'_> {
         let need = expected
             .map(|e| e.saturating_sub(locked.len()))
             .unwrap_or(1);
+        // Rayleigh-Ritz costs O(m³): check for convergence on a geometric schedule.
+        let mut next_check = need + bs;
         let mut j = 0;
         loop {
             let m_now = (j + 1) * bs;
@@ -459,22 +463,19 @@ impl SliceSolver<'_> {
             // exactly where Ritz values converge.
             self.project_out(w.as_mut(), locked_x.as_ref(), locked_mx.as_ref());
             self.project_out(w.as_mut(), q.subcols(0, m_now), p.subcols(0, m_now));
-            let (basis, mbasis) = (
-                q.subcols(0, m_now).to_owned(),
-                p.subcols(0, m_now).to_owned(),
-            );
             let r = self.orthonormalize_block(
                 w.as_mut(),
                 mw.as_mut(),
-                basis.as_ref(),
-                mbasis.as_ref(),
+                q.subcols(0, m_now),
+                p.subcols(0, m_now),
                 locked_x,
                 locked_mx,
             );
 
             let full = m_now + bs > max_basis;
-            let check = m_now >= need + bs && (j % 2 == 1 || full);
+            let check = m_now >= next_check;
             if check || full {
+                next_check = m_now + (2 * bs).max(m_now / 6);
                 let rr = self.rayleigh_ritz(h.submatrix(0, 0, m_now, m_now), &r, sigma, a, b, bs);
                 let in_slice_conv = rr.iter().filter(|x| x.in_slice && x.converged).count();
                 let in_slice = rr.iter().filter(|x| x.in_slice).count();
@@ -486,17 +487,17 @@ impl SliceSolver<'_> {
                         in_slice_conv == in_slice && below && above
                     }
                 };
+                if std::env::var("ERHU_DEBUG").is_ok() {
+                    eprintln!("slice ({a:.3e},{b:.3e}] sigma {sigma:.3e} m {m_now} want {expected:?} locked {} conv {in_slice_conv}/{in_slice} done {done} full {full}", locked.len());
+                }
                 if done || full {
-                    let mut converged = Vec::new();
-                    for x in rr.iter().filter(|x| x.in_slice && x.converged) {
-                        let v = q.subcols(0, m_now) * x.coords.as_ref();
-                        let residual = self.true_residual(&v, x.lambda);
-                        converged.push(Found {
-                            value: x.lambda,
-                            vector: v,
-                            residual,
-                        });
+                    let picked: Vec<&Ritz> = rr.iter().filter(|x| x.in_slice && x.converged).collect();
+                    let mut coords = Mat::<f64>::zeros(m_now, picked.len());
+                    for (c, x) in picked.iter().enumerate() {
+                        coords.col_mut(c).copy_from(&x.coords);
                     }
+                    let ritz = q.subcols(0, m_now) * &coords;
+                    let mut converged = self.purify(ritz);
                     if let Some(e) = expected
                         && locked.len() + converged.len() > e
                     {
@@ -553,6 +554,74 @@ impl SliceSolver<'_> {
             });
         }
         out
+    }
+
+    /// Purifies converged Ritz vectors (Ericsson & Ruhe 1980): one more application of
+    /// `(K - σM)⁻¹ M` strips the components along stiff, high-frequency directions that the
+    /// shift-inverted residual does not see, then a Rayleigh-Ritz on the purified block gives
+    /// M-orthonormal vectors and Rayleigh-quotient eigenvalues.
+    fn purify(&mut self, x: Mat<f64>) -> Vec<Found> {
+        let (n, k) = (x.nrows(), x.ncols());
+        if k == 0 {
+            return Vec::new();
+        }
+        let par = self.opts.par;
+        let mut y = Mat::<f64>::zeros(n, k);
+        spmm(self.m, x.as_ref(), y.as_mut(), par);
+        self.op.solve_in_place(y.as_mut());
+        let mut my = Mat::<f64>::zeros(n, k);
+        spmm(self.m, y.as_ref(), my.as_mut(), par);
+        // Unit M-norm columns first: y = θ x spans the orders of magnitude of θ = 1/(λ - σ),
+        // which would make the Gram matrix below needlessly ill-conditioned.
+        for c in 0..k {
+            let norm = (y.col(c).transpose() * my.col(c)).max(f64::MIN_POSITIVE).sqrt();
+            let mut yc = y.col_mut(c);
+            yc *= 1.0 / norm;
+        }
+        spmm(self.m, y.as_ref(), my.as_mut(), par);
+        let mut ky = Mat::<f64>::zeros(n, k);
+        spmm(self.k, y.as_ref(), ky.as_mut(), par);
+        let g = y.transpose() * &my;
+        let h = y.transpose() * &ky;
+        // G^{-1/2} from G's eigen-decomposition (G is near the identity after scaling).
+        let Ok(ge) = g.self_adjoint_eigen(Side::Lower) else {
+            return Vec::new();
+        };
+        let mut g_isqrt = ge.U().to_owned();
+        for c in 0..k {
+            let d = ge.S()[c];
+            let scale = if d > 0.0 { 1.0 / d.sqrt() } else { 0.0 };
+            let mut col = g_isqrt.col_mut(c);
+            col *= scale;
+        }
+        let g_isqrt = &g_isqrt * ge.U().transpose();
+        let mut c = &g_isqrt * &h * &g_isqrt;
+        for i in 0..k {
+            for j in 0..i {
+                let v = 0.5 * (c[(i, j)] + c[(j, i)]);
+                c[(i, j)] = v;
+                c[(j, i)] = v;
+            }
+        }
+        let Ok(ce) = c.self_adjoint_eigen(Side::Lower) else {
+            return Vec::new();
+        };
+        let vectors = &y * (&g_isqrt * ce.U());
+        if std::env::var("ERHU_DEBUG").is_ok() {
+            let mut gmin = f64::INFINITY; let mut gmax = 0f64;
+            for c in 0..k { gmin = gmin.min(ge.S()[c]); gmax = gmax.max(ge.S()[c]); }
+            let worst = (0..k).map(|i| self.true_residual(&vectors.col(i).to_owned(), ce.S()[i])).fold(0f64, f64::max);
+            let worst_in = (0..k).map(|i| { let xi = x.col(i).to_owned(); let mut mx = Mat::<f64>::zeros(n,1); spmm(self.m, xi.as_mat(), mx.as_mut(), par); let mut kx = Mat::<f64>::zeros(n,1); spmm(self.k, xi.as_mat(), kx.as_mut(), par); let l = (xi.transpose()*kx.col(0))/(xi.transpose()*mx.col(0)); self.true_residual(&xi, l)}).fold(0f64, f64::max);
+            eprintln!("purify k={k} G eig [{gmin:e}, {gmax:e}] worst in {worst_in:e} out {worst:e} lam range {:e}..{:e}", ce.S()[0], ce.S()[k-1]);
+        }
+        (0..k)
+            .map(|i| {
+                let v = vectors.col(i).to_owned();
+                let lambda = ce.S()[i];
+                let residual = self.true_residual(&v, lambda);
+                Found { value: lambda, vector: v, residual }
+            })
+            .collect()
     }
 
     fn true_residual(&self, x: &Col<f64>, lambda: f64) -> f64 {

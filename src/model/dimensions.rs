@@ -18,6 +18,10 @@ pub struct Dimensions {
     pub overall_length: f64,
     /// Height of the bridge above the skin, to the top of the strings' groove.
     pub bridge_height: f64,
+    /// Distance between the strings on the bridge (the bridge's top width).
+    pub bridge_string_spacing: f64,
+    /// Width of the bridge's foot on the skin.
+    pub bridge_foot_width: f64,
     /// Vibrating length of the open strings, bridge to nut: 0.387 m gives D4 and A4 at the
     /// tensions of table 1.
     pub vibrating_length: f64,
@@ -49,6 +53,8 @@ impl Default for Dimensions {
             neck_below_box: 0.020,
             overall_length: 0.81,
             bridge_height: 0.010,
+            bridge_string_spacing: 7.333e-3,
+            bridge_foot_width: 14.667e-3,
             vibrating_length: 0.387,
             nut_string_spacing: 4.9e-3,
             peg_heights: [0.655, 0.705],
@@ -92,6 +98,8 @@ impl Dimensions {
             ("neck_below_box", self.neck_below_box),
             ("overall_length", self.overall_length),
             ("bridge_height", self.bridge_height),
+            ("bridge_string_spacing", self.bridge_string_spacing),
+            ("bridge_foot_width", self.bridge_foot_width),
             ("vibrating_length", self.vibrating_length),
             ("nut_string_spacing", self.nut_string_spacing),
             ("peg_length", self.peg_length),
@@ -105,6 +113,9 @@ impl Dimensions {
                     "dimension {name} must be a positive length, got {v}"
                 ));
             }
+        }
+        if self.bridge_foot_width >= self.skin_width {
+            return Err("the bridge's foot must fit on the skin".into());
         }
         if self.neck_depth >= self.box_depth {
             return Err("the neck must pass through the box: neck_depth < box_depth".into());

@@ -82,7 +82,7 @@ impl StringId {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MeshSize {
-    /// About the paper's mesh: ~580 beam nodes, ~2,000 shell nodes.
+    /// About the paper's mesh: ~570 beam nodes, ~2,100 shell nodes.
     Paper,
     /// A few hundred nodes: seconds to solve, for tests.
     Coarse,
@@ -117,8 +117,8 @@ impl Resolution {
                 bridge_foot: 4,
                 skin_beside_foot: 10,
                 skin_side: 12,
-                depth_front: 6,
-                depth_back: 7,
+                depth_front: 7,
+                depth_back: 8,
                 bridge_up: 3,
                 playing: 3.0e-3,
                 string_rest: 8e-3,
@@ -232,12 +232,11 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
         Vector3::new(r * a.cos(), r * a.sin(), z)
     };
 
-    // Bridge: a trapezoid standing on the y = 0 line of the skin, strings at its top corners.
-    // Its foot spans `bridge_foot` skin elements; its top width is the string spacing.
-    let foot =
-        2.0 * r * res.bridge_foot as f64 / (res.bridge_foot + 2 * res.skin_beside_foot) as f64;
+    // Bridge: a trapezoid standing on the y = 0 line of the skin, strings at its top
+    // corners. The skin's grading puts nodes under its foot.
+    let foot = dims.bridge_foot_width;
     let foot_frac = foot / (2.0 * r);
-    let string_spacing = 0.5 * foot;
+    let string_spacing = dims.bridge_string_spacing;
     let across = graded(
         &[0.0, 0.5 - 0.5 * foot_frac, 0.5 + 0.5 * foot_frac, 1.0],
         &[res.skin_beside_foot, res.bridge_foot, res.skin_beside_foot],
