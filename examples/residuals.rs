@@ -1,5 +1,5 @@
 //! Residual of the paper-mesh modes below a frequency, for a given Lanczos tolerance.
-use erhu::fem::{assemble, Coupling};
+use erhu::fem::{Coupling, assemble};
 use erhu::modal::analysis::modes_below;
 use erhu::modal::lanczos::EigenOptions;
 use erhu::model::{ErhuModel, MeshSize};
@@ -11,16 +11,35 @@ fn main() {
     let model = ErhuModel::paper(MeshSize::Paper);
     let sys = assemble(&model.mesh, Coupling::Eliminated).unwrap();
     let t = std::time::Instant::now();
-    let par = if std::env::var("SEQ").is_ok() { faer::Par::Seq } else { faer::Par::rayon(0) };
+    let par = if std::env::var("SEQ").is_ok() {
+        faer::Par::Seq
+    } else {
+        faer::Par::rayon(0)
+    };
     let slice: usize = args.get(3).map_or(120, |s| s.parse().unwrap());
-    let opts = EigenOptions { tolerance: tol, par, slice_size: slice, ..Default::default() };
+    let opts = EigenOptions {
+        tolerance: tol,
+        par,
+        slice_size: slice,
+        ..Default::default()
+    };
     let m = modes_below(&sys, fmax, &opts, &mut |_, _| {}).unwrap();
     for i in 0..m.len() {
         if m.residuals[i] > 1e-6 {
-            println!("bad mode {i}: {:.3} Hz residual {:e}", m.frequency_hz(i), m.residuals[i]);
+            println!(
+                "bad mode {i}: {:.3} Hz residual {:e}",
+                m.frequency_hz(i),
+                m.residuals[i]
+            );
         }
     }
     let mut r = m.residuals.clone();
     r.sort_by(f64::total_cmp);
-    println!("{} modes in {:?}; residual median {:e}, max {:e}", m.len(), t.elapsed(), r[r.len() / 2], r[r.len() - 1]);
+    println!(
+        "{} modes in {:?}; residual median {:e}, max {:e}",
+        m.len(),
+        t.elapsed(),
+        r[r.len() / 2],
+        r[r.len() - 1]
+    );
 }

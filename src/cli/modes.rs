@@ -1,7 +1,7 @@
 //! `erhu modes`: the full coupled system's eigenmodes.
 
 use super::{CouplingArg, DampingArg, MeshArg, positive_hz};
-use erhu::modal::report::{ModeReport, full_modes};
+use erhu::modal::report::{DampingPreset, ModeReport, solve_full, tabulate};
 use erhu::model::ErhuModel;
 use std::io::Write;
 
@@ -22,17 +22,30 @@ pub struct Args {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Print solver statistics (DOFs, modes, wall time, residuals) to stderr.
+    #[arg(long)]
+    stats: bool,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let model = ErhuModel::paper(a.mesh.into());
-    let report: Vec<ModeReport> = full_modes(
-        &model,
-        a.coupling.into(),
-        a.damping.into(),
-        a.max_freq,
-        &mut |_, _| {},
-    )?;
+    let start = std::time::Instant::now();
+    let (system, modes) = solve_full(&model, a.coupling.into(), a.max_freq, &mut |_, _| {})?;
+    let seconds = start.elapsed().as_secs_f64();
+    if a.stats {
+        let mut r = modes.residuals.clone();
+        r.sort_by(f64::total_cmp);
+        let stats = serde_json::json!({
+            "dofs": system.dofs.n_total(),
+            "modes": modes.len(),
+            "seconds": seconds,
+            "max_residual": r.last().copied().unwrap_or(0.0),
+            "median_residual": r.get(r.len() / 2).copied().unwrap_or(0.0),
+        });
+        eprintln!("{stats}");
+    }
+    let damping: DampingPreset = a.damping.into();
+    let report: Vec<ModeReport> = tabulate(&modes, &damping.damping());
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     if a.json {

@@ -5,6 +5,7 @@ pub mod assembly;
 pub mod beam;
 pub mod damping;
 pub mod dofs;
+pub mod export;
 pub mod mesh;
 pub mod meshgen;
 pub mod shell;

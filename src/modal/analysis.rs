@@ -4,8 +4,8 @@
 use super::lanczos::{EigenError, EigenOptions, Progress, eigenpairs_in};
 use super::shift_invert::{LdltShiftInvert, LuShiftInvert, ShiftInvert};
 use crate::fem::{Coupling, Sparse, System};
-use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::{Accum, Mat, MatRef, Par};
 
 /// The modes of a system below a frequency.

@@ -30,6 +30,11 @@ pub struct EigenOptions {
     pub seed: u64,
     /// Slices used when the factorisation gives no inertia (LU on Lagrange systems).
     pub slices_without_inertia: usize,
+    /// An eigenpair is accepted only if `‖Kx - λMx‖ / (‖Kx‖ + |λ| ‖Mx‖)` is below this.
+    /// This measure is strict for the lowest modes: evaluating `Kx` in floating point mixes
+    /// stiffnesses 1e11 times the mode's own (drilling, axial string), so a 40 Hz mode
+    /// cannot score much under 1e-8 however exact it is. 1e-7 leaves room for that floor.
+    pub residual_gate: f64,
     pub par: Par,
 }
 
@@ -42,6 +47,7 @@ impl Default for EigenOptions {
             max_restarts: 8,
             seed: 0x5eed_e7b0,
             slices_without_inertia: 4,
+            residual_gate: 1e-7,
             par: Par::Seq,
         }
     }
@@ -224,26 +230,39 @@ impl SliceSolver<'_> {
         upper: f64,
         c_hi: usize,
     ) -> Result<(f64, usize), EigenError> {
-        let want = self.opts.slice_size.max(1);
-        let left = c_hi - ca;
-        if left * 2 <= want * 3 {
-            return Ok((upper, c_hi));
-        }
-        // Modes of strings and plates are roughly evenly spread in ω (strings) or λ
-        // (plates); interpolate in ω, then correct with the inertia.
+        let first = a <= 0.0;
+        // The first slice is solved about σ ≈ 0 and kept small: its top modes are interior
+        // to the shift-inverted spectrum there and converge slowly.
+        let want = if first {
+            (self.opts.slice_size / 4).max(1)
+        } else {
+            self.opts.slice_size.max(1)
+        };
         let wa = a.max(0.0).sqrt();
         let wu = upper.sqrt();
-        let mut frac = want as f64 / left as f64;
-        let mut best = (upper, c_hi);
+        // Later slices span at most an octave, so the shift-inverted spectrum of their lower
+        // modes is not crowded (a wide slice resolves its edge modes poorly).
+        let w_cap = if first { wu } else { (2.0 * wa).min(wu) };
+        let c_cap = if w_cap >= wu {
+            c_hi
+        } else {
+            self.count(w_cap * w_cap)?
+        };
+        if (c_cap - ca) * 2 <= want * 3 {
+            return Ok((w_cap * w_cap, c_cap));
+        }
+        // Too many below the cap: interpolate in ω (strings spread evenly in ω), then
+        // correct with the inertia.
+        let mut frac = want as f64 / (c_cap - ca) as f64;
+        let mut best = (w_cap * w_cap, c_cap);
         for _ in 0..6 {
-            let wb = wa + (wu - wa) * frac;
+            let wb = wa + (w_cap - wa) * frac;
             let b = wb * wb;
-            let cb = self
-                .op
-                .factor(b)?
-                .expect("inertia is available on this path");
+            let cb = self.count(b)?;
             let got = cb - ca;
-            best = (b, cb);
+            if got > 0 {
+                best = (b, cb);
+            }
             if got * 2 > want * 3 {
                 frac *= 0.6 * want as f64 / got as f64;
             } else if got * 2 < want {
@@ -251,11 +270,16 @@ impl SliceSolver<'_> {
             } else {
                 break;
             }
-            if got > 0 && got <= 3 * want && frac >= 1.0 {
-                break;
-            }
         }
         Ok(best)
+    }
+
+    /// Number of eigenvalues below `x` (Sylvester inertia of `K - xM`).
+    fn count(&mut self, x: f64) -> Result<usize, EigenError> {
+        Ok(self
+            .op
+            .factor(x)?
+            .expect("inertia is available on this path"))
     }
 
     /// Finds the eigenpairs in `(a, b]`: exactly `expected` of them when the count is known,
@@ -270,7 +294,10 @@ impl SliceSolver<'_> {
         let bs = self.opts.block_size.clamp(1, n);
         let wa = a.max(0.0).sqrt();
         let wb = b.sqrt();
-        let mut sigma = (0.5 * (wa + wb)).powi(2);
+        // First slice about σ = a (≈ 0): relative gaps in θ = 1/(λ - σ) are then the modes'
+        // own relative gaps. Later slices (an octave at most) about their middle in λ.
+        let mut sigma = if a <= 0.0 { a } else { 0.5 * (a + b) };
+        let _ = (wa, wb);
         // A shift on top of an eigenvalue makes the factor singular: nudge it.
         let mut tries = 0;
         while self.op.factor(sigma).is_err() {
@@ -361,7 +388,12 @@ impl SliceSolver<'_> {
             // Refresh M w where cancellation may have eaten its accuracy.
             let mut nrm = (w.rb().col(c).transpose() * mw.rb().col(c)).max(0.0).sqrt();
             if nrm < 1e-3 * norm_in {
-                spmm(self.m, w.rb().col(c).as_mat(), mw.rb_mut().col_mut(c).as_mat_mut(), par);
+                spmm(
+                    self.m,
+                    w.rb().col(c).as_mat(),
+                    mw.rb_mut().col_mut(c).as_mat_mut(),
+                    par,
+                );
                 nrm = (w.rb().col(c).transpose() * mw.rb().col(c)).max(0.0).sqrt();
             }
             if nrm.is_nan() || nrm <= 1e-10 * norm_in || nrm == 0.0 {
@@ -377,9 +409,18 @@ impl SliceSolver<'_> {
                         locked_mx.as_ref(),
                     );
                     let (done_w, mut rest) = w.rb_mut().split_at_col_mut(c);
-                    self.project_out(rest.rb_mut().col_mut(0).as_mat_mut(), done_w.rb(), mw.rb().subcols(0, c));
+                    self.project_out(
+                        rest.rb_mut().col_mut(0).as_mat_mut(),
+                        done_w.rb(),
+                        mw.rb().subcols(0, c),
+                    );
                 }
-                spmm(self.m, w.rb().col(c).as_mat(), mw.rb_mut().col_mut(c).as_mat_mut(), par);
+                spmm(
+                    self.m,
+                    w.rb().col(c).as_mat(),
+                    mw.rb_mut().col_mut(c).as_mat_mut(),
+                    par,
+                );
                 nrm = (w.rb().col(c).transpose() * mw.rb().col(c)).max(0.0).sqrt();
             } else {
                 r[(c, c)] = nrm;
@@ -441,16 +482,15 @@ impl SliceSolver<'_> {
             .unwrap_or(1);
         // Rayleigh-Ritz costs O(m³): check for convergence on a geometric schedule.
         let mut next_check = need + bs;
+        let mut tolerance = self.opts.tolerance;
+        let mut continue_after_gate = false;
         let mut j = 0;
         loop {
             let m_now = (j + 1) * bs;
             let cols = j * bs;
             w.copy_from(p.subcols(cols, bs));
             self.op.solve_in_place(w.as_mut());
-            let hc = p.subcols(0, m_now).transpose() * &w;
-            h.submatrix_mut(0, cols, m_now, bs).copy_from(&hc);
-            h.submatrix_mut(cols, 0, bs, m_now)
-                .copy_from(hc.transpose());
+            let mut hc = p.subcols(0, m_now).transpose() * &w;
             matmul(
                 w.as_mut(),
                 Accum::Add,
@@ -459,10 +499,24 @@ impl SliceSolver<'_> {
                 -1.0,
                 par,
             );
-            // Full reorthogonalisation: rounding makes Lanczos vectors lose orthogonality
-            // exactly where Ritz values converge.
+            // Full reorthogonalisation (classical Gram-Schmidt twice): rounding makes Lanczos
+            // vectors lose orthogonality exactly where Ritz values converge. The second
+            // pass's coefficients belong to the projected operator too; leaving them out
+            // would make the residual estimates below lie at the 1e-8 level.
             self.project_out(w.as_mut(), locked_x.as_ref(), locked_mx.as_ref());
-            self.project_out(w.as_mut(), q.subcols(0, m_now), p.subcols(0, m_now));
+            let c2 = p.subcols(0, m_now).transpose() * &w;
+            matmul(
+                w.as_mut(),
+                Accum::Add,
+                q.subcols(0, m_now),
+                c2.as_ref(),
+                -1.0,
+                par,
+            );
+            hc += &c2;
+            h.submatrix_mut(0, cols, m_now, bs).copy_from(&hc);
+            h.submatrix_mut(cols, 0, bs, m_now)
+                .copy_from(hc.transpose());
             let r = self.orthonormalize_block(
                 w.as_mut(),
                 mw.as_mut(),
@@ -476,7 +530,13 @@ impl SliceSolver<'_> {
             let check = m_now >= next_check;
             if check || full {
                 next_check = m_now + (2 * bs).max(m_now / 6);
-                let rr = self.rayleigh_ritz(h.submatrix(0, 0, m_now, m_now), &r, sigma, a, b, bs);
+                let rr = self.rayleigh_ritz(
+                    h.submatrix(0, 0, m_now, m_now),
+                    &r,
+                    Window { sigma, a, b },
+                    bs,
+                    tolerance,
+                );
                 let in_slice_conv = rr.iter().filter(|x| x.in_slice && x.converged).count();
                 let in_slice = rr.iter().filter(|x| x.in_slice).count();
                 let done = match expected {
@@ -488,25 +548,44 @@ impl SliceSolver<'_> {
                     }
                 };
                 if std::env::var("ERHU_DEBUG").is_ok() {
-                    eprintln!("slice ({a:.3e},{b:.3e}] sigma {sigma:.3e} m {m_now} want {expected:?} locked {} conv {in_slice_conv}/{in_slice} done {done} full {full}", locked.len());
+                    eprintln!(
+                        "slice ({a:.3e},{b:.3e}] sigma {sigma:.3e} m {m_now} want {expected:?} locked {} conv {in_slice_conv}/{in_slice} done {done} full {full}",
+                        locked.len()
+                    );
                 }
                 if done || full {
-                    let picked: Vec<&Ritz> = rr.iter().filter(|x| x.in_slice && x.converged).collect();
+                    let picked: Vec<&Ritz> =
+                        rr.iter().filter(|x| x.in_slice && x.converged).collect();
                     let mut coords = Mat::<f64>::zeros(m_now, picked.len());
                     for (c, x) in picked.iter().enumerate() {
                         coords.col_mut(c).copy_from(&x.coords);
                     }
                     let ritz = q.subcols(0, m_now) * &coords;
-                    let mut converged = self.purify(ritz);
-                    if let Some(e) = expected
-                        && locked.len() + converged.len() > e
-                    {
-                        // More converged than the inertia allows: keep the best `e`.
-                        converged.sort_by(|x, y| x.residual.total_cmp(&y.residual));
-                        converged.truncate(e - locked.len());
+                    let mut converged = self.purify(ritz, locked_x, locked_mx);
+                    // The Ritz estimate bounds the shift-inverted residual; the eigenpair must
+                    // also pass in K-space. Those that fail keep iterating, or, with the basis
+                    // full, are left for the restart.
+                    let gate = self.opts.residual_gate;
+                    let all_pass = converged.iter().all(|f| f.residual <= gate);
+                    if done && !all_pass && !full {
+                        tolerance *= 1e-2;
+                        continue_after_gate = true;
+                    } else {
+                        converged.retain(|f| f.residual <= gate);
+                        let done = done && all_pass;
+                        if let Some(e) = expected
+                            && locked.len() + converged.len() > e
+                        {
+                            // More converged than the inertia allows: keep the best `e`.
+                            converged.sort_by(|x, y| x.residual.total_cmp(&y.residual));
+                            converged.truncate(e - locked.len());
+                        }
+                        return Ok(RunOutcome { converged, done });
                     }
-                    return Ok(RunOutcome { converged, done });
                 }
+            }
+            if continue_after_gate {
+                continue_after_gate = false;
             }
             q.subcols_mut(m_now, bs).copy_from(&w);
             p.subcols_mut(m_now, bs).copy_from(&mw);
@@ -518,11 +597,11 @@ impl SliceSolver<'_> {
         &self,
         h: MatRef<'_, f64>,
         r: &Mat<f64>,
-        sigma: f64,
-        a: f64,
-        b: f64,
+        window: Window,
         bs: usize,
+        tolerance: f64,
     ) -> Vec<Ritz> {
+        let Window { sigma, a, b } = window;
         let m = h.nrows();
         let mut sym = h.to_owned();
         for i in 0..m {
@@ -549,7 +628,7 @@ impl SliceSolver<'_> {
             out.push(Ritz {
                 lambda,
                 in_slice: lambda > a && lambda <= b,
-                converged: est <= self.opts.tolerance * theta.abs(),
+                converged: est <= tolerance * theta.abs(),
                 coords: u.col(i).to_owned(),
             });
         }
@@ -560,7 +639,7 @@ impl SliceSolver<'_> {
     /// `(K - σM)⁻¹ M` strips the components along stiff, high-frequency directions that the
     /// shift-inverted residual does not see, then a Rayleigh-Ritz on the purified block gives
     /// M-orthonormal vectors and Rayleigh-quotient eigenvalues.
-    fn purify(&mut self, x: Mat<f64>) -> Vec<Found> {
+    fn purify(&mut self, x: Mat<f64>, locked_x: &Mat<f64>, locked_mx: &Mat<f64>) -> Vec<Found> {
         let (n, k) = (x.nrows(), x.ncols());
         if k == 0 {
             return Vec::new();
@@ -569,12 +648,19 @@ impl SliceSolver<'_> {
         let mut y = Mat::<f64>::zeros(n, k);
         spmm(self.m, x.as_ref(), y.as_mut(), par);
         self.op.solve_in_place(y.as_mut());
+        // Purifying grows any error along eigenvectors nearer σ, which include those already
+        // locked in this slice: keep clear of them.
+        for _ in 0..2 {
+            self.project_out(y.as_mut(), locked_x.as_ref(), locked_mx.as_ref());
+        }
         let mut my = Mat::<f64>::zeros(n, k);
         spmm(self.m, y.as_ref(), my.as_mut(), par);
         // Unit M-norm columns first: y = θ x spans the orders of magnitude of θ = 1/(λ - σ),
         // which would make the Gram matrix below needlessly ill-conditioned.
         for c in 0..k {
-            let norm = (y.col(c).transpose() * my.col(c)).max(f64::MIN_POSITIVE).sqrt();
+            let norm = (y.col(c).transpose() * my.col(c))
+                .max(f64::MIN_POSITIVE)
+                .sqrt();
             let mut yc = y.col_mut(c);
             yc *= 1.0 / norm;
         }
@@ -608,18 +694,42 @@ impl SliceSolver<'_> {
         };
         let vectors = &y * (&g_isqrt * ce.U());
         if std::env::var("ERHU_DEBUG").is_ok() {
-            let mut gmin = f64::INFINITY; let mut gmax = 0f64;
-            for c in 0..k { gmin = gmin.min(ge.S()[c]); gmax = gmax.max(ge.S()[c]); }
-            let worst = (0..k).map(|i| self.true_residual(&vectors.col(i).to_owned(), ce.S()[i])).fold(0f64, f64::max);
-            let worst_in = (0..k).map(|i| { let xi = x.col(i).to_owned(); let mut mx = Mat::<f64>::zeros(n,1); spmm(self.m, xi.as_mat(), mx.as_mut(), par); let mut kx = Mat::<f64>::zeros(n,1); spmm(self.k, xi.as_mat(), kx.as_mut(), par); let l = (xi.transpose()*kx.col(0))/(xi.transpose()*mx.col(0)); self.true_residual(&xi, l)}).fold(0f64, f64::max);
-            eprintln!("purify k={k} G eig [{gmin:e}, {gmax:e}] worst in {worst_in:e} out {worst:e} lam range {:e}..{:e}", ce.S()[0], ce.S()[k-1]);
+            let mut gmin = f64::INFINITY;
+            let mut gmax = 0f64;
+            for c in 0..k {
+                gmin = gmin.min(ge.S()[c]);
+                gmax = gmax.max(ge.S()[c]);
+            }
+            let worst = (0..k)
+                .map(|i| self.true_residual(&vectors.col(i).to_owned(), ce.S()[i]))
+                .fold(0f64, f64::max);
+            let worst_in = (0..k)
+                .map(|i| {
+                    let xi = x.col(i).to_owned();
+                    let mut mx = Mat::<f64>::zeros(n, 1);
+                    spmm(self.m, xi.as_mat(), mx.as_mut(), par);
+                    let mut kx = Mat::<f64>::zeros(n, 1);
+                    spmm(self.k, xi.as_mat(), kx.as_mut(), par);
+                    let l = (xi.transpose() * kx.col(0)) / (xi.transpose() * mx.col(0));
+                    self.true_residual(&xi, l)
+                })
+                .fold(0f64, f64::max);
+            eprintln!(
+                "purify k={k} G eig [{gmin:e}, {gmax:e}] worst in {worst_in:e} out {worst:e} lam range {:e}..{:e}",
+                ce.S()[0],
+                ce.S()[k - 1]
+            );
         }
         (0..k)
             .map(|i| {
                 let v = vectors.col(i).to_owned();
                 let lambda = ce.S()[i];
                 let residual = self.true_residual(&v, lambda);
-                Found { value: lambda, vector: v, residual }
+                Found {
+                    value: lambda,
+                    vector: v,
+                    residual,
+                }
             })
             .collect()
     }
@@ -633,6 +743,14 @@ impl SliceSolver<'_> {
         let num = (&kx - lambda * &mx).norm_l2();
         num / (kx.norm_l2() + lambda.abs() * mx.norm_l2()).max(f64::MIN_POSITIVE)
     }
+}
+
+/// The shift and the slice `(a, b]` a Lanczos run works on.
+#[derive(Clone, Copy)]
+struct Window {
+    sigma: f64,
+    a: f64,
+    b: f64,
 }
 
 struct Ritz {

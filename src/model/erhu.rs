@@ -509,6 +509,14 @@ impl ErhuModel {
             .expect("default dimensions are valid")
     }
 
+    /// `paper` or `coarse`.
+    pub fn size_name(&self) -> &'static str {
+        match self.size {
+            MeshSize::Paper => "paper",
+            MeshSize::Coarse => "coarse",
+        }
+    }
+
     pub fn string(&self, s: StringId) -> &StringPoints {
         &self.strings[s.index()]
     }
