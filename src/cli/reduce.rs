@@ -1,8 +1,61 @@
-//! `erhu reduce`: writes the modal asset.
+//! `erhu reduce`: writes the modal asset the engine runs on.
+
+use super::{positive_hz, MeshArg};
+use anyhow::Context;
+use erhu::modal::reduce::{reduce, ReduceOptions, Stage};
+use erhu::model::ErhuModel;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
 
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Mesh density.
+    #[arg(long, value_enum, default_value = "paper")]
+    mesh: MeshArg,
+    /// Keep body modes up to this frequency (Hz).
+    #[arg(long, default_value = "20000", value_parser = positive_hz)]
+    max_freq: f64,
+    /// Store the full instrument's modes up to this frequency (Hz), for validation.
+    #[arg(long, default_value = "5000", value_parser = positive_hz)]
+    validation_freq: f64,
+    /// Where to write the asset.
+    #[arg(long)]
+    out: PathBuf,
+}
 
-pub fn run(_a: Args) -> anyhow::Result<()> {
-    anyhow::bail!("reduce is not built yet")
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let model = ErhuModel::paper(a.mesh.into());
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} modes, {elapsed}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let start = std::time::Instant::now();
+    let asset = reduce(
+        &model,
+        &ReduceOptions { max_freq_hz: a.max_freq, validation_freq_hz: a.validation_freq },
+        &mut |stage, found, total| {
+            bar.set_message(match stage {
+                Stage::BodyModes => "body modes",
+                Stage::FullModes => "full modes",
+            });
+            if let Some(t) = total {
+                bar.set_length(t as u64);
+            }
+            bar.set_position(found as u64);
+        },
+    )?;
+    bar.finish_and_clear();
+    asset.save(&a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    eprintln!(
+        "wrote {}: {} body modes below {} Hz, {} full modes below {} Hz ({:.1} s)",
+        a.out.display(),
+        asset.body.omega.len(),
+        a.max_freq,
+        asset.full_modes.len(),
+        a.validation_freq,
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
 }

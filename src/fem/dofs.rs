@@ -60,10 +60,26 @@ impl DofMap {
                 fixed[r * NODE_DOFS + k] |= s.fixed[k];
             }
         }
+        // Nodes no element uses (a substructure cut out of a larger mesh) get no equations;
+        // they would only add zero rows.
+        let mut used = vec![false; n];
+        for e in &mesh.beams {
+            e.nodes.iter().for_each(|&i| used[i] = true);
+        }
+        for e in &mesh.shells {
+            e.nodes.iter().for_each(|&i| used[i] = true);
+        }
+        let mut group_used = vec![false; n];
+        for node in 0..n {
+            if used[node] {
+                let r = find(&mut owner, node);
+                group_used[r] = true;
+            }
+        }
         let mut equation = vec![None; n * NODE_DOFS];
         let mut next = 0;
         for node in 0..n {
-            if find(&mut owner, node) == node {
+            if find(&mut owner, node) == node && group_used[node] {
                 for k in 0..NODE_DOFS {
                     if !fixed[node * NODE_DOFS + k] {
                         equation[node * NODE_DOFS + k] = Some(next);
@@ -84,6 +100,9 @@ impl DofMap {
         if coupling == Coupling::Lagrange {
             // A held DOF keeps its tie as `x[other] = 0`, which holds the other node too.
             for &[a, b] in &mesh.ties {
+                if !used[a] || !used[b] {
+                    continue;
+                }
                 for k in 0..NODE_DOFS {
                     let row = TieRow {
                         a: equation[a * NODE_DOFS + k],

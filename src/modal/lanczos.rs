@@ -43,7 +43,7 @@ impl Default for EigenOptions {
         Self {
             block_size: 4,
             tolerance: 1e-10,
-            slice_size: 120,
+            slice_size: 80,
             max_restarts: 8,
             seed: 0x5eed_e7b0,
             slices_without_inertia: 4,
@@ -240,9 +240,10 @@ impl SliceSolver<'_> {
         };
         let wa = a.max(0.0).sqrt();
         let wu = upper.sqrt();
-        // Later slices span at most an octave, so the shift-inverted spectrum of their lower
-        // modes is not crowded (a wide slice resolves its edge modes poorly).
-        let w_cap = if first { wu } else { (2.0 * wa).min(wu) };
+        // Later slices span at most half an octave (λ doubles), so the shift-inverted
+        // spectrum of their edge modes is not crowded: a wide slice resolves them poorly and
+        // needs long Krylov bases; narrow ones cost only a cheap extra factorisation.
+        let w_cap = if first { wu } else { (std::f64::consts::SQRT_2 * wa).min(wu) };
         let c_cap = if w_cap >= wu {
             c_hi
         } else {
@@ -568,7 +569,8 @@ impl SliceSolver<'_> {
                     let gate = self.opts.residual_gate;
                     let all_pass = converged.iter().all(|f| f.residual <= gate);
                     if done && !all_pass && !full {
-                        tolerance *= 1e-2;
+                        // Tighten once: iterating further only helps up to the floor.
+                        tolerance = tolerance.min(self.opts.tolerance * 1e-2);
                         continue_after_gate = true;
                     } else {
                         converged.retain(|f| f.residual <= gate);

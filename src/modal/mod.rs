@@ -2,6 +2,8 @@
 //! and the reduced asset the run-time engine loads.
 
 pub mod analysis;
+pub mod asset;
 pub mod lanczos;
+pub mod reduce;
 pub mod report;
 pub mod shift_invert;

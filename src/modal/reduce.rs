@@ -1,0 +1,200 @@
+//! The offline reduction (DESIGN.md "Pitch"): the body substructure (the instrument without
+//! the strings' playing segments) to a truncated modal basis at its interface and output
+//! points, plus the full coupled instrument's open-string modes for validation.
+
+use super::analysis::{modes_below, Modes};
+use super::asset::{BodyModes, BodyPoint, FullMode, ModalAsset, PlayingString, FORMAT_VERSION};
+use super::lanczos::{EigenError, EigenOptions};
+use super::report::{solve_full, AnalysisError, DampingPreset};
+use super::shift_invert::{FactorError, LdltShiftInvert, ShiftInvert};
+use crate::fem::{assemble, AssemblyError, Coupling, Mesh, NodeId, System};
+use crate::model::{ErhuModel, Part, StringId};
+use faer::{Mat, Par};
+
+/// What the reduction keeps.
+#[derive(Clone, Copy, Debug)]
+pub struct ReduceOptions {
+    /// Body modes up to this frequency (Hz).
+    pub max_freq_hz: f64,
+    /// Full-model modes up to this frequency (Hz), for validating the run-time coupling.
+    pub validation_freq_hz: f64,
+}
+
+impl Default for ReduceOptions {
+    fn default() -> Self {
+        Self { max_freq_hz: 20_000.0, validation_freq_hz: 5_000.0 }
+    }
+}
+
+/// Stage of the reduction, for progress reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    BodyModes,
+    FullModes,
+}
+
+/// Why the reduction failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReduceError {
+    #[error(transparent)]
+    Assembly(#[from] AssemblyError),
+    #[error(transparent)]
+    Eigen(#[from] EigenError),
+    #[error(transparent)]
+    Factor(#[from] FactorError),
+    #[error(transparent)]
+    Analysis(#[from] AnalysisError),
+    #[error("bad reduction options: {0}")]
+    Options(String),
+}
+
+/// The instrument without the strings' playing segments.
+pub fn body_mesh(model: &ErhuModel) -> Mesh {
+    let mut mesh = model.mesh.clone();
+    let mut playing = vec![None; mesh.nodes.len()];
+    for s in StringId::BOTH {
+        for &n in &model.string(s).playing {
+            playing[n] = Some(s.part().index());
+        }
+    }
+    mesh.beams.retain(|e| !(playing[e.nodes[0]] == Some(e.part) && playing[e.nodes[1]] == Some(e.part)));
+    mesh
+}
+
+/// Mode shapes of every mode at the six DOFs of `node` (zero where held).
+fn shapes_at(system: &System, modes: &Modes, node: NodeId) -> Vec<[f64; 6]> {
+    let eqs = system.dofs.node_equations(node);
+    (0..modes.len()).map(|i| eqs.map(|e| e.map_or(0.0, |e| modes.shapes[(e, i)]))).collect()
+}
+
+/// Static compliance between the DOFs of `nodes`, minus what the kept modes carry.
+fn residual_flexibility(system: &System, modes: &Modes, nodes: &[NodeId]) -> Result<Vec<f64>, ReduceError> {
+    let eqs: Vec<Option<usize>> = nodes.iter().flat_map(|&n| system.dofs.node_equations(n)).collect();
+    let d = eqs.len();
+    let n = system.dofs.n_total();
+    let mut op = LdltShiftInvert::new(&system.stiffness, &system.mass, Par::Seq)?;
+    op.factor(0.0)?;
+    let mut rhs = Mat::<f64>::zeros(n, d);
+    for (j, e) in eqs.iter().enumerate() {
+        if let Some(e) = e {
+            rhs[(*e, j)] = 1.0;
+        }
+    }
+    op.solve_in_place(rhs.as_mut());
+    let mut g = vec![0.0; d * d];
+    for (i, ei) in eqs.iter().enumerate() {
+        for (j, ej) in eqs.iter().enumerate() {
+            let (Some(ei), Some(ej)) = (ei, ej) else { continue };
+            let modal: f64 = (0..modes.len())
+                .map(|m| modes.shapes[(*ei, m)] * modes.shapes[(*ej, m)] / modes.eigenvalues[m])
+                .sum();
+            g[i * d + j] = rhs[(*ei, j)] - modal;
+        }
+    }
+    // Symmetrise: the factorisation's rounding makes G very slightly unsymmetric.
+    for i in 0..d {
+        for j in 0..i {
+            let v = 0.5 * (g[i * d + j] + g[j * d + i]);
+            g[i * d + j] = v;
+            g[j * d + i] = v;
+        }
+    }
+    Ok(g)
+}
+
+/// Runs the reduction.
+pub fn reduce(
+    model: &ErhuModel,
+    opts: &ReduceOptions,
+    progress: &mut dyn FnMut(Stage, usize, Option<usize>),
+) -> Result<ModalAsset, ReduceError> {
+    for (name, f) in [("max_freq_hz", opts.max_freq_hz), ("validation_freq_hz", opts.validation_freq_hz)] {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(ReduceError::Options(format!("{name} must be a positive frequency, got {f}")));
+        }
+    }
+    let body = body_mesh(model);
+    let system = assemble(&body, Coupling::Eliminated)?;
+    let eig = EigenOptions { par: Par::rayon(0), ..Default::default() };
+    let modes = modes_below(&system, opts.max_freq_hz, &eig, &mut |k, t| progress(Stage::BodyModes, k, t))?;
+
+    let mut nodes = Vec::new();
+    let mut points = Vec::new();
+    let mut strings = Vec::new();
+    for s in StringId::BOTH {
+        let sp = model.string(s);
+        let name = match s {
+            StringId::Inner => "inner",
+            StringId::Outer => "outer",
+        };
+        let bridge_point = points.len();
+        for (suffix, node) in [("bridge", sp.bridge), ("nut", sp.nut)] {
+            nodes.push(node);
+            points.push(BodyPoint {
+                name: format!("{name}_{suffix}"),
+                position: model.mesh.nodes[node],
+                shapes: shapes_at(&system, &modes, node),
+            });
+        }
+        let section = match s {
+            StringId::Inner => model.materials.inner_string,
+            StringId::Outer => model.materials.outer_string,
+        };
+        let bow = model.mesh.position(sp.bow);
+        strings.push(PlayingString {
+            name: name.into(),
+            section,
+            length: sp.length,
+            axes: sp.axes,
+            bridge: model.mesh.nodes[sp.bridge],
+            nut: model.mesh.nodes[sp.nut],
+            bridge_point,
+            nut_point: bridge_point + 1,
+            paper_bow_distance: (bow - model.mesh.position(sp.bridge)).norm(),
+        });
+    }
+    nodes.push(model.receiving_point);
+    points.push(BodyPoint {
+        name: "receiver".into(),
+        position: model.mesh.nodes[model.receiving_point],
+        shapes: shapes_at(&system, &modes, model.receiving_point),
+    });
+    let residual_flexibility = residual_flexibility(&system, &modes, &nodes)?;
+
+    let ratios = |preset: DampingPreset| {
+        let d = preset.damping();
+        (0..modes.len()).map(|i| d.ratio(modes.eigenvalues[i].sqrt(), &modes.strain[i])).collect::<Vec<f64>>()
+    };
+    let body = BodyModes {
+        omega: modes.eigenvalues.iter().map(|l| l.sqrt()).collect(),
+        damping_default: ratios(DampingPreset::Default),
+        damping_paper: ratios(DampingPreset::Paper),
+        dominant: (0..modes.len()).map(|i| Part::ALL[modes.dominant_part(i)].name().to_string()).collect(),
+        points,
+        residual_flexibility,
+    };
+
+    let (_, full) = solve_full(model, Coupling::Eliminated, opts.validation_freq_hz, &mut |k, t| progress(Stage::FullModes, k, t))?;
+    let full_modes = (0..full.len())
+        .map(|i| FullMode {
+            freq_hz: full.frequency_hz(i),
+            dominant: Part::ALL[full.dominant_part(i)].name().to_string(),
+            string_share: [full.kinetic[i][Part::InnerString.index()], full.kinetic[i][Part::OuterString.index()]],
+        })
+        .collect();
+
+    let asset = ModalAsset {
+        format_version: FORMAT_VERSION,
+        generator: format!("erhu {}", env!("CARGO_PKG_VERSION")),
+        mesh: model.size,
+        dimensions: model.dimensions,
+        materials: model.materials,
+        max_freq_hz: opts.max_freq_hz,
+        strings,
+        body,
+        validation_freq_hz: opts.validation_freq_hz,
+        full_modes,
+    };
+    asset.validate().map_err(|e| ReduceError::Options(format!("reduction produced an invalid asset: {e}")))?;
+    Ok(asset)
+}
