@@ -1,8 +1,8 @@
 //! `erhu reduce`: writes the modal asset the engine runs on.
 
-use super::{positive_hz, MeshArg};
+use super::{MeshArg, positive_hz};
 use anyhow::Context;
-use erhu::modal::reduce::{reduce, ReduceOptions, Stage};
+use erhu::modal::reduce::{ReduceOptions, Stage, reduce};
 use erhu::model::ErhuModel;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -34,7 +34,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let start = std::time::Instant::now();
     let asset = reduce(
         &model,
-        &ReduceOptions { max_freq_hz: a.max_freq, validation_freq_hz: a.validation_freq },
+        &ReduceOptions {
+            max_freq_hz: a.max_freq,
+            validation_freq_hz: a.validation_freq,
+        },
         &mut |stage, found, total| {
             bar.set_message(match stage {
                 Stage::BodyModes => "body modes",
@@ -47,7 +50,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         },
     )?;
     bar.finish_and_clear();
-    asset.save(&a.out).with_context(|| format!("writing {}", a.out.display()))?;
+    asset
+        .save(&a.out)
+        .with_context(|| format!("writing {}", a.out.display()))?;
     eprintln!(
         "wrote {}: {} body modes below {} Hz, {} full modes below {} Hz ({:.1} s)",
         a.out.display(),

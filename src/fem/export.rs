@@ -49,10 +49,7 @@ pub fn write_dof_map(out: &mut impl Write, mesh: &Mesh, system: &System) -> io::
         for (k, name) in NAMES.iter().enumerate() {
             if let Some(eq) = system.dofs.equation(node, k) {
                 let p = mesh.nodes[node];
-                let names: Vec<&str> = parts
-                    .iter()
-                    .map(|&i| mesh.parts[i].as_str())
-                    .collect();
+                let names: Vec<&str> = parts.iter().map(|&i| mesh.parts[i].as_str()).collect();
                 rows.push((
                     eq,
                     format!(

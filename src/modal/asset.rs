@@ -104,7 +104,9 @@ pub enum AssetError {
     NotAnAsset,
     #[error("malformed asset header: {0}")]
     Header(String),
-    #[error("asset format version {found} is not supported (this program reads version {FORMAT_VERSION})")]
+    #[error(
+        "asset format version {found} is not supported (this program reads version {FORMAT_VERSION})"
+    )]
     Version { found: u32 },
     #[error("asset is truncated: header promises {expected} payload bytes, file has {found}")]
     Truncated { expected: usize, found: usize },
@@ -120,14 +122,21 @@ pub enum AssetError {
 
 /// FNV-1a, 64 bit: a dependency-free checksum, ample for catching damage.
 fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 impl ModalAsset {
     /// Serialises to the file format.
     pub fn to_bytes(&self) -> Vec<u8> {
         let payload = serde_json::to_vec(self).expect("asset serialises");
-        let mut out = format!("{MAGIC} {FORMAT_VERSION} {} {:016x}\n", payload.len(), fnv1a(&payload)).into_bytes();
+        let mut out = format!(
+            "{MAGIC} {FORMAT_VERSION} {} {:016x}\n",
+            payload.len(),
+            fnv1a(&payload)
+        )
+        .into_bytes();
         out.extend_from_slice(&payload);
         out
     }
@@ -137,27 +146,46 @@ impl ModalAsset {
         if !bytes.starts_with(MAGIC.as_bytes()) {
             return Err(AssetError::NotAnAsset);
         }
-        let end = bytes.iter().position(|&b| b == b'\n').ok_or_else(|| AssetError::Header("no end of header line".into()))?;
-        let header = std::str::from_utf8(&bytes[..end]).map_err(|_| AssetError::Header("not text".into()))?;
+        let end = bytes
+            .iter()
+            .position(|&b| b == b'\n')
+            .ok_or_else(|| AssetError::Header("no end of header line".into()))?;
+        let header = std::str::from_utf8(&bytes[..end])
+            .map_err(|_| AssetError::Header("not text".into()))?;
         let fields: Vec<&str> = header.split_ascii_whitespace().collect();
         if fields.len() != 4 {
-            return Err(AssetError::Header(format!("expected 4 fields, found {}", fields.len())));
+            return Err(AssetError::Header(format!(
+                "expected 4 fields, found {}",
+                fields.len()
+            )));
         }
-        let version: u32 = fields[1].parse().map_err(|_| AssetError::Header(format!("bad version `{}`", fields[1])))?;
+        let version: u32 = fields[1]
+            .parse()
+            .map_err(|_| AssetError::Header(format!("bad version `{}`", fields[1])))?;
         if version != FORMAT_VERSION {
             return Err(AssetError::Version { found: version });
         }
-        let len: usize = fields[2].parse().map_err(|_| AssetError::Header(format!("bad length `{}`", fields[2])))?;
-        let sum = u64::from_str_radix(fields[3], 16).map_err(|_| AssetError::Header(format!("bad checksum `{}`", fields[3])))?;
+        let len: usize = fields[2]
+            .parse()
+            .map_err(|_| AssetError::Header(format!("bad length `{}`", fields[2])))?;
+        let sum = u64::from_str_radix(fields[3], 16)
+            .map_err(|_| AssetError::Header(format!("bad checksum `{}`", fields[3])))?;
         let payload = &bytes[end + 1..];
         if payload.len() != len {
-            return Err(AssetError::Truncated { expected: len, found: payload.len() });
+            return Err(AssetError::Truncated {
+                expected: len,
+                found: payload.len(),
+            });
         }
         let found = fnv1a(payload);
         if found != sum {
-            return Err(AssetError::Checksum { expected: sum, found });
+            return Err(AssetError::Checksum {
+                expected: sum,
+                found,
+            });
         }
-        let asset: ModalAsset = serde_json::from_slice(payload).map_err(|e| AssetError::Payload(e.to_string()))?;
+        let asset: ModalAsset =
+            serde_json::from_slice(payload).map_err(|e| AssetError::Payload(e.to_string()))?;
         asset.validate()?;
         Ok(asset)
     }
@@ -186,22 +214,36 @@ impl ModalAsset {
     pub fn validate(&self) -> Result<(), AssetError> {
         let bad = |m: String| Err(AssetError::Inconsistent(m));
         if self.format_version != FORMAT_VERSION {
-            return Err(AssetError::Version { found: self.format_version });
+            return Err(AssetError::Version {
+                found: self.format_version,
+            });
         }
         let b = &self.body;
         let n = b.omega.len();
         if b.damping_default.len() != n || b.damping_paper.len() != n || b.dominant.len() != n {
-            return bad(format!("{n} body modes but damping/dominant lists of other lengths"));
+            return bad(format!(
+                "{n} body modes but damping/dominant lists of other lengths"
+            ));
         }
-        if b.omega.iter().any(|w| !(w.is_finite() && *w > 0.0)) || b.omega.windows(2).any(|w| w[1] < w[0]) {
+        if b.omega.iter().any(|w| !(w.is_finite() && *w > 0.0))
+            || b.omega.windows(2).any(|w| w[1] < w[0])
+        {
             return bad("body frequencies must be positive, finite and ascending".into());
         }
-        if b.damping_default.iter().chain(&b.damping_paper).any(|z| !(z.is_finite() && *z >= 0.0)) {
+        if b.damping_default
+            .iter()
+            .chain(&b.damping_paper)
+            .any(|z| !(z.is_finite() && *z >= 0.0))
+        {
             return bad("damping ratios must be finite and non-negative".into());
         }
         for p in &b.points {
             if p.shapes.len() != n {
-                return bad(format!("point {} has {} shapes for {n} modes", p.name, p.shapes.len()));
+                return bad(format!(
+                    "point {} has {} shapes for {n} modes",
+                    p.name,
+                    p.shapes.len()
+                ));
             }
             if p.shapes.iter().flatten().any(|v| !v.is_finite()) {
                 return bad(format!("point {} has non-finite shapes", p.name));
@@ -209,7 +251,11 @@ impl ModalAsset {
         }
         let d = 6 * b.points.len();
         if b.residual_flexibility.len() != d * d {
-            return bad(format!("residual flexibility has {} entries, expected {}", b.residual_flexibility.len(), d * d));
+            return bad(format!(
+                "residual flexibility has {} entries, expected {}",
+                b.residual_flexibility.len(),
+                d * d
+            ));
         }
         if self.strings.len() != 2 {
             return bad(format!("expected 2 strings, found {}", self.strings.len()));
@@ -219,7 +265,10 @@ impl ModalAsset {
                 return bad(format!("string {} refers to a missing body point", s.name));
             }
             if !(s.length > 0.0 && s.section.tension > 0.0 && s.section.linear_density() > 0.0) {
-                return bad(format!("string {} has a non-physical section or length", s.name));
+                return bad(format!(
+                    "string {} has a non-physical section or length",
+                    s.name
+                ));
             }
         }
         Ok(())

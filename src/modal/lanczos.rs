@@ -243,7 +243,11 @@ impl SliceSolver<'_> {
         // Later slices span at most half an octave (λ doubles), so the shift-inverted
         // spectrum of their edge modes is not crowded: a wide slice resolves them poorly and
         // needs long Krylov bases; narrow ones cost only a cheap extra factorisation.
-        let w_cap = if first { wu } else { (std::f64::consts::SQRT_2 * wa).min(wu) };
+        let w_cap = if first {
+            wu
+        } else {
+            (std::f64::consts::SQRT_2 * wa).min(wu)
+        };
         let c_cap = if w_cap >= wu {
             c_hi
         } else {

@@ -2,12 +2,12 @@
 //! the strings' playing segments) to a truncated modal basis at its interface and output
 //! points, plus the full coupled instrument's open-string modes for validation.
 
-use super::analysis::{modes_below, Modes};
-use super::asset::{BodyModes, BodyPoint, FullMode, ModalAsset, PlayingString, FORMAT_VERSION};
+use super::analysis::{Modes, modes_below};
+use super::asset::{BodyModes, BodyPoint, FORMAT_VERSION, FullMode, ModalAsset, PlayingString};
 use super::lanczos::{EigenError, EigenOptions};
-use super::report::{solve_full, AnalysisError, DampingPreset};
+use super::report::{AnalysisError, DampingPreset, solve_full};
 use super::shift_invert::{FactorError, LdltShiftInvert, ShiftInvert};
-use crate::fem::{assemble, AssemblyError, Coupling, Mesh, NodeId, System};
+use crate::fem::{AssemblyError, Coupling, Mesh, NodeId, System, assemble};
 use crate::model::{ErhuModel, Part, StringId};
 use faer::{Mat, Par};
 
@@ -22,7 +22,10 @@ pub struct ReduceOptions {
 
 impl Default for ReduceOptions {
     fn default() -> Self {
-        Self { max_freq_hz: 20_000.0, validation_freq_hz: 5_000.0 }
+        Self {
+            max_freq_hz: 20_000.0,
+            validation_freq_hz: 5_000.0,
+        }
     }
 }
 
@@ -57,19 +60,29 @@ pub fn body_mesh(model: &ErhuModel) -> Mesh {
             playing[n] = Some(s.part().index());
         }
     }
-    mesh.beams.retain(|e| !(playing[e.nodes[0]] == Some(e.part) && playing[e.nodes[1]] == Some(e.part)));
+    mesh.beams
+        .retain(|e| !(playing[e.nodes[0]] == Some(e.part) && playing[e.nodes[1]] == Some(e.part)));
     mesh
 }
 
 /// Mode shapes of every mode at the six DOFs of `node` (zero where held).
 fn shapes_at(system: &System, modes: &Modes, node: NodeId) -> Vec<[f64; 6]> {
     let eqs = system.dofs.node_equations(node);
-    (0..modes.len()).map(|i| eqs.map(|e| e.map_or(0.0, |e| modes.shapes[(e, i)]))).collect()
+    (0..modes.len())
+        .map(|i| eqs.map(|e| e.map_or(0.0, |e| modes.shapes[(e, i)])))
+        .collect()
 }
 
 /// Static compliance between the DOFs of `nodes`, minus what the kept modes carry.
-fn residual_flexibility(system: &System, modes: &Modes, nodes: &[NodeId]) -> Result<Vec<f64>, ReduceError> {
-    let eqs: Vec<Option<usize>> = nodes.iter().flat_map(|&n| system.dofs.node_equations(n)).collect();
+fn residual_flexibility(
+    system: &System,
+    modes: &Modes,
+    nodes: &[NodeId],
+) -> Result<Vec<f64>, ReduceError> {
+    let eqs: Vec<Option<usize>> = nodes
+        .iter()
+        .flat_map(|&n| system.dofs.node_equations(n))
+        .collect();
     let d = eqs.len();
     let n = system.dofs.n_total();
     let mut op = LdltShiftInvert::new(&system.stiffness, &system.mass, Par::Seq)?;
@@ -84,7 +97,9 @@ fn residual_flexibility(system: &System, modes: &Modes, nodes: &[NodeId]) -> Res
     let mut g = vec![0.0; d * d];
     for (i, ei) in eqs.iter().enumerate() {
         for (j, ej) in eqs.iter().enumerate() {
-            let (Some(ei), Some(ej)) = (ei, ej) else { continue };
+            let (Some(ei), Some(ej)) = (ei, ej) else {
+                continue;
+            };
             let modal: f64 = (0..modes.len())
                 .map(|m| modes.shapes[(*ei, m)] * modes.shapes[(*ej, m)] / modes.eigenvalues[m])
                 .sum();
@@ -108,15 +123,25 @@ pub fn reduce(
     opts: &ReduceOptions,
     progress: &mut dyn FnMut(Stage, usize, Option<usize>),
 ) -> Result<ModalAsset, ReduceError> {
-    for (name, f) in [("max_freq_hz", opts.max_freq_hz), ("validation_freq_hz", opts.validation_freq_hz)] {
+    for (name, f) in [
+        ("max_freq_hz", opts.max_freq_hz),
+        ("validation_freq_hz", opts.validation_freq_hz),
+    ] {
         if !(f.is_finite() && f > 0.0) {
-            return Err(ReduceError::Options(format!("{name} must be a positive frequency, got {f}")));
+            return Err(ReduceError::Options(format!(
+                "{name} must be a positive frequency, got {f}"
+            )));
         }
     }
     let body = body_mesh(model);
     let system = assemble(&body, Coupling::Eliminated)?;
-    let eig = EigenOptions { par: Par::rayon(0), ..Default::default() };
-    let modes = modes_below(&system, opts.max_freq_hz, &eig, &mut |k, t| progress(Stage::BodyModes, k, t))?;
+    let eig = EigenOptions {
+        par: Par::rayon(0),
+        ..Default::default()
+    };
+    let modes = modes_below(&system, opts.max_freq_hz, &eig, &mut |k, t| {
+        progress(Stage::BodyModes, k, t)
+    })?;
 
     let mut nodes = Vec::new();
     let mut points = Vec::new();
@@ -163,23 +188,35 @@ pub fn reduce(
 
     let ratios = |preset: DampingPreset| {
         let d = preset.damping();
-        (0..modes.len()).map(|i| d.ratio(modes.eigenvalues[i].sqrt(), &modes.strain[i])).collect::<Vec<f64>>()
+        (0..modes.len())
+            .map(|i| d.ratio(modes.eigenvalues[i].sqrt(), &modes.strain[i]))
+            .collect::<Vec<f64>>()
     };
     let body = BodyModes {
         omega: modes.eigenvalues.iter().map(|l| l.sqrt()).collect(),
         damping_default: ratios(DampingPreset::Default),
         damping_paper: ratios(DampingPreset::Paper),
-        dominant: (0..modes.len()).map(|i| Part::ALL[modes.dominant_part(i)].name().to_string()).collect(),
+        dominant: (0..modes.len())
+            .map(|i| Part::ALL[modes.dominant_part(i)].name().to_string())
+            .collect(),
         points,
         residual_flexibility,
     };
 
-    let (_, full) = solve_full(model, Coupling::Eliminated, opts.validation_freq_hz, &mut |k, t| progress(Stage::FullModes, k, t))?;
+    let (_, full) = solve_full(
+        model,
+        Coupling::Eliminated,
+        opts.validation_freq_hz,
+        &mut |k, t| progress(Stage::FullModes, k, t),
+    )?;
     let full_modes = (0..full.len())
         .map(|i| FullMode {
             freq_hz: full.frequency_hz(i),
             dominant: Part::ALL[full.dominant_part(i)].name().to_string(),
-            string_share: [full.kinetic[i][Part::InnerString.index()], full.kinetic[i][Part::OuterString.index()]],
+            string_share: [
+                full.kinetic[i][Part::InnerString.index()],
+                full.kinetic[i][Part::OuterString.index()],
+            ],
         })
         .collect();
 
@@ -195,6 +232,8 @@ pub fn reduce(
         validation_freq_hz: opts.validation_freq_hz,
         full_modes,
     };
-    asset.validate().map_err(|e| ReduceError::Options(format!("reduction produced an invalid asset: {e}")))?;
+    asset
+        .validate()
+        .map_err(|e| ReduceError::Options(format!("reduction produced an invalid asset: {e}")))?;
     Ok(asset)
 }
