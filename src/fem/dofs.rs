@@ -70,11 +70,9 @@ impl DofMap {
             e.nodes.iter().for_each(|&i| used[i] = true);
         }
         let mut group_used = vec![false; n];
-        for node in 0..n {
-            if used[node] {
-                let r = find(&mut owner, node);
-                group_used[r] = true;
-            }
+        for (node, _) in used.iter().enumerate().filter(|(_, u)| **u) {
+            let r = find(&mut owner, node);
+            group_used[r] = true;
         }
         let mut equation = vec![None; n * NODE_DOFS];
         let mut next = 0;
