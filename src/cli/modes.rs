@@ -11,7 +11,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "paper")]
     mesh: MeshArg,
     /// Highest frequency to report (Hz).
-    #[arg(long, default_value = "2000", value_parser = positive_hz)]
+    #[arg(long, default_value = "2000", value_parser = positive_hz, allow_hyphen_values = true)]
     max_freq: f64,
     /// How the beam-shell ties are imposed.
     #[arg(long, value_enum, default_value = "eliminated")]

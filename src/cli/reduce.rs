@@ -13,10 +13,10 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "paper")]
     mesh: MeshArg,
     /// Keep body modes up to this frequency (Hz).
-    #[arg(long, default_value = "20000", value_parser = positive_hz)]
+    #[arg(long, default_value = "20000", value_parser = positive_hz, allow_hyphen_values = true)]
     max_freq: f64,
     /// Store the full instrument's modes up to this frequency (Hz), for validation.
-    #[arg(long, default_value = "5000", value_parser = positive_hz)]
+    #[arg(long, default_value = "5000", value_parser = positive_hz, allow_hyphen_values = true)]
     validation_freq: f64,
     /// Where to write the asset.
     #[arg(long)]

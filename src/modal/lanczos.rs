@@ -314,7 +314,11 @@ impl SliceSolver<'_> {
         }
 
         let target = expected.unwrap_or(self.opts.slice_size);
-        let max_basis = (3 * target + 10 * bs).clamp(4 * bs, n.saturating_sub(bs).max(bs));
+        // Convergence needs a Krylov space of some size whatever the count: a slice of
+        // three modes may still need a hundred vectors to resolve them from their neighbours.
+        let max_basis = (3 * target + 10 * bs)
+            .max(40 * bs)
+            .clamp(4 * bs, n.saturating_sub(bs).max(bs));
         let mut locked: Vec<Found> = Vec::new();
         let mut locked_x = Mat::<f64>::zeros(n, 0);
         let mut locked_mx = Mat::<f64>::zeros(n, 0);

@@ -1,0 +1,150 @@
+//! The `erhu` command line: outputs in the documented shapes, clear errors for bad input,
+//! and no half-written files.
+
+use std::process::Command;
+
+fn erhu(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_erhu"))
+        .args(args)
+        .output()
+        .expect("run erhu")
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn modes_json_has_the_documented_keys() {
+    let o = erhu(&["modes", "--mesh", "coarse", "--max-freq", "600", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert!(rows.len() >= 10);
+    let parts = [
+        "inner_string",
+        "outer_string",
+        "nut",
+        "neck",
+        "pegs",
+        "skin",
+        "soundbox",
+        "bridge",
+    ];
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r["index"].as_u64().unwrap() as usize, i);
+        assert!(r["freq_hz"].as_f64().unwrap() > 0.0);
+        assert!(r["damping_ratio"].as_f64().unwrap() > 0.0);
+        assert!(parts.contains(&r["dominant"].as_str().unwrap()));
+        let f = r["fractions"].as_object().unwrap();
+        assert_eq!(f.len(), parts.len());
+        let sum: f64 = f.values().map(|v| v.as_f64().unwrap()).sum();
+        assert!((sum - 1.0).abs() < 1e-9);
+    }
+    let freqs: Vec<f64> = rows
+        .iter()
+        .map(|r| r["freq_hz"].as_f64().unwrap())
+        .collect();
+    assert!(freqs.windows(2).all(|w| w[0] <= w[1]) && *freqs.last().unwrap() <= 600.0);
+}
+
+#[test]
+fn bad_flags_and_values_fail_clearly() {
+    for (args, needle) in [
+        (vec!["modes", "--bogus"], "--bogus"),
+        (vec!["modes", "--max-freq", "-3"], "positive frequency"),
+        (vec!["modes", "--max-freq", "abc"], "not a number"),
+        (vec!["modes", "--mesh", "tiny"], "coarse"),
+        (vec!["reduce", "--mesh", "coarse"], "--out"),
+        (vec!["render"], "unrecognized subcommand"),
+    ] {
+        let o = erhu(&args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(
+            stderr(&o).contains(needle),
+            "{args:?}: stderr lacks `{needle}`:\n{}",
+            stderr(&o)
+        );
+    }
+}
+
+#[test]
+fn reduce_to_an_unwritable_place_fails_and_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("no/such/dir/erhu.asset");
+    let o = erhu(&[
+        "reduce",
+        "--mesh",
+        "coarse",
+        "--max-freq",
+        "2000",
+        "--validation-freq",
+        "500",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("erhu.asset"), "{}", stderr(&o));
+    assert!(!out.exists() && !out.with_extension("partial").exists());
+}
+
+#[test]
+fn reduce_writes_a_loadable_asset() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("coarse.asset");
+    let o = erhu(&[
+        "reduce",
+        "--mesh",
+        "coarse",
+        "--max-freq",
+        "3000",
+        "--validation-freq",
+        "1000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = erhu::modal::asset::ModalAsset::load(&out).unwrap();
+    assert_eq!(a.max_freq_hz, 3000.0);
+    assert!(
+        a.body
+            .omega
+            .iter()
+            .all(|w| w / std::f64::consts::TAU <= 3000.0)
+    );
+}
+
+#[test]
+fn export_writes_matrix_market_and_a_dof_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = erhu(&[
+        "export",
+        "--mesh",
+        "coarse",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let k = std::fs::read_to_string(dir.path().join("K.mtx")).unwrap();
+    assert!(k.starts_with("%%MatrixMarket matrix coordinate real symmetric"));
+    let size_line = k.lines().find(|l| !l.starts_with('%')).unwrap();
+    let n: usize = size_line
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    for f in ["M.mtx", "C.mtx"] {
+        assert!(
+            std::fs::read_to_string(dir.path().join(f))
+                .unwrap()
+                .contains(&format!("{n} {n} "))
+        );
+    }
+    let dofs = std::fs::read_to_string(dir.path().join("dofs.csv")).unwrap();
+    assert_eq!(
+        dofs.lines().count(),
+        n + 1,
+        "one row per equation plus the header"
+    );
+}
