@@ -297,12 +297,9 @@ impl SliceSolver<'_> {
     ) -> Result<Vec<Found>, EigenError> {
         let n = self.op.dim();
         let bs = self.opts.block_size.clamp(1, n);
-        let wa = a.max(0.0).sqrt();
-        let wb = b.sqrt();
         // First slice about σ = a (≈ 0): relative gaps in θ = 1/(λ - σ) are then the modes'
-        // own relative gaps. Later slices (an octave at most) about their middle in λ.
+        // own relative gaps. Later slices (half an octave at most) about their middle in λ.
         let mut sigma = if a <= 0.0 { a } else { 0.5 * (a + b) };
-        let _ = (wa, wb);
         // A shift on top of an eigenvalue makes the factor singular: nudge it.
         let mut tries = 0;
         while self.op.factor(sigma).is_err() {
@@ -492,7 +489,6 @@ impl SliceSolver<'_> {
         // Rayleigh-Ritz costs O(m³): check for convergence on a geometric schedule.
         let mut next_check = need + bs;
         let mut tolerance = self.opts.tolerance;
-        let mut continue_after_gate = false;
         let mut j = 0;
         loop {
             let m_now = (j + 1) * bs;
@@ -556,12 +552,6 @@ impl SliceSolver<'_> {
                         in_slice_conv == in_slice && below && above
                     }
                 };
-                if std::env::var("ERHU_DEBUG").is_ok() {
-                    eprintln!(
-                        "slice ({a:.3e},{b:.3e}] sigma {sigma:.3e} m {m_now} want {expected:?} locked {} conv {in_slice_conv}/{in_slice} done {done} full {full}",
-                        locked.len()
-                    );
-                }
                 if done || full {
                     let picked: Vec<&Ritz> =
                         rr.iter().filter(|x| x.in_slice && x.converged).collect();
@@ -579,7 +569,6 @@ impl SliceSolver<'_> {
                     if done && !all_pass && !full {
                         // Tighten once: iterating further only helps up to the floor.
                         tolerance = tolerance.min(self.opts.tolerance * 1e-2);
-                        continue_after_gate = true;
                     } else {
                         converged.retain(|f| f.residual <= gate);
                         let done = done && all_pass;
@@ -593,9 +582,6 @@ impl SliceSolver<'_> {
                         return Ok(RunOutcome { converged, done });
                     }
                 }
-            }
-            if continue_after_gate {
-                continue_after_gate = false;
             }
             q.subcols_mut(m_now, bs).copy_from(&w);
             p.subcols_mut(m_now, bs).copy_from(&mw);
@@ -703,33 +689,6 @@ impl SliceSolver<'_> {
             return Vec::new();
         };
         let vectors = &y * (&g_isqrt * ce.U());
-        if std::env::var("ERHU_DEBUG").is_ok() {
-            let mut gmin = f64::INFINITY;
-            let mut gmax = 0f64;
-            for c in 0..k {
-                gmin = gmin.min(ge.S()[c]);
-                gmax = gmax.max(ge.S()[c]);
-            }
-            let worst = (0..k)
-                .map(|i| self.true_residual(&vectors.col(i).to_owned(), ce.S()[i]))
-                .fold(0f64, f64::max);
-            let worst_in = (0..k)
-                .map(|i| {
-                    let xi = x.col(i).to_owned();
-                    let mut mx = Mat::<f64>::zeros(n, 1);
-                    spmm(self.m, xi.as_mat(), mx.as_mut(), par);
-                    let mut kx = Mat::<f64>::zeros(n, 1);
-                    spmm(self.k, xi.as_mat(), kx.as_mut(), par);
-                    let l = (xi.transpose() * kx.col(0)) / (xi.transpose() * mx.col(0));
-                    self.true_residual(&xi, l)
-                })
-                .fold(0f64, f64::max);
-            eprintln!(
-                "purify k={k} G eig [{gmin:e}, {gmax:e}] worst in {worst_in:e} out {worst:e} lam range {:e}..{:e}",
-                ce.S()[0],
-                ce.S()[k - 1]
-            );
-        }
         (0..k)
             .map(|i| {
                 let v = vectors.col(i).to_owned();

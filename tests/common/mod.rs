@@ -17,21 +17,3 @@ pub fn modes(mesh: &Mesh, coupling: Coupling, max_hz: f64) -> (System, Modes) {
 pub fn rel(got: f64, want: f64) -> f64 {
     (got - want).abs() / want.abs()
 }
-
-/// Share of mode `i`'s squared nodal amplitude on global DOF `k` (0..6) over all nodes.
-pub fn dof_share(system: &System, modes: &Modes, i: usize, k: usize) -> f64 {
-    let mut on_k = 0.0;
-    let mut total = 0.0;
-    for node in 0..system.dofs.node_count() {
-        for kk in 0..6 {
-            if let Some(e) = system.dofs.equation(node, kk) {
-                let v = modes.shapes[(e, i)].powi(2);
-                total += v;
-                if kk == k {
-                    on_k += v;
-                }
-            }
-        }
-    }
-    on_k / total
-}
