@@ -6,3 +6,4 @@
 pub mod fem;
 pub mod modal;
 pub mod model;
+pub mod engine;

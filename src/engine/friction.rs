@@ -1,0 +1,219 @@
+//! The bow-friction law of eq. 1 and its per-sample solve.
+//!
+//! With `Δv = v_S - v_B` (string velocity along the bow minus bow velocity), eq. 1 gives the
+//! friction force on the string `f_N = f_B μ(Δv)`:
+//!
+//! ```text
+//! μ(Δv) =  μ_d - (μ_s - μ_d) v0 / Δv     Δv < -v0      (slipping, string slower than bow)
+//!         -μ_s Δv / v0                   |Δv| < v0     (sticking: a steep linear branch)
+//!         -μ_d - (μ_s - μ_d) v0 / Δv     Δv ≥ +v0      (slipping, string faster than bow)
+//! ```
+//!
+//! The string's velocity at the bow answers the force instantly: `Δv = Δv_free + Y f_N` with
+//! admittance `Y > 0` (the modal update gives both). So each sample intersects a line with
+//! the curve: linear on the stick branch, a quadratic on each slip branch; no iteration. Where
+//! the line meets the curve three times the previous state decides (stick stays stick while
+//! it can, slip stays slip): the hysteresis of Friedlander's construction.
+
+/// Friction constants of eq. 1. The paper gives no values; defaults are mid-range rosin
+/// values from bowed-string measurements (Smith & Woodhouse 2000; Galluzzo 2003: μ_s
+/// 0.6-0.8, μ_d 0.2-0.35).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FrictionLaw {
+    /// Static (maximum) coefficient μ_s.
+    pub mu_s: f64,
+    /// Dynamic (limiting) coefficient μ_d, below μ_s.
+    pub mu_d: f64,
+    /// Velocity scale v0 (m/s) of the stick branch and of the slip curves' decay.
+    pub v0: f64,
+}
+
+impl Default for FrictionLaw {
+    fn default() -> Self {
+        Self { mu_s: 0.8, mu_d: 0.3, v0: 0.01 }
+    }
+}
+
+/// Which branch the contact is on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Contact {
+    #[default]
+    Stick,
+    /// String slower than the bow (`Δv < -v0`).
+    SlipBehind,
+    /// String faster than the bow (`Δv > v0`).
+    SlipAhead,
+}
+
+impl FrictionLaw {
+    /// Clamps the constants into the physical range (`0 ≤ μ_d < μ_s`, `v0 > 0`), so any
+    /// parameter value gives a well-posed law.
+    pub fn sanitized(self) -> Self {
+        let finite = |x: f64, d: f64| if x.is_finite() { x } else { d };
+        let mu_s = finite(self.mu_s, 0.8).clamp(1e-3, 10.0);
+        let mu_d = finite(self.mu_d, 0.3).clamp(0.0, mu_s * 0.999);
+        let v0 = finite(self.v0, 0.01).clamp(1e-6, 10.0);
+        Self { mu_s, mu_d, v0 }
+    }
+
+    /// μ(Δv) of eq. 1.
+    pub fn coefficient(&self, dv: f64) -> f64 {
+        let (ms, md, v0) = (self.mu_s, self.mu_d, self.v0);
+        if dv < -v0 {
+            md - (ms - md) * v0 / dv
+        } else if dv < v0 {
+            -ms * dv / v0
+        } else {
+            -md - (ms - md) * v0 / dv
+        }
+    }
+
+    /// Solves `f = f_B μ(dv_free + y f)` for the friction force `f`, given the previous
+    /// contact state. `y` is the admittance (m/s per N, > 0), `f_b ≥ 0` the bow force.
+    pub fn solve(&self, dv_free: f64, y: f64, f_b: f64, previous: Contact) -> (f64, Contact) {
+        // Lifted bow, or a value no physical state produces: no friction.
+        if !(f_b > 0.0 && f_b.is_finite() && dv_free.is_finite() && y.is_finite()) {
+            return (0.0, Contact::Stick);
+        }
+        let y = y.max(0.0);
+        let stick = self.stick_solution(dv_free, y, f_b);
+        let behind = self.slip_solution(dv_free, y, f_b, Contact::SlipBehind);
+        let ahead = self.slip_solution(dv_free, y, f_b, Contact::SlipAhead);
+        let order: [Contact; 3] = match previous {
+            Contact::Stick => [Contact::Stick, Contact::SlipBehind, Contact::SlipAhead],
+            Contact::SlipBehind => [Contact::SlipBehind, Contact::Stick, Contact::SlipAhead],
+            Contact::SlipAhead => [Contact::SlipAhead, Contact::Stick, Contact::SlipBehind],
+        };
+        for c in order {
+            let f = match c {
+                Contact::Stick => stick,
+                Contact::SlipBehind => behind,
+                Contact::SlipAhead => ahead,
+            };
+            // |μ| ≤ μ_s bounds the force; the clamp only acts when extreme inputs overflow
+            // the quadratic.
+            if let Some(f) = f.filter(|f| f.is_finite()) {
+                let limit = self.mu_s * f_b;
+                return (f.clamp(-limit, limit), c);
+            }
+        }
+        // The curve is continuous and the line has positive slope in Δv, so some branch
+        // always intersects; this is only reached through rounding at a branch edge.
+        let f = f_b * self.coefficient(dv_free).clamp(-self.mu_s, self.mu_s);
+        (f, Contact::Stick)
+    }
+
+    /// Intersection with the linear branch, if it lies on it.
+    fn stick_solution(&self, dv_free: f64, y: f64, f_b: f64) -> Option<f64> {
+        let k = self.mu_s * f_b / self.v0;
+        let f = -k * dv_free / (1.0 + k * y);
+        let dv = dv_free + y * f;
+        (dv.abs() <= self.v0).then_some(f)
+    }
+
+    /// Intersection with a slip branch: `f Δv = f_B (∓μ_d Δv - (μ_s - μ_d) v0)` with
+    /// `Δv = dv_free + y f`, a quadratic in `f`.
+    fn slip_solution(&self, dv_free: f64, y: f64, f_b: f64, branch: Contact) -> Option<f64> {
+        let (ms, md, v0) = (self.mu_s, self.mu_d, self.v0);
+        let sign = if branch == Contact::SlipBehind { 1.0 } else { -1.0 };
+        let on_branch = |dv: f64| if sign > 0.0 { dv < -v0 } else { dv >= v0 };
+        if y == 0.0 {
+            return on_branch(dv_free).then(|| f_b * self.coefficient(dv_free));
+        }
+        // y f² + (dv_free - sign μ_d f_B y) f - f_B (sign μ_d dv_free - (μ_s - μ_d) v0) = 0
+        let a = y;
+        let b = dv_free - sign * md * f_b * y;
+        let c = -f_b * (sign * md * dv_free - (ms - md) * v0);
+        let disc = b * b - 4.0 * a * c;
+        if disc < 0.0 {
+            return None;
+        }
+        let sq = disc.sqrt();
+        // Numerically stable roots.
+        let q = -0.5 * (b + if b >= 0.0 { sq } else { -sq });
+        let roots = [q / a, if q != 0.0 { c / q } else { -b / a }];
+        // Of the admissible roots, the one nearest the free state (smallest |f|) is the one
+        // the contact reaches first.
+        roots
+            .into_iter()
+            .filter(|f| f.is_finite() && on_branch(dv_free + y * f))
+            .filter(|f| sign * f >= 0.0)
+            .min_by(|p, q| p.abs().total_cmp(&q.abs()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn coefficient_is_continuous_and_bounded_by_mu_s() {
+        let law = FrictionLaw::default();
+        for dv in [-law.v0, law.v0] {
+            let below = law.coefficient(dv - 1e-12);
+            let above = law.coefficient(dv + 1e-12);
+            assert!((below - above).abs() < 1e-6, "jump at {dv}: {below} vs {above}");
+        }
+        assert!((law.coefficient(-law.v0) - law.mu_s).abs() < 1e-12);
+        for i in -1000..1000 {
+            let c = law.coefficient(i as f64 * 1e-3);
+            assert!(c.abs() <= law.mu_s + 1e-12);
+        }
+        // Far from sticking it tends to ±μ_d, opposing the relative motion.
+        assert!((law.coefficient(-100.0) - law.mu_d).abs() < 1e-3);
+        assert!((law.coefficient(100.0) + law.mu_d).abs() < 1e-3);
+    }
+
+    proptest! {
+        #[test]
+        fn solution_satisfies_the_law(
+            dv_free in -5.0f64..5.0,
+            y in 0.0f64..20.0,
+            f_b in 0.01f64..5.0,
+            prev in 0usize..3,
+        ) {
+            let law = FrictionLaw::default();
+            let previous = [Contact::Stick, Contact::SlipBehind, Contact::SlipAhead][prev];
+            let (f, _) = law.solve(dv_free, y, f_b, previous);
+            prop_assert!(f.is_finite());
+            prop_assert!(f.abs() <= law.mu_s * f_b * (1.0 + 1e-9));
+            let dv = dv_free + y * f;
+            let want = f_b * law.coefficient(dv);
+            prop_assert!((f - want).abs() <= 1e-9 * f_b.max(1.0), "f {f} vs law {want} at dv {dv}");
+        }
+
+        #[test]
+        fn any_input_gives_a_finite_bounded_force(
+            dv_free in proptest::num::f64::ANY,
+            y in proptest::num::f64::ANY,
+            f_b in proptest::num::f64::ANY,
+        ) {
+            let law = FrictionLaw::default();
+            let (f, _) = law.solve(dv_free, y, f_b, Contact::Stick);
+            prop_assert!(f.is_finite());
+            if f_b.is_finite() {
+                prop_assert!(f.abs() <= law.mu_s * f_b.abs() * (1.0 + 1e-9) + 1e-300);
+            }
+        }
+    }
+
+    #[test]
+    fn hysteresis_keeps_the_previous_branch_when_both_exist() {
+        // Small admittance (steep line): the line crosses stick and one slip branch.
+        let law = FrictionLaw { mu_s: 0.8, mu_d: 0.3, v0: 0.001 };
+        let (f_b, y) = (1.0, 5e-4);
+        // Find a dv_free with both a stick and a slip-behind solution.
+        let mut both = None;
+        for i in 0..20000 {
+            let dv = -i as f64 * 1e-5;
+            if law.stick_solution(dv, y, f_b).is_some() && law.slip_solution(dv, y, f_b, Contact::SlipBehind).is_some() {
+                both = Some(dv);
+                break;
+            }
+        }
+        let dv = both.expect("a bistable point");
+        assert_eq!(law.solve(dv, y, f_b, Contact::Stick).1, Contact::Stick);
+        assert_eq!(law.solve(dv, y, f_b, Contact::SlipBehind).1, Contact::SlipBehind);
+    }
+}

@@ -1,0 +1,4 @@
+//! The real-time engine: modal state advanced per sample with the bow-friction law.
+//! Nothing here allocates, locks or does I/O after construction.
+
+pub mod friction;
