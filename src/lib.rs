@@ -3,7 +3,7 @@
 //! Rooms, each depending only on those above it: [`model`] → [`fem`] (generic) →
 //! [`modal`] → engine → plugin / CLI.
 
+pub mod engine;
 pub mod fem;
 pub mod modal;
 pub mod model;
-pub mod engine;

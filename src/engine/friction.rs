@@ -30,7 +30,11 @@ pub struct FrictionLaw {
 
 impl Default for FrictionLaw {
     fn default() -> Self {
-        Self { mu_s: 0.8, mu_d: 0.3, v0: 0.01 }
+        Self {
+            mu_s: 0.8,
+            mu_d: 0.3,
+            v0: 0.01,
+        }
     }
 }
 
@@ -115,7 +119,11 @@ impl FrictionLaw {
     /// `Δv = dv_free + y f`, a quadratic in `f`.
     fn slip_solution(&self, dv_free: f64, y: f64, f_b: f64, branch: Contact) -> Option<f64> {
         let (ms, md, v0) = (self.mu_s, self.mu_d, self.v0);
-        let sign = if branch == Contact::SlipBehind { 1.0 } else { -1.0 };
+        let sign = if branch == Contact::SlipBehind {
+            1.0
+        } else {
+            -1.0
+        };
         let on_branch = |dv: f64| if sign > 0.0 { dv < -v0 } else { dv >= v0 };
         if y == 0.0 {
             return on_branch(dv_free).then(|| f_b * self.coefficient(dv_free));
@@ -153,7 +161,10 @@ mod tests {
         for dv in [-law.v0, law.v0] {
             let below = law.coefficient(dv - 1e-12);
             let above = law.coefficient(dv + 1e-12);
-            assert!((below - above).abs() < 1e-6, "jump at {dv}: {below} vs {above}");
+            assert!(
+                (below - above).abs() < 1e-6,
+                "jump at {dv}: {below} vs {above}"
+            );
         }
         assert!((law.coefficient(-law.v0) - law.mu_s).abs() < 1e-12);
         for i in -1000..1000 {
@@ -201,19 +212,28 @@ mod tests {
     #[test]
     fn hysteresis_keeps_the_previous_branch_when_both_exist() {
         // Small admittance (steep line): the line crosses stick and one slip branch.
-        let law = FrictionLaw { mu_s: 0.8, mu_d: 0.3, v0: 0.001 };
+        let law = FrictionLaw {
+            mu_s: 0.8,
+            mu_d: 0.3,
+            v0: 0.001,
+        };
         let (f_b, y) = (1.0, 5e-4);
         // Find a dv_free with both a stick and a slip-behind solution.
         let mut both = None;
         for i in 0..20000 {
             let dv = -i as f64 * 1e-5;
-            if law.stick_solution(dv, y, f_b).is_some() && law.slip_solution(dv, y, f_b, Contact::SlipBehind).is_some() {
+            if law.stick_solution(dv, y, f_b).is_some()
+                && law.slip_solution(dv, y, f_b, Contact::SlipBehind).is_some()
+            {
                 both = Some(dv);
                 break;
             }
         }
         let dv = both.expect("a bistable point");
         assert_eq!(law.solve(dv, y, f_b, Contact::Stick).1, Contact::Stick);
-        assert_eq!(law.solve(dv, y, f_b, Contact::SlipBehind).1, Contact::SlipBehind);
+        assert_eq!(
+            law.solve(dv, y, f_b, Contact::SlipBehind).1,
+            Contact::SlipBehind
+        );
     }
 }

@@ -1,4 +1,7 @@
 //! The real-time engine: modal state advanced per sample with the bow-friction law.
 //! Nothing here allocates, locks or does I/O after construction.
 
+pub mod bow;
 pub mod friction;
+pub mod kishi;
+pub mod modal_bank;

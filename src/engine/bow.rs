@@ -1,0 +1,76 @@
+//! The bow as eqs. 14-15 describe it: moving at `v_B` along a direction inclined by θ + π to
+//! the string's y_S axis, pressing with `f_B` normal to that direction.
+
+use super::friction::{Contact, FrictionLaw};
+use super::modal_bank::ModalBank;
+
+/// What the player does with the bow, per sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BowInput {
+    /// Bow speed v_B (m/s); its sign is the stroke direction.
+    pub speed: f64,
+    /// Bow force f_B (N), ≥ 0; zero lifts the bow.
+    pub force: f64,
+    /// Inclination θ (rad) of the bowing direction from y_S (eq. 14 uses θ + π).
+    pub angle: f64,
+}
+
+/// Unit vectors of eqs. 14-15 in the string's (y_S, z_S) plane: `along` is the bowing
+/// direction ŷ, `normal` the pressing direction ẑ.
+pub fn directions(angle: f64) -> ([f64; 2], [f64; 2]) {
+    let a = angle + std::f64::consts::PI;
+    let (s, c) = a.sin_cos();
+    ([c, s], [-s, c])
+}
+
+/// One sample of the bow-string contact on a string with two transverse mode banks (y_S and
+/// z_S) collocated at the bowing point.
+#[derive(Clone, Debug, Default)]
+pub struct BowContact {
+    pub state: Contact,
+    /// Friction force f_N along ŷ in the last sample (N).
+    pub friction: f64,
+    /// Relative velocity along ŷ in the last sample (m/s).
+    pub relative_velocity: f64,
+}
+
+impl BowContact {
+    /// Advances both banks one sample under the bow. Returns the string forces (f_y, f_z).
+    pub fn step(
+        &mut self,
+        law: &FrictionLaw,
+        bow: BowInput,
+        y: &mut ModalBank,
+        z: &mut ModalBank,
+    ) -> [f64; 2] {
+        let (along, normal) = directions(bow.angle);
+        let force = if bow.force.is_finite() {
+            bow.force.max(0.0)
+        } else {
+            0.0
+        };
+        let speed = if bow.speed.is_finite() {
+            bow.speed
+        } else {
+            0.0
+        };
+        let vy = y.predict();
+        let vz = z.predict();
+        let (yy, yz) = (y.admittance(), z.admittance());
+        // The pressing force is known: its share of the next velocity joins the free part.
+        let vy_free = vy + yy * normal[0] * force;
+        let vz_free = vz + yz * normal[1] * force;
+        let v_along = along[0] * vy_free + along[1] * vz_free;
+        let y_along = along[0] * along[0] * yy + along[1] * along[1] * yz;
+        let (f_n, state) = law.solve(v_along - speed, y_along, force, self.state);
+        // Eq. 15: back to the string axes.
+        let fy = along[0] * f_n + normal[0] * force;
+        let fz = along[1] * f_n + normal[1] * force;
+        y.commit(fy);
+        z.commit(fz);
+        self.state = if force > 0.0 { state } else { Contact::Stick };
+        self.friction = f_n;
+        self.relative_velocity = v_along + y_along * f_n - speed;
+        [fy, fz]
+    }
+}
