@@ -3,6 +3,7 @@
 mod export;
 mod modes;
 mod reduce;
+mod render;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::process::ExitCode;
@@ -26,6 +27,8 @@ enum Command {
     Reduce(reduce::Args),
     /// Write K, M and C in Matrix Market format with a DOF map.
     Export(export::Args),
+    /// Render one bowed note to WAV (and a probe CSV).
+    Render(render::Args),
 }
 
 /// Mesh density flag.
@@ -96,6 +99,7 @@ pub fn run() -> ExitCode {
         Command::Modes(a) => modes::run(a),
         Command::Reduce(a) => reduce::run(a),
         Command::Export(a) => export::run(a),
+        Command::Render(a) => render::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -30,6 +30,41 @@ pub struct ModalBank {
     admittance: f64,
 }
 
+/// Trapezoidal two-pole update of one mode with unit input gain:
+/// `q' = a11 q + a12 v + bq (F + F')`, `v' = a21 q + a22 v + bv (F + F')`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoPole {
+    pub a11: f64,
+    pub a12: f64,
+    pub a21: f64,
+    pub a22: f64,
+    pub bq: f64,
+    pub bv: f64,
+}
+
+impl TwoPole {
+    /// Coefficients for a mode at `omega` (rad/s, prewarped here) with damping ratio `zeta`
+    /// at time step `h`.
+    pub fn new(omega: f64, zeta: f64, h: f64) -> Self {
+        let w = 2.0 / h * (0.5 * omega * h).tan();
+        let z = zeta.max(0.0);
+        let d = 1.0 + z * w * h + 0.25 * w * w * h * h;
+        Self {
+            a11: (1.0 + z * w * h - 0.25 * w * w * h * h) / d,
+            a12: h / d,
+            a21: -w * w * h / d,
+            a22: (1.0 - z * w * h - 0.25 * w * w * h * h) / d,
+            bq: 0.25 * h * h / d,
+            bv: 0.5 * h / d,
+        }
+    }
+
+    /// Whether a mode at `omega` is representable at `sample_rate`.
+    pub fn representable(omega: f64, sample_rate: f64) -> bool {
+        omega > 0.0 && omega < std::f64::consts::TAU * MAX_FREQ_FRACTION * sample_rate
+    }
+}
+
 /// Highest mode frequency kept, as a fraction of the sample rate: above it the prewarp
 /// tangent blows up and the mode is not representable.
 pub const MAX_FREQ_FRACTION: f64 = 0.45;
@@ -41,18 +76,16 @@ impl ModalBank {
         let h = 1.0 / sample_rate;
         let mut b = ModalBank::default();
         for (omega, zeta, g) in modes {
-            if !(omega > 0.0 && omega < std::f64::consts::TAU * MAX_FREQ_FRACTION * sample_rate) {
+            if !TwoPole::representable(omega, sample_rate) {
                 continue;
             }
-            let w = 2.0 / h * (0.5 * omega * h).tan();
-            let z = zeta.max(0.0);
-            let d = 1.0 + z * w * h + 0.25 * w * w * h * h;
-            b.a11.push((1.0 + z * w * h - 0.25 * w * w * h * h) / d);
-            b.a12.push(h / d);
-            b.a21.push(-w * w * h / d);
-            b.a22.push((1.0 - z * w * h - 0.25 * w * w * h * h) / d);
-            b.bq.push(0.25 * h * h * g / d);
-            b.bv.push(0.5 * h * g / d);
+            let t = TwoPole::new(omega, zeta, h);
+            b.a11.push(t.a11);
+            b.a12.push(t.a12);
+            b.a21.push(t.a21);
+            b.a22.push(t.a22);
+            b.bq.push(t.bq * g);
+            b.bv.push(t.bv * g);
             b.c.push(g);
         }
         let n = b.c.len();

@@ -76,6 +76,14 @@ impl StringId {
             StringId::Outer => Part::OuterString,
         }
     }
+
+    /// The open string's note: D4 and A4 (equal temperament, A4 = 440 Hz).
+    pub fn nominal_hz(self) -> f64 {
+        match self {
+            StringId::Inner => 440.0 * 2f64.powf(-7.0 / 12.0),
+            StringId::Outer => 440.0,
+        }
+    }
 }
 
 /// Mesh density.

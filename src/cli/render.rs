@@ -1,0 +1,257 @@
+//! `erhu render`: one bowed note, headless, to WAV and an optional probe CSV.
+
+use super::DampingArg;
+use anyhow::{Context, bail};
+use erhu::engine::friction::FrictionLaw;
+use erhu::engine::render::{Model, ProbeRow, RenderSettings, render};
+use erhu::modal::asset::ModalAsset;
+use erhu::model::StringId;
+use std::fs;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum ModelArg {
+    /// Kishi's ideal string; its output is the bridge force.
+    Kishi,
+    /// Kishi's bridge force driving the FEM body one way.
+    Uncoupled,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum StringArg {
+    Inner,
+    Outer,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OutputArg {
+    /// Skin-normal velocity at the receiving point (fig. 15).
+    Receiver,
+    /// The string's force on the bridge along y_S (fig. 16a).
+    Bridge,
+}
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Which model renders (the fully coupled model is not built yet).
+    #[arg(long, value_enum, default_value = "uncoupled")]
+    model: ModelArg,
+    #[arg(long, value_enum, default_value = "outer")]
+    string: StringArg,
+    /// Note name (A4, C#5, Bb4) or MIDI number; default the open string.
+    #[arg(long, conflicts_with = "freq")]
+    note: Option<String>,
+    /// Pitch in Hz; default the open string.
+    #[arg(long, allow_hyphen_values = true)]
+    freq: Option<f64>,
+    /// Bow force f_B (N).
+    #[arg(long, default_value = "1.46", allow_hyphen_values = true)]
+    bow_force: f64,
+    /// Bow speed v_B (m/s); negative for an up-bow.
+    #[arg(long, default_value = "0.70", allow_hyphen_values = true)]
+    bow_speed: f64,
+    /// Bow angle θ (degrees) of eq. 14.
+    #[arg(long, default_value = "45", allow_hyphen_values = true)]
+    bow_angle: f64,
+    /// Bowing point, distance from the bridge (m); default the paper's (fig. 9).
+    #[arg(long, allow_hyphen_values = true)]
+    bow_pos: Option<f64>,
+    #[arg(long, value_enum, default_value = "default")]
+    damping: DampingArg,
+    /// Static friction coefficient μ_s.
+    #[arg(long, default_value = "0.8", allow_hyphen_values = true)]
+    mu_s: f64,
+    /// Dynamic friction coefficient μ_d.
+    #[arg(long, default_value = "0.3", allow_hyphen_values = true)]
+    mu_d: f64,
+    /// Friction velocity v0 (m/s).
+    #[arg(long, default_value = "0.01", allow_hyphen_values = true)]
+    v0: f64,
+    /// Length (s).
+    #[arg(long, default_value = "1.0", allow_hyphen_values = true)]
+    duration: f64,
+    #[arg(long, default_value = "48000", allow_hyphen_values = true)]
+    sample_rate: f64,
+    /// WAV file to write (32-bit float, mono, peak-normalised to -1 dBFS).
+    #[arg(long)]
+    out: PathBuf,
+    /// CSV of the bow point, contact and outputs, one row per sample.
+    #[arg(long)]
+    probe: Option<PathBuf>,
+    /// What the WAV holds; default: the receiver for `uncoupled`, the bridge for `kishi`.
+    #[arg(long, value_enum)]
+    output: Option<OutputArg>,
+    /// Modal asset to use instead of the built-in paper-mesh one.
+    #[arg(long)]
+    asset: Option<PathBuf>,
+}
+
+/// `A4`, `C#5`, `Bb3` or a MIDI number, to Hz (equal temperament, A4 = 440 Hz).
+pub fn note_to_hz(s: &str) -> anyhow::Result<f64> {
+    if let Ok(m) = s.parse::<i32>() {
+        if !(0..=127).contains(&m) {
+            bail!("MIDI note {m} is outside 0-127");
+        }
+        return Ok(440.0 * 2f64.powf((m as f64 - 69.0) / 12.0));
+    }
+    let t = s.trim();
+    let mut chars = t.chars();
+    let letter = chars.next().map(|c| c.to_ascii_uppercase());
+    let base = match letter {
+        Some('C') => 0,
+        Some('D') => 2,
+        Some('E') => 4,
+        Some('F') => 5,
+        Some('G') => 7,
+        Some('A') => 9,
+        Some('B') => 11,
+        _ => bail!("unknown note `{s}`: use a name like A4, C#5, Bb3 or a MIDI number"),
+    };
+    let rest: String = chars.collect();
+    let (accidental, octave) = match rest.chars().next() {
+        Some('#') => (1, &rest[1..]),
+        Some('b') => (-1, &rest[1..]),
+        _ => (0, rest.as_str()),
+    };
+    let octave: i32 = octave
+        .parse()
+        .map_err(|_| anyhow::anyhow!("unknown note `{s}`: no octave number"))?;
+    let midi = 12 * (octave + 1) + base + accidental;
+    Ok(440.0 * 2f64.powf((midi as f64 - 69.0) / 12.0))
+}
+
+/// Writes via a temporary file renamed into place; on failure nothing is left behind.
+fn write_atomic(path: &Path, f: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<()> {
+    let tmp = path.with_extension("partial");
+    if let Err(e) = f(&tmp) {
+        let _ = fs::remove_file(&tmp);
+        return Err(e);
+    }
+    fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = fs::remove_file(&tmp);
+    })?;
+    Ok(())
+}
+
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let model = match a.model {
+        ModelArg::Kishi => Model::Kishi,
+        ModelArg::Uncoupled => Model::Uncoupled,
+    };
+    let output = a.output.unwrap_or(if model == Model::Kishi {
+        OutputArg::Bridge
+    } else {
+        OutputArg::Receiver
+    });
+    if model == Model::Kishi && output == OutputArg::Receiver {
+        bail!("the kishi model has no body: use --output bridge");
+    }
+    let asset = match &a.asset {
+        Some(p) => ModalAsset::load(p).with_context(|| format!("loading {}", p.display()))?,
+        None => ModalAsset::embedded(),
+    };
+    let freq_hz = match (&a.note, a.freq) {
+        (Some(n), _) => Some(note_to_hz(n)?),
+        (None, f) => f,
+    };
+    let settings = RenderSettings {
+        model,
+        string: match a.string {
+            StringArg::Inner => StringId::Inner,
+            StringArg::Outer => StringId::Outer,
+        },
+        freq_hz,
+        bow_speed: a.bow_speed,
+        bow_force: a.bow_force,
+        bow_angle: a.bow_angle.to_radians(),
+        bow_position: a.bow_pos,
+        damping: a.damping.into(),
+        law: FrictionLaw {
+            mu_s: a.mu_s,
+            mu_d: a.mu_d,
+            v0: a.v0,
+        },
+        sample_rate: a.sample_rate,
+        duration: a.duration,
+    };
+    let mut rows: Vec<ProbeRow> =
+        Vec::with_capacity((a.duration.max(0.0) * a.sample_rate.max(0.0)).min(1e9) as usize);
+    render(&asset, &settings, |r| rows.push(*r))?;
+
+    let audio: Vec<f64> = rows
+        .iter()
+        .map(|r| {
+            if output == OutputArg::Receiver {
+                r.receiver_vel
+            } else {
+                r.bridge_force[0]
+            }
+        })
+        .collect();
+    let peak = audio.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let gain = if peak > 0.0 {
+        10f64.powf(-1.0 / 20.0) / peak
+    } else {
+        1.0
+    };
+    write_atomic(&a.out, |tmp| {
+        let spec = hound::WavSpec {
+            channels: 1,
+            sample_rate: a.sample_rate as u32,
+            bits_per_sample: 32,
+            sample_format: hound::SampleFormat::Float,
+        };
+        let mut w = hound::WavWriter::create(tmp, spec)
+            .with_context(|| format!("cannot create {}", a.out.display()))?;
+        for x in &audio {
+            w.write_sample((x * gain) as f32)?;
+        }
+        w.finalize()?;
+        Ok(())
+    })
+    .with_context(|| format!("writing {}", a.out.display()))?;
+    if let Some(p) = &a.probe {
+        write_atomic(p, |tmp| {
+            let mut w = BufWriter::new(fs::File::create(tmp).with_context(|| format!("cannot create {}", p.display()))?);
+            writeln!(w, "t,disp_y,disp_z,vel_y,vel_z,vel_bow,friction,bridge_force_y,bridge_force_z,receiver_vel")?;
+            for r in &rows {
+                writeln!(
+                    w,
+                    "{:.9},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+                    r.t, r.disp[0], r.disp[1], r.vel[0], r.vel[1], r.vel_bow, r.friction, r.bridge_force[0], r.bridge_force[1], r.receiver_vel
+                )?;
+            }
+            w.flush()?;
+            Ok(())
+        })
+        .with_context(|| format!("writing {}", p.display()))?;
+    }
+    let unit = if output == OutputArg::Receiver {
+        "m/s"
+    } else {
+        "N"
+    };
+    eprintln!(
+        "wrote {} ({:.2} s, peak {peak:.4e} {unit} = -1 dBFS)",
+        a.out.display(),
+        a.duration
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::note_to_hz;
+
+    #[test]
+    fn notes_parse_to_equal_temperament() {
+        assert!((note_to_hz("A4").unwrap() - 440.0).abs() < 1e-9);
+        assert!((note_to_hz("69").unwrap() - 440.0).abs() < 1e-9);
+        assert!((note_to_hz("D4").unwrap() - 293.6648).abs() < 1e-3);
+        assert!((note_to_hz("C#5").unwrap() - note_to_hz("Db5").unwrap()).abs() < 1e-9);
+        assert!(note_to_hz("H2").is_err());
+        assert!(note_to_hz("A").is_err());
+        assert!(note_to_hz("200").is_err());
+    }
+}

@@ -1,0 +1,257 @@
+//! Offline rendering of one bowed note: the driver `erhu render` and the tests share.
+
+use super::body::DrivenBody;
+use super::bow::BowInput;
+use super::friction::FrictionLaw;
+use super::kishi::{IdealString, IdealStringSpec};
+use crate::modal::asset::ModalAsset;
+use crate::modal::report::DampingPreset;
+use crate::model::StringId;
+
+/// Which of the paper's models renders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Model {
+    /// Ideal string with fixed ends; the bridge force is its output (section 2.1).
+    Kishi,
+    /// Kishi's bridge force driving the FEM body one way (the author's earlier method).
+    Uncoupled,
+}
+
+/// What one render plays.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    pub model: Model,
+    pub string: StringId,
+    /// Pitch (Hz): the finger stops the string where it sounds this; the open pitch if None.
+    pub freq_hz: Option<f64>,
+    /// Bow speed (m/s), force (N), angle θ (rad).
+    pub bow_speed: f64,
+    pub bow_force: f64,
+    pub bow_angle: f64,
+    /// Bowing point, distance from the bridge (m); the paper's if None.
+    pub bow_position: Option<f64>,
+    pub damping: DampingPreset,
+    pub law: FrictionLaw,
+    pub sample_rate: f64,
+    pub duration: f64,
+}
+
+/// One probe row: the bow point in the string's local axes, the contact, the outputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ProbeRow {
+    pub t: f64,
+    pub disp: [f64; 2],
+    pub vel: [f64; 2],
+    /// Velocity along the bowing direction ŷ.
+    pub vel_bow: f64,
+    pub friction: f64,
+    pub bridge_force: [f64; 2],
+    /// Skin-normal velocity at the receiving point; NaN where the model has no body.
+    pub receiver_vel: f64,
+}
+
+/// Why a render cannot start.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum RenderError {
+    #[error("sample rate {0} Hz is outside 44,100 to 192,000 Hz")]
+    SampleRate(f64),
+    #[error("duration {0} s must be positive and at most 600 s")]
+    Duration(f64),
+    #[error("{name} must be finite{extra}, got {value}")]
+    Value {
+        name: &'static str,
+        value: f64,
+        extra: &'static str,
+    },
+    #[error(
+        "{freq:.2} Hz is below the open {string} string ({open:.2} Hz): the finger can only shorten it"
+    )]
+    BelowOpen {
+        freq: f64,
+        open: f64,
+        string: &'static str,
+    },
+    #[error(
+        "at {freq:.2} Hz the stopped string is {stopped:.4} m long, too short for a bow {bow:.4} m from the bridge"
+    )]
+    TooHigh { freq: f64, stopped: f64, bow: f64 },
+    #[error("mu_d ({mu_d}) must be below mu_s ({mu_s}) and v0 positive ({v0})")]
+    Friction { mu_s: f64, mu_d: f64, v0: f64 },
+}
+
+impl RenderSettings {
+    /// The paper's run (section 4.3) on `model`.
+    pub fn paper(model: Model) -> Self {
+        Self {
+            model,
+            string: StringId::Outer,
+            freq_hz: None,
+            bow_speed: 0.70,
+            bow_force: 1.46,
+            bow_angle: 45f64.to_radians(),
+            bow_position: None,
+            damping: DampingPreset::Default,
+            law: FrictionLaw::default(),
+            sample_rate: 48_000.0,
+            duration: 0.2,
+        }
+    }
+
+    fn check(&self) -> Result<(), RenderError> {
+        if !(44_100.0..=192_000.0).contains(&self.sample_rate) {
+            return Err(RenderError::SampleRate(self.sample_rate));
+        }
+        if !(self.duration > 0.0 && self.duration <= 600.0) {
+            return Err(RenderError::Duration(self.duration));
+        }
+        let finite = |name, value: f64, extra| {
+            if value.is_finite() {
+                Ok(())
+            } else {
+                Err(RenderError::Value { name, value, extra })
+            }
+        };
+        finite("bow speed", self.bow_speed, "")?;
+        finite("bow angle", self.bow_angle, "")?;
+        finite("bow force", self.bow_force, " and non-negative")?;
+        if self.bow_force < 0.0 {
+            return Err(RenderError::Value {
+                name: "bow force",
+                value: self.bow_force,
+                extra: " and non-negative",
+            });
+        }
+        let l = self.law;
+        if !(l.mu_s.is_finite()
+            && l.mu_d.is_finite()
+            && l.v0.is_finite()
+            && l.mu_d >= 0.0
+            && l.mu_d < l.mu_s
+            && l.v0 > 0.0)
+        {
+            return Err(RenderError::Friction {
+                mu_s: l.mu_s,
+                mu_d: l.mu_d,
+                v0: l.v0,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Renders the note, handing each sample's probe row to `sink`.
+pub fn render(
+    asset: &ModalAsset,
+    s: &RenderSettings,
+    mut sink: impl FnMut(&ProbeRow),
+) -> Result<(), RenderError> {
+    s.check()?;
+    let ps = &asset.strings[s.string.index()];
+    let name = if s.string == StringId::Inner {
+        "inner"
+    } else {
+        "outer"
+    };
+    let mu = ps.section.linear_density();
+    // The pegs tune the open string to its note: table 1's tensions give D4 + 0.23 cents and
+    // A4 + 0.04 cents at 0.387 m; the tension is trimmed by that much.
+    let table_open = (ps.section.tension / mu).sqrt() / (2.0 * ps.length);
+    let open = s.string.nominal_hz();
+    let tension = ps.section.tension * (open / table_open).powi(2);
+    let freq = s.freq_hz.unwrap_or(open);
+    if !(freq.is_finite() && freq > 0.0) {
+        return Err(RenderError::Value {
+            name: "frequency",
+            value: freq,
+            extra: " and positive",
+        });
+    }
+    if freq < open * (1.0 - 1e-9) {
+        return Err(RenderError::BelowOpen {
+            freq,
+            open,
+            string: name,
+        });
+    }
+    let stopped = ps.length * open / freq;
+    let bow_pos = s.bow_position.unwrap_or(ps.paper_bow_distance);
+    if !(bow_pos.is_finite() && bow_pos > 0.0) {
+        return Err(RenderError::Value {
+            name: "bow position",
+            value: bow_pos,
+            extra: " and positive",
+        });
+    }
+    // The bow needs some string between it and the finger (5 mm, about a finger's width).
+    if bow_pos + 5e-3 > stopped {
+        return Err(RenderError::TooHigh {
+            freq,
+            stopped,
+            bow: bow_pos,
+        });
+    }
+    let spec = IdealStringSpec {
+        length: stopped,
+        tension,
+        linear_density: mu,
+        bow_position: bow_pos,
+    };
+    let (string_zeta, body_damping) = match s.damping {
+        DampingPreset::Default => (
+            crate::model::LossFactors::default().strings / 2.0,
+            asset.body.damping_default.as_slice(),
+        ),
+        DampingPreset::Paper => (f64::NAN, asset.body.damping_paper.as_slice()),
+    };
+    let zeta = move |omega: f64| {
+        if string_zeta.is_nan() {
+            0.5e-4 * omega
+        } else {
+            string_zeta
+        }
+    };
+    let mut string = IdealString::new(spec, s.sample_rate, zeta, s.law);
+    let mut body = (s.model == Model::Uncoupled).then(|| {
+        let receiver = asset
+            .point("receiver")
+            .expect("validated asset has a receiver");
+        DrivenBody::new(
+            asset,
+            body_damping,
+            s.sample_rate,
+            ps.bridge_point,
+            receiver,
+            [0.0, 0.0, 1.0],
+        )
+    });
+    let axes = ps.axes;
+    let (along, _) = super::bow::directions(s.bow_angle);
+    let n = (s.duration * s.sample_rate).round() as usize;
+    let bow = BowInput {
+        speed: s.bow_speed,
+        force: s.bow_force,
+        angle: s.bow_angle,
+    };
+    for i in 0..n {
+        let o = string.step(bow);
+        let receiver_vel = match body.as_mut() {
+            Some(b) => {
+                // The string's bridge force, from its local axes (y_S, z_S) to global.
+                let [fy, fz] = o.bridge_force;
+                let f = [0, 1, 2].map(|c| fy * axes[1][c] + fz * axes[2][c]);
+                b.step(f)
+            }
+            None => f64::NAN,
+        };
+        sink(&ProbeRow {
+            t: i as f64 / s.sample_rate,
+            disp: o.displacement,
+            vel: o.velocity,
+            vel_bow: along[0] * o.velocity[0] + along[1] * o.velocity[1],
+            friction: o.friction,
+            bridge_force: o.bridge_force,
+            receiver_vel,
+        });
+    }
+    Ok(())
+}
