@@ -221,7 +221,7 @@ fn render_command_refuses_bad_input_and_leaves_no_file() {
             vec!["render", "--out", w, "--sample-rate", "1000"],
             "sample rate",
         ),
-        (vec!["render", "--out", w, "--model", "coupled"], "coupled"),
+        (vec!["render", "--out", w, "--model", "fdtd"], "coupled"),
     ] {
         let o = erhu(&args);
         let err = String::from_utf8_lossy(&o.stderr);

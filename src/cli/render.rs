@@ -12,6 +12,8 @@ use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub enum ModelArg {
+    /// Strings and body in one system (the paper's method).
+    Coupled,
     /// Kishi's ideal string; its output is the bridge force.
     Kishi,
     /// Kishi's bridge force driving the FEM body one way.
@@ -34,8 +36,8 @@ pub enum OutputArg {
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Which model renders (the fully coupled model is not built yet).
-    #[arg(long, value_enum, default_value = "uncoupled")]
+    /// Which of the paper's three models renders.
+    #[arg(long, value_enum, default_value = "coupled")]
     model: ModelArg,
     #[arg(long, value_enum, default_value = "outer")]
     string: StringArg,
@@ -79,7 +81,7 @@ pub struct Args {
     /// CSV of the bow point, contact and outputs, one row per sample.
     #[arg(long)]
     probe: Option<PathBuf>,
-    /// What the WAV holds; default: the receiver for `uncoupled`, the bridge for `kishi`.
+    /// What the WAV holds; default: the receiver, or the bridge for `kishi`.
     #[arg(long, value_enum)]
     output: Option<OutputArg>,
     /// Modal asset to use instead of the built-in paper-mesh one.
@@ -138,6 +140,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let model = match a.model {
         ModelArg::Kishi => Model::Kishi,
         ModelArg::Uncoupled => Model::Uncoupled,
+        ModelArg::Coupled => Model::Coupled,
     };
     let output = a.output.unwrap_or(if model == Model::Kishi {
         OutputArg::Bridge

@@ -3,7 +3,9 @@
 
 pub mod body;
 pub mod bow;
+pub mod coupled;
 pub mod friction;
 pub mod kishi;
 pub mod modal_bank;
 pub mod render;
+pub mod segment;

@@ -15,6 +15,8 @@ pub enum Model {
     Kishi,
     /// Kishi's bridge force driving the FEM body one way (the author's earlier method).
     Uncoupled,
+    /// Strings and body in one system (the paper's method).
+    Coupled,
 }
 
 /// What one render plays.
@@ -210,6 +212,9 @@ pub fn render(
             string_zeta
         }
     };
+    if s.model == Model::Coupled {
+        return render_coupled(asset, s, stopped, bow_pos, sink);
+    }
     let mut string = IdealString::new(spec, s.sample_rate, zeta, s.law);
     let mut body = (s.model == Model::Uncoupled).then(|| {
         let receiver = asset
@@ -251,6 +256,46 @@ pub fn render(
             friction: o.friction,
             bridge_force: o.bridge_force,
             receiver_vel,
+        });
+    }
+    Ok(())
+}
+
+/// The coupled model: the bowed string stopped at `stopped`, the other string open.
+fn render_coupled(
+    asset: &ModalAsset,
+    s: &RenderSettings,
+    stopped: f64,
+    bow_pos: f64,
+    mut sink: impl FnMut(&ProbeRow),
+) -> Result<(), RenderError> {
+    let mut lengths = [asset.strings[0].length, asset.strings[1].length];
+    lengths[s.string.index()] = stopped;
+    let settings = super::coupled::CoupledSettings {
+        bowed: s.string,
+        bow_position: bow_pos,
+        lengths,
+        damping: s.damping,
+        sample_rate: s.sample_rate,
+    };
+    let mut model = super::coupled::Coupled::new(asset, &settings, s.law);
+    let (along, _) = super::bow::directions(s.bow_angle);
+    let bow = BowInput {
+        speed: s.bow_speed,
+        force: s.bow_force,
+        angle: s.bow_angle,
+    };
+    let n = (s.duration * s.sample_rate).round() as usize;
+    for i in 0..n {
+        let o = model.step(bow);
+        sink(&ProbeRow {
+            t: i as f64 / s.sample_rate,
+            disp: o.displacement,
+            vel: o.velocity,
+            vel_bow: along[0] * o.velocity[0] + along[1] * o.velocity[1],
+            friction: o.friction,
+            bridge_force: o.bridge_force,
+            receiver_vel: o.receiver_velocity,
         });
     }
     Ok(())

@@ -1,0 +1,511 @@
+//! The paper's coupled model at run time (DESIGN.md "Pitch"): each string's playing segment
+//! as Craig-Bampton subsystems (axial x_S and transverse y_S, z_S), the body as its truncated
+//! modal basis from the asset, joined at the bridge and nut by Lagrange multipliers (eq. 13
+//! on reduced blocks) solved every sample together with the bow's friction law.
+//!
+//! Both sides step by the trapezoidal (average-acceleration) rule, so each side's interface
+//! displacement at the new sample is its free value plus a constant compliance times the new
+//! interface forces λ. The constraint "string end = body point" is then a small linear
+//! system `G λ = d - e f_N` (G precomputed and inverted), and the bow-point velocity is
+//! linear in the friction force: eq. 1 is solved in closed form as in Kishi's model.
+//! The twist is a fourth axis, coupled to the body's rotation about the string; the bow,
+//! acting at the string's axis (eqs. 6-7), does not drive it.
+
+// Index loops here run over several arrays of one length at once, mirroring the matrix
+// formulas; iterator chains would hide that.
+#![allow(clippy::needless_range_loop)]
+
+use super::bow::{BowInput, directions};
+use super::friction::{Contact, FrictionLaw};
+use super::modal_bank::TwoPole;
+use super::segment::{AxisSpec, Segment};
+use crate::modal::asset::ModalAsset;
+use crate::modal::report::DampingPreset;
+use crate::model::{LossFactors, StringId};
+
+/// One constraint row: a string segment's end coordinate equals the body point's motion
+/// along the segment's axis.
+#[derive(Clone, Debug)]
+struct Row {
+    segment: usize,
+    end: usize,
+    /// 0 for a translation axis, 3 for the twist (the body's rotation components).
+    dof: usize,
+    /// Body modal shapes projected on the axis, per kept body mode.
+    body: Vec<f64>,
+}
+
+/// The coupled instrument, both strings open or stopped, one of them bowed.
+pub struct Coupled {
+    segments: Vec<Segment>,
+    rows: Vec<Row>,
+    /// S⁻¹ e for each row's end coordinate, within its segment.
+    end_response: Vec<Vec<f64>>,
+    body_omega2: Vec<f64>,
+    body_zeta: Vec<f64>,
+    body_d: Vec<f64>,
+    bx: Vec<f64>,
+    bv: Vec<f64>,
+    ba: Vec<f64>,
+    receiver: Vec<f64>,
+    g_inv: Vec<f64>,
+    /// Bowed string's transverse segments (y_S, z_S), bow shape and S⁻¹ b for each.
+    bow_segments: [usize; 2],
+    bow_shape: [Vec<f64>; 2],
+    bow_response: [Vec<f64>; 2],
+    contact: Contact,
+    pub law: FrictionLaw,
+    h: f64,
+    // Scratch, sized at construction.
+    seg_free: Vec<Vec<f64>>,
+    body_free: Vec<f64>,
+    body_x_free: Vec<f64>,
+    d: Vec<f64>,
+    lambda: Vec<f64>,
+}
+
+/// What one sample produced.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CoupledSample {
+    pub displacement: [f64; 2],
+    pub velocity: [f64; 2],
+    pub relative_velocity: f64,
+    pub friction: f64,
+    /// Force of the bowed string on the bridge (y_S, z_S), N.
+    pub bridge_force: [f64; 2],
+    /// Skin-normal velocity at the receiving point (m/s).
+    pub receiver_velocity: f64,
+}
+
+/// Which string is bowed where, and how long each string sounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoupledSettings {
+    pub bowed: StringId,
+    /// Bowing point, from the bridge (m).
+    pub bow_position: f64,
+    /// Stopped length of each string (m); the open length couples at the nut.
+    pub lengths: [f64; 2],
+    pub damping: DampingPreset,
+    pub sample_rate: f64,
+}
+
+fn inverse(a: &[f64], n: usize) -> Vec<f64> {
+    // Gauss-Jordan with partial pivoting on a small dense matrix (n ≤ 12).
+    let mut m = a.to_vec();
+    let mut inv = vec![0.0; n * n];
+    for i in 0..n {
+        inv[i * n + i] = 1.0;
+    }
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&i, &j| m[i * n + c].abs().total_cmp(&m[j * n + c].abs()))
+            .unwrap();
+        for k in 0..n {
+            m.swap(c * n + k, p * n + k);
+            inv.swap(c * n + k, p * n + k);
+        }
+        let d = m[c * n + c];
+        for k in 0..n {
+            m[c * n + k] /= d;
+            inv[c * n + k] /= d;
+        }
+        for r in 0..n {
+            if r != c {
+                let f = m[r * n + c];
+                for k in 0..n {
+                    m[r * n + k] -= f * m[c * n + k];
+                    inv[r * n + k] -= f * inv[c * n + k];
+                }
+            }
+        }
+    }
+    inv
+}
+
+impl Coupled {
+    pub fn new(asset: &ModalAsset, s: &CoupledSettings, law: FrictionLaw) -> Self {
+        let h = 1.0 / s.sample_rate;
+        let eta = LossFactors::default().strings;
+        let string_zeta = |w: f64| match s.damping {
+            DampingPreset::Default => 0.5 * eta,
+            DampingPreset::Paper => 0.5e-4 * w,
+        };
+        let body_damping = match s.damping {
+            DampingPreset::Default => &asset.body.damping_default,
+            DampingPreset::Paper => &asset.body.damping_paper,
+        };
+        let kept: Vec<usize> = (0..asset.body.omega.len())
+            .filter(|&k| TwoPole::representable(asset.body.omega[k], s.sample_rate))
+            .collect();
+        let mut segments = Vec::new();
+        let mut axes: Vec<[f64; 3]> = Vec::new();
+        let mut rows = Vec::new();
+        let mut bow_segments = [0; 2];
+        for st in StringId::BOTH {
+            let ps = &asset.strings[st.index()];
+            let sec = &ps.section;
+            let open = s.lengths[st.index()] >= ps.length * (1.0 - 1e-9);
+            let length = s.lengths[st.index()].min(ps.length);
+            // Axes: x_S (axial), y_S, z_S (transverse), then the twist about x_S.
+            for axis in 0..4 {
+                let (density, stiffness, bending) = match axis {
+                    0 => (sec.linear_density(), sec.youngs_modulus * sec.area, 0.0),
+                    3 => (sec.density * sec.i_p, sec.shear_modulus() * sec.i_p, 0.0),
+                    _ => (
+                        sec.linear_density(),
+                        sec.tension,
+                        sec.youngs_modulus * sec.i_z,
+                    ),
+                };
+                let spec = AxisSpec {
+                    linear_density: density,
+                    stiffness,
+                    bending,
+                    length,
+                    far_end_coupled: open,
+                };
+                let seg = segments.len();
+                segments.push(Segment::new(spec, s.sample_rate, string_zeta));
+                let dir = ps.axes[if axis == 3 { 0 } else { axis }];
+                let dof = if axis == 3 { 3 } else { 0 };
+                axes.push(dir);
+                if st == s.bowed && (axis == 1 || axis == 2) {
+                    bow_segments[axis - 1] = seg;
+                }
+                let points: &[(usize, usize)] = if open {
+                    &[(0, ps.bridge_point), (1, ps.nut_point)]
+                } else {
+                    &[(0, ps.bridge_point)]
+                };
+                for &(end, point) in points {
+                    let body = kept
+                        .iter()
+                        .map(|&k| {
+                            let sh = asset.body.points[point].shapes[k];
+                            sh[dof] * dir[0] + sh[dof + 1] * dir[1] + sh[dof + 2] * dir[2]
+                        })
+                        .collect();
+                    rows.push((
+                        Row {
+                            segment: seg,
+                            end,
+                            dof,
+                            body,
+                        },
+                        point,
+                    ));
+                }
+            }
+        }
+        let body_omega2: Vec<f64> = kept
+            .iter()
+            .map(|&k| (2.0 / h * (0.5 * asset.body.omega[k] * h).tan()).powi(2))
+            .collect();
+        let body_zeta: Vec<f64> = kept.iter().map(|&k| body_damping[k]).collect();
+        let body_d: Vec<f64> = body_omega2
+            .iter()
+            .zip(&body_zeta)
+            .map(|(&w2, &z)| 1.0 + h * z * w2.sqrt() + 0.25 * h * h * w2)
+            .collect();
+        let receiver_point = asset
+            .point("receiver")
+            .expect("validated asset has a receiver");
+        let receiver = kept
+            .iter()
+            .map(|&k| asset.body.points[receiver_point].shapes[k][2])
+            .collect();
+
+        let end_response: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|(r, _)| {
+                let seg = &segments[r.segment];
+                let mut e = vec![0.0; seg.modes() + 2];
+                e[seg.modes() + r.end] = 1.0;
+                seg.solve(&mut e);
+                e
+            })
+            .collect();
+        // G = h²/4 (string compliance + body modal compliance) + residual flexibility.
+        let nr = rows.len();
+        assert!(
+            nr <= 16,
+            "at most two strings with two coupled ends of four axes"
+        );
+        let dpts = 6 * asset.body.points.len();
+        let mut g = vec![0.0; nr * nr];
+        for i in 0..nr {
+            for j in 0..nr {
+                let (ri, pi) = &rows[i];
+                let (rj, pj) = &rows[j];
+                let mut v = 0.0;
+                if ri.segment == rj.segment {
+                    v += 0.25 * h * h * end_response[j][segments[ri.segment].modes() + ri.end];
+                }
+                let body: f64 = (0..ri.body.len())
+                    .map(|k| ri.body[k] * rj.body[k] / body_d[k])
+                    .sum();
+                v += 0.25 * h * h * body;
+                let (ai, aj) = (axes[ri.segment], axes[rj.segment]);
+                for a in 0..3 {
+                    for b in 0..3 {
+                        let idx = (6 * pi + ri.dof + a) * dpts + 6 * pj + rj.dof + b;
+                        v += ai[a] * asset.body.residual_flexibility[idx] * aj[b];
+                    }
+                }
+                g[i * nr + j] = v;
+            }
+        }
+        let g_inv = inverse(&g, nr);
+        let rows: Vec<Row> = rows.into_iter().map(|(r, _)| r).collect();
+        let bow_shape = bow_segments.map(|sg| segments[sg].point_shape(s.bow_position));
+        let bow_response = [0, 1].map(|i| {
+            let mut y = bow_shape[i].clone();
+            segments[bow_segments[i]].solve(&mut y);
+            y
+        });
+        let nb = body_d.len();
+        let seg_free = segments
+            .iter()
+            .map(|sg| vec![0.0; sg.modes() + 2])
+            .collect();
+        Self {
+            segments,
+            end_response,
+            rows,
+            body_omega2,
+            body_zeta,
+            body_d,
+            bx: vec![0.0; nb],
+            bv: vec![0.0; nb],
+            ba: vec![0.0; nb],
+            receiver,
+            g_inv,
+            bow_segments,
+            bow_shape,
+            bow_response,
+            contact: Contact::Stick,
+            law: law.sanitized(),
+            h,
+            seg_free,
+            body_free: vec![0.0; nb],
+            body_x_free: vec![0.0; nb],
+            d: vec![0.0; nr],
+            lambda: vec![0.0; nr],
+        }
+    }
+
+    /// Body modes kept at this sample rate.
+    pub fn body_modes(&self) -> usize {
+        self.body_d.len()
+    }
+
+    /// One sample under the bow.
+    pub fn step(&mut self, bow: BowInput) -> CoupledSample {
+        let h = self.h;
+        let (along, normal) = directions(bow.angle);
+        let f_b = if bow.force.is_finite() {
+            bow.force.max(0.0)
+        } else {
+            0.0
+        };
+        let speed = if bow.speed.is_finite() {
+            bow.speed
+        } else {
+            0.0
+        };
+        // Free accelerations of every subsystem.
+        for (sg, free) in self.segments.iter().zip(self.seg_free.iter_mut()) {
+            sg.free_rhs(free);
+            sg.solve(free);
+        }
+        for k in 0..self.body_d.len() {
+            let vp = self.bv[k] + 0.5 * h * self.ba[k];
+            let xp = self.bx[k] + h * self.bv[k] + 0.25 * h * h * self.ba[k];
+            self.body_free[k] = (-2.0 * self.body_zeta[k] * self.body_omega2[k].sqrt() * vp
+                - self.body_omega2[k] * xp)
+                / self.body_d[k];
+        }
+        // The pressing force is known: fold it into the bowed segments' free accelerations.
+        for i in 0..2 {
+            let sg = self.bow_segments[i];
+            let add = normal[i] * f_b;
+            for (a, r) in self.seg_free[sg].iter_mut().zip(&self.bow_response[i]) {
+                *a += add * r;
+            }
+        }
+        // Free constraint violation d = u_free - w_free, and the bow's coupling e.
+        let nr = self.rows.len();
+        for k in 0..self.body_d.len() {
+            self.body_x_free[k] =
+                self.bx[k] + h * self.bv[k] + 0.25 * h * h * (self.ba[k] + self.body_free[k]);
+        }
+        for (i, row) in self.rows.iter().enumerate() {
+            let sg = &self.segments[row.segment];
+            let c = sg.modes() + row.end;
+            let w_free =
+                sg.x[c] + h * sg.v[c] + 0.25 * h * h * (sg.a[c] + self.seg_free[row.segment][c]);
+            let u_free = Segment::dot(&row.body, &self.body_x_free);
+            self.d[i] = u_free - w_free;
+        }
+        // Bow velocity along ŷ: v0 + cᵀλ + y_bb f_N; constraint G λ = d - e f_N.
+        let mut v0 = 0.0;
+        let mut y_bb = 0.0;
+        for i in 0..2 {
+            let sg = &self.segments[self.bow_segments[i]];
+            let v_free: f64 = (0..sg.x.len())
+                .map(|j| {
+                    self.bow_shape[i][j]
+                        * (sg.v[j] + 0.5 * h * (sg.a[j] + self.seg_free[self.bow_segments[i]][j]))
+                })
+                .sum();
+            v0 += along[i] * v_free;
+            y_bb += 0.5
+                * h
+                * along[i]
+                * along[i]
+                * Segment::dot(&self.bow_shape[i], &self.bow_response[i]);
+        }
+        let mut e = [0.0f64; 16];
+        let mut c = [0.0f64; 16];
+        for (i, row) in self.rows.iter().enumerate() {
+            for b in 0..2 {
+                if row.segment == self.bow_segments[b] {
+                    let n = self.segments[row.segment].modes();
+                    e[i] = 0.25 * h * h * along[b] * self.bow_response[b][n + row.end];
+                    c[i] = 0.5
+                        * h
+                        * along[b]
+                        * Segment::dot(&self.bow_shape[b], &self.end_response[i]);
+                }
+            }
+        }
+        // λ = G⁻¹ d - (G⁻¹ e) f_N
+        let mut lam_d = [0.0f64; 16];
+        let mut lam_e = [0.0f64; 16];
+        for i in 0..nr {
+            for j in 0..nr {
+                lam_d[i] += self.g_inv[i * nr + j] * self.d[j];
+                lam_e[i] += self.g_inv[i * nr + j] * e[j];
+            }
+        }
+        let v_free = v0 + (0..nr).map(|i| c[i] * lam_d[i]).sum::<f64>();
+        let y_eff = y_bb - (0..nr).map(|i| c[i] * lam_e[i]).sum::<f64>();
+        let (f_n, state) = self.law.solve(v_free - speed, y_eff, f_b, self.contact);
+        self.contact = if f_b > 0.0 { state } else { Contact::Stick };
+        for i in 0..nr {
+            self.lambda[i] = lam_d[i] - lam_e[i] * f_n;
+        }
+        // New accelerations: free + responses to λ and to the friction force.
+        for (i, row) in self.rows.iter().enumerate() {
+            let free = &mut self.seg_free[row.segment];
+            for (a, r) in free.iter_mut().zip(&self.end_response[i]) {
+                *a += self.lambda[i] * r;
+            }
+        }
+        for b in 0..2 {
+            let sg = self.bow_segments[b];
+            for (a, r) in self.seg_free[sg].iter_mut().zip(&self.bow_response[b]) {
+                *a += along[b] * f_n * r;
+            }
+        }
+        for (sg, free) in self.segments.iter_mut().zip(&self.seg_free) {
+            sg.commit(free);
+        }
+        let mut receiver = 0.0;
+        for k in 0..self.body_d.len() {
+            let force: f64 = -(0..nr)
+                .map(|i| self.rows[i].body[k] * self.lambda[i])
+                .sum::<f64>();
+            let a_new = self.body_free[k] + force / self.body_d[k];
+            self.bx[k] += h * self.bv[k] + 0.25 * h * h * (self.ba[k] + a_new);
+            self.bv[k] += 0.5 * h * (self.ba[k] + a_new);
+            self.ba[k] = a_new;
+            receiver += self.receiver[k] * self.bv[k];
+        }
+        let disp = [0, 1]
+            .map(|i| Segment::dot(&self.bow_shape[i], &self.segments[self.bow_segments[i]].x));
+        let vel = [0, 1]
+            .map(|i| Segment::dot(&self.bow_shape[i], &self.segments[self.bow_segments[i]].v));
+        // The string's force on the bridge is minus the body's force on the string end.
+        let mut bridge = [0.0; 2];
+        for (i, row) in self.rows.iter().enumerate() {
+            for b in 0..2 {
+                if row.segment == self.bow_segments[b] && row.end == 0 {
+                    bridge[b] = -self.lambda[i];
+                }
+            }
+        }
+        CoupledSample {
+            displacement: disp,
+            velocity: vel,
+            relative_velocity: along[0] * vel[0] + along[1] * vel[1] - speed,
+            friction: f_n,
+            bridge_force: bridge,
+            receiver_velocity: receiver,
+        }
+    }
+
+    /// Continuous-time mass and stiffness of the coupled system in coordinates (every
+    /// segment's sine modes, then the body modes), the string ends slaved to the body:
+    /// the run-time model's own eigenproblem, for checking against the full FEM.
+    pub fn dense_system(&self) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+        let nb = self.body_d.len();
+        let offsets: Vec<usize> = self
+            .segments
+            .iter()
+            .scan(0, |o, sg| {
+                let at = *o;
+                *o += sg.modes();
+                Some(at)
+            })
+            .collect();
+        let np: usize = self.segments.iter().map(|s| s.modes()).sum();
+        let d = np + nb;
+        let mut m = vec![vec![0.0; d]; d];
+        let mut k = vec![vec![0.0; d]; d];
+        for (b, row) in m.iter_mut().enumerate().skip(np) {
+            row[b] = 1.0;
+        }
+        for (b, row) in k.iter_mut().enumerate().skip(np) {
+            // Unwarped: ω² from the prewarped value.
+            let w = 2.0 / self.h * (self.body_omega2[b - np].sqrt() * 0.5 * self.h).atan();
+            row[b] = w * w;
+        }
+        for (s, sg) in self.segments.iter().enumerate() {
+            let (ms, ks) = sg.dense();
+            let n = sg.modes();
+            let rows: Vec<&Row> = self.rows.iter().filter(|r| r.segment == s).collect();
+            for i in 0..n {
+                m[offsets[s] + i][offsets[s] + i] = ms[i][i];
+                k[offsets[s] + i][offsets[s] + i] = ks[i][i];
+                for r in &rows {
+                    for q in 0..nb {
+                        let v = ms[i][n + r.end] * r.body[q];
+                        m[offsets[s] + i][np + q] += v;
+                        m[np + q][offsets[s] + i] += v;
+                    }
+                }
+            }
+            for ra in &rows {
+                for rb in &rows {
+                    let (mm, kk) = (ms[n + ra.end][n + rb.end], ks[n + ra.end][n + rb.end]);
+                    for p in 0..nb {
+                        for q in 0..nb {
+                            m[np + p][np + q] += ra.body[p] * mm * rb.body[q];
+                            k[np + p][np + q] += ra.body[p] * kk * rb.body[q];
+                        }
+                    }
+                }
+            }
+        }
+        (m, k)
+    }
+
+    pub fn reset(&mut self) {
+        self.segments.iter_mut().for_each(|s| s.reset());
+        for v in [&mut self.bx, &mut self.bv, &mut self.ba] {
+            v.iter_mut().for_each(|x| *x = 0.0);
+        }
+        self.contact = Contact::Stick;
+    }
+}
