@@ -104,3 +104,45 @@ fn bowed_coupled_string_reaches_stick_slip_at_the_bow_speed() {
     let rms = (receiver.iter().map(|v| v * v).sum::<f64>() / receiver.len() as f64).sqrt();
     assert!(rms > 1e-5 && rms < 10.0, "receiver rms {rms}");
 }
+
+/// Fig. 14: on the coupled model the bow-point trajectory in the y_S-z_S plane is two-
+/// dimensional (the body makes the two planes differ), where Kishi's isotropic string stays
+/// on a line. Measured as the ratio of the principal axes of the (y, z) scatter after the
+/// attack: a line gives 0; the paper's run here gives 0.53. Asserted above 0.1, well clear
+/// of a line's rounding-level value and of the ideal string's ring-down (< 0.01).
+#[test]
+fn paper_run_traces_a_two_dimensional_trajectory() {
+    let asset = ModalAsset::embedded();
+    let mut model = open_model(&asset, 48_000.0);
+    let bow = BowInput {
+        speed: 0.7,
+        force: 1.46,
+        angle: 45f64.to_radians(),
+    };
+    let (mut ys, mut zs) = (Vec::new(), Vec::new());
+    for i in 0..(0.3 * 48_000.0) as usize {
+        let o = model.step(bow);
+        if i > (0.1 * 48_000.0) as usize {
+            ys.push(o.displacement[0]);
+            zs.push(o.displacement[1]);
+        }
+    }
+    let n = ys.len() as f64;
+    let (my, mz) = (ys.iter().sum::<f64>() / n, zs.iter().sum::<f64>() / n);
+    let (mut syy, mut szz, mut syz) = (0.0, 0.0, 0.0);
+    for (y, z) in ys.iter().zip(&zs) {
+        syy += (y - my).powi(2) / n;
+        szz += (z - mz).powi(2) / n;
+        syz += (y - my) * (z - mz) / n;
+    }
+    let tr = syy + szz;
+    let det = syy * szz - syz * syz;
+    let disc = (tr * tr / 4.0 - det).max(0.0).sqrt();
+    let (major, minor) = (tr / 2.0 + disc, (tr / 2.0 - disc).max(0.0));
+    let ratio = (minor / major).sqrt();
+    eprintln!("trajectory axis ratio {ratio:.3}");
+    assert!(
+        ratio > 0.1,
+        "trajectory axis ratio {ratio}: a line, not fig. 14"
+    );
+}
