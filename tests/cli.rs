@@ -56,7 +56,8 @@ fn bad_flags_and_values_fail_clearly() {
         (vec!["modes", "--max-freq", "abc"], "not a number"),
         (vec!["modes", "--mesh", "tiny"], "coarse"),
         (vec!["reduce", "--mesh", "coarse"], "--out"),
-        (vec!["render"], "unrecognized subcommand"),
+        (vec!["render"], "--out"),
+        (vec!["frobnicate"], "unrecognized subcommand"),
     ] {
         let o = erhu(&args);
         assert!(!o.status.success(), "{args:?} should fail");
