@@ -1,0 +1,53 @@
+//! Per-sample cost of the engine: the modal bank's update (ns per mode per sample) and one
+//! sample of the coupled model with its full FEM body, as a real-time factor at 48 kHz.
+//! Run with `cargo bench --bench engine`.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use erhu::engine::bow::BowInput;
+use erhu::engine::coupled::{Coupled, CoupledSettings};
+use erhu::engine::friction::FrictionLaw;
+use erhu::engine::modal_bank::ModalBank;
+use erhu::modal::asset::ModalAsset;
+use erhu::modal::report::DampingPreset;
+use erhu::model::StringId;
+use std::hint::black_box;
+
+fn modal_bank(c: &mut Criterion) {
+    let modes = 256;
+    let mut bank = ModalBank::new(
+        (1..=modes).map(|n| (std::f64::consts::TAU * 50.0 * n as f64, 2e-4, 1.0 / n as f64)),
+        48_000.0,
+    );
+    let mut g = c.benchmark_group("modal_bank");
+    g.throughput(Throughput::Elements(bank.len() as u64));
+    g.bench_function(format!("predict+commit, {} modes (per element: one mode-sample)", bank.len()), |b| {
+        b.iter(|| {
+            let v = bank.predict();
+            bank.commit(black_box(-1e-3 * v));
+        })
+    });
+    g.finish();
+}
+
+fn coupled(c: &mut Criterion) {
+    let asset = ModalAsset::embedded();
+    let settings = CoupledSettings {
+        bowed: StringId::Outer,
+        bow_position: asset.strings[1].paper_bow_distance,
+        lengths: [asset.strings[0].length, asset.strings[1].length],
+        damping: DampingPreset::Default,
+        sample_rate: 48_000.0,
+    };
+    let mut model = Coupled::new(&asset, &settings, FrictionLaw::default());
+    let bow = BowInput { speed: 0.7, force: 1.46, angle: 45f64.to_radians() };
+    let mut g = c.benchmark_group("coupled");
+    // One element = one sample: the real-time factor at 48 kHz is 20.8 µs over the time.
+    g.throughput(Throughput::Elements(1));
+    g.bench_function(format!("one sample, paper body ({} modes)", model.body_modes()), |b| {
+        b.iter(|| black_box(model.step(black_box(bow))))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, modal_bank, coupled);
+criterion_main!(benches);
