@@ -2,7 +2,7 @@
 //! sample of the coupled model with its full FEM body, as a real-time factor at 48 kHz.
 //! Run with `cargo bench --bench engine`.
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
@@ -15,17 +15,29 @@ use std::hint::black_box;
 fn modal_bank(c: &mut Criterion) {
     let modes = 256;
     let mut bank = ModalBank::new(
-        (1..=modes).map(|n| (std::f64::consts::TAU * 50.0 * n as f64, 2e-4, 1.0 / n as f64)),
+        (1..=modes).map(|n| {
+            (
+                std::f64::consts::TAU * 50.0 * n as f64,
+                2e-4,
+                1.0 / n as f64,
+            )
+        }),
         48_000.0,
     );
     let mut g = c.benchmark_group("modal_bank");
     g.throughput(Throughput::Elements(bank.len() as u64));
-    g.bench_function(format!("predict+commit, {} modes (per element: one mode-sample)", bank.len()), |b| {
-        b.iter(|| {
-            let v = bank.predict();
-            bank.commit(black_box(-1e-3 * v));
-        })
-    });
+    g.bench_function(
+        format!(
+            "predict+commit, {} modes (per element: one mode-sample)",
+            bank.len()
+        ),
+        |b| {
+            b.iter(|| {
+                let v = bank.predict();
+                bank.commit(black_box(-1e-3 * v));
+            })
+        },
+    );
     g.finish();
 }
 
@@ -39,13 +51,18 @@ fn coupled(c: &mut Criterion) {
         sample_rate: 48_000.0,
     };
     let mut model = Coupled::new(&asset, &settings, FrictionLaw::default());
-    let bow = BowInput { speed: 0.7, force: 1.46, angle: 45f64.to_radians() };
+    let bow = BowInput {
+        speed: 0.7,
+        force: 1.46,
+        angle: 45f64.to_radians(),
+    };
     let mut g = c.benchmark_group("coupled");
     // One element = one sample: the real-time factor at 48 kHz is 20.8 µs over the time.
     g.throughput(Throughput::Elements(1));
-    g.bench_function(format!("one sample, paper body ({} modes)", model.body_modes()), |b| {
-        b.iter(|| black_box(model.step(black_box(bow))))
-    });
+    g.bench_function(
+        format!("one sample, paper body ({} modes)", model.body_modes()),
+        |b| b.iter(|| black_box(model.step(black_box(bow)))),
+    );
     g.finish();
 }
 

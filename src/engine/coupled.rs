@@ -23,6 +23,9 @@ use crate::modal::asset::ModalAsset;
 use crate::modal::report::DampingPreset;
 use crate::model::{LossFactors, StringId};
 
+/// Constraint rows at most: two strings, two ends, four axes.
+const MAX_ROWS: usize = 16;
+
 /// One constraint row: a string segment's end coordinate equals the body point's motion
 /// along the segment's axis.
 #[derive(Clone, Debug)]
@@ -42,8 +45,11 @@ pub struct Coupled {
     /// S⁻¹ e for each row's end coordinate, within its segment.
     end_response: Vec<Vec<f64>>,
     body_omega2: Vec<f64>,
-    body_zeta: Vec<f64>,
     body_d: Vec<f64>,
+    /// Precomputed per mode: 2ζω (damping) and 1/D (the step's diagonal), so the sample loop
+    /// has no square roots or divisions.
+    body_c: Vec<f64>,
+    body_dinv: Vec<f64>,
     bx: Vec<f64>,
     bv: Vec<f64>,
     ba: Vec<f64>,
@@ -59,7 +65,9 @@ pub struct Coupled {
     // Scratch, sized at construction.
     seg_free: Vec<Vec<f64>>,
     body_free: Vec<f64>,
-    body_x_free: Vec<f64>,
+    /// Each body mode's shape on every row, mode-major and padded, so the per-sample
+    /// projections run over contiguous fixed-size lanes.
+    shape_by_mode: Vec<[f64; MAX_ROWS]>,
     d: Vec<f64>,
     lambda: Vec<f64>,
 }
@@ -264,6 +272,15 @@ impl Coupled {
             y
         });
         let nb = body_d.len();
+        let body_c: Vec<f64> = body_omega2
+            .iter()
+            .zip(&body_zeta)
+            .map(|(w2, z)| 2.0 * z * w2.sqrt())
+            .collect();
+        let body_dinv: Vec<f64> = body_d.iter().map(|d| 1.0 / d).collect();
+        let shape_by_mode: Vec<[f64; MAX_ROWS]> = (0..nb)
+            .map(|k| std::array::from_fn(|i| rows.get(i).map_or(0.0, |r| r.body[k])))
+            .collect();
         let seg_free = segments
             .iter()
             .map(|sg| vec![0.0; sg.modes() + 2])
@@ -273,8 +290,9 @@ impl Coupled {
             end_response,
             rows,
             body_omega2,
-            body_zeta,
             body_d,
+            body_c,
+            body_dinv,
             bx: vec![0.0; nb],
             bv: vec![0.0; nb],
             ba: vec![0.0; nb],
@@ -288,7 +306,7 @@ impl Coupled {
             h,
             seg_free,
             body_free: vec![0.0; nb],
-            body_x_free: vec![0.0; nb],
+            shape_by_mode,
             d: vec![0.0; nr],
             lambda: vec![0.0; nr],
         }
@@ -321,9 +339,8 @@ impl Coupled {
         for k in 0..self.body_d.len() {
             let vp = self.bv[k] + 0.5 * h * self.ba[k];
             let xp = self.bx[k] + h * self.bv[k] + 0.25 * h * h * self.ba[k];
-            self.body_free[k] = (-2.0 * self.body_zeta[k] * self.body_omega2[k].sqrt() * vp
-                - self.body_omega2[k] * xp)
-                / self.body_d[k];
+            self.body_free[k] =
+                (-self.body_c[k] * vp - self.body_omega2[k] * xp) * self.body_dinv[k];
         }
         // The pressing force is known: fold it into the bowed segments' free accelerations.
         for i in 0..2 {
@@ -335,17 +352,21 @@ impl Coupled {
         }
         // Free constraint violation d = u_free - w_free, and the bow's coupling e.
         let nr = self.rows.len();
+        // One pass over the body modes accumulates every row's interface displacement.
+        let mut u_free = [0.0f64; MAX_ROWS];
         for k in 0..self.body_d.len() {
-            self.body_x_free[k] =
-                self.bx[k] + h * self.bv[k] + 0.25 * h * h * (self.ba[k] + self.body_free[k]);
+            let x = self.bx[k] + h * self.bv[k] + 0.25 * h * h * (self.ba[k] + self.body_free[k]);
+            let shape = &self.shape_by_mode[k];
+            for i in 0..MAX_ROWS {
+                u_free[i] += shape[i] * x;
+            }
         }
         for (i, row) in self.rows.iter().enumerate() {
             let sg = &self.segments[row.segment];
             let c = sg.modes() + row.end;
             let w_free =
                 sg.x[c] + h * sg.v[c] + 0.25 * h * h * (sg.a[c] + self.seg_free[row.segment][c]);
-            let u_free = Segment::dot(&row.body, &self.body_x_free);
-            self.d[i] = u_free - w_free;
+            self.d[i] = u_free[i] - w_free;
         }
         // Bow velocity along ŷ: v0 + cᵀλ + y_bb f_N; constraint G λ = d - e f_N.
         let mut v0 = 0.0;
@@ -365,8 +386,8 @@ impl Coupled {
                 * along[i]
                 * Segment::dot(&self.bow_shape[i], &self.bow_response[i]);
         }
-        let mut e = [0.0f64; 16];
-        let mut c = [0.0f64; 16];
+        let mut e = [0.0f64; MAX_ROWS];
+        let mut c = [0.0f64; MAX_ROWS];
         for (i, row) in self.rows.iter().enumerate() {
             for b in 0..2 {
                 if row.segment == self.bow_segments[b] {
@@ -380,8 +401,8 @@ impl Coupled {
             }
         }
         // λ = G⁻¹ d - (G⁻¹ e) f_N
-        let mut lam_d = [0.0f64; 16];
-        let mut lam_e = [0.0f64; 16];
+        let mut lam_d = [0.0f64; MAX_ROWS];
+        let mut lam_e = [0.0f64; MAX_ROWS];
         for i in 0..nr {
             for j in 0..nr {
                 lam_d[i] += self.g_inv[i * nr + j] * self.d[j];
@@ -412,11 +433,15 @@ impl Coupled {
             sg.commit(free);
         }
         let mut receiver = 0.0;
+        let mut lambda = [0.0f64; MAX_ROWS];
+        lambda[..nr].copy_from_slice(&self.lambda);
         for k in 0..self.body_d.len() {
-            let force: f64 = -(0..nr)
-                .map(|i| self.rows[i].body[k] * self.lambda[i])
-                .sum::<f64>();
-            let a_new = self.body_free[k] + force / self.body_d[k];
+            let shape = &self.shape_by_mode[k];
+            let mut force = 0.0;
+            for i in 0..MAX_ROWS {
+                force -= shape[i] * lambda[i];
+            }
+            let a_new = self.body_free[k] + force * self.body_dinv[k];
             self.bx[k] += h * self.bv[k] + 0.25 * h * h * (self.ba[k] + a_new);
             self.bv[k] += 0.5 * h * (self.ba[k] + a_new);
             self.ba[k] = a_new;

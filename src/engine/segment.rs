@@ -35,7 +35,6 @@ pub struct Segment {
     pub spec: AxisSpec,
     /// Angular frequencies of the fixed-interface modes (unwarped).
     pub omega: Vec<f64>,
-    zeta: Vec<f64>,
     /// Prewarped ω² used by the step.
     omega2: Vec<f64>,
     /// Mass coupling of sine mode n to each end coordinate.
@@ -43,8 +42,10 @@ pub struct Segment {
     /// Constraint-mode mass and stiffness (2x2, or 1x1 in entry [0][0]).
     m_cc: [[f64; 2]; 2],
     k_cc: [[f64; 2]; 2],
-    /// Diagonal of S = M + h/2 C + h²/4 K over the sine modes.
-    s_diag: Vec<f64>,
+    /// Reciprocal of the diagonal of S = M + h/2 C + h²/4 K over the sine modes.
+    s_inv: Vec<f64>,
+    /// 2ζω̃ per sine mode.
+    damp: Vec<f64>,
     /// Schur complement of S on the end coordinates, inverted.
     head_inv: [[f64; 2]; 2],
     h: f64,
@@ -99,6 +100,12 @@ impl Segment {
             .zip(&zeta)
             .map(|(&w2, &z)| 1.0 + h * z * w2.sqrt() + 0.25 * h * h * w2)
             .collect();
+        let s_inv: Vec<f64> = s_diag.iter().map(|d| 1.0 / d).collect();
+        let damp: Vec<f64> = omega2
+            .iter()
+            .zip(&zeta)
+            .map(|(w2, z)| 2.0 * z * w2.sqrt())
+            .collect();
         let mut head = [[0.0; 2]; 2];
         for i in 0..2 {
             for j in 0..2 {
@@ -122,12 +129,12 @@ impl Segment {
         Self {
             spec,
             omega,
-            zeta,
             omega2,
             m_end,
             m_cc,
             k_cc,
-            s_diag,
+            s_inv,
+            damp,
             head_inv,
             h,
             x: vec![0.0; dim],
@@ -167,7 +174,7 @@ impl Segment {
         let n = self.modes();
         let mut rc = [r[n], r[n + 1]];
         for i in 0..n {
-            let t = r[i] / self.s_diag[i];
+            let t = r[i] * self.s_inv[i];
             rc[0] -= self.m_end[i][0] * t;
             rc[1] -= self.m_end[i][1] * t;
         }
@@ -177,7 +184,7 @@ impl Segment {
         ];
         let ac = if self.ends() == 2 { ac } else { [ac[0], 0.0] };
         for i in 0..n {
-            r[i] = (r[i] - self.m_end[i][0] * ac[0] - self.m_end[i][1] * ac[1]) / self.s_diag[i];
+            r[i] = (r[i] - self.m_end[i][0] * ac[0] - self.m_end[i][1] * ac[1]) * self.s_inv[i];
         }
         r[n] = ac[0];
         r[n + 1] = ac[1];
@@ -189,7 +196,7 @@ impl Segment {
         for i in 0..n {
             let vp = self.v[i] + 0.5 * h * self.a[i];
             let xp = self.x[i] + h * self.v[i] + 0.25 * h * h * self.a[i];
-            r[i] = -2.0 * self.zeta[i] * self.omega2[i].sqrt() * vp - self.omega2[i] * xp;
+            r[i] = -self.damp[i] * vp - self.omega2[i] * xp;
         }
         let xp = |j: usize| self.x[n + j] + h * self.v[n + j] + 0.25 * h * h * self.a[n + j];
         let (x0, x1) = (xp(0), if self.ends() == 2 { xp(1) } else { 0.0 });
@@ -267,7 +274,7 @@ mod tests {
         // Build S densely.
         let mut sm = m.clone();
         for i in 0..s.modes() {
-            sm[i][i] = s.s_diag[i];
+            sm[i][i] = 1.0 / s.s_inv[i];
         }
         for a in 0..2 {
             for b in 0..2 {
