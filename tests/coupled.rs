@@ -1,6 +1,8 @@
 //! The run-time coupled model (Craig-Bampton strings on the reduced body) against the full
 //! FEM, and bowed.
 
+mod common;
+
 use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
@@ -144,5 +146,60 @@ fn paper_run_traces_a_two_dimensional_trajectory() {
     assert!(
         ratio > 0.1,
         "trajectory axis ratio {ratio}: a line, not fig. 14"
+    );
+}
+
+/// Figs. 17-19: bowing D4, the coupled model shows beats the uncoupled one does not. D4's
+/// third harmonic (881 Hz) meets A4's second (880 Hz) through the bridge: in the coupled
+/// model the A4 string answers sympathetically at its own (coupled) frequency, 871 Hz, so
+/// the receiver carries a component that is not a harmonic of the bowed note and beats with
+/// it; the uncoupled body only ever sees the bowed string's periodic bridge force. Measured
+/// as the share of the receiver's spectral power in 820-940 Hz lying more than 4 Hz from
+/// 3 f0, over 0.3-1.3 s: coupled 0.93, uncoupled 0.04. Asserted: above 0.3 and below 0.1.
+#[test]
+fn coupled_d4_beats_where_uncoupled_does_not() {
+    use erhu::engine::render::{Model, RenderSettings, render};
+    let asset = ModalAsset::embedded();
+    let fs = 48_000.0;
+    let mut share = Vec::new();
+    for model in [Model::Coupled, Model::Uncoupled] {
+        let s = RenderSettings {
+            model,
+            string: StringId::Inner,
+            duration: 1.3,
+            ..RenderSettings::paper(model)
+        };
+        let (mut rec, mut vel) = (Vec::new(), Vec::new());
+        render(&asset, &s, |r| {
+            rec.push(r.receiver_vel);
+            vel.push(r.vel_bow);
+        })
+        .unwrap();
+        let start = (0.3 * fs) as usize;
+        let f0 = common::pitch(&vel[start..], fs, 293.66);
+        let freqs: Vec<f64> = (0..600).map(|i| 820.0 + 0.2 * i as f64).collect();
+        let p = common::power_at(&rec[start..], fs, &freqs);
+        let total: f64 = p.iter().sum();
+        let off: f64 = freqs
+            .iter()
+            .zip(&p)
+            .filter(|(f, _)| (*f - 3.0 * f0).abs() > 4.0)
+            .map(|(_, p)| p)
+            .sum();
+        share.push(off / total);
+    }
+    eprintln!(
+        "non-harmonic share near 3 f0: coupled {:.3}, uncoupled {:.3}",
+        share[0], share[1]
+    );
+    assert!(
+        share[0] > 0.3,
+        "coupled model lacks the sympathetic component: {}",
+        share[0]
+    );
+    assert!(
+        share[1] < 0.1,
+        "uncoupled model has a non-harmonic component: {}",
+        share[1]
     );
 }

@@ -1,6 +1,9 @@
 //! Rendering notes: pitch across the instrument's range, the uncoupled body output, and the
 //! `erhu render` command's files and errors.
 
+mod common;
+
+use common::pitch;
 use erhu::engine::render::{Model, ProbeRow, RenderError, RenderSettings, render};
 use erhu::modal::asset::ModalAsset;
 use erhu::model::StringId;
@@ -11,25 +14,6 @@ fn rows(settings: &RenderSettings) -> Vec<ProbeRow> {
     let mut out = Vec::new();
     render(&asset, settings, |r| out.push(*r)).unwrap();
     out
-}
-
-/// Fundamental by autocorrelation (parabolic peak refinement) over `x`.
-fn pitch(x: &[f64], fs: f64, near_hz: f64) -> f64 {
-    let mean = x.iter().sum::<f64>() / x.len() as f64;
-    let x: Vec<f64> = x.iter().map(|v| v - mean).collect();
-    let r = |lag: usize| -> f64 {
-        x[..x.len() - lag]
-            .iter()
-            .zip(&x[lag..])
-            .map(|(a, b)| a * b)
-            .sum()
-    };
-    let guess = fs / near_hz;
-    let (lo, hi) = ((guess * 0.8) as usize, (guess * 1.25) as usize);
-    let best = (lo..=hi).max_by(|&a, &b| r(a).total_cmp(&r(b))).unwrap();
-    let (a, b, c) = (r(best - 1), r(best), r(best + 1));
-    let shift = 0.5 * (a - c) / (a - 2.0 * b + c);
-    fs / (best as f64 + shift)
 }
 
 /// A quarter of Schelleng's maximum bow force `2 Z0 v_B / (β (μ_s - μ_d))` for a note.

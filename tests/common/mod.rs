@@ -17,3 +17,44 @@ pub fn modes(mesh: &Mesh, coupling: Coupling, max_hz: f64) -> (System, Modes) {
 pub fn rel(got: f64, want: f64) -> f64 {
     (got - want).abs() / want.abs()
 }
+
+/// Fundamental of `x` (sampled at `fs`) near `near_hz`, by autocorrelation with parabolic
+/// peak refinement; searches ±25% around the guess.
+pub fn pitch(x: &[f64], fs: f64, near_hz: f64) -> f64 {
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let x: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    let r = |lag: usize| -> f64 {
+        x[..x.len() - lag]
+            .iter()
+            .zip(&x[lag..])
+            .map(|(a, b)| a * b)
+            .sum()
+    };
+    let guess = fs / near_hz;
+    let (lo, hi) = ((guess * 0.8) as usize, (guess * 1.25) as usize);
+    let best = (lo..=hi).max_by(|&a, &b| r(a).total_cmp(&r(b))).unwrap();
+    let (a, b, c) = (r(best - 1), r(best), r(best + 1));
+    let shift = 0.5 * (a - c) / (a - 2.0 * b + c);
+    fs / (best as f64 + shift)
+}
+
+/// Power of the Hann-windowed signal at each frequency of `freqs` (direct DFT).
+pub fn power_at(x: &[f64], fs: f64, freqs: &[f64]) -> Vec<f64> {
+    let n = x.len() as f64;
+    let w: Vec<f64> = (0..x.len())
+        .map(|i| x[i] * (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n).cos()))
+        .collect();
+    freqs
+        .iter()
+        .map(|f| {
+            let step = std::f64::consts::TAU * f / fs;
+            let (mut re, mut im) = (0.0, 0.0);
+            for (i, v) in w.iter().enumerate() {
+                let (s, c) = (step * i as f64).sin_cos();
+                re += v * c;
+                im -= v * s;
+            }
+            re * re + im * im
+        })
+        .collect()
+}
