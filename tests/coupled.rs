@@ -203,3 +203,55 @@ fn coupled_d4_beats_where_uncoupled_does_not() {
         share[1]
     );
 }
+
+/// On a rigid body (interface shapes and residual flexibility zeroed) and without bending
+/// stiffness, the Craig-Bampton string must be Kishi's ideal string: same modes, same
+/// trapezoidal rule, same friction solve. Half a second of bowing agrees to 1e-9 m/s
+/// (measured 2e-11: rounding accumulated over 24,000 samples).
+#[test]
+fn on_a_rigid_body_the_coupled_string_is_kishis() {
+    use erhu::engine::kishi::{IdealString, IdealStringSpec};
+    let mut asset = ModalAsset::embedded();
+    for p in &mut asset.body.points {
+        p.shapes.iter_mut().for_each(|s| *s = [0.0; 6]);
+    }
+    asset
+        .body
+        .residual_flexibility
+        .iter_mut()
+        .for_each(|x| *x = 0.0);
+    for s in &mut asset.strings {
+        s.section.i_y = 1e-30;
+        s.section.i_z = 1e-30;
+    }
+    let ps = asset.strings[1].clone();
+    let xb = ps.paper_bow_distance;
+    let mut coupled = open_model(&asset, 48_000.0);
+    let spec = IdealStringSpec {
+        length: ps.length,
+        tension: ps.section.tension,
+        linear_density: ps.section.linear_density(),
+        bow_position: xb,
+    };
+    let mut kishi = IdealString::new(spec, 48_000.0, |_| 2e-4, FrictionLaw::default());
+    for angle in [0.0f64, 45.0, 90.0] {
+        coupled.reset();
+        kishi.reset();
+        let bow = BowInput {
+            speed: 0.2,
+            force: 0.3,
+            angle: angle.to_radians(),
+        };
+        for i in 0..24_000 {
+            let (a, b) = (coupled.step(bow), kishi.step(bow));
+            for p in 0..2 {
+                assert!(
+                    (a.velocity[p] - b.velocity[p]).abs() < 1e-9,
+                    "θ {angle}, sample {i}: {:?} vs {:?}",
+                    a.velocity,
+                    b.velocity
+                );
+            }
+        }
+    }
+}
