@@ -255,3 +255,59 @@ fn on_a_rigid_body_the_coupled_string_is_kishis() {
         }
     }
 }
+
+/// A slide (the erhu's portamento): the finger moves from the open A4 to E5 over 0.2 s while
+/// bowing, the length updated every 32 samples. The pitch must arrive at E5 (within 10
+/// cents: the stopped string still loads the bridge, and the bowed pitch carries the
+/// friction's flattening), and the slide must not click: no sample-to-sample jump of the
+/// receiver signal during the slide may exceed twice the largest one of the steady note
+/// before it.
+#[test]
+fn a_slide_is_continuous_and_lands_in_tune() {
+    let asset = ModalAsset::embedded();
+    let fs = 48_000.0;
+    let mut model = open_model(&asset, fs);
+    let bow = BowInput {
+        speed: 0.3,
+        force: 0.5,
+        angle: 45f64.to_radians(),
+    };
+    let open = asset.strings[1].length;
+    let e5 = 440.0 * 2f64.powf(7.0 / 12.0);
+    let (t0, t1, t2) = (
+        (0.3 * fs) as usize,
+        (0.5 * fs) as usize,
+        (1.0 * fs) as usize,
+    );
+    let (mut rec, mut vel) = (Vec::new(), Vec::new());
+    for i in 0..t2 {
+        if i >= t0 && i <= t1 && (i - t0) % 32 == 0 {
+            let x = (i - t0) as f64 / (t1 - t0) as f64;
+            // Equal steps in pitch: the length falls geometrically.
+            model.set_length(StringId::Outer, open * (440.0 / e5).powf(x));
+        }
+        let o = model.step(bow);
+        assert!(o.receiver_velocity.is_finite() && o.velocity.iter().all(|v| v.is_finite()));
+        let (along, _) = erhu::engine::bow::directions(bow.angle);
+        rec.push(o.receiver_velocity);
+        vel.push(along[0] * o.velocity[0] + along[1] * o.velocity[1]);
+    }
+    let jump = |a: usize, b: usize| {
+        (a + 1..b)
+            .map(|i| (rec[i] - rec[i - 1]).abs())
+            .fold(0.0, f64::max)
+    };
+    let steady = jump((0.15 * fs) as usize, t0);
+    let sliding = jump(t0, t1);
+    assert!(
+        sliding <= 2.0 * steady,
+        "slide jumps {sliding:e} vs steady {steady:e}"
+    );
+    let f = common::pitch(&vel[(0.7 * fs) as usize..], fs, e5);
+    let cents = 1200.0 * (f / e5).log2();
+    eprintln!("after the slide: {f:.2} Hz ({cents:+.1} cents from E5)");
+    assert!(
+        cents.abs() < 10.0,
+        "landed at {f} Hz, {cents} cents from E5"
+    );
+}

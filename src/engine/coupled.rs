@@ -18,7 +18,7 @@
 use super::bow::{BowInput, directions};
 use super::friction::{Contact, FrictionLaw};
 use super::modal_bank::TwoPole;
-use super::segment::{AxisSpec, Segment};
+use super::segment::{AxisSpec, ModeDamping, Segment};
 use crate::modal::asset::ModalAsset;
 use crate::modal::report::DampingPreset;
 use crate::model::{LossFactors, StringId};
@@ -55,6 +55,16 @@ pub struct Coupled {
     ba: Vec<f64>,
     receiver: Vec<f64>,
     g_inv: Vec<f64>,
+    /// Body side of G without masks: h²/4 Σ_k A_ik A_jk / D_k plus the residual flexibility.
+    g_body: Vec<f64>,
+    /// Open lengths, and whether each string is open (its nut rows couple to the body) or
+    /// stopped (its far end is held).
+    open_length: [f64; 2],
+    open: [bool; 2],
+    /// String of each row.
+    row_string: Vec<usize>,
+    /// Bowing point (m from the bridge).
+    bow_position: f64,
     /// Bowed string's transverse segments (y_S, z_S), bow shape and S⁻¹ b for each.
     bow_segments: [usize; 2],
     bow_shape: [Vec<f64>; 2],
@@ -70,6 +80,8 @@ pub struct Coupled {
     shape_by_mode: Vec<[f64; MAX_ROWS]>,
     d: Vec<f64>,
     lambda: Vec<f64>,
+    /// G and the inversion's working copy.
+    g_scratch: Vec<f64>,
 }
 
 /// What one sample produced.
@@ -97,46 +109,51 @@ pub struct CoupledSettings {
     pub sample_rate: f64,
 }
 
-fn inverse(a: &[f64], n: usize) -> Vec<f64> {
-    // Gauss-Jordan with partial pivoting on a small dense matrix (n ≤ 12).
-    let mut m = a.to_vec();
-    let mut inv = vec![0.0; n * n];
+/// Inverts the `n × n` row-major `a` into `inv` (Gauss-Jordan with partial pivoting) without
+/// allocating: `work` holds a copy of `a`.
+fn invert_into(a: &[f64], n: usize, work: &mut [f64], inv: &mut [f64]) {
+    work[..n * n].copy_from_slice(&a[..n * n]);
+    inv[..n * n].iter_mut().for_each(|x| *x = 0.0);
     for i in 0..n {
         inv[i * n + i] = 1.0;
     }
     for c in 0..n {
-        let p = (c..n)
-            .max_by(|&i, &j| m[i * n + c].abs().total_cmp(&m[j * n + c].abs()))
-            .unwrap();
+        let mut p = c;
+        for r in c + 1..n {
+            if work[r * n + c].abs() > work[p * n + c].abs() {
+                p = r;
+            }
+        }
         for k in 0..n {
-            m.swap(c * n + k, p * n + k);
+            work.swap(c * n + k, p * n + k);
             inv.swap(c * n + k, p * n + k);
         }
-        let d = m[c * n + c];
+        let d = work[c * n + c];
         for k in 0..n {
-            m[c * n + k] /= d;
+            work[c * n + k] /= d;
             inv[c * n + k] /= d;
         }
         for r in 0..n {
             if r != c {
-                let f = m[r * n + c];
-                for k in 0..n {
-                    m[r * n + k] -= f * m[c * n + k];
-                    inv[r * n + k] -= f * inv[c * n + k];
+                let f = work[r * n + c];
+                if f != 0.0 {
+                    for k in 0..n {
+                        work[r * n + k] -= f * work[c * n + k];
+                        inv[r * n + k] -= f * inv[c * n + k];
+                    }
                 }
             }
         }
     }
-    inv
 }
 
 impl Coupled {
     pub fn new(asset: &ModalAsset, s: &CoupledSettings, law: FrictionLaw) -> Self {
         let h = 1.0 / s.sample_rate;
         let eta = LossFactors::default().strings;
-        let string_zeta = |w: f64| match s.damping {
-            DampingPreset::Default => 0.5 * eta,
-            DampingPreset::Paper => 0.5e-4 * w,
+        let damping = match s.damping {
+            DampingPreset::Default => ModeDamping::Constant(0.5 * eta),
+            DampingPreset::Paper => ModeDamping::Proportional(0.5e-4),
         };
         let body_damping = match s.damping {
             DampingPreset::Default => &asset.body.damping_default,
@@ -148,12 +165,12 @@ impl Coupled {
         let mut segments = Vec::new();
         let mut axes: Vec<[f64; 3]> = Vec::new();
         let mut rows = Vec::new();
+        let mut points = Vec::new();
+        let mut row_string = Vec::new();
         let mut bow_segments = [0; 2];
         for st in StringId::BOTH {
             let ps = &asset.strings[st.index()];
             let sec = &ps.section;
-            let open = s.lengths[st.index()] >= ps.length * (1.0 - 1e-9);
-            let length = s.lengths[st.index()].min(ps.length);
             // Axes: x_S (axial), y_S, z_S (transverse), then the twist about x_S.
             for axis in 0..4 {
                 let (density, stiffness, bending) = match axis {
@@ -169,23 +186,17 @@ impl Coupled {
                     linear_density: density,
                     stiffness,
                     bending,
-                    length,
-                    far_end_coupled: open,
+                    length: ps.length,
                 };
                 let seg = segments.len();
-                segments.push(Segment::new(spec, s.sample_rate, string_zeta));
+                segments.push(Segment::new(spec, ps.length, s.sample_rate, damping));
                 let dir = ps.axes[if axis == 3 { 0 } else { axis }];
                 let dof = if axis == 3 { 3 } else { 0 };
                 axes.push(dir);
                 if st == s.bowed && (axis == 1 || axis == 2) {
                     bow_segments[axis - 1] = seg;
                 }
-                let points: &[(usize, usize)] = if open {
-                    &[(0, ps.bridge_point), (1, ps.nut_point)]
-                } else {
-                    &[(0, ps.bridge_point)]
-                };
-                for &(end, point) in points {
+                for (end, point) in [(0, ps.bridge_point), (1, ps.nut_point)] {
                     let body = kept
                         .iter()
                         .map(|&k| {
@@ -193,18 +204,19 @@ impl Coupled {
                             sh[dof] * dir[0] + sh[dof + 1] * dir[1] + sh[dof + 2] * dir[2]
                         })
                         .collect();
-                    rows.push((
-                        Row {
-                            segment: seg,
-                            end,
-                            dof,
-                            body,
-                        },
-                        point,
-                    ));
+                    rows.push(Row {
+                        segment: seg,
+                        end,
+                        dof,
+                        body,
+                    });
+                    points.push(point);
+                    row_string.push(st.index());
                 }
             }
         }
+        let nr = rows.len();
+        assert!(nr <= MAX_ROWS, "two strings with two ends of four axes");
         let body_omega2: Vec<f64> = kept
             .iter()
             .map(|&k| (2.0 / h * (0.5 * asset.body.omega[k] * h).tan()).powi(2))
@@ -222,55 +234,25 @@ impl Coupled {
             .iter()
             .map(|&k| asset.body.points[receiver_point].shapes[k][2])
             .collect();
-
-        let end_response: Vec<Vec<f64>> = rows
-            .iter()
-            .map(|(r, _)| {
-                let seg = &segments[r.segment];
-                let mut e = vec![0.0; seg.modes() + 2];
-                e[seg.modes() + r.end] = 1.0;
-                seg.solve(&mut e);
-                e
-            })
-            .collect();
-        // G = h²/4 (string compliance + body modal compliance) + residual flexibility.
-        let nr = rows.len();
-        assert!(
-            nr <= 16,
-            "at most two strings with two coupled ends of four axes"
-        );
         let dpts = 6 * asset.body.points.len();
-        let mut g = vec![0.0; nr * nr];
+        let mut g_body = vec![0.0; nr * nr];
         for i in 0..nr {
             for j in 0..nr {
-                let (ri, pi) = &rows[i];
-                let (rj, pj) = &rows[j];
-                let mut v = 0.0;
-                if ri.segment == rj.segment {
-                    v += 0.25 * h * h * end_response[j][segments[ri.segment].modes() + ri.end];
-                }
-                let body: f64 = (0..ri.body.len())
+                let (ri, rj) = (&rows[i], &rows[j]);
+                let modal: f64 = (0..ri.body.len())
                     .map(|k| ri.body[k] * rj.body[k] / body_d[k])
                     .sum();
-                v += 0.25 * h * h * body;
                 let (ai, aj) = (axes[ri.segment], axes[rj.segment]);
+                let mut residual = 0.0;
                 for a in 0..3 {
                     for b in 0..3 {
-                        let idx = (6 * pi + ri.dof + a) * dpts + 6 * pj + rj.dof + b;
-                        v += ai[a] * asset.body.residual_flexibility[idx] * aj[b];
+                        let idx = (6 * points[i] + ri.dof + a) * dpts + 6 * points[j] + rj.dof + b;
+                        residual += ai[a] * asset.body.residual_flexibility[idx] * aj[b];
                     }
                 }
-                g[i * nr + j] = v;
+                g_body[i * nr + j] = 0.25 * h * h * modal + residual;
             }
         }
-        let g_inv = inverse(&g, nr);
-        let rows: Vec<Row> = rows.into_iter().map(|(r, _)| r).collect();
-        let bow_shape = bow_segments.map(|sg| segments[sg].point_shape(s.bow_position));
-        let bow_response = [0, 1].map(|i| {
-            let mut y = bow_shape[i].clone();
-            segments[bow_segments[i]].solve(&mut y);
-            y
-        });
         let nb = body_d.len();
         let body_c: Vec<f64> = body_omega2
             .iter()
@@ -278,14 +260,17 @@ impl Coupled {
             .map(|(w2, z)| 2.0 * z * w2.sqrt())
             .collect();
         let body_dinv: Vec<f64> = body_d.iter().map(|d| 1.0 / d).collect();
-        let shape_by_mode: Vec<[f64; MAX_ROWS]> = (0..nb)
-            .map(|k| std::array::from_fn(|i| rows.get(i).map_or(0.0, |r| r.body[k])))
-            .collect();
-        let seg_free = segments
+        let seg_free: Vec<Vec<f64>> = segments
             .iter()
             .map(|sg| vec![0.0; sg.modes() + 2])
             .collect();
-        Self {
+        let end_response: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|r| vec![0.0; segments[r.segment].modes() + 2])
+            .collect();
+        let bow_shape = bow_segments.map(|sg| vec![0.0; segments[sg].modes() + 2]);
+        let bow_response = bow_shape.clone();
+        let mut model = Self {
             segments,
             end_response,
             rows,
@@ -297,7 +282,12 @@ impl Coupled {
             bv: vec![0.0; nb],
             ba: vec![0.0; nb],
             receiver,
-            g_inv,
+            g_inv: vec![0.0; nr * nr],
+            g_body,
+            open_length: [asset.strings[0].length, asset.strings[1].length],
+            open: [true; 2],
+            row_string,
+            bow_position: s.bow_position,
             bow_segments,
             bow_shape,
             bow_response,
@@ -306,10 +296,95 @@ impl Coupled {
             h,
             seg_free,
             body_free: vec![0.0; nb],
-            shape_by_mode,
+            shape_by_mode: vec![[0.0; MAX_ROWS]; nb],
             d: vec![0.0; nr],
             lambda: vec![0.0; nr],
+            g_scratch: vec![0.0; 2 * nr * nr],
+        };
+        for st in StringId::BOTH {
+            let open_len = model.open_length[st.index()];
+            model.open[st.index()] = s.lengths[st.index()] >= open_len * (1.0 - 1e-9);
         }
+        model.refresh_masks();
+        for st in StringId::BOTH {
+            model.set_length(st, s.lengths[st.index()]);
+        }
+        model
+    }
+
+    /// Writes the body shapes each row sees: a stopped string's far end sees no body.
+    fn refresh_masks(&mut self) {
+        for (k, lanes) in self.shape_by_mode.iter_mut().enumerate() {
+            for (i, row) in self.rows.iter().enumerate() {
+                let masked = row.end == 1 && !self.open[self.row_string[i]];
+                lanes[i] = if masked { 0.0 } else { row.body[k] };
+            }
+        }
+    }
+
+    /// Sets the sounding length of a string (the finger's distance from the bridge), in
+    /// place and without allocating: its segments retune keeping their mode amplitudes, and
+    /// the interface solve is refreshed. At the open length the nut couples to the body;
+    /// shorter, the far end is held by the finger.
+    pub fn set_length(&mut self, string: StringId, length: f64) {
+        let si = string.index();
+        let open_len = self.open_length[si];
+        let length = if length.is_finite() {
+            length.clamp(0.02 * open_len, open_len)
+        } else {
+            open_len
+        };
+        let open = length >= open_len * (1.0 - 1e-9);
+        for r in 0..self.rows.len() {
+            if self.row_string[r] == si && self.rows[r].end == 0 {
+                let seg = self.rows[r].segment;
+                self.segments[seg].retune(length);
+            }
+        }
+        if self.open[si] != open {
+            self.open[si] = open;
+            self.refresh_masks();
+        }
+        for (i, row) in self.rows.iter().enumerate() {
+            let seg = &self.segments[row.segment];
+            let e = &mut self.end_response[i];
+            e.iter_mut().for_each(|x| *x = 0.0);
+            e[seg.modes() + row.end] = 1.0;
+            seg.solve(e);
+        }
+        for b in 0..2 {
+            let seg = &self.segments[self.bow_segments[b]];
+            seg.point_shape_into(
+                self.bow_position.min(0.95 * seg.spec.length),
+                &mut self.bow_shape[b],
+            );
+            self.bow_response[b].copy_from_slice(&self.bow_shape[b]);
+            seg.solve(&mut self.bow_response[b]);
+        }
+        // G = h²/4 (string compliance) + body compliance on the unmasked rows.
+        let nr = self.rows.len();
+        let h = self.h;
+        let (g, work) = self.g_scratch.split_at_mut(nr * nr);
+        for i in 0..nr {
+            for j in 0..nr {
+                let (ri, rj) = (&self.rows[i], &self.rows[j]);
+                let mi = !(ri.end == 1 && !self.open[self.row_string[i]]);
+                let mj = !(rj.end == 1 && !self.open[self.row_string[j]]);
+                let mut v = if mi && mj {
+                    self.g_body[i * nr + j]
+                } else {
+                    0.0
+                };
+                if ri.segment == rj.segment {
+                    v += 0.25
+                        * h
+                        * h
+                        * self.end_response[j][self.segments[ri.segment].modes() + ri.end];
+                }
+                g[i * nr + j] = v;
+            }
+        }
+        invert_into(g, nr, work, &mut self.g_inv);
     }
 
     /// Body modes kept at this sample rate.
@@ -499,25 +574,31 @@ impl Coupled {
         for (s, sg) in self.segments.iter().enumerate() {
             let (ms, ks) = sg.dense();
             let n = sg.modes();
-            let rows: Vec<&Row> = self.rows.iter().filter(|r| r.segment == s).collect();
+            let rows: Vec<(usize, &Row)> = self
+                .rows
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| r.segment == s)
+                .collect();
             for i in 0..n {
                 m[offsets[s] + i][offsets[s] + i] = ms[i][i];
                 k[offsets[s] + i][offsets[s] + i] = ks[i][i];
-                for r in &rows {
+                for &(ri, r) in &rows {
                     for q in 0..nb {
-                        let v = ms[i][n + r.end] * r.body[q];
+                        let v = ms[i][n + r.end] * self.shape_by_mode[q][ri];
                         m[offsets[s] + i][np + q] += v;
                         m[np + q][offsets[s] + i] += v;
                     }
                 }
             }
-            for ra in &rows {
-                for rb in &rows {
+            for &(ia, ra) in &rows {
+                for &(ib, rb) in &rows {
                     let (mm, kk) = (ms[n + ra.end][n + rb.end], ks[n + ra.end][n + rb.end]);
                     for p in 0..nb {
                         for q in 0..nb {
-                            m[np + p][np + q] += ra.body[p] * mm * rb.body[q];
-                            k[np + p][np + q] += ra.body[p] * kk * rb.body[q];
+                            let (sa, sb) = (self.shape_by_mode[p][ia], self.shape_by_mode[q][ib]);
+                            m[np + p][np + q] += sa * mm * sb;
+                            k[np + p][np + q] += sa * kk * sb;
                         }
                     }
                 }

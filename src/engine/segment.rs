@@ -25,21 +25,44 @@ pub struct AxisSpec {
     pub bending: f64,
     /// Length L (m).
     pub length: f64,
-    /// Whether the far end is coupled (open string at the nut) or held (a stopping finger).
-    pub far_end_coupled: bool,
+}
+
+/// Damping ratio of each sine mode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ModeDamping {
+    /// The same ζ for every mode (a loss factor η = 2ζ).
+    Constant(f64),
+    /// `ζ = c ω` (stiffness-proportional damping `C = 2c K`).
+    Proportional(f64),
+}
+
+impl ModeDamping {
+    fn ratio(self, omega: f64) -> f64 {
+        match self {
+            ModeDamping::Constant(z) => z.max(0.0),
+            ModeDamping::Proportional(c) => (c * omega).max(0.0),
+        }
+    }
 }
 
 /// The subsystem, its trapezoidal (average-acceleration) step and its state.
+///
+/// Storage is sized once for the longest length (most modes below the limit); a shorter
+/// length leaves the modes it cannot represent inert (no coupling, no state), so the
+/// length can follow a finger without allocating. Both ends are always coordinates; a
+/// stopped string's far end is held by its constraint, not removed.
 #[derive(Clone, Debug)]
 pub struct Segment {
     pub spec: AxisSpec,
+    damping: ModeDamping,
+    sample_rate: f64,
     /// Angular frequencies of the fixed-interface modes (unwarped).
     pub omega: Vec<f64>,
-    /// Prewarped ω² used by the step.
+    /// Prewarped ω² used by the step (zero for inert modes).
     omega2: Vec<f64>,
     /// Mass coupling of sine mode n to each end coordinate.
     m_end: Vec<[f64; 2]>,
-    /// Constraint-mode mass and stiffness (2x2, or 1x1 in entry [0][0]).
+    /// Constraint-mode mass and stiffness.
     m_cc: [[f64; 2]; 2],
     k_cc: [[f64; 2]; 2],
     /// Reciprocal of the diagonal of S = M + h/2 C + h²/4 K over the sine modes.
@@ -48,6 +71,8 @@ pub struct Segment {
     damp: Vec<f64>,
     /// Schur complement of S on the end coordinates, inverted.
     head_inv: [[f64; 2]; 2],
+    /// Sine modes representable at the current length.
+    active: usize,
     h: f64,
     pub x: Vec<f64>,
     pub v: Vec<f64>,
@@ -55,117 +80,132 @@ pub struct Segment {
 }
 
 impl Segment {
-    /// Sine modes representable at `sample_rate`, each with damping ratio `zeta(ω)`.
-    pub fn new(spec: AxisSpec, sample_rate: f64, zeta: impl Fn(f64) -> f64) -> Self {
-        let (mu, l) = (spec.linear_density, spec.length);
-        let h = 1.0 / sample_rate;
-        let mut omega = Vec::new();
-        for n in 1.. {
-            let k = n as f64 * std::f64::consts::PI / l;
-            let w = ((spec.stiffness * k * k + spec.bending * k.powi(4)) / mu).sqrt();
-            if !TwoPole::representable(w, sample_rate) {
-                break;
-            }
-            omega.push(w);
-        }
-        let ends = if spec.far_end_coupled { 2 } else { 1 };
-        let norm = (2.0 * mu * l).sqrt();
-        let m_end: Vec<[f64; 2]> = (1..=omega.len())
-            .map(|n| {
-                let nf = n as f64 * std::f64::consts::PI;
-                let far = if ends == 2 {
-                    norm * if n % 2 == 1 { 1.0 } else { -1.0 } / nf
-                } else {
-                    0.0
-                };
-                [norm / nf, far]
-            })
-            .collect();
-        let kl = spec.stiffness / l;
-        let (m_cc, k_cc) = if ends == 2 {
-            (
-                [[mu * l / 3.0, mu * l / 6.0], [mu * l / 6.0, mu * l / 3.0]],
-                [[kl, -kl], [-kl, kl]],
-            )
-        } else {
-            ([[mu * l / 3.0, 0.0], [0.0, 1.0]], [[kl, 0.0], [0.0, 0.0]])
+    /// A segment with room for the modes of `max_length`, set to `spec.length`.
+    pub fn new(spec: AxisSpec, max_length: f64, sample_rate: f64, damping: ModeDamping) -> Self {
+        let longest = AxisSpec {
+            length: max_length.max(spec.length),
+            ..spec
         };
-        let zeta: Vec<f64> = omega.iter().map(|&w| zeta(w).max(0.0)).collect();
-        let omega2: Vec<f64> = omega
-            .iter()
-            .map(|&w| (2.0 / h * (0.5 * w * h).tan()).powi(2))
-            .collect();
-        let s_diag: Vec<f64> = omega2
-            .iter()
-            .zip(&zeta)
-            .map(|(&w2, &z)| 1.0 + h * z * w2.sqrt() + 0.25 * h * h * w2)
-            .collect();
-        let s_inv: Vec<f64> = s_diag.iter().map(|d| 1.0 / d).collect();
-        let damp: Vec<f64> = omega2
-            .iter()
-            .zip(&zeta)
-            .map(|(w2, z)| 2.0 * z * w2.sqrt())
-            .collect();
-        let mut head = [[0.0; 2]; 2];
-        for i in 0..2 {
-            for j in 0..2 {
-                head[i][j] = m_cc[i][j] + 0.25 * h * h * k_cc[i][j];
-                for n in 0..omega.len() {
-                    head[i][j] -= m_end[n][i] * m_end[n][j] / s_diag[n];
-                }
-            }
-        }
-        if ends == 1 {
-            head[0][1] = 0.0;
-            head[1][0] = 0.0;
-            head[1][1] = 1.0;
-        }
-        let det = head[0][0] * head[1][1] - head[0][1] * head[1][0];
-        let head_inv = [
-            [head[1][1] / det, -head[0][1] / det],
-            [-head[1][0] / det, head[0][0] / det],
-        ];
-        let dim = omega.len() + 2;
-        Self {
+        let capacity = (1..)
+            .take_while(|&n| Self::representable(&longest, n, sample_rate))
+            .count();
+        let dim = capacity + 2;
+        let mut s = Self {
             spec,
-            omega,
-            omega2,
-            m_end,
-            m_cc,
-            k_cc,
-            s_inv,
-            damp,
-            head_inv,
-            h,
+            damping,
+            sample_rate,
+            omega: vec![0.0; capacity],
+            omega2: vec![0.0; capacity],
+            m_end: vec![[0.0; 2]; capacity],
+            m_cc: [[0.0; 2]; 2],
+            k_cc: [[0.0; 2]; 2],
+            s_inv: vec![1.0; capacity],
+            damp: vec![0.0; capacity],
+            head_inv: [[0.0; 2]; 2],
+            active: 0,
+            h: 1.0 / sample_rate,
             x: vec![0.0; dim],
             v: vec![0.0; dim],
             a: vec![0.0; dim],
-        }
+        };
+        s.retune(spec.length);
+        s
     }
 
-    /// Number of sine modes.
+    fn mode_omega(spec: &AxisSpec, n: usize) -> f64 {
+        let k = n as f64 * std::f64::consts::PI / spec.length;
+        ((spec.stiffness * k * k + spec.bending * k.powi(4)) / spec.linear_density).sqrt()
+    }
+
+    fn representable(spec: &AxisSpec, n: usize, sample_rate: f64) -> bool {
+        TwoPole::representable(Self::mode_omega(spec, n), sample_rate)
+    }
+
+    /// Sets a new length in place, keeping each mode's amplitude (the modes stretch with
+    /// the string). Modes that fall above the limit go inert and lose their state.
+    pub fn retune(&mut self, length: f64) {
+        self.spec.length = length;
+        let (mu, l, h) = (self.spec.linear_density, length, self.h);
+        let norm = (2.0 * mu * l).sqrt();
+        let cap = self.omega.len();
+        self.active = 0;
+        for i in 0..cap {
+            let n = i + 1;
+            let w = Self::mode_omega(&self.spec, n);
+            self.omega[i] = w;
+            if TwoPole::representable(w, self.sample_rate) {
+                self.active = n;
+                let nf = n as f64 * std::f64::consts::PI;
+                self.m_end[i] = [norm / nf, norm * if n % 2 == 1 { 1.0 } else { -1.0 } / nf];
+                let w2 = (2.0 / h * (0.5 * w * h).tan()).powi(2);
+                let z = self.damping.ratio(w);
+                self.omega2[i] = w2;
+                self.damp[i] = 2.0 * z * w2.sqrt();
+                self.s_inv[i] = 1.0 / (1.0 + h * z * w2.sqrt() + 0.25 * h * h * w2);
+            } else {
+                self.m_end[i] = [0.0; 2];
+                self.omega2[i] = 0.0;
+                self.damp[i] = 0.0;
+                self.s_inv[i] = 1.0;
+                self.x[i] = 0.0;
+                self.v[i] = 0.0;
+                self.a[i] = 0.0;
+            }
+        }
+        let kl = self.spec.stiffness / l;
+        self.m_cc = [[mu * l / 3.0, mu * l / 6.0], [mu * l / 6.0, mu * l / 3.0]];
+        self.k_cc = [[kl, -kl], [-kl, kl]];
+        let mut head = [[0.0; 2]; 2];
+        for i in 0..2 {
+            for j in 0..2 {
+                head[i][j] = self.m_cc[i][j] + 0.25 * h * h * self.k_cc[i][j];
+                for n in 0..cap {
+                    head[i][j] -= self.m_end[n][i] * self.m_end[n][j] * self.s_inv[n];
+                }
+            }
+        }
+        let det = head[0][0] * head[1][1] - head[0][1] * head[1][0];
+        self.head_inv = [
+            [head[1][1] / det, -head[0][1] / det],
+            [-head[1][0] / det, head[0][0] / det],
+        ];
+    }
+
+    /// Sine modes active at the current length.
+    pub fn active_modes(&self) -> usize {
+        self.active
+    }
+
+    /// Number of sine-mode slots (the end coordinates follow them).
     pub fn modes(&self) -> usize {
         self.omega.len()
     }
 
-    /// Number of coupled end coordinates (1 or 2).
+    /// End coordinates: the bridge end and the far (nut or finger) end.
     pub fn ends(&self) -> usize {
-        if self.spec.far_end_coupled { 2 } else { 1 }
+        2
     }
 
-    /// Generalised force vector of a point force at `x_b` from the bridge.
-    pub fn point_shape(&self, x_b: f64) -> Vec<f64> {
+    /// Generalised force vector of a point force at `x_b` from the bridge, into `g`.
+    pub fn point_shape_into(&self, x_b: f64, g: &mut [f64]) {
         let (mu, l) = (self.spec.linear_density, self.spec.length);
         let norm = (2.0 / (mu * l)).sqrt();
-        let mut g: Vec<f64> = (1..=self.modes())
-            .map(|n| norm * (n as f64 * std::f64::consts::PI * x_b / l).sin())
-            .collect();
-        g.push(1.0 - x_b / l);
-        g.push(if self.spec.far_end_coupled {
-            x_b / l
-        } else {
-            0.0
-        });
+        let n = self.modes();
+        for i in 0..n {
+            g[i] = if i < self.active {
+                norm * ((i + 1) as f64 * std::f64::consts::PI * x_b / l).sin()
+            } else {
+                0.0
+            };
+        }
+        g[n] = 1.0 - x_b / l;
+        g[n + 1] = x_b / l;
+    }
+
+    /// As [`point_shape_into`](Self::point_shape_into), allocating.
+    pub fn point_shape(&self, x_b: f64) -> Vec<f64> {
+        let mut g = vec![0.0; self.modes() + 2];
+        self.point_shape_into(x_b, &mut g);
         g
     }
 
@@ -182,7 +222,6 @@ impl Segment {
             self.head_inv[0][0] * rc[0] + self.head_inv[0][1] * rc[1],
             self.head_inv[1][0] * rc[0] + self.head_inv[1][1] * rc[1],
         ];
-        let ac = if self.ends() == 2 { ac } else { [ac[0], 0.0] };
         for i in 0..n {
             r[i] = (r[i] - self.m_end[i][0] * ac[0] - self.m_end[i][1] * ac[1]) * self.s_inv[i];
         }
@@ -199,13 +238,9 @@ impl Segment {
             r[i] = -self.damp[i] * vp - self.omega2[i] * xp;
         }
         let xp = |j: usize| self.x[n + j] + h * self.v[n + j] + 0.25 * h * h * self.a[n + j];
-        let (x0, x1) = (xp(0), if self.ends() == 2 { xp(1) } else { 0.0 });
+        let (x0, x1) = (xp(0), xp(1));
         r[n] = -(self.k_cc[0][0] * x0 + self.k_cc[0][1] * x1);
-        r[n + 1] = if self.ends() == 2 {
-            -(self.k_cc[1][0] * x0 + self.k_cc[1][1] * x1)
-        } else {
-            0.0
-        };
+        r[n + 1] = -(self.k_cc[1][0] * x0 + self.k_cc[1][1] * x1);
     }
 
     /// Advances the state with the new accelerations `a_new`.
@@ -265,9 +300,8 @@ mod tests {
             stiffness: 51.5,
             bending: 4.5e-5,
             length: 0.387,
-            far_end_coupled: true,
         };
-        let s = Segment::new(spec, 48_000.0, |_| 2e-4);
+        let s = Segment::new(spec, 0.387, 48_000.0, ModeDamping::Constant(2e-4));
         let (m, _) = s.dense();
         let d = m.len();
         let h = 1.0 / 48_000.0;
