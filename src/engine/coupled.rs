@@ -314,12 +314,21 @@ impl Coupled {
 
     /// Writes the body shapes each row sees: a stopped string's far end sees no body.
     fn refresh_masks(&mut self) {
+        let mut seen = [false; MAX_ROWS];
+        for (i, s) in seen.iter_mut().enumerate().take(self.rows.len()) {
+            *s = self.sees_body(i);
+        }
         for (k, lanes) in self.shape_by_mode.iter_mut().enumerate() {
             for (i, row) in self.rows.iter().enumerate() {
-                let masked = row.end == 1 && !self.open[self.row_string[i]];
-                lanes[i] = if masked { 0.0 } else { row.body[k] };
+                lanes[i] = if seen[i] { row.body[k] } else { 0.0 };
             }
         }
+    }
+
+    /// Whether constraint row `i` couples to the body: bridge rows always, nut rows only
+    /// while their string is open.
+    fn sees_body(&self, i: usize) -> bool {
+        self.rows[i].end == 0 || self.open[self.row_string[i]]
     }
 
     /// Sets the sounding length of a string (the finger's distance from the bridge), in
@@ -364,13 +373,15 @@ impl Coupled {
         // G = h²/4 (string compliance) + body compliance on the unmasked rows.
         let nr = self.rows.len();
         let h = self.h;
+        let mut seen = [false; MAX_ROWS];
+        for (i, s) in seen.iter_mut().enumerate().take(nr) {
+            *s = self.sees_body(i);
+        }
         let (g, work) = self.g_scratch.split_at_mut(nr * nr);
         for i in 0..nr {
             for j in 0..nr {
                 let (ri, rj) = (&self.rows[i], &self.rows[j]);
-                let mi = !(ri.end == 1 && !self.open[self.row_string[i]]);
-                let mj = !(rj.end == 1 && !self.open[self.row_string[j]]);
-                let mut v = if mi && mj {
+                let mut v = if seen[i] && seen[j] {
                     self.g_body[i * nr + j]
                 } else {
                     0.0
