@@ -15,6 +15,29 @@ pub struct BowInput {
     pub angle: f64,
 }
 
+impl BowInput {
+    /// The bow as the contact sees it: a non-finite value (a broken automation lane) lifts
+    /// the bow or stops it instead of poisoning the state. Returns (speed, force, angle).
+    pub fn sanitized(self) -> (f64, f64, f64) {
+        let speed = if self.speed.is_finite() {
+            self.speed
+        } else {
+            0.0
+        };
+        let force = if self.force.is_finite() {
+            self.force.max(0.0)
+        } else {
+            0.0
+        };
+        let angle = if self.angle.is_finite() {
+            self.angle
+        } else {
+            0.0
+        };
+        (speed, force, angle)
+    }
+}
+
 /// Unit vectors of eqs. 14-15 in the string's (y_S, z_S) plane: `along` is the bowing
 /// direction ŷ, `normal` the pressing direction ẑ.
 pub fn directions(angle: f64) -> ([f64; 2], [f64; 2]) {
@@ -43,17 +66,8 @@ impl BowContact {
         y: &mut ModalBank,
         z: &mut ModalBank,
     ) -> [f64; 2] {
-        let (along, normal) = directions(bow.angle);
-        let force = if bow.force.is_finite() {
-            bow.force.max(0.0)
-        } else {
-            0.0
-        };
-        let speed = if bow.speed.is_finite() {
-            bow.speed
-        } else {
-            0.0
-        };
+        let (speed, force, angle) = bow.sanitized();
+        let (along, normal) = directions(angle);
         let vy = y.predict();
         let vz = z.predict();
         let (yy, yz) = (y.admittance(), z.admittance());

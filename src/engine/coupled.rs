@@ -406,17 +406,8 @@ impl Coupled {
     /// One sample under the bow.
     pub fn step(&mut self, bow: BowInput) -> CoupledSample {
         let h = self.h;
-        let (along, normal) = directions(bow.angle);
-        let f_b = if bow.force.is_finite() {
-            bow.force.max(0.0)
-        } else {
-            0.0
-        };
-        let speed = if bow.speed.is_finite() {
-            bow.speed
-        } else {
-            0.0
-        };
+        let (speed, f_b, angle) = bow.sanitized();
+        let (along, normal) = directions(angle);
         // Free accelerations of every subsystem.
         for (sg, free) in self.segments.iter().zip(self.seg_free.iter_mut()) {
             sg.free_rhs(free);

@@ -600,13 +600,7 @@ impl SliceSolver<'_> {
         let Window { sigma, a, b } = window;
         let m = h.nrows();
         let mut sym = h.to_owned();
-        for i in 0..m {
-            for j in 0..i {
-                let v = 0.5 * (sym[(i, j)] + sym[(j, i)]);
-                sym[(i, j)] = v;
-                sym[(j, i)] = v;
-            }
-        }
+        symmetrize(&mut sym);
         let Ok(evd) = sym.self_adjoint_eigen(Side::Lower) else {
             return Vec::new();
         };
@@ -678,13 +672,7 @@ impl SliceSolver<'_> {
         }
         let g_isqrt = &g_isqrt * ge.U().transpose();
         let mut c = &g_isqrt * &h * &g_isqrt;
-        for i in 0..k {
-            for j in 0..i {
-                let v = 0.5 * (c[(i, j)] + c[(j, i)]);
-                c[(i, j)] = v;
-                c[(j, i)] = v;
-            }
-        }
+        symmetrize(&mut c);
         let Ok(ce) = c.self_adjoint_eigen(Side::Lower) else {
             return Vec::new();
         };
@@ -711,6 +699,18 @@ impl SliceSolver<'_> {
         spmm(self.m, x.as_mat(), mx.as_mut(), self.opts.par);
         let num = (&kx - lambda * &mx).norm_l2();
         num / (kx.norm_l2() + lambda.abs() * mx.norm_l2()).max(f64::MIN_POSITIVE)
+    }
+}
+
+/// Replaces a nearly symmetric matrix by its symmetric part: rounding in products of
+/// M-orthonormal bases leaves a tiny skew part that a symmetric eigen-solver must not see.
+fn symmetrize(a: &mut Mat<f64>) {
+    for i in 0..a.nrows() {
+        for j in 0..i {
+            let v = 0.5 * (a[(i, j)] + a[(j, i)]);
+            a[(i, j)] = v;
+            a[(j, i)] = v;
+        }
     }
 }
 
