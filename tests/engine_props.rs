@@ -1,8 +1,10 @@
 //! Random automation never makes the engine's output non-finite or unbounded.
 //!
-//! The bound: the friction force is at most μ_s f_B ≤ 10 · 5 N here, and a string driven by
-//! 50 N moves at most a few tens of m/s at its bow point; 100 m/s flags a blow-up, not
-//! physics.
+//! The bound: the bow's force on the string is at most (1 + μ_s) f_B, and a point force F on
+//! a string of impedance Z0 = √(Tμ) moves it at F / (2 Z0); reflections returning from the
+//! ends can add to that, so four times it bounds any physical motion (up to ~700 m/s for
+//! μ_s = 10 and f_B = 5 N on the thin A4 string: absurd bowing, but finite). A blow-up runs
+//! far past it within a few samples.
 
 use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
@@ -24,7 +26,12 @@ fn automation() -> impl Strategy<Value = Vec<(f64, f64, f64)>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    // A fixed seed: CI runs the same cases every time; change it to explore new ones.
+    #![proptest_config(ProptestConfig {
+        cases: 12,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x00e7_b0ed),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn coupled_model_stays_finite_and_bounded(
@@ -55,7 +62,9 @@ proptest! {
                 for x in o.velocity.iter().chain(&o.bridge_force).chain(&[o.receiver_velocity, o.friction]) {
                     prop_assert!(x.is_finite());
                 }
-                prop_assert!(o.velocity.iter().all(|v| v.abs() < 100.0), "{o:?}");
+                let z0 = a.strings.iter().map(|s| (s.section.tension * s.section.linear_density()).sqrt()).fold(f64::INFINITY, f64::min);
+                let bound = 4.0 * (1.0 + mu_s) * 5.0 / (2.0 * z0);
+                prop_assert!(o.velocity.iter().all(|v| v.abs() < bound), "{o:?} beyond {bound}");
             }
         }
     }
@@ -67,7 +76,8 @@ proptest! {
         for (speed, force, angle) in moves {
             for _ in 0..800 {
                 let o = s.step(BowInput { speed, force, angle });
-                prop_assert!(o.velocity.iter().all(|v| v.is_finite() && v.abs() < 100.0));
+                // Z0 of this string is √(51.5 · 4.44e-4) = 0.151 kg/s; μ_s = 0.8.
+                prop_assert!(o.velocity.iter().all(|v| v.is_finite() && v.abs() < 4.0 * 1.8 * 5.0 / (2.0 * 0.151)));
             }
         }
     }

@@ -70,7 +70,7 @@ pub struct Coupled {
     bow_shape: [Vec<f64>; 2],
     bow_response: [Vec<f64>; 2],
     contact: Contact,
-    pub law: FrictionLaw,
+    law: FrictionLaw,
     h: f64,
     // Scratch, sized at construction.
     seg_free: Vec<Vec<f64>>,
@@ -250,7 +250,21 @@ impl Coupled {
                         residual += ai[a] * asset.body.residual_flexibility[idx] * aj[b];
                     }
                 }
-                g_body[i * nr + j] = 0.25 * h * h * modal + residual;
+                // Modes dropped at this sample rate still count statically: their φφᵀ/ω²
+                // joins the residual flexibility, so the interface's static stiffness stays
+                // that of the asset.
+                let dropped: f64 = (0..asset.body.omega.len())
+                    .filter(|&k| !TwoPole::representable(asset.body.omega[k], s.sample_rate))
+                    .map(|k| {
+                        let proj = |p: usize, dof: usize, dir: [f64; 3]| {
+                            let sh = asset.body.points[p].shapes[k];
+                            sh[dof] * dir[0] + sh[dof + 1] * dir[1] + sh[dof + 2] * dir[2]
+                        };
+                        proj(points[i], ri.dof, ai) * proj(points[j], rj.dof, aj)
+                            / asset.body.omega[k].powi(2)
+                    })
+                    .sum();
+                g_body[i * nr + j] = 0.25 * h * h * modal + residual + dropped;
             }
         }
         let nb = body_d.len();
@@ -396,6 +410,11 @@ impl Coupled {
             }
         }
         invert_into(g, nr, work, &mut self.g_inv);
+    }
+
+    /// Replaces the friction constants (clamped to a physical range).
+    pub fn set_law(&mut self, law: FrictionLaw) {
+        self.law = law.sanitized();
     }
 
     /// Body modes kept at this sample rate.
@@ -548,8 +567,9 @@ impl Coupled {
     }
 
     /// Continuous-time mass and stiffness of the coupled system in coordinates (every
-    /// segment's sine modes, then the body modes), the string ends slaved to the body:
-    /// the run-time model's own eigenproblem, for checking against the full FEM.
+    /// segment's sine modes, then the body modes), the string ends slaved to the body: the
+    /// run-time model's eigenproblem without the residual flexibility, for checking against
+    /// the full FEM. Allocates; not for the audio thread.
     pub fn dense_system(&self) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
         let nb = self.body_d.len();
         let offsets: Vec<usize> = self

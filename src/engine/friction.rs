@@ -115,8 +115,8 @@ impl FrictionLaw {
         (dv.abs() <= self.v0).then_some(f)
     }
 
-    /// Intersection with a slip branch: `f Δv = f_B (∓μ_d Δv - (μ_s - μ_d) v0)` with
-    /// `Δv = dv_free + y f`, a quadratic in `f`.
+    /// Intersection with a slip branch: `f Δv = f_B (±μ_d Δv - (μ_s - μ_d) v0)` (+ behind,
+    /// - ahead) with `Δv = dv_free + y f`, a quadratic in `f`.
     fn slip_solution(&self, dv_free: f64, y: f64, f_b: f64, branch: Contact) -> Option<f64> {
         let (ms, md, v0) = (self.mu_s, self.mu_d, self.v0);
         let sign = if branch == Contact::SlipBehind {

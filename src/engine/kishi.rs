@@ -33,7 +33,7 @@ pub struct IdealString {
     /// Bridge-force read-out `T φ_n'(0)` per mode.
     bridge_gain: Vec<f64>,
     contact: BowContact,
-    pub law: FrictionLaw,
+    law: FrictionLaw,
 }
 
 /// What one sample produced.

@@ -1,5 +1,6 @@
 //! The real-time engine: modal state advanced per sample with the bow-friction law.
-//! Nothing here allocates, locks or does I/O after construction.
+//! The per-sample paths (`step`, `predict`/`commit`, `set_length`) do not allocate, lock or
+//! do I/O; construction, the offline `render` driver and the dense eigen-check helpers do.
 
 pub mod body;
 pub mod bow;

@@ -4,8 +4,11 @@
 //! this basis matches a fine FEM reference to 0.001 cent with ten modes, where free-
 //! interface modes are cents off with hundreds.
 //!
-//! Coordinates: `p_1..p_N` (unit modal mass), then `w_0` (bridge end) and, for an open
-//! string, `w_L` (nut end). The mass matrix is an arrowhead (the constraint modes couple to
+//! The same subsystem serves the twist about x_S, with `linear_density` read as ρ·I_p
+//! (kg m) and `stiffness` as G·I_p (N m²).
+//!
+//! Coordinates: `p_1..p_N` (unit modal mass), then `w_0` (bridge end) and `w_L` (the far
+//! end: the nut when open, the finger when stopped, where a constraint holds it). The mass matrix is an arrowhead (the constraint modes couple to
 //! every sine mode by mass only), so the trapezoidal step solves it in O(N).
 
 // Index loops here run over several arrays of one length at once, mirroring the matrix
@@ -17,9 +20,10 @@ use super::modal_bank::TwoPole;
 /// Physical constants of one axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AxisSpec {
-    /// Mass per length μ (kg/m).
+    /// Inertia per length: μ (kg/m), or ρ·I_p (kg m) for the twist.
     pub linear_density: f64,
-    /// Wave stiffness: the tension T for a transverse axis, E·A for the axial one (N).
+    /// Wave stiffness: the tension T for a transverse axis, E·A for the axial one (N), G·I_p
+    /// for the twist (N m²).
     pub stiffness: f64,
     /// Bending stiffness E·I (N m²); zero for the axial axis.
     pub bending: f64,

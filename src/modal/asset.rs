@@ -45,8 +45,9 @@ pub struct BodyModes {
     /// Interface points (each string at the bridge and at the nut) then output points.
     pub points: Vec<BodyPoint>,
     /// Residual flexibility of the truncated modes between all DOFs of `points`
-    /// (`6 · points` square, row-major, m/N): the static compliance minus `Σ φφᵀ/ω²`. Adding
-    /// it keeps the interface's static stiffness exact despite the truncation.
+    /// (`6 · points` square, row-major, m/N): the static compliance minus `Σ φφᵀ/ω²` over the
+    /// kept modes. Adding it (and the `φφᵀ/ω²` of any mode an engine drops) keeps the
+    /// interface's static stiffness exact despite the truncation.
     pub residual_flexibility: Vec<f64>,
 }
 
@@ -256,6 +257,12 @@ impl ModalAsset {
                 b.residual_flexibility.len(),
                 d * d
             ));
+        }
+        if b.residual_flexibility.iter().any(|v| !v.is_finite()) {
+            return bad("residual flexibility has non-finite entries".into());
+        }
+        if !b.points.iter().any(|p| p.name == "receiver") {
+            return bad("no `receiver` point".into());
         }
         if self.strings.len() != 2 {
             return bad(format!("expected 2 strings, found {}", self.strings.len()));
