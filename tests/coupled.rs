@@ -311,3 +311,32 @@ fn a_slide_is_continuous_and_lands_in_tune() {
         "landed at {f} Hz, {cents} cents from E5"
     );
 }
+
+/// Blocks of 1, 64 and 4096 samples render the same note, and `reset` brings the model back
+/// to exactly its initial state (the second render equals the first bit for bit).
+#[test]
+fn blocks_and_reset_do_not_change_the_output() {
+    let asset = ModalAsset::embedded();
+    let n = 12_288;
+    let bows: Vec<BowInput> = (0..n)
+        .map(|i| BowInput {
+            speed: 0.5 + 0.2 * (i as f64 * 1e-3).sin(),
+            force: 1.0,
+            angle: 0.6,
+        })
+        .collect();
+    let render = |model: &mut Coupled, block: usize| {
+        let mut out = vec![0.0; n];
+        for (b, o) in bows.chunks(block).zip(out.chunks_mut(block)) {
+            model.process_block(b, o);
+        }
+        out
+    };
+    let mut model = open_model(&asset, 48_000.0);
+    let reference = render(&mut model, 1);
+    for block in [64, 4096] {
+        model.reset();
+        assert_eq!(render(&mut model, block), reference, "block of {block}");
+    }
+    assert!(reference.iter().any(|v| v.abs() > 1e-4));
+}

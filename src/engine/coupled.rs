@@ -412,6 +412,14 @@ impl Coupled {
         invert_into(g, nr, work, &mut self.g_inv);
     }
 
+    /// Renders a block: one bow input per sample in, the receiver velocity per sample out.
+    /// Equivalent to calling [`step`](Self::step) per sample, whatever the block length.
+    pub fn process_block(&mut self, bow: &[BowInput], receiver: &mut [f64]) {
+        for (b, out) in bow.iter().zip(receiver.iter_mut()) {
+            *out = self.step(*b).receiver_velocity;
+        }
+    }
+
     /// Replaces the friction constants (clamped to a physical range).
     pub fn set_law(&mut self, law: FrictionLaw) {
         self.law = law.sanitized();
