@@ -82,6 +82,20 @@ pub struct Coupled {
     lambda: Vec<f64>,
     /// G and the inversion's working copy.
     g_scratch: Vec<f64>,
+    /// The bow's coupling to the interface solve, per transverse plane, refreshed by
+    /// `set_length` (it depends on the lengths, not on the per-sample bow values).
+    bow_coupling: BowCoupling,
+}
+
+/// Per bowed plane b (y_S, z_S), with a unit bowing direction along it: `c[b]` maps λ to the
+/// bow velocity, `w[b] = G⁻¹ e_b` is λ's response to a unit friction force, `q = cᵀ w`, and
+/// `y_bb[b]` the segment's own bow-point admittance.
+#[derive(Clone, Debug, Default)]
+struct BowCoupling {
+    c: [[f64; MAX_ROWS]; 2],
+    w: [[f64; MAX_ROWS]; 2],
+    q: [[f64; 2]; 2],
+    y_bb: [f64; 2],
 }
 
 /// What one sample produced.
@@ -314,6 +328,7 @@ impl Coupled {
             d: vec![0.0; nr],
             lambda: vec![0.0; nr],
             g_scratch: vec![0.0; 2 * nr * nr],
+            bow_coupling: BowCoupling::default(),
         };
         for st in StringId::BOTH {
             let open_len = model.open_length[st.index()];
@@ -410,6 +425,34 @@ impl Coupled {
             }
         }
         invert_into(g, nr, work, &mut self.g_inv);
+        self.refresh_bow_coupling();
+    }
+
+    fn refresh_bow_coupling(&mut self) {
+        let (h, nr) = (self.h, self.rows.len());
+        let mut bc = BowCoupling::default();
+        let mut e = [[0.0f64; MAX_ROWS]; 2];
+        for (i, row) in self.rows.iter().enumerate() {
+            for b in 0..2 {
+                if row.segment == self.bow_segments[b] {
+                    let n = self.segments[row.segment].modes();
+                    e[b][i] = 0.25 * h * h * self.bow_response[b][n + row.end];
+                    bc.c[b][i] = 0.5 * h * Segment::dot(&self.bow_shape[b], &self.end_response[i]);
+                }
+            }
+        }
+        for b in 0..2 {
+            for i in 0..nr {
+                bc.w[b][i] = (0..nr).map(|j| self.g_inv[i * nr + j] * e[b][j]).sum();
+            }
+            bc.y_bb[b] = 0.5 * h * Segment::dot(&self.bow_shape[b], &self.bow_response[b]);
+        }
+        for b in 0..2 {
+            for b2 in 0..2 {
+                bc.q[b][b2] = (0..nr).map(|i| bc.c[b][i] * bc.w[b2][i]).sum();
+            }
+        }
+        self.bow_coupling = bc;
     }
 
     /// Renders a block: one bow input per sample in, the receiver velocity per sample out.
@@ -474,7 +517,6 @@ impl Coupled {
         }
         // Bow velocity along ŷ: v0 + cᵀλ + y_bb f_N; constraint G λ = d - e f_N.
         let mut v0 = 0.0;
-        let mut y_bb = 0.0;
         for i in 0..2 {
             let sg = &self.segments[self.bow_segments[i]];
             let v_free: f64 = (0..sg.x.len())
@@ -484,37 +526,30 @@ impl Coupled {
                 })
                 .sum();
             v0 += along[i] * v_free;
-            y_bb += 0.5
-                * h
-                * along[i]
-                * along[i]
-                * Segment::dot(&self.bow_shape[i], &self.bow_response[i]);
         }
-        let mut e = [0.0f64; MAX_ROWS];
-        let mut c = [0.0f64; MAX_ROWS];
-        for (i, row) in self.rows.iter().enumerate() {
-            for b in 0..2 {
-                if row.segment == self.bow_segments[b] {
-                    let n = self.segments[row.segment].modes();
-                    e[i] = 0.25 * h * h * along[b] * self.bow_response[b][n + row.end];
-                    c[i] = 0.5
-                        * h
-                        * along[b]
-                        * Segment::dot(&self.bow_shape[b], &self.end_response[i]);
-                }
-            }
-        }
-        // λ = G⁻¹ d - (G⁻¹ e) f_N
+        // λ = G⁻¹ d - (G⁻¹ e) f_N, with G⁻¹ e = Σ_b along_b Ŵ_b from `set_length`.
         let mut lam_d = [0.0f64; MAX_ROWS];
-        let mut lam_e = [0.0f64; MAX_ROWS];
         for i in 0..nr {
             for j in 0..nr {
                 lam_d[i] += self.g_inv[i * nr + j] * self.d[j];
-                lam_e[i] += self.g_inv[i * nr + j] * e[j];
             }
         }
-        let v_free = v0 + (0..nr).map(|i| c[i] * lam_d[i]).sum::<f64>();
-        let y_eff = y_bb - (0..nr).map(|i| c[i] * lam_e[i]).sum::<f64>();
+        let bc = &self.bow_coupling;
+        let mut lam_e = [0.0f64; MAX_ROWS];
+        for i in 0..nr {
+            lam_e[i] = along[0] * bc.w[0][i] + along[1] * bc.w[1][i];
+        }
+        let c_lam_d: f64 = (0..2)
+            .map(|b| along[b] * (0..nr).map(|i| bc.c[b][i] * lam_d[i]).sum::<f64>())
+            .sum();
+        let v_free = v0 + c_lam_d;
+        let mut y_eff = 0.0;
+        for b in 0..2 {
+            y_eff += along[b] * along[b] * bc.y_bb[b];
+            for b2 in 0..2 {
+                y_eff -= along[b] * along[b2] * bc.q[b][b2];
+            }
+        }
         let (f_n, state) = self.law.solve(v_free - speed, y_eff, f_b, self.contact);
         self.contact = if f_b > 0.0 { state } else { Contact::Stick };
         for i in 0..nr {
