@@ -183,6 +183,43 @@ fn render_command_writes_wav_and_probe() {
 }
 
 #[test]
+fn slides_and_vibrato_render_through_the_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("slide.csv");
+    let wav = dir.path().join("slide.wav");
+    let o = erhu(&[
+        "render",
+        "--slide-to",
+        "E5",
+        "--slide-at",
+        "0.1",
+        "--slide-time",
+        "0.1",
+        "--vibrato-depth",
+        "20",
+        "--bow-force",
+        "0.5",
+        "--bow-speed",
+        "0.3",
+        "--duration",
+        "0.4",
+        "--out",
+        wav.to_str().unwrap(),
+        "--probe",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rec: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(rec.len(), 19_200);
+    assert!(rec.iter().all(|v| v.is_finite()) && rec.iter().any(|v| v.abs() > 1e-4));
+}
+
+#[test]
 fn render_command_refuses_bad_input_and_leaves_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let wav = dir.path().join("x.wav");
@@ -206,6 +243,26 @@ fn render_command_refuses_bad_input_and_leaves_no_file() {
             "sample rate",
         ),
         (vec!["render", "--out", w, "--model", "fdtd"], "coupled"),
+        (
+            vec!["render", "--out", w, "--model", "kishi", "--slide-to", "E5"],
+            "need the coupled model",
+        ),
+        (
+            vec!["render", "--out", w, "--slide-to", "C4"],
+            "below the open outer string",
+        ),
+        (
+            vec![
+                "render",
+                "--out",
+                w,
+                "--vibrato-depth",
+                "30",
+                "--vibrato-rate",
+                "50",
+            ],
+            "vibrato",
+        ),
     ] {
         let o = erhu(&args);
         let err = String::from_utf8_lossy(&o.stderr);

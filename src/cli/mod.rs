@@ -28,7 +28,7 @@ enum Command {
     /// Write K, M and C in Matrix Market format with a DOF map.
     Export(export::Args),
     /// Render one bowed note to WAV (and a probe CSV).
-    Render(render::Args),
+    Render(Box<render::Args>),
 }
 
 /// Mesh density flag.
@@ -99,7 +99,7 @@ pub fn run() -> ExitCode {
         Command::Modes(a) => modes::run(a),
         Command::Reduce(a) => reduce::run(a),
         Command::Export(a) => export::run(a),
-        Command::Render(a) => render::run(a),
+        Command::Render(a) => render::run(*a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

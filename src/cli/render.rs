@@ -3,7 +3,7 @@
 use super::DampingArg;
 use anyhow::{Context, bail};
 use erhu::engine::friction::FrictionLaw;
-use erhu::engine::render::{Model, ProbeRow, RenderSettings, render};
+use erhu::engine::render::{Model, ProbeRow, RenderSettings, Slide, Vibrato, render};
 use erhu::modal::asset::ModalAsset;
 use erhu::model::StringId;
 use std::fs;
@@ -84,6 +84,21 @@ pub struct Args {
     /// What the WAV holds; default: the receiver, or the bridge for `kishi`.
     #[arg(long, value_enum)]
     output: Option<OutputArg>,
+    /// Slide the finger to this note (name or MIDI number) while bowing (coupled model).
+    #[arg(long)]
+    slide_to: Option<String>,
+    /// When the slide starts (s).
+    #[arg(long, default_value = "0.3", allow_hyphen_values = true)]
+    slide_at: f64,
+    /// How long the slide takes (s).
+    #[arg(long, default_value = "0.2", allow_hyphen_values = true)]
+    slide_time: f64,
+    /// Vibrato depth (± cents); enables vibrato (coupled model).
+    #[arg(long, allow_hyphen_values = true)]
+    vibrato_depth: Option<f64>,
+    /// Vibrato rate (Hz).
+    #[arg(long, default_value = "5.5", allow_hyphen_values = true)]
+    vibrato_rate: f64,
     /// Modal asset to use instead of the built-in paper-mesh one.
     #[arg(long)]
     asset: Option<PathBuf>,
@@ -177,6 +192,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         },
         sample_rate: a.sample_rate,
         duration: a.duration,
+        slide: match &a.slide_to {
+            Some(n) => Some(Slide {
+                to_hz: note_to_hz(n)?,
+                start: a.slide_at,
+                time: a.slide_time,
+            }),
+            None => None,
+        },
+        vibrato: a.vibrato_depth.map(|depth_cents| Vibrato {
+            rate_hz: a.vibrato_rate,
+            depth_cents,
+        }),
     };
     let mut rows: Vec<ProbeRow> =
         Vec::with_capacity((a.duration.max(0.0) * a.sample_rate.max(0.0)).min(1e9) as usize);

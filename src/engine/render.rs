@@ -36,7 +36,30 @@ pub struct RenderSettings {
     pub law: FrictionLaw,
     pub sample_rate: f64,
     pub duration: f64,
+    /// A slide of the finger to another pitch (coupled model only).
+    pub slide: Option<Slide>,
+    /// Vibrato of the finger (coupled model only).
+    pub vibrato: Option<Vibrato>,
 }
+
+/// The finger slides from the note's pitch to `to_hz`, starting at `start` (s) and taking
+/// `time` (s), evenly in pitch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Slide {
+    pub to_hz: f64,
+    pub start: f64,
+    pub time: f64,
+}
+
+/// The finger rocks the pitch sinusoidally by ±`depth_cents` at `rate_hz`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vibrato {
+    pub rate_hz: f64,
+    pub depth_cents: f64,
+}
+
+/// Samples between finger updates: 0.67 ms at 48 kHz, far below audible stepping.
+const FINGER_INTERVAL: usize = 32;
 
 /// One probe row: the bow point in the string's local axes, the contact, the outputs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -79,6 +102,10 @@ pub enum RenderError {
     TooHigh { freq: f64, stopped: f64, bow: f64 },
     #[error("mu_d ({mu_d}) must be below mu_s ({mu_s}) and v0 positive ({v0})")]
     Friction { mu_s: f64, mu_d: f64, v0: f64 },
+    #[error("slides and vibrato move the finger: they need the coupled model")]
+    FingerNeedsCoupled,
+    #[error("slide or vibrato out of range: {0}")]
+    Finger(String),
 }
 
 impl RenderSettings {
@@ -96,6 +123,8 @@ impl RenderSettings {
             law: FrictionLaw::default(),
             sample_rate: 48_000.0,
             duration: 0.2,
+            slide: None,
+            vibrato: None,
         }
     }
 
@@ -122,6 +151,33 @@ impl RenderSettings {
                 value: self.bow_force,
                 extra: " and non-negative",
             });
+        }
+        if (self.slide.is_some() || self.vibrato.is_some()) && self.model != Model::Coupled {
+            return Err(RenderError::FingerNeedsCoupled);
+        }
+        if let Some(sl) = self.slide
+            && !(sl.to_hz.is_finite()
+                && sl.to_hz > 0.0
+                && sl.start >= 0.0
+                && sl.time > 0.0
+                && sl.time.is_finite())
+        {
+            return Err(RenderError::Finger(format!(
+                "slide to {} Hz at {} s over {} s",
+                sl.to_hz, sl.start, sl.time
+            )));
+        }
+        if let Some(v) = self.vibrato
+            && !(v.rate_hz.is_finite()
+                && v.rate_hz > 0.0
+                && v.rate_hz <= 20.0
+                && v.depth_cents.is_finite()
+                && v.depth_cents.abs() <= 200.0)
+        {
+            return Err(RenderError::Finger(format!(
+                "vibrato of {} cents at {} Hz (0-20 Hz, up to 200 cents)",
+                v.depth_cents, v.rate_hz
+            )));
         }
         let l = self.law;
         if !(l.mu_s.is_finite()
@@ -213,7 +269,25 @@ pub fn render(
         }
     };
     if s.model == Model::Coupled {
-        return render_coupled(asset, s, stopped, bow_pos, sink);
+        if let Some(sl) = s.slide {
+            // The slide's target must be playable too.
+            if sl.to_hz < open * (1.0 - 1e-9) {
+                return Err(RenderError::BelowOpen {
+                    freq: sl.to_hz,
+                    open,
+                    string: name,
+                });
+            }
+            let target = ps.length * open / sl.to_hz;
+            if bow_pos + 5e-3 > target {
+                return Err(RenderError::TooHigh {
+                    freq: sl.to_hz,
+                    stopped: target,
+                    bow: bow_pos,
+                });
+            }
+        }
+        return render_coupled(asset, s, (stopped, freq, ps.length * open), bow_pos, sink);
     }
     let mut string = IdealString::new(spec, s.sample_rate, zeta, s.law);
     let mut body = (s.model == Model::Uncoupled).then(|| {
@@ -262,13 +336,15 @@ pub fn render(
 }
 
 /// The coupled model: the bowed string stopped at `stopped`, the other string open.
+/// The coupled model; `finger` is (stopped length, its pitch, length × pitch constant).
 fn render_coupled(
     asset: &ModalAsset,
     s: &RenderSettings,
-    stopped: f64,
+    finger: (f64, f64, f64),
     bow_pos: f64,
     mut sink: impl FnMut(&ProbeRow),
 ) -> Result<(), RenderError> {
+    let (stopped, freq, length_times_freq) = finger;
     let mut lengths = [asset.strings[0].length, asset.strings[1].length];
     lengths[s.string.index()] = stopped;
     let settings = super::coupled::CoupledSettings {
@@ -286,10 +362,24 @@ fn render_coupled(
         angle: s.bow_angle,
     };
     let n = (s.duration * s.sample_rate).round() as usize;
+    let moving = s.slide.is_some() || s.vibrato.is_some();
     for i in 0..n {
+        let t = i as f64 / s.sample_rate;
+        if moving && i % FINGER_INTERVAL == 0 {
+            let mut pitch = freq;
+            if let Some(sl) = s.slide {
+                let x = ((t - sl.start) / sl.time).clamp(0.0, 1.0);
+                pitch *= (sl.to_hz / freq).powf(x);
+            }
+            if let Some(v) = s.vibrato {
+                pitch *= 2f64
+                    .powf(v.depth_cents / 1200.0 * (std::f64::consts::TAU * v.rate_hz * t).sin());
+            }
+            model.set_length(s.string, length_times_freq / pitch);
+        }
         let o = model.step(bow);
         sink(&ProbeRow {
-            t: i as f64 / s.sample_rate,
+            t,
             disp: o.displacement,
             vel: o.velocity,
             vel_bow: along[0] * o.velocity[0] + along[1] * o.velocity[1],
