@@ -43,26 +43,30 @@ fn modal_bank(c: &mut Criterion) {
 
 fn coupled(c: &mut Criterion) {
     let asset = ModalAsset::embedded();
-    let settings = CoupledSettings {
-        bowed: StringId::Outer,
-        bow_position: asset.strings[1].paper_bow_distance,
-        lengths: [asset.strings[0].length, asset.strings[1].length],
-        damping: DampingPreset::Default,
-        sample_rate: 48_000.0,
-    };
-    let mut model = Coupled::new(&asset, &settings, FrictionLaw::default());
-    let bow = BowInput {
-        speed: 0.7,
-        force: 1.46,
-        angle: 45f64.to_radians(),
-    };
     let mut g = c.benchmark_group("coupled");
     // One element = one sample: the real-time factor at 48 kHz is 20.8 µs over the time.
     g.throughput(Throughput::Elements(1));
-    g.bench_function(
-        format!("one sample, paper body ({} modes)", model.body_modes()),
-        |b| b.iter(|| black_box(model.step(black_box(bow)))),
-    );
+    // Every body mode the sample rate allows, and only those below 10 kHz.
+    for body_max_hz in [f64::INFINITY, 10_000.0] {
+        let settings = CoupledSettings {
+            bowed: StringId::Outer,
+            bow_position: asset.strings[1].paper_bow_distance,
+            lengths: [asset.strings[0].length, asset.strings[1].length],
+            damping: DampingPreset::Default,
+            sample_rate: 48_000.0,
+            body_max_hz,
+        };
+        let mut model = Coupled::new(&asset, &settings, FrictionLaw::default());
+        let bow = BowInput {
+            speed: 0.7,
+            force: 1.46,
+            angle: 45f64.to_radians(),
+        };
+        g.bench_function(
+            format!("one sample, paper body ({} modes)", model.body_modes()),
+            |b| b.iter(|| black_box(model.step(black_box(bow)))),
+        );
+    }
     g.finish();
 }
 

@@ -12,12 +12,17 @@ use erhu::model::StringId;
 use faer::{Mat, Side};
 
 fn open_model(asset: &ModalAsset, fs: f64) -> Coupled {
+    open_model_to(asset, fs, f64::INFINITY)
+}
+
+fn open_model_to(asset: &ModalAsset, fs: f64, body_max_hz: f64) -> Coupled {
     let settings = CoupledSettings {
         bowed: StringId::Outer,
         bow_position: asset.strings[1].paper_bow_distance,
         lengths: [asset.strings[0].length, asset.strings[1].length],
         damping: DampingPreset::Default,
         sample_rate: fs,
+        body_max_hz,
     };
     Coupled::new(asset, &settings, FrictionLaw::default())
 }
@@ -45,7 +50,21 @@ fn dense_eigen_hz(m: &[Vec<f64>], k: &[Vec<f64>]) -> Vec<f64> {
 #[test]
 fn runtime_coupling_reproduces_the_full_fem_string_modes() {
     let asset = ModalAsset::embedded();
-    let model = open_model(&asset, 48_000.0);
+    string_modes_agree(&open_model(&asset, 48_000.0), &asset, 1e-3);
+}
+
+/// Stepping only the body modes below 10 kHz (221 of 421, for speed) keeps the string modes
+/// below 5 kHz within 2e-4 of the full FEM (measured; 1e-3 asserted as above), although this
+/// eigen-check leaves out the static compliance the time-stepper keeps for dropped modes.
+#[test]
+fn a_body_truncated_at_10_khz_still_matches_the_string_modes() {
+    let asset = ModalAsset::embedded();
+    let model = open_model_to(&asset, 48_000.0, 10_000.0);
+    assert!(model.body_modes() < asset.body.omega.len() * 2 / 3);
+    string_modes_agree(&model, &asset, 1e-3);
+}
+
+fn string_modes_agree(model: &Coupled, asset: &ModalAsset, tolerance: f64) {
     let (m, k) = model.dense_system();
     let runtime = dense_eigen_hz(&m, &k);
     let mut worst: f64 = 0.0;

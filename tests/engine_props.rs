@@ -53,6 +53,7 @@ proptest! {
             lengths,
             damping: if paper { DampingPreset::Paper } else { DampingPreset::Default },
             sample_rate: 44_100.0,
+            body_max_hz: f64::INFINITY,
         };
         let law = FrictionLaw { mu_s, mu_d: mu_s * mu_d_frac, v0 };
         let mut m = Coupled::new(a, &settings, law);

@@ -121,6 +121,9 @@ pub struct CoupledSettings {
     pub lengths: [f64; 2],
     pub damping: DampingPreset,
     pub sample_rate: f64,
+    /// Body modes above this frequency (Hz) are not stepped; their static compliance stays
+    /// at the interface. `f64::INFINITY` keeps every mode the sample rate allows.
+    pub body_max_hz: f64,
 }
 
 /// Inverts the `n × n` row-major `a` into `inv` (Gauss-Jordan with partial pivoting) without
@@ -173,9 +176,11 @@ impl Coupled {
             DampingPreset::Default => &asset.body.damping_default,
             DampingPreset::Paper => &asset.body.damping_paper,
         };
-        let kept: Vec<usize> = (0..asset.body.omega.len())
-            .filter(|&k| TwoPole::representable(asset.body.omega[k], s.sample_rate))
-            .collect();
+        let keeps = |k: usize| {
+            let w = asset.body.omega[k];
+            TwoPole::representable(w, s.sample_rate) && w <= std::f64::consts::TAU * s.body_max_hz
+        };
+        let kept: Vec<usize> = (0..asset.body.omega.len()).filter(|&k| keeps(k)).collect();
         let mut segments = Vec::new();
         let mut axes: Vec<[f64; 3]> = Vec::new();
         let mut rows = Vec::new();
@@ -264,11 +269,12 @@ impl Coupled {
                         residual += ai[a] * asset.body.residual_flexibility[idx] * aj[b];
                     }
                 }
-                // Modes dropped at this sample rate still count statically: their φφᵀ/ω²
+                // Modes not stepped (above the sample rate's limit or `body_max_hz`) still
+                // count statically: their φφᵀ/ω²
                 // joins the residual flexibility, so the interface's static stiffness stays
                 // that of the asset.
                 let dropped: f64 = (0..asset.body.omega.len())
-                    .filter(|&k| !TwoPole::representable(asset.body.omega[k], s.sample_rate))
+                    .filter(|&k| !keeps(k))
                     .map(|k| {
                         let proj = |p: usize, dof: usize, dir: [f64; 3]| {
                             let sh = asset.body.points[p].shapes[k];

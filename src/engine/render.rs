@@ -353,6 +353,7 @@ fn render_coupled(
         lengths,
         damping: s.damping,
         sample_rate: s.sample_rate,
+        body_max_hz: f64::INFINITY,
     };
     let mut model = super::coupled::Coupled::new(asset, &settings, s.law);
     let (along, _) = super::bow::directions(s.bow_angle);
