@@ -81,7 +81,7 @@ fn string_modes_agree(model: &Coupled, asset: &ModalAsset, tolerance: f64) {
         worst = worst.max(nearest);
         checked += 1;
         assert!(
-            nearest < 1e-3,
+            nearest < tolerance,
             "full-FEM mode {:.3} Hz: nearest run-time mode off by {:.3}%",
             fm.freq_hz,
             100.0 * nearest
