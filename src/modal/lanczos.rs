@@ -35,6 +35,9 @@ pub struct EigenOptions {
     /// stiffnesses 1e11 times the mode's own (drilling, axial string), so a 40 Hz mode
     /// cannot score much under 1e-8 however exact it is. 1e-7 leaves room for that floor.
     pub residual_gate: f64,
+    /// After every restart, a pair converged by the Ritz estimate but stuck above
+    /// `residual_gate` is still accepted below this (and reported with its residual).
+    pub final_gate: f64,
     pub par: Par,
 }
 
@@ -48,6 +51,7 @@ impl Default for EigenOptions {
             seed: 0x5eed_e7b0,
             slices_without_inertia: 4,
             residual_gate: 1e-7,
+            final_gate: 1e-5,
             par: Par::Seq,
         }
     }
@@ -311,15 +315,15 @@ impl SliceSolver<'_> {
         }
 
         let target = expected.unwrap_or(self.opts.slice_size);
-        // Convergence needs a Krylov space of some size whatever the count: a slice of
-        // three modes may still need a hundred vectors to resolve them from their neighbours.
-        let max_basis = (3 * target + 10 * bs)
-            .max(40 * bs)
-            .clamp(4 * bs, n.saturating_sub(bs).max(bs));
+        // Three times the count plus a margin; a slice whose modes need more (three modes may
+        // need a hundred vectors to separate from their neighbours) grows it on restart.
+        let basis_cap = n.saturating_sub(bs).max(bs);
+        let mut max_basis = (3 * target + 10 * bs).clamp(4 * bs, basis_cap);
         let mut locked: Vec<Found> = Vec::new();
         let mut locked_x = Mat::<f64>::zeros(n, 0);
         let mut locked_mx = Mat::<f64>::zeros(n, 0);
 
+        let mut last_rejected = Vec::new();
         for _restart in 0..=self.opts.max_restarts {
             let outcome = self.lanczos_run(
                 sigma, a, b, expected, &locked, &locked_x, &locked_mx, max_basis, bs,
@@ -331,12 +335,31 @@ impl SliceSolver<'_> {
             if done {
                 return Ok(locked);
             }
+            last_rejected = outcome.rejected;
+            // The basis ran out before the slice converged: give the next run more room.
+            max_basis = (max_basis * 3 / 2).min(basis_cap);
             locked_x = Mat::zeros(n, locked.len());
             for (j, f) in locked.iter().enumerate() {
                 locked_x.col_mut(j).copy_from(&f.vector);
             }
             locked_mx = Mat::zeros(n, locked.len());
             spmm(self.m, locked_x.as_ref(), locked_mx.as_mut(), self.opts.par);
+        }
+        // Restarts exhausted. Pairs the Ritz estimate calls converged but that stay above the
+        // gate are at their floating-point floor: accept them if they pass the looser final
+        // gate (their residuals are reported with them), else fail.
+        if let Some(e) = expected {
+            let missing = e.saturating_sub(locked.len());
+            last_rejected.sort_by(|x, y| x.residual.total_cmp(&y.residual));
+            let usable: Vec<Found> = last_rejected
+                .into_iter()
+                .filter(|f| f.residual <= self.opts.final_gate)
+                .take(missing)
+                .collect();
+            if usable.len() == missing {
+                locked.extend(usable);
+                return Ok(locked);
+            }
         }
         Err(EigenError::NotConverged {
             lo: a,
@@ -560,7 +583,7 @@ impl SliceSolver<'_> {
                         coords.col_mut(c).copy_from(&x.coords);
                     }
                     let ritz = q.subcols(0, m_now) * &coords;
-                    let mut converged = self.purify(ritz, locked_x, locked_mx);
+                    let converged = self.purify(ritz, locked_x, locked_mx);
                     // The Ritz estimate bounds the shift-inverted residual; the eigenpair must
                     // also pass in K-space. Those that fail keep iterating, or, with the basis
                     // full, are left for the restart.
@@ -570,7 +593,9 @@ impl SliceSolver<'_> {
                         // Tighten once: iterating further only helps up to the floor.
                         tolerance = tolerance.min(self.opts.tolerance * 1e-2);
                     } else {
-                        converged.retain(|f| f.residual <= gate);
+                        let (passed, rejected): (Vec<Found>, Vec<Found>) =
+                            converged.into_iter().partition(|f| f.residual <= gate);
+                        let mut converged = passed;
                         let done = done && all_pass;
                         if let Some(e) = expected
                             && locked.len() + converged.len() > e
@@ -579,7 +604,11 @@ impl SliceSolver<'_> {
                             converged.sort_by(|x, y| x.residual.total_cmp(&y.residual));
                             converged.truncate(e - locked.len());
                         }
-                        return Ok(RunOutcome { converged, done });
+                        return Ok(RunOutcome {
+                            converged,
+                            rejected,
+                            done,
+                        });
                     }
                 }
             }
@@ -731,5 +760,7 @@ struct Ritz {
 
 struct RunOutcome {
     converged: Vec<Found>,
+    /// Converged by the Ritz estimate but above the residual gate.
+    rejected: Vec<Found>,
     done: bool,
 }
