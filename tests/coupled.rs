@@ -11,6 +11,13 @@ use erhu::modal::report::DampingPreset;
 use erhu::model::StringId;
 use faer::{Mat, Side};
 
+/// The paper's run (section 4.3): θ = 45°, f_B = 1.46 N, v_B = 0.70 m/s.
+const PAPER_BOW: BowInput = BowInput {
+    speed: 0.7,
+    force: 1.46,
+    angle: std::f64::consts::FRAC_PI_4,
+};
+
 fn open_model(asset: &ModalAsset, fs: f64) -> Coupled {
     open_model_to(asset, fs, f64::INFINITY)
 }
@@ -95,11 +102,7 @@ fn string_modes_agree(model: &Coupled, asset: &ModalAsset, tolerance: f64) {
 fn bowed_coupled_string_reaches_stick_slip_at_the_bow_speed() {
     let asset = ModalAsset::embedded();
     let mut model = open_model(&asset, 48_000.0);
-    let bow = BowInput {
-        speed: 0.7,
-        force: 1.46,
-        angle: 45f64.to_radians(),
-    };
+    let bow = PAPER_BOW;
     let n = 48_000 / 5;
     let mut stick_vel = Vec::new();
     let mut receiver = Vec::new();
@@ -135,11 +138,7 @@ fn bowed_coupled_string_reaches_stick_slip_at_the_bow_speed() {
 fn paper_run_traces_a_two_dimensional_trajectory() {
     let asset = ModalAsset::embedded();
     let mut model = open_model(&asset, 48_000.0);
-    let bow = BowInput {
-        speed: 0.7,
-        force: 1.46,
-        angle: 45f64.to_radians(),
-    };
+    let bow = PAPER_BOW;
     let (mut ys, mut zs) = (Vec::new(), Vec::new());
     for i in 0..(0.3 * 48_000.0) as usize {
         let o = model.step(bow);

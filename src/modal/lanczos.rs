@@ -369,6 +369,12 @@ impl SliceSolver<'_> {
         })
     }
 
+    /// Recomputes `mw = M w` for one column and returns the M-norm of `w`.
+    fn refresh_m_norm(&self, w: faer::ColRef<'_, f64>, mut mw: faer::ColMut<'_, f64>) -> f64 {
+        spmm(self.m, w.as_mat(), mw.rb_mut().as_mat_mut(), self.opts.par);
+        (w.transpose() * mw.rb()).max(0.0).sqrt()
+    }
+
     /// Subtracts the components of `w` along `basis` in the M inner product (`mbasis = M·basis`).
     fn project_out(&self, mut w: MatMut<'_, f64>, basis: MatRef<'_, f64>, mbasis: MatRef<'_, f64>) {
         if basis.ncols() == 0 {
@@ -417,13 +423,7 @@ impl SliceSolver<'_> {
             // Refresh M w where cancellation may have eaten its accuracy.
             let mut nrm = (w.rb().col(c).transpose() * mw.rb().col(c)).max(0.0).sqrt();
             if nrm < 1e-3 * norm_in {
-                spmm(
-                    self.m,
-                    w.rb().col(c).as_mat(),
-                    mw.rb_mut().col_mut(c).as_mat_mut(),
-                    par,
-                );
-                nrm = (w.rb().col(c).transpose() * mw.rb().col(c)).max(0.0).sqrt();
+                nrm = self.refresh_m_norm(w.rb().col(c), mw.rb_mut().col_mut(c));
             }
             if nrm.is_nan() || nrm <= 1e-10 * norm_in || nrm == 0.0 {
                 // Deflation: the Krylov space is exhausted in this direction; carry on with
@@ -444,13 +444,7 @@ impl SliceSolver<'_> {
                         mw.rb().subcols(0, c),
                     );
                 }
-                spmm(
-                    self.m,
-                    w.rb().col(c).as_mat(),
-                    mw.rb_mut().col_mut(c).as_mat_mut(),
-                    par,
-                );
-                nrm = (w.rb().col(c).transpose() * mw.rb().col(c)).max(0.0).sqrt();
+                nrm = self.refresh_m_norm(w.rb().col(c), mw.rb_mut().col_mut(c));
             } else {
                 r[(c, c)] = nrm;
             }
