@@ -1,0 +1,345 @@
+//! A minimal CLAP host on `clap-sys`: one plugin instance, activated for a sample rate and
+//! a largest block, fed note events and block-sized output buffers. Shared by the
+//! `clap_host` example (the host tests' CLAP render), `tests/plugin_clap.rs` and the
+//! `process` benchmark, which play the plugin through the same ABI a DAW uses.
+
+use std::ffi::{CStr, CString, c_char, c_void};
+use std::ptr;
+
+use anyhow::{Result, anyhow, bail};
+use clap_sys::audio_buffer::clap_audio_buffer;
+use clap_sys::entry::clap_plugin_entry;
+use clap_sys::events::{
+    CLAP_CORE_EVENT_SPACE_ID, CLAP_EVENT_NOTE_EXPRESSION, CLAP_EVENT_NOTE_OFF, CLAP_EVENT_NOTE_ON,
+    CLAP_NOTE_EXPRESSION_TUNING, clap_event_header, clap_event_note, clap_event_note_expression,
+    clap_input_events, clap_output_events,
+};
+use clap_sys::factory::plugin_factory::{CLAP_PLUGIN_FACTORY_ID, clap_plugin_factory};
+use clap_sys::host::clap_host;
+use clap_sys::plugin::clap_plugin;
+use clap_sys::process::clap_process;
+use clap_sys::version::CLAP_VERSION;
+
+/// A note event at a sample offset within its block.
+#[derive(Clone, Copy, Debug)]
+pub enum Note {
+    On {
+        key: u8,
+        velocity: f64,
+    },
+    Off {
+        key: u8,
+    },
+    /// CLAP's per-note tuning expression, in semitones.
+    Tuning {
+        key: u8,
+        semitones: f64,
+    },
+}
+
+/// One event as the CLAP ABI carries it; both layouts start with the header.
+#[derive(Clone, Copy)]
+#[repr(C)]
+union Event {
+    note: clap_event_note,
+    expression: clap_event_note_expression,
+}
+
+impl Event {
+    fn new(time: u32, note: Note) -> Self {
+        let header = |type_: u16, size: usize| clap_event_header {
+            size: size as u32,
+            time,
+            space_id: CLAP_CORE_EVENT_SPACE_ID,
+            type_,
+            flags: 0,
+        };
+        let note_event = |type_, key: u8, velocity| Event {
+            note: clap_event_note {
+                header: header(type_, std::mem::size_of::<clap_event_note>()),
+                note_id: -1,
+                port_index: 0,
+                channel: 0,
+                key: i16::from(key),
+                velocity,
+            },
+        };
+        match note {
+            Note::On { key, velocity } => note_event(CLAP_EVENT_NOTE_ON, key, velocity),
+            Note::Off { key } => note_event(CLAP_EVENT_NOTE_OFF, key, 0.0),
+            Note::Tuning { key, semitones } => Event {
+                expression: clap_event_note_expression {
+                    header: header(
+                        CLAP_EVENT_NOTE_EXPRESSION,
+                        std::mem::size_of::<clap_event_note_expression>(),
+                    ),
+                    expression_id: CLAP_NOTE_EXPRESSION_TUNING,
+                    note_id: -1,
+                    port_index: 0,
+                    channel: 0,
+                    key: i16::from(key),
+                    value: semitones,
+                },
+            },
+        }
+    }
+
+    fn header(&self) -> *const clap_event_header {
+        // SAFETY: both variants are `repr(C)` structs that begin with the header.
+        unsafe { &self.note.header }
+    }
+}
+
+unsafe extern "C" fn no_extension(_: *const clap_host, _: *const c_char) -> *const c_void {
+    ptr::null()
+}
+unsafe extern "C" fn no_request(_: *const clap_host) {}
+
+unsafe extern "C" fn events_size(list: *const clap_input_events) -> u32 {
+    let events = unsafe { &*((*list).ctx as *const Vec<Event>) };
+    events.len() as u32
+}
+unsafe extern "C" fn events_get(
+    list: *const clap_input_events,
+    index: u32,
+) -> *const clap_event_header {
+    let events = unsafe { &*((*list).ctx as *const Vec<Event>) };
+    match events.get(index as usize) {
+        Some(e) => e.header(),
+        None => ptr::null(),
+    }
+}
+unsafe extern "C" fn events_push(
+    _: *const clap_output_events,
+    _: *const clap_event_header,
+) -> bool {
+    true
+}
+
+/// The host's own description; the plugin keeps a pointer to it for its whole life.
+struct HostInfo {
+    _name: CString,
+    host: clap_host,
+}
+
+/// One activated, processing plugin instance.
+pub struct Instance {
+    entry: *const clap_plugin_entry,
+    plugin: *const clap_plugin,
+    _host: Box<HostInfo>,
+    max_block: usize,
+    left: Vec<f32>,
+    right: Vec<f32>,
+    events: Vec<Event>,
+    steady_time: i64,
+}
+
+impl Instance {
+    /// Creates the entry's first plugin and activates it at `sample_rate` for blocks of
+    /// up to `max_block` samples.
+    ///
+    /// # Safety
+    /// `entry` must point to a valid CLAP entry (a loaded library's `clap_entry` or one
+    /// linked in) that outlives the instance; `path` is what its `init` receives.
+    pub unsafe fn new(
+        entry: *const clap_plugin_entry,
+        path: &CStr,
+        sample_rate: f64,
+        max_block: usize,
+    ) -> Result<Self> {
+        let name = CString::new("erhu clap_host")?;
+        let host = Box::new(HostInfo {
+            host: clap_host {
+                clap_version: CLAP_VERSION,
+                host_data: ptr::null_mut(),
+                name: name.as_ptr(),
+                vendor: name.as_ptr(),
+                url: name.as_ptr(),
+                version: name.as_ptr(),
+                get_extension: Some(no_extension),
+                request_restart: Some(no_request),
+                request_process: Some(no_request),
+                request_callback: Some(no_request),
+            },
+            _name: name,
+        });
+        unsafe {
+            let e = &*entry;
+            if !(e.init.ok_or(anyhow!("no init"))?)(path.as_ptr()) {
+                bail!("clap_entry.init failed");
+            }
+            let factory =
+                (e.get_factory.ok_or(anyhow!("no get_factory"))?)(CLAP_PLUGIN_FACTORY_ID.as_ptr())
+                    as *const clap_plugin_factory;
+            if factory.is_null() {
+                bail!("no plugin factory");
+            }
+            let f = &*factory;
+            let desc = (f.get_plugin_descriptor.ok_or(anyhow!("no descriptor"))?)(factory, 0);
+            if desc.is_null() {
+                bail!("no plugin in the factory");
+            }
+            let plugin = (f.create_plugin.ok_or(anyhow!("no create_plugin"))?)(
+                factory,
+                &host.host,
+                (*desc).id,
+            );
+            if plugin.is_null() {
+                bail!("create_plugin failed");
+            }
+            let p = &*plugin;
+            if !(p.init.ok_or(anyhow!("no plugin init"))?)(plugin) {
+                bail!("plugin init failed");
+            }
+            if !(p.activate.ok_or(anyhow!("no activate"))?)(
+                plugin,
+                sample_rate,
+                1,
+                max_block as u32,
+            ) {
+                bail!("activate failed at {sample_rate} Hz");
+            }
+            if !(p.start_processing.ok_or(anyhow!("no start_processing"))?)(plugin) {
+                bail!("start_processing failed");
+            }
+            Ok(Self {
+                entry,
+                plugin,
+                _host: host,
+                max_block,
+                left: vec![0.0; max_block],
+                right: vec![0.0; max_block],
+                events: Vec::with_capacity(64),
+                steady_time: 0,
+            })
+        }
+    }
+
+    /// Processes one block of `out.len()` samples (at most the activated largest block)
+    /// with `events` (sample offset within the block, in time order); the left channel
+    /// goes to `out`.
+    pub fn process(&mut self, events: &[(u32, Note)], out: &mut [f32]) {
+        let n = out.len();
+        assert!(n <= self.max_block, "block of {n} over {}", self.max_block);
+        self.events.clear();
+        self.events
+            .extend(events.iter().map(|&(time, note)| Event::new(time, note)));
+        let in_events = clap_input_events {
+            ctx: &mut self.events as *mut Vec<Event> as *mut c_void,
+            size: Some(events_size),
+            get: Some(events_get),
+        };
+        let out_events = clap_output_events {
+            ctx: ptr::null_mut(),
+            try_push: Some(events_push),
+        };
+        let mut channels = [self.left.as_mut_ptr(), self.right.as_mut_ptr()];
+        let mut buffer = clap_audio_buffer {
+            data32: channels.as_mut_ptr(),
+            data64: ptr::null_mut(),
+            channel_count: 2,
+            latency: 0,
+            constant_mask: 0,
+        };
+        let process = clap_process {
+            steady_time: self.steady_time,
+            frames_count: n as u32,
+            transport: ptr::null(),
+            audio_inputs: ptr::null(),
+            audio_outputs: &mut buffer,
+            audio_inputs_count: 0,
+            audio_outputs_count: 1,
+            in_events: &in_events,
+            out_events: &out_events,
+        };
+        // SAFETY: the plugin is activated and processing; every pointer lives to the call's end.
+        unsafe { ((*self.plugin).process.expect("no process"))(self.plugin, &process) };
+        out.copy_from_slice(&self.left[..n]);
+        self.steady_time += n as i64;
+    }
+
+    /// Renders `total` samples in blocks of `block`, with `timeline` events (absolute sample,
+    /// event) in time order.
+    pub fn render(&mut self, timeline: &[(usize, Note)], total: usize, block: usize) -> Vec<f32> {
+        let mut out = vec![0.0f32; total];
+        let mut next = 0;
+        let mut events = Vec::new();
+        let mut t = 0;
+        while t < total {
+            let n = block.min(total - t);
+            events.clear();
+            while next < timeline.len() && timeline[next].0 < t + n {
+                events.push(((timeline[next].0 - t) as u32, timeline[next].1));
+                next += 1;
+            }
+            self.process(&events, &mut out[t..t + n]);
+            t += n;
+        }
+        out
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        // SAFETY: created, activated and started in `new`; torn down in the reverse order.
+        unsafe {
+            let p = &*self.plugin;
+            if let Some(stop) = p.stop_processing {
+                stop(self.plugin);
+            }
+            if let Some(deactivate) = p.deactivate {
+                deactivate(self.plugin);
+            }
+            if let Some(destroy) = p.destroy {
+                destroy(self.plugin);
+            }
+            if let Some(deinit) = (*self.entry).deinit {
+                deinit();
+            }
+        }
+    }
+}
+
+/// A phrase of notes as `tests/hosts/phrase.json` writes it.
+#[derive(serde::Deserialize)]
+pub struct Phrase {
+    pub sample_rate: u32,
+    pub duration: f64,
+    pub notes: Vec<PhraseNote>,
+}
+
+#[derive(serde::Deserialize)]
+pub struct PhraseNote {
+    pub key: u8,
+    pub velocity: f64,
+    pub start: f64,
+    pub end: f64,
+}
+
+impl Phrase {
+    /// The phrase's events at `sample_rate`, in time order (note-offs before note-ons on
+    /// the same sample). Velocities are quantised to MIDI's 7 bits, so a render matches the
+    /// VST3 hosts' MIDI notes.
+    pub fn timeline(&self, sample_rate: f64) -> Vec<(usize, Note)> {
+        let at = |t: f64| (t * sample_rate).round() as usize;
+        let mut events = Vec::new();
+        for n in &self.notes {
+            let velocity = (n.velocity * 127.0).round() / 127.0;
+            events.push((
+                at(n.start),
+                Note::On {
+                    key: n.key,
+                    velocity,
+                },
+            ));
+            events.push((at(n.end), Note::Off { key: n.key }));
+        }
+        events.sort_by_key(|&(t, e)| (t, matches!(e, Note::On { .. })));
+        events
+    }
+
+    /// The phrase's length in samples at `sample_rate`.
+    pub fn samples(&self, sample_rate: f64) -> usize {
+        (self.duration * sample_rate).round() as usize
+    }
+}

@@ -1,0 +1,102 @@
+//! The plugin through the CLAP ABI, as a DAW plays it: the CLAP entry linked into this test
+//! binary, driven by the project's own host (`examples/clap_host/host.rs`). Block sizes 1
+//! to 8192 must sound the same; a CLAP tuning expression retunes a held note. (The real
+//! third-party hosts load the bundled VST3 in `tests/hosts/host_tests.py`.)
+
+#[path = "../examples/clap_host/host.rs"]
+#[allow(dead_code)]
+mod host;
+
+use erhu::figures::measure::{pitch, rms};
+use host::{Instance, Note, Phrase};
+
+fn instance(sample_rate: f64, max_block: usize) -> Instance {
+    // SAFETY: the entry is a static of the linked plugin crate.
+    unsafe {
+        Instance::new(
+            &erhu::plugin::clap_entry,
+            c"erhu (linked)",
+            sample_rate,
+            max_block,
+        )
+    }
+    .expect("the plugin activates")
+}
+
+fn phrase() -> Phrase {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/hosts/phrase.json");
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn key_hz(key: u8) -> f64 {
+    440.0 * ((f64::from(key) - 69.0) / 12.0).exp2()
+}
+
+fn cents(f: f64, f0: f64) -> f64 {
+    1200.0 * (f / f0).log2()
+}
+
+fn span(x: &[f32], fs: f64, t0: f64, t1: f64) -> Vec<f64> {
+    x[(t0 * fs) as usize..(t1 * fs) as usize]
+        .iter()
+        .map(|&v| f64::from(v))
+        .collect()
+}
+
+/// The host tests' tolerance of the issue (cents).
+const PITCH_CENTS: f64 = 5.0;
+
+/// Blocks of 1, 64 and 8192 samples render exactly what blocks of 512 do: events land on
+/// their own sample and parameters are smoothed per sample, so the block size is invisible.
+#[test]
+fn block_sizes_from_1_to_8192_render_the_same() {
+    let fs = 48_000.0;
+    let phrase = phrase();
+    let timeline = phrase.timeline(fs);
+    let total = (2.8 * fs) as usize; // the first two notes and A4's release
+    let reference = instance(fs, 512).render(&timeline, total, 512);
+    assert!(
+        rms(&span(&reference, fs, 0.1, 1.2)) > 1e-3,
+        "the phrase sounds"
+    );
+    for block in [1, 64, 8192] {
+        let x = instance(fs, block).render(&timeline, total, block);
+        let diff = x
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
+        assert!(diff == 0.0, "block {block}: differs from 512 by {diff:e}");
+    }
+}
+
+/// A CLAP tuning expression of +0.5 semitone on a held A4 sounds a quarter tone sharp
+/// (MIDI and CLAP tunings play the note's exact frequency).
+#[test]
+fn clap_tuning_expression_retunes_the_held_note() {
+    let fs = 48_000.0;
+    let timeline = [
+        (
+            0,
+            Note::On {
+                key: 69,
+                velocity: 0.8,
+            },
+        ),
+        (
+            0,
+            Note::Tuning {
+                key: 69,
+                semitones: 0.5,
+            },
+        ),
+    ];
+    let x = instance(fs, 512).render(&timeline, (1.5 * fs) as usize, 512);
+    let want = key_hz(69) * (0.5f64 / 12.0).exp2();
+    let (f, _) = pitch(&span(&x, fs, 1.0, 1.48), fs, want);
+    assert!(
+        cents(f, want).abs() < PITCH_CENTS,
+        "tuned A4 at {f:.2} Hz, want {want:.2} ({:+.2} cents)",
+        cents(f, want)
+    );
+}
