@@ -7,6 +7,7 @@ use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
 use erhu::engine::modal_bank::ModalBank;
+use erhu::engine::simd::Isa;
 use erhu::modal::asset::ModalAsset;
 use erhu::modal::report::DampingPreset;
 use erhu::model::StringId;
@@ -26,18 +27,24 @@ fn modal_bank(c: &mut Criterion) {
     );
     let mut g = c.benchmark_group("modal_bank");
     g.throughput(Throughput::Elements(bank.len() as u64));
-    g.bench_function(
-        format!(
-            "predict+commit, {} modes (per element: one mode-sample)",
-            bank.len()
-        ),
-        |b| {
-            b.iter(|| {
-                let v = bank.predict();
-                bank.commit(black_box(-1e-3 * v));
-            })
-        },
-    );
+    // The same update twice: the plain scalar reference loop, then the kernel on the widest
+    // instruction set this CPU has.
+    for isa in [Isa::Scalar, Isa::detect()] {
+        bank.set_isa(isa);
+        g.bench_function(
+            format!(
+                "predict+commit {}, {} modes (per element: one mode-sample)",
+                isa.name(),
+                bank.len()
+            ),
+            |b| {
+                b.iter(|| {
+                    let v = bank.predict();
+                    bank.commit(black_box(-1e-3 * v));
+                })
+            },
+        );
+    }
     g.finish();
 }
 

@@ -15,3 +15,4 @@ pub mod observe;
 pub mod reference;
 pub mod render;
 pub mod segment;
+pub mod simd;
