@@ -15,6 +15,7 @@
 // formulas; iterator chains would hide that.
 #![allow(clippy::needless_range_loop)]
 
+use super::body::{INTERFACE_ROWS, InterfaceBody};
 use super::bow::{BowInput, directions};
 use super::friction::{Contact, FrictionLaw};
 use super::modal_bank::TwoPole;
@@ -24,7 +25,7 @@ use crate::modal::report::DampingPreset;
 use crate::model::StringId;
 
 /// Constraint rows at most: two strings, two ends, four axes.
-const MAX_ROWS: usize = 16;
+const MAX_ROWS: usize = INTERFACE_ROWS;
 
 /// One constraint row: a string segment's end coordinate equals the body point's motion
 /// along the segment's axis.
@@ -46,14 +47,8 @@ pub struct Coupled {
     end_response: Vec<Vec<f64>>,
     body_omega2: Vec<f64>,
     body_d: Vec<f64>,
-    /// Precomputed per mode: 2ζω (damping) and 1/D (the step's diagonal), so the sample loop
-    /// has no square roots or divisions.
-    body_c: Vec<f64>,
-    body_dinv: Vec<f64>,
-    bx: Vec<f64>,
-    bv: Vec<f64>,
-    ba: Vec<f64>,
-    receiver: Vec<f64>,
+    /// The body's modes, their state and their per-sample pass (the vectorised kernel).
+    body: InterfaceBody,
     g_inv: Vec<f64>,
     /// Body side of G without masks: h²/4 Σ_k A_ik A_jk / D_k plus the residual flexibility.
     g_body: Vec<f64>,
@@ -77,7 +72,6 @@ pub struct Coupled {
     h: f64,
     // Scratch, sized at construction.
     seg_free: Vec<Vec<f64>>,
-    body_free: Vec<f64>,
     /// Each body mode's shape on every row, mode-major and padded, so the per-sample
     /// projections run over contiguous fixed-size lanes.
     shape_by_mode: Vec<[f64; MAX_ROWS]>,
@@ -284,7 +278,7 @@ impl Coupled {
         let receiver_point = asset
             .point("receiver")
             .expect("validated asset has a receiver");
-        let receiver = kept
+        let receiver: Vec<f64> = kept
             .iter()
             .map(|&k| asset.body.points[receiver_point].shapes[k][2])
             .collect();
@@ -332,7 +326,7 @@ impl Coupled {
             .zip(&body_zeta)
             .map(|(w2, z)| 2.0 * z * w2.sqrt())
             .collect();
-        let body_dinv: Vec<f64> = body_d.iter().map(|d| 1.0 / d).collect();
+        let body_kernel = InterfaceBody::new(&body_omega2, &body_c, &body_d, &receiver, h);
         let seg_free: Vec<Vec<f64>> = segments
             .iter()
             .map(|sg| vec![0.0; sg.modes() + 2])
@@ -354,12 +348,7 @@ impl Coupled {
             rows,
             body_omega2,
             body_d,
-            body_c,
-            body_dinv,
-            bx: vec![0.0; nb],
-            bv: vec![0.0; nb],
-            ba: vec![0.0; nb],
-            receiver,
+            body: body_kernel,
             g_inv: vec![0.0; nr * nr],
             g_body,
             open_length: [asset.strings[0].length, asset.strings[1].length],
@@ -374,7 +363,6 @@ impl Coupled {
             law: law.sanitized(),
             h,
             seg_free,
-            body_free: vec![0.0; nb],
             shape_by_mode: vec![[0.0; MAX_ROWS]; nb],
             d: vec![0.0; nr],
             lambda: vec![0.0; nr],
@@ -403,6 +391,8 @@ impl Coupled {
                 lanes[i] = if seen[i] { row.body[k] } else { 0.0 };
             }
         }
+        let shapes = &self.shape_by_mode;
+        self.body.set_shapes(|k, i| shapes[k][i]);
     }
 
     /// Whether constraint row `i` couples to the body: bridge rows always, nut rows only
@@ -579,12 +569,6 @@ impl Coupled {
             sg.free_rhs(free);
             sg.solve(free);
         }
-        for k in 0..self.body_d.len() {
-            let vp = self.bv[k] + 0.5 * h * self.ba[k];
-            let xp = self.bx[k] + h * self.bv[k] + 0.25 * h * h * self.ba[k];
-            self.body_free[k] =
-                (-self.body_c[k] * vp - self.body_omega2[k] * xp) * self.body_dinv[k];
-        }
         // The pressing force is known: fold it into the bowed segments' free accelerations.
         for i in 0..2 {
             let sg = self.bow_segments[i];
@@ -595,15 +579,8 @@ impl Coupled {
         }
         // Free constraint violation d = u_free - w_free, and the bow's coupling e.
         let nr = self.rows.len();
-        // One pass over the body modes accumulates every row's interface displacement.
-        let mut u_free = [0.0f64; MAX_ROWS];
-        for k in 0..self.body_d.len() {
-            let x = self.bx[k] + h * self.bv[k] + 0.25 * h * h * (self.ba[k] + self.body_free[k]);
-            let shape = &self.shape_by_mode[k];
-            for i in 0..MAX_ROWS {
-                u_free[i] += shape[i] * x;
-            }
-        }
+        // The body's free interface displacements (predicted by the last sample's pass).
+        let u_free = self.body.interface_free();
         for (i, row) in self.rows.iter().enumerate() {
             let sg = &self.segments[row.segment];
             let c = sg.modes() + row.end;
@@ -667,21 +644,9 @@ impl Coupled {
         for (sg, free) in self.segments.iter_mut().zip(&self.seg_free) {
             sg.commit(free);
         }
-        let mut receiver = 0.0;
         let mut lambda = [0.0f64; MAX_ROWS];
         lambda[..nr].copy_from_slice(&self.lambda);
-        for k in 0..self.body_d.len() {
-            let shape = &self.shape_by_mode[k];
-            let mut force = 0.0;
-            for i in 0..MAX_ROWS {
-                force -= shape[i] * lambda[i];
-            }
-            let a_new = self.body_free[k] + force * self.body_dinv[k];
-            self.bx[k] += h * self.bv[k] + 0.25 * h * h * (self.ba[k] + a_new);
-            self.bv[k] += 0.5 * h * (self.ba[k] + a_new);
-            self.ba[k] = a_new;
-            receiver += self.receiver[k] * self.bv[k];
-        }
+        let receiver = self.body.commit(&lambda);
         let disp = [0, 1]
             .map(|i| Segment::dot(&self.bow_shape[i], &self.segments[self.bow_segments[i]].x));
         let vel = [0, 1]
@@ -770,9 +735,7 @@ impl Coupled {
 
     pub fn reset(&mut self) {
         self.segments.iter_mut().for_each(|s| s.reset());
-        for v in [&mut self.bx, &mut self.bv, &mut self.ba] {
-            v.iter_mut().for_each(|x| *x = 0.0);
-        }
+        self.body.reset();
         self.contact = Contact::Stick;
     }
 }
