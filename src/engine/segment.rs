@@ -241,18 +241,36 @@ impl Segment {
     /// Solves `S y = r` in place (arrowhead: sine modes diagonal, two end coordinates).
     pub fn solve(&self, r: &mut [f64]) {
         let n = self.modes();
+        let (s_inv, m_end) = (&self.s_inv[..n], &self.m_end[..n]);
+        // Four partial sums per end: the reduction is latency-bound as one chain.
+        let mut part = [[0.0f64; 2]; 4];
+        let (body, tail) = r[..n].split_at(n - n % 4);
+        for (rs, (ss, ms)) in body
+            .chunks_exact(4)
+            .zip(s_inv.chunks_exact(4).zip(m_end.chunks_exact(4)))
+        {
+            for l in 0..4 {
+                let t = rs[l] * ss[l];
+                part[l][0] += ms[l][0] * t;
+                part[l][1] += ms[l][1] * t;
+            }
+        }
         let mut rc = [r[n], r[n + 1]];
-        for i in 0..n {
-            let t = r[i] * self.s_inv[i];
-            rc[0] -= self.m_end[i][0] * t;
-            rc[1] -= self.m_end[i][1] * t;
+        for (i, ri) in tail.iter().enumerate() {
+            let k = n - n % 4 + i;
+            let t = ri * s_inv[k];
+            part[0][0] += m_end[k][0] * t;
+            part[0][1] += m_end[k][1] * t;
+        }
+        for e in 0..2 {
+            rc[e] -= (part[0][e] + part[1][e]) + (part[2][e] + part[3][e]);
         }
         let ac = [
             self.head_inv[0][0] * rc[0] + self.head_inv[0][1] * rc[1],
             self.head_inv[1][0] * rc[0] + self.head_inv[1][1] * rc[1],
         ];
-        for i in 0..n {
-            r[i] = (r[i] - self.m_end[i][0] * ac[0] - self.m_end[i][1] * ac[1]) * self.s_inv[i];
+        for ((ri, m), si) in r[..n].iter_mut().zip(m_end).zip(s_inv) {
+            *ri = (*ri - m[0] * ac[0] - m[1] * ac[1]) * si;
         }
         r[n] = ac[0];
         r[n + 1] = ac[1];
@@ -261,10 +279,12 @@ impl Segment {
     /// `r = -C(v + h/2 a) - K(x + h v + h²/4 a)`: the right-hand side without new forces.
     pub fn free_rhs(&self, r: &mut [f64]) {
         let (n, h) = (self.modes(), self.h);
+        let (x, v, a) = (&self.x[..n], &self.v[..n], &self.a[..n]);
+        let (damp, omega2, out) = (&self.damp[..n], &self.omega2[..n], &mut r[..n]);
         for i in 0..n {
-            let vp = self.v[i] + 0.5 * h * self.a[i];
-            let xp = self.x[i] + h * self.v[i] + 0.25 * h * h * self.a[i];
-            r[i] = -self.damp[i] * vp - self.omega2[i] * xp;
+            let vp = v[i] + 0.5 * h * a[i];
+            let xp = x[i] + h * v[i] + 0.25 * h * h * a[i];
+            out[i] = -damp[i] * vp - omega2[i] * xp;
         }
         let xp = |j: usize| self.x[n + j] + h * self.v[n + j] + 0.25 * h * h * self.a[n + j];
         let (x0, x1) = (xp(0), xp(1));
@@ -274,17 +294,37 @@ impl Segment {
 
     /// Advances the state with the new accelerations `a_new`.
     pub fn commit(&mut self, a_new: &[f64]) {
-        let h = self.h;
-        for i in 0..self.x.len() {
-            self.x[i] += h * self.v[i] + 0.25 * h * h * (self.a[i] + a_new[i]);
-            self.v[i] += 0.5 * h * (self.a[i] + a_new[i]);
+        let (h, n) = (self.h, self.x.len());
+        let (x, v, a, a_new) = (
+            &mut self.x[..n],
+            &mut self.v[..n],
+            &mut self.a[..n],
+            &a_new[..n],
+        );
+        for i in 0..n {
+            x[i] += h * v[i] + 0.25 * h * h * (a[i] + a_new[i]);
+            v[i] += 0.5 * h * (a[i] + a_new[i]);
+            a[i] = a_new[i];
         }
-        self.a.copy_from_slice(a_new);
     }
 
     /// `Σ g_i y_i`.
     pub fn dot(g: &[f64], y: &[f64]) -> f64 {
-        g.iter().zip(y).map(|(a, b)| a * b).sum()
+        // Four partial sums: one chain of additions is latency-bound.
+        let n = g.len().min(y.len());
+        let (g, y) = (&g[..n], &y[..n]);
+        let mut part = [0.0f64; 4];
+        for (gc, yc) in g.chunks_exact(4).zip(y.chunks_exact(4)) {
+            for l in 0..4 {
+                part[l] += gc[l] * yc[l];
+            }
+        }
+        let tail: f64 = g[n - n % 4..]
+            .iter()
+            .zip(&y[n - n % 4..])
+            .map(|(a, b)| a * b)
+            .sum();
+        (part[0] + part[1]) + (part[2] + part[3]) + tail
     }
 
     /// Dense mass and stiffness (continuous time, unwarped), for eigen-checks.
