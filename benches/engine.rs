@@ -69,10 +69,21 @@ fn coupled(c: &mut Criterion) {
             force: 1.46,
             angle: 45f64.to_radians(),
         };
-        g.bench_function(
-            format!("one sample, paper body ({} modes)", model.body_modes()),
-            |b| b.iter(|| black_box(model.step(black_box(bow)))),
-        );
+        // Past the attack, into periodic stick-slip (the paper's 60 ms).
+        for _ in 0..4_800 {
+            model.step(bow);
+        }
+        for isa in [Isa::Scalar, Isa::detect()] {
+            model.set_isa(isa);
+            g.bench_function(
+                format!(
+                    "one sample {}, paper body ({} modes to {body_max_hz} Hz)",
+                    isa.name(),
+                    model.body_modes()
+                ),
+                |b| b.iter(|| black_box(model.step(black_box(bow)))),
+            );
+        }
     }
     g.finish();
 }

@@ -20,6 +20,7 @@ use super::bow::{BowInput, directions};
 use super::friction::{Contact, FrictionLaw};
 use super::modal_bank::TwoPole;
 use super::segment::{AxisSpec, ModeDamping, Segment};
+use super::simd::Isa;
 use crate::modal::asset::ModalAsset;
 use crate::modal::report::DampingPreset;
 use crate::model::StringId;
@@ -546,6 +547,12 @@ impl Coupled {
     /// Replaces the friction constants (clamped to a physical range).
     pub fn set_law(&mut self, law: FrictionLaw) {
         self.law = law.sanitized();
+    }
+
+    /// Runs the body's per-sample pass on `isa` (the default is the widest the CPU has;
+    /// [`Isa::Scalar`] is the reference loop, for benchmarks).
+    pub fn set_isa(&mut self, isa: Isa) {
+        self.body.set_isa(isa);
     }
 
     /// Body modes kept at this sample rate.
