@@ -1,6 +1,14 @@
 //! Per-sample cost of the engine: the modal bank's update (ns per mode per sample) and one
 //! sample of the coupled model with its full FEM body, as a real-time factor at 48 kHz.
-//! Run with `cargo bench --bench engine`.
+//! Run with `cargo bench --bench engine`. Each is measured twice: the plain scalar
+//! reference loop and the kernel on the widest instruction set the CPU has (runtime
+//! dispatch, `engine::simd`).
+//!
+//! Measured 2026-12-13 on a 2-core KVM Xeon with AVX-512, shared with other builds
+//! (docs/benchmarks.md): modal bank, 256 modes: scalar ~2.1 ns, AVX-512 ~0.49 ns per mode
+//! per sample (goal 0.3). Coupled, Default damping, paper body, 48 kHz: all 421 body modes
+//! scalar ~9.7 µs, AVX-512 ~3.0 µs per sample (6.9x real time); 221 modes to 10 kHz scalar
+//! ~7.6 µs, AVX-512 ~2.7 µs (7.7x real time; goal over 100x).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use erhu::engine::bow::BowInput;

@@ -192,8 +192,8 @@ impl WithSimd for BodyPass<'_> {
                 u[i] = simd.mul_add_e_f64s(rows[i][j], xpred, u[i]);
             }
         }
-        for i in 0..INTERFACE_ROWS {
-            b.u_free[i] = simd.reduce_sum_f64s(u[i]);
+        for (o, u) in b.u_free.iter_mut().zip(u) {
+            *o = simd.reduce_sum_f64s(u);
         }
         simd.reduce_sum_f64s(out)
     }

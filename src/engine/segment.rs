@@ -304,8 +304,8 @@ impl Segment {
         for i in 0..n {
             x[i] += h * v[i] + 0.25 * h * h * (a[i] + a_new[i]);
             v[i] += 0.5 * h * (a[i] + a_new[i]);
-            a[i] = a_new[i];
         }
+        a.copy_from_slice(a_new);
     }
 
     /// `Σ g_i y_i`.
