@@ -1,12 +1,21 @@
 //! Per-sample cost of the engine: the modal bank's update (ns per mode per sample) and one
 //! sample of the coupled model with its full FEM body, as a real-time factor at 48 kHz.
-//! Run with `cargo bench --bench engine`.
+//! Run with `cargo bench --bench engine`. Each is measured twice: the plain scalar
+//! reference loop and the kernel on the widest instruction set the CPU has (runtime
+//! dispatch, `engine::simd`).
+//!
+//! Measured 2026-12-13 on a 2-core KVM Xeon with AVX-512, shared with other builds
+//! (docs/benchmarks.md): modal bank, 256 modes: scalar ~2.1 ns, AVX-512 ~0.49 ns per mode
+//! per sample (goal 0.3). Coupled, Default damping, paper body, 48 kHz: all 421 body modes
+//! scalar ~9.7 µs, AVX-512 ~3.0 µs per sample (6.9x real time); 221 modes to 10 kHz scalar
+//! ~7.6 µs, AVX-512 ~2.7 µs (7.7x real time; goal over 100x).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
 use erhu::engine::modal_bank::ModalBank;
+use erhu::engine::simd::Isa;
 use erhu::modal::asset::ModalAsset;
 use erhu::modal::report::DampingPreset;
 use erhu::model::StringId;
@@ -26,18 +35,24 @@ fn modal_bank(c: &mut Criterion) {
     );
     let mut g = c.benchmark_group("modal_bank");
     g.throughput(Throughput::Elements(bank.len() as u64));
-    g.bench_function(
-        format!(
-            "predict+commit, {} modes (per element: one mode-sample)",
-            bank.len()
-        ),
-        |b| {
-            b.iter(|| {
-                let v = bank.predict();
-                bank.commit(black_box(-1e-3 * v));
-            })
-        },
-    );
+    // The same update twice: the plain scalar reference loop, then the kernel on the widest
+    // instruction set this CPU has.
+    for isa in [Isa::Scalar, Isa::detect()] {
+        bank.set_isa(isa);
+        g.bench_function(
+            format!(
+                "predict+commit {}, {} modes (per element: one mode-sample)",
+                isa.name(),
+                bank.len()
+            ),
+            |b| {
+                b.iter(|| {
+                    let v = bank.predict();
+                    bank.commit(black_box(-1e-3 * v));
+                })
+            },
+        );
+    }
     g.finish();
 }
 
@@ -62,10 +77,21 @@ fn coupled(c: &mut Criterion) {
             force: 1.46,
             angle: 45f64.to_radians(),
         };
-        g.bench_function(
-            format!("one sample, paper body ({} modes)", model.body_modes()),
-            |b| b.iter(|| black_box(model.step(black_box(bow)))),
-        );
+        // Past the attack, into periodic stick-slip (the paper's 60 ms).
+        for _ in 0..4_800 {
+            model.step(bow);
+        }
+        for isa in [Isa::Scalar, Isa::detect()] {
+            model.set_isa(isa);
+            g.bench_function(
+                format!(
+                    "one sample {}, paper body ({} modes to {body_max_hz} Hz)",
+                    isa.name(),
+                    model.body_modes()
+                ),
+                |b| b.iter(|| black_box(model.step(black_box(bow)))),
+            );
+        }
     }
     g.finish();
 }
