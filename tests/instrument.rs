@@ -234,3 +234,68 @@ fn legato_slides_a_gap_reverses_the_bow_and_tuning_follows() {
         "a new stroke reverses"
     );
 }
+
+/// Largest sample-to-sample step of `x`.
+fn max_step(x: &[f64]) -> f64 {
+    x.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max)
+}
+
+/// No clicks on switches and jumps: the model or the damping preset switched (the
+/// instrument crossfades over 20 ms) and the friction law's constants jumped (ramped over
+/// 20 ms, as the plugin's smoothers do). A click is a step larger than any the bowed string
+/// makes on its own: within 30 ms of the change, no sample-to-sample step exceeds the
+/// largest one of the steady motion before (0.3 s) or after (0.2-0.5 s later) it.
+/// (Stick-slip has sharp corners of its own, and a change of timbre may bring larger steady
+/// steps: the after-window allows for them.)
+#[test]
+fn switching_models_presets_and_friction_does_not_click() {
+    use erhu::engine::instrument::Gesture;
+    let asset = ModalAsset::embedded();
+    let base = {
+        let mut g = Gesture::paper(&asset);
+        g.bow.force = 0.5;
+        g.bow.speed = 0.4;
+        g.bow.angle = 0.0;
+        g.bow_position = 0.05;
+        g
+    };
+    let law = |mu_s, mu_d, v0| FrictionLaw { mu_s, mu_d, v0 };
+    let changes: [(&str, Model, DampingPreset, FrictionLaw); 6] = [
+        ("coupled -> uncoupled", Model::Uncoupled, DampingPreset::Default, base.law),
+        ("coupled -> kishi", Model::Kishi, DampingPreset::Default, base.law),
+        ("default -> paper damping", Model::Coupled, DampingPreset::Paper, base.law),
+        ("mu_s 0.8 -> 1.2", Model::Coupled, DampingPreset::Default, law(1.2, 0.3, 0.01)),
+        ("mu_d 0.3 -> 0.5", Model::Coupled, DampingPreset::Default, law(0.8, 0.5, 0.01)),
+        ("v0 0.01 -> 0.05", Model::Coupled, DampingPreset::Default, law(0.8, 0.3, 0.05)),
+    ];
+    let ramp = (0.02 * FS) as usize;
+    for (what, model, damping, to) in changes {
+        let mut inst = Instrument::new(&asset, FS, 10_000.0).unwrap();
+        let mut g = base;
+        let before: Vec<f64> = (0..(0.6 * FS) as usize).map(|_| inst.step(&g)).collect();
+        g.model = model;
+        g.damping = damping;
+        let after: Vec<f64> = (0..(0.5 * FS) as usize)
+            .map(|i| {
+                let w = (i as f64 / ramp as f64).min(1.0);
+                let mix = |a: f64, b: f64| a + w * (b - a);
+                g.law = law(
+                    mix(base.law.mu_s, to.mu_s),
+                    mix(base.law.mu_d, to.mu_d),
+                    mix(base.law.v0, to.v0),
+                );
+                inst.step(&g)
+            })
+            .collect();
+        let steady = max_step(&before[(0.3 * FS) as usize..])
+            .max(max_step(&after[(0.2 * FS) as usize..]));
+        let mut around = vec![*before.last().unwrap()];
+        around.extend_from_slice(&after[..(0.03 * FS) as usize]);
+        let switch = max_step(&around);
+        eprintln!("{what}: largest step {switch:.4} at the change, {steady:.4} steady");
+        assert!(
+            switch <= steady,
+            "{what}: a step of {switch} at the change, {steady} in steady bowing"
+        );
+    }
+}

@@ -82,9 +82,9 @@ impl ErhuPlugin {
                 DampingChoice::Paper => DampingPreset::Paper,
             },
             law: FrictionLaw {
-                mu_s: f64::from(p.mu_s.value()),
-                mu_d: f64::from(p.mu_d.value()),
-                v0: f64::from(p.v0.value()),
+                mu_s: f64::from(p.mu_s.smoothed.next()),
+                mu_d: f64::from(p.mu_d.smoothed.next()),
+                v0: f64::from(p.v0.smoothed.next()),
             },
             bend_range: f64::from(p.bend_range.value()),
             vibrato_rate: f64::from(p.vibrato_rate.value()),

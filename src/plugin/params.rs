@@ -137,6 +137,7 @@ impl Default for ErhuParams {
                 0.8,
                 FloatRange::Linear { min: 0.2, max: 1.5 },
             )
+            .with_smoother(SmoothingStyle::Linear(SMOOTH_MS))
             .with_value_to_string(formatters::v2s_f32_rounded(2)),
             mu_d: FloatParam::new(
                 "Dynamic friction",
@@ -146,6 +147,7 @@ impl Default for ErhuParams {
                     max: 1.2,
                 },
             )
+            .with_smoother(SmoothingStyle::Linear(SMOOTH_MS))
             .with_value_to_string(formatters::v2s_f32_rounded(2)),
             v0: FloatParam::new(
                 "Friction velocity",
@@ -156,6 +158,7 @@ impl Default for ErhuParams {
                     factor: FloatRange::skew_factor(-2.0),
                 },
             )
+            .with_smoother(SmoothingStyle::Logarithmic(SMOOTH_MS))
             .with_unit(" m/s")
             .with_value_to_string(formatters::v2s_f32_rounded(3)),
             bend_range: FloatParam::new(
