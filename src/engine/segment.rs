@@ -94,6 +94,11 @@ pub struct Segment {
     /// Constraint-mode mass and stiffness.
     m_cc: [[f64; 2]; 2],
     k_cc: [[f64; 2]; 2],
+    /// Constraint-mode damping: `2c k_cc` under stiffness-proportional damping, so that
+    /// `C = 2c K` holds on the end coordinates as on the sine modes (the Craig-Bampton
+    /// transform is a change of basis: a damping matrix proportional to K stays so). Zero
+    /// for the modal presets, which give each sine mode a ratio and define no matrix.
+    c_cc: [[f64; 2]; 2],
     /// Reciprocal of the diagonal of S = M + h/2 C + h²/4 K over the sine modes.
     s_inv: Vec<f64>,
     /// 2ζω̃ per sine mode.
@@ -128,6 +133,7 @@ impl Segment {
             m_end: vec![[0.0; 2]; capacity],
             m_cc: [[0.0; 2]; 2],
             k_cc: [[0.0; 2]; 2],
+            c_cc: [[0.0; 2]; 2],
             s_inv: vec![1.0; capacity],
             damp: vec![0.0; capacity],
             head_inv: [[0.0; 2]; 2],
@@ -184,10 +190,16 @@ impl Segment {
         let kl = self.spec.stiffness / l;
         self.m_cc = [[mu * l / 3.0, mu * l / 6.0], [mu * l / 6.0, mu * l / 3.0]];
         self.k_cc = [[kl, -kl], [-kl, kl]];
+        let beta = match self.damping {
+            ModeDamping::Proportional(c) => 2.0 * c.max(0.0),
+            ModeDamping::Constant(_) | ModeDamping::Rising(..) => 0.0,
+        };
+        self.c_cc = self.k_cc.map(|row| row.map(|k| beta * k));
         let mut head = [[0.0; 2]; 2];
         for i in 0..2 {
             for j in 0..2 {
-                head[i][j] = self.m_cc[i][j] + 0.25 * h * h * self.k_cc[i][j];
+                head[i][j] =
+                    self.m_cc[i][j] + 0.5 * h * self.c_cc[i][j] + 0.25 * h * h * self.k_cc[i][j];
                 for n in 0..cap {
                     head[i][j] -= self.m_end[n][i] * self.m_end[n][j] * self.s_inv[n];
                 }
@@ -258,6 +270,49 @@ impl Segment {
         r[n + 1] = ac[1];
     }
 
+    /// Solves `M y = r` in place, the mass matrix alone (the arrowhead of [`solve`](Self::solve)
+    /// at h = 0), with the ends marked in `held` kept at zero acceleration. Returns the
+    /// reactions on the held ends (zero on free ones): `M y = r + reaction`. This is the
+    /// instantaneous (acceleration-level) response to a force, the state held.
+    pub fn mass_solve(&self, r: &mut [f64], held: [bool; 2]) -> [f64; 2] {
+        let n = self.modes();
+        // Schur complement of the identity block: H = m_cc - Σ m_end m_endᵀ.
+        let mut head = self.m_cc;
+        let mut rc = [r[n], r[n + 1]];
+        for i in 0..n {
+            for a in 0..2 {
+                rc[a] -= self.m_end[i][a] * r[i];
+                for b in 0..2 {
+                    head[a][b] -= self.m_end[i][a] * self.m_end[i][b];
+                }
+            }
+        }
+        let ends = match held {
+            [false, false] => {
+                let det = head[0][0] * head[1][1] - head[0][1] * head[1][0];
+                [
+                    (head[1][1] * rc[0] - head[0][1] * rc[1]) / det,
+                    (head[0][0] * rc[1] - head[1][0] * rc[0]) / det,
+                ]
+            }
+            [false, true] => [rc[0] / head[0][0], 0.0],
+            [true, false] => [0.0, rc[1] / head[1][1]],
+            [true, true] => [0.0, 0.0],
+        };
+        let mut reaction = [0.0; 2];
+        for a in 0..2 {
+            if held[a] {
+                reaction[a] = head[a][0] * ends[0] + head[a][1] * ends[1] - rc[a];
+            }
+        }
+        for i in 0..n {
+            r[i] -= self.m_end[i][0] * ends[0] + self.m_end[i][1] * ends[1];
+        }
+        r[n] = ends[0];
+        r[n + 1] = ends[1];
+        reaction
+    }
+
     /// `r = -C(v + h/2 a) - K(x + h v + h²/4 a)`: the right-hand side without new forces.
     pub fn free_rhs(&self, r: &mut [f64]) {
         let (n, h) = (self.modes(), self.h);
@@ -267,9 +322,11 @@ impl Segment {
             r[i] = -self.damp[i] * vp - self.omega2[i] * xp;
         }
         let xp = |j: usize| self.x[n + j] + h * self.v[n + j] + 0.25 * h * h * self.a[n + j];
-        let (x0, x1) = (xp(0), xp(1));
-        r[n] = -(self.k_cc[0][0] * x0 + self.k_cc[0][1] * x1);
-        r[n + 1] = -(self.k_cc[1][0] * x0 + self.k_cc[1][1] * x1);
+        let vp = |j: usize| self.v[n + j] + 0.5 * h * self.a[n + j];
+        let (x0, x1, v0, v1) = (xp(0), xp(1), vp(0), vp(1));
+        let (k, c) = (&self.k_cc, &self.c_cc);
+        r[n] = -(k[0][0] * x0 + k[0][1] * x1) - (c[0][0] * v0 + c[0][1] * v1);
+        r[n + 1] = -(k[1][0] * x0 + k[1][1] * x1) - (c[1][0] * v0 + c[1][1] * v1);
     }
 
     /// Advances the state with the new accelerations `a_new`.
@@ -354,6 +411,118 @@ mod tests {
                 "row {i}: {back} vs {}",
                 r[i]
             );
+        }
+    }
+
+    fn paper_like_spec() -> AxisSpec {
+        AxisSpec {
+            linear_density: 4.4e-4,
+            stiffness: 51.5,
+            bending: 4.5e-5,
+            length: 0.387,
+        }
+    }
+
+    /// Under the paper's `C = βK` the end coordinates' stiffness is damped too: one step
+    /// satisfies the trapezoidal rule for `M a + C v + K x = 0` with `C = βK` on the end
+    /// block as well as on the sine modes. Moving ends only (the sine modes at rest), so
+    /// the end block's damping is what the residual sees.
+    #[test]
+    fn proportional_damping_reaches_the_end_coordinates() {
+        let c = 0.5e-4;
+        let mut s = Segment::new(
+            paper_like_spec(),
+            0.387,
+            48_000.0,
+            ModeDamping::Proportional(c),
+        );
+        let (n, h) = (s.modes(), s.h);
+        s.v[n] = 0.3;
+        s.v[n + 1] = -0.1;
+        s.x[n] = 1e-5;
+        let mut a_new = vec![0.0; n + 2];
+        s.free_rhs(&mut a_new);
+        s.solve(&mut a_new);
+        let (m, _) = s.dense();
+        let d = n + 2;
+        let mut k = vec![vec![0.0; d]; d];
+        let mut cm = vec![vec![0.0; d]; d];
+        for i in 0..n {
+            k[i][i] = s.omega2[i];
+            cm[i][i] = s.damp[i];
+        }
+        for a in 0..2 {
+            for b in 0..2 {
+                k[n + a][n + b] = s.k_cc[a][b];
+                cm[n + a][n + b] = 2.0 * c * s.k_cc[a][b];
+            }
+        }
+        let v1: Vec<f64> = (0..d)
+            .map(|i| s.v[i] + 0.5 * h * (s.a[i] + a_new[i]))
+            .collect();
+        let x1: Vec<f64> = (0..d)
+            .map(|i| s.x[i] + h * s.v[i] + 0.25 * h * h * (s.a[i] + a_new[i]))
+            .collect();
+        let mut scale: f64 = 0.0;
+        for i in 0..d {
+            let terms = [
+                (0..d).map(|j| m[i][j] * a_new[j]).sum::<f64>(),
+                (0..d).map(|j| cm[i][j] * v1[j]).sum::<f64>(),
+                (0..d).map(|j| k[i][j] * x1[j]).sum::<f64>(),
+            ];
+            scale = terms.iter().fold(scale, |s, t| s.max(t.abs()));
+        }
+        let damping_share = (0..2)
+            .map(|a| {
+                (0..2)
+                    .map(|b| cm[n + a][n + b] * v1[n + b])
+                    .sum::<f64>()
+                    .abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(damping_share > 1e-4 * scale, "{damping_share} vs {scale}");
+        for i in 0..d {
+            let res: f64 = (0..d)
+                .map(|j| m[i][j] * a_new[j] + cm[i][j] * v1[j] + k[i][j] * x1[j])
+                .sum();
+            assert!(
+                res.abs() < 1e-9 * scale,
+                "row {i}: residual {res} of {scale}"
+            );
+        }
+    }
+
+    /// `mass_solve` inverts the mass matrix with held ends at rest, returning their
+    /// reactions.
+    #[test]
+    fn mass_solve_holds_the_held_ends() {
+        let s = Segment::new(
+            paper_like_spec(),
+            0.387,
+            48_000.0,
+            ModeDamping::Constant(2e-4),
+        );
+        let (m, _) = s.dense();
+        let d = m.len();
+        let r = s.point_shape(0.05);
+        for held in [[false, false], [true, false], [false, true], [true, true]] {
+            let mut y = r.clone();
+            let reaction = s.mass_solve(&mut y, held);
+            for e in 0..2 {
+                if held[e] {
+                    assert_eq!(y[d - 2 + e], 0.0);
+                } else {
+                    assert_eq!(reaction[e], 0.0);
+                }
+            }
+            for i in 0..d {
+                let back: f64 = (0..d).map(|j| m[i][j] * y[j]).sum();
+                let want = r[i] + if i >= d - 2 { reaction[i + 2 - d] } else { 0.0 };
+                assert!(
+                    (back - want).abs() < 1e-9 * (1.0 + want.abs()),
+                    "{held:?} row {i}: {back} vs {want}"
+                );
+            }
         }
     }
 }
