@@ -257,14 +257,13 @@ fn bowed_open_string_first_50_ms_agree_at_192_khz() {
     assert!((e - r).abs() <= 2.0 / fs, "first slip {e} s vs {r} s");
 }
 
-/// Finding: at 48 kHz the engine's friction force chatters while sticking. The trapezoidal
-/// rule with the stick branch's stiff damper (`μ_s f_B / v0`, 117 N s/m, on a bow point
-/// of admittance ~1 m/s per N per sample) has an undamped `(-1)ⁿ` mode in the
-/// accelerations, so the force alternates ±0.2 N about the right value sample by sample
-/// (the reference's force is smooth). What does agree is the force's two-sample mean,
+/// Finding: at 48 kHz the trapezoidal contact's friction force chattered while sticking:
+/// with the stick branch's stiff damper (`μ_s f_B / v0`, 117 N s/m, on a bow point of
+/// admittance ~1 m/s per N per sample) it has an undamped `(-1)ⁿ` mode, so the force
+/// alternated ±0.26 N about the right value (the reference's force is smooth); the
+/// θ-method contact leaves ±0.02 N. What must agree is the force's two-sample mean,
 /// asserted here to 0.05 N (4% of the 1.17 N limit μ_s f_B; measured 0.02 N) over the
-/// stick's first millisecond. The alternation's peaks reach the limit first: see the
-/// ignored test below.
+/// stick's first millisecond.
 #[test]
 fn engine_stick_force_agrees_on_average_at_48_khz() {
     let fs = 48_000.0;
@@ -340,13 +339,12 @@ fn with_a_smooth_bow_onset_the_first_slip_agrees_at_48_khz() {
     assert!((te - tr).abs() <= 2.5 / fs, "first slip {te} s vs {tr} s");
 }
 
-/// What the engine should do at 48 kHz and does not yet: the first slip within two
-/// samples of the reference. Measured: 1.10 ms vs the reference's 1.33 ms (11 samples
-/// early; 1.16 ms at 96 kHz, 1.32 ms at 192 kHz), because the stick-force chatter above
-/// crosses μ_s f_B before the force itself does; the 50 ms relative RMS difference is 0.77.
-/// Ignored until the engine's contact is discretised without the undamped mode.
+/// The first slip at 48 kHz within two samples of the reference. With the trapezoidal
+/// contact it came at 1.10 ms vs the reference's 1.33 ms (11 samples early), because the
+/// stick-force chatter crossed μ_s f_B before the force itself did; with the θ-method
+/// contact (`coupled::CONTACT_THETA`) 1.29 ms, two samples early, and the 50 ms relative
+/// RMS difference fell from 0.77 to 0.25.
 #[test]
-#[ignore = "fails: engine stick-force chatter at 48 kHz releases the first stick 0.2 ms early"]
 fn bowed_open_string_first_slip_agrees_at_48_khz() {
     let fs = 48_000.0;
     let n = (0.05 * fs) as usize;
@@ -367,13 +365,13 @@ fn bowed_open_string_first_slip_agrees_at_48_khz() {
 
 /// The chatter recurs at every capture, not only at the bow's onset: with the default
 /// (light) damping the string keeps stick-slipping, and at 48 kHz, bow ramped in over
-/// 0.5 ms, the engine's force carries a coherent Nyquist-rate component of up to 0.38 N
-/// in the sticks after the first, median 0.09 N. The reference's, sampled alike over its
+/// 0.5 ms, the trapezoidal contact's force carried a coherent Nyquist-rate component of up
+/// to 0.21 N in the sticks after the first, median 0.047 N (θ-method contact: below
+/// 0.005 N). The reference's, sampled alike over its
 /// first twelve sticks: median 0.01 N (one stick 0.12 N: the Helmholtz corners' genuine
 /// fast ripple). This checks the engine alone, so it is cheap; it asserts the median below
-/// 0.03 N, three times the reference's. Ignored until the contact is fixed.
+/// 0.03 N, three times the reference's.
 #[test]
-#[ignore = "fails: the engine's stick force chatters at the Nyquist rate after each capture"]
 fn engine_stick_force_has_no_nyquist_chatter() {
     let fs = 48_000.0;
     let n = (0.05 * fs) as usize;

@@ -55,6 +55,8 @@ pub struct BowContact {
     pub friction: f64,
     /// Relative velocity along ŷ in the last sample (m/s).
     pub relative_velocity: f64,
+    /// The last friction force on (y_S, z_S) (N), the one the banks hold.
+    held: [f64; 2],
 }
 
 impl BowContact {
@@ -74,17 +76,26 @@ impl BowContact {
         // The pressing force is known: its share of the next velocity joins the free part.
         let vy_free = vy + yy * normal[0] * force;
         let vz_free = vz + yz * normal[1] * force;
-        let v_along = along[0] * vy_free + along[1] * vz_free;
+        // The friction force by backward Euler, as in `coupled::Coupled::step` (which says
+        // why): the banks' trapezoidal sum (held + applied) is twice the new force.
+        let held = self.held;
+        let th = super::coupled::CONTACT_THETA;
+        let v_along = along[0] * vy_free
+            + along[1] * vz_free
+            + (1.0 - 2.0 * th) * (along[0] * yy * held[0] + along[1] * yz * held[1]);
         let y_along = along[0] * along[0] * yy + along[1] * along[1] * yz;
-        let (f_n, state) = law.solve(v_along - speed, y_along, force, self.state);
+        let (f_n, state) = law.solve(v_along - speed, 2.0 * th * y_along, force, self.state);
         // Eq. 15: back to the string axes.
         let fy = along[0] * f_n + normal[0] * force;
         let fz = along[1] * f_n + normal[1] * force;
-        y.commit(fy);
-        z.commit(fz);
+        y.commit(2.0 * th * along[0] * f_n + (1.0 - 2.0 * th) * held[0] + normal[0] * force);
+        z.commit(2.0 * th * along[1] * f_n + (1.0 - 2.0 * th) * held[1] + normal[1] * force);
+        y.hold_force(fy);
+        z.hold_force(fz);
+        self.held = [along[0] * f_n, along[1] * f_n];
         self.state = if force > 0.0 { state } else { Contact::Stick };
         self.friction = f_n;
-        self.relative_velocity = v_along + y_along * f_n - speed;
+        self.relative_velocity = v_along + 2.0 * th * y_along * f_n - speed;
         [fy, fz]
     }
 }

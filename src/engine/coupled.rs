@@ -23,6 +23,14 @@ use crate::modal::asset::ModalAsset;
 use crate::modal::report::DampingPreset;
 use crate::model::StringId;
 
+/// Weight θ of the new friction force in the contact's impulse over a sample,
+/// `h (θ f_new + (1 - θ) f_old)` (see the friction solve in `Coupled::step`). ½ is the
+/// trapezoidal rule, whose stick alternates undamped; 1 is backward Euler, which damps it at
+/// once but shifts the friction half a sample and moved the bowed pitch by a cent. 0.6
+/// damps the stick's alternation by 0.67 a sample and keeps the pitch within 0.2 cent of
+/// the trapezoidal rule's (`tests/instrument.rs`, `tests/reference.rs`).
+pub const CONTACT_THETA: f64 = 0.6;
+
 /// Constraint rows at most: two strings, two ends, four axes.
 const MAX_ROWS: usize = 16;
 
@@ -72,6 +80,14 @@ pub struct Coupled {
     bow_segments: [usize; 2],
     bow_shape: [Vec<f64>; 2],
     bow_response: [Vec<f64>; 2],
+    /// M⁻¹ b per bowed plane (ends held where their rows are rigid): the acceleration a
+    /// unit friction force adds at fixed displacement and velocity, and the reactions it
+    /// puts on the held ends. See the friction solve in `step`.
+    bow_inertial: [Vec<f64>; 2],
+    bow_inertial_reaction: [[f64; 2]; 2],
+    /// The friction force of the last sample on the bowed string's (y_S, z_S) planes (N),
+    /// the one the stored accelerations hold.
+    friction_prev: [f64; 2],
     contact: Contact,
     law: FrictionLaw,
     h: f64,
@@ -348,6 +364,7 @@ impl Coupled {
             .unwrap_or(2);
         let bow_shape = [vec![0.0; widest], vec![0.0; widest]];
         let bow_response = bow_shape.clone();
+        let bow_inertial = bow_shape.clone();
         let mut model = Self {
             segments,
             end_response,
@@ -370,6 +387,9 @@ impl Coupled {
             bow_segments,
             bow_shape,
             bow_response,
+            bow_inertial,
+            bow_inertial_reaction: [[0.0; 2]; 2],
+            friction_prev: [0.0; 2],
             contact: Contact::Stick,
             law: law.sanitized(),
             h,
@@ -424,6 +444,7 @@ impl Coupled {
             open_len
         };
         let open = length >= open_len * (1.0 - 1e-9);
+        self.shift_friction(-1.0);
         for r in 0..self.rows.len() {
             if self.row_string[r] == si && self.rows[r].end == 0 {
                 let seg = self.rows[r].segment;
@@ -469,6 +490,21 @@ impl Coupled {
         }
         invert_into(g, nr, work, &mut self.g_inv);
         self.refresh_bow_coupling();
+        self.shift_friction(1.0);
+    }
+
+    /// Adds `sign` times the last friction force's share to the bowed segments' stored
+    /// accelerations. A change of length or bow placement changes that share (M⁻¹ b);
+    /// taking it out before and putting it back after keeps the accelerations consistent
+    /// with the force the contact holds, so the next step's friction solve stays exact.
+    fn shift_friction(&mut self, sign: f64) {
+        for b in 0..2 {
+            let f = sign * self.friction_prev[b];
+            let sg = &mut self.segments[self.bow_segments[b]];
+            for (a, r) in sg.a.iter_mut().zip(&self.bow_inertial[b]) {
+                *a += f * r;
+            }
+        }
     }
 
     /// The bow's generalised force on its two transverse segments and their response to it,
@@ -485,12 +521,25 @@ impl Coupled {
             );
             self.bow_response[b][..n].copy_from_slice(&self.bow_shape[b][..n]);
             seg.solve(&mut self.bow_response[b][..n]);
+            // Rigid rows (held by the finger, or no moving body) hold their end at the
+            // acceleration level; rows on the body meet it through its residual
+            // flexibility, a spring, which adds no force at fixed displacement.
+            let mut held = [false; 2];
+            for (i, row) in self.rows.iter().enumerate() {
+                if row.segment == self.bow_segments[b] {
+                    held[row.end] = !self.sees_body(i);
+                }
+            }
+            self.bow_inertial[b].iter_mut().for_each(|x| *x = 0.0);
+            self.bow_inertial[b][..n].copy_from_slice(&self.bow_shape[b][..n]);
+            self.bow_inertial_reaction[b] = seg.mass_solve(&mut self.bow_inertial[b][..n], held);
         }
     }
 
     /// Moves the bow to `string`, `position` from the bridge (m), in place and without
     /// allocating. The position is kept within the sounding length.
     pub fn set_bow(&mut self, string: StringId, position: f64) {
+        self.shift_friction(-1.0);
         let first = 4 * string.index();
         self.bow_segments = [first + 1, first + 2];
         let open_len = self.open_length[string.index()];
@@ -501,6 +550,7 @@ impl Coupled {
         };
         self.refresh_bow_shapes();
         self.refresh_bow_coupling();
+        self.shift_friction(1.0);
     }
 
     /// The bowed string.
@@ -631,25 +681,38 @@ impl Coupled {
             }
         }
         let bc = &self.bow_coupling;
-        let mut lam_e = [0.0f64; MAX_ROWS];
-        for i in 0..nr {
-            lam_e[i] = along[0] * bc.w[0][i] + along[1] * bc.w[1][i];
-        }
         let c_lam_d: f64 = (0..2)
             .map(|b| along[b] * (0..nr).map(|i| bc.c[b][i] * lam_d[i]).sum::<f64>())
             .sum();
         let v_free = v0 + c_lam_d;
-        let mut y_eff = 0.0;
+        // Bow-point velocity along ŷ per newton on each plane: the segment's own
+        // admittance less what the interface takes back.
+        let mut y_along = [0.0; 2];
         for b in 0..2 {
-            y_eff += along[b] * along[b] * bc.y_bb[b];
             for b2 in 0..2 {
-                y_eff -= along[b] * along[b2] * bc.q[b][b2];
+                let own = if b == b2 { bc.y_bb[b] } else { 0.0 };
+                y_along[b2] += along[b] * (own - bc.q[b][b2]);
             }
         }
-        let (f_n, state) = self.law.solve(v_free - speed, y_eff, f_b, self.contact);
+        let y_eff = along[0] * y_along[0] + along[1] * y_along[1];
+        // The contact force is integrated by a θ-method, the rest by the trapezoidal rule:
+        // over the sample the string receives the impulse h (θ f_N + (1 - θ) f_prev),
+        // applied below as the trapezoidal pair (f_prev + applied)/2. Under the
+        // trapezoidal rule (θ = ½) the stick branch, a damper k = μ_s f_B / v0 on a bow
+        // point of admittance Y ~1 m/s per N per sample, has the amplification
+        // (1 - kY)/(1 + kY) ≈ -1: the stick force alternates sample to sample and its
+        // peaks reach μ_s f_B early (`tests/reference.rs`). With θ > ½ it is
+        // -(1 - θ)/θ in the stiff limit, damped; only the contact force is treated so,
+        // the free string keeps its trapezoidal (prewarped) pitch.
+        let f_prev = self.friction_prev;
+        let th = CONTACT_THETA;
+        let dv_free =
+            v_free + (1.0 - 2.0 * th) * (y_along[0] * f_prev[0] + y_along[1] * f_prev[1]) - speed;
+        let (f_n, state) = self.law.solve(dv_free, 2.0 * th * y_eff, f_b, self.contact);
         self.contact = if f_b > 0.0 { state } else { Contact::Stick };
+        let applied = [0, 1].map(|b| 2.0 * th * f_n * along[b] + (1.0 - 2.0 * th) * f_prev[b]);
         for i in 0..nr {
-            self.lambda[i] = lam_d[i] - lam_e[i] * f_n;
+            self.lambda[i] = lam_d[i] - bc.w[0][i] * applied[0] - bc.w[1][i] * applied[1];
         }
         // New accelerations: free + responses to λ and to the friction force.
         for (i, row) in self.rows.iter().enumerate() {
@@ -661,12 +724,25 @@ impl Coupled {
         for b in 0..2 {
             let sg = self.bow_segments[b];
             for (a, r) in self.seg_free[sg].iter_mut().zip(&self.bow_response[b]) {
-                *a += along[b] * f_n * r;
+                *a += applied[b] * r;
             }
         }
         for (sg, free) in self.segments.iter_mut().zip(&self.seg_free) {
             sg.commit(free);
         }
+        // The accelerations now hold `applied`, not the force f_N: the excess, alternating
+        // from sample to sample, moves neither displacement nor velocity (the trapezoidal
+        // rule's response at the Nyquist rate is nil), only the accelerations, by
+        // M⁻¹ b, and the rigid rows' reactions. Taking it out leaves the state that f_N
+        // itself gives, so the excess cannot accumulate.
+        let excess = [0, 1].map(|b| applied[b] - f_n * along[b]);
+        for b in 0..2 {
+            let sg = &mut self.segments[self.bow_segments[b]];
+            for (a, r) in sg.a.iter_mut().zip(&self.bow_inertial[b]) {
+                *a -= excess[b] * r;
+            }
+        }
+        self.friction_prev = [f_n * along[0], f_n * along[1]];
         let mut receiver = 0.0;
         let mut lambda = [0.0f64; MAX_ROWS];
         lambda[..nr].copy_from_slice(&self.lambda);
@@ -691,7 +767,7 @@ impl Coupled {
         for (i, row) in self.rows.iter().enumerate() {
             for b in 0..2 {
                 if row.segment == self.bow_segments[b] && row.end == 0 {
-                    bridge[b] = -self.lambda[i];
+                    bridge[b] = -(self.lambda[i] - excess[b] * self.bow_inertial_reaction[b][0]);
                 }
             }
         }
@@ -774,5 +850,6 @@ impl Coupled {
             v.iter_mut().for_each(|x| *x = 0.0);
         }
         self.contact = Contact::Stick;
+        self.friction_prev = [0.0; 2];
     }
 }

@@ -135,6 +135,13 @@ impl ModalBank {
         self.last_force = f;
     }
 
+    /// Replaces the force the bank holds from the last sample, the first term of the next
+    /// trapezoidal sum. For a force integrated by another rule (`bow::BowContact`): the
+    /// sum moves the state, the split between the two samples does not.
+    pub fn hold_force(&mut self, f: f64) {
+        self.last_force = f;
+    }
+
     /// `Σ r_j q_j`: a linear read-out of the displacements.
     pub fn read(&self, r: &[f64]) -> f64 {
         self.q.iter().zip(r).map(|(q, r)| q * r).sum()
