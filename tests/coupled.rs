@@ -286,9 +286,11 @@ fn on_a_rigid_body_the_coupled_string_is_kishis() {
 /// A slide (the erhu's portamento): the finger moves from the open A4 to E5 over 0.2 s while
 /// bowing, the length updated every 32 samples. The pitch must arrive at E5 (within 10
 /// cents: the stopped string still loads the bridge, and the bowed pitch carries the
-/// friction's flattening), and the slide must not click: no sample-to-sample jump of the
-/// receiver signal during the slide may exceed twice the largest one of the steady note
-/// before it.
+/// friction's flattening), and the length updates must not click: the largest
+/// sample-to-sample jump of the receiver signal on an update's samples may not exceed the
+/// largest one between updates. (The bowed motion itself makes sharper slips while the
+/// string shortens than in a steady note, 2.1 times the A4's at this bow, between updates
+/// as much as at them: those are the string's, not a discontinuity of the model.)
 #[test]
 fn a_slide_is_continuous_and_lands_in_tune() {
     let asset = ModalAsset::embedded();
@@ -319,16 +321,23 @@ fn a_slide_is_continuous_and_lands_in_tune() {
         rec.push(o.receiver_velocity);
         vel.push(along[0] * o.velocity[0] + along[1] * o.velocity[1]);
     }
-    let jump = |a: usize, b: usize| {
-        (a + 1..b)
+    // Jumps into sample i of the slide, on the update's sample and the one after, or not.
+    let jump = |on_update: bool| {
+        (t0 + 1..t1)
+            .filter(|i| ((i - t0) % 32 <= 1) == on_update)
             .map(|i| (rec[i] - rec[i - 1]).abs())
             .fold(0.0, f64::max)
     };
-    let steady = jump((0.15 * fs) as usize, t0);
-    let sliding = jump(t0, t1);
+    let steady = ((0.15 * fs) as usize + 1..t0)
+        .map(|i| (rec[i] - rec[i - 1]).abs())
+        .fold(0.0, f64::max);
+    let (at_updates, between) = (jump(true), jump(false));
+    eprintln!(
+        "largest jump: {at_updates:.3e} at length updates, {between:.3e} between, {steady:.3e} in the steady A4"
+    );
     assert!(
-        sliding <= 2.0 * steady,
-        "slide jumps {sliding:e} vs steady {steady:e}"
+        at_updates <= between,
+        "the length updates click: {at_updates:e} at them, {between:e} between"
     );
     let f = common::pitch(&vel[(0.7 * fs) as usize..], fs, e5);
     let cents = 1200.0 * (f / e5).log2();

@@ -237,7 +237,9 @@ fn legato_slides_a_gap_reverses_the_bow_and_tuning_follows() {
 
 /// Largest sample-to-sample step of `x`.
 fn max_step(x: &[f64]) -> f64 {
-    x.windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max)
+    x.windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(0.0, f64::max)
 }
 
 /// No clicks on switches and jumps: the model or the damping preset switched (the
@@ -261,12 +263,42 @@ fn switching_models_presets_and_friction_does_not_click() {
     };
     let law = |mu_s, mu_d, v0| FrictionLaw { mu_s, mu_d, v0 };
     let changes: [(&str, Model, DampingPreset, FrictionLaw); 6] = [
-        ("coupled -> uncoupled", Model::Uncoupled, DampingPreset::Default, base.law),
-        ("coupled -> kishi", Model::Kishi, DampingPreset::Default, base.law),
-        ("default -> paper damping", Model::Coupled, DampingPreset::Paper, base.law),
-        ("mu_s 0.8 -> 1.2", Model::Coupled, DampingPreset::Default, law(1.2, 0.3, 0.01)),
-        ("mu_d 0.3 -> 0.5", Model::Coupled, DampingPreset::Default, law(0.8, 0.5, 0.01)),
-        ("v0 0.01 -> 0.05", Model::Coupled, DampingPreset::Default, law(0.8, 0.3, 0.05)),
+        (
+            "coupled -> uncoupled",
+            Model::Uncoupled,
+            DampingPreset::Default,
+            base.law,
+        ),
+        (
+            "coupled -> kishi",
+            Model::Kishi,
+            DampingPreset::Default,
+            base.law,
+        ),
+        (
+            "default -> paper damping",
+            Model::Coupled,
+            DampingPreset::Paper,
+            base.law,
+        ),
+        (
+            "mu_s 0.8 -> 1.2",
+            Model::Coupled,
+            DampingPreset::Default,
+            law(1.2, 0.3, 0.01),
+        ),
+        (
+            "mu_d 0.3 -> 0.5",
+            Model::Coupled,
+            DampingPreset::Default,
+            law(0.8, 0.5, 0.01),
+        ),
+        (
+            "v0 0.01 -> 0.05",
+            Model::Coupled,
+            DampingPreset::Default,
+            law(0.8, 0.3, 0.05),
+        ),
     ];
     let ramp = (0.02 * FS) as usize;
     for (what, model, damping, to) in changes {
@@ -287,8 +319,8 @@ fn switching_models_presets_and_friction_does_not_click() {
                 inst.step(&g)
             })
             .collect();
-        let steady = max_step(&before[(0.3 * FS) as usize..])
-            .max(max_step(&after[(0.2 * FS) as usize..]));
+        let steady =
+            max_step(&before[(0.3 * FS) as usize..]).max(max_step(&after[(0.2 * FS) as usize..]));
         let mut around = vec![*before.last().unwrap()];
         around.extend_from_slice(&after[..(0.03 * FS) as usize]);
         let switch = max_step(&around);

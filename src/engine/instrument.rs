@@ -346,7 +346,21 @@ impl Instrument {
             }
         }
         self.counter = (self.counter + 1) % CONTROL_INTERVAL;
-        let mut out = self.voices[self.active].step(g.bow, &self.axes);
+        // A voice fading in starts at rest: its bow comes in with the fade, as a stroke's
+        // attack, not at full speed and force at once (an abrupt start's first slips would
+        // be the loudest steps of the switch).
+        let bow = match self.fading {
+            Some((_, left)) => {
+                let r = 1.0 - left as f64 / self.fade_len.max(1) as f64;
+                BowInput {
+                    speed: r * g.bow.speed,
+                    force: r * g.bow.force,
+                    ..g.bow
+                }
+            }
+            None => g.bow,
+        };
+        let mut out = self.voices[self.active].step(bow, &self.axes);
         if !open {
             self.ear.listen(
                 g.string,

@@ -82,7 +82,7 @@ impl IdealString {
             y,
             z,
             bridge_gain,
-            contact: BowContact::default(),
+            contact: BowContact::new(sample_rate),
             law: law.sanitized(),
         }
     }
@@ -114,6 +114,6 @@ impl IdealString {
     pub fn reset(&mut self) {
         self.y.reset();
         self.z.reset();
-        self.contact = BowContact::default();
+        self.contact.reset();
     }
 }

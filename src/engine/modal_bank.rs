@@ -38,6 +38,9 @@ pub struct ModalBank {
     v_free: Vec<f64>,
     /// Force committed for the sample last predicted.
     last_force: f64,
+    /// How much the first term of the next trapezoidal force sum differs from
+    /// `last_force` ([`hold_force`](ModalBank::hold_force)); usually zero.
+    held_excess: f64,
     /// Σ c_j b_v,j: instantaneous velocity per newton at the driving point.
     admittance: f64,
     /// Instruction set the update runs on.
@@ -195,8 +198,25 @@ impl ModalBank {
     /// Advances to the free state (next force zero) and returns the driving-point velocity.
     /// Call once per sample, then [`commit`](Self::commit).
     pub fn predict(&mut self) -> f64 {
-        self.isa
-            .dispatch(Predict { bank: self }, |p| p.bank.predict_scalar())
+        let vel = self
+            .isa
+            .dispatch(Predict { bank: self }, |p| p.bank.predict_scalar());
+        vel + self.apply_held_excess()
+    }
+
+    /// The part of the next free state due to a held force other than the committed one
+    /// (`bq`, `bv` times the difference), added after the fused update; returns its
+    /// driving-point velocity.
+    fn apply_held_excess(&mut self) -> f64 {
+        let d = std::mem::take(&mut self.held_excess);
+        if d == 0.0 {
+            return 0.0;
+        }
+        for j in 0..self.len {
+            self.q_free[j] += self.bq[j] * d;
+            self.v_free[j] += self.bv[j] * d;
+        }
+        self.admittance * d
     }
 
     /// [`predict`](Self::predict) as a plain scalar loop: the reference the SIMD kernel is
@@ -218,6 +238,15 @@ impl ModalBank {
     /// `predict` applies it.
     pub fn commit(&mut self, f: f64) {
         self.last_force = f;
+        self.held_excess = 0.0;
+    }
+
+    /// Replaces the force the bank holds from the last sample as the first term of the next
+    /// trapezoidal sum, keeping the committed state. For a force integrated by another rule
+    /// (`bow::BowContact`): the sum moves the state, the split between the two samples does
+    /// not.
+    pub fn hold_force(&mut self, f: f64) {
+        self.held_excess = f - self.last_force;
     }
 
     /// Committed displacements and velocities, `(q_j, v_j)`.
@@ -260,6 +289,7 @@ impl ModalBank {
         self.q_free.iter_mut().for_each(|x| *x = 0.0);
         self.v_free.iter_mut().for_each(|x| *x = 0.0);
         self.last_force = 0.0;
+        self.held_excess = 0.0;
     }
 
     /// Zeroes states too small to matter, so silent voices do not crawl into denormals.
