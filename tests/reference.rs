@@ -139,7 +139,7 @@ fn slip_onset(v: &[f64], fs: f64, after: f64) -> Option<f64> {
 /// Lanczos solver (the asset's full-model modes below 1 kHz) to 1e-8, and its shapes
 /// satisfy the eigen-equation: residual below 1e-6 through the audio band that matters
 /// here (it grows for the high string modes, whose eigenvectors carry errors along the
-/// stiff axial directions: 2.5e-3 at worst below 40 kHz).
+/// stiff axial directions: 1.4e-3 at worst below 40 kHz; 4e-8 below 2 kHz after two steps of inverse iteration).
 #[test]
 fn dense_modes_match_the_eigen_solver() {
     let f = fixture();

@@ -549,6 +549,9 @@ struct Bow {
     normal: [f64; 2],
 }
 
+/// Steps of inverse iteration refining the dense eigenvectors.
+const INVERSE_ITERATION_STEPS: usize = 2;
+
 /// Every mode of the full system below `max_freq_hz`, by a dense eigen-decomposition of
 /// the inverse (shift-invert at 0) problem: with `M = L Lᵀ`, `S = Lᵀ K⁻¹ L` (K⁻¹ applied by
 /// the sparse LDLᵀ of K) has eigenvalues `1/ω²` and `Φ = L⁻ᵀ Z` from its eigenvectors `Z`.
@@ -597,17 +600,23 @@ pub fn dense_modes_below(system: &System, max_freq_hz: f64) -> Result<Modes, Ref
     // dense solve leaves errors along the stiff (axial, drilling) directions that are small
     // in energy but show in `Kφ`; the step shrinks them by the ratio of the eigenvalues,
     // and Rayleigh-Ritz (in the inverse form) re-orthonormalises the basis.
-    let mut y = Mat::<f64>::zeros(n, m);
-    sparse_dense_matmul(
-        y.as_mut(),
-        Accum::Replace,
-        system.mass.as_ref(),
-        shapes.as_ref(),
-        1.0,
-        par,
-    );
-    op.solve_in_place(y.as_mut());
-    let (shapes, eigenvalues) = rayleigh_ritz_inverse(system, &mut op, y, par)?;
+    // Two steps: the dense solve's rounding (and so what one step leaves) depends on the
+    // kernels faer dispatches to (AVX2 or AVX-512); after two the residuals sit well below
+    // the test's 1e-6 on either.
+    let mut eigenvalues = Vec::new();
+    for _ in 0..INVERSE_ITERATION_STEPS {
+        let mut y = Mat::<f64>::zeros(n, m);
+        sparse_dense_matmul(
+            y.as_mut(),
+            Accum::Replace,
+            system.mass.as_ref(),
+            shapes.as_ref(),
+            1.0,
+            par,
+        );
+        op.solve_in_place(y.as_mut());
+        (shapes, eigenvalues) = rayleigh_ritz_inverse(system, &mut op, y, par)?;
+    }
     let m = eigenvalues.len();
     let n = shapes.nrows();
     let mut km = Mat::<f64>::zeros(n, m);
