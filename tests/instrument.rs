@@ -69,10 +69,12 @@ fn rms(x: &[f64]) -> f64 {
 }
 
 /// The host tests' phrase (D4 open inner, A4 open outer, E5 stopped): every note sounds,
-/// is within 5 cents (the plugin issue's tolerance; measured -4.2, -4.0 and -0.3 cents: the
-/// open strings carry the coupled body's flattening, the stopped E5 is placed by ear), and
-/// the strings ring down after the last note-off. Switching strings between notes must not
-/// excite any instability (it did once: the ear moved open strings on and off the nut).
+/// is within 5 cents (the plugin issue's tolerance; measured -0.5, -0.0 and -0.3 cents: the
+/// ear tunes the open strings by their pegs and places the finger for E5; without the pegs
+/// the open strings sounded 4 cents flat), and the strings ring down after the last
+/// note-off. Switching strings between notes must not excite any instability (it did twice:
+/// the ear once moved open strings on and off the nut, and a flat peg once set an open
+/// string's finger a hair from the nut).
 #[test]
 fn the_phrase_is_in_tune_and_decays() {
     let c = controls();

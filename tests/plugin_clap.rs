@@ -1,7 +1,8 @@
 //! The plugin through the CLAP ABI, as a DAW plays it: the CLAP entry linked into this test
-//! binary, driven by the project's own host (`examples/clap_host/host.rs`). Block sizes 1
-//! to 8192 must sound the same; a CLAP tuning expression retunes a held note. (The real
-//! third-party hosts load the bundled VST3 in `tests/hosts/host_tests.py`.)
+//! binary, driven by the project's own host (`examples/clap_host/host.rs`). Sample rates
+//! 44.1 to 192 kHz and block sizes 1 to 8192 must work and sound the same; a CLAP tuning
+//! expression retunes a held note. (The real third-party hosts load the bundled VST3 in
+//! `tests/hosts/host_tests.py`.)
 
 #[path = "../examples/clap_host/host.rs"]
 #[allow(dead_code)]
@@ -43,8 +44,58 @@ fn span(x: &[f32], fs: f64, t0: f64, t1: f64) -> Vec<f64> {
         .collect()
 }
 
+/// Per note of the phrase: (pitch in cents from equal temperament over the note's last
+/// 0.5 s, RMS level over the bowed part).
+fn notes(x: &[f32], fs: f64, phrase: &Phrase) -> Vec<(f64, f64)> {
+    phrase
+        .notes
+        .iter()
+        .map(|n| {
+            let f0 = key_hz(n.key);
+            let (f, _) = pitch(&span(x, fs, n.end - 0.5, n.end - 0.02), fs, f0);
+            (cents(f, f0), rms(&span(x, fs, n.end - 0.5, n.end - 0.02)))
+        })
+        .collect()
+}
+
 /// The host tests' tolerance of the issue (cents).
 const PITCH_CENTS: f64 = 5.0;
+
+/// The phrase at 44.1, 48, 96 and 192 kHz: every note within the issue's 5 cents at every
+/// rate, and its level over the note's last 0.5 s within 2 dB of the 48 kHz render (measured:
+/// at most 1.6 dB, E5 at 44.1 kHz; a dynamic step, p to mf, is 5-10 dB). The physics is the
+/// same at every rate (modes are prewarped to their exact frequencies, the player's ear
+/// listens over the same time); what differs is the discretisation of the stick-slip
+/// transitions (a corner lands on a whole sample: at 44.1 kHz and E5 that is 1.5% of a
+/// period) and the string modes kept below 0.45 fs, which shape the corner.
+#[test]
+fn sample_rates_from_44k1_to_192k_sound_the_same() {
+    let phrase = phrase();
+    let at = |fs: f64| {
+        let x = instance(fs, 512).render(&phrase.timeline(fs), phrase.samples(fs), 512);
+        assert!(
+            x.iter().all(|v| v.is_finite()),
+            "non-finite output at {fs} Hz"
+        );
+        notes(&x, fs, &phrase)
+    };
+    let reference = at(48_000.0);
+    let mut failed = Vec::new();
+    for fs in [44_100.0, 96_000.0, 192_000.0] {
+        let got = at(fs);
+        for ((n, &(c, level)), &(c48, level48)) in phrase.notes.iter().zip(&got).zip(&reference) {
+            let db = 20.0 * (level / level48).log10();
+            eprintln!(
+                "{fs} Hz key {}: {c:+.2} cents ({c48:+.2} at 48 kHz), level {db:+.2} dB",
+                n.key
+            );
+            if c.abs() >= PITCH_CENTS || db.abs() >= 2.0 {
+                failed.push(format!("{fs} Hz key {}: {c:+.2} cents, {db:+.2} dB", n.key));
+            }
+        }
+    }
+    assert!(failed.is_empty(), "{failed:?}");
+}
 
 /// Blocks of 1, 64 and 8192 samples render exactly what blocks of 512 do: events land on
 /// their own sample and parameters are smoothed per sample, so the block size is invisible.

@@ -552,6 +552,24 @@ impl Coupled {
         self.shift_friction(1.0);
     }
 
+    /// Sets the tension of `string` (N), as its peg does, in place and without allocating:
+    /// the transverse segments retune keeping their mode amplitudes (axial and torsional
+    /// stiffness do not depend on the tension).
+    pub fn set_tension(&mut self, string: StringId, tension: f64) {
+        if !(tension.is_finite() && tension > 0.0) {
+            return;
+        }
+        for axis in [1, 2] {
+            self.segments[4 * string.index() + axis].spec.stiffness = tension;
+        }
+        self.set_length(string, self.length(string));
+    }
+
+    /// Tension of `string` (N).
+    pub fn tension(&self, string: StringId) -> f64 {
+        self.segments[4 * string.index() + 1].spec.stiffness
+    }
+
     /// The bowed string.
     pub fn bowed(&self) -> StringId {
         StringId::BOTH[self.bow_segments[0] / 4]

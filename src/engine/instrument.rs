@@ -139,14 +139,20 @@ pub struct Instrument {
     /// String axes (from the asset) to turn bridge forces into global ones.
     axes: [[[f64; 3]; 3]; 2],
     open_length: [f64; 2],
-    /// Length × pitch of each string: the finger's place for a pitch, before the ear.
+    /// Length × pitch of each string at its nominal tension: the finger's place for a
+    /// pitch, before the ear and the peg.
     length_times_hz: [f64; 2],
+    /// Table 1's tension of each string (N), before the peg.
+    nominal_tension: [f64; 2],
+    /// The pegs' corrections (cents) last applied.
+    set_peg: [f64; 2],
     /// Each string's open pitch, below which (within [`OPEN_TOLERANCE`]) it sounds open.
     open_limit_hz: [f64; 2],
     /// What the strings were last set to, so unchanged controls cost nothing.
     set_string: StringId,
     set_position: f64,
-    set_finger_hz: f64,
+    /// The finger's pitch last applied; `None` for the open string.
+    set_finger_hz: Option<f64>,
     law: FrictionLaw,
     counter: usize,
     /// How long the output has been below the idle level with the bow off.
@@ -230,7 +236,10 @@ impl Instrument {
             (sec.tension / sec.linear_density()).sqrt() / 2.0
         });
         let open_limit_hz = [0, 1].map(|i| OPEN_TOLERANCE * length_times_hz[i] / open_length[i]);
+        let nominal_tension = [0, 1].map(|i| asset.strings[i].section.tension);
         Ok(Self {
+            nominal_tension,
+            set_peg: [0.0; 2],
             voices,
             open_limit_hz,
             active: slot(g.model, g.damping),
@@ -242,7 +251,7 @@ impl Instrument {
             length_times_hz,
             set_string: g.string,
             set_position: g.bow_position,
-            set_finger_hz: 0.0,
+            set_finger_hz: Some(0.0),
             law: g.law,
             counter: 0,
             quiet: 0,
@@ -271,19 +280,39 @@ impl Instrument {
         self.idle
     }
 
-    /// Sounding length the finger leaves for `hz` on `string` (m).
+    /// The peg's correction the ear has learned for `string` (cents).
+    pub fn peg_cents(&self, string: StringId) -> f64 {
+        self.ear.peg_cents(string)
+    }
+
+    /// Sounding length the finger leaves for `hz` on `string` (m). The peg raises the wave
+    /// speed by its ratio, and the finger's place for a pitch with it.
     fn finger_length(&self, string: StringId, hz: f64) -> f64 {
         let open = self.open_length[string.index()];
         if !(hz.is_finite() && hz > 0.0) {
             return open;
         }
-        (self.length_times_hz[string.index()] / hz).min(open)
+        let peg = (self.set_peg[string.index()] / 1200.0).exp2();
+        (peg * self.length_times_hz[string.index()] / hz).min(open)
     }
 
-    /// Applies the finger and bow of `g` to one voice.
-    fn place(&mut self, voice: usize, g: &Gesture, finger_hz: f64) {
+    /// Applies the pegs, the finger and the bow of `g` to one voice.
+    fn place(&mut self, voice: usize, g: &Gesture, finger_hz: Option<f64>) {
+        for st in StringId::BOTH {
+            let ratio = (self.set_peg[st.index()] / 1200.0).exp2();
+            let tension = self.nominal_tension[st.index()] * ratio * ratio;
+            let v = &mut self.voices[voice].strings;
+            if v.tension(st) != tension {
+                v.set_tension(st, tension);
+            }
+        }
         let other = StringId::BOTH[1 - g.string.index()];
-        let length = self.finger_length(g.string, finger_hz);
+        // Open is the nut's length, whatever the peg: a finger a hair from the nut would
+        // stop the string there, and its held end pumps energy.
+        let length = match finger_hz {
+            Some(hz) => self.finger_length(g.string, hz),
+            None => self.open_length[g.string.index()],
+        };
         let position = g
             .bow_position
             .min(MAX_BETA * length)
@@ -319,19 +348,18 @@ impl Instrument {
             self.ear.restart();
             self.counter = 0;
         }
-        // An open string is tuned by its peg, not by a finger: the ear has nothing to move.
+        // An open string is tuned by its peg: the ear's correction goes to its tension.
         let open = g.pitch_hz <= self.open_limit_hz[g.string.index()];
         if self.counter == 0 {
-            let finger_hz = if open {
-                g.pitch_hz
-            } else {
-                self.ear.finger_hz(g.string, g.pitch_hz)
-            };
+            let finger_hz = (!open).then(|| self.ear.finger_hz(g.string, g.pitch_hz));
+            let pegs = StringId::BOTH.map(|st| self.ear.peg_cents(st));
             let changed = g.string != self.set_string
                 || g.bow_position != self.set_position
                 || finger_hz != self.set_finger_hz
+                || pegs != self.set_peg
                 || g.law != self.law;
             if changed || self.fading.is_some() {
+                self.set_peg = pegs;
                 if g.string != self.set_string {
                     self.ear.restart();
                 }
@@ -361,13 +389,12 @@ impl Instrument {
             None => g.bow,
         };
         let mut out = self.voices[self.active].step(bow, &self.axes);
-        if !open {
-            self.ear.listen(
-                g.string,
-                g.pitch_hz,
-                force > 0.0 && self.voices[self.active].strings.slipping(),
-            );
-        }
+        self.ear.listen(
+            g.string,
+            g.pitch_hz,
+            force > 0.0 && self.voices[self.active].strings.slipping(),
+            open,
+        );
         if let Some((old, left)) = self.fading {
             let w = left as f64 / self.fade_len.max(1) as f64;
             out = (1.0 - w) * out + w * self.voices[old].step(g.bow, &self.axes);
@@ -412,6 +439,7 @@ impl Instrument {
         self.idle = true;
         self.ear.reset();
         self.counter = 0;
-        self.set_finger_hz = 0.0;
+        self.set_finger_hz = Some(0.0);
+        self.set_peg = [0.0; 2];
     }
 }

@@ -10,6 +10,11 @@
 //! correction per semitone and string, as a player's hand learns its positions. Intervals
 //! that are not near the wanted period (multiple slipping, raucous bowing, transients) are
 //! not heard as pitch and leave the finger where it is.
+//!
+//! An open string has no finger to move: what the ear hears there it corrects with the
+//! string's peg (its tension), as a player tunes before playing. Body loading and bowing
+//! flatten the open strings by 2 to 6 cents (more at high sample rates, where more of the
+//! stiff string's sharp upper partials are kept; `tests/plugin_clap.rs`).
 
 use crate::model::StringId;
 
@@ -21,6 +26,8 @@ const MAX_CORRECTION_CENTS: f64 = 60.0;
 /// An interval between slip onsets counts as one period if within this fraction of the
 /// wanted period.
 const PERIOD_WINDOW: f64 = 0.1;
+/// Shortest listening window (s).
+const MIN_WINDOW_SECONDS: f64 = 1024.0 / 48_000.0;
 /// Share of a window's measured error corrected at once: converges within a few windows
 /// without overshoot (the plant is a pure gain: cents of finger give cents of pitch).
 const GAIN: f64 = 0.5;
@@ -31,6 +38,8 @@ pub struct Ear {
     sample_rate: f64,
     /// Learned correction (cents) per string and semitone above the open string.
     learned: [[f64; POSITIONS]; 2],
+    /// Learned peg correction (cents) of each open string.
+    peg: [f64; 2],
     /// Samples heard since the last reset of the clock.
     clock: u64,
     was_slipping: bool,
@@ -48,6 +57,7 @@ impl Ear {
         Self {
             sample_rate,
             learned: [[0.0; POSITIONS]; 2],
+            peg: [0.0; 2],
             clock: 0,
             was_slipping: false,
             last_onset: None,
@@ -79,6 +89,11 @@ impl Ear {
         self.learned[string.index()][Self::position(string, wanted_hz)]
     }
 
+    /// The peg's correction of `string` (cents): its open pitch raised by this much.
+    pub fn peg_cents(&self, string: StringId) -> f64 {
+        self.peg[string.index()]
+    }
+
     /// Forgets the current listening window (a new stroke or string); keeps what was learned.
     pub fn restart(&mut self) {
         self.last_onset = None;
@@ -92,11 +107,13 @@ impl Ear {
     pub fn reset(&mut self) {
         self.restart();
         self.learned = [[0.0; POSITIONS]; 2];
+        self.peg = [0.0; 2];
         self.clock = 0;
     }
 
-    /// Listens to one sample: whether the bow slips, and the pitch wanted now.
-    pub fn listen(&mut self, string: StringId, wanted_hz: f64, slipping: bool) {
+    /// Listens to one sample: whether the bow slips, the pitch wanted now, and whether the
+    /// string is open (heard errors go to its peg) or stopped (to the finger).
+    pub fn listen(&mut self, string: StringId, wanted_hz: f64, slipping: bool, open: bool) {
         self.clock += 1;
         let onset = slipping && !self.was_slipping;
         self.was_slipping = slipping;
@@ -124,13 +141,19 @@ impl Ear {
         }
         self.periods += 1;
         let span = (now - self.window_start) as f64;
-        // Onsets fall on whole samples: a window of 1,024 samples or more keeps the
-        // quantisation of its mean period under 2 cents at A6 and under 0.2 cents at D4.
-        if span >= 1024.0 && self.periods >= 4 {
+        // Onsets fall on whole samples: a window of 21 ms or more (1,024 samples at 48 kHz)
+        // keeps the quantisation of its mean period under 2 cents at A6 and under 0.2 cents
+        // at D4. In time, not samples: at 192 kHz 1,024 samples are 5 ms, and corrections
+        // that quick chase the finger's own transients (the ear hunted by ±25 cents there).
+        if span >= MIN_WINDOW_SECONDS * self.sample_rate && self.periods >= 4 {
             let heard_hz = self.sample_rate * f64::from(self.periods) / span;
             let mean_wanted = self.wanted_sum / self.wanted_samples.max(1) as f64;
             let error = 1200.0 * (mean_wanted / heard_hz).log2();
-            let slot = &mut self.learned[string.index()][Self::position(string, mean_wanted)];
+            let slot = if open {
+                &mut self.peg[string.index()]
+            } else {
+                &mut self.learned[string.index()][Self::position(string, mean_wanted)]
+            };
             *slot = (*slot + GAIN * error).clamp(-MAX_CORRECTION_CENTS, MAX_CORRECTION_CENTS);
             self.window_start = now;
             self.periods = 0;
@@ -157,10 +180,33 @@ mod tests {
             let heard = ear.finger_hz(StringId::Outer, wanted) * (10.0f64 / 1200.0).exp2();
             phase += heard / fs;
             let slipping = phase.fract() < 0.2;
-            ear.listen(StringId::Outer, wanted, slipping);
+            ear.listen(StringId::Outer, wanted, slipping, false);
         }
         let c = ear.correction_cents(StringId::Outer, wanted);
         assert!((c + 10.0).abs() < 1.0, "correction {c} cents");
+        assert_eq!(
+            ear.peg_cents(StringId::Outer),
+            0.0,
+            "a stopped note leaves the peg"
+        );
+    }
+
+    /// An open string sounding 4 cents flat is tuned up 4 cents by its peg; the finger
+    /// positions are left alone.
+    #[test]
+    fn a_flat_open_string_is_tuned_by_its_peg() {
+        let fs = 48_000.0;
+        let open = StringId::Inner.nominal_hz();
+        let mut ear = Ear::new(fs);
+        let mut phase = 0.0;
+        for _ in 0..48_000 {
+            let peg = (ear.peg_cents(StringId::Inner) / 1200.0).exp2();
+            phase += open * peg * (-4.0f64 / 1200.0).exp2() / fs;
+            ear.listen(StringId::Inner, open, phase.fract() < 0.1, true);
+        }
+        let c = ear.peg_cents(StringId::Inner);
+        assert!((c - 4.0).abs() < 0.5, "peg {c} cents");
+        assert_eq!(ear.correction_cents(StringId::Inner, open), 0.0);
     }
 
     /// Two slips per period (a multiple-slip regime) are not heard as pitch.
@@ -172,7 +218,12 @@ mod tests {
         for _ in 0..48_000 {
             phase += 440.0 / fs;
             let f = phase.fract();
-            ear.listen(StringId::Outer, 440.0, f < 0.1 || (0.5..0.6).contains(&f));
+            ear.listen(
+                StringId::Outer,
+                440.0,
+                f < 0.1 || (0.5..0.6).contains(&f),
+                false,
+            );
         }
         assert_eq!(ear.correction_cents(StringId::Outer, 440.0), 0.0);
     }
