@@ -167,65 +167,80 @@ fn paper_run_traces_a_two_dimensional_trajectory() {
     );
 }
 
-/// Figs. 17-19: bowing D4, the coupled model shows beats the uncoupled one does not. D4's
-/// third harmonic (881 Hz) meets A4's second (880 Hz) through the bridge: in the coupled
-/// model the A4 string answers sympathetically at its own (coupled) frequency, 871 Hz, so
-/// the receiver carries a component that is not a harmonic of the bowed note and beats with
-/// it; the uncoupled body only ever sees the bowed string's periodic bridge force. Measured
-/// as the share of the receiver's spectral power in 820-940 Hz lying more than 4 Hz from
-/// 3 f0, over 0.3-1.3 s: coupled 0.93, uncoupled 0.04. Asserted: above 0.3 and below 0.1.
-const BEAT_WINDOW: (f64, f64) = (0.05, 0.55);
-
-// Re-opened: the 0.93 measured earlier came from irregular (non-Helmholtz) slipping of the
-// stiff string under constant damping, whose spectrum is not harmonic anyway. With the
-// strings' rising damping the bowed D4 is periodic and the sympathetic share is 0.022
-// coupled vs 0.016 uncoupled over 0.05-0.55 s: the beats of figs. 17-19 are not shown yet.
+/// Figs. 17-19: bowing D4, the coupled model shows beats the uncoupled one does not.
+///
+/// What the coupled D4 contains (`examples/d4_transient.rs`): the bow locks the motion along
+/// the bowing direction into Helmholtz motion at 290.6 Hz, 2.7 Hz below the string's free
+/// frequency, while the plane perpendicular to the bow (which friction does not hold; the
+/// bow force steps on in that plane at the attack) rings at that free frequency, 293.4 Hz.
+/// The body carries both to the receiver, whose fundamental is then two lines 2.7 Hz apart
+/// (the weaker at -11 dB), and beats: the fundamental's envelope swells and fades every
+/// 0.36 s. The detuning comes from the string-body interaction (`examples/d4_pitch_causes.rs`,
+/// 0.2-2 s): the same stiff string on a rigid body is about 0.8 Hz flat of its free plane, on
+/// the real body with the outer string shortened (its 2nd partial moved off D4's 3rd)
+/// 1.9 Hz, on the real body without bending stiffness 0.04 Hz. In the uncoupled model the
+/// string is Kishi's ideal string on fixed ends: its perpendicular plane rings at the bowed
+/// pitch itself, and nothing beats.
+///
+/// Measured: the receiver's fundamental-band envelope (40 ms window) over 0.25-1.5 s, its
+/// strongest periodic modulation up to 20 Hz (at least two cycles in the window) after its
+/// linear trend is removed; the index m of `A_0 (1 + m cos 2π f t)` is the weaker line's
+/// amplitude over the stronger's. Coupled 0.294 at 2.75 Hz (lines at 290.61 and 293.34 Hz),
+/// uncoupled 0.003 (lines at 293.35 and 293.65 Hz, the bowed pitch still settling).
+/// Asserted: coupled above 0.1 (a ±10% swell, clear on a waveform plot and above the 2-4%
+/// just-noticeable amplitude modulation at 2-8 Hz), at the two lines' difference frequency
+/// (within 0.25 Hz, a third of the window's resolution); uncoupled below 0.03 (below that
+/// just-noticeable depth).
 #[test]
-#[ignore = "beats of figs. 17-19 not reproduced with periodic bowing; see the comment"]
 fn coupled_d4_beats_where_uncoupled_does_not() {
     use erhu::engine::render::{Model, RenderSettings, render};
+    use erhu::figures::measure::{beat_at, pitch, strongest_line};
     let asset = ModalAsset::embedded();
     let fs = 48_000.0;
-    let mut share = Vec::new();
+    let (from, to) = (0.25, 1.5);
+    let (_, normal) = erhu::engine::bow::directions(PAPER_BOW.angle);
+    let mut found = Vec::new();
     for model in [Model::Coupled, Model::Uncoupled] {
         let s = RenderSettings {
             model,
             string: StringId::Inner,
-            duration: BEAT_WINDOW.1,
+            duration: to,
             ..RenderSettings::paper(model)
         };
-        let (mut rec, mut vel) = (Vec::new(), Vec::new());
+        let (mut rec, mut along, mut perp) = (Vec::new(), Vec::new(), Vec::new());
         render(&asset, &s, |r| {
-            rec.push(r.receiver_vel);
-            vel.push(r.vel_bow);
+            if r.t >= from {
+                rec.push(r.receiver_vel);
+                along.push(r.vel_bow);
+                perp.push(normal[0] * r.vel[0] + normal[1] * r.vel[1]);
+            }
         })
         .unwrap();
-        let start = (BEAT_WINDOW.0 * fs) as usize;
-        let f0 = common::pitch(&vel[start..], fs, 293.66);
-        let freqs: Vec<f64> = (0..600).map(|i| 820.0 + 0.2 * i as f64).collect();
-        let p = common::power_at(&rec[start..], fs, &freqs);
-        let total: f64 = p.iter().sum();
-        let off: f64 = freqs
-            .iter()
-            .zip(&p)
-            .filter(|(f, _)| (*f - 3.0 * f0).abs() > 4.0)
-            .map(|(_, p)| p)
-            .sum();
-        share.push(off / total);
+        let f0 = pitch(&along, fs, 293.66).0;
+        let free = strongest_line(&perp, fs, 0.97 * f0, 1.03 * f0, 0.05);
+        let beat = beat_at(&rec, fs, f0);
+        eprintln!(
+            "{model:?}: bowed {f0:.2} Hz, perpendicular plane {free:.2} Hz; receiver fundamental \
+             beats with index {:.3} at {:.2} Hz",
+            beat.index, beat.freq_hz
+        );
+        found.push((f0, free, beat));
     }
-    eprintln!(
-        "non-harmonic share near 3 f0: coupled {:.3}, uncoupled {:.3}",
-        share[0], share[1]
+    let (f0, free, coupled) = found[0];
+    assert!(
+        coupled.index > 0.1,
+        "coupled: no beats of the fundamental ({coupled:?})"
     );
     assert!(
-        share[0] > 0.3,
-        "coupled model lacks the sympathetic component: {}",
-        share[0]
+        (coupled.freq_hz - (free - f0).abs()).abs() < 0.25,
+        "coupled beats at {} Hz, not at the lines' difference {} Hz",
+        coupled.freq_hz,
+        (free - f0).abs()
     );
+    let uncoupled = found[1].2;
     assert!(
-        share[1] < 0.1,
-        "uncoupled model has a non-harmonic component: {}",
-        share[1]
+        uncoupled.index < 0.03,
+        "uncoupled: the fundamental beats ({uncoupled:?})"
     );
 }
 

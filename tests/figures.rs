@@ -156,6 +156,15 @@ fn the_numbers_are_measured_from_the_run() {
         "fig. 15 RMS {got} vs {want}"
     );
 
+    // Fig. 13 tracks the Helmholtz corner: eight snapshots T/8 apart put a corner travelling
+    // bridge-nut-bridge once per period at positions a quarter of the length apart, folded,
+    // so they span at least 0.75 of the length whatever the phase (less the 2% end margins).
+    let span = report.number("fig13.corner_span").unwrap();
+    assert!(
+        span > 0.7,
+        "fig. 13 corner span {span}: the corner does not travel"
+    );
+
     // Schelleng's Z0 from the asset's string section.
     let sec = &asset.strings[StringId::Outer.index()].section;
     let z0 = (sec.tension * sec.linear_density()).sqrt();

@@ -2,12 +2,16 @@
 //! period, the bow point's trajectory, the receiving point's velocity (coupled and
 //! uncoupled) and the spectra of the bridge force and the receiver velocity.
 
-use super::measure::{Beats, beats, periodic_from, pitch, principal_axes, rms, stick_slip};
+use super::measure::{
+    Modulation, beat_at, helmholtz_corner, periodic_from, pitch, principal_axes, rms, stick_slip,
+    strongest_line,
+};
 use super::plot::{PALETTE, Series, line_chart, png, range, spectrum_db};
 use super::{Figure, FigureError, FigureOptions, Number};
 use crate::engine::bow::directions;
 use crate::engine::observe::{render_observed, string_deflection};
 use crate::engine::render::{Model, ProbeRow, RenderSettings, render};
+use crate::engine::segment::Segment;
 use crate::modal::asset::ModalAsset;
 use crate::model::StringId;
 use plotters::prelude::*;
@@ -16,6 +20,9 @@ use plotters::prelude::*;
 const SHAPE_POINTS: usize = 241;
 /// Snapshots over one period (fig. 13).
 const SNAPSHOTS: usize = 8;
+/// Share of the length at each end where fig. 13 does not look for the corner (the modal
+/// sum rings against the fixed ends' constraint modes there).
+const CORNER_END_MARGIN: f64 = 0.02;
 
 /// The string's shape at one sample: (x from the bridge, y_S, z_S), m.
 type Shape = Vec<[f64; 3]>;
@@ -29,6 +36,8 @@ pub struct Runs {
     pub kishi: Vec<ProbeRow>,
     /// Shapes at every sample of the snapshot window, and the window's first sample.
     shapes: Vec<Shape>,
+    /// The string's velocity along its length at the same samples: (x, v_y, v_z), m/s.
+    velocities: Vec<Shape>,
     shapes_from: usize,
     /// Bowing point, from the bridge (m).
     bow_x: f64,
@@ -53,19 +62,30 @@ impl Runs {
         let window = (2.0 * fs / string.nominal_hz()).ceil() as usize + 2;
         let mut coupled = Vec::with_capacity(n);
         let mut shapes = Vec::with_capacity(window);
+        let mut velocities = Vec::with_capacity(window);
         render_observed(asset, &settings, None, |row, model| {
             let i = coupled.len();
             coupled.push(*row);
             if i >= shapes_from && i < shapes_from + window {
                 let l = model.length(string);
+                let xs = (0..SHAPE_POINTS).map(|k| l * k as f64 / (SHAPE_POINTS - 1) as f64);
                 shapes.push(
-                    (0..SHAPE_POINTS)
-                        .map(|k| {
-                            let x = l * k as f64 / (SHAPE_POINTS - 1) as f64;
+                    xs.clone()
+                        .map(|x| {
                             let [y, z] = string_deflection(model, string, x);
                             [x, y, z]
                         })
                         .collect(),
+                );
+                velocities.push(
+                    xs.map(|x| {
+                        let [vy, vz] = [1, 2].map(|axis| {
+                            let seg = model.segment(string, axis);
+                            Segment::dot(&seg.point_shape(x.min(seg.spec.length)), &seg.v)
+                        });
+                        [x, vy, vz]
+                    })
+                    .collect(),
                 );
             }
         })?;
@@ -83,6 +103,7 @@ impl Runs {
             kishi: run(Model::Kishi)?,
             coupled,
             shapes,
+            velocities,
             shapes_from,
             bow_x: settings
                 .bow_position
@@ -138,6 +159,7 @@ pub fn bow_point_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
     let f0 = r.pitch_hz();
     let v: Vec<f64> = rows.iter().map(|x| x.vel_bow).collect();
     let onset = periodic_from(&v, fs, f0, 0.05);
+    let (free_hz, across) = free_plane(r, f0);
     let ss = stick_slip(r.steady(rows), v_b, s.law.v0, f0, fs);
     let peak_disp = rows
         .iter()
@@ -205,7 +227,9 @@ pub fn bow_point_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
             "Bow-point displacement (y_S, z_S) and velocity along the bowing direction of the \
              {} string ({}), coupled model, θ = {:.0}°, f_B = {} N, v_B = {} m/s: {}; sticking \
              at {:.3} v_B, slipping {:.1}% of the period ({:.2} slip episodes per period) in \
-             the second half.",
+             the second half. Across the bowing direction (the plane friction does not hold) \
+             the string rings at {:.2} Hz against the bowed {:.2} Hz; the envelope of the \
+             fundamental of the bow-point velocity across the bow (from 0.2 s on): {}.",
             r.which(),
             r.note(),
             s.bow_angle.to_degrees(),
@@ -222,6 +246,9 @@ pub fn bow_point_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
             ss.stick_velocity_ratio,
             100.0 * ss.slip_fraction,
             ss.slips_per_period,
+            free_hz,
+            f0,
+            beat_text(&across),
         ),
         numbers: vec![
             Number::new(
@@ -261,6 +288,24 @@ pub fn bow_point_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
                 "median velocity while slipping",
             ),
             Number::new(
+                &format!("{p}.free_plane_hz"),
+                free_hz,
+                "Hz",
+                "strongest line of the bow-point velocity across the bow, within 3% of the pitch",
+            ),
+            Number::new(
+                &format!("{p}.across_beat_index"),
+                across.index,
+                "",
+                "beat index of the fundamental of the bow-point velocity across the bow",
+            ),
+            Number::new(
+                &format!("{p}.across_beat_hz"),
+                across.freq_hz,
+                "Hz",
+                "its beat frequency (NaN: window too short)",
+            ),
+            Number::new(
                 &format!("{p}.peak_displacement_mm"),
                 1e3 * peak_disp,
                 "mm",
@@ -282,24 +327,21 @@ pub fn snapshots_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
         .collect();
     let length = r.shapes[0].last().map_or(0.0, |p| p[0]);
     let bow_x = r.bow_x;
-    // The corner of the Helmholtz motion: the largest curvature of the deflection along
-    // the bowing direction, away from the ends' 2%.
-    let corner = |shape: &Shape| -> f64 {
-        let d: Vec<f64> = shape
-            .iter()
-            .map(|p| along[0] * p[1] + along[1] * p[2])
-            .collect();
-        let lo = SHAPE_POINTS / 50;
-        (lo.max(1)..SHAPE_POINTS - 1 - lo)
-            .max_by(|&a, &b| {
-                let c = |i: usize| (d[i + 1] - 2.0 * d[i] + d[i - 1]).abs();
-                c(a).total_cmp(&c(b))
-            })
-            .map_or(f64::NAN, |i| shape[i][0])
-    };
+    // The Helmholtz corner: where the string's velocity along the bowing direction jumps
+    // (piecewise linear along the string, the jump travelling). The deflection's curvature
+    // does not find it: the corner is rounded over many points while the friction force
+    // kinks the string sharply at the bow.
     let corners: Vec<f64> = picks
         .iter()
-        .map(|&i| corner(&r.shapes[i]) / length)
+        .map(|&i| {
+            let v = &r.velocities[i];
+            let xs: Vec<f64> = v.iter().map(|p| p[0]).collect();
+            let along_v: Vec<f64> = v
+                .iter()
+                .map(|p| along[0] * p[1] + along[1] * p[2])
+                .collect();
+            helmholtz_corner(&xs, &along_v, CORNER_END_MARGIN) / length
+        })
         .collect();
     let span = corners.iter().copied().fold(f64::NEG_INFINITY, f64::max)
         - corners.iter().copied().fold(f64::INFINITY, f64::min);
@@ -370,11 +412,17 @@ pub fn snapshots_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
         caption: format!(
             "The bowed {} string's deflected shape (both transverse planes) at {SNAPSHOTS} \
              instants over one period of the steady motion, from the coupled model's segment \
-             modes (ends moving with the body). The Helmholtz corner (largest curvature along \
-             the bowing direction) is found at positions spanning {:.2} of the length across \
-             the snapshots; peak deflection {:.3} mm. (The body's deformation is not drawn: \
-             the asset keeps the body's modes only at the interface and receiving points.)",
+             modes (ends moving with the body). The Helmholtz corner (where the string's \
+             velocity along the bowing direction jumps) is at {} of the length from the \
+             bridge in the successive snapshots, spanning {:.2} of the length; peak \
+             deflection {:.3} mm. (The body's deformation is not drawn: the asset keeps the \
+             body's modes only at the interface and receiving points.)",
             r.note(),
+            corners
+                .iter()
+                .map(|c| format!("{c:.2}"))
+                .collect::<Vec<_>>()
+                .join(", "),
             span,
             1e3 * peak
         ),
@@ -483,14 +531,62 @@ pub fn trajectory_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
     Ok((bytes, figure))
 }
 
-/// Window where beats are measured: from a quarter of the run (past the attack).
-fn beat_window(rows: &[ProbeRow]) -> &[ProbeRow] {
-    &rows[rows.len() / 4..]
+/// Where beats are measured: from 0.2 s (past the attack: the coupled D4 repeats period to
+/// period within 20% from 0.14 s), or from a quarter of a shorter run, to the end.
+fn beat_window(rows: &[ProbeRow], fs: f64) -> &[ProbeRow] {
+    let from = ((0.2 * fs) as usize).min(rows.len() / 4);
+    &rows[from..]
 }
 
-fn receiver_beats(r: &Runs, rows: &[ProbeRow]) -> Beats {
-    let x: Vec<f64> = beat_window(rows).iter().map(|x| x.receiver_vel).collect();
-    beats(&x, r.fs(), r.pitch_hz())
+/// The pitch of a model's own steady bow-point velocity (the models' pitches differ).
+fn own_pitch(r: &Runs, rows: &[ProbeRow]) -> f64 {
+    let v: Vec<f64> = r.steady(rows).iter().map(|x| x.vel_bow).collect();
+    pitch(&v, r.fs(), r.string.nominal_hz()).0
+}
+
+/// Beats of the receiver's fundamental: the periodic modulation of its envelope (see
+/// `tests/coupled.rs`, figs. 17-19: the bowed plane's pitch against the free plane's).
+fn receiver_beats(r: &Runs, rows: &[ProbeRow]) -> Modulation {
+    let x: Vec<f64> = beat_window(rows, r.fs())
+        .iter()
+        .map(|x| x.receiver_vel)
+        .collect();
+    beat_at(&x, r.fs(), own_pitch(r, rows))
+}
+
+/// The bow point across the bowing direction (the plane friction does not hold): the
+/// frequency of its strongest line within 3% of the pitch `f0`, and the beats of its
+/// fundamental.
+fn free_plane(r: &Runs, f0: f64) -> (f64, Modulation) {
+    let (_, normal) = directions(r.settings.bow_angle);
+    let across: Vec<f64> = beat_window(&r.coupled, r.fs())
+        .iter()
+        .map(|x| normal[0] * x.vel[0] + normal[1] * x.vel[1])
+        .collect();
+    (
+        strongest_line(&across, r.fs(), 0.97 * f0, 1.03 * f0, 0.05),
+        beat_at(&across, r.fs(), f0),
+    )
+}
+
+/// A beat for a caption: the index and frequency of the strongest periodic modulation, read
+/// against the thresholds of `tests/coupled.rs` (0.1: a ±10% swell, visible and audible;
+/// 0.03: about the just-noticeable amplitude modulation at 2-8 Hz).
+fn beat_text(b: &Modulation) -> String {
+    if !b.freq_hz.is_finite() {
+        return "no beat measurable (the window holds under two cycles of 20 Hz)".into();
+    }
+    let verdict = if b.index >= 0.1 {
+        "beats"
+    } else if b.index < 0.03 {
+        "no beats"
+    } else {
+        "faint modulation"
+    };
+    format!(
+        "{verdict}: strongest periodic modulation index {:.3} at {:.2} Hz",
+        b.index, b.freq_hz
+    )
 }
 
 /// Figs. 15, 18 and 19: the receiving point's velocity; `models` picks which models.
@@ -512,7 +608,7 @@ pub fn receiver_figure(
     if uncoupled {
         runs.push(("uncoupled (bridge force one way)", &r.uncoupled, PALETTE[1]));
     }
-    let stats: Vec<(f64, Beats)> = runs
+    let stats: Vec<(f64, Modulation)> = runs
         .iter()
         .map(|(_, rows, _)| {
             let x: Vec<f64> = r.steady(rows).iter().map(|x| x.receiver_vel).collect();
@@ -561,31 +657,27 @@ pub fn receiver_figure(
             &format!("RMS receiver velocity, {key}, second half"),
         ));
         numbers.push(Number::new(
-            &format!("{p}.{key}_beat_depth"),
-            b.depth,
+            &format!("{p}.{key}_beat_index"),
+            b.index,
             "",
-            &format!("per-period peak modulation depth, {key}"),
+            &format!("beat (modulation) index of the fundamental's envelope, {key}"),
         ));
         numbers.push(Number::new(
-            &format!("{p}.{key}_beat_period_ms"),
-            1e3 * b.period,
-            "ms",
-            &format!("beat period of the envelope, {key} (NaN: none)"),
+            &format!("{p}.{key}_beat_hz"),
+            b.freq_hz,
+            "Hz",
+            &format!("beat frequency of the fundamental, {key} (NaN: window too short)"),
         ));
         parts.push(format!(
-            "{key}: RMS {:.3} mm/s, envelope modulation depth {:.3}{}",
+            "{key}: RMS {:.3} mm/s; the fundamental's envelope: {}",
             1e3 * rms_v,
-            b.depth,
-            if b.period.is_finite() {
-                format!(", beat period {:.1} ms", 1e3 * b.period)
-            } else {
-                ", no beat period".into()
-            }
+            beat_text(b)
         ));
     }
     let caption = format!(
         "Skin-normal velocity at the receiving point, {} string ({}) bowed as in fig. 12; \
-         {} (envelope: each period's peak from a quarter of the run on).",
+         {} (from 0.2 s on, trend removed; index m of A_0 (1 + m cos 2πft), the weaker of \
+         two beating lines over the stronger; 0.1 or more is a visible and audible beat).",
         r.which(),
         r.note(),
         parts.join("; ")

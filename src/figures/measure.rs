@@ -1,5 +1,6 @@
 //! Numbers measured from probe signals: pitch, stick-slip episodes, the onset of periodic
-//! motion, beats, the trajectory's principal axes, and the Schelleng classification.
+//! motion, beats (the periodic modulation of one harmonic's envelope), the trajectory's
+//! principal axes, and the Schelleng classification.
 
 use crate::engine::render::ProbeRow;
 
@@ -147,62 +148,154 @@ pub fn periodic_from(x: &[f64], fs: f64, f: f64, tol: f64) -> f64 {
     }
 }
 
-/// Beats of a periodic signal: the peak |x| of each period `fs/f`, its modulation depth
-/// `(max - min)/(max + min)` and the beat period (s): past the first zero of the envelope's
-/// (unbiased) autocorrelation, its first local maximum within 10% of the highest (NaN if
-/// the envelope has none).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Beats {
-    pub depth: f64,
-    pub period: f64,
+/// Envelope of the component of `x` near `f` Hz: the magnitude of its complex demodulation
+/// over a Hann window of `window` samples, every `hop` samples (the amplitude of a sinusoid
+/// at `f`). A window of several periods of the note's pitch passes slow modulations (beats)
+/// and rejects the neighbouring harmonics.
+pub fn band_envelope(x: &[f64], fs: f64, f: f64, window: usize, hop: usize) -> Vec<f64> {
+    let w = window.max(2);
+    let hop = hop.max(1);
+    let win: Vec<f64> = (0..w)
+        .map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / w as f64).cos())
+        .collect();
+    let half_sum = win.iter().sum::<f64>() / 2.0;
+    let step = std::f64::consts::TAU * f / fs;
+    let mut out = Vec::new();
+    let mut s = 0;
+    while s + w <= x.len() {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (j, (v, wj)) in x[s..s + w].iter().zip(&win).enumerate() {
+            let (sn, cs) = (step * (s + j) as f64).sin_cos();
+            re += wj * v * cs;
+            im -= wj * v * sn;
+        }
+        out.push(re.hypot(im) / half_sum);
+        s += hop;
+    }
+    out
 }
 
-pub fn beats(x: &[f64], fs: f64, f: f64) -> Beats {
-    let p = fs / f;
-    let count = (x.len() as f64 / p).floor() as usize;
-    let env: Vec<f64> = (0..count)
-        .map(|k| {
-            let (a, b) = (
-                (k as f64 * p) as usize,
-                (((k + 1) as f64 * p) as usize).min(x.len()),
-            );
-            x[a..b].iter().fold(0.0f64, |m, v| m.max(v.abs()))
-        })
-        .collect();
-    let (mx, mn) = env
-        .iter()
-        .fold((0.0f64, f64::INFINITY), |(a, b), &v| (a.max(v), b.min(v)));
-    let depth = if env.is_empty() || mx <= 0.0 {
-        0.0
-    } else {
-        (mx - mn) / (mx + mn)
+/// A periodic amplitude modulation (beats) of an envelope.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Modulation {
+    /// Modulation index m of `A(t) = A_0 (1 + m cos 2π f t)`: for two tones of amplitudes a
+    /// and b < a, m = b/a.
+    pub index: f64,
+    /// Modulation (beat) frequency, Hz.
+    pub freq_hz: f64,
+}
+
+/// The strongest periodic modulation of `env` (sampled at `rate` Hz) between `lo_hz` and
+/// `hi_hz`: the envelope's linear trend (growth or decay) is removed, the rest Hann-windowed
+/// and its spectrum searched on a 0.05 Hz grid. `lo_hz` is raised to two cycles per window,
+/// so a modulation counts only if it repeats. Index 0 if the envelope is empty or zero.
+pub fn modulation(env: &[f64], rate: f64, lo_hz: f64, hi_hz: f64) -> Modulation {
+    let n = env.len();
+    let none = Modulation {
+        index: 0.0,
+        freq_hz: f64::NAN,
     };
-    let mean = env.iter().sum::<f64>() / env.len().max(1) as f64;
-    let e: Vec<f64> = env.iter().map(|v| v - mean).collect();
-    // Unbiased: each lag's sum over its own number of products, so long lags are not
-    // penalised for their shorter overlap.
-    let r = |lag: usize| -> f64 {
-        let n = e.len() - lag;
-        e[..n]
-            .iter()
-            .zip(&e[lag..])
-            .map(|(a, b)| a * b)
-            .sum::<f64>()
-            / n as f64
-    };
-    let mut period = f64::NAN;
-    let half = e.len() / 2;
-    if let Some(zero) = (1..half).find(|&l| r(l) <= 0.0)
-        && let Some(best) = (zero..half).max_by(|&a, &b| r(a).total_cmp(&r(b)))
-        && r(best) > 0.0
-    {
-        // The first local maximum within 10% of the highest: one beat, not a multiple.
-        let first = (zero.max(1)..half.saturating_sub(1))
-            .find(|&l| r(l) >= 0.9 * r(best) && r(l) >= r(l - 1) && r(l) >= r(l + 1))
-            .unwrap_or(best);
-        period = first as f64 * p / fs;
+    if n < 8 {
+        return none;
     }
-    Beats { depth, period }
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / rate).collect();
+    let (mt, ma) = (
+        t.iter().sum::<f64>() / n as f64,
+        env.iter().sum::<f64>() / n as f64,
+    );
+    if ma <= 0.0 {
+        return none;
+    }
+    let stt: f64 = t.iter().map(|v| (v - mt).powi(2)).sum();
+    let sta: f64 = t.iter().zip(env).map(|(a, b)| (a - mt) * (b - ma)).sum();
+    let slope = sta / stt;
+    let w: Vec<f64> = (0..n)
+        .map(|i| 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n as f64).cos())
+        .collect();
+    let sw: f64 = w.iter().sum();
+    let r: Vec<f64> = (0..n)
+        .map(|i| w[i] * (env[i] - ma - slope * (t[i] - mt)))
+        .collect();
+    let lo = lo_hz.max(2.0 * rate / n as f64);
+    let mut best = none;
+    let mut f = lo;
+    while f <= hi_hz.min(rate / 2.0) {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (ti, ri) in t.iter().zip(&r) {
+            let (sn, cs) = (std::f64::consts::TAU * f * ti).sin_cos();
+            re += ri * cs;
+            im -= ri * sn;
+        }
+        let index = 2.0 * re.hypot(im) / (sw * ma);
+        if index > best.index {
+            best = Modulation { index, freq_hz: f };
+        }
+        f += 0.05;
+    }
+    best
+}
+
+/// Envelope window and hop for beats: 40 ms (about twelve periods of D4) passes
+/// modulations up to 20 Hz within 3 dB and rejects the harmonics either side; 5 ms steps.
+pub const BEAT_ENVELOPE_S: f64 = 0.04;
+pub const BEAT_HOP_S: f64 = 0.005;
+/// Beat frequencies searched: up to 20 Hz, where amplitude fluctuation is heard as beats
+/// (faster ones turn into roughness).
+pub const BEAT_MAX_HZ: f64 = 20.0;
+
+/// The beats of the component of `x` at `f` Hz: its envelope ([`band_envelope`]) and the
+/// strongest periodic modulation of that envelope ([`modulation`]) up to [`BEAT_MAX_HZ`].
+pub fn beat_at(x: &[f64], fs: f64, f: f64) -> Modulation {
+    let hop = (BEAT_HOP_S * fs).round().max(1.0) as usize;
+    let env = band_envelope(x, fs, f, (BEAT_ENVELOPE_S * fs).round() as usize, hop);
+    modulation(&env, fs / hop as f64, 0.0, BEAT_MAX_HZ)
+}
+
+/// Frequency (Hz) of the strongest spectral line of `x` between `lo` and `hi`, by a Hann-
+/// windowed direct DFT on a `step` Hz grid.
+pub fn strongest_line(x: &[f64], fs: f64, lo: f64, hi: f64, step: f64) -> f64 {
+    let n = x.len() as f64;
+    let w: Vec<f64> = x
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v * (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n).cos()))
+        .collect();
+    let (mut best, mut best_p) = (f64::NAN, -1.0);
+    let steps = ((hi - lo) / step).floor().max(0.0) as usize;
+    for k in 0..=steps {
+        let f = lo + k as f64 * step;
+        let d = std::f64::consts::TAU * f / fs;
+        let (mut re, mut im) = (0.0, 0.0);
+        for (i, v) in w.iter().enumerate() {
+            let (sn, cs) = (d * i as f64).sin_cos();
+            re += v * cs;
+            im -= v * sn;
+        }
+        let p = re * re + im * im;
+        if p > best_p {
+            best_p = p;
+            best = f;
+        }
+    }
+    best
+}
+
+/// The Helmholtz corner of a string's velocity profile `v` sampled at increasing positions
+/// `xs`: in Helmholtz motion the velocity along the string is piecewise linear with one jump,
+/// at the corner, so the corner is the midpoint of the largest step `|v[i+1] - v[i]|`,
+/// looking only at steps whose points lie more than `margin` (a share of the length) from
+/// either end. NaN if there are no such steps.
+pub fn helmholtz_corner(xs: &[f64], v: &[f64], margin: f64) -> f64 {
+    let n = xs.len().min(v.len());
+    if n < 2 {
+        return f64::NAN;
+    }
+    let (x0, x1) = (xs[0], xs[n - 1]);
+    let (lo, hi) = (x0 + margin * (x1 - x0), x1 - margin * (x1 - x0));
+    (0..n - 1)
+        .filter(|&i| xs[i] >= lo && xs[i + 1] <= hi)
+        .max_by(|&a, &b| (v[a + 1] - v[a]).abs().total_cmp(&(v[b + 1] - v[b]).abs()))
+        .map_or(f64::NAN, |i| 0.5 * (xs[i] + xs[i + 1]))
 }
 
 /// Principal axes of a 2-D point cloud: (minor/major axis ratio, major axis angle from the
@@ -315,20 +408,100 @@ mod tests {
         assert!((angle - 30.0).abs() < 0.1, "{angle}");
     }
 
+    /// Ideal Helmholtz motion on a string of length 1 bowed at β = 0.12, as a modal sum of
+    /// 60 modes rounded by a damping that rises with the mode number (as the strings'), plus
+    /// the kink the friction force makes at the bow, varying over the period: eight snapshots
+    /// over one period. The paper's A4 (T = 51.5 N, c = 341 m/s, v_B/β = 5.8 m/s) has a corner
+    /// slope jump of 0.017 and a bow kink of up to μ_s f_B / T = 0.023; the kink here is 0.6
+    /// of the corner's. The corner must be found where the velocity jumps analytically, and
+    /// span the string; the deflection's largest curvature (fig. 13's old detector) sits at
+    /// the bow instead, which this test also checks, so that it fails on the old detector.
     #[test]
-    fn beats_of_two_tones() {
-        let fs = 48_000.0;
-        // 440 and 444 Hz: 4 Hz beats (0.25 s); the envelope swings between 1 ± 1/3, depth 1/3.
-        let x: Vec<f64> = (0..48_000)
-            .map(|i| {
-                let t = i as f64 / fs;
-                (std::f64::consts::TAU * 440.0 * t).sin()
-                    + 1.0 / 3.0 * (std::f64::consts::TAU * 444.0 * t).sin()
-            })
+    fn helmholtz_corner_tracks_the_travelling_corner() {
+        use std::f64::consts::PI;
+        let (beta, points, modes) = (0.12, 241, 60);
+        let xs: Vec<f64> = (0..points)
+            .map(|k| k as f64 / (points - 1) as f64)
             .collect();
-        let b = beats(&x, fs, 440.0);
-        assert!((b.period - 0.25).abs() < 0.01, "{b:?}");
-        assert!((b.depth - 1.0 / 3.0).abs() < 0.02, "{b:?}");
+        let round = |n: f64| (-(n / 40.0).powi(2)).exp();
+        let tri = |x: f64| {
+            if x < beta {
+                x / beta
+            } else {
+                (1.0 - x) / (1.0 - beta)
+            }
+        };
+        // y = Σ sin(nπx) sin(nπt)/n², v = Σ sin(nπx) cos(nπt)/n: period T = 2, the corner's
+        // slope jump π²/2; the kink's slope jump 0.6 π²/2 (1 + sin πt / 2).
+        let kink = 0.6 * PI * PI / 2.0 * beta * (1.0 - beta);
+        let shape = |t: f64| -> (Vec<f64>, Vec<f64>) {
+            let mut y = vec![0.0; points];
+            let mut v = vec![0.0; points];
+            for n in 1..=modes {
+                let nf = n as f64;
+                for (k, &x) in xs.iter().enumerate() {
+                    let s = (nf * PI * x).sin() * round(nf);
+                    y[k] += s * (nf * PI * t).sin() / (nf * nf);
+                    v[k] += s * (nf * PI * t).cos() / nf;
+                }
+            }
+            for (k, &x) in xs.iter().enumerate() {
+                y[k] += kink * (1.0 + 0.5 * (PI * t).sin()) * tri(x);
+                v[k] += kink * 0.5 * PI * (PI * t).cos() * tri(x);
+            }
+            (y, v)
+        };
+        let mut found = Vec::new();
+        for j in 0..8 {
+            let t = 0.03 + 2.0 * j as f64 / 8.0;
+            let (y, v) = shape(t);
+            let corner = helmholtz_corner(&xs, &v, 0.02);
+            // v's jumps are where π(x ± t) ≡ 0 (mod 2π): x = t, then x = 2 - t.
+            let want = if t <= 1.0 { t } else { 2.0 - t };
+            assert!(
+                (corner - want).abs() < 0.01,
+                "t {t}: corner at {corner}, analytic {want}"
+            );
+            found.push(corner);
+            // The old detector: the largest |second difference| of the deflection.
+            let curv = (2..points - 2)
+                .max_by(|&a, &b| {
+                    let c = |i: usize| (y[i + 1] - 2.0 * y[i] + y[i - 1]).abs();
+                    c(a).total_cmp(&c(b))
+                })
+                .unwrap();
+            assert!(
+                (xs[curv] - beta).abs() < 0.01,
+                "t {t}: the deflection's curvature peaks at {}, not at the bow",
+                xs[curv]
+            );
+        }
+        let span = found.iter().copied().fold(f64::MIN, f64::max)
+            - found.iter().copied().fold(f64::MAX, f64::min);
+        assert!(span > 0.9, "corner span {span}: {found:?}");
+    }
+
+    #[test]
+    fn modulation_of_two_tones_on_a_decay() {
+        let fs = 48_000.0;
+        // 300 Hz and 303 Hz at a fifth of its amplitude: 3 Hz beats of index 0.2, both
+        // fading together (the trend must not count); a lone fading tone has none.
+        for (b, want) in [(0.2, 0.2), (0.0, 0.0)] {
+            let x: Vec<f64> = (0..96_000)
+                .map(|i| {
+                    let t = i as f64 / fs;
+                    let fade = 1.0 - 0.3 * t;
+                    fade * ((std::f64::consts::TAU * 300.0 * t).sin()
+                        + b * (std::f64::consts::TAU * 303.0 * t).sin())
+                })
+                .collect();
+            let env = band_envelope(&x, fs, 300.0, 1920, 240);
+            let m = modulation(&env, fs / 240.0, 0.5, 20.0);
+            assert!((m.index - want).abs() < 0.02, "{b}: {m:?}");
+            if b > 0.0 {
+                assert!((m.freq_hz - 3.0).abs() < 0.1, "{m:?}");
+            }
+        }
     }
 
     #[test]

@@ -1,0 +1,88 @@
+//! Exploration: why the coupled D4's bowed pitch sits below its free (perpendicular) one.
+//! Four variants: real body / rigid body, stiff / flexible (no bending) strings.
+use erhu::engine::bow::{BowInput, directions};
+use erhu::engine::coupled::{Coupled, CoupledSettings};
+use erhu::engine::friction::FrictionLaw;
+use erhu::modal::asset::ModalAsset;
+use erhu::modal::report::DampingPreset;
+use erhu::model::StringId;
+use std::f64::consts::TAU;
+
+fn power_at(x: &[f64], fs: f64, f: f64) -> f64 {
+    let n = x.len() as f64;
+    let (mut re, mut im) = (0.0, 0.0);
+    for (i, v) in x.iter().enumerate() {
+        let w = 0.5 - 0.5 * (TAU * i as f64 / n).cos();
+        let ph = TAU * f * i as f64 / fs;
+        re += w * v * ph.cos();
+        im -= w * v * ph.sin();
+    }
+    (re * re + im * im) / (n * n)
+}
+
+fn main() {
+    let fs = 48_000.0;
+    for (rigid, flexible, detune) in [
+        (false, false, 1.0),
+        (false, false, 0.9),
+        (true, false, 1.0),
+        (false, true, 1.0),
+        (true, true, 1.0),
+    ] {
+        let mut asset = ModalAsset::embedded();
+        if rigid {
+            for p in &mut asset.body.points {
+                p.shapes.iter_mut().for_each(|s| *s = [0.0; 6]);
+            }
+            asset
+                .body
+                .residual_flexibility
+                .iter_mut()
+                .for_each(|x| *x = 0.0);
+        }
+        if flexible {
+            for s in &mut asset.strings {
+                s.section.i_y = 1e-30;
+                s.section.i_z = 1e-30;
+            }
+        }
+        let settings = CoupledSettings {
+            bowed: StringId::Inner,
+            bow_position: asset.strings[0].paper_bow_distance,
+            lengths: [asset.strings[0].length, detune * asset.strings[1].length],
+            damping: DampingPreset::Default,
+            sample_rate: fs,
+            body_max_hz: f64::INFINITY,
+        };
+        let mut model = Coupled::new(&asset, &settings, FrictionLaw::default());
+        let bow = BowInput {
+            speed: 0.7,
+            force: 1.46,
+            angle: 45f64.to_radians(),
+        };
+        let (along, normal) = directions(bow.angle);
+        let (mut va, mut vp) = (Vec::new(), Vec::new());
+        for _ in 0..(2.0 * fs) as usize {
+            let o = model.step(bow);
+            va.push(along[0] * o.velocity[0] + along[1] * o.velocity[1]);
+            vp.push(normal[0] * o.velocity[0] + normal[1] * o.velocity[1]);
+        }
+        let w = &va[(0.2 * fs) as usize..];
+        let f0 = erhu::figures::measure::pitch(w, fs, 293.66).0;
+        let wp = &vp[(0.2 * fs) as usize..];
+        // Strongest line of v_perp within 285-300 Hz.
+        let (mut best, mut bp) = (0.0, 0.0);
+        for i in 0..3000 {
+            let f = 285.0 + 0.005 * i as f64;
+            let p = power_at(wp, fs, f);
+            if p > bp {
+                bp = p;
+                best = f;
+            }
+        }
+        println!(
+            "rigid body {rigid}, no bending {flexible}, outer length x{detune}: bowed pitch {f0:.3} Hz, v_perp strongest line {best:.3} Hz, beat {:.3} Hz",
+            (best - f0).abs()
+        );
+    }
+}
