@@ -31,15 +31,25 @@ const MIN_WINDOW_SECONDS: f64 = 1024.0 / 48_000.0;
 /// Share of a window's measured error corrected at once: converges within a few windows
 /// without overshoot (the plant is a pure gain: cents of finger give cents of pitch).
 const GAIN: f64 = 0.5;
+/// Fastest the hand moves a finger or a peg to a new correction (cents per second): a
+/// 5-cent correction takes 10 ms, within one listening window, but never lands in a
+/// single control step (a finger jumping 5 cents mid-stroke shocked the bowed string, at
+/// 192 kHz into a peak five times the note's).
+const SLEW_CENTS_PER_SECOND: f64 = 500.0;
 
 /// Slip-onset timing and the learned finger corrections, all preallocated.
 #[derive(Clone, Debug)]
 pub struct Ear {
     sample_rate: f64,
-    /// Learned correction (cents) per string and semitone above the open string.
+    /// Learned correction (cents) per string and semitone above the open string: where
+    /// the hand is going.
     learned: [[f64; POSITIONS]; 2],
-    /// Learned peg correction (cents) of each open string.
+    /// Where the hand is: each correction as applied now, moving to `learned` at
+    /// [`SLEW_CENTS_PER_SECOND`].
+    applied: [[f64; POSITIONS]; 2],
+    /// Learned and applied peg correction (cents) of each open string.
     peg: [f64; 2],
+    peg_applied: [f64; 2],
     /// Samples heard since the last reset of the clock.
     clock: u64,
     was_slipping: bool,
@@ -57,7 +67,9 @@ impl Ear {
         Self {
             sample_rate,
             learned: [[0.0; POSITIONS]; 2],
+            applied: [[0.0; POSITIONS]; 2],
             peg: [0.0; 2],
+            peg_applied: [0.0; 2],
             clock: 0,
             was_slipping: false,
             last_onset: None,
@@ -80,18 +92,18 @@ impl Ear {
     /// The finger's pitch for `wanted_hz` on `string`: the wanted pitch times the learned
     /// correction.
     pub fn finger_hz(&self, string: StringId, wanted_hz: f64) -> f64 {
-        let c = self.learned[string.index()][Self::position(string, wanted_hz)];
+        let c = self.applied[string.index()][Self::position(string, wanted_hz)];
         wanted_hz * (c / 1200.0).exp2()
     }
 
     /// Correction (cents) remembered for `wanted_hz` on `string`.
     pub fn correction_cents(&self, string: StringId, wanted_hz: f64) -> f64 {
-        self.learned[string.index()][Self::position(string, wanted_hz)]
+        self.applied[string.index()][Self::position(string, wanted_hz)]
     }
 
     /// The peg's correction of `string` (cents): its open pitch raised by this much.
     pub fn peg_cents(&self, string: StringId) -> f64 {
-        self.peg[string.index()]
+        self.peg_applied[string.index()]
     }
 
     /// Forgets the current listening window (a new stroke or string); keeps what was learned.
@@ -107,7 +119,9 @@ impl Ear {
     pub fn reset(&mut self) {
         self.restart();
         self.learned = [[0.0; POSITIONS]; 2];
+        self.applied = [[0.0; POSITIONS]; 2];
         self.peg = [0.0; 2];
+        self.peg_applied = [0.0; 2];
         self.clock = 0;
     }
 
@@ -115,6 +129,21 @@ impl Ear {
     /// string is open (heard errors go to its peg) or stopped (to the finger).
     pub fn listen(&mut self, string: StringId, wanted_hz: f64, slipping: bool, open: bool) {
         self.clock += 1;
+        // The hand moves towards what was learned for the note being played.
+        let step = SLEW_CENTS_PER_SECOND / self.sample_rate;
+        let (target, hand) = if open {
+            (
+                self.peg[string.index()],
+                &mut self.peg_applied[string.index()],
+            )
+        } else {
+            let p = Self::position(string, wanted_hz);
+            (
+                self.learned[string.index()][p],
+                &mut self.applied[string.index()][p],
+            )
+        };
+        *hand += (target - *hand).clamp(-step, step);
         let onset = slipping && !self.was_slipping;
         self.was_slipping = slipping;
         if self.last_onset.is_some() {
@@ -149,12 +178,20 @@ impl Ear {
             let heard_hz = self.sample_rate * f64::from(self.periods) / span;
             let mean_wanted = self.wanted_sum / self.wanted_samples.max(1) as f64;
             let error = 1200.0 * (mean_wanted / heard_hz).log2();
-            let slot = if open {
-                &mut self.peg[string.index()]
+            // From where the hand is, not where it was going: what was heard is its doing.
+            let (slot, hand) = if open {
+                (
+                    &mut self.peg[string.index()],
+                    self.peg_applied[string.index()],
+                )
             } else {
-                &mut self.learned[string.index()][Self::position(string, mean_wanted)]
+                let p = Self::position(string, mean_wanted);
+                (
+                    &mut self.learned[string.index()][p],
+                    self.applied[string.index()][p],
+                )
             };
-            *slot = (*slot + GAIN * error).clamp(-MAX_CORRECTION_CENTS, MAX_CORRECTION_CENTS);
+            *slot = (hand + GAIN * error).clamp(-MAX_CORRECTION_CENTS, MAX_CORRECTION_CENTS);
             self.window_start = now;
             self.periods = 0;
             self.wanted_sum = 0.0;

@@ -33,27 +33,27 @@ def key_hz(key):
     return 440.0 * 2.0 ** ((key - 69) / 12.0)
 
 
-def pitch(x, near_hz):
+def pitch(x, near_hz, fs=FS):
     """Fundamental near `near_hz` by autocorrelation with parabolic refinement (+-25%)."""
     x = x - x.mean()
-    guess = FS / near_hz
+    guess = fs / near_hz
     lo, hi = int(guess * 0.8), int(guess * 1.25)
     r = np.array([np.dot(x[:-lag], x[lag:]) for lag in range(lo - 1, hi + 2)])
     best = int(np.argmax(r[1:-1])) + 1
     a, b, c = r[best - 1], r[best], r[best + 1]
     shift = 0.5 * (a - c) / (a - 2 * b + c)
-    return FS / (lo - 1 + best + shift)
+    return fs / (lo - 1 + best + shift)
 
 
 def rms(x):
     return float(np.sqrt(np.mean(np.square(x)))) if len(x) else 0.0
 
 
-def span(x, t0, t1):
-    return x[int(t0 * FS) : int(t1 * FS)]
+def span(x, t0, t1, fs=FS):
+    return x[int(t0 * fs) : int(t1 * fs)]
 
 
-def check_phrase(x, host):
+def check_phrase(x, host, fs=FS):
     """The checks every host's render of the phrase must pass."""
     check(bool(np.all(np.isfinite(x))), f"{host}: output finite")
     check(float(np.max(np.abs(x))) < 8.0, f"{host}: output bounded ({np.max(np.abs(x)):.3f})")
@@ -61,11 +61,11 @@ def check_phrase(x, host):
     loud = []
     for n in PHRASE["notes"]:
         f0 = key_hz(n["key"])
-        bowing = span(x, n["start"] + 0.1, n["end"])
+        bowing = span(x, n["start"] + 0.1, n["end"], fs)
         level = rms(bowing)
         loud.append(level)
         check(level > 1e-3, f"{host}: key {n['key']} sounds while bowing (rms {level:.4f})")
-        f = pitch(span(x, n["end"] - 0.5, n["end"] - 0.02), f0)
+        f = pitch(span(x, n["end"] - 0.5, n["end"] - 0.02, fs), f0, fs)
         cents = 1200 * np.log2(f / f0)
         check(
             abs(cents) < PITCH_CENTS,
@@ -74,7 +74,7 @@ def check_phrase(x, host):
         last_end = max(last_end, n["end"])
     # After the last note-off the strings ring down freely: each 0.25 s quieter than the last.
     end = PHRASE["notes"][-1]["end"]
-    rings = [rms(span(x, end + 0.05 + 0.25 * i, end + 0.3 + 0.25 * i)) for i in range(3)]
+    rings = [rms(span(x, end + 0.05 + 0.25 * i, end + 0.3 + 0.25 * i, fs)) for i in range(3)]
     check(
         rings[0] < loud[-1] and rings[1] < 0.8 * rings[0] and rings[2] < 0.8 * rings[1],
         f"{host}: decays after note-off (rms {loud[-1]:.2e} bowing, then {', '.join(f'{r:.2e}' for r in rings)})",
@@ -125,6 +125,28 @@ def test_pedalboard(vst3):
         f"pedalboard: restored instance renders the same (max diff {np.max(np.abs(a - b)):.2e})",
     )
     return x
+
+
+def test_rates_and_blocks(vst3):
+    """Sample rates 44.1 to 192 kHz and block sizes 1 to 8192 in a real host: the phrase
+    passes every check at each rate, and blocks of 1 render exactly what blocks of 512 do."""
+    import pedalboard
+
+    plugin = pedalboard.load_plugin(vst3)
+    for fs, block in [(44100, 8192), (96000, 64), (192000, 1024)]:
+        audio = plugin(
+            midi_messages(), duration=DURATION, sample_rate=fs, num_channels=2, buffer_size=block, reset=True
+        )
+        check_phrase(np.asarray(audio)[0].astype(np.float64), f"pedalboard {fs} Hz, blocks of {block}", fs)
+    short = 2.8  # the first two notes and A4's release
+    a, b = (
+        np.asarray(
+            plugin(midi_messages(), duration=short, sample_rate=FS, num_channels=2, buffer_size=block, reset=True)
+        )[0]
+        for block in (512, 1)
+    )
+    d = float(np.max(np.abs(a - b)))
+    check(d < 1e-6, f"pedalboard: blocks of 1 and 512 render the same (max diff {d:.2e})")
 
 
 def test_dawdreamer(vst3):
@@ -194,6 +216,7 @@ def main():
     bundle_dir, clap_wav = sys.argv[1], sys.argv[2]
     vst3 = os.path.join(bundle_dir, "Erhu.vst3")
     x_pb = test_pedalboard(vst3)
+    test_rates_and_blocks(vst3)
     x_dd = test_dawdreamer(vst3)
     # pedalboard and dawdreamer place MIDI events on slightly different samples, so their
     # renders differ in detail (measured 2.6e-4); both pass the musical checks above.
