@@ -62,12 +62,13 @@ fn notes(x: &[f32], fs: f64, phrase: &Phrase) -> Vec<(f64, f64)> {
 const PITCH_CENTS: f64 = 5.0;
 
 /// The phrase at 44.1, 48, 96 and 192 kHz: it rings down after the last note-off, every note
-/// is within the 5 cents at every rate, and its level over the note's last 0.5 s within 2 dB of the 48 kHz render (measured:
-/// at most 1.4 dB, E5 at 192 kHz, and pitches within 0.6 cents; a dynamic step, p to mf, is 5-10 dB). The physics is the
-/// same at every rate (modes are prewarped to their exact frequencies, the player's ear
-/// listens over the same time); what differs is the discretisation of the stick-slip
-/// transitions (a corner lands on a whole sample: at 44.1 kHz and E5 that is 1.5% of a
-/// period) and the string modes kept below 0.45 fs, which shape the corner.
+/// is within the 5 cents at every rate, and its level over the note's last 0.5 s is
+/// within 2 dB of the 48 kHz render (measured: at most 1.4 dB, E5 at 192 kHz, and pitches
+/// within 0.6 cents; a dynamic step, p to mf, is 5-10 dB). The physics is the same at every
+/// rate (modes are prewarped to their exact frequencies, the player's ear listens over the
+/// same time); what differs is the discretisation of the stick-slip transitions (a corner
+/// lands on a whole sample: at 44.1 kHz and E5 that is 1.5% of a period) and the string
+/// modes kept below 0.45 fs, which shape the corner.
 #[test]
 fn sample_rates_from_44k1_to_192k_sound_the_same() {
     let phrase = phrase();
