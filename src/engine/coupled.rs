@@ -451,6 +451,9 @@ impl Coupled {
             }
         }
         if self.open[si] != open {
+            if !open {
+                self.stop_far_ends(si);
+            }
             self.open[si] = open;
             self.refresh_masks();
         }
@@ -490,6 +493,21 @@ impl Coupled {
         invert_into(g, nr, work, &mut self.g_inv);
         self.refresh_bow_coupling();
         self.shift_friction(1.0);
+    }
+
+    /// The finger comes down on a ringing open string: it stops the string where it is, so
+    /// the far ends (moving with the nut until now) come to rest. Left moving, a held end's
+    /// displacement constraint pulls it back to rest in one sample and the trapezoidal rule
+    /// leaves it a velocity alternating at the Nyquist rate, undamped, that the bow feels
+    /// (a stopped note after an open one went raucous, and the string later unstable).
+    fn stop_far_ends(&mut self, si: usize) {
+        for r in 0..self.rows.len() {
+            if self.row_string[r] == si && self.rows[r].end == 1 {
+                let sg = &mut self.segments[self.rows[r].segment];
+                let c = sg.modes() + 1;
+                (sg.x[c], sg.v[c], sg.a[c]) = (0.0, 0.0, 0.0);
+            }
+        }
     }
 
     /// Adds `sign` times the last friction force's share to the bowed segments' stored
