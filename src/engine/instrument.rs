@@ -36,6 +36,22 @@ const OPEN_TOLERANCE: f64 = 1.0005;
 /// fixed 5 cm from the bridge would be half-way along the string at A6.
 pub const MAX_BETA: f64 = 0.2;
 
+/// The bow lightens as the finger climbs, in proportion to the sounding length, so the force
+/// keeps its place in Schelleng's playable range: the bow stays at a distance `d` from the
+/// bridge, so `β = d/L` and Schelleng's maximum force `2 Z v_B/((μ_s - μ_d) β)`
+/// (`Z = sqrt(T μ)`, the string's wave impedance, the same at any length) is
+/// `2 Z v_B L/((μ_s - μ_d) d)`, proportional to `L`; the minimum, `Z² v_B/(2 R β²)`, falls
+/// as `L²`. The set force is the open string's; a stopped string of length `L` gets
+/// `L/L_open` of it. Without this the default 0.5 N (in the middle of the open string's
+/// range) was too heavy from C6 up on the outer string even with the bow brought to
+/// [`MAX_BETA`]: the string slipped once per period but a free component a few per cent
+/// below the note sounded with it (D6 18 cents flat, C#6 15 cents, G#5 5 cents; at 0.8 N
+/// the high notes went raucous), while 0.15-0.2 N played every note from C6 to A6 within
+/// 2 cents (`examples/range_pitch.rs`).
+fn bow_force_scale(length: f64, open_length: f64) -> f64 {
+    (length / open_length).clamp(0.0, 1.0)
+}
+
 /// Output scale per model, so the three play at comparable loudness (receiver velocity in
 /// m/s for `coupled`/`uncoupled`, bridge force in N for `kishi`): the paper's bowed A4
 /// peaks at 0.5-1.5 on each.
@@ -154,6 +170,9 @@ pub struct Instrument {
     /// The finger's pitch last applied; `None` for the open string.
     set_finger_hz: Option<f64>,
     law: FrictionLaw,
+    /// Share of the gesture's bow force the player uses at the current sounding length
+    /// ([`bow_force_scale`]).
+    force_scale: f64,
     counter: usize,
     /// How long the output has been below the idle level with the bow off.
     quiet: usize,
@@ -253,6 +272,7 @@ impl Instrument {
             set_position: g.bow_position,
             set_finger_hz: Some(0.0),
             law: g.law,
+            force_scale: 1.0,
             counter: 0,
             quiet: 0,
             idle_after: (IDLE_SECONDS * sample_rate).round() as usize,
@@ -273,6 +293,12 @@ impl Instrument {
     /// The finger correction the ear has learned for `pitch_hz` on `string` (cents).
     pub fn correction_cents(&self, string: StringId, pitch_hz: f64) -> f64 {
         self.ear.correction_cents(string, pitch_hz)
+    }
+
+    /// Whether the bow slipped on the sounding model in the last sample (one slip per period
+    /// is Helmholtz motion).
+    pub fn slipping(&self) -> bool {
+        self.voices[self.active].strings.slipping()
     }
 
     /// Whether the voice is resting (bow off, sound died away, nothing computed).
@@ -326,6 +352,7 @@ impl Instrument {
         v.set_length(g.string, length);
         v.set_bow(g.string, position);
         v.set_law(g.law);
+        self.force_scale = bow_force_scale(length, self.open_length[g.string.index()]);
     }
 
     /// Renders one sample of `g`.
@@ -377,16 +404,20 @@ impl Instrument {
         // A voice fading in starts at rest: its bow comes in with the fade, as a stroke's
         // attack, not at full speed and force at once (an abrupt start's first slips would
         // be the loudest steps of the switch).
+        let played = BowInput {
+            force: self.force_scale * g.bow.force,
+            ..g.bow
+        };
         let bow = match self.fading {
             Some((_, left)) => {
                 let r = 1.0 - left as f64 / self.fade_len.max(1) as f64;
                 BowInput {
-                    speed: r * g.bow.speed,
-                    force: r * g.bow.force,
-                    ..g.bow
+                    speed: r * played.speed,
+                    force: r * played.force,
+                    ..played
                 }
             }
-            None => g.bow,
+            None => played,
         };
         let mut out = self.voices[self.active].step(bow, &self.axes);
         self.ear.listen(
@@ -397,7 +428,7 @@ impl Instrument {
         );
         if let Some((old, left)) = self.fading {
             let w = left as f64 / self.fade_len.max(1) as f64;
-            out = (1.0 - w) * out + w * self.voices[old].step(g.bow, &self.axes);
+            out = (1.0 - w) * out + w * self.voices[old].step(played, &self.axes);
             self.fading = (left > 1).then_some((old, left - 1));
         }
         if !out.is_finite() {
@@ -441,5 +472,6 @@ impl Instrument {
         self.counter = 0;
         self.set_finger_hz = Some(0.0);
         self.set_peg = [0.0; 2];
+        self.force_scale = 1.0;
     }
 }

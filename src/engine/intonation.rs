@@ -68,25 +68,31 @@ impl Ear {
         }
     }
 
-    fn position(string: StringId, wanted_hz: f64) -> usize {
+    /// The remembered positions either side of `wanted_hz` on `string` and the weight of the
+    /// upper one: between semitones (a glide, vibrato, a bend) the finger's correction is
+    /// interpolated, so it changes continuously, not in steps at each half semitone.
+    fn positions(string: StringId, wanted_hz: f64) -> (usize, usize, f64) {
         let semis = 12.0 * (wanted_hz / string.nominal_hz()).log2();
-        if semis.is_finite() {
-            semis.round().clamp(0.0, (POSITIONS - 1) as f64) as usize
-        } else {
-            0
+        if !semis.is_finite() {
+            return (0, 0, 0.0);
         }
+        let s = semis.clamp(0.0, (POSITIONS - 1) as f64);
+        let lo = s.floor() as usize;
+        let hi = (lo + 1).min(POSITIONS - 1);
+        (lo, hi, s - lo as f64)
     }
 
     /// The finger's pitch for `wanted_hz` on `string`: the wanted pitch times the learned
     /// correction.
     pub fn finger_hz(&self, string: StringId, wanted_hz: f64) -> f64 {
-        let c = self.learned[string.index()][Self::position(string, wanted_hz)];
-        wanted_hz * (c / 1200.0).exp2()
+        wanted_hz * (self.correction_cents(string, wanted_hz) / 1200.0).exp2()
     }
 
     /// Correction (cents) remembered for `wanted_hz` on `string`.
     pub fn correction_cents(&self, string: StringId, wanted_hz: f64) -> f64 {
-        self.learned[string.index()][Self::position(string, wanted_hz)]
+        let (lo, hi, w) = Self::positions(string, wanted_hz);
+        let l = &self.learned[string.index()];
+        (1.0 - w) * l[lo] + w * l[hi]
     }
 
     /// The peg's correction of `string` (cents): its open pitch raised by this much.
@@ -149,12 +155,20 @@ impl Ear {
             let heard_hz = self.sample_rate * f64::from(self.periods) / span;
             let mean_wanted = self.wanted_sum / self.wanted_samples.max(1) as f64;
             let error = 1200.0 * (mean_wanted / heard_hz).log2();
-            let slot = if open {
-                &mut self.peg[string.index()]
+            let limit = |c: f64| c.clamp(-MAX_CORRECTION_CENTS, MAX_CORRECTION_CENTS);
+            if open {
+                let peg = &mut self.peg[string.index()];
+                *peg = limit(*peg + GAIN * error);
             } else {
-                &mut self.learned[string.index()][Self::position(string, mean_wanted)]
-            };
-            *slot = (*slot + GAIN * error).clamp(-MAX_CORRECTION_CENTS, MAX_CORRECTION_CENTS);
+                // Each neighbour learns by its share in the interpolation: a note on a
+                // semitone teaches that position alone.
+                let (lo, hi, w) = Self::positions(string, mean_wanted);
+                let l = &mut self.learned[string.index()];
+                l[lo] = limit(l[lo] + GAIN * error * (1.0 - w));
+                if hi != lo {
+                    l[hi] = limit(l[hi] + GAIN * error * w);
+                }
+            }
             self.window_start = now;
             self.periods = 0;
             self.wanted_sum = 0.0;

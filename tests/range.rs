@@ -1,0 +1,158 @@
+//! The erhu's range as the plugin plays it (engine issue "Pitch"): the performer at the
+//! plugin's default controls bows a note on every semitone from D4 (open inner) to A6 on
+//! the string it picks, and a legato glide from D4 to D5 slides without a click.
+
+use erhu::engine::friction::FrictionLaw;
+use erhu::engine::instrument::Instrument;
+use erhu::engine::render::Model;
+use erhu::figures::measure::pitch;
+use erhu::modal::asset::ModalAsset;
+use erhu::modal::report::DampingPreset;
+use erhu::plugin::params::StringChoice;
+use erhu::plugin::performer::{Controls, Event, Performer};
+
+const FS: f64 = 48_000.0;
+
+/// The plugin's default patch (as in tests/instrument.rs).
+fn controls() -> Controls {
+    Controls {
+        bow_force: 0.5,
+        bow_speed: 0.4,
+        bow_angle: 0.0,
+        bow_position: 0.05,
+        string: StringChoice::Auto,
+        model: Model::Coupled,
+        damping: DampingPreset::Default,
+        law: FrictionLaw::default(),
+        bend_range: 2.0,
+        vibrato_rate: 5.5,
+        vibrato_depth: 30.0,
+        portamento: 0.12,
+    }
+}
+
+fn hz(key: u8) -> f64 {
+    440.0 * ((key as f64 - 69.0) / 12.0).exp2()
+}
+
+fn note_on(key: u8) -> Event {
+    Event::NoteOn {
+        key,
+        hz: hz(key),
+        velocity: 0.8,
+    }
+}
+
+/// Renders `seconds` of the performer's gestures; also returns the slip onsets' sample
+/// indices.
+fn render(
+    perf: &mut Performer,
+    inst: &mut Instrument,
+    c: &Controls,
+    seconds: f64,
+) -> (Vec<f64>, Vec<usize>) {
+    let n = (seconds * FS) as usize;
+    let (mut out, mut onsets, mut was) = (Vec::with_capacity(n), Vec::new(), false);
+    for i in 0..n {
+        let g = perf.next(c);
+        out.push(inst.step(&g));
+        let s = inst.slipping();
+        if s && !was {
+            onsets.push(i);
+        }
+        was = s;
+    }
+    (out, onsets)
+}
+
+/// Every semitone from D4 to A6, one stroke each (1.5 s, then 0.1 s of ring), one after
+/// another on one instrument as a player would: over each note's last 0.5 s the pitch is
+/// within 3 cents of equal temperament and the string slips once per period (Helmholtz
+/// motion). Measured: within 2 cents everywhere, F#6 the worst (-1.9); before the bow
+/// lightened with the stopped length, C#6 to D6 were 15-18 cents flat, and before the finger
+/// brought a ringing open string's far end to rest every note after an open one grew
+/// raucous and the outer string went unstable.
+#[test]
+fn every_semitone_from_d4_to_a6_is_in_tune() {
+    let c = controls();
+    let asset = ModalAsset::embedded();
+    let mut inst = Instrument::new(&asset, FS, 10_000.0).unwrap();
+    let mut perf = Performer::new(FS);
+    let tail = (0.5 * FS) as usize;
+    let mut bad = Vec::new();
+    for key in 62u8..=93 {
+        let want = hz(key);
+        perf.event(note_on(key), &c, &inst);
+        let (out, onsets) = render(&mut perf, &mut inst, &c, 1.5);
+        let n = out.len();
+        let (f, _) = pitch(&out[n - tail..], FS, want);
+        let cents = 1200.0 * (f / want).log2();
+        let slips = onsets.iter().filter(|&&i| i >= n - tail).count() as f64;
+        let per_period = slips / (0.5 * want);
+        let string = perf.next(&c).string;
+        eprintln!("key {key} {string:?}: {cents:+.2} cents, {per_period:.3} slips per period");
+        if !(cents.abs() < 3.0 && (per_period - 1.0).abs() < 0.03) {
+            bad.push((key, cents, per_period));
+        }
+        perf.event(Event::NoteOff { key }, &c, &inst);
+        render(&mut perf, &mut inst, &c, 0.1);
+    }
+    assert!(bad.is_empty(), "out of tune or not Helmholtz: {bad:?}");
+}
+
+/// Largest sample-to-sample step of `x`.
+fn max_step(x: &[f64]) -> f64 {
+    x.windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(0.0, f64::max)
+}
+
+/// A legato glide from the open D4 to D5 on the inner string (the portamento, 0.12 s) is
+/// continuous: the finger moves at the instrument's control updates (every
+/// `CONTROL_INTERVAL` samples, the bow force following the length), and no jump between
+/// samples on an update (into the update's sample or the one after) exceeds the largest
+/// between updates, as in tests/coupled.rs's slide. (The sliding string's own slips are
+/// sharper than a steady note's, about 1.8 times D4's, between updates as much as at them.)
+/// The glide lands on D5 within 3 cents in Helmholtz motion.
+#[test]
+fn a_glide_from_d4_to_d5_is_continuous() {
+    use erhu::engine::instrument::CONTROL_INTERVAL;
+    let c = controls();
+    let asset = ModalAsset::embedded();
+    let mut inst = Instrument::new(&asset, FS, 10_000.0).unwrap();
+    let mut perf = Performer::new(FS);
+    perf.event(note_on(62), &c, &inst);
+    // A whole number of control intervals, so the updates fall on `after`'s multiples.
+    let (before, _) = render(&mut perf, &mut inst, &c, 1.0);
+    assert_eq!(before.len() % CONTROL_INTERVAL, 0);
+    perf.event(note_on(74), &c, &inst);
+    let (after, onsets) = render(&mut perf, &mut inst, &c, 1.5);
+    assert_eq!(perf.next(&c).string, erhu::model::StringId::Inner);
+    let glide = ((c.portamento + 0.03) * FS) as usize;
+    let jump = |on_update: bool| {
+        (1..glide)
+            .filter(|i| (i % CONTROL_INTERVAL <= 1) == on_update)
+            .map(|i| (after[i] - after[i - 1]).abs())
+            .fold(0.0, f64::max)
+    };
+    let (at_updates, between) = (jump(true), jump(false));
+    let steady = max_step(&before[(0.7 * FS) as usize..]);
+    let n = after.len();
+    let tail = (0.5 * FS) as usize;
+    let (f, _) = pitch(&after[n - tail..], FS, hz(74));
+    let cents = 1200.0 * (f / hz(74)).log2();
+    let per_period = onsets.iter().filter(|&&i| i >= n - tail).count() as f64 / (0.5 * hz(74));
+    eprintln!(
+        "glide: largest jump {at_updates:.4} at updates, {between:.4} between, {steady:.4} in the steady D4; \
+         D5 {cents:+.2} cents, {per_period:.3} slips per period"
+    );
+    assert!(
+        at_updates <= between,
+        "the glide clicks: {at_updates} at the updates, {between} between"
+    );
+    assert!(cents.abs() < 3.0, "D5 after the glide: {cents} cents");
+    assert!(
+        (per_period - 1.0).abs() < 0.03,
+        "{per_period} slips per period"
+    );
+}
