@@ -32,10 +32,10 @@ const MIN_WINDOW_SECONDS: f64 = 1024.0 / 48_000.0;
 /// without overshoot (the plant is a pure gain: cents of finger give cents of pitch).
 const GAIN: f64 = 0.5;
 /// Fastest the hand moves a finger or a peg to a new correction (cents per second): a
-/// 5-cent correction takes 10 ms, within one listening window, but never lands in a
+/// 5-cent correction takes 20 ms, about one listening window, but never lands in a
 /// single control step (a finger jumping 5 cents mid-stroke shocked the bowed string, at
 /// 192 kHz into a peak five times the note's).
-const SLEW_CENTS_PER_SECOND: f64 = 500.0;
+const SLEW_CENTS_PER_SECOND: f64 = 250.0;
 
 /// Slip-onset timing and the learned finger corrections, all preallocated.
 #[derive(Clone, Debug)]
@@ -80,25 +80,31 @@ impl Ear {
         }
     }
 
-    fn position(string: StringId, wanted_hz: f64) -> usize {
+    /// The remembered positions either side of `wanted_hz` on `string` and the weight of the
+    /// upper one: between semitones (a glide, vibrato, a bend) the finger's correction is
+    /// interpolated, so it changes continuously, not in steps at each half semitone.
+    fn positions(string: StringId, wanted_hz: f64) -> (usize, usize, f64) {
         let semis = 12.0 * (wanted_hz / string.nominal_hz()).log2();
-        if semis.is_finite() {
-            semis.round().clamp(0.0, (POSITIONS - 1) as f64) as usize
-        } else {
-            0
+        if !semis.is_finite() {
+            return (0, 0, 0.0);
         }
+        let s = semis.clamp(0.0, (POSITIONS - 1) as f64);
+        let lo = s.floor() as usize;
+        let hi = (lo + 1).min(POSITIONS - 1);
+        (lo, hi, s - lo as f64)
     }
 
     /// The finger's pitch for `wanted_hz` on `string`: the wanted pitch times the learned
     /// correction.
     pub fn finger_hz(&self, string: StringId, wanted_hz: f64) -> f64 {
-        let c = self.applied[string.index()][Self::position(string, wanted_hz)];
-        wanted_hz * (c / 1200.0).exp2()
+        wanted_hz * (self.correction_cents(string, wanted_hz) / 1200.0).exp2()
     }
 
     /// Correction (cents) remembered for `wanted_hz` on `string`.
     pub fn correction_cents(&self, string: StringId, wanted_hz: f64) -> f64 {
-        self.applied[string.index()][Self::position(string, wanted_hz)]
+        let (lo, hi, w) = Self::positions(string, wanted_hz);
+        let l = &self.applied[string.index()];
+        (1.0 - w) * l[lo] + w * l[hi]
     }
 
     /// The peg's correction of `string` (cents): its open pitch raised by this much.
@@ -131,19 +137,16 @@ impl Ear {
         self.clock += 1;
         // The hand moves towards what was learned for the note being played.
         let step = SLEW_CENTS_PER_SECOND / self.sample_rate;
-        let (target, hand) = if open {
-            (
-                self.peg[string.index()],
-                &mut self.peg_applied[string.index()],
-            )
+        let slew = |hand: &mut f64, target: f64| *hand += (target - *hand).clamp(-step, step);
+        let si = string.index();
+        if open {
+            slew(&mut self.peg_applied[si], self.peg[si]);
         } else {
-            let p = Self::position(string, wanted_hz);
-            (
-                self.learned[string.index()][p],
-                &mut self.applied[string.index()][p],
-            )
-        };
-        *hand += (target - *hand).clamp(-step, step);
+            let (lo, hi, _) = Self::positions(string, wanted_hz);
+            for p in [lo, hi] {
+                slew(&mut self.applied[si][p], self.learned[si][p]);
+            }
+        }
         let onset = slipping && !self.was_slipping;
         self.was_slipping = slipping;
         if self.last_onset.is_some() {
@@ -179,19 +182,20 @@ impl Ear {
             let mean_wanted = self.wanted_sum / self.wanted_samples.max(1) as f64;
             let error = 1200.0 * (mean_wanted / heard_hz).log2();
             // From where the hand is, not where it was going: what was heard is its doing.
-            let (slot, hand) = if open {
-                (
-                    &mut self.peg[string.index()],
-                    self.peg_applied[string.index()],
-                )
+            let limit = |c: f64| c.clamp(-MAX_CORRECTION_CENTS, MAX_CORRECTION_CENTS);
+            let si = string.index();
+            if open {
+                self.peg[si] = limit(self.peg_applied[si] + GAIN * error);
             } else {
-                let p = Self::position(string, mean_wanted);
-                (
-                    &mut self.learned[string.index()][p],
-                    self.applied[string.index()][p],
-                )
-            };
-            *slot = (hand + GAIN * error).clamp(-MAX_CORRECTION_CENTS, MAX_CORRECTION_CENTS);
+                // Each neighbour learns by its share in the interpolation: a note on a
+                // semitone teaches that position alone.
+                let (lo, hi, w) = Self::positions(string, mean_wanted);
+                let (l, a) = (&mut self.learned[si], &self.applied[si]);
+                l[lo] = limit(a[lo] + GAIN * error * (1.0 - w));
+                if hi != lo {
+                    l[hi] = limit(a[hi] + GAIN * error * w);
+                }
+            }
             self.window_start = now;
             self.periods = 0;
             self.wanted_sum = 0.0;
