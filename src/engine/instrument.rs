@@ -425,6 +425,7 @@ impl Instrument {
             g.pitch_hz,
             force > 0.0 && self.voices[self.active].strings.slipping(),
             open,
+            force,
         );
         if let Some((old, left)) = self.fading {
             let w = left as f64 / self.fade_len.max(1) as f64;

@@ -26,6 +26,9 @@ const MAX_CORRECTION_CENTS: f64 = 60.0;
 /// An interval between slip onsets counts as one period if within this fraction of the
 /// wanted period.
 const PERIOD_WINDOW: f64 = 0.1;
+/// Largest change of the bow force over a window that is still heard as pitch, relative
+/// to its largest force: the bowed pitch flattens with force by a few cents per newton.
+const STEADY_FORCE: f64 = 0.1;
 /// Shortest listening window (s).
 const MIN_WINDOW_SECONDS: f64 = 1024.0 / 48_000.0;
 /// Share of a window's measured error corrected at once: converges within a few windows
@@ -60,6 +63,8 @@ pub struct Ear {
     /// Σ wanted pitch over the window's samples, to compare like with like under vibrato.
     wanted_sum: f64,
     wanted_samples: u64,
+    /// Smallest and largest bow force over the window.
+    force_range: (f64, f64),
 }
 
 impl Ear {
@@ -77,6 +82,7 @@ impl Ear {
             periods: 0,
             wanted_sum: 0.0,
             wanted_samples: 0,
+            force_range: (f64::INFINITY, 0.0),
         }
     }
 
@@ -118,6 +124,7 @@ impl Ear {
         self.periods = 0;
         self.wanted_sum = 0.0;
         self.wanted_samples = 0;
+        self.force_range = (f64::INFINITY, 0.0);
         self.was_slipping = false;
     }
 
@@ -131,9 +138,18 @@ impl Ear {
         self.clock = 0;
     }
 
-    /// Listens to one sample: whether the bow slips, the pitch wanted now, and whether the
-    /// string is open (heard errors go to its peg) or stopped (to the finger).
-    pub fn listen(&mut self, string: StringId, wanted_hz: f64, slipping: bool, open: bool) {
+    /// Listens to one sample: whether the bow slips, the pitch wanted now, whether the
+    /// string is open (heard errors go to its peg) or stopped (to the finger), and the bow
+    /// force: a window over which it changed by more than [`STEADY_FORCE`] (the attack's
+    /// accent, the lift) is not heard as the note's pitch, which moves with the force.
+    pub fn listen(
+        &mut self,
+        string: StringId,
+        wanted_hz: f64,
+        slipping: bool,
+        open: bool,
+        bow_force: f64,
+    ) {
         self.clock += 1;
         // The hand moves towards what was learned for the note being played.
         let step = SLEW_CENTS_PER_SECOND / self.sample_rate;
@@ -152,6 +168,8 @@ impl Ear {
         if self.last_onset.is_some() {
             self.wanted_sum += wanted_hz;
             self.wanted_samples += 1;
+            let (lo, hi) = self.force_range;
+            self.force_range = (lo.min(bow_force), hi.max(bow_force));
         }
         if !onset {
             return;
@@ -169,6 +187,7 @@ impl Ear {
             self.periods = 0;
             self.wanted_sum = 0.0;
             self.wanted_samples = 0;
+            self.force_range = (f64::INFINITY, 0.0);
             return;
         }
         self.periods += 1;
@@ -177,7 +196,16 @@ impl Ear {
         // keeps the quantisation of its mean period under 2 cents at A6 and under 0.2 cents
         // at D4. In time, not samples: at 192 kHz 1,024 samples are 5 ms, and corrections
         // that quick chase the finger's own transients (the ear hunted by ±25 cents there).
-        if span >= MIN_WINDOW_SECONDS * self.sample_rate && self.periods >= 4 {
+        let (lo, hi) = self.force_range;
+        let steady = hi - lo <= STEADY_FORCE * hi;
+        if span >= MIN_WINDOW_SECONDS * self.sample_rate && self.periods >= 4 && !steady {
+            // The force moved: listen afresh.
+            self.window_start = now;
+            self.periods = 0;
+            self.wanted_sum = 0.0;
+            self.wanted_samples = 0;
+            self.force_range = (f64::INFINITY, 0.0);
+        } else if span >= MIN_WINDOW_SECONDS * self.sample_rate && self.periods >= 4 {
             let heard_hz = self.sample_rate * f64::from(self.periods) / span;
             let mean_wanted = self.wanted_sum / self.wanted_samples.max(1) as f64;
             let error = 1200.0 * (mean_wanted / heard_hz).log2();
@@ -200,6 +228,7 @@ impl Ear {
             self.periods = 0;
             self.wanted_sum = 0.0;
             self.wanted_samples = 0;
+            self.force_range = (f64::INFINITY, 0.0);
         }
     }
 }
@@ -221,7 +250,7 @@ mod tests {
             let heard = ear.finger_hz(StringId::Outer, wanted) * (10.0f64 / 1200.0).exp2();
             phase += heard / fs;
             let slipping = phase.fract() < 0.2;
-            ear.listen(StringId::Outer, wanted, slipping, false);
+            ear.listen(StringId::Outer, wanted, slipping, false, 1.0);
         }
         let c = ear.correction_cents(StringId::Outer, wanted);
         assert!((c + 10.0).abs() < 1.0, "correction {c} cents");
@@ -243,11 +272,25 @@ mod tests {
         for _ in 0..48_000 {
             let peg = (ear.peg_cents(StringId::Inner) / 1200.0).exp2();
             phase += open * peg * (-4.0f64 / 1200.0).exp2() / fs;
-            ear.listen(StringId::Inner, open, phase.fract() < 0.1, true);
+            ear.listen(StringId::Inner, open, phase.fract() < 0.1, true, 1.0);
         }
         let c = ear.peg_cents(StringId::Inner);
         assert!((c - 4.0).abs() < 0.5, "peg {c} cents");
         assert_eq!(ear.correction_cents(StringId::Inner, open), 0.0);
+    }
+
+    /// While the bow force moves (a lift), a note 10 cents sharp teaches nothing.
+    #[test]
+    fn a_changing_bow_force_is_not_heard_as_pitch() {
+        let fs = 48_000.0;
+        let mut ear = Ear::new(fs);
+        let mut phase = 0.0;
+        for i in 0..4_800 {
+            phase += 440.0 * (10.0f64 / 1200.0).exp2() / fs;
+            let force = 0.5 * (1.0 - i as f64 / 4_800.0);
+            ear.listen(StringId::Outer, 440.0, phase.fract() < 0.2, false, force);
+        }
+        assert_eq!(ear.correction_cents(StringId::Outer, 440.0), 0.0);
     }
 
     /// Two slips per period (a multiple-slip regime) are not heard as pitch.
@@ -264,6 +307,7 @@ mod tests {
                 440.0,
                 f < 0.1 || (0.5..0.6).contains(&f),
                 false,
+                1.0,
             );
         }
         assert_eq!(ear.correction_cents(StringId::Outer, 440.0), 0.0);
