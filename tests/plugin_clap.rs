@@ -152,3 +152,41 @@ fn clap_tuning_expression_retunes_the_held_note() {
         cents(f, want)
     );
 }
+
+/// An external asset (`ERHU_ASSET`) that is missing, truncated or corrupt falls back to the
+/// embedded one with a message naming the file and the problem; a good file is played.
+#[test]
+fn a_bad_external_asset_falls_back_to_the_embedded_one() {
+    use erhu::modal::asset::ModalAsset;
+    use erhu::plugin::asset_or_embedded;
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good.asset");
+    let embedded = ModalAsset::embedded();
+    embedded.save(&good).unwrap();
+    let bytes = std::fs::read(&good).unwrap();
+    let truncated = dir.path().join("truncated.asset");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    let corrupt = dir.path().join("corrupt.asset");
+    let mut flipped = bytes.clone();
+    let at = bytes.len() - 100;
+    flipped[at] ^= 0x20;
+    std::fs::write(&corrupt, &flipped).unwrap();
+    let missing = dir.path().join("missing.asset");
+
+    let (asset, problem) = asset_or_embedded(Some(good.as_os_str()));
+    assert!(problem.is_none(), "{problem:?}");
+    assert_eq!(asset.body.omega, embedded.body.omega);
+    for path in [&truncated, &corrupt, &missing] {
+        let (asset, problem) = asset_or_embedded(Some(path.as_os_str()));
+        let problem = problem.expect("the problem is reported");
+        assert!(
+            problem.contains(&*path.to_string_lossy()),
+            "names the file: {problem}"
+        );
+        assert_eq!(
+            asset.body.omega, embedded.body.omega,
+            "plays the embedded asset"
+        );
+    }
+    assert!(asset_or_embedded(None).1.is_none());
+}

@@ -48,18 +48,28 @@ impl Default for ErhuPlugin {
 
 /// The asset named by `ERHU_ASSET`, or the embedded one (with a log line saying why).
 fn load_asset() -> ModalAsset {
-    match std::env::var_os(ASSET_ENV) {
-        None => ModalAsset::embedded(),
-        Some(path) => match ModalAsset::load(std::path::Path::new(&path)) {
-            Ok(asset) => asset,
-            Err(e) => {
-                nice_warn!(
-                    "erhu: cannot use the asset {}: {e}; playing the embedded one",
-                    path.to_string_lossy()
-                );
-                ModalAsset::embedded()
-            }
-        },
+    let (asset, problem) = asset_or_embedded(std::env::var_os(ASSET_ENV).as_deref());
+    if let Some(problem) = problem {
+        nice_warn!("erhu: {problem}; playing the embedded asset");
+    }
+    asset
+}
+
+/// The asset at `path`, or the embedded one and why the file could not be used (missing,
+/// truncated, corrupt, another version): the host never fails to load the plugin.
+pub fn asset_or_embedded(path: Option<&std::ffi::OsStr>) -> (ModalAsset, Option<String>) {
+    let Some(path) = path else {
+        return (ModalAsset::embedded(), None);
+    };
+    match ModalAsset::load(std::path::Path::new(path)) {
+        Ok(asset) => (asset, None),
+        Err(e) => (
+            ModalAsset::embedded(),
+            Some(format!(
+                "cannot use the asset {}: {e}",
+                path.to_string_lossy()
+            )),
+        ),
     }
 }
 
