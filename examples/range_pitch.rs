@@ -6,13 +6,9 @@
 //! `KEYS=84,86` plays only those keys, `GAP=1.0` rests longer between notes, `FRESH=1`
 //! builds a new instrument per note, `DETAIL=1` adds the pitch per 0.1 s and the slip
 //! intervals.
-use erhu::engine::friction::FrictionLaw;
 use erhu::engine::instrument::Instrument;
-use erhu::engine::render::Model;
 use erhu::figures::measure::pitch;
 use erhu::modal::asset::ModalAsset;
-use erhu::modal::report::DampingPreset;
-use erhu::plugin::params::StringChoice;
 use erhu::plugin::performer::{Controls, Event, Performer};
 
 const SECONDS: f64 = 1.5;
@@ -20,19 +16,12 @@ const SECONDS: f64 = 1.5;
 fn main() {
     let mut args = std::env::args().skip(1);
     let mut num = |d: f64| args.next().map(|s| s.parse().unwrap()).unwrap_or(d);
+    let d = Controls::default();
     let c = Controls {
-        bow_force: num(0.5),
-        bow_speed: num(0.4),
-        bow_angle: 0.0,
-        bow_position: num(0.05),
-        string: StringChoice::Auto,
-        model: Model::Coupled,
-        damping: DampingPreset::Default,
-        law: FrictionLaw::default(),
-        bend_range: 2.0,
-        vibrato_rate: 5.5,
-        vibrato_depth: 30.0,
-        portamento: 0.12,
+        bow_force: num(d.bow_force),
+        bow_speed: num(d.bow_speed),
+        bow_position: num(d.bow_position),
+        ..d
     };
     let fs = 48_000.0;
     let asset = ModalAsset::embedded();

@@ -6,28 +6,15 @@ use erhu::engine::instrument::Instrument;
 use erhu::engine::render::Model;
 use erhu::modal::asset::ModalAsset;
 use erhu::modal::report::DampingPreset;
-use erhu::plugin::params::StringChoice;
 use erhu::plugin::performer::{Controls, Event, Performer};
 
 mod common;
 
 const FS: f64 = 48_000.0;
 
+/// The plugin's default patch.
 fn controls() -> Controls {
-    Controls {
-        bow_force: 0.5,
-        bow_speed: 0.4,
-        bow_angle: 0.0,
-        bow_position: 0.05,
-        string: StringChoice::Auto,
-        model: Model::Coupled,
-        damping: DampingPreset::Default,
-        law: FrictionLaw::default(),
-        bend_range: 2.0,
-        vibrato_rate: 5.5,
-        vibrato_depth: 30.0,
-        portamento: 0.12,
-    }
+    Controls::default()
 }
 
 /// (key, start s, end s) of the host tests' phrase.

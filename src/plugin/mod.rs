@@ -73,34 +73,47 @@ pub fn asset_or_embedded(path: Option<&std::ffi::OsStr>) -> (ModalAsset, Option<
     }
 }
 
+/// The performer's controls from the parameters, each continuous one read by `read` (its
+/// smoothed next value on the audio thread, its plain value elsewhere).
+fn controls_of(p: &ErhuParams, read: impl Fn(&FloatParam) -> f32) -> Controls {
+    let f = |param: &FloatParam| f64::from(read(param));
+    Controls {
+        bow_force: f(&p.bow_force),
+        bow_speed: f(&p.bow_speed),
+        bow_angle: f(&p.bow_angle),
+        bow_position: f(&p.bow_position),
+        string: p.string.value(),
+        model: match p.model.value() {
+            ModelChoice::Coupled => Model::Coupled,
+            ModelChoice::Uncoupled => Model::Uncoupled,
+            ModelChoice::Kishi => Model::Kishi,
+        },
+        damping: match p.damping.value() {
+            DampingChoice::Default => DampingPreset::Default,
+            DampingChoice::Paper => DampingPreset::Paper,
+        },
+        law: FrictionLaw {
+            mu_s: f(&p.mu_s),
+            mu_d: f(&p.mu_d),
+            v0: f(&p.v0),
+        },
+        bend_range: f(&p.bend_range),
+        vibrato_rate: f(&p.vibrato_rate),
+        vibrato_depth: f(&p.vibrato_depth),
+        portamento: f(&p.portamento) * 1e-3,
+    }
+}
+
+impl Default for Controls {
+    /// The plugin's default patch: every parameter at its default.
+    fn default() -> Self {
+        controls_of(&ErhuParams::default(), FloatParam::value)
+    }
+}
+
 impl ErhuPlugin {
     fn controls(&self) -> Controls {
-        let p = &self.params;
-        Controls {
-            bow_force: f64::from(p.bow_force.smoothed.next()),
-            bow_speed: f64::from(p.bow_speed.smoothed.next()),
-            bow_angle: f64::from(p.bow_angle.smoothed.next()),
-            bow_position: f64::from(p.bow_position.smoothed.next()),
-            string: p.string.value(),
-            model: match p.model.value() {
-                ModelChoice::Coupled => Model::Coupled,
-                ModelChoice::Uncoupled => Model::Uncoupled,
-                ModelChoice::Kishi => Model::Kishi,
-            },
-            damping: match p.damping.value() {
-                DampingChoice::Default => DampingPreset::Default,
-                DampingChoice::Paper => DampingPreset::Paper,
-            },
-            law: FrictionLaw {
-                mu_s: f64::from(p.mu_s.smoothed.next()),
-                mu_d: f64::from(p.mu_d.smoothed.next()),
-                v0: f64::from(p.v0.smoothed.next()),
-            },
-            bend_range: f64::from(p.bend_range.value()),
-            vibrato_rate: f64::from(p.vibrato_rate.value()),
-            vibrato_depth: f64::from(p.vibrato_depth.value()),
-            portamento: f64::from(p.portamento.value()) * 1e-3,
-        }
+        controls_of(&self.params, |param| param.smoothed.next())
     }
 }
 
