@@ -19,7 +19,7 @@ use super::body::{INTERFACE_ROWS, InterfaceBody};
 use super::bow::{BowInput, directions};
 use super::friction::{Contact, FrictionLaw};
 use super::modal_bank::TwoPole;
-use super::segment::{AxisSpec, ModeDamping, Segment};
+use super::segment::{AxisSpec, BowCommit, BowLoad, ModeDamping, Predicted, Segment};
 use super::simd::Isa;
 use crate::modal::asset::ModalAsset;
 use crate::modal::report::DampingPreset;
@@ -64,6 +64,8 @@ pub struct Coupled {
     /// The body's modes, their state and their per-sample pass (the vectorised kernel).
     body: InterfaceBody,
     g_inv: Vec<f64>,
+    /// G⁻¹ by columns (`g_inv_cols[j][i]` = `g_inv[i nr + j]`), for the per-sample `G⁻¹ d`.
+    g_inv_cols: [[f64; MAX_ROWS]; MAX_ROWS],
     /// Body side of G without masks: h²/4 Σ_k A_ik A_jk / D_k plus the residual flexibility.
     g_body: Vec<f64>,
     /// Open lengths, and whether each string is open (its nut rows couple to the body) or
@@ -86,6 +88,9 @@ pub struct Coupled {
     /// puts on the held ends. See the friction solve in `step`.
     bow_inertial: [Vec<f64>; 2],
     bow_inertial_reaction: [[f64; 2]; 2],
+    /// `Segment::end_projection` of each bow shape: lets the fused step add the bow's force
+    /// without a pass of its own.
+    bow_p: [[f64; 2]; 2],
     /// The friction force of the last sample on the bowed string's (y_S, z_S) planes (N),
     /// the one the stored accelerations hold.
     friction_prev: [f64; 2],
@@ -95,12 +100,11 @@ pub struct Coupled {
     law: FrictionLaw,
     h: f64,
     // Scratch, sized at construction.
+    /// Each segment's accelerations between the two passes of the step.
     seg_free: Vec<Vec<f64>>,
     /// Each body mode's shape on every row, mode-major and padded, so the per-sample
     /// projections run over contiguous fixed-size lanes.
     shape_by_mode: Vec<[f64; MAX_ROWS]>,
-    d: Vec<f64>,
-    lambda: Vec<f64>,
     /// G and the inversion's working copy.
     g_scratch: Vec<f64>,
     /// The bow's coupling to the interface solve, per transverse plane, refreshed by
@@ -375,6 +379,7 @@ impl Coupled {
             body_d,
             body: body_kernel,
             g_inv: vec![0.0; nr * nr],
+            g_inv_cols: [[0.0; MAX_ROWS]; MAX_ROWS],
             g_body,
             open_length: [asset.strings[0].length, asset.strings[1].length],
             open: [true; 2],
@@ -386,6 +391,7 @@ impl Coupled {
             bow_response,
             bow_inertial,
             bow_inertial_reaction: [[0.0; 2]; 2],
+            bow_p: [[0.0; 2]; 2],
             friction_prev: [0.0; 2],
             contact_theta: contact_theta(s.sample_rate),
             contact: Contact::Stick,
@@ -393,8 +399,6 @@ impl Coupled {
             h,
             seg_free,
             shape_by_mode: vec![[0.0; MAX_ROWS]; nb],
-            d: vec![0.0; nr],
-            lambda: vec![0.0; nr],
             g_scratch: vec![0.0; 2 * nr * nr],
             bow_coupling: BowCoupling::default(),
         };
@@ -488,6 +492,11 @@ impl Coupled {
             }
         }
         invert_into(g, nr, work, &mut self.g_inv);
+        for j in 0..nr {
+            for i in 0..nr {
+                self.g_inv_cols[j][i] = self.g_inv[i * nr + j];
+            }
+        }
         self.refresh_bow_coupling();
         self.shift_friction(1.0);
     }
@@ -520,6 +529,7 @@ impl Coupled {
             );
             self.bow_response[b][..n].copy_from_slice(&self.bow_shape[b][..n]);
             seg.solve(&mut self.bow_response[b][..n]);
+            self.bow_p[b] = seg.end_projection(&self.bow_shape[b][..n]);
             // Rigid rows (held by the finger, or no moving body) hold their end at the
             // acceleration level; rows on the body meet it through its residual
             // flexibility, a spring, which adds no force at fixed displacement.
@@ -643,51 +653,54 @@ impl Coupled {
     }
 
     /// One sample under the bow.
+    ///
+    /// Two passes over each string segment ([`Segment::predict`], [`Segment::advance`]) and
+    /// one over the body: the interface forces λ and the bow's force reach a segment's
+    /// modes through its two end coordinates and the bow's precomputed projection, so no
+    /// per-row pass over the segments is needed.
     pub fn step(&mut self, bow: BowInput) -> CoupledSample {
         let h = self.h;
         let (speed, f_b, angle) = bow.sanitized();
         let (along, normal) = directions(angle);
-        // Free accelerations of every subsystem.
-        for (sg, free) in self.segments.iter().zip(self.seg_free.iter_mut()) {
-            sg.free_rhs(free);
-            sg.solve(free);
-        }
-        // The pressing force is known: fold it into the bowed segments' free accelerations.
-        for i in 0..2 {
-            let sg = self.bow_segments[i];
-            let add = normal[i] * f_b;
-            for (a, r) in self.seg_free[sg].iter_mut().zip(&self.bow_response[i]) {
-                *a += add * r;
-            }
+        // Which bowed plane each segment is, if any.
+        let plane = |s: usize, bs: &[usize; 2]| (0..2).find(|&b| bs[b] == s);
+        // Free accelerations of every subsystem; the pressing force is known, so it is
+        // part of the bowed segments' free response.
+        let mut pred = [Predicted::default(); MAX_ROWS / 2];
+        for (s, (sg, t)) in self
+            .segments
+            .iter()
+            .zip(self.seg_free.iter_mut())
+            .enumerate()
+        {
+            let load = plane(s, &self.bow_segments).map(|b| BowLoad {
+                shape: &self.bow_shape[b],
+                force: normal[b] * f_b,
+                p: self.bow_p[b],
+            });
+            pred[s] = sg.predict(load, t);
         }
         // Free constraint violation d = u_free - w_free, and the bow's coupling e.
         let nr = self.rows.len();
         // The body's free interface displacements (predicted by the last sample's pass).
         let u_free = self.body.interface_free();
+        let mut d = [0.0f64; MAX_ROWS];
         for (i, row) in self.rows.iter().enumerate() {
             let sg = &self.segments[row.segment];
             let c = sg.modes() + row.end;
             let w_free =
-                sg.x[c] + h * sg.v[c] + 0.25 * h * h * (sg.a[c] + self.seg_free[row.segment][c]);
-            self.d[i] = u_free[i] - w_free;
+                sg.x[c] + h * sg.v[c] + 0.25 * h * h * (sg.a[c] + pred[row.segment].ac[row.end]);
+            d[i] = u_free[i] - w_free;
         }
         // Bow velocity along ŷ: v0 + cᵀλ + y_bb f_N; constraint G λ = d - e f_N.
-        let mut v0 = 0.0;
-        for i in 0..2 {
-            let sg = &self.segments[self.bow_segments[i]];
-            let v_free: f64 = (0..sg.x.len())
-                .map(|j| {
-                    self.bow_shape[i][j]
-                        * (sg.v[j] + 0.5 * h * (sg.a[j] + self.seg_free[self.bow_segments[i]][j]))
-                })
-                .sum();
-            v0 += along[i] * v_free;
-        }
+        let v0 = along[0] * pred[self.bow_segments[0]].bow_velocity
+            + along[1] * pred[self.bow_segments[1]].bow_velocity;
         // λ = G⁻¹ d - (G⁻¹ e) f_N, with G⁻¹ e = Σ_b along_b Ŵ_b from `set_length`.
+        // By columns: each λ_i still sums its terms in the order j = 0, 1, ...
         let mut lam_d = [0.0f64; MAX_ROWS];
-        for i in 0..nr {
-            for j in 0..nr {
-                lam_d[i] += self.g_inv[i * nr + j] * self.d[j];
+        for (col, dj) in self.g_inv_cols.iter().zip(&d).take(nr) {
+            for (l, g) in lam_d.iter_mut().zip(col) {
+                *l += g * dj;
             }
         }
         let bc = &self.bow_coupling;
@@ -721,51 +734,47 @@ impl Coupled {
         let (f_n, state) = self.law.solve(dv_free, 2.0 * th * y_eff, f_b, self.contact);
         self.contact = if f_b > 0.0 { state } else { Contact::Stick };
         let applied = [0, 1].map(|b| 2.0 * th * f_n * along[b] + (1.0 - 2.0 * th) * f_prev[b]);
+        let mut lambda = [0.0f64; MAX_ROWS];
         for i in 0..nr {
-            self.lambda[i] = lam_d[i] - bc.w[0][i] * applied[0] - bc.w[1][i] * applied[1];
+            lambda[i] = lam_d[i] - bc.w[0][i] * applied[0] - bc.w[1][i] * applied[1];
         }
-        // New accelerations: free + responses to λ and to the friction force.
-        for (i, row) in self.rows.iter().enumerate() {
-            let free = &mut self.seg_free[row.segment];
-            for (a, r) in free.iter_mut().zip(&self.end_response[i]) {
-                *a += self.lambda[i] * r;
-            }
-        }
-        for b in 0..2 {
-            let sg = self.bow_segments[b];
-            for (a, r) in self.seg_free[sg].iter_mut().zip(&self.bow_response[b]) {
-                *a += applied[b] * r;
-            }
-        }
-        for (sg, free) in self.segments.iter_mut().zip(&self.seg_free) {
-            sg.commit(free);
-        }
-        // The accelerations now hold `applied`, not the force f_N: the excess, alternating
+        // The accelerations will hold `applied`, not the force f_N: the excess, alternating
         // from sample to sample, moves neither displacement nor velocity (the trapezoidal
         // rule's response at the Nyquist rate is nil), only the accelerations, by
         // M⁻¹ b, and the rigid rows' reactions. Taking it out leaves the state that f_N
         // itself gives, so the excess cannot accumulate.
         let excess = [0, 1].map(|b| applied[b] - f_n * along[b]);
-        for b in 0..2 {
-            let sg = &mut self.segments[self.bow_segments[b]];
-            for (a, r) in sg.a.iter_mut().zip(&self.bow_inertial[b]) {
-                *a -= excess[b] * r;
+        // New accelerations: free + responses to λ (on the ends) and to the friction force,
+        // and the new state.
+        let mut ends = [[0.0f64; 2]; MAX_ROWS / 2];
+        for (row, l) in self.rows.iter().zip(lambda) {
+            ends[row.segment][row.end] = l;
+        }
+        let mut at_bow = [[0.0f64; 2]; 2];
+        for (s, (sg, t)) in self.segments.iter_mut().zip(&self.seg_free).enumerate() {
+            let b = plane(s, &self.bow_segments);
+            let commit = b.map(|b| BowCommit {
+                shape: &self.bow_shape[b],
+                force: applied[b],
+                p: self.bow_p[b],
+                inertial: &self.bow_inertial[b],
+                excess: excess[b],
+            });
+            let out = sg.advance(&pred[s], t, ends[s], commit);
+            if let Some(b) = b {
+                at_bow[b] = out;
             }
         }
         self.friction_prev = [f_n * along[0], f_n * along[1]];
-        let mut lambda = [0.0f64; MAX_ROWS];
-        lambda[..nr].copy_from_slice(&self.lambda);
         let receiver = self.body.commit(&lambda);
-        let disp = [0, 1]
-            .map(|i| Segment::dot(&self.bow_shape[i], &self.segments[self.bow_segments[i]].x));
-        let vel = [0, 1]
-            .map(|i| Segment::dot(&self.bow_shape[i], &self.segments[self.bow_segments[i]].v));
+        let disp = [at_bow[0][0], at_bow[1][0]];
+        let vel = [at_bow[0][1], at_bow[1][1]];
         // The string's force on the bridge is minus the body's force on the string end.
         let mut bridge = [0.0; 2];
         for (i, row) in self.rows.iter().enumerate() {
             for b in 0..2 {
                 if row.segment == self.bow_segments[b] && row.end == 0 {
-                    bridge[b] = -(self.lambda[i] - excess[b] * self.bow_inertial_reaction[b][0]);
+                    bridge[b] = -(lambda[i] - excess[b] * self.bow_inertial_reaction[b][0]);
                 }
             }
         }

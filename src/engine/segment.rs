@@ -74,6 +74,35 @@ impl ModeDamping {
     }
 }
 
+/// A known point force on a segment in [`Segment::predict`]: its generalised shape `g`
+/// (modes, then ends), its size (N) and `Segment::end_projection(g)`.
+#[derive(Clone, Copy, Debug)]
+pub struct BowLoad<'a> {
+    pub shape: &'a [f64],
+    pub force: f64,
+    pub p: [f64; 2],
+}
+
+/// The rest of the bow's force in [`Segment::advance`], as [`BowLoad`], and the excess
+/// taken out of the stored accelerations along `inertial` (M⁻¹ g with the held ends).
+#[derive(Clone, Copy, Debug)]
+pub struct BowCommit<'a> {
+    pub shape: &'a [f64],
+    pub force: f64,
+    pub p: [f64; 2],
+    pub inertial: &'a [f64],
+    pub excess: f64,
+}
+
+/// What [`Segment::predict`] leaves for [`Segment::advance`]: the end coordinates' reduced
+/// right-hand side and their free accelerations, and the bow point's free velocity.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Predicted {
+    rc: [f64; 2],
+    pub ac: [f64; 2],
+    pub bow_velocity: f64,
+}
+
 /// The subsystem, its trapezoidal (average-acceleration) step and its state.
 ///
 /// Storage is sized once for the longest length (most modes below the limit); a shorter
@@ -365,6 +394,180 @@ impl Segment {
         a.copy_from_slice(a_new);
     }
 
+    /// `Σ_n m_end[n] s_inv[n] g[n]` per end: the part of the end coordinates' reduced
+    /// right-hand side that a unit force of shape `g` removes through the sine modes. With
+    /// it, [`advance`](Self::advance) adds a force of shape `g` without a pass of its own.
+    pub fn end_projection(&self, g: &[f64]) -> [f64; 2] {
+        let n = self.modes();
+        let mut p = [0.0; 2];
+        for i in 0..n {
+            let t = g[i] * self.s_inv[i];
+            p[0] += self.m_end[i][0] * t;
+            p[1] += self.m_end[i][1] * t;
+        }
+        p
+    }
+
+    /// First pass of the fused step: the free (force-free but for `bow`'s known force)
+    /// accelerations, written into `t` as `S_nn⁻¹ r` on the sine modes (the second pass
+    /// finishes them), and the end coordinates' reduced right-hand side and free
+    /// accelerations. With a bow, also its point's free velocity at the new sample.
+    /// One pass over the modes; [`free_rhs`](Self::free_rhs) then [`solve`](Self::solve)
+    /// give the same accelerations in three.
+    pub fn predict(&self, bow: Option<BowLoad>, t: &mut [f64]) -> Predicted {
+        let (n, h) = (self.modes(), self.h);
+        let (h2, hh) = (0.5 * h, 0.25 * h * h);
+        let (x, v, a) = (&self.x[..n], &self.v[..n], &self.a[..n]);
+        let (damp, omega2, s_inv, m_end) = (
+            &self.damp[..n],
+            &self.omega2[..n],
+            &self.s_inv[..n],
+            &self.m_end[..n],
+        );
+        let t = &mut t[..n + 2];
+        // Two partial sums per end and for the bow: one chain is latency-bound.
+        let mut rc_part = [[0.0f64; 2]; 2];
+        let mut vel_part = [0.0f64; 2];
+        let (g, force) = match bow {
+            Some(b) => (Some(&b.shape[..n + 2]), b.force),
+            None => (None, 0.0),
+        };
+        for j in 0..n {
+            let vp = v[j] + h2 * a[j];
+            let xp = x[j] + h * v[j] + hh * a[j];
+            let mut r = -damp[j] * vp - omega2[j] * xp;
+            if let Some(g) = g {
+                r += force * g[j];
+            }
+            let tj = r * s_inv[j];
+            t[j] = tj;
+            let l = j & 1;
+            rc_part[l][0] += m_end[j][0] * tj;
+            rc_part[l][1] += m_end[j][1] * tj;
+            if let Some(g) = g {
+                vel_part[l] += g[j] * (v[j] + h2 * (a[j] + tj));
+            }
+        }
+        let xp = |j: usize| self.x[n + j] + h * self.v[n + j] + hh * self.a[n + j];
+        let vp = |j: usize| self.v[n + j] + h2 * self.a[n + j];
+        let (x0, x1, v0, v1) = (xp(0), xp(1), vp(0), vp(1));
+        let (k, c) = (&self.k_cc, &self.c_cc);
+        let mut rc = [
+            -(k[0][0] * x0 + k[0][1] * x1) - (c[0][0] * v0 + c[0][1] * v1),
+            -(k[1][0] * x0 + k[1][1] * x1) - (c[1][0] * v0 + c[1][1] * v1),
+        ];
+        if let Some(g) = g {
+            rc[0] += force * g[n];
+            rc[1] += force * g[n + 1];
+        }
+        for e in 0..2 {
+            rc[e] -= rc_part[0][e] + rc_part[1][e];
+        }
+        let ac = self.head_solve(rc);
+        t[n] = ac[0];
+        t[n + 1] = ac[1];
+        let bow_velocity = match bow {
+            Some(b) => {
+                let g = &b.shape[..n + 2];
+                let mut vel = vel_part[0] + vel_part[1] - h2 * (b.p[0] * ac[0] + b.p[1] * ac[1]);
+                for e in 0..2 {
+                    vel += g[n + e] * (self.v[n + e] + h2 * (self.a[n + e] + ac[e]));
+                }
+                vel
+            }
+            None => 0.0,
+        };
+        Predicted {
+            rc,
+            ac,
+            bow_velocity,
+        }
+    }
+
+    fn head_solve(&self, rc: [f64; 2]) -> [f64; 2] {
+        [
+            self.head_inv[0][0] * rc[0] + self.head_inv[0][1] * rc[1],
+            self.head_inv[1][0] * rc[0] + self.head_inv[1][1] * rc[1],
+        ]
+    }
+
+    /// Second pass of the fused step: finishes the accelerations of [`predict`]
+    /// (`pred`, `t`) under the end forces `ends` (the constraint rows' λ) and `bow`'s further
+    /// force, advances the state as [`commit`](Self::commit) does, and takes `bow.excess`
+    /// times `bow.inertial` out of the stored accelerations. Returns the bow point's
+    /// displacement and velocity at the new sample (zero without a bow).
+    ///
+    /// [`predict`]: Self::predict
+    pub fn advance(
+        &mut self,
+        pred: &Predicted,
+        t: &[f64],
+        ends: [f64; 2],
+        bow: Option<BowCommit>,
+    ) -> [f64; 2] {
+        let (n, h) = (self.modes(), self.h);
+        let (h2, hh) = (0.5 * h, 0.25 * h * h);
+        let mut rc = [pred.rc[0] + ends[0], pred.rc[1] + ends[1]];
+        if let Some(b) = &bow {
+            let g = &b.shape[..n + 2];
+            rc[0] += b.force * (g[n] - b.p[0]);
+            rc[1] += b.force * (g[n + 1] - b.p[1]);
+        }
+        let acc = self.head_solve(rc);
+        let (s_inv, m_end, t) = (&self.s_inv[..n], &self.m_end[..n], &t[..n + 2]);
+        let (x, v, a) = (
+            &mut self.x[..n + 2],
+            &mut self.v[..n + 2],
+            &mut self.a[..n + 2],
+        );
+        match bow {
+            None => {
+                for j in 0..n {
+                    let a_new = t[j] - s_inv[j] * (m_end[j][0] * acc[0] + m_end[j][1] * acc[1]);
+                    let s = a[j] + a_new;
+                    x[j] += h * v[j] + hh * s;
+                    v[j] += h2 * s;
+                    a[j] = a_new;
+                }
+                for (e, &acc_e) in acc.iter().enumerate() {
+                    let j = n + e;
+                    let s = a[j] + acc_e;
+                    x[j] += h * v[j] + hh * s;
+                    v[j] += h2 * s;
+                    a[j] = acc_e;
+                }
+                [0.0; 2]
+            }
+            Some(b) => {
+                let (g, bi) = (&b.shape[..n + 2], &b.inertial[..n + 2]);
+                let (f, ex) = (b.force, b.excess);
+                let mut part = [[0.0f64; 2]; 2];
+                for j in 0..n {
+                    let a_new = t[j]
+                        + s_inv[j] * (f * g[j] - (m_end[j][0] * acc[0] + m_end[j][1] * acc[1]));
+                    let s = a[j] + a_new;
+                    x[j] += h * v[j] + hh * s;
+                    v[j] += h2 * s;
+                    a[j] = a_new - ex * bi[j];
+                    let l = j & 1;
+                    part[l][0] += g[j] * x[j];
+                    part[l][1] += g[j] * v[j];
+                }
+                let mut out = [part[0][0] + part[1][0], part[0][1] + part[1][1]];
+                for e in 0..2 {
+                    let j = n + e;
+                    let s = a[j] + acc[e];
+                    x[j] += h * v[j] + hh * s;
+                    v[j] += h2 * s;
+                    a[j] = acc[e] - ex * bi[j];
+                    out[0] += g[j] * x[j];
+                    out[1] += g[j] * v[j];
+                }
+                out
+            }
+        }
+    }
+
     /// `Σ g_i y_i`.
     pub fn dot(g: &[f64], y: &[f64]) -> f64 {
         // Four partial sums: one chain of additions is latency-bound.
@@ -529,6 +732,108 @@ mod tests {
                 res.abs() < 1e-9 * scale,
                 "row {i}: residual {res} of {scale}"
             );
+        }
+    }
+
+    /// The fused two-pass step ([`Segment::predict`], [`Segment::advance`]) is the
+    /// multi-pass one (free right-hand side, arrowhead solve, responses to the end and bow
+    /// forces added, commit, excess taken out) to rounding, with and without a bow.
+    #[test]
+    fn the_fused_step_equals_the_multi_pass_step() {
+        for bowed in [false, true] {
+            let mut s = Segment::new(
+                paper_like_spec(),
+                0.387,
+                48_000.0,
+                ModeDamping::string_default(),
+            );
+            s.retune(0.3);
+            let d = s.modes() + 2;
+            for i in 0..d {
+                s.x[i] = 1e-5 * ((i * 7 % 5) as f64 - 2.0);
+                s.v[i] = 1e-2 * ((i * 3 % 7) as f64 - 3.0);
+                s.a[i] = 3.0 * ((i * 5 % 11) as f64 - 5.0);
+            }
+            let mut reference = s.clone();
+            let g = s.point_shape(0.04);
+            let mut g_resp = g.clone();
+            s.solve(&mut g_resp);
+            let inertial: Vec<f64> = (0..d).map(|i| 0.1 * (i as f64).sin()).collect();
+            let (f_pre, f_more, excess, ends) = (0.7, -0.3, 0.05, [0.2, -0.4]);
+            // Reference: the old passes.
+            let mut free = vec![0.0; d];
+            reference.free_rhs(&mut free);
+            reference.solve(&mut free);
+            let v_ref: f64 = if bowed {
+                (0..d)
+                    .map(|j| {
+                        g[j] * (reference.v[j]
+                            + 0.5 * reference.h * (reference.a[j] + free[j] + f_pre * g_resp[j]))
+                    })
+                    .sum()
+            } else {
+                0.0
+            };
+            let mut acc = free.clone();
+            for e in 0..2 {
+                let mut r = vec![0.0; d];
+                r[d - 2 + e] = 1.0;
+                reference.solve(&mut r);
+                for j in 0..d {
+                    acc[j] += ends[e] * r[j];
+                }
+            }
+            if bowed {
+                for j in 0..d {
+                    acc[j] += (f_pre + f_more) * g_resp[j];
+                }
+            }
+            reference.commit(&acc);
+            if bowed {
+                for j in 0..d {
+                    reference.a[j] -= excess * inertial[j];
+                }
+            }
+            // Fused.
+            let p = s.end_projection(&g);
+            let mut t = vec![0.0; d];
+            let load = bowed.then(|| BowLoad {
+                shape: &g,
+                force: f_pre,
+                p,
+            });
+            let pred = s.predict(load, &mut t);
+            let commit = bowed.then(|| BowCommit {
+                shape: &g,
+                force: f_more,
+                p,
+                inertial: &inertial,
+                excess,
+            });
+            let out = s.advance(&pred, &t, ends, commit);
+            let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-12 * scale;
+            let scale = |v: &[f64]| v.iter().fold(1e-300f64, |m, x| m.max(x.abs()));
+            assert!(close(pred.bow_velocity, v_ref, v_ref.abs().max(1e-300)));
+            for (name, got, want) in [
+                ("x", &s.x, &reference.x),
+                ("v", &s.v, &reference.v),
+                ("a", &s.a, &reference.a),
+            ] {
+                let sc = scale(want);
+                for j in 0..d {
+                    assert!(
+                        close(got[j], want[j], sc),
+                        "{name}[{j}]: {} vs {}",
+                        got[j],
+                        want[j]
+                    );
+                }
+            }
+            if bowed {
+                let disp = Segment::dot(&g, &reference.x);
+                let vel = Segment::dot(&g, &reference.v);
+                assert!(close(out[0], disp, disp.abs()) && close(out[1], vel, vel.abs()));
+            }
         }
     }
 
