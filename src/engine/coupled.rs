@@ -98,6 +98,8 @@ pub struct Coupled {
     contact_theta: f64,
     contact: Contact,
     law: FrictionLaw,
+    /// Instruction set of the string segments' passes (the body keeps its own).
+    isa: Isa,
     h: f64,
     // Scratch, sized at construction.
     /// Each segment's accelerations between the two passes of the step.
@@ -396,6 +398,7 @@ impl Coupled {
             contact_theta: contact_theta(s.sample_rate),
             contact: Contact::Stick,
             law: law.sanitized(),
+            isa: Isa::detect(),
             h,
             seg_free,
             shape_by_mode: vec![[0.0; MAX_ROWS]; nb],
@@ -635,9 +638,10 @@ impl Coupled {
         self.law = law.sanitized();
     }
 
-    /// Runs the body's per-sample pass on `isa` (the default is the widest the CPU has;
-    /// [`Isa::Scalar`] is the reference loop, for benchmarks).
+    /// Runs the body's and the string segments' per-sample passes on `isa` (the default is
+    /// the widest the CPU has; [`Isa::Scalar`] is the reference loop, for benchmarks).
     pub fn set_isa(&mut self, isa: Isa) {
+        self.isa = isa;
         self.body.set_isa(isa);
     }
 
@@ -678,7 +682,7 @@ impl Coupled {
                 force: normal[b] * f_b,
                 p: self.bow_p[b],
             });
-            pred[s] = sg.predict(load, t);
+            pred[s] = sg.predict(load, t, self.isa);
         }
         // Free constraint violation d = u_free - w_free, and the bow's coupling e.
         let nr = self.rows.len();
@@ -760,7 +764,7 @@ impl Coupled {
                 inertial: &self.bow_inertial[b],
                 excess: excess[b],
             });
-            let out = sg.advance(&pred[s], t, ends[s], commit);
+            let out = sg.advance(&pred[s], t, ends[s], commit, self.isa);
             if let Some(b) = b {
                 at_bow[b] = out;
             }

@@ -16,6 +16,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::modal_bank::TwoPole;
+use super::simd::{self, Isa, Simd, WithSimd};
 
 /// Physical constants of one axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -103,6 +104,247 @@ pub struct Predicted {
     pub bow_velocity: f64,
 }
 
+/// The sine-mode loop of [`Segment::predict`]: writes `t = S_nn⁻¹ r` and returns
+/// `[Σ m_end₀ t, Σ m_end₁ t, Σ g (v + h/2 (a + t))]` (the last only with a bow).
+struct PredictPass<'a> {
+    h: f64,
+    x: &'a [f64],
+    v: &'a [f64],
+    a: &'a [f64],
+    damp: &'a [f64],
+    omega2: &'a [f64],
+    s_inv: &'a [f64],
+    m0: &'a [f64],
+    m1: &'a [f64],
+    g: Option<&'a [f64]>,
+    force: f64,
+    t: &'a mut [f64],
+}
+
+impl PredictPass<'_> {
+    /// Mode `j`'s share, in plain scalar arithmetic (the reference, and the vector
+    /// kernels' remainder).
+    #[inline(always)]
+    fn scalar_mode(&mut self, j: usize, sums: &mut [f64; 3]) {
+        let (h2, hh) = (0.5 * self.h, 0.25 * self.h * self.h);
+        let (x, v, a) = (self.x[j], self.v[j], self.a[j]);
+        let vp = v + h2 * a;
+        let xp = x + self.h * v + hh * a;
+        let mut r = -self.damp[j] * vp - self.omega2[j] * xp;
+        if let Some(g) = self.g {
+            r += self.force * g[j];
+        }
+        let tj = r * self.s_inv[j];
+        self.t[j] = tj;
+        sums[0] += self.m0[j] * tj;
+        sums[1] += self.m1[j] * tj;
+        if let Some(g) = self.g {
+            sums[2] += g[j] * (v + h2 * (a + tj));
+        }
+    }
+
+    /// The plain scalar loop: the reference and the baseline-x86-64 path.
+    fn scalar(mut self) -> [f64; 3] {
+        // Two partial sums each: one chain of additions is latency-bound.
+        let mut part = [[0.0f64; 3]; 2];
+        for j in 0..self.x.len() {
+            self.scalar_mode(j, &mut part[j & 1]);
+        }
+        std::array::from_fn(|k| part[0][k] + part[1][k])
+    }
+}
+
+impl WithSimd for PredictPass<'_> {
+    type Output = [f64; 3];
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(mut self, simd: S) -> [f64; 3] {
+        let h = self.h;
+        let (sh, sh2, shh) = (
+            simd.splat_f64s(h),
+            simd.splat_f64s(0.5 * h),
+            simd.splat_f64s(0.25 * h * h),
+        );
+        let (x, _) = S::as_simd_f64s(self.x);
+        let (v, _) = S::as_simd_f64s(self.v);
+        let (a, _) = S::as_simd_f64s(self.a);
+        let (damp, _) = S::as_simd_f64s(self.damp);
+        let (w2, _) = S::as_simd_f64s(self.omega2);
+        let (s_inv, _) = S::as_simd_f64s(self.s_inv);
+        let (m0, _) = S::as_simd_f64s(self.m0);
+        let (m1, _) = S::as_simd_f64s(self.m1);
+        let nv = x.len();
+        let (v, a, damp, w2, s_inv, m0, m1) = (
+            &v[..nv],
+            &a[..nv],
+            &damp[..nv],
+            &w2[..nv],
+            &s_inv[..nv],
+            &m0[..nv],
+            &m1[..nv],
+        );
+        let zero = simd.splat_f64s(0.0);
+        let (mut r0, mut r1, mut vel) = (zero, zero, zero);
+        let force = simd.splat_f64s(self.force);
+        {
+            let (t, _) = S::as_mut_simd_f64s(self.t);
+            let t = &mut t[..nv];
+            let g = self.g.map(|g| &S::as_simd_f64s(g).0[..nv]);
+            for j in 0..nv {
+                let vp = simd.mul_add_e_f64s(sh2, a[j], v[j]);
+                let xp = simd.mul_add_e_f64s(shh, a[j], simd.mul_add_e_f64s(sh, v[j], x[j]));
+                let mut r =
+                    simd.neg_f64s(simd.mul_add_e_f64s(damp[j], vp, simd.mul_f64s(w2[j], xp)));
+                if let Some(g) = g {
+                    r = simd.mul_add_e_f64s(force, g[j], r);
+                }
+                let tj = simd.mul_f64s(r, s_inv[j]);
+                t[j] = tj;
+                r0 = simd.mul_add_e_f64s(m0[j], tj, r0);
+                r1 = simd.mul_add_e_f64s(m1[j], tj, r1);
+                if let Some(g) = g {
+                    let w = simd.mul_add_e_f64s(sh2, simd.add_f64s(a[j], tj), v[j]);
+                    vel = simd.mul_add_e_f64s(g[j], w, vel);
+                }
+            }
+        }
+        let mut sums = [
+            simd.reduce_sum_f64s(r0),
+            simd.reduce_sum_f64s(r1),
+            simd.reduce_sum_f64s(vel),
+        ];
+        let done = nv * (std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>());
+        for j in done..self.x.len() {
+            self.scalar_mode(j, &mut sums);
+        }
+        sums
+    }
+}
+
+/// The sine-mode loop of [`Segment::advance`]: finishes the accelerations with the end
+/// accelerations `acc` and the bow's further force, advances the state, takes the excess
+/// out, and returns `[Σ g x, Σ g v]` at the new sample (with a bow).
+struct AdvancePass<'a> {
+    h: f64,
+    acc: [f64; 2],
+    s_inv: &'a [f64],
+    m0: &'a [f64],
+    m1: &'a [f64],
+    t: &'a [f64],
+    /// Bow shape, its inertial response, the further force and the excess.
+    bow: Option<(&'a [f64], &'a [f64], f64, f64)>,
+    x: &'a mut [f64],
+    v: &'a mut [f64],
+    a: &'a mut [f64],
+}
+
+impl AdvancePass<'_> {
+    #[inline(always)]
+    fn scalar_mode(&mut self, j: usize, sums: &mut [f64; 2]) {
+        let (h, h2, hh) = (self.h, 0.5 * self.h, 0.25 * self.h * self.h);
+        let coupling = self.m0[j] * self.acc[0] + self.m1[j] * self.acc[1];
+        let a_new = match self.bow {
+            Some((g, _, f, _)) => self.t[j] + self.s_inv[j] * (f * g[j] - coupling),
+            None => self.t[j] - self.s_inv[j] * coupling,
+        };
+        let s = self.a[j] + a_new;
+        self.x[j] += h * self.v[j] + hh * s;
+        self.v[j] += h2 * s;
+        match self.bow {
+            Some((g, bi, _, ex)) => {
+                self.a[j] = a_new - ex * bi[j];
+                sums[0] += g[j] * self.x[j];
+                sums[1] += g[j] * self.v[j];
+            }
+            None => self.a[j] = a_new,
+        }
+    }
+
+    /// The plain scalar loop: the reference and the baseline-x86-64 path.
+    fn scalar(mut self) -> [f64; 2] {
+        let mut part = [[0.0f64; 2]; 2];
+        for j in 0..self.x.len() {
+            self.scalar_mode(j, &mut part[j & 1]);
+        }
+        [part[0][0] + part[1][0], part[0][1] + part[1][1]]
+    }
+}
+
+impl WithSimd for AdvancePass<'_> {
+    type Output = [f64; 2];
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(mut self, simd: S) -> [f64; 2] {
+        let h = self.h;
+        let (sh, sh2, shh) = (
+            simd.splat_f64s(h),
+            simd.splat_f64s(0.5 * h),
+            simd.splat_f64s(0.25 * h * h),
+        );
+        let (acc0, acc1) = (simd.splat_f64s(self.acc[0]), simd.splat_f64s(self.acc[1]));
+        let zero = simd.splat_f64s(0.0);
+        let (mut dx, mut dv) = (zero, zero);
+        let len = self.x.len();
+        let nv;
+        {
+            let (s_inv, _) = S::as_simd_f64s(self.s_inv);
+            let (m0, _) = S::as_simd_f64s(self.m0);
+            let (m1, _) = S::as_simd_f64s(self.m1);
+            let (t, _) = S::as_simd_f64s(self.t);
+            let (x, _) = S::as_mut_simd_f64s(self.x);
+            let (v, _) = S::as_mut_simd_f64s(self.v);
+            let (a, _) = S::as_mut_simd_f64s(self.a);
+            nv = x.len();
+            let (s_inv, m0, m1, t, v, a) = (
+                &s_inv[..nv],
+                &m0[..nv],
+                &m1[..nv],
+                &t[..nv],
+                &mut v[..nv],
+                &mut a[..nv],
+            );
+            let bow = self.bow.map(|(g, bi, f, ex)| {
+                (
+                    &S::as_simd_f64s(g).0[..nv],
+                    &S::as_simd_f64s(bi).0[..nv],
+                    simd.splat_f64s(f),
+                    simd.splat_f64s(ex),
+                )
+            });
+            for j in 0..nv {
+                let coupling = simd.mul_add_e_f64s(m0[j], acc0, simd.mul_f64s(m1[j], acc1));
+                let a_new = match bow {
+                    Some((g, _, f, _)) => simd.mul_add_e_f64s(
+                        s_inv[j],
+                        simd.sub_f64s(simd.mul_f64s(f, g[j]), coupling),
+                        t[j],
+                    ),
+                    None => simd.sub_f64s(t[j], simd.mul_f64s(s_inv[j], coupling)),
+                };
+                let s = simd.add_f64s(a[j], a_new);
+                let xj = simd.mul_add_e_f64s(shh, s, simd.mul_add_e_f64s(sh, v[j], x[j]));
+                let vj = simd.mul_add_e_f64s(sh2, s, v[j]);
+                x[j] = xj;
+                v[j] = vj;
+                match bow {
+                    Some((g, bi, _, ex)) => {
+                        a[j] = simd.sub_f64s(a_new, simd.mul_f64s(ex, bi[j]));
+                        dx = simd.mul_add_e_f64s(g[j], xj, dx);
+                        dv = simd.mul_add_e_f64s(g[j], vj, dv);
+                    }
+                    None => a[j] = a_new,
+                }
+            }
+        }
+        let mut sums = [simd.reduce_sum_f64s(dx), simd.reduce_sum_f64s(dv)];
+        let done = nv * (std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>());
+        for j in done..len {
+            self.scalar_mode(j, &mut sums);
+        }
+        sums
+    }
+}
+
 /// The subsystem, its trapezoidal (average-acceleration) step and its state.
 ///
 /// Storage is sized once for the longest length (most modes below the limit); a shorter
@@ -120,6 +362,8 @@ pub struct Segment {
     omega2: Vec<f64>,
     /// Mass coupling of sine mode n to each end coordinate.
     m_end: Vec<[f64; 2]>,
+    /// `m_end` by end (structure of arrays), for the vectorised passes.
+    m_end_by: [Vec<f64>; 2],
     /// Constraint-mode mass and stiffness.
     m_cc: [[f64; 2]; 2],
     k_cc: [[f64; 2]; 2],
@@ -160,6 +404,7 @@ impl Segment {
             omega: vec![0.0; capacity],
             omega2: vec![0.0; capacity],
             m_end: vec![[0.0; 2]; capacity],
+            m_end_by: [vec![0.0; capacity], vec![0.0; capacity]],
             m_cc: [[0.0; 2]; 2],
             k_cc: [[0.0; 2]; 2],
             c_cc: [[0.0; 2]; 2],
@@ -201,6 +446,8 @@ impl Segment {
                 self.active = n;
                 let nf = n as f64 * std::f64::consts::PI;
                 self.m_end[i] = [norm / nf, norm * if n % 2 == 1 { 1.0 } else { -1.0 } / nf];
+                self.m_end_by[0][i] = self.m_end[i][0];
+                self.m_end_by[1][i] = self.m_end[i][1];
                 let w2 = (2.0 / h * (0.5 * w * h).tan()).powi(2);
                 let z = self.damping.ratio(w);
                 self.omega2[i] = w2;
@@ -208,6 +455,8 @@ impl Segment {
                 self.s_inv[i] = 1.0 / (1.0 + h * z * w2.sqrt() + 0.25 * h * h * w2);
             } else {
                 self.m_end[i] = [0.0; 2];
+                self.m_end_by[0][i] = 0.0;
+                self.m_end_by[1][i] = 0.0;
                 self.omega2[i] = 0.0;
                 self.damp[i] = 0.0;
                 self.s_inv[i] = 1.0;
@@ -414,40 +663,28 @@ impl Segment {
     /// accelerations. With a bow, also its point's free velocity at the new sample.
     /// One pass over the modes; [`free_rhs`](Self::free_rhs) then [`solve`](Self::solve)
     /// give the same accelerations in three.
-    pub fn predict(&self, bow: Option<BowLoad>, t: &mut [f64]) -> Predicted {
+    pub fn predict(&self, bow: Option<BowLoad>, t: &mut [f64], isa: Isa) -> Predicted {
         let (n, h) = (self.modes(), self.h);
         let (h2, hh) = (0.5 * h, 0.25 * h * h);
-        let (x, v, a) = (&self.x[..n], &self.v[..n], &self.a[..n]);
-        let (damp, omega2, s_inv, m_end) = (
-            &self.damp[..n],
-            &self.omega2[..n],
-            &self.s_inv[..n],
-            &self.m_end[..n],
-        );
-        let t = &mut t[..n + 2];
-        // Two partial sums per end and for the bow: one chain is latency-bound.
-        let mut rc_part = [[0.0f64; 2]; 2];
-        let mut vel_part = [0.0f64; 2];
         let (g, force) = match bow {
             Some(b) => (Some(&b.shape[..n + 2]), b.force),
             None => (None, 0.0),
         };
-        for j in 0..n {
-            let vp = v[j] + h2 * a[j];
-            let xp = x[j] + h * v[j] + hh * a[j];
-            let mut r = -damp[j] * vp - omega2[j] * xp;
-            if let Some(g) = g {
-                r += force * g[j];
-            }
-            let tj = r * s_inv[j];
-            t[j] = tj;
-            let l = j & 1;
-            rc_part[l][0] += m_end[j][0] * tj;
-            rc_part[l][1] += m_end[j][1] * tj;
-            if let Some(g) = g {
-                vel_part[l] += g[j] * (v[j] + h2 * (a[j] + tj));
-            }
-        }
+        let pass = PredictPass {
+            h,
+            x: &self.x[..n],
+            v: &self.v[..n],
+            a: &self.a[..n],
+            damp: &self.damp[..n],
+            omega2: &self.omega2[..n],
+            s_inv: &self.s_inv[..n],
+            m0: &self.m_end_by[0][..n],
+            m1: &self.m_end_by[1][..n],
+            g: g.map(|g| &g[..n]),
+            force,
+            t: &mut t[..n],
+        };
+        let [sum0, sum1, vel_sum] = Self::short_scalar(isa, n).dispatch(pass, PredictPass::scalar);
         let xp = |j: usize| self.x[n + j] + h * self.v[n + j] + hh * self.a[n + j];
         let vp = |j: usize| self.v[n + j] + h2 * self.a[n + j];
         let (x0, x1, v0, v1) = (xp(0), xp(1), vp(0), vp(1));
@@ -460,16 +697,15 @@ impl Segment {
             rc[0] += force * g[n];
             rc[1] += force * g[n + 1];
         }
-        for e in 0..2 {
-            rc[e] -= rc_part[0][e] + rc_part[1][e];
-        }
+        rc[0] -= sum0;
+        rc[1] -= sum1;
         let ac = self.head_solve(rc);
         t[n] = ac[0];
         t[n + 1] = ac[1];
         let bow_velocity = match bow {
             Some(b) => {
                 let g = &b.shape[..n + 2];
-                let mut vel = vel_part[0] + vel_part[1] - h2 * (b.p[0] * ac[0] + b.p[1] * ac[1]);
+                let mut vel = vel_sum - h2 * (b.p[0] * ac[0] + b.p[1] * ac[1]);
                 for e in 0..2 {
                     vel += g[n + e] * (self.v[n + e] + h2 * (self.a[n + e] + ac[e]));
                 }
@@ -482,6 +718,12 @@ impl Segment {
             ac,
             bow_velocity,
         }
+    }
+
+    /// The instruction set for a pass over `n` sine modes: the axial and torsional axes'
+    /// handful of modes run faster as scalar code than as one vector and a reduction.
+    fn short_scalar(isa: Isa, n: usize) -> Isa {
+        if n < 2 * simd::PAD { Isa::Scalar } else { isa }
     }
 
     fn head_solve(&self, rc: [f64; 2]) -> [f64; 2] {
@@ -504,6 +746,7 @@ impl Segment {
         t: &[f64],
         ends: [f64; 2],
         bow: Option<BowCommit>,
+        isa: Isa,
     ) -> [f64; 2] {
         let (n, h) = (self.modes(), self.h);
         let (h2, hh) = (0.5 * h, 0.25 * h * h);
@@ -514,58 +757,35 @@ impl Segment {
             rc[1] += b.force * (g[n + 1] - b.p[1]);
         }
         let acc = self.head_solve(rc);
-        let (s_inv, m_end, t) = (&self.s_inv[..n], &self.m_end[..n], &t[..n + 2]);
-        let (x, v, a) = (
-            &mut self.x[..n + 2],
-            &mut self.v[..n + 2],
-            &mut self.a[..n + 2],
-        );
-        match bow {
-            None => {
-                for j in 0..n {
-                    let a_new = t[j] - s_inv[j] * (m_end[j][0] * acc[0] + m_end[j][1] * acc[1]);
-                    let s = a[j] + a_new;
-                    x[j] += h * v[j] + hh * s;
-                    v[j] += h2 * s;
-                    a[j] = a_new;
-                }
-                for (e, &acc_e) in acc.iter().enumerate() {
-                    let j = n + e;
-                    let s = a[j] + acc_e;
-                    x[j] += h * v[j] + hh * s;
-                    v[j] += h2 * s;
-                    a[j] = acc_e;
-                }
-                [0.0; 2]
-            }
-            Some(b) => {
-                let (g, bi) = (&b.shape[..n + 2], &b.inertial[..n + 2]);
-                let (f, ex) = (b.force, b.excess);
-                let mut part = [[0.0f64; 2]; 2];
-                for j in 0..n {
-                    let a_new = t[j]
-                        + s_inv[j] * (f * g[j] - (m_end[j][0] * acc[0] + m_end[j][1] * acc[1]));
-                    let s = a[j] + a_new;
-                    x[j] += h * v[j] + hh * s;
-                    v[j] += h2 * s;
-                    a[j] = a_new - ex * bi[j];
-                    let l = j & 1;
-                    part[l][0] += g[j] * x[j];
-                    part[l][1] += g[j] * v[j];
-                }
-                let mut out = [part[0][0] + part[1][0], part[0][1] + part[1][1]];
-                for e in 0..2 {
-                    let j = n + e;
-                    let s = a[j] + acc[e];
-                    x[j] += h * v[j] + hh * s;
-                    v[j] += h2 * s;
-                    a[j] = acc[e] - ex * bi[j];
-                    out[0] += g[j] * x[j];
-                    out[1] += g[j] * v[j];
-                }
-                out
-            }
+        let (x, x_ends) = self.x.split_at_mut(n);
+        let (v, v_ends) = self.v.split_at_mut(n);
+        let (a, a_ends) = self.a.split_at_mut(n);
+        let pass = AdvancePass {
+            h,
+            acc,
+            s_inv: &self.s_inv[..n],
+            m0: &self.m_end_by[0][..n],
+            m1: &self.m_end_by[1][..n],
+            t: &t[..n],
+            bow: bow.map(|b| (&b.shape[..n], &b.inertial[..n], b.force, b.excess)),
+            x,
+            v,
+            a,
+        };
+        let mut out = Self::short_scalar(isa, n).dispatch(pass, AdvancePass::scalar);
+        let (g_ends, bi_ends, ex) = match &bow {
+            Some(b) => (&b.shape[n..n + 2], &b.inertial[n..n + 2], b.excess),
+            None => (&[0.0; 2][..], &[0.0; 2][..], 0.0),
+        };
+        for e in 0..2 {
+            let s = a_ends[e] + acc[e];
+            x_ends[e] += h * v_ends[e] + hh * s;
+            v_ends[e] += h2 * s;
+            a_ends[e] = acc[e] - ex * bi_ends[e];
+            out[0] += g_ends[e] * x_ends[e];
+            out[1] += g_ends[e] * v_ends[e];
         }
+        out
     }
 
     /// `Σ g_i y_i`.
@@ -802,7 +1022,7 @@ mod tests {
                 force: f_pre,
                 p,
             });
-            let pred = s.predict(load, &mut t);
+            let pred = s.predict(load, &mut t, Isa::Scalar);
             let commit = bowed.then(|| BowCommit {
                 shape: &g,
                 force: f_more,
@@ -810,7 +1030,7 @@ mod tests {
                 inertial: &inertial,
                 excess,
             });
-            let out = s.advance(&pred, &t, ends, commit);
+            let out = s.advance(&pred, &t, ends, commit, Isa::Scalar);
             let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-12 * scale;
             let scale = |v: &[f64]| v.iter().fold(1e-300f64, |m, x| m.max(x.abs()));
             assert!(close(pred.bow_velocity, v_ref, v_ref.abs().max(1e-300)));
@@ -834,6 +1054,72 @@ mod tests {
                 let vel = Segment::dot(&g, &reference.v);
                 assert!(close(out[0], disp, disp.abs()) && close(out[1], vel, vel.abs()));
             }
+        }
+    }
+
+    /// The vectorised passes are the scalar ones to rounding, over many samples of a
+    /// bowed segment whose mode count is not a lane multiple, fed back from its own state.
+    #[test]
+    fn the_simd_segment_passes_equal_the_scalar_reference() {
+        let mut fast = Segment::new(
+            paper_like_spec(),
+            0.387,
+            48_000.0,
+            ModeDamping::string_default(),
+        );
+        fast.retune(0.33);
+        let d = fast.modes() + 2;
+        assert!(fast.modes() % 8 != 0);
+        let mut reference = fast.clone();
+        let g = fast.point_shape(0.05);
+        let p = fast.end_projection(&g);
+        let inertial: Vec<f64> = (0..d).map(|i| 0.1 * (i as f64).cos()).collect();
+        let (mut t_fast, mut t_ref) = (vec![0.0; d], vec![0.0; d]);
+        let mut peak = [1e-300f64; 3];
+        for step in 0..3_000 {
+            let mut outs = Vec::new();
+            for (seg, t, isa) in [
+                (&mut fast, &mut t_fast, Isa::detect()),
+                (&mut reference, &mut t_ref, Isa::Scalar),
+            ] {
+                let kick = if step % 500 == 0 { 1.0 } else { 0.0 };
+                let load = BowLoad {
+                    shape: &g,
+                    force: kick,
+                    p,
+                };
+                let pred = seg.predict(Some(load), t, isa);
+                // Ends held softly by springs on their own displacement.
+                let n = seg.modes();
+                let ends = [-1e3 * seg.x[n], -2e3 * seg.x[n + 1]];
+                let commit = BowCommit {
+                    shape: &g,
+                    force: -0.5 * pred.bow_velocity,
+                    p,
+                    inertial: &inertial,
+                    excess: 1e-3 * pred.bow_velocity,
+                };
+                let out = seg.advance(&pred, t, ends, Some(commit), isa);
+                outs.push((pred.bow_velocity, out));
+            }
+            let ((vf, of), (vr, or)) = (outs[0], outs[1]);
+            // Relative to each output's peak so far: they cross zero.
+            for (k, r) in [vr, or[0], or[1]].into_iter().enumerate() {
+                peak[k] = peak[k].max(r.abs());
+            }
+            let close = |a: f64, b: f64, k: usize| (a - b).abs() <= 1e-10 * peak[k];
+            assert!(close(vf, vr, 0), "step {step}: {vf} vs {vr}");
+            assert!(
+                close(of[0], or[0], 1) && close(of[1], or[1], 2),
+                "step {step}: {of:?} vs {or:?}"
+            );
+        }
+        let scale = reference.v.iter().fold(1e-300f64, |m, x| m.max(x.abs()));
+        for j in 0..d {
+            assert!(
+                (fast.v[j] - reference.v[j]).abs() <= 1e-10 * scale,
+                "v[{j}]"
+            );
         }
     }
 
