@@ -721,9 +721,16 @@ impl Segment {
     }
 
     /// The instruction set for a pass over `n` sine modes: the axial and torsional axes'
-    /// handful of modes run faster as scalar code than as one vector and a reduction.
+    /// handful of modes run faster as scalar code than as one vector and a reduction, and
+    /// a transverse axis's ~50 modes faster on AVX2's 4 lanes than on AVX-512's 8 (shorter
+    /// remainder and reductions; measured ~0.1 µs a sample less over the four).
     fn short_scalar(isa: Isa, n: usize) -> Isa {
-        if n < 2 * simd::PAD { Isa::Scalar } else { isa }
+        match isa {
+            _ if n < 2 * simd::PAD => Isa::Scalar,
+            #[cfg(target_arch = "x86_64")]
+            Isa::V4(s) => Isa::V3(*s),
+            _ => isa,
+        }
     }
 
     fn head_solve(&self, rc: [f64; 2]) -> [f64; 2] {
