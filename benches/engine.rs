@@ -4,11 +4,12 @@
 //! reference loop and the kernel on the widest instruction set the CPU has (runtime
 //! dispatch, `engine::simd`).
 //!
-//! Measured 2026-12-13 on a 2-core KVM Xeon with AVX-512, shared with other builds
-//! (docs/benchmarks.md): modal bank, 256 modes: scalar ~2.1 ns, AVX-512 ~0.49 ns per mode
-//! per sample (goal 0.3). Coupled, Default damping, paper body, 48 kHz: all 421 body modes
-//! scalar ~9.7 µs, AVX-512 ~3.0 µs per sample (6.9x real time); 221 modes to 10 kHz scalar
-//! ~7.6 µs, AVX-512 ~2.7 µs (7.7x real time; goal over 100x).
+//! Measured 2026-12-13 on a 2-core KVM Xeon with AVX-512 under a load average of 5-7
+//! (docs/benchmarks.md; minimum over batches): modal bank, 256 modes: scalar ~1.9 ns,
+//! AVX-512 ~0.45 ns per mode per sample (goal 0.3). Coupled, Default damping, paper body,
+//! 48 kHz: all 421 body modes scalar ~9.3 µs, dispatched ~2.0 µs per sample (10x real
+//! time); 221 modes to 10 kHz scalar ~5.4 µs, dispatched ~1.5 µs (14x real time; goal over
+//! 100x). The scalar runs take the plain loops for the body and the string segments alike.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use erhu::engine::bow::BowInput;
