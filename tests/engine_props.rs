@@ -83,3 +83,61 @@ proptest! {
         }
     }
 }
+
+/// One stretch of random playing: (string, semitones above its open pitch, bow speed,
+/// force, angle, position, model, damping, μ_s, μ_d share of μ_s, v0).
+type Stretch = (bool, f64, f64, f64, f64, f64, u8, bool, f64, f64, f64);
+
+fn playing() -> impl Strategy<Value = Vec<Stretch>> {
+    prop::collection::vec(
+        (
+            any::<bool>(),
+            -2.0f64..40.0,
+            -1.5f64..1.5,
+            0.0f64..4.0,
+            -1.1f64..1.1,
+            0.0f64..0.2,
+            0u8..3,
+            any::<bool>(),
+            0.2f64..1.5,
+            0.05f64..0.95,
+            0.001f64..0.2,
+        ),
+        2..8,
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 8,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x00e7_b0ed),
+        ..ProptestConfig::default()
+    })]
+
+    /// The whole instrument as the plugin plays it, under random jumps of every control
+    /// (string, finger, bow, model, damping preset, friction law) every 20 ms, with the ear
+    /// moving fingers and pegs: its output stays finite and under the plugin's runaway
+    /// limit (8, far above any physical output at these gains; the blow-ups found while
+    /// building the pegs ran past it within milliseconds).
+    #[test]
+    fn the_instrument_stays_finite_and_bounded(stretches in playing()) {
+        use erhu::engine::instrument::{Gesture, Instrument};
+        use erhu::engine::render::Model;
+        let fs = 48_000.0;
+        let mut inst = Instrument::new(asset(), fs, 10_000.0).unwrap();
+        let mut g = Gesture::paper(asset());
+        for (outer, semis, speed, force, angle, position, model, paper, mu_s, mu_d, v0) in stretches {
+            g.string = if outer { StringId::Outer } else { StringId::Inner };
+            g.pitch_hz = g.string.nominal_hz() * (semis / 12.0).exp2();
+            g.bow = BowInput { speed, force, angle };
+            g.bow_position = position;
+            g.model = [Model::Coupled, Model::Uncoupled, Model::Kishi][model as usize];
+            g.damping = if paper { DampingPreset::Paper } else { DampingPreset::Default };
+            g.law = FrictionLaw { mu_s, mu_d: mu_d * mu_s, v0 };
+            for _ in 0..(0.02 * fs) as usize {
+                let y = inst.step(&g);
+                prop_assert!(y.is_finite() && y.abs() < 8.0, "output {y} under {g:?}");
+            }
+        }
+    }
+}

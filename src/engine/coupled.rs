@@ -438,7 +438,7 @@ impl Coupled {
     }
 
     /// Sets the sounding length of a string (the finger's distance from the bridge), in
-    /// place and without allocating: its segments retune keeping their mode amplitudes, and
+    /// place and without allocating: its segments retune keeping each mode's action (E/ω), and
     /// the interface solve is refreshed. At the open length the nut couples to the body;
     /// shorter, the far end is held by the finger.
     pub fn set_length(&mut self, string: StringId, length: f64) {
@@ -584,7 +584,7 @@ impl Coupled {
     }
 
     /// Sets the tension of `string` (N), as its peg does, in place and without allocating:
-    /// the transverse segments retune keeping their mode amplitudes (axial and torsional
+    /// the transverse segments retune keeping each mode's action (axial and torsional
     /// stiffness do not depend on the tension).
     pub fn set_tension(&mut self, string: StringId, tension: f64) {
         if !(tension.is_finite() && tension > 0.0) {

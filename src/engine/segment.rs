@@ -430,7 +430,7 @@ impl Segment {
         TwoPole::representable(Self::mode_omega(spec, n), sample_rate)
     }
 
-    /// Sets a new length in place, keeping each mode's amplitude (the modes stretch with
+    /// Sets a new length in place, keeping each mode's action E/ω (the modes stretch with
     /// the string). Modes that fall above the limit go inert and lose their state.
     pub fn retune(&mut self, length: f64) {
         self.spec.length = length;
@@ -441,9 +441,22 @@ impl Segment {
         for i in 0..cap {
             let n = i + 1;
             let w = Self::mode_omega(&self.spec, n);
-            self.omega[i] = w;
+            let w_old = std::mem::replace(&mut self.omega[i], w);
             if TwoPole::representable(w, self.sample_rate) {
                 self.active = n;
+                // The adiabatic invariant: a mode whose frequency changes slowly against its
+                // period keeps its action E/ω, so its amplitude scales as (ω_old/ω)^½ and
+                // its velocity as (ω/ω_old)^½. Keeping the amplitude instead would raise
+                // the energy as ω², 36 times for a finger jumping 31 semitones up a ringing
+                // string (found by the instrument's property test).
+                if w_old > 0.0 && (self.x[i] != 0.0 || self.v[i] != 0.0) {
+                    let r = (w / w_old.max(f64::MIN_POSITIVE)).sqrt();
+                    if r.is_finite() && r > 0.0 {
+                        self.x[i] /= r;
+                        self.v[i] *= r;
+                        self.a[i] *= r * r * r;
+                    }
+                }
                 let nf = n as f64 * std::f64::consts::PI;
                 self.m_end[i] = [norm / nf, norm * if n % 2 == 1 { 1.0 } else { -1.0 } / nf];
                 self.m_end_by[0][i] = self.m_end[i][0];
@@ -847,6 +860,36 @@ impl Segment {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A retune keeps each mode's action E/ω (the adiabatic invariant), so halving the
+    /// length doubles a ringing mode's energy instead of quadrupling it.
+    #[test]
+    fn a_retune_keeps_each_modes_action() {
+        let spec = AxisSpec {
+            linear_density: 4.4e-4,
+            stiffness: 51.5,
+            bending: 4.5e-5,
+            length: 0.387,
+        };
+        let mut s = Segment::new(spec, 0.387, 48_000.0, ModeDamping::Constant(2e-4));
+        for n in 0..3 {
+            s.x[n] = 1e-4 / (n + 1) as f64;
+            s.v[n] = 0.3 / (n + 1) as f64;
+        }
+        let action = |s: &Segment, n: usize| {
+            let w = s.omega[n];
+            (0.5 * s.v[n] * s.v[n] + 0.5 * w * w * s.x[n] * s.x[n]) / w
+        };
+        let before: Vec<f64> = (0..3).map(|n| action(&s, n)).collect();
+        s.retune(0.5 * 0.387);
+        for (n, b) in before.iter().enumerate() {
+            let a = action(&s, n);
+            assert!(
+                (a / b - 1.0).abs() < 1e-12,
+                "mode {n}: action {a} after, {b} before"
+            );
+        }
+    }
 
     /// The arrowhead solve inverts S = M + h/2 C + h²/4 K exactly.
     #[test]
