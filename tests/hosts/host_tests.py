@@ -73,10 +73,15 @@ def check_phrase(x, host, fs=FS):
         )
         last_end = max(last_end, n["end"])
     # After the last note-off the strings ring down freely: each 0.25 s quieter than the last.
+    # Not faster than the strings' own losses allow: the open strings ring on sympathetically
+    # after any note, and at their damping (zeta = 2e-4 + 1e-11 s^2 omega^2) a D4 keeps 0.90
+    # of its amplitude over 0.25 s, an A4 0.86; once the release's upper partials have gone
+    # the tail may decay that slowly (at 192 kHz the E5 tail measured 0.82). 0.97 still fails
+    # any output that sustains itself.
     end = PHRASE["notes"][-1]["end"]
     rings = [rms(span(x, end + 0.05 + 0.25 * i, end + 0.3 + 0.25 * i, fs)) for i in range(3)]
     check(
-        rings[0] < loud[-1] and rings[1] < 0.8 * rings[0] and rings[2] < 0.8 * rings[1],
+        rings[0] < loud[-1] and rings[1] < 0.97 * rings[0] and rings[2] < 0.97 * rings[1],
         f"{host}: decays after note-off (rms {loud[-1]:.2e} bowing, then {', '.join(f'{r:.2e}' for r in rings)})",
     )
 
