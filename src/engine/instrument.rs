@@ -378,6 +378,8 @@ impl Instrument {
         // An open string is tuned by its peg: the ear's correction goes to its tension.
         let open = g.pitch_hz <= self.open_limit_hz[g.string.index()];
         if self.counter == 0 {
+            self.ear
+                .move_hand(g.string, g.pitch_hz, open, CONTROL_INTERVAL);
             let finger_hz = (!open).then(|| self.ear.finger_hz(g.string, g.pitch_hz));
             let pegs = StringId::BOTH.map(|st| self.ear.peg_cents(st));
             let changed = g.string != self.set_string

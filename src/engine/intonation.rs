@@ -138,6 +138,23 @@ impl Ear {
         self.clock = 0;
     }
 
+    /// Moves the hand for `samples` samples towards what was learned for the note being
+    /// played (the finger's corrections, or the peg's on an open string), at most
+    /// [`SLEW_CENTS_PER_SECOND`]. Called at the rate the finger is placed, not per sample.
+    pub fn move_hand(&mut self, string: StringId, wanted_hz: f64, open: bool, samples: usize) {
+        let step = SLEW_CENTS_PER_SECOND * samples as f64 / self.sample_rate;
+        let slew = |hand: &mut f64, target: f64| *hand += (target - *hand).clamp(-step, step);
+        let si = string.index();
+        if open {
+            slew(&mut self.peg_applied[si], self.peg[si]);
+        } else {
+            let (lo, hi, _) = Self::positions(string, wanted_hz);
+            for p in [lo, hi] {
+                slew(&mut self.applied[si][p], self.learned[si][p]);
+            }
+        }
+    }
+
     /// Listens to one sample: whether the bow slips, the pitch wanted now, whether the
     /// string is open (heard errors go to its peg) or stopped (to the finger), and the bow
     /// force: a window over which it changed by more than [`STEADY_FORCE`] (the attack's
@@ -151,18 +168,6 @@ impl Ear {
         bow_force: f64,
     ) {
         self.clock += 1;
-        // The hand moves towards what was learned for the note being played.
-        let step = SLEW_CENTS_PER_SECOND / self.sample_rate;
-        let slew = |hand: &mut f64, target: f64| *hand += (target - *hand).clamp(-step, step);
-        let si = string.index();
-        if open {
-            slew(&mut self.peg_applied[si], self.peg[si]);
-        } else {
-            let (lo, hi, _) = Self::positions(string, wanted_hz);
-            for p in [lo, hi] {
-                slew(&mut self.applied[si][p], self.learned[si][p]);
-            }
-        }
         let onset = slipping && !self.was_slipping;
         self.was_slipping = slipping;
         if self.last_onset.is_some() {
@@ -251,6 +256,7 @@ mod tests {
             phase += heard / fs;
             let slipping = phase.fract() < 0.2;
             ear.listen(StringId::Outer, wanted, slipping, false, 1.0);
+            ear.move_hand(StringId::Outer, wanted, false, 1);
         }
         let c = ear.correction_cents(StringId::Outer, wanted);
         assert!((c + 10.0).abs() < 1.0, "correction {c} cents");
@@ -273,6 +279,7 @@ mod tests {
             let peg = (ear.peg_cents(StringId::Inner) / 1200.0).exp2();
             phase += open * peg * (-4.0f64 / 1200.0).exp2() / fs;
             ear.listen(StringId::Inner, open, phase.fract() < 0.1, true, 1.0);
+            ear.move_hand(StringId::Inner, open, true, 1);
         }
         let c = ear.peg_cents(StringId::Inner);
         assert!((c - 4.0).abs() < 0.5, "peg {c} cents");
