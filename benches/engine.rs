@@ -16,7 +16,7 @@ use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
 use erhu::engine::modal_bank::ModalBank;
-use erhu::engine::simd::Isa;
+use erhu::engine::simd::{Isa, Simd, WithSimd};
 use erhu::modal::asset::ModalAsset;
 use erhu::modal::report::DampingPreset;
 use erhu::model::StringId;
@@ -97,5 +97,65 @@ fn coupled(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, modal_bank, coupled);
+/// Twelve independent chains of f32 multiply-adds, `ROUNDS` deep: the most multiply-adds a
+/// core of this machine does per nanosecond on the instruction set, the floor any mode
+/// update built of them stands on (`docs/benchmarks.md`, "What limits the speed").
+struct FmaPeak {
+    seed: f32,
+}
+
+const CHAINS: usize = 12;
+const ROUNDS: usize = 1_000;
+
+impl WithSimd for FmaPeak {
+    type Output = f32;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> f32 {
+        let (m, c) = (simd.splat_f32s(0.999_9), simd.splat_f32s(self.seed));
+        let mut acc = [simd.splat_f32s(0.0); CHAINS];
+        for _ in 0..ROUNDS {
+            for a in acc.iter_mut() {
+                *a = simd.mul_add_e_f32s(*a, m, c);
+            }
+        }
+        let mut sum = simd.splat_f32s(0.0);
+        for a in acc {
+            sum = simd.add_f32s(sum, a);
+        }
+        simd.reduce_sum_f32s(sum)
+    }
+}
+
+fn fma_peak(c: &mut Criterion) {
+    let isa = Isa::detect();
+    let mut g = c.benchmark_group("peak");
+    g.throughput(Throughput::Elements(
+        (CHAINS * ROUNDS * isa.f32_lanes()) as u64,
+    ));
+    g.bench_function(
+        format!("f32 multiply-adds {} (per element: one lane)", isa.name()),
+        |b| {
+            b.iter(|| {
+                isa.dispatch(
+                    FmaPeak {
+                        seed: black_box(1e-4),
+                    },
+                    |p| {
+                        let mut acc = [0.0f32; CHAINS];
+                        for _ in 0..ROUNDS {
+                            for a in acc.iter_mut() {
+                                *a = a.mul_add(0.999_9, p.seed);
+                            }
+                        }
+                        acc.iter().sum()
+                    },
+                )
+            })
+        },
+    );
+    g.finish();
+}
+
+criterion_group!(benches, modal_bank, coupled, fma_peak);
 criterion_main!(benches);

@@ -2,7 +2,7 @@
 //! the author's earlier method, where the string never feels the body).
 
 use super::modal_bank::TwoPole;
-use super::simd::{self, Isa, Simd, WithSimd};
+use super::simd::{Isa, Simd, WithSimd};
 use crate::modal::asset::ModalAsset;
 
 /// Body modes driven by a force at one body point, read out as a velocity at another.
@@ -90,112 +90,155 @@ impl DrivenBody {
 /// Interface rows the coupled body is projected on: two strings, two ends, four axes.
 pub const INTERFACE_ROWS: usize = 16;
 
+/// Padding of the body's f32 vectors: the widest vector (AVX-512, 16 × f32).
+const PAD32: usize = 16;
+
+/// Commits between two sweeps that zero states too small to matter (f32 reaches its
+/// denormals, which cost a hundred cycles an operation, within a tenth of a second of a
+/// 10 kHz mode's decay while the strings still ring).
+const FLUSH_EVERY: u32 = 64;
+
+/// Below this a state value is zero: 10⁻³⁰ kg^½·m of a mass-normalised mode is 10⁻²² of a
+/// bowed note's bridge motion.
+const FLUSH_BELOW: f32 = 1e-30;
+
 /// The body of the coupled model (`engine::coupled`): its modes in the trapezoidal
 /// (average-acceleration) form, each projected on [`INTERFACE_ROWS`] interface coordinates
 /// and on the receiving point. The per-sample work is one pass over the modes: applying the
 /// interface forces λ of this sample, stepping, and predicting the next sample's free
 /// interface displacements (which depend on the state only), so each mode's shapes are read
-/// once per sample. Vectors are padded with inert modes to [`simd::PAD`] lanes.
+/// once per sample.
+///
+/// Storage and arithmetic are f32: the pass is bound by the shapes' traffic (16 rows of 421
+/// modes are 54 KB in f64, more than the 48 KB L1 cache) and by FMA throughput, both halved.
+/// The update is incremental (`x += h v + …`), so f32 coefficients give a mode a frequency
+/// within 10⁻⁷ of its own (no `1 - ε` coefficient); the rounding is noise about 140 dB below
+/// the motion. Only rows that see the body are stepped (a stopped string's nut rows do
+/// not), in groups of four. Vectors are padded with inert modes to 16 lanes.
 #[derive(Clone, Debug)]
 pub struct InterfaceBody {
     /// Modes kept (the vectors are longer by the padding).
     len: usize,
     h: f64,
     /// Prewarped ω², 2ζω̃ and 1/D (D = 1 + h ζω̃ + h²ω̃²/4) per mode.
-    omega2: Vec<f64>,
-    damp: Vec<f64>,
-    dinv: Vec<f64>,
+    omega2: Vec<f32>,
+    damp: Vec<f32>,
+    dinv: Vec<f32>,
     /// Receiving-point shape (skin normal) per mode.
-    receiver: Vec<f64>,
-    /// Row-major `INTERFACE_ROWS × padded len` shapes: row `i` is every mode's shape on
-    /// interface coordinate `i` (zero where a row does not see the body).
-    shapes: Vec<f64>,
-    x: Vec<f64>,
-    v: Vec<f64>,
-    a: Vec<f64>,
+    receiver: Vec<f32>,
+    /// Shapes of the live rows (in the order of `live`, then zero rows up to a multiple of
+    /// four, `stored_rows`), blocked mode-major for the pass's vector width `lanes`: for
+    /// each group of `lanes` modes, each row's `lanes` values in turn. One pointer walks
+    /// them, and a mode group's rows share cache lines.
+    shapes: Vec<f32>,
+    /// Row-major `INTERFACE_ROWS × padded len` copy, to lay `shapes` out again for another
+    /// vector width.
+    shapes_by_row: Vec<f32>,
+    stored_rows: usize,
+    lanes: usize,
+    /// Interface row of each stored row.
+    live: [usize; INTERFACE_ROWS],
+    /// Live rows.
+    live_count: usize,
+    x: Vec<f32>,
+    v: Vec<f32>,
+    a: Vec<f32>,
     /// Free acceleration (no interface force) of the sample being computed.
-    free: Vec<f64>,
+    free: Vec<f32>,
     /// Free interface displacements of the sample being computed, valid when `ready`.
     u_free: [f64; INTERFACE_ROWS],
     ready: bool,
+    commits: u32,
     isa: Isa,
 }
 
-/// One pass of [`InterfaceBody`]: with `lambda`, commit the sample and predict the next;
-/// without, only predict from the present state. Returns the receiver velocity (commit).
-struct BodyPass<'a> {
+/// One pass of [`InterfaceBody`] over `R` stored rows: with `lambda`, commit the sample and
+/// predict the next; without, only predict from the present state. Returns the receiver
+/// velocity (commit) and leaves the stored rows' free displacements in `u`.
+struct BodyPass<'a, const R: usize> {
     body: &'a mut InterfaceBody,
-    lambda: Option<&'a [f64; INTERFACE_ROWS]>,
+    /// Minus λ on the stored rows.
+    neg_lambda: Option<[f32; R]>,
+    u: [f32; R],
 }
 
-impl WithSimd for BodyPass<'_> {
-    type Output = f64;
+impl<const R: usize> WithSimd for BodyPass<'_, R> {
+    type Output = (f32, [f32; R]);
 
     #[inline(always)]
-    fn with_simd<S: Simd>(self, simd: S) -> f64 {
+    fn with_simd<S: Simd>(self, simd: S) -> (f32, [f32; R]) {
         let b = self.body;
         let np = b.x.len();
-        let (w2, _) = S::as_simd_f64s(&b.omega2);
-        let (damp, _) = S::as_simd_f64s(&b.damp);
-        let (dinv, _) = S::as_simd_f64s(&b.dinv);
-        let (rec, _) = S::as_simd_f64s(&b.receiver);
-        let (x, _) = S::as_mut_simd_f64s(&mut b.x);
-        let (v, _) = S::as_mut_simd_f64s(&mut b.v);
-        let (a, _) = S::as_mut_simd_f64s(&mut b.a);
-        let (free, _) = S::as_mut_simd_f64s(&mut b.free);
+        debug_assert_eq!((b.lanes, b.stored_rows), (S::F32_LANES, R));
+        let (w2, _) = S::as_simd_f32s(&b.omega2);
+        let (damp, _) = S::as_simd_f32s(&b.damp);
+        let (dinv, _) = S::as_simd_f32s(&b.dinv);
+        let (rec, _) = S::as_simd_f32s(&b.receiver);
+        let (x, _) = S::as_mut_simd_f32s(&mut b.x);
+        let (v, _) = S::as_mut_simd_f32s(&mut b.v);
+        let (a, _) = S::as_mut_simd_f32s(&mut b.a);
+        let (free, _) = S::as_mut_simd_f32s(&mut b.free);
         let n = x.len();
-        let rows: [&[S::f64s]; INTERFACE_ROWS] = std::array::from_fn(|i| {
-            let row = S::as_simd_f64s(&b.shapes[i * np..(i + 1) * np]).0;
-            &row[..n]
-        });
+        let (blocks, _) = S::as_simd_f32s(&b.shapes[..R * np]).0.as_chunks::<R>();
+        let blocks = &blocks[..n];
         let (w2, damp, dinv, rec) = (&w2[..n], &damp[..n], &dinv[..n], &rec[..n]);
         let (v, a, free) = (&mut v[..n], &mut a[..n], &mut free[..n]);
-        let h = b.h;
+        let h = b.h as f32;
         let (sh, sh2, shh4) = (
-            simd.splat_f64s(h),
-            simd.splat_f64s(0.5 * h),
-            simd.splat_f64s(0.25 * h * h),
+            simd.splat_f32s(h),
+            simd.splat_f32s(0.5 * h),
+            simd.splat_f32s(0.25 * h * h),
         );
-        let neg_lambda = self
-            .lambda
-            .map(|l| std::array::from_fn::<_, INTERFACE_ROWS, _>(|i| simd.splat_f64s(-l[i])));
-        let zero = simd.splat_f64s(0.0);
+        let zero = simd.splat_f32s(0.0);
+        // Loops, not closures, around vector operations: a closure is compiled without the
+        // target features, and its intrinsics become calls.
+        let mut nl = [zero; R];
+        if let Some(l) = &self.neg_lambda {
+            for i in 0..R {
+                nl[i] = simd.splat_f32s(l[i]);
+            }
+        }
+        let neg_lambda = self.neg_lambda.is_some().then_some(nl);
         let mut out = zero;
-        let mut u = [zero; INTERFACE_ROWS];
+        let mut u = [zero; R];
         for j in 0..n {
+            let rows = &blocks[j];
             let (mut xj, mut vj, mut aj) = (x[j], v[j], a[j]);
             if let Some(nl) = &neg_lambda {
-                let mut force = zero;
-                for i in 0..INTERFACE_ROWS {
-                    force = simd.mul_add_e_f64s(rows[i][j], nl[i], force);
+                // Two partial sums: one chain of R dependent FMAs is latency-bound.
+                let (mut f0, mut f1) = (zero, zero);
+                for i in (0..R).step_by(2) {
+                    f0 = simd.mul_add_e_f32s(rows[i], nl[i], f0);
+                    f1 = simd.mul_add_e_f32s(rows[i + 1], nl[i + 1], f1);
                 }
-                let a_new = simd.mul_add_e_f64s(force, dinv[j], free[j]);
-                let s = simd.add_f64s(aj, a_new);
-                xj = simd.mul_add_e_f64s(shh4, s, simd.mul_add_e_f64s(sh, vj, xj));
-                vj = simd.mul_add_e_f64s(sh2, s, vj);
+                let a_new = simd.mul_add_e_f32s(simd.add_f32s(f0, f1), dinv[j], free[j]);
+                let s = simd.add_f32s(aj, a_new);
+                xj = simd.mul_add_e_f32s(shh4, s, simd.mul_add_e_f32s(sh, vj, xj));
+                vj = simd.mul_add_e_f32s(sh2, s, vj);
                 aj = a_new;
                 x[j] = xj;
                 v[j] = vj;
                 a[j] = aj;
-                out = simd.mul_add_e_f64s(rec[j], vj, out);
+                out = simd.mul_add_e_f32s(rec[j], vj, out);
             }
-            let vp = simd.mul_add_e_f64s(sh2, aj, vj);
-            let x0 = simd.mul_add_e_f64s(sh, vj, xj);
-            let xp = simd.mul_add_e_f64s(shh4, aj, x0);
-            let fr = simd.mul_f64s(
-                simd.neg_f64s(simd.mul_add_e_f64s(damp[j], vp, simd.mul_f64s(w2[j], xp))),
+            let vp = simd.mul_add_e_f32s(sh2, aj, vj);
+            let x0 = simd.mul_add_e_f32s(sh, vj, xj);
+            let xp = simd.mul_add_e_f32s(shh4, aj, x0);
+            let fr = simd.mul_f32s(
+                simd.neg_f32s(simd.mul_add_e_f32s(damp[j], vp, simd.mul_f32s(w2[j], xp))),
                 dinv[j],
             );
             free[j] = fr;
-            let xpred = simd.mul_add_e_f64s(shh4, simd.add_f64s(aj, fr), x0);
-            for i in 0..INTERFACE_ROWS {
-                u[i] = simd.mul_add_e_f64s(rows[i][j], xpred, u[i]);
+            let xpred = simd.mul_add_e_f32s(shh4, simd.add_f32s(aj, fr), x0);
+            for i in 0..R {
+                u[i] = simd.mul_add_e_f32s(rows[i], xpred, u[i]);
             }
         }
-        for (o, u) in b.u_free.iter_mut().zip(u) {
-            *o = simd.reduce_sum_f64s(u);
+        let mut sums = [0.0f32; R];
+        for i in 0..R {
+            sums[i] = simd.reduce_sum_f32s(u[i]);
         }
-        simd.reduce_sum_f64s(out)
+        (simd.reduce_sum_f32s(out), sums)
     }
 }
 
@@ -206,26 +249,32 @@ impl InterfaceBody {
     /// [`set_shapes`]: Self::set_shapes
     pub fn new(omega2: &[f64], damp: &[f64], d: &[f64], receiver: &[f64], h: f64) -> Self {
         let len = omega2.len();
-        let np = simd::padded(len);
-        let pad = |v: Vec<f64>| {
-            let mut v = v;
+        let np = len.div_ceil(PAD32) * PAD32;
+        let pad = |v: &mut dyn Iterator<Item = f64>| {
+            let mut v: Vec<f32> = v.map(|x| x as f32).collect();
             v.resize(np, 0.0);
             v
         };
         Self {
             len,
             h,
-            omega2: pad(omega2.to_vec()),
-            damp: pad(damp.to_vec()),
-            dinv: pad(d.iter().map(|d| 1.0 / d).collect()),
-            receiver: pad(receiver.to_vec()),
+            omega2: pad(&mut omega2.iter().copied()),
+            damp: pad(&mut damp.iter().copied()),
+            dinv: pad(&mut d.iter().map(|d| 1.0 / d)),
+            receiver: pad(&mut receiver.iter().copied()),
             shapes: vec![0.0; INTERFACE_ROWS * np],
+            shapes_by_row: vec![0.0; INTERFACE_ROWS * np],
+            stored_rows: 4,
+            lanes: Isa::detect().f32_lanes(),
+            live: [0; INTERFACE_ROWS],
+            live_count: 0,
             x: vec![0.0; np],
             v: vec![0.0; np],
             a: vec![0.0; np],
             free: vec![0.0; np],
             u_free: [0.0; INTERFACE_ROWS],
             ready: false,
+            commits: 0,
             isa: Isa::detect(),
         }
     }
@@ -242,34 +291,61 @@ impl InterfaceBody {
     /// Runs on `isa` from now on ([`Isa::Scalar`]: the reference loop).
     pub fn set_isa(&mut self, isa: Isa) {
         self.isa = isa;
+        self.lay_out();
     }
 
-    /// Sets every mode's shape on every row, `shape(mode, row)`, without allocating.
+    /// The value a shape is stored as (f32): what the pass sees, for building matrices
+    /// consistent with it.
+    pub fn stored(shape: f64) -> f64 {
+        shape as f32 as f64
+    }
+
+    /// Sets every mode's shape on every row, `shape(mode, row)`, without allocating. A row
+    /// whose shapes are all zero does not see the body and is not stepped.
     pub fn set_shapes(&mut self, shape: impl Fn(usize, usize) -> f64) {
         let np = self.x.len();
+        self.shapes_by_row.iter_mut().for_each(|s| *s = 0.0);
+        self.live_count = 0;
         for i in 0..INTERFACE_ROWS {
-            for k in 0..self.len {
-                self.shapes[i * np + k] = shape(k, i);
+            if (0..self.len).all(|k| shape(k, i) as f32 == 0.0) {
+                continue;
             }
+            let r = self.live_count;
+            for k in 0..self.len {
+                self.shapes_by_row[r * np + k] = shape(k, i) as f32;
+            }
+            self.live[r] = i;
+            self.live_count += 1;
         }
+        self.stored_rows = self.live_count.div_ceil(4).max(1) * 4;
+        self.lay_out();
         self.ready = false;
     }
 
-    /// Mode `k`'s shape on row `i`.
+    /// Blocks `shapes_by_row` for the pass's vector width.
+    fn lay_out(&mut self) {
+        let (np, rows, lanes) = (self.x.len(), self.stored_rows, self.isa.f32_lanes());
+        self.lanes = lanes;
+        for k in 0..np {
+            let (group, lane) = (k / lanes, k % lanes);
+            for r in 0..rows {
+                self.shapes[(group * rows + r) * lanes + lane] = self.shapes_by_row[r * np + k];
+            }
+        }
+    }
+
+    /// Mode `k`'s shape on row `i`, as stored.
     pub fn shape(&self, k: usize, i: usize) -> f64 {
-        self.shapes[i * self.x.len() + k]
+        let np = self.x.len();
+        (0..self.live_count)
+            .find(|&r| self.live[r] == i)
+            .map_or(0.0, |r| self.shapes_by_row[r * np + k] as f64)
     }
 
     /// Free interface displacements of this sample (no interface force at its end).
     pub fn interface_free(&mut self) -> [f64; INTERFACE_ROWS] {
         if !self.ready {
-            self.isa.dispatch(
-                BodyPass {
-                    body: self,
-                    lambda: None,
-                },
-                |p| p.body.pass_scalar(None),
-            );
+            self.pass(None);
             self.ready = true;
         }
         self.u_free
@@ -279,45 +355,55 @@ impl InterfaceBody {
     /// with `-lambda`) and predicts the next; returns the receiver's velocity.
     pub fn commit(&mut self, lambda: &[f64; INTERFACE_ROWS]) -> f64 {
         self.interface_free();
-        let out = self.isa.dispatch(
-            BodyPass {
-                body: self,
-                lambda: Some(lambda),
-            },
-            |p| p.body.pass_scalar(Some(lambda)),
-        );
+        let out = self.pass(Some(lambda));
         self.ready = true;
+        self.commits += 1;
+        if self.commits >= FLUSH_EVERY {
+            self.commits = 0;
+            self.flush_denormals();
+        }
         out
     }
 
-    /// [`BodyPass`] as plain scalar loops: the reference and the baseline-x86-64 path.
-    fn pass_scalar(&mut self, lambda: Option<&[f64; INTERFACE_ROWS]>) -> f64 {
-        let (h, np) = (self.h, self.x.len());
-        let mut out = 0.0;
-        let mut u = [0.0; INTERFACE_ROWS];
-        for k in 0..self.len {
-            if let Some(l) = lambda {
-                let mut force = 0.0;
-                for (i, l) in l.iter().enumerate() {
-                    force -= self.shapes[i * np + k] * l;
+    /// One pass over the stored rows, rounded up to four.
+    fn pass(&mut self, lambda: Option<&[f64; INTERFACE_ROWS]>) -> f64 {
+        match self.stored_rows {
+            4 => self.pass_rows::<4>(lambda),
+            8 => self.pass_rows::<8>(lambda),
+            12 => self.pass_rows::<12>(lambda),
+            _ => self.pass_rows::<16>(lambda),
+        }
+    }
+
+    fn pass_rows<const R: usize>(&mut self, lambda: Option<&[f64; INTERFACE_ROWS]>) -> f64 {
+        let (live, count) = (self.live, self.live_count);
+        let neg_lambda = lambda.map(|l| {
+            std::array::from_fn::<f32, R, _>(|r| if r < count { -l[live[r]] as f32 } else { 0.0 })
+        });
+        let (out, u) = self.isa.dispatch(
+            BodyPass {
+                body: self,
+                neg_lambda,
+                u: [0.0; R],
+            },
+            BodyPass::scalar,
+        );
+        self.u_free = [0.0; INTERFACE_ROWS];
+        for r in 0..count {
+            self.u_free[live[r]] = u[r] as f64;
+        }
+        out as f64
+    }
+
+    /// Zeroes states too small to matter before f32 arithmetic crawls into denormals.
+    fn flush_denormals(&mut self) {
+        for s in [&mut self.x, &mut self.v, &mut self.a, &mut self.free] {
+            for x in s.iter_mut() {
+                if x.abs() < FLUSH_BELOW {
+                    *x = 0.0;
                 }
-                let a_new = self.free[k] + force * self.dinv[k];
-                self.x[k] += h * self.v[k] + 0.25 * h * h * (self.a[k] + a_new);
-                self.v[k] += 0.5 * h * (self.a[k] + a_new);
-                self.a[k] = a_new;
-                out += self.receiver[k] * self.v[k];
-            }
-            let vp = self.v[k] + 0.5 * h * self.a[k];
-            let xp = self.x[k] + h * self.v[k] + 0.25 * h * h * self.a[k];
-            let fr = (-self.damp[k] * vp - self.omega2[k] * xp) * self.dinv[k];
-            self.free[k] = fr;
-            let xpred = self.x[k] + h * self.v[k] + 0.25 * h * h * (self.a[k] + fr);
-            for (i, u) in u.iter_mut().enumerate() {
-                *u += self.shapes[i * np + k] * xpred;
             }
         }
-        self.u_free = u;
-        out
     }
 
     pub fn reset(&mut self) {
@@ -325,6 +411,40 @@ impl InterfaceBody {
             s.iter_mut().for_each(|x| *x = 0.0);
         }
         self.ready = false;
+        self.commits = 0;
+    }
+}
+
+impl<const R: usize> BodyPass<'_, R> {
+    /// [`BodyPass`] as plain scalar loops: the reference and the baseline-x86-64 path.
+    fn scalar(mut self) -> (f32, [f32; R]) {
+        let b = self.body;
+        let h = b.h as f32;
+        debug_assert_eq!((b.lanes, b.stored_rows), (1, R));
+        let mut out = 0.0;
+        for k in 0..b.len {
+            let rows = &b.shapes[k * R..(k + 1) * R];
+            if let Some(nl) = &self.neg_lambda {
+                let mut force = 0.0;
+                for (s, l) in rows.iter().zip(nl) {
+                    force += s * l;
+                }
+                let a_new = b.free[k] + force * b.dinv[k];
+                b.x[k] += h * b.v[k] + 0.25 * h * h * (b.a[k] + a_new);
+                b.v[k] += 0.5 * h * (b.a[k] + a_new);
+                b.a[k] = a_new;
+                out += b.receiver[k] * b.v[k];
+            }
+            let vp = b.v[k] + 0.5 * h * b.a[k];
+            let xp = b.x[k] + h * b.v[k] + 0.25 * h * h * b.a[k];
+            let fr = (-b.damp[k] * vp - b.omega2[k] * xp) * b.dinv[k];
+            b.free[k] = fr;
+            let xpred = b.x[k] + h * b.v[k] + 0.25 * h * h * (b.a[k] + fr);
+            for (u, s) in self.u.iter_mut().zip(rows) {
+                *u += s * xpred;
+            }
+        }
+        (out, self.u)
     }
 }
 
@@ -332,10 +452,64 @@ impl InterfaceBody {
 mod tests {
     use super::*;
 
-    /// The vectorised pass is the scalar reference's to rounding: a 37-mode body (not a lane
-    /// multiple) under interface forces fed back from its own displacements, 5,000 samples.
-    #[test]
-    fn the_simd_body_pass_equals_the_scalar_reference() {
+    /// The same body in f64 throughout, the update written out plainly: what the f32 pass is
+    /// measured against.
+    struct Reference {
+        w2: Vec<f64>,
+        damp: Vec<f64>,
+        dinv: Vec<f64>,
+        rec: Vec<f64>,
+        shape: Vec<[f64; INTERFACE_ROWS]>,
+        x: Vec<f64>,
+        v: Vec<f64>,
+        a: Vec<f64>,
+        h: f64,
+    }
+
+    impl Reference {
+        /// Free interface displacements after this sample with no force at its end.
+        fn predict(&self) -> [f64; INTERFACE_ROWS] {
+            let h = self.h;
+            let mut u = [0.0; INTERFACE_ROWS];
+            for k in 0..self.w2.len() {
+                let (x, v, a) = (self.x[k], self.v[k], self.a[k]);
+                let fr = self.free(k);
+                let xpred = x + h * v + 0.25 * h * h * (a + fr);
+                for (u, s) in u.iter_mut().zip(&self.shape[k]) {
+                    *u += s * xpred;
+                }
+            }
+            u
+        }
+
+        fn free(&self, k: usize) -> f64 {
+            let h = self.h;
+            let (x, v, a) = (self.x[k], self.v[k], self.a[k]);
+            let vp = v + 0.5 * h * a;
+            let xp = x + h * v + 0.25 * h * h * a;
+            (-self.damp[k] * vp - self.w2[k] * xp) * self.dinv[k]
+        }
+
+        fn commit(&mut self, lambda: &[f64; INTERFACE_ROWS]) -> f64 {
+            let h = self.h;
+            let mut out = 0.0;
+            for k in 0..self.w2.len() {
+                let force: f64 = (0..INTERFACE_ROWS)
+                    .map(|i| -self.shape[k][i] * lambda[i])
+                    .sum();
+                let a_new = self.free(k) + force * self.dinv[k];
+                self.x[k] += h * self.v[k] + 0.25 * h * h * (self.a[k] + a_new);
+                self.v[k] += 0.5 * h * (self.a[k] + a_new);
+                self.a[k] = a_new;
+                out += self.rec[k] * self.v[k];
+            }
+            out
+        }
+    }
+
+    /// A 37-mode body (not a lane multiple) with shapes `shape`, as the f32 kernel and as
+    /// the f64 reference.
+    fn bodies(shape: impl Fn(usize, usize) -> f64) -> (InterfaceBody, Reference) {
         let h = 1.0 / 48_000.0;
         let n = 37;
         let w2: Vec<f64> = (0..n)
@@ -348,24 +522,80 @@ mod tests {
             .map(|(w2, c)| 1.0 + 0.5 * h * c + 0.25 * h * h * w2)
             .collect();
         let rec: Vec<f64> = (0..n).map(|k| (k as f64 * 0.3).cos()).collect();
-        let mut fast = InterfaceBody::new(&w2, &damp, &d, &rec, h);
-        fast.set_shapes(|k, i| ((k * 7 + i * 3) % 11) as f64 * 0.1 - 0.5);
-        let mut reference = fast.clone();
-        reference.set_isa(Isa::Scalar);
+        let mut body = InterfaceBody::new(&w2, &damp, &d, &rec, h);
+        body.set_shapes(&shape);
+        let reference = Reference {
+            shape: (0..n)
+                .map(|k| std::array::from_fn(|i| InterfaceBody::stored(shape(k, i))))
+                .collect(),
+            // The coefficients as the kernel stores them: the comparison is of the
+            // arithmetic, not of the coefficients' rounding.
+            w2: body.omega2[..n].iter().map(|&x| x as f64).collect(),
+            damp: body.damp[..n].iter().map(|&x| x as f64).collect(),
+            dinv: body.dinv[..n].iter().map(|&x| x as f64).collect(),
+            rec: body.receiver[..n].iter().map(|&x| x as f64).collect(),
+            x: vec![0.0; n],
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            h,
+        };
+        (body, reference)
+    }
+
+    /// Runs `body` against `reference` for 5,000 samples under interface forces fed back
+    /// from the displacements plus a kick every 700 samples; returns the largest deviation of
+    /// the interface displacements and the receiver velocity, each relative to its peak.
+    fn deviation(body: &mut InterfaceBody, reference: &mut Reference) -> (f64, f64) {
+        let (mut du, mut dout, mut peak_u, mut peak_out) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for s in 0..5_000 {
-            let (uf, ur) = (fast.interface_free(), reference.interface_free());
-            let scale = ur.iter().fold(1e-300f64, |m, u| m.max(u.abs()));
+            let (uf, ur) = (body.interface_free(), reference.predict());
             for i in 0..INTERFACE_ROWS {
-                assert!((uf[i] - ur[i]).abs() <= 1e-10 * scale, "sample {s} row {i}");
+                du = du.max((uf[i] - ur[i]).abs());
+                peak_u = peak_u.max(ur[i].abs());
             }
             let kick = if s % 700 == 0 { 1.0 } else { 0.0 };
             let lambda: [f64; INTERFACE_ROWS] =
                 std::array::from_fn(|i| kick * (i as f64 - 7.5) - 1e3 * ur[i]);
-            let (of, or) = (fast.commit(&lambda), reference.commit(&lambda));
-            assert!(
-                (of - or).abs() <= 1e-10 * or.abs().max(1e-30),
-                "{of} vs {or}"
-            );
+            let (of, or) = (body.commit(&lambda), reference.commit(&lambda));
+            dout = dout.max((of - or).abs());
+            peak_out = peak_out.max(or.abs());
         }
+        (du / peak_u, dout / peak_out)
+    }
+
+    fn mixed_shapes(k: usize, i: usize) -> f64 {
+        ((k * 7 + i * 3) % 11) as f64 * 0.1 - 0.45
+    }
+
+    /// The f32 pass, vectorised and scalar, follows the f64 update within 2·10⁻⁵ of the
+    /// peaks. f32 rounds each operation to 6·10⁻⁸; the slowest mode (120 Hz, ζ = 1 %)
+    /// remembers ~6,000 samples, so its errors add to ~5·10⁻⁶ as a random walk (4·10⁻⁴ only
+    /// if every one had the same sign). 2·10⁻⁵ is four random walks; measured ~10⁻⁶.
+    #[test]
+    fn the_f32_body_pass_follows_the_f64_update() {
+        for isa in [Isa::detect(), Isa::Scalar] {
+            let (mut body, mut reference) = bodies(mixed_shapes);
+            body.set_isa(isa);
+            let (du, dout) = deviation(&mut body, &mut reference);
+            eprintln!("{}: interface {du:.1e}, receiver {dout:.1e}", isa.name());
+            assert!(du < 2e-5 && dout < 2e-5, "{}: {du:e} {dout:e}", isa.name());
+        }
+    }
+
+    /// Rows without body shapes are not stepped, and the rest behave as with them stored: a
+    /// body whose rows 3, 8-11 and 15 are zero follows the reference as closely.
+    #[test]
+    fn rows_that_do_not_see_the_body_are_skipped() {
+        let masked = |k: usize, i: usize| match i {
+            3 | 8..=11 | 15 => 0.0,
+            _ => mixed_shapes(k, i),
+        };
+        let (mut body, mut reference) = bodies(masked);
+        assert_eq!(body.live_count, 10);
+        assert_eq!(body.shape(5, 9), 0.0);
+        assert_eq!(body.shape(5, 12), InterfaceBody::stored(masked(5, 12)));
+        let (du, dout) = deviation(&mut body, &mut reference);
+        assert!(du < 2e-5 && dout < 2e-5, "{du:e} {dout:e}");
+        assert!(body.interface_free()[9] == 0.0);
     }
 }

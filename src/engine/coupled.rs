@@ -279,7 +279,10 @@ impl Coupled {
                         .iter()
                         .map(|&k| {
                             let sh = asset.body.points[point].shapes[k];
-                            sh[dof] * dir[0] + sh[dof + 1] * dir[1] + sh[dof + 2] * dir[2]
+                            // As the body's pass stores it, so G matches the stepped body.
+                            InterfaceBody::stored(
+                                sh[dof] * dir[0] + sh[dof + 1] * dir[1] + sh[dof + 2] * dir[2],
+                            )
                         })
                         .collect();
                     rows.push(Row {

@@ -1119,7 +1119,7 @@ mod tests {
         );
         fast.retune(0.33);
         let d = fast.modes() + 2;
-        assert!(fast.modes() % 8 != 0);
+        assert!(!fast.modes().is_multiple_of(8));
         let mut reference = fast.clone();
         let g = fast.point_shape(0.05);
         let p = fast.end_projection(&g);

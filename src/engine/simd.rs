@@ -51,6 +51,17 @@ impl Isa {
         Isa::Scalar
     }
 
+    /// f32 lanes of this instruction set's vectors.
+    pub fn f32_lanes(self) -> usize {
+        match self {
+            Isa::Scalar => 1,
+            #[cfg(target_arch = "x86_64")]
+            Isa::V3(_) => 8,
+            #[cfg(target_arch = "x86_64")]
+            Isa::V4(_) => 16,
+        }
+    }
+
     /// Short name for reports.
     pub fn name(self) -> &'static str {
         match self {
