@@ -113,7 +113,11 @@ impl WithSimd for FmaPeak {
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) -> f32 {
         let (m, c) = (simd.splat_f32s(0.999_9), simd.splat_f32s(self.seed));
+        // Distinct starts: identical chains would be merged into one by the compiler.
         let mut acc = [simd.splat_f32s(0.0); CHAINS];
+        for (i, a) in acc.iter_mut().enumerate() {
+            *a = simd.splat_f32s(i as f32 * self.seed);
+        }
         for _ in 0..ROUNDS {
             for a in acc.iter_mut() {
                 *a = simd.mul_add_e_f32s(*a, m, c);
@@ -142,7 +146,7 @@ fn fma_peak(c: &mut Criterion) {
                         seed: black_box(1e-4),
                     },
                     |p| {
-                        let mut acc = [0.0f32; CHAINS];
+                        let mut acc: [f32; CHAINS] = std::array::from_fn(|i| i as f32 * p.seed);
                         for _ in 0..ROUNDS {
                             for a in acc.iter_mut() {
                                 *a = a.mul_add(0.999_9, p.seed);

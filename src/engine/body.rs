@@ -104,30 +104,42 @@ const FLUSH_BELOW: f32 = 1e-30;
 
 /// The body of the coupled model (`engine::coupled`): its modes in the trapezoidal
 /// (average-acceleration) form, each projected on [`INTERFACE_ROWS`] interface coordinates
-/// and on the receiving point. The per-sample work is one pass over the modes: applying the
-/// interface forces λ of this sample, stepping, and predicting the next sample's free
-/// interface displacements (which depend on the state only), so each mode's shapes are read
-/// once per sample.
+/// and on the receiving point. Per sample, two passes over the modes: the interface forces
+/// λ projected on each mode, then the step and the prediction of the next sample's free
+/// interface displacements (which depend on the state only).
 ///
-/// Storage and arithmetic are f32: the pass is bound by the shapes' traffic (16 rows of 421
-/// modes are 54 KB in f64, more than the 48 KB L1 cache) and by FMA throughput, both halved.
-/// The update is incremental (`x += h v + …`), so f32 coefficients give a mode a frequency
-/// within 10⁻⁷ of its own (no `1 - ε` coefficient); the rounding is noise about 140 dB below
-/// the motion. Only rows that see the body are stepped (a stopped string's nut rows do
-/// not), in groups of four. Vectors are padded with inert modes to 16 lanes.
+/// Storage and arithmetic are f32: the passes are bound by loads and FMA throughput, both
+/// halved against f64 (16 rows of 421 modes are 54 KB in f64, more than the 48 KB L1
+/// cache). Every coefficient multiplies the state (no `1 - ε` coefficient: the update is
+/// `x += h v + …`), so f32 puts each mode within 10⁻⁷ of its frequency; the rounding is
+/// noise about 140 dB below the motion. Only rows that see the body are stepped (a stopped
+/// string's nut rows do not), in groups of four. Vectors are padded with inert modes to 16
+/// lanes.
+///
+/// The step of mode k, with `hh = h²/4`: the free acceleration `fr = α x + β v + γ a`
+/// (the trapezoidal rule with no force at the sample's end), `a' = fr + F/D`,
+/// `x' = x + h v + hh (a + a')`, `v' = v + h/2 (a + a')`; the next sample's free
+/// displacement is then `p x' + q v' + r a'`. Folding the rule into α…r keeps each chain of
+/// dependent operations short.
 #[derive(Clone, Debug)]
 pub struct InterfaceBody {
     /// Modes kept (the vectors are longer by the padding).
     len: usize,
     h: f64,
-    /// Prewarped ω², 2ζω̃ and 1/D (D = 1 + h ζω̃ + h²ω̃²/4) per mode.
-    omega2: Vec<f32>,
-    damp: Vec<f32>,
+    /// Free acceleration from the state: `fr = α x + β v + γ a`.
+    alpha: Vec<f32>,
+    beta: Vec<f32>,
+    gamma: Vec<f32>,
+    /// 1/D, D = 1 + h ζω̃ + h²ω̃²/4: acceleration per unit modal force.
     dinv: Vec<f32>,
+    /// Next free displacement from the new state: `p x' + q v' + r a'`.
+    p: Vec<f32>,
+    q: Vec<f32>,
+    r: Vec<f32>,
     /// Receiving-point shape (skin normal) per mode.
     receiver: Vec<f32>,
     /// Shapes of the live rows (in the order of `live`, then zero rows up to a multiple of
-    /// four, `stored_rows`), blocked mode-major for the pass's vector width `lanes`: for
+    /// four, `stored_rows`), blocked mode-major for the passes' vector width `lanes`: for
     /// each group of `lanes` modes, each row's `lanes` values in turn. One pointer walks
     /// them, and a mode group's rows share cache lines.
     shapes: Vec<f32>,
@@ -143,8 +155,8 @@ pub struct InterfaceBody {
     x: Vec<f32>,
     v: Vec<f32>,
     a: Vec<f32>,
-    /// Free acceleration (no interface force) of the sample being computed.
-    free: Vec<f32>,
+    /// Modal force of the sample being committed (between the two passes).
+    force: Vec<f32>,
     /// Free interface displacements of the sample being computed, valid when `ready`.
     u_free: [f64; INTERFACE_ROWS],
     ready: bool,
@@ -152,17 +164,56 @@ pub struct InterfaceBody {
     isa: Isa,
 }
 
-/// One pass of [`InterfaceBody`] over `R` stored rows: with `lambda`, commit the sample and
-/// predict the next; without, only predict from the present state. Returns the receiver
-/// velocity (commit) and leaves the stored rows' free displacements in `u`.
-struct BodyPass<'a, const R: usize> {
+/// The first pass of a commit: each mode's force `-Σ_i shape_i λ_i` under the interface
+/// forces λ of the sample, into `InterfaceBody::force`.
+struct ForcePass<'a, const R: usize> {
     body: &'a mut InterfaceBody,
     /// Minus λ on the stored rows.
-    neg_lambda: Option<[f32; R]>,
-    u: [f32; R],
+    neg_lambda: [f32; R],
 }
 
-impl<const R: usize> WithSimd for BodyPass<'_, R> {
+impl<const R: usize> WithSimd for ForcePass<'_, R> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        let b = self.body;
+        let np = b.x.len();
+        debug_assert_eq!((b.lanes, b.stored_rows), (S::F32_LANES, R));
+        let (force, _) = S::as_mut_simd_f32s(&mut b.force);
+        let (blocks, _) = S::as_simd_f32s(&b.shapes[..R * np]).0.as_chunks::<R>();
+        let zero = simd.splat_f32s(0.0);
+        // Loops, not closures, around vector operations: a closure is compiled without the
+        // target features, and its intrinsics become calls.
+        let mut nl = [zero; R];
+        for (v, l) in nl.iter_mut().zip(self.neg_lambda) {
+            *v = simd.splat_f32s(l);
+        }
+        for (f, rows) in force.iter_mut().zip(blocks) {
+            // Four partial sums: one chain of R dependent FMAs is latency-bound.
+            let mut part = [zero; 4];
+            for i in (0..R).step_by(4) {
+                for l in 0..4 {
+                    part[l] = simd.mul_add_e_f32s(rows[i + l], nl[i + l], part[l]);
+                }
+            }
+            *f = simd.add_f32s(
+                simd.add_f32s(part[0], part[1]),
+                simd.add_f32s(part[2], part[3]),
+            );
+        }
+    }
+}
+
+/// The second pass: with `commit`, step every mode under `InterfaceBody::force`; then
+/// predict the next sample's free interface displacements on the `R` stored rows. Returns
+/// the receiver velocity (when committing) and the displacements.
+struct StepPass<'a, const R: usize> {
+    body: &'a mut InterfaceBody,
+    commit: bool,
+}
+
+impl<const R: usize> WithSimd for StepPass<'_, R> {
     type Output = (f32, [f32; R]);
 
     #[inline(always)]
@@ -170,19 +221,24 @@ impl<const R: usize> WithSimd for BodyPass<'_, R> {
         let b = self.body;
         let np = b.x.len();
         debug_assert_eq!((b.lanes, b.stored_rows), (S::F32_LANES, R));
-        let (w2, _) = S::as_simd_f32s(&b.omega2);
-        let (damp, _) = S::as_simd_f32s(&b.damp);
+        let (alpha, _) = S::as_simd_f32s(&b.alpha);
+        let (beta, _) = S::as_simd_f32s(&b.beta);
+        let (gamma, _) = S::as_simd_f32s(&b.gamma);
         let (dinv, _) = S::as_simd_f32s(&b.dinv);
+        let (p, _) = S::as_simd_f32s(&b.p);
+        let (q, _) = S::as_simd_f32s(&b.q);
+        let (r, _) = S::as_simd_f32s(&b.r);
         let (rec, _) = S::as_simd_f32s(&b.receiver);
+        let (force, _) = S::as_simd_f32s(&b.force);
         let (x, _) = S::as_mut_simd_f32s(&mut b.x);
         let (v, _) = S::as_mut_simd_f32s(&mut b.v);
         let (a, _) = S::as_mut_simd_f32s(&mut b.a);
-        let (free, _) = S::as_mut_simd_f32s(&mut b.free);
         let n = x.len();
         let (blocks, _) = S::as_simd_f32s(&b.shapes[..R * np]).0.as_chunks::<R>();
         let blocks = &blocks[..n];
-        let (w2, damp, dinv, rec) = (&w2[..n], &damp[..n], &dinv[..n], &rec[..n]);
-        let (v, a, free) = (&mut v[..n], &mut a[..n], &mut free[..n]);
+        let (alpha, beta, gamma, dinv) = (&alpha[..n], &beta[..n], &gamma[..n], &dinv[..n]);
+        let (p, q, r, rec, force) = (&p[..n], &q[..n], &r[..n], &rec[..n], &force[..n]);
+        let (v, a) = (&mut v[..n], &mut a[..n]);
         let h = b.h as f32;
         let (sh, sh2, shh4) = (
             simd.splat_f32s(h),
@@ -190,28 +246,17 @@ impl<const R: usize> WithSimd for BodyPass<'_, R> {
             simd.splat_f32s(0.25 * h * h),
         );
         let zero = simd.splat_f32s(0.0);
-        // Loops, not closures, around vector operations: a closure is compiled without the
-        // target features, and its intrinsics become calls.
-        let mut nl = [zero; R];
-        if let Some(l) = &self.neg_lambda {
-            for i in 0..R {
-                nl[i] = simd.splat_f32s(l[i]);
-            }
-        }
-        let neg_lambda = self.neg_lambda.is_some().then_some(nl);
         let mut out = zero;
         let mut u = [zero; R];
         for j in 0..n {
-            let rows = &blocks[j];
             let (mut xj, mut vj, mut aj) = (x[j], v[j], a[j]);
-            if let Some(nl) = &neg_lambda {
-                // Two partial sums: one chain of R dependent FMAs is latency-bound.
-                let (mut f0, mut f1) = (zero, zero);
-                for i in (0..R).step_by(2) {
-                    f0 = simd.mul_add_e_f32s(rows[i], nl[i], f0);
-                    f1 = simd.mul_add_e_f32s(rows[i + 1], nl[i + 1], f1);
-                }
-                let a_new = simd.mul_add_e_f32s(simd.add_f32s(f0, f1), dinv[j], free[j]);
+            if self.commit {
+                let fr = simd.mul_add_e_f32s(
+                    alpha[j],
+                    xj,
+                    simd.mul_add_e_f32s(beta[j], vj, simd.mul_f32s(gamma[j], aj)),
+                );
+                let a_new = simd.mul_add_e_f32s(force[j], dinv[j], fr);
                 let s = simd.add_f32s(aj, a_new);
                 xj = simd.mul_add_e_f32s(shh4, s, simd.mul_add_e_f32s(sh, vj, xj));
                 vj = simd.mul_add_e_f32s(sh2, s, vj);
@@ -221,15 +266,12 @@ impl<const R: usize> WithSimd for BodyPass<'_, R> {
                 a[j] = aj;
                 out = simd.mul_add_e_f32s(rec[j], vj, out);
             }
-            let vp = simd.mul_add_e_f32s(sh2, aj, vj);
-            let x0 = simd.mul_add_e_f32s(sh, vj, xj);
-            let xp = simd.mul_add_e_f32s(shh4, aj, x0);
-            let fr = simd.mul_f32s(
-                simd.neg_f32s(simd.mul_add_e_f32s(damp[j], vp, simd.mul_f32s(w2[j], xp))),
-                dinv[j],
+            let xpred = simd.mul_add_e_f32s(
+                p[j],
+                xj,
+                simd.mul_add_e_f32s(q[j], vj, simd.mul_f32s(r[j], aj)),
             );
-            free[j] = fr;
-            let xpred = simd.mul_add_e_f32s(shh4, simd.add_f32s(aj, fr), x0);
+            let rows = &blocks[j];
             for i in 0..R {
                 u[i] = simd.mul_add_e_f32s(rows[i], xpred, u[i]);
             }
@@ -250,18 +292,28 @@ impl InterfaceBody {
     pub fn new(omega2: &[f64], damp: &[f64], d: &[f64], receiver: &[f64], h: f64) -> Self {
         let len = omega2.len();
         let np = len.div_ceil(PAD32) * PAD32;
-        let pad = |v: &mut dyn Iterator<Item = f64>| {
-            let mut v: Vec<f32> = v.map(|x| x as f32).collect();
+        let per_mode = |f: &dyn Fn(usize) -> f64| {
+            let mut v: Vec<f32> = (0..len).map(|k| f(k) as f32).collect();
             v.resize(np, 0.0);
             v
         };
+        let hh = 0.25 * h * h;
+        // fr = -(damp (v + h/2 a) + ω² (x + h v + hh a)) / D, and the next free displacement
+        // x' + h v' + hh (a' + fr'), written out per state component.
+        let alpha = |k: usize| -omega2[k] / d[k];
+        let beta = |k: usize| -(damp[k] + h * omega2[k]) / d[k];
+        let gamma = |k: usize| -(0.5 * h * damp[k] + hh * omega2[k]) / d[k];
         Self {
             len,
             h,
-            omega2: pad(&mut omega2.iter().copied()),
-            damp: pad(&mut damp.iter().copied()),
-            dinv: pad(&mut d.iter().map(|d| 1.0 / d)),
-            receiver: pad(&mut receiver.iter().copied()),
+            alpha: per_mode(&alpha),
+            beta: per_mode(&beta),
+            gamma: per_mode(&gamma),
+            dinv: per_mode(&|k| 1.0 / d[k]),
+            p: per_mode(&|k| 1.0 + hh * alpha(k)),
+            q: per_mode(&|k| h + hh * beta(k)),
+            r: per_mode(&|k| hh * (1.0 + gamma(k))),
+            receiver: per_mode(&|k| receiver[k]),
             shapes: vec![0.0; INTERFACE_ROWS * np],
             shapes_by_row: vec![0.0; INTERFACE_ROWS * np],
             stored_rows: 4,
@@ -271,7 +323,7 @@ impl InterfaceBody {
             x: vec![0.0; np],
             v: vec![0.0; np],
             a: vec![0.0; np],
-            free: vec![0.0; np],
+            force: vec![0.0; np],
             u_free: [0.0; INTERFACE_ROWS],
             ready: false,
             commits: 0,
@@ -354,7 +406,6 @@ impl InterfaceBody {
     /// Ends the sample with interface forces `lambda` on the body (the string's end pulls
     /// with `-lambda`) and predicts the next; returns the receiver's velocity.
     pub fn commit(&mut self, lambda: &[f64; INTERFACE_ROWS]) -> f64 {
-        self.interface_free();
         let out = self.pass(Some(lambda));
         self.ready = true;
         self.commits += 1;
@@ -377,16 +428,23 @@ impl InterfaceBody {
 
     fn pass_rows<const R: usize>(&mut self, lambda: Option<&[f64; INTERFACE_ROWS]>) -> f64 {
         let (live, count) = (self.live, self.live_count);
-        let neg_lambda = lambda.map(|l| {
-            std::array::from_fn::<f32, R, _>(|r| if r < count { -l[live[r]] as f32 } else { 0.0 })
-        });
+        if let Some(l) = lambda {
+            let neg_lambda =
+                std::array::from_fn(|r| if r < count { -l[live[r]] as f32 } else { 0.0 });
+            self.isa.dispatch(
+                ForcePass::<R> {
+                    body: self,
+                    neg_lambda,
+                },
+                ForcePass::scalar,
+            );
+        }
         let (out, u) = self.isa.dispatch(
-            BodyPass {
+            StepPass::<R> {
                 body: self,
-                neg_lambda,
-                u: [0.0; R],
+                commit: lambda.is_some(),
             },
-            BodyPass::scalar,
+            StepPass::scalar,
         );
         self.u_free = [0.0; INTERFACE_ROWS];
         for r in 0..count {
@@ -397,7 +455,7 @@ impl InterfaceBody {
 
     /// Zeroes states too small to matter before f32 arithmetic crawls into denormals.
     fn flush_denormals(&mut self) {
-        for s in [&mut self.x, &mut self.v, &mut self.a, &mut self.free] {
+        for s in [&mut self.x, &mut self.v, &mut self.a] {
             for x in s.iter_mut() {
                 if x.abs() < FLUSH_BELOW {
                     *x = 0.0;
@@ -407,7 +465,7 @@ impl InterfaceBody {
     }
 
     pub fn reset(&mut self) {
-        for s in [&mut self.x, &mut self.v, &mut self.a, &mut self.free] {
+        for s in [&mut self.x, &mut self.v, &mut self.a] {
             s.iter_mut().for_each(|x| *x = 0.0);
         }
         self.ready = false;
@@ -415,36 +473,41 @@ impl InterfaceBody {
     }
 }
 
-impl<const R: usize> BodyPass<'_, R> {
-    /// [`BodyPass`] as plain scalar loops: the reference and the baseline-x86-64 path.
-    fn scalar(mut self) -> (f32, [f32; R]) {
+impl<const R: usize> ForcePass<'_, R> {
+    /// [`ForcePass`] as a plain scalar loop: the reference and the baseline-x86-64 path.
+    fn scalar(self) {
         let b = self.body;
-        let h = b.h as f32;
         debug_assert_eq!((b.lanes, b.stored_rows), (1, R));
-        let mut out = 0.0;
+        for (f, rows) in b.force.iter_mut().zip(b.shapes.chunks_exact(R)) {
+            *f = rows.iter().zip(&self.neg_lambda).map(|(s, l)| s * l).sum();
+        }
+    }
+}
+
+impl<const R: usize> StepPass<'_, R> {
+    /// [`StepPass`] as a plain scalar loop: the reference and the baseline-x86-64 path.
+    fn scalar(self) -> (f32, [f32; R]) {
+        let b = self.body;
+        debug_assert_eq!((b.lanes, b.stored_rows), (1, R));
+        let h = b.h as f32;
+        let (mut out, mut u) = (0.0, [0.0f32; R]);
         for k in 0..b.len {
-            let rows = &b.shapes[k * R..(k + 1) * R];
-            if let Some(nl) = &self.neg_lambda {
-                let mut force = 0.0;
-                for (s, l) in rows.iter().zip(nl) {
-                    force += s * l;
-                }
-                let a_new = b.free[k] + force * b.dinv[k];
-                b.x[k] += h * b.v[k] + 0.25 * h * h * (b.a[k] + a_new);
-                b.v[k] += 0.5 * h * (b.a[k] + a_new);
-                b.a[k] = a_new;
-                out += b.receiver[k] * b.v[k];
+            let (mut x, mut v, mut a) = (b.x[k], b.v[k], b.a[k]);
+            if self.commit {
+                let fr = b.alpha[k] * x + b.beta[k] * v + b.gamma[k] * a;
+                let a_new = fr + b.force[k] * b.dinv[k];
+                x += h * v + 0.25 * h * h * (a + a_new);
+                v += 0.5 * h * (a + a_new);
+                a = a_new;
+                (b.x[k], b.v[k], b.a[k]) = (x, v, a);
+                out += b.receiver[k] * v;
             }
-            let vp = b.v[k] + 0.5 * h * b.a[k];
-            let xp = b.x[k] + h * b.v[k] + 0.25 * h * h * b.a[k];
-            let fr = (-b.damp[k] * vp - b.omega2[k] * xp) * b.dinv[k];
-            b.free[k] = fr;
-            let xpred = b.x[k] + h * b.v[k] + 0.25 * h * h * (b.a[k] + fr);
-            for (u, s) in self.u.iter_mut().zip(rows) {
+            let xpred = b.p[k] * x + b.q[k] * v + b.r[k] * a;
+            for (u, s) in u.iter_mut().zip(&b.shapes[k * R..(k + 1) * R]) {
                 *u += s * xpred;
             }
         }
-        (out, self.u)
+        (out, u)
     }
 }
 
@@ -528,12 +591,10 @@ mod tests {
             shape: (0..n)
                 .map(|k| std::array::from_fn(|i| InterfaceBody::stored(shape(k, i))))
                 .collect(),
-            // The coefficients as the kernel stores them: the comparison is of the
-            // arithmetic, not of the coefficients' rounding.
-            w2: body.omega2[..n].iter().map(|&x| x as f64).collect(),
-            damp: body.damp[..n].iter().map(|&x| x as f64).collect(),
-            dinv: body.dinv[..n].iter().map(|&x| x as f64).collect(),
-            rec: body.receiver[..n].iter().map(|&x| x as f64).collect(),
+            w2,
+            damp,
+            dinv: d.iter().map(|d| 1.0 / d).collect(),
+            rec,
             x: vec![0.0; n],
             v: vec![0.0; n],
             a: vec![0.0; n],
