@@ -20,7 +20,7 @@ use super::bow::{BowInput, directions};
 use super::friction::{Contact, FrictionLaw};
 use super::modal_bank::TwoPole;
 use super::segment::{AxisSpec, BowCommit, BowLoad, ModeDamping, Predicted, Segment};
-use super::simd::Isa;
+use super::simd::{Isa, Simd, WithSimd};
 use crate::modal::asset::ModalAsset;
 use crate::modal::report::DampingPreset;
 use crate::model::StringId;
@@ -97,6 +97,10 @@ pub struct Coupled {
     /// θ of the contact's impulse at this sample rate ([`contact_theta`]).
     contact_theta: f64,
     contact: Contact,
+    /// The last bow angle and its [`directions`], kept: the angle changes at the control
+    /// rate at most, and a sine and cosine every sample were 3% of the step.
+    bow_angle: f64,
+    bow_directions: ([f64; 2], [f64; 2]),
     law: FrictionLaw,
     /// Instruction set of the string segments' passes (the body keeps its own).
     isa: Isa,
@@ -199,6 +203,46 @@ fn invert_into(a: &[f64], n: usize, work: &mut [f64], inv: &mut [f64]) {
                 }
             }
         }
+    }
+}
+
+/// `G⁻¹ d` by columns over the first `rows` rows: each λ_i sums its terms in the order
+/// j = 0, 1, … on every instruction set.
+struct InterfaceSolve<'a> {
+    g_inv_cols: &'a [[f64; MAX_ROWS]; MAX_ROWS],
+    d: &'a [f64; MAX_ROWS],
+    rows: usize,
+}
+
+impl WithSimd for InterfaceSolve<'_> {
+    type Output = [f64; MAX_ROWS];
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> [f64; MAX_ROWS] {
+        let mut lam = [0.0f64; MAX_ROWS];
+        {
+            let (acc, _) = S::as_mut_simd_f64s(&mut lam);
+            for (col, &dj) in self.g_inv_cols.iter().zip(self.d).take(self.rows) {
+                let (col, _) = S::as_simd_f64s(col);
+                let dj = simd.splat_f64s(dj);
+                for (l, g) in acc.iter_mut().zip(col) {
+                    *l = simd.mul_add_e_f64s(*g, dj, *l);
+                }
+            }
+        }
+        lam
+    }
+}
+
+impl InterfaceSolve<'_> {
+    fn scalar(self) -> [f64; MAX_ROWS] {
+        let mut lam = [0.0f64; MAX_ROWS];
+        for (col, dj) in self.g_inv_cols.iter().zip(self.d).take(self.rows) {
+            for (l, g) in lam.iter_mut().zip(col) {
+                *l += g * dj;
+            }
+        }
+        lam
     }
 }
 
@@ -400,6 +444,8 @@ impl Coupled {
             friction_prev: [0.0; 2],
             contact_theta: contact_theta(s.sample_rate),
             contact: Contact::Stick,
+            bow_angle: 0.0,
+            bow_directions: directions(0.0),
             law: law.sanitized(),
             isa: Isa::detect(),
             h,
@@ -686,7 +732,11 @@ impl Coupled {
     pub fn step(&mut self, bow: BowInput) -> CoupledSample {
         let h = self.h;
         let (speed, f_b, angle) = bow.sanitized();
-        let (along, normal) = directions(angle);
+        if angle != self.bow_angle {
+            self.bow_angle = angle;
+            self.bow_directions = directions(angle);
+        }
+        let (along, normal) = self.bow_directions;
         // Which bowed plane each segment is, if any.
         let plane = |s: usize, bs: &[usize; 2]| (0..2).find(|&b| bs[b] == s);
         // Free accelerations of every subsystem; the pressing force is known, so it is
@@ -722,12 +772,14 @@ impl Coupled {
             + along[1] * pred[self.bow_segments[1]].bow_velocity;
         // λ = G⁻¹ d - (G⁻¹ e) f_N, with G⁻¹ e = Σ_b along_b Ŵ_b from `set_length`.
         // By columns: each λ_i still sums its terms in the order j = 0, 1, ...
-        let mut lam_d = [0.0f64; MAX_ROWS];
-        for (col, dj) in self.g_inv_cols.iter().zip(&d).take(nr) {
-            for (l, g) in lam_d.iter_mut().zip(col) {
-                *l += g * dj;
-            }
-        }
+        let lam_d = self.isa.dispatch(
+            InterfaceSolve {
+                g_inv_cols: &self.g_inv_cols,
+                d: &d,
+                rows: nr,
+            },
+            InterfaceSolve::scalar,
+        );
         let bc = &self.bow_coupling;
         let c_lam_d: f64 = (0..2)
             .map(|b| along[b] * (0..nr).map(|i| bc.c[b][i] * lam_d[i]).sum::<f64>())
