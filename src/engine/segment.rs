@@ -145,12 +145,19 @@ impl PredictPass<'_> {
 
     /// The plain scalar loop: the reference and the baseline-x86-64 path.
     fn scalar(mut self) -> [f64; 3] {
-        // Two partial sums each: one chain of additions is latency-bound.
-        let mut part = [[0.0f64; 3]; 2];
-        for j in 0..self.x.len() {
-            self.scalar_mode(j, &mut part[j & 1]);
+        // Two partial sums each: one chain of additions is latency-bound. Two named arrays,
+        // not one indexed by `j & 1`, which would live in memory and chain every mode
+        // through a store and a load.
+        let (mut even, mut odd) = ([0.0f64; 3], [0.0f64; 3]);
+        let n = self.x.len();
+        for j in (0..n - n % 2).step_by(2) {
+            self.scalar_mode(j, &mut even);
+            self.scalar_mode(j + 1, &mut odd);
         }
-        std::array::from_fn(|k| part[0][k] + part[1][k])
+        if n % 2 == 1 {
+            self.scalar_mode(n - 1, &mut even);
+        }
+        [even[0] + odd[0], even[1] + odd[1], even[2] + odd[2]]
     }
 }
 
@@ -262,11 +269,17 @@ impl AdvancePass<'_> {
 
     /// The plain scalar loop: the reference and the baseline-x86-64 path.
     fn scalar(mut self) -> [f64; 2] {
-        let mut part = [[0.0f64; 2]; 2];
-        for j in 0..self.x.len() {
-            self.scalar_mode(j, &mut part[j & 1]);
+        // As `PredictPass::scalar`: two named partial sums.
+        let (mut even, mut odd) = ([0.0f64; 2], [0.0f64; 2]);
+        let n = self.x.len();
+        for j in (0..n - n % 2).step_by(2) {
+            self.scalar_mode(j, &mut even);
+            self.scalar_mode(j + 1, &mut odd);
         }
-        [part[0][0] + part[1][0], part[0][1] + part[1][1]]
+        if n % 2 == 1 {
+            self.scalar_mode(n - 1, &mut even);
+        }
+        [even[0] + odd[0], even[1] + odd[1]]
     }
 }
 
