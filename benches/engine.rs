@@ -4,12 +4,15 @@
 //! reference loop and the kernel on the widest instruction set the CPU has (runtime
 //! dispatch, `engine::simd`).
 //!
-//! Measured 2026-12-13 on a 2-core KVM Xeon with AVX-512 under a load average of 5-7
-//! (docs/benchmarks.md; minimum over batches): modal bank, 256 modes: scalar ~1.9 ns,
-//! AVX-512 ~0.45 ns per mode per sample (goal 0.3). Coupled, Default damping, paper body,
-//! 48 kHz: all 421 body modes scalar ~9.3 µs, dispatched ~2.0 µs per sample (10x real
-//! time); 221 modes to 10 kHz scalar ~5.4 µs, dispatched ~1.5 µs (14x real time; goal over
-//! 100x). The scalar runs take the plain loops for the body and the string segments alike.
+//! Measured 2026-12-13 (session 4) on a 2-core KVM Xeon with AVX-512 under a load average
+//! of ~3 (docs/benchmarks.md): modal bank, 256 modes: scalar ~2.05, AVX-512 ~0.43 ns per mode
+//! per sample. Coupled, Default damping, paper body, 48 kHz, open A4: all 421 body modes
+//! scalar ~4.6 µs, dispatched ~1.40 µs per sample (15x real time); 221 modes to 10 kHz
+//! ~1.0-1.17 µs (18-21x); stopped B4, 421 modes, ~1.33 µs. The goals (0.3 ns per mode per
+//! sample, over 100x real time) are below the machine's arithmetic floor for this model: the
+//! `peak` group measures ~100 f32 multiply-adds per ns, and the model's multiply-adds alone
+//! take 0.27 µs a sample at that rate. The scalar runs take the plain loops for the body and
+//! the string segments alike.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use erhu::engine::bow::BowInput;
@@ -62,12 +65,20 @@ fn coupled(c: &mut Criterion) {
     let mut g = c.benchmark_group("coupled");
     // One element = one sample: the real-time factor at 48 kHz is 20.8 µs over the time.
     g.throughput(Throughput::Elements(1));
-    // Every body mode the sample rate allows, and only those below 10 kHz.
-    for body_max_hz in [f64::INFINITY, 10_000.0] {
+    // Every body mode the sample rate allows and only those below 10 kHz, on open strings;
+    // then every mode with the bowed string stopped a whole tone up (B4), as most notes
+    // are: its nut rows leave the body pass (12 rows of 16).
+    let open = [asset.strings[0].length, asset.strings[1].length];
+    let stopped = [open[0], open[1] * 2f64.powf(-2.0 / 12.0)];
+    for (body_max_hz, lengths, note) in [
+        (f64::INFINITY, open, "open A4"),
+        (10_000.0, open, "open A4"),
+        (f64::INFINITY, stopped, "stopped B4"),
+    ] {
         let settings = CoupledSettings {
             bowed: StringId::Outer,
             bow_position: asset.strings[1].paper_bow_distance,
-            lengths: [asset.strings[0].length, asset.strings[1].length],
+            lengths,
             damping: DampingPreset::Default,
             sample_rate: 48_000.0,
             body_max_hz,
@@ -86,7 +97,7 @@ fn coupled(c: &mut Criterion) {
             model.set_isa(isa);
             g.bench_function(
                 format!(
-                    "one sample {}, paper body ({} modes to {body_max_hz} Hz)",
+                    "one sample {}, {note}, paper body ({} modes to {body_max_hz} Hz)",
                     isa.name(),
                     model.body_modes()
                 ),
