@@ -6,19 +6,6 @@ use erhu::engine::friction::FrictionLaw;
 use erhu::modal::asset::ModalAsset;
 use erhu::modal::report::DampingPreset;
 use erhu::model::StringId;
-use std::f64::consts::TAU;
-
-fn power_at(x: &[f64], fs: f64, f: f64) -> f64 {
-    let n = x.len() as f64;
-    let (mut re, mut im) = (0.0, 0.0);
-    for (i, v) in x.iter().enumerate() {
-        let w = 0.5 - 0.5 * (TAU * i as f64 / n).cos();
-        let ph = TAU * f * i as f64 / fs;
-        re += w * v * ph.cos();
-        im -= w * v * ph.sin();
-    }
-    (re * re + im * im) / (n * n)
-}
 
 fn main() {
     let fs = 48_000.0;
@@ -71,15 +58,7 @@ fn main() {
         let f0 = erhu::figures::measure::pitch(w, fs, 293.66).0;
         let wp = &vp[(0.2 * fs) as usize..];
         // Strongest line of v_perp within 285-300 Hz.
-        let (mut best, mut bp) = (0.0, 0.0);
-        for i in 0..3000 {
-            let f = 285.0 + 0.005 * i as f64;
-            let p = power_at(wp, fs, f);
-            if p > bp {
-                bp = p;
-                best = f;
-            }
-        }
+        let best = erhu::figures::measure::strongest_line(wp, fs, 285.0, 300.0, 0.005);
         println!(
             "rigid body {rigid}, no bending {flexible}, outer length x{detune}: bowed pitch {f0:.3} Hz, v_perp strongest line {best:.3} Hz, beat {:.3} Hz",
             (best - f0).abs()

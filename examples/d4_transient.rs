@@ -35,23 +35,6 @@ fn demod(x: &[f64], fs: f64, f: f64, w: usize, hop: usize) -> Vec<(f64, f64, f64
     out
 }
 
-fn power_at(x: &[f64], fs: f64, freqs: &[f64]) -> Vec<f64> {
-    let n = x.len() as f64;
-    freqs
-        .iter()
-        .map(|f| {
-            let (mut re, mut im) = (0.0, 0.0);
-            for (i, v) in x.iter().enumerate() {
-                let w = 0.5 - 0.5 * (TAU * i as f64 / n).cos();
-                let ph = TAU * f * i as f64 / fs;
-                re += w * v * ph.cos();
-                im -= w * v * ph.sin();
-            }
-            (re * re + im * im) / (n * n)
-        })
-        .collect()
-}
-
 fn pitch(x: &[f64], fs: f64, near: f64) -> f64 {
     erhu::figures::measure::pitch(x, fs, near).0
 }
@@ -193,7 +176,7 @@ fn main() {
         for k in 1..=4 {
             let c = k as f64 * f0;
             let freqs: Vec<f64> = (0..601).map(|i| c - 15.0 + 0.05 * i as f64).collect();
-            let p = power_at(w, fs, &freqs);
+            let p = erhu::figures::measure::hann_power(w, fs, &freqs);
             let mx = p.iter().copied().fold(0.0, f64::max);
             let peaks: Vec<String> = (1..p.len() - 1)
                 .filter(|&i| p[i] > p[i - 1] && p[i] >= p[i + 1] && p[i] > 1e-3 * mx)
@@ -256,7 +239,7 @@ fn main() {
         }
         for (name, x, f0) in [("coupled", &rc, f0c), ("uncoupled", &ru, f0u)] {
             let w = &x[(a * fs) as usize..(b * fs) as usize];
-            let p = power_at(w, fs, &freqs);
+            let p = erhu::figures::measure::hann_power(w, fs, &freqs);
             // Local maxima above 1e-3 of the largest.
             let mx = p.iter().copied().fold(0.0, f64::max);
             let peaks: Vec<String> = (1..p.len() - 1)

@@ -269,7 +269,8 @@ impl AdvancePass<'_> {
 
     /// The plain scalar loop: the reference and the baseline-x86-64 path.
     fn scalar(mut self) -> [f64; 2] {
-        // As `PredictPass::scalar`: two named partial sums.
+        // As `PredictPass::scalar`: two named partial sums. Written out in both passes: one
+        // helper taking the mode update as a closure measured 0.1 µs a sample slower.
         let (mut even, mut odd) = ([0.0f64; 2], [0.0f64; 2]);
         let n = self.x.len();
         for j in (0..n - n % 2).step_by(2) {

@@ -251,33 +251,43 @@ pub fn beat_at(x: &[f64], fs: f64, f: f64) -> Modulation {
     modulation(&env, fs / hop as f64, 0.0, BEAT_MAX_HZ)
 }
 
-/// Frequency (Hz) of the strongest spectral line of `x` between `lo` and `hi`, by a Hann-
-/// windowed direct DFT on a `step` Hz grid.
-pub fn strongest_line(x: &[f64], fs: f64, lo: f64, hi: f64, step: f64) -> f64 {
+/// Power of the Hann-windowed `x` at each frequency of `freqs` (Hz), by a direct DFT: for
+/// comparing lines with each other (the units are the window's, not a density).
+pub fn hann_power(x: &[f64], fs: f64, freqs: &[f64]) -> Vec<f64> {
     let n = x.len() as f64;
     let w: Vec<f64> = x
         .iter()
         .enumerate()
         .map(|(i, v)| v * (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n).cos()))
         .collect();
-    let (mut best, mut best_p) = (f64::NAN, -1.0);
+    freqs
+        .iter()
+        .map(|f| {
+            let d = std::f64::consts::TAU * f / fs;
+            let (mut re, mut im) = (0.0, 0.0);
+            for (i, v) in w.iter().enumerate() {
+                let (sn, cs) = (d * i as f64).sin_cos();
+                re += v * cs;
+                im -= v * sn;
+            }
+            re * re + im * im
+        })
+        .collect()
+}
+
+/// Frequency (Hz) of the strongest spectral line of `x` between `lo` and `hi`, by
+/// [`hann_power`] on a `step` Hz grid.
+pub fn strongest_line(x: &[f64], fs: f64, lo: f64, hi: f64, step: f64) -> f64 {
     let steps = ((hi - lo) / step).floor().max(0.0) as usize;
-    for k in 0..=steps {
-        let f = lo + k as f64 * step;
-        let d = std::f64::consts::TAU * f / fs;
-        let (mut re, mut im) = (0.0, 0.0);
-        for (i, v) in w.iter().enumerate() {
-            let (sn, cs) = (d * i as f64).sin_cos();
-            re += v * cs;
-            im -= v * sn;
-        }
-        let p = re * re + im * im;
-        if p > best_p {
-            best_p = p;
-            best = f;
+    let freqs: Vec<f64> = (0..=steps).map(|k| lo + k as f64 * step).collect();
+    let power = hann_power(x, fs, &freqs);
+    let mut best = (f64::NAN, -1.0);
+    for (&f, &p) in freqs.iter().zip(&power) {
+        if p > best.1 {
+            best = (f, p);
         }
     }
-    best
+    best.0
 }
 
 /// The Helmholtz corner of a string's velocity profile `v` sampled at increasing positions

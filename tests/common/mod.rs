@@ -37,24 +37,3 @@ pub fn pitch(x: &[f64], fs: f64, near_hz: f64) -> f64 {
     let shift = 0.5 * (a - c) / (a - 2.0 * b + c);
     fs / (best as f64 + shift)
 }
-
-/// Power of the Hann-windowed signal at each frequency of `freqs` (direct DFT).
-pub fn power_at(x: &[f64], fs: f64, freqs: &[f64]) -> Vec<f64> {
-    let n = x.len() as f64;
-    let w: Vec<f64> = (0..x.len())
-        .map(|i| x[i] * (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n).cos()))
-        .collect();
-    freqs
-        .iter()
-        .map(|f| {
-            let step = std::f64::consts::TAU * f / fs;
-            let (mut re, mut im) = (0.0, 0.0);
-            for (i, v) in w.iter().enumerate() {
-                let (s, c) = (step * i as f64).sin_cos();
-                re += v * c;
-                im -= v * s;
-            }
-            re * re + im * im
-        })
-        .collect()
-}
