@@ -79,11 +79,14 @@ fn the_phrase_is_in_tune_and_decays() {
         assert!(cents.abs() < 5.0, "key {key}: {f} Hz, {cents} cents");
         last = level;
     }
+    // Each 0.25 s after the note-off quieter than the last, by the host tests' criterion
+    // (`tests/hosts/host_tests.py`: the open strings' own damping lets a tail keep 0.86-0.90
+    // of its amplitude per 0.25 s; below 0.97 fails any output that sustains itself).
     let rings: Vec<f64> = (0..3)
         .map(|i| rms(seg(4.25 + 0.25 * i as f64, 4.5 + 0.25 * i as f64)))
         .collect();
     assert!(
-        rings[0] < last && rings[1] < 0.8 * rings[0] && rings[2] < 0.8 * rings[1],
+        rings[0] < last && rings[1] < 0.97 * rings[0] && rings[2] < 0.97 * rings[1],
         "no ring-down: {last} then {rings:?}"
     );
 }

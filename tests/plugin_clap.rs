@@ -58,6 +58,25 @@ fn notes(x: &[f32], fs: f64, phrase: &Phrase) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// After the last note-off the strings ring down freely: each 0.25 s quieter than the last,
+/// the criterion of `tests/hosts/host_tests.py` (the open strings ring on sympathetically at
+/// their own damping, 0.86-0.90 of the amplitude per 0.25 s, so a tail may decay that slowly;
+/// below 0.97 still fails any output that sustains itself).
+fn assert_rings_down(x: &[f32], fs: f64, phrase: &Phrase) {
+    let end = phrase.notes.last().expect("a phrase has notes").end;
+    let bowed = rms(&span(x, fs, end - 0.5, end - 0.02));
+    let rings: Vec<f64> = (0..3)
+        .map(|i| {
+            let t0 = end + 0.05 + 0.25 * i as f64;
+            rms(&span(x, fs, t0, t0 + 0.25))
+        })
+        .collect();
+    assert!(
+        rings[0] < bowed && rings[1] < 0.97 * rings[0] && rings[2] < 0.97 * rings[1],
+        "{fs} Hz: no ring-down after note-off: {bowed:.2e} bowing, then {rings:?}"
+    );
+}
+
 /// The host tests' tolerance of the issue (cents).
 const PITCH_CENTS: f64 = 5.0;
 
@@ -78,6 +97,7 @@ fn sample_rates_from_44k1_to_192k_sound_the_same() {
             x.iter().all(|v| v.is_finite()),
             "non-finite output at {fs} Hz"
         );
+        assert_rings_down(&x, fs, &phrase);
         notes(&x, fs, &phrase)
     };
     let reference = at(48_000.0);
