@@ -93,14 +93,18 @@ pub const INTERFACE_ROWS: usize = 16;
 /// Padding of the body's f32 vectors: the widest vector (AVX-512, 16 × f32).
 const PAD32: usize = 16;
 
-/// Commits between two sweeps that zero states too small to matter (f32 reaches its
-/// denormals, which cost a hundred cycles an operation, within a tenth of a second of a
+/// Commits between two sweeps that silence modes too quiet to matter (f32 reaches its
+/// subnormals, which cost a hundred cycles an operation, within a tenth of a second of a
 /// 10 kHz mode's decay while the strings still ring).
 const FLUSH_EVERY: u32 = 64;
 
-/// Below this a state value is zero: 10⁻³⁰ kg^½·m of a mass-normalised mode is 10⁻²² of a
-/// bowed note's bridge motion.
-const FLUSH_BELOW: f32 = 1e-30;
+/// A mode whose modal velocity and acceleration are both below these (kg^½·m/s and
+/// kg^½·m/s²) at a sweep is silenced: both at once means its amplitude is below them, since
+/// they are in quadrature; 10⁻²⁰ is 10⁻¹⁶ of a bowed note's modal velocities. The test is on
+/// the mode, not on each value: a displacement is smaller than its velocity by ω (up to
+/// 1.3·10⁵ s⁻¹) and went subnormal at its zero crossings while the velocity was 10⁻³².
+const SILENT_VELOCITY: f32 = 1e-20;
+const SILENT_ACCELERATION: f32 = 1e-15;
 
 /// The body of the coupled model (`engine::coupled`): its modes in the trapezoidal
 /// (average-acceleration) form, each projected on [`INTERFACE_ROWS`] interface coordinates
@@ -453,13 +457,11 @@ impl InterfaceBody {
         out as f64
     }
 
-    /// Zeroes states too small to matter before f32 arithmetic crawls into denormals.
+    /// Silences modes too quiet to matter before f32 arithmetic crawls into subnormals.
     fn flush_denormals(&mut self) {
-        for s in [&mut self.x, &mut self.v, &mut self.a] {
-            for x in s.iter_mut() {
-                if x.abs() < FLUSH_BELOW {
-                    *x = 0.0;
-                }
+        for k in 0..self.len {
+            if self.v[k].abs() < SILENT_VELOCITY && self.a[k].abs() < SILENT_ACCELERATION {
+                (self.x[k], self.v[k], self.a[k]) = (0.0, 0.0, 0.0);
             }
         }
     }
@@ -658,5 +660,32 @@ mod tests {
         let (du, dout) = deviation(&mut body, &mut reference);
         assert!(du < 2e-5 && dout < 2e-5, "{du:e} {dout:e}");
         assert!(body.interface_free()[9] == 0.0);
+    }
+
+    /// A kicked body left to decay never holds subnormal f32 states (which cost a hundred
+    /// cycles an operation): over 3 s of free decay of the 37-mode body (ζ = 1%: the fastest
+    /// mode, 5.5 kHz, falls by 10⁻³⁰ in 0.2 s) every state is zero or normal at every sample,
+    /// and the slowest (120 Hz, down by 10⁻¹⁰) still rings. With a per-value threshold the
+    /// displacements went subnormal at their zero crossings.
+    #[test]
+    fn a_decayed_body_is_flushed_not_subnormal() {
+        let (mut body, _) = bodies(mixed_shapes);
+        let kick: [f64; INTERFACE_ROWS] = std::array::from_fn(|i| 1e-3 * (i as f64 - 7.5));
+        body.commit(&kick);
+        let zero = [0.0; INTERFACE_ROWS];
+        for n in 0..(3 * 48_000) {
+            body.commit(&zero);
+            for k in 0..body.x.len() {
+                let (x, v, a) = (body.x[k], body.v[k], body.a[k]);
+                assert!(
+                    !(x.is_subnormal() || v.is_subnormal() || a.is_subnormal()),
+                    "sample {n}, mode {k}: subnormal state x {x:e}, v {v:e}, a {a:e}"
+                );
+            }
+        }
+        assert!(
+            body.x.iter().any(|&x| x != 0.0),
+            "the slowest mode still rings"
+        );
     }
 }
