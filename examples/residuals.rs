@@ -6,7 +6,7 @@ use erhu::model::{ErhuModel, MeshSize};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let tol: f64 = args.get(1).map_or(1e-10, |s| s.parse().unwrap());
+    let tol: f64 = args.get(1).map_or(1e-7, |s| s.parse().unwrap());
     let fmax: f64 = args.get(2).map_or(2000.0, |s| s.parse().unwrap());
     let model = ErhuModel::paper(MeshSize::Paper);
     let sys = assemble(&model.mesh, Coupling::Eliminated).unwrap();
@@ -16,11 +16,13 @@ fn main() {
     } else {
         faer::Par::rayon(0)
     };
-    let slice: usize = args.get(3).map_or(120, |s| s.parse().unwrap());
+    let slice: usize = args.get(3).map_or(80, |s| s.parse().unwrap());
+    let block: usize = args.get(4).map_or(4, |s| s.parse().unwrap());
     let opts = EigenOptions {
         tolerance: tol,
         par,
         slice_size: slice,
+        block_size: block,
         ..Default::default()
     };
     let m = modes_below(&sys, fmax, &opts, &mut |_, _| {}).unwrap();

@@ -5,7 +5,12 @@ Both solve K x = lambda M x for every mode below --max-freq on the exported pape
 one run on one machine. The residual measure is the same for both:
     ||K x - lambda M x|| / (||K x|| + |lambda| ||M x||).
 
-Usage: scripts/bench_eigsh.py [--max-freq 20000] [--mesh paper]
+`--tol` is passed to `erhu modes` (the relative residual each of its modes must reach); the
+comparison counts only when erhu's residuals are no worse than SciPy's, max and median, which
+the last line reports. SciPy's eigsh runs at its default (tol=0: machine precision on the
+shift-inverted Ritz residual).
+
+Usage: scripts/bench_eigsh.py [--max-freq 20000] [--mesh paper] [--tol 1e-7]
 Needs numpy and scipy (python3 -m venv .venv && .venv/bin/pip install numpy scipy).
 """
 import argparse
@@ -36,6 +41,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--max-freq", type=float, default=20000.0)
     ap.add_argument("--mesh", default="paper")
+    ap.add_argument("--tol", type=float, default=None, help="erhu modes --tol (default: erhu's)")
     args = ap.parse_args()
 
     subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
@@ -46,16 +52,18 @@ def main():
         M = scipy.io.mmread(os.path.join(tmp, "M.mtx")).tocsc()
 
     t0 = time.perf_counter()
-    run = subprocess.run(
-        [ERHU, "modes", "--mesh", args.mesh, "--max-freq", str(args.max_freq), "--json", "--stats"],
-        check=True, capture_output=True, text=True)
+    cmd = [ERHU, "modes", "--mesh", args.mesh, "--max-freq", str(args.max_freq), "--json", "--stats"]
+    if args.tol is not None:
+        cmd += ["--tol", str(args.tol)]
+    run = subprocess.run(cmd, check=True, capture_output=True, text=True)
     erhu_wall = time.perf_counter() - t0
     stats = json.loads(run.stderr.strip().splitlines()[-1])
     freqs = [m["freq_hz"] for m in json.loads(run.stdout)]
     k = stats["modes"]
     print(f"DOFs {stats['dofs']}, modes below {args.max_freq:.0f} Hz: {k}")
     print(f"erhu : solve {stats['seconds']:.2f} s (process {erhu_wall:.2f} s), "
-          f"residual max {stats['max_residual']:.1e} median {stats['median_residual']:.1e}")
+          f"residual max {stats['max_residual']:.1e} median {stats['median_residual']:.1e} "
+          f"(--tol {stats['tolerance']:.0e})")
 
     # SciPy: the k eigenvalues nearest a shift just below zero are exactly the modes wanted.
     sigma = -1.0
@@ -70,6 +78,8 @@ def main():
     print(f"scipy: solve {scipy_s:.2f} s, residual max {r.max():.1e} median {np.median(r):.1e}")
     print(f"frequencies agree to {agree:.1e} (relative, worst mode)")
     print(f"speed-up of erhu over scipy eigsh: {scipy_s / stats['seconds']:.2f}x")
+    equal = stats["max_residual"] <= r.max() and stats["median_residual"] <= np.median(r)
+    print(f"erhu residuals no worse than scipy's (max and median): {'yes' if equal else 'NO'}")
 
 
 if __name__ == "__main__":

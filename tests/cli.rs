@@ -54,6 +54,7 @@ fn bad_flags_and_values_fail_clearly() {
         (vec!["modes", "--bogus"], "--bogus"),
         (vec!["modes", "--max-freq", "-3"], "positive frequency"),
         (vec!["modes", "--max-freq", "abc"], "not a number"),
+        (vec!["modes", "--tol", "0"], "between 0 and 1"),
         (vec!["modes", "--mesh", "tiny"], "coarse"),
         (vec!["reduce", "--mesh", "coarse"], "--out"),
         (vec!["render"], "--out"),

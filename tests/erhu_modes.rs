@@ -60,7 +60,7 @@ fn probe_points_sit_where_the_paper_puts_them() {
 fn open_strings_sound_d4_and_a4() {
     let model = ErhuModel::paper(MeshSize::Paper);
     let (_, modes) = solve_full(&model, Coupling::Eliminated, 480.0, &mut |_, _| {}).unwrap();
-    // The solver's acceptance gate (see `EigenOptions::residual_gate` for why not tighter).
+    // The solver's default tolerance (see `EigenOptions::tolerance` for why not tighter).
     assert!(
         modes.max_residual() < 1e-7,
         "residual {:e}",

@@ -1,7 +1,8 @@
 //! `erhu modes`: the full coupled system's eigenmodes.
 
 use super::{CouplingArg, DampingArg, MeshArg, positive_hz};
-use erhu::modal::report::{DampingPreset, ModeReport, solve_full, tabulate};
+use erhu::modal::lanczos::EigenOptions;
+use erhu::modal::report::{DampingPreset, ModeReport, solve_full_with, tabulate};
 use erhu::model::ErhuModel;
 use std::io::Write;
 
@@ -25,12 +26,31 @@ pub struct Args {
     /// Print solver statistics (DOFs, modes, wall time, residuals) to stderr.
     #[arg(long)]
     stats: bool,
+    /// Relative residual ‖Kx - λMx‖ / (‖Kx‖ + |λ|‖Mx‖) each mode must reach (or its
+    /// rounding floor, where that is higher).
+    #[arg(long, default_value_t = EigenOptions::default().tolerance, value_parser = tolerance)]
+    tol: f64,
+}
+
+fn tolerance(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if v.is_finite() && v > 0.0 && v < 1.0 {
+        Ok(v)
+    } else {
+        Err(format!("`{s}` must be a relative residual between 0 and 1"))
+    }
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let model = ErhuModel::paper(a.mesh.into());
     let start = std::time::Instant::now();
-    let (system, modes) = solve_full(&model, a.coupling.into(), a.max_freq, &mut |_, _| {})?;
+    let opts = EigenOptions {
+        tolerance: a.tol,
+        par: faer::Par::rayon(0),
+        ..Default::default()
+    };
+    let (system, modes) =
+        solve_full_with(&model, a.coupling.into(), a.max_freq, &opts, &mut |_, _| {})?;
     let seconds = start.elapsed().as_secs_f64();
     if a.stats {
         let mut r = modes.residuals.clone();
@@ -41,6 +61,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             "seconds": seconds,
             "max_residual": r.last().copied().unwrap_or(0.0),
             "median_residual": r.get(r.len() / 2).copied().unwrap_or(0.0),
+            "tolerance": a.tol,
         });
         eprintln!("{stats}");
     }

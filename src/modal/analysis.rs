@@ -95,7 +95,9 @@ pub fn modes_below(
     let lower = -1e-6 * upper;
     let (k, m) = (&system.stiffness, &system.mass);
     let mut op: Box<dyn ShiftInvert + '_> = match system.dofs.coupling {
-        Coupling::Eliminated => Box::new(LdltShiftInvert::new(k, m, opts.par)?),
+        // The factorisation and the triangular solves run sequentially: at this size (15k
+        // equations, 0.04 s per factorisation) faer's threads cost more than they save.
+        Coupling::Eliminated => Box::new(LdltShiftInvert::new(k, m, Par::Seq)?),
         Coupling::Lagrange => Box::new(LuShiftInvert::new(k, m)?),
     };
     let pairs = eigenpairs_in(k, m, op.as_mut(), lower, upper, opts, progress)?;

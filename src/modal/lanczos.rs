@@ -6,12 +6,20 @@
 //! slowly; slicing keeps every slice near its own shift. The inertia tells each slice how
 //! many eigenvalues it holds, so none is missed and a multiple one (the y and z planes of a
 //! round string) is found in full. Blocks (default 4 vectors) catch multiplicities in one
-//! pass; locking and restarting catches the rest.
+//! pass; a slice whose basis runs out extends it in place, and locking and restarting catches
+//! what is left when the basis can grow no more.
+//!
+//! Accuracy: one number, [`EigenOptions::tolerance`], the relative residual every pair must
+//! reach in the K-space measure. The Lanczos convergence test on the Ritz estimates is
+//! derived from it ([`RITZ_PER_RESIDUAL`]) and tightened, a bounded number of times, where a
+//! pair passes the Ritz test but not the K-space check; a pair whose residual is at the
+//! rounding floor of that measure is accepted at its floor.
 
 use super::shift_invert::{FactorError, ShiftInvert};
 use crate::fem::Sparse;
 use faer::linalg::matmul::matmul;
 use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::sparse::Triplet;
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
 
@@ -20,9 +28,16 @@ use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
 pub struct EigenOptions {
     /// Vectors per Lanczos block.
     pub block_size: usize,
-    /// Convergence: the Ritz residual of the shift-inverted operator relative to |θ|.
+    /// Accuracy asked of every eigenpair: `‖Kx - λMx‖ / (‖Kx‖ + |λ| ‖Mx‖)` at most this, or
+    /// at most the pair's rounding floor where that is higher. The floor matters for the
+    /// lowest modes: evaluating `Kx` in floating point mixes stiffnesses 1e11 times the mode's
+    /// own (drilling, axial string), so a 40 Hz mode cannot score much under 1e-8 however
+    /// exact it is; [`rounding_floor`] estimates that limit for each pair.
     pub tolerance: f64,
-    /// Target number of eigenvalues per spectrum slice.
+    /// Target number of eigenvalues per spectrum slice. Small slices keep the Krylov basis
+    /// short: the full reorthogonalisation costs the square of its length, and long bases
+    /// (over ~300 vectors on the paper mesh) lose accuracy in a few Ritz vectors that the
+    /// Ritz estimate does not see, while one more factorisation costs only ~0.04 s there.
     pub slice_size: usize,
     /// Restarts allowed per slice before giving up.
     pub max_restarts: usize,
@@ -30,13 +45,9 @@ pub struct EigenOptions {
     pub seed: u64,
     /// Slices used when the factorisation gives no inertia (LU on Lagrange systems).
     pub slices_without_inertia: usize,
-    /// An eigenpair is accepted only if `‖Kx - λMx‖ / (‖Kx‖ + |λ| ‖Mx‖)` is below this.
-    /// This measure is strict for the lowest modes: evaluating `Kx` in floating point mixes
-    /// stiffnesses 1e11 times the mode's own (drilling, axial string), so a 40 Hz mode
-    /// cannot score much under 1e-8 however exact it is. 1e-7 leaves room for that floor.
-    pub residual_gate: f64,
-    /// After every restart, a pair converged by the Ritz estimate but stuck above
-    /// `residual_gate` is still accepted below this (and reported with its residual).
+    /// Last resort: a pair whose Ritz estimate has converged to the tightest Ritz tolerance
+    /// the solver tries, but whose residual stays above `tolerance` (more Lanczos vectors
+    /// cannot improve it), is accepted below this and reported with its residual.
     pub final_gate: f64,
     pub par: Par,
 }
@@ -45,17 +56,29 @@ impl Default for EigenOptions {
     fn default() -> Self {
         Self {
             block_size: 4,
-            tolerance: 1e-10,
-            slice_size: 80,
+            tolerance: 1e-7,
+            slice_size: 30,
             max_restarts: 8,
             seed: 0x5eed_e7b0,
             slices_without_inertia: 4,
-            residual_gate: 1e-7,
             final_gate: 1e-5,
             par: Par::Seq,
         }
     }
 }
+
+/// Ritz tolerance (the shift-inverted residual estimate relative to |θ|) per unit of the
+/// requested K-space residual. Purification gains the difference: the K-space residual of a
+/// purified pair is well below its Ritz estimate (measured on the paper mesh: a Ritz
+/// tolerance of 1e-10 gives K-space residuals at their floor, median 2e-12).
+pub const RITZ_PER_RESIDUAL: f64 = 1e-3;
+
+/// Factor of each tightening of the Ritz tolerance when a pair fails the K-space check.
+const RITZ_TIGHTEN: f64 = 1e-2;
+/// Tightenings allowed per Lanczos run; past them a failing pair is at its Lanczos floor.
+const MAX_TIGHTEN: i32 = 2;
+/// No Ritz estimate is trusted below this (rounding in the block recurrence).
+const MIN_RITZ: f64 = 1e-15;
 
 /// Eigenpairs, ascending, M-orthonormal vectors in columns.
 #[derive(Clone, Debug)]
@@ -148,8 +171,10 @@ pub fn eigenpairs_in(
         return Err(EigenError::Interval(lower, upper));
     }
     let mut solver = SliceSolver {
-        k,
-        m,
+        k_c: compact(k, |v| v),
+        m_c: compact(m, |v| v),
+        k_abs: compact(k, f64::abs),
+        m_abs: compact(m, f64::abs),
         op,
         opts: *opts,
         rng: Rng(opts.seed),
@@ -211,18 +236,26 @@ struct Found {
     value: f64,
     vector: Col<f64>,
     residual: f64,
+    /// Residual within the tolerance or the pair's rounding floor.
+    passes: bool,
 }
 
 struct SliceSolver<'s> {
-    k: &'s Sparse,
-    m: &'s Sparse,
+    /// K and M without the explicit zeros of their shared pattern, for products.
+    k_c: Sparse,
+    m_c: Sparse,
+    /// |K| and |M| entrywise, for the rounding floor of the residual.
+    k_abs: Sparse,
+    m_abs: Sparse,
     op: &'s mut dyn ShiftInvert,
     opts: EigenOptions,
     rng: Rng,
 }
 
-fn spmm(a: &Sparse, x: MatRef<'_, f64>, out: MatMut<'_, f64>, par: Par) {
-    sparse_dense_matmul(out, Accum::Replace, a.as_ref(), x, 1.0, par);
+/// Sparse products run sequentially whatever `par` says: they are memory-bound, and on the
+/// 2-core machine the eigen-solver was tuned on the threads only cost synchronisation.
+fn spmm(a: &Sparse, x: MatRef<'_, f64>, out: MatMut<'_, f64>) {
+    sparse_dense_matmul(out, Accum::Replace, a.as_ref(), x, 1.0, Par::Seq);
 }
 
 impl SliceSolver<'_> {
@@ -316,50 +349,48 @@ impl SliceSolver<'_> {
 
         let target = expected.unwrap_or(self.opts.slice_size);
         // Three times the count plus a margin; a slice whose modes need more (three modes may
-        // need a hundred vectors to separate from their neighbours) grows it on restart.
+        // need a hundred vectors to separate from their neighbours) extends its basis.
         let basis_cap = n.saturating_sub(bs).max(bs);
-        let mut max_basis = (3 * target + 10 * bs).clamp(4 * bs, basis_cap);
+        let max_basis = (3 * target + 10 * bs).clamp(4 * bs, basis_cap);
         let mut locked: Vec<Found> = Vec::new();
         let mut locked_x = Mat::<f64>::zeros(n, 0);
         let mut locked_mx = Mat::<f64>::zeros(n, 0);
 
-        let mut last_rejected = Vec::new();
         for _restart in 0..=self.opts.max_restarts {
             let outcome = self.lanczos_run(
-                sigma, a, b, expected, &locked, &locked_x, &locked_mx, max_basis, bs,
+                Window { sigma, a, b },
+                expected,
+                &locked,
+                &locked_x,
+                &locked_mx,
+                max_basis,
+                bs,
             )?;
-            let done = outcome.done;
-            for f in outcome.converged {
-                locked.push(f);
-            }
-            if done {
+            locked.extend(outcome.converged);
+            if outcome.done {
                 return Ok(locked);
             }
-            last_rejected = outcome.rejected;
-            // The basis ran out before the slice converged: give the next run more room.
-            max_basis = (max_basis * 3 / 2).min(basis_cap);
+            // Pairs at their Lanczos floor: more vectors would not improve them. Accept them
+            // below the final gate (their residuals are reported with them).
+            let mut stuck = outcome.stuck;
+            stuck.sort_by(|x, y| x.residual.total_cmp(&y.residual));
+            let room = expected.map_or(usize::MAX, |e| e.saturating_sub(locked.len()));
+            locked.extend(
+                stuck
+                    .into_iter()
+                    .filter(|f| f.residual <= self.opts.final_gate)
+                    .take(room),
+            );
+            if expected.is_some_and(|e| locked.len() >= e) {
+                return Ok(locked);
+            }
+            // The basis could grow no further: restart the missing ones off the locked.
             locked_x = Mat::zeros(n, locked.len());
             for (j, f) in locked.iter().enumerate() {
                 locked_x.col_mut(j).copy_from(&f.vector);
             }
             locked_mx = Mat::zeros(n, locked.len());
-            spmm(self.m, locked_x.as_ref(), locked_mx.as_mut(), self.opts.par);
-        }
-        // Restarts exhausted. Pairs the Ritz estimate calls converged but that stay above the
-        // gate are at their floating-point floor: accept them if they pass the looser final
-        // gate (their residuals are reported with them), else fail.
-        if let Some(e) = expected {
-            let missing = e.saturating_sub(locked.len());
-            last_rejected.sort_by(|x, y| x.residual.total_cmp(&y.residual));
-            let usable: Vec<Found> = last_rejected
-                .into_iter()
-                .filter(|f| f.residual <= self.opts.final_gate)
-                .take(missing)
-                .collect();
-            if usable.len() == missing {
-                locked.extend(usable);
-                return Ok(locked);
-            }
+            spmm(&self.m_c, locked_x.as_ref(), locked_mx.as_mut());
         }
         Err(EigenError::NotConverged {
             lo: a,
@@ -371,7 +402,7 @@ impl SliceSolver<'_> {
 
     /// Recomputes `mw = M w` for one column and returns the M-norm of `w`.
     fn refresh_m_norm(&self, w: faer::ColRef<'_, f64>, mut mw: faer::ColMut<'_, f64>) -> f64 {
-        spmm(self.m, w.as_mat(), mw.rb_mut().as_mat_mut(), self.opts.par);
+        spmm(&self.m_c, w.as_mat(), mw.rb_mut().as_mat_mut());
         (w.transpose() * mw.rb()).max(0.0).sqrt()
     }
 
@@ -404,9 +435,8 @@ impl SliceSolver<'_> {
         locked_mx: &Mat<f64>,
     ) -> Mat<f64> {
         let bs = w.ncols();
-        let par = self.opts.par;
         let mut r = Mat::<f64>::zeros(bs, bs);
-        spmm(self.m, w.rb(), mw.rb_mut(), par);
+        spmm(&self.m_c, w.rb(), mw.rb_mut());
         for c in 0..bs {
             let norm_in = (w.rb().col(c).transpose() * mw.rb().col(c)).max(0.0).sqrt();
             for _pass in 0..2 {
@@ -457,12 +487,12 @@ impl SliceSolver<'_> {
         r
     }
 
+    /// One Lanczos run about `window.sigma`, extending its basis in place when it fills
+    /// before the slice has converged, until the basis can grow no further.
     #[allow(clippy::too_many_arguments)]
     fn lanczos_run(
         &mut self,
-        sigma: f64,
-        a: f64,
-        b: f64,
+        window: Window,
         expected: Option<usize>,
         locked: &[Found],
         locked_x: &Mat<f64>,
@@ -470,9 +500,12 @@ impl SliceSolver<'_> {
         max_basis: usize,
         bs: usize,
     ) -> Result<RunOutcome, EigenError> {
+        let Window { a, b, .. } = window;
         let n = self.op.dim();
         let par = self.opts.par;
-        let cap = max_basis + bs;
+        let basis_cap = n.saturating_sub(bs).max(bs);
+        let mut max_basis = max_basis.min(basis_cap);
+        let mut cap = max_basis + bs;
         let mut q = Mat::<f64>::zeros(n, cap);
         let mut p = Mat::<f64>::zeros(n, cap);
         let mut h = Mat::<f64>::zeros(cap, cap);
@@ -482,7 +515,7 @@ impl SliceSolver<'_> {
         let mut w = Mat::<f64>::zeros(n, bs);
         self.rng.fill(w.as_mut());
         let mut mw = Mat::<f64>::zeros(n, bs);
-        spmm(self.m, w.as_ref(), mw.as_mut(), par);
+        spmm(&self.m_c, w.as_ref(), mw.as_mut());
         w.copy_from(&mw);
         self.op.solve_in_place(w.as_mut());
         for _ in 0..2 {
@@ -505,7 +538,9 @@ impl SliceSolver<'_> {
             .unwrap_or(1);
         // Rayleigh-Ritz costs O(m³): check for convergence on a geometric schedule.
         let mut next_check = need + bs;
-        let mut tolerance = self.opts.tolerance;
+        let ritz_start = self.ritz_tolerance();
+        let ritz_floor = (ritz_start * RITZ_TIGHTEN.powi(MAX_TIGHTEN)).max(MIN_RITZ);
+        let mut tolerance = ritz_start;
         let mut j = 0;
         loop {
             let m_now = (j + 1) * bs;
@@ -549,16 +584,10 @@ impl SliceSolver<'_> {
             );
 
             let full = m_now + bs > max_basis;
-            let check = m_now >= next_check;
-            if check || full {
+            if m_now >= next_check || full {
                 next_check = m_now + (2 * bs).max(m_now / 6);
-                let rr = self.rayleigh_ritz(
-                    h.submatrix(0, 0, m_now, m_now),
-                    &r,
-                    Window { sigma, a, b },
-                    bs,
-                    tolerance,
-                );
+                let rr =
+                    self.rayleigh_ritz(h.submatrix(0, 0, m_now, m_now), &r, window, bs, tolerance);
                 let in_slice_conv = rr.iter().filter(|x| x.in_slice && x.converged).count();
                 let in_slice = rr.iter().filter(|x| x.in_slice).count();
                 let done = match expected {
@@ -569,28 +598,20 @@ impl SliceSolver<'_> {
                         in_slice_conv == in_slice && below && above
                     }
                 };
-                if done || full {
-                    let picked: Vec<&Ritz> =
-                        rr.iter().filter(|x| x.in_slice && x.converged).collect();
-                    let mut coords = Mat::<f64>::zeros(m_now, picked.len());
-                    for (c, x) in picked.iter().enumerate() {
-                        coords.col_mut(c).copy_from(&x.coords);
-                    }
-                    let ritz = q.subcols(0, m_now) * &coords;
-                    let converged = self.purify(ritz, locked_x, locked_mx);
+                let can_grow = max_basis < basis_cap;
+                if done || (full && !can_grow) {
+                    let converged =
+                        self.purify_converged(&rr, q.subcols(0, m_now), locked_x, locked_mx);
+                    let all_pass = converged.iter().all(|f| f.passes);
                     // The Ritz estimate bounds the shift-inverted residual; the eigenpair must
-                    // also pass in K-space. Those that fail keep iterating, or, with the basis
-                    // full, are left for the restart.
-                    let gate = self.opts.residual_gate;
-                    let all_pass = converged.iter().all(|f| f.residual <= gate);
-                    if done && !all_pass && !full {
-                        // Tighten once: iterating further only helps up to the floor.
-                        tolerance = tolerance.min(self.opts.tolerance * 1e-2);
-                    } else {
-                        let (passed, rejected): (Vec<Found>, Vec<Found>) =
-                            converged.into_iter().partition(|f| f.residual <= gate);
+                    // also pass in K-space. Where it does not, iterate to a tighter Ritz
+                    // tolerance, a bounded number of times: past that the failing pairs are
+                    // at their Lanczos floor and go back to the caller as stuck.
+                    let tighten = done && !all_pass && tolerance > ritz_floor;
+                    if !tighten {
+                        let (passed, stuck): (Vec<Found>, Vec<Found>) =
+                            converged.into_iter().partition(|f| f.passes);
                         let mut converged = passed;
-                        let done = done && all_pass;
                         if let Some(e) = expected
                             && locked.len() + converged.len() > e
                         {
@@ -600,10 +621,27 @@ impl SliceSolver<'_> {
                         }
                         return Ok(RunOutcome {
                             converged,
-                            rejected,
-                            done,
+                            // Past the last tightening these are at their floor; with the
+                            // basis exhausted first they may still improve on a restart.
+                            stuck: if tolerance <= ritz_floor {
+                                stuck
+                            } else {
+                                Vec::new()
+                            },
+                            done: done && all_pass,
                         });
                     }
+                    tolerance = (tolerance * RITZ_TIGHTEN).max(ritz_floor);
+                    next_check = m_now + bs;
+                }
+                if full && can_grow {
+                    // Extend in place: the last few modes of a slice usually need only a few
+                    // more blocks, far cheaper than a restart that rebuilds the whole basis.
+                    max_basis = (max_basis + (max_basis / 4).max(2 * bs)).min(basis_cap);
+                    cap = max_basis + bs;
+                    q.resize_with(n, cap, |_, _| 0.0);
+                    p.resize_with(n, cap, |_, _| 0.0);
+                    h.resize_with(cap, cap, |_, _| 0.0);
                 }
             }
             q.subcols_mut(m_now, bs).copy_from(&w);
@@ -648,18 +686,39 @@ impl SliceSolver<'_> {
         out
     }
 
+    /// The Ritz tolerance the requested residual asks for.
+    fn ritz_tolerance(&self) -> f64 {
+        (self.opts.tolerance * RITZ_PER_RESIDUAL).max(MIN_RITZ)
+    }
+
+    /// Purified eigenpairs from the in-slice Ritz pairs the estimate calls converged.
+    fn purify_converged(
+        &mut self,
+        rr: &[Ritz],
+        q: MatRef<'_, f64>,
+        locked_x: &Mat<f64>,
+        locked_mx: &Mat<f64>,
+    ) -> Vec<Found> {
+        let picked: Vec<&Ritz> = rr.iter().filter(|x| x.in_slice && x.converged).collect();
+        let mut coords = Mat::<f64>::zeros(q.ncols(), picked.len());
+        for (c, x) in picked.iter().enumerate() {
+            coords.col_mut(c).copy_from(&x.coords);
+        }
+        let ritz = q * &coords;
+        self.purify(ritz, locked_x, locked_mx)
+    }
+
     /// Purifies converged Ritz vectors (Ericsson & Ruhe 1980): one more application of
     /// `(K - σM)⁻¹ M` strips the components along stiff, high-frequency directions that the
     /// shift-inverted residual does not see, then a Rayleigh-Ritz on the purified block gives
-    /// M-orthonormal vectors and Rayleigh-quotient eigenvalues.
+    /// M-orthonormal vectors and Rayleigh-quotient eigenvalues, each checked in K-space.
     fn purify(&mut self, x: Mat<f64>, locked_x: &Mat<f64>, locked_mx: &Mat<f64>) -> Vec<Found> {
         let (n, k) = (x.nrows(), x.ncols());
         if k == 0 {
             return Vec::new();
         }
-        let par = self.opts.par;
         let mut y = Mat::<f64>::zeros(n, k);
-        spmm(self.m, x.as_ref(), y.as_mut(), par);
+        spmm(&self.m_c, x.as_ref(), y.as_mut());
         self.op.solve_in_place(y.as_mut());
         // Purifying grows any error along eigenvectors nearer σ, which include those already
         // locked in this slice: keep clear of them.
@@ -667,19 +726,21 @@ impl SliceSolver<'_> {
             self.project_out(y.as_mut(), locked_x.as_ref(), locked_mx.as_ref());
         }
         let mut my = Mat::<f64>::zeros(n, k);
-        spmm(self.m, y.as_ref(), my.as_mut(), par);
+        spmm(&self.m_c, y.as_ref(), my.as_mut());
         // Unit M-norm columns first: y = θ x spans the orders of magnitude of θ = 1/(λ - σ),
         // which would make the Gram matrix below needlessly ill-conditioned.
         for c in 0..k {
             let norm = (y.col(c).transpose() * my.col(c))
                 .max(f64::MIN_POSITIVE)
                 .sqrt();
+            let inv = 1.0 / norm;
             let mut yc = y.col_mut(c);
-            yc *= 1.0 / norm;
+            yc *= inv;
+            let mut mc = my.col_mut(c);
+            mc *= inv;
         }
-        spmm(self.m, y.as_ref(), my.as_mut(), par);
         let mut ky = Mat::<f64>::zeros(n, k);
-        spmm(self.k, y.as_ref(), ky.as_mut(), par);
+        spmm(&self.k_c, y.as_ref(), ky.as_mut());
         let g = y.transpose() * &my;
         let h = y.transpose() * &ky;
         // G^{-1/2} from G's eigen-decomposition (G is near the identity after scaling).
@@ -700,29 +761,98 @@ impl SliceSolver<'_> {
             return Vec::new();
         };
         let vectors = &y * (&g_isqrt * ce.U());
+        let values: Vec<f64> = (0..k).map(|i| ce.S()[i]).collect();
+        let residuals = self.residuals(vectors.as_ref(), &values);
+        // The rounding floor only for those the tolerance alone would reject.
+        let failing: Vec<usize> = (0..k)
+            .filter(|&i| residuals[i] > self.opts.tolerance)
+            .collect();
+        let mut floors = vec![0.0; k];
+        if !failing.is_empty() {
+            let mut xf = Mat::<f64>::zeros(n, failing.len());
+            for (c, &i) in failing.iter().enumerate() {
+                xf.col_mut(c).copy_from(vectors.col(i));
+            }
+            let lf: Vec<f64> = failing.iter().map(|&i| values[i]).collect();
+            for (c, f) in self
+                .rounding_floors(xf.as_ref(), &lf)
+                .into_iter()
+                .enumerate()
+            {
+                floors[failing[c]] = f;
+            }
+        }
         (0..k)
-            .map(|i| {
-                let v = vectors.col(i).to_owned();
-                let lambda = ce.S()[i];
-                let residual = self.true_residual(&v, lambda);
-                Found {
-                    value: lambda,
-                    vector: v,
-                    residual,
-                }
+            .map(|i| Found {
+                value: values[i],
+                vector: vectors.col(i).to_owned(),
+                residual: residuals[i],
+                passes: residuals[i] <= self.opts.tolerance.max(floors[i]),
             })
             .collect()
     }
 
-    fn true_residual(&self, x: &Col<f64>, lambda: f64) -> f64 {
-        let n = x.nrows();
-        let mut kx = Mat::<f64>::zeros(n, 1);
-        let mut mx = Mat::<f64>::zeros(n, 1);
-        spmm(self.k, x.as_mat(), kx.as_mut(), self.opts.par);
-        spmm(self.m, x.as_mat(), mx.as_mut(), self.opts.par);
-        let num = (&kx - lambda * &mx).norm_l2();
-        num / (kx.norm_l2() + lambda.abs() * mx.norm_l2()).max(f64::MIN_POSITIVE)
+    /// `‖Kx - λMx‖ / (‖Kx‖ + |λ| ‖Mx‖)` for each column.
+    fn residuals(&self, x: MatRef<'_, f64>, lambda: &[f64]) -> Vec<f64> {
+        let (n, k) = (x.nrows(), x.ncols());
+        let mut kx = Mat::<f64>::zeros(n, k);
+        let mut mx = Mat::<f64>::zeros(n, k);
+        spmm(&self.k_c, x, kx.as_mut());
+        spmm(&self.m_c, x, mx.as_mut());
+        (0..k)
+            .map(|c| {
+                let l = lambda[c];
+                let num = (kx.col(c) - l * mx.col(c)).norm_l2();
+                num / (kx.col(c).norm_l2() + l.abs() * mx.col(c).norm_l2()).max(f64::MIN_POSITIVE)
+            })
+            .collect()
     }
+
+    /// See [`rounding_floor`].
+    fn rounding_floors(&self, x: MatRef<'_, f64>, lambda: &[f64]) -> Vec<f64> {
+        let (n, k) = (x.nrows(), x.ncols());
+        let xa = Mat::<f64>::from_fn(n, k, |i, j| x[(i, j)].abs());
+        let mut kx = Mat::<f64>::zeros(n, k);
+        let mut mx = Mat::<f64>::zeros(n, k);
+        let mut kax = Mat::<f64>::zeros(n, k);
+        let mut max = Mat::<f64>::zeros(n, k);
+        spmm(&self.k_c, x, kx.as_mut());
+        spmm(&self.m_c, x, mx.as_mut());
+        spmm(&self.k_abs, xa.as_ref(), kax.as_mut());
+        spmm(&self.m_abs, xa.as_ref(), max.as_mut());
+        (0..k)
+            .map(|c| {
+                let l = lambda[c].abs();
+                rounding_floor(
+                    (kax.col(c) + l * max.col(c)).norm_l2(),
+                    kx.col(c).norm_l2() + l * mx.col(c).norm_l2(),
+                )
+            })
+            .collect()
+    }
+}
+
+/// The rounding floor of the residual measure `‖Kx - λMx‖ / (‖Kx‖ + |λ| ‖Mx‖)`: evaluating
+/// `Kx - λMx` in floating point errs by up to about `ε ‖|K||x| + |λ||M||x|‖` (and storing `x`
+/// itself to `ε` relative costs as much), so no pair can be shown to score below
+/// `ε ‖|K||x| + |λ||M||x|‖ / (‖Kx‖ + |λ| ‖Mx‖)`. `abs_norm` is the numerator's norm, `norm`
+/// the denominator.
+pub fn rounding_floor(abs_norm: f64, norm: f64) -> f64 {
+    f64::EPSILON * abs_norm / norm.max(f64::MIN_POSITIVE)
+}
+
+/// `a` without its explicit zeros, for products (the shared pattern of K and M stores many).
+fn compact(a: &Sparse, f: impl Fn(f64) -> f64) -> Sparse {
+    let mut t = Vec::with_capacity(a.val().len());
+    let (cp, ri, v) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+    for j in 0..a.ncols() {
+        for p in cp[j]..cp[j + 1] {
+            if v[p] != 0.0 {
+                t.push(Triplet::new(ri[p], j, f(v[p])));
+            }
+        }
+    }
+    Sparse::try_new_from_triplets(a.nrows(), a.ncols(), &t).expect("entries of a valid matrix")
 }
 
 /// Replaces a nearly symmetric matrix by its symmetric part: rounding in products of
@@ -754,7 +884,7 @@ struct Ritz {
 
 struct RunOutcome {
     converged: Vec<Found>,
-    /// Converged by the Ritz estimate but above the residual gate.
-    rejected: Vec<Found>,
+    /// Converged to the tightest Ritz tolerance but above the K-space gate: at their floor.
+    stuck: Vec<Found>,
     done: bool,
 }

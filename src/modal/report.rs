@@ -53,12 +53,23 @@ pub fn solve_full(
     max_freq_hz: f64,
     progress: Progress<'_>,
 ) -> Result<(System, Modes), AnalysisError> {
-    let system = assemble(&model.mesh, coupling)?;
     let opts = EigenOptions {
         par: faer::Par::rayon(0),
         ..Default::default()
     };
-    let modes = modes_below(&system, max_freq_hz, &opts, progress)?;
+    solve_full_with(model, coupling, max_freq_hz, &opts, progress)
+}
+
+/// [`solve_full`] with the eigen-solver's options given.
+pub fn solve_full_with(
+    model: &ErhuModel,
+    coupling: Coupling,
+    max_freq_hz: f64,
+    opts: &EigenOptions,
+    progress: Progress<'_>,
+) -> Result<(System, Modes), AnalysisError> {
+    let system = assemble(&model.mesh, coupling)?;
+    let modes = modes_below(&system, max_freq_hz, opts, progress)?;
     Ok((system, modes))
 }
 
