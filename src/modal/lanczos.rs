@@ -176,6 +176,7 @@ pub fn eigenpairs_in(
         k_abs: compact(k, f64::abs),
         m_abs: compact(m, f64::abs),
         op,
+        carry: Vec::new(),
         opts: *opts,
         rng: Rng(opts.seed),
     };
@@ -191,9 +192,13 @@ pub fn eigenpairs_in(
             progress(0, Some(c_hi - c_lo));
             let mut a = lower;
             let mut ca = c_lo;
+            let mut density = None;
             while ca < c_hi {
-                let (b, cb) = solver.next_boundary(a, ca, upper, c_hi)?;
+                let (b, cb) = solver.next_boundary(a, ca, upper, c_hi, density)?;
                 let want = cb - ca;
+                if a > 0.0 {
+                    density = Some(want as f64 / (b.sqrt() - a.sqrt()));
+                }
                 if want > 0 {
                     let pairs = solver.solve_slice(a, b, Some(want))?;
                     found.extend(pairs);
@@ -248,6 +253,8 @@ struct SliceSolver<'s> {
     k_abs: Sparse,
     m_abs: Sparse,
     op: &'s mut dyn ShiftInvert,
+    /// Pairs found above the last slice solved, offered to the next.
+    carry: Vec<Found>,
     opts: EigenOptions,
     rng: Rng,
 }
@@ -259,13 +266,16 @@ fn spmm(a: &Sparse, x: MatRef<'_, f64>, out: MatMut<'_, f64>) {
 }
 
 impl SliceSolver<'_> {
-    /// Chooses the next slice end `b > a` holding about `slice_size` eigenvalues.
+    /// Chooses the next slice end `b > a` holding about `slice_size` eigenvalues. `density`
+    /// (eigenvalues per rad/s in the last slice) gives a first guess, usually right: every
+    /// count is a factorisation.
     fn next_boundary(
         &mut self,
         a: f64,
         ca: usize,
         upper: f64,
         c_hi: usize,
+        density: Option<f64>,
     ) -> Result<(f64, usize), EigenError> {
         let first = a <= 0.0;
         // The first slice is solved about σ ≈ 0 and kept small: its top modes are interior
@@ -285,6 +295,16 @@ impl SliceSolver<'_> {
         } else {
             (std::f64::consts::SQRT_2 * wa).min(wu)
         };
+        if let Some(d) = density.filter(|d| !first && *d > 0.0) {
+            let wg = wa + want as f64 / d;
+            if wg < w_cap {
+                let cg = self.count(wg * wg)?;
+                let got = cg - ca;
+                if got * 2 <= want * 3 && got * 2 >= want {
+                    return Ok((wg * wg, cg));
+                }
+            }
+        }
         let c_cap = if w_cap >= wu {
             c_hi
         } else {
@@ -351,14 +371,36 @@ impl SliceSolver<'_> {
         // Three times the count plus a margin; a slice whose modes need more (three modes may
         // need a hundred vectors to separate from their neighbours) extends its basis.
         let basis_cap = n.saturating_sub(bs).max(bs);
-        let max_basis = (3 * target + 10 * bs).clamp(4 * bs, basis_cap);
-        let mut locked: Vec<Found> = Vec::new();
-        let mut locked_x = Mat::<f64>::zeros(n, 0);
-        let mut locked_mx = Mat::<f64>::zeros(n, 0);
+        // Pairs the last slice found above its end start this one locked: modes just past a
+        // slice's end converge about as early as those inside it, and would otherwise be
+        // paid for twice. Without the inertia's count nothing is carried.
+        let carried = std::mem::take(&mut self.carry);
+        let mut locked: Vec<Found> = match expected {
+            Some(e) => {
+                let mut c: Vec<Found> = carried
+                    .into_iter()
+                    .filter(|f| f.value > a && f.value <= b)
+                    .collect();
+                c.truncate(e);
+                c
+            }
+            None => Vec::new(),
+        };
+        if expected.is_some_and(|e| locked.len() >= e) {
+            return Ok(locked);
+        }
+        let max_basis =
+            (3 * target.saturating_sub(locked.len()) + 10 * bs).clamp(4 * bs, basis_cap);
+        let spill = if expected.is_some() {
+            b + (b - a.max(0.0))
+        } else {
+            b
+        };
+        let (mut locked_x, mut locked_mx) = self.locked_basis(&locked);
 
         for _restart in 0..=self.opts.max_restarts {
             let outcome = self.lanczos_run(
-                Window { sigma, a, b },
+                Window { sigma, a, b, spill },
                 expected,
                 &locked,
                 &locked_x,
@@ -367,6 +409,7 @@ impl SliceSolver<'_> {
                 bs,
             )?;
             locked.extend(outcome.converged);
+            self.carry.extend(outcome.spill);
             if outcome.done {
                 return Ok(locked);
             }
@@ -385,12 +428,8 @@ impl SliceSolver<'_> {
                 return Ok(locked);
             }
             // The basis could grow no further: restart the missing ones off the locked.
-            locked_x = Mat::zeros(n, locked.len());
-            for (j, f) in locked.iter().enumerate() {
-                locked_x.col_mut(j).copy_from(&f.vector);
-            }
-            locked_mx = Mat::zeros(n, locked.len());
-            spmm(&self.m_c, locked_x.as_ref(), locked_mx.as_mut());
+            (locked_x, locked_mx) = self.locked_basis(&locked);
+            self.carry.clear();
         }
         Err(EigenError::NotConverged {
             lo: a,
@@ -398,6 +437,18 @@ impl SliceSolver<'_> {
             found: locked.len(),
             expected: expected.unwrap_or(locked.len()),
         })
+    }
+
+    /// The locked vectors as columns, and M times them.
+    fn locked_basis(&self, locked: &[Found]) -> (Mat<f64>, Mat<f64>) {
+        let n = self.op.dim();
+        let mut x = Mat::zeros(n, locked.len());
+        for (j, f) in locked.iter().enumerate() {
+            x.col_mut(j).copy_from(&f.vector);
+        }
+        let mut mx = Mat::zeros(n, locked.len());
+        spmm(&self.m_c, x.as_ref(), mx.as_mut());
+        (x, mx)
     }
 
     /// Recomputes `mw = M w` for one column and returns the M-norm of `w`.
@@ -585,7 +636,7 @@ impl SliceSolver<'_> {
 
             let full = m_now + bs > max_basis;
             if m_now >= next_check || full {
-                next_check = m_now + (2 * bs).max(m_now / 6);
+                next_check = m_now + (2 * bs).max(m_now / 12);
                 let rr =
                     self.rayleigh_ritz(h.submatrix(0, 0, m_now, m_now), &r, window, bs, tolerance);
                 let in_slice_conv = rr.iter().filter(|x| x.in_slice && x.converged).count();
@@ -600,8 +651,13 @@ impl SliceSolver<'_> {
                 };
                 let can_grow = max_basis < basis_cap;
                 if done || (full && !can_grow) {
-                    let converged =
-                        self.purify_converged(&rr, q.subcols(0, m_now), locked_x, locked_mx);
+                    let (converged, spill) = self.purify_converged(
+                        &rr,
+                        q.subcols(0, m_now),
+                        window,
+                        locked_x,
+                        locked_mx,
+                    );
                     let all_pass = converged.iter().all(|f| f.passes);
                     // The Ritz estimate bounds the shift-inverted residual; the eigenpair must
                     // also pass in K-space. Where it does not, iterate to a tighter Ritz
@@ -621,6 +677,7 @@ impl SliceSolver<'_> {
                         }
                         return Ok(RunOutcome {
                             converged,
+                            spill,
                             // Past the last tightening these are at their floor; with the
                             // basis exhausted first they may still improve on a restart.
                             stuck: if tolerance <= ritz_floor {
@@ -658,7 +715,7 @@ impl SliceSolver<'_> {
         bs: usize,
         tolerance: f64,
     ) -> Vec<Ritz> {
-        let Window { sigma, a, b } = window;
+        let Window { sigma, a, b, .. } = window;
         let m = h.nrows();
         let mut sym = h.to_owned();
         symmetrize(&mut sym);
@@ -691,21 +748,31 @@ impl SliceSolver<'_> {
         (self.opts.tolerance * RITZ_PER_RESIDUAL).max(MIN_RITZ)
     }
 
-    /// Purified eigenpairs from the in-slice Ritz pairs the estimate calls converged.
+    /// Purified eigenpairs from the Ritz pairs the estimate calls converged: those in the
+    /// slice, and apart those in `(b, spill]` that pass (for the next slice).
     fn purify_converged(
         &mut self,
         rr: &[Ritz],
         q: MatRef<'_, f64>,
+        window: Window,
         locked_x: &Mat<f64>,
         locked_mx: &Mat<f64>,
-    ) -> Vec<Found> {
-        let picked: Vec<&Ritz> = rr.iter().filter(|x| x.in_slice && x.converged).collect();
+    ) -> (Vec<Found>, Vec<Found>) {
+        let Window { b, spill, .. } = window;
+        let picked: Vec<&Ritz> = rr
+            .iter()
+            .filter(|x| x.converged && (x.in_slice || (x.lambda > b && x.lambda <= spill)))
+            .collect();
         let mut coords = Mat::<f64>::zeros(q.ncols(), picked.len());
         for (c, x) in picked.iter().enumerate() {
             coords.col_mut(c).copy_from(&x.coords);
         }
         let ritz = q * &coords;
-        self.purify(ritz, locked_x, locked_mx)
+        let (inside, above): (Vec<Found>, Vec<Found>) = self
+            .purify(ritz, locked_x, locked_mx)
+            .into_iter()
+            .partition(|f| f.value <= b);
+        (inside, above.into_iter().filter(|f| f.passes).collect())
     }
 
     /// Purifies converged Ritz vectors (Ericsson & Ruhe 1980): one more application of
@@ -873,6 +940,8 @@ struct Window {
     sigma: f64,
     a: f64,
     b: f64,
+    /// Converged pairs in `(b, spill]` are kept for the next slice.
+    spill: f64,
 }
 
 struct Ritz {
@@ -884,6 +953,8 @@ struct Ritz {
 
 struct RunOutcome {
     converged: Vec<Found>,
+    /// Passed pairs above the slice, for the next one.
+    spill: Vec<Found>,
     /// Converged to the tightest Ritz tolerance but above the K-space gate: at their floor.
     stuck: Vec<Found>,
     done: bool,
