@@ -18,14 +18,7 @@ fn main() {
     ] {
         let mut asset = ModalAsset::embedded();
         if rigid {
-            for p in &mut asset.body.points {
-                p.shapes.iter_mut().for_each(|s| *s = [0.0; 6]);
-            }
-            asset
-                .body
-                .residual_flexibility
-                .iter_mut()
-                .for_each(|x| *x = 0.0);
+            asset.hold_body_still();
         }
         if flexible {
             for s in &mut asset.strings {

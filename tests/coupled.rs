@@ -252,14 +252,7 @@ fn coupled_d4_beats_where_uncoupled_does_not() {
 fn on_a_rigid_body_the_coupled_string_is_kishis() {
     use erhu::engine::kishi::{IdealString, IdealStringSpec};
     let mut asset = ModalAsset::embedded();
-    for p in &mut asset.body.points {
-        p.shapes.iter_mut().for_each(|s| *s = [0.0; 6]);
-    }
-    asset
-        .body
-        .residual_flexibility
-        .iter_mut()
-        .for_each(|x| *x = 0.0);
+    asset.hold_body_still();
     for s in &mut asset.strings {
         s.section.i_y = 1e-30;
         s.section.i_z = 1e-30;

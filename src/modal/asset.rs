@@ -285,4 +285,17 @@ impl ModalAsset {
     pub fn point(&self, name: &str) -> Option<usize> {
         self.body.points.iter().position(|p| p.name == name)
     }
+
+    /// Holds the body still: every mode shape at the body points and the residual
+    /// flexibility zeroed, so the strings' ends see an immovable body (for comparisons with
+    /// Kishi's fixed-end string and for isolating the body's effects).
+    pub fn hold_body_still(&mut self) {
+        for p in &mut self.body.points {
+            p.shapes.iter_mut().for_each(|s| *s = [0.0; 6]);
+        }
+        self.body
+            .residual_flexibility
+            .iter_mut()
+            .for_each(|x| *x = 0.0);
+    }
 }
