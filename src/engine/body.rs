@@ -120,26 +120,23 @@ const SILENT_ACCELERATION: f32 = 1e-15;
 /// string's nut rows do not), in groups of four. Vectors are padded with inert modes to 16
 /// lanes.
 ///
-/// The step of mode k, with `hh = h²/4`: the free acceleration `fr = α x + β v + γ a`
-/// (the trapezoidal rule with no force at the sample's end), `a' = fr + F/D`,
-/// `x' = x + h v + hh (a + a')`, `v' = v + h/2 (a + a')`; the next sample's free
-/// displacement is then `p x' + q v' + r a'`. Folding the rule into α…r keeps each chain of
-/// dependent operations short.
+/// The step of mode k, with `hh = h²/4`: the free acceleration (the trapezoidal rule with
+/// no force at the sample's end) `fr = -(ω² (x + h v + hh a) + c (v + h/2 a)) / D`,
+/// `a' = fr + F/D`, `x' = x + h v + hh (a + a')`, `v' = v + h/2 (a + a')`; the next sample's
+/// free displacement is `x' + h v' + hh (a' + fr')`, fr' from the new state. Four
+/// coefficient streams (ω²/D, c/D, 1/D, the receiver): in the coupled step the pass is bound
+/// by what it reads (with the strings' data the working set exceeds L1), and folding the
+/// rule into seven per-mode coefficients, though fewer operations, was 3-4% slower.
 #[derive(Clone, Debug)]
 pub struct InterfaceBody {
     /// Modes kept (the vectors are longer by the padding).
     len: usize,
     h: f64,
-    /// Free acceleration from the state: `fr = α x + β v + γ a`.
-    alpha: Vec<f32>,
-    beta: Vec<f32>,
-    gamma: Vec<f32>,
-    /// 1/D, D = 1 + h ζω̃ + h²ω̃²/4: acceleration per unit modal force.
+    /// Prewarped ω² over D, and the damping 2ζω̃ over D, D = 1 + h ζω̃ + h²ω̃²/4.
+    stiffness: Vec<f32>,
+    damping: Vec<f32>,
+    /// 1/D: acceleration per unit modal force.
     dinv: Vec<f32>,
-    /// Next free displacement from the new state: `p x' + q v' + r a'`.
-    p: Vec<f32>,
-    q: Vec<f32>,
-    r: Vec<f32>,
     /// Receiving-point shape (skin normal) per mode.
     receiver: Vec<f32>,
     /// Shapes of the live rows (in the order of `live`, then zero rows up to a multiple of
@@ -225,13 +222,9 @@ impl<const R: usize> WithSimd for StepPass<'_, R> {
         let b = self.body;
         let np = b.x.len();
         debug_assert_eq!((b.lanes, b.stored_rows), (S::F32_LANES, R));
-        let (alpha, _) = S::as_simd_f32s(&b.alpha);
-        let (beta, _) = S::as_simd_f32s(&b.beta);
-        let (gamma, _) = S::as_simd_f32s(&b.gamma);
+        let (stiffness, _) = S::as_simd_f32s(&b.stiffness);
+        let (damping, _) = S::as_simd_f32s(&b.damping);
         let (dinv, _) = S::as_simd_f32s(&b.dinv);
-        let (p, _) = S::as_simd_f32s(&b.p);
-        let (q, _) = S::as_simd_f32s(&b.q);
-        let (r, _) = S::as_simd_f32s(&b.r);
         let (rec, _) = S::as_simd_f32s(&b.receiver);
         let (force, _) = S::as_simd_f32s(&b.force);
         let (x, _) = S::as_mut_simd_f32s(&mut b.x);
@@ -240,8 +233,8 @@ impl<const R: usize> WithSimd for StepPass<'_, R> {
         let n = x.len();
         let (blocks, _) = S::as_simd_f32s(&b.shapes[..R * np]).0.as_chunks::<R>();
         let blocks = &blocks[..n];
-        let (alpha, beta, gamma, dinv) = (&alpha[..n], &beta[..n], &gamma[..n], &dinv[..n]);
-        let (p, q, r, rec, force) = (&p[..n], &q[..n], &r[..n], &rec[..n], &force[..n]);
+        let (stiffness, damping, dinv) = (&stiffness[..n], &damping[..n], &dinv[..n]);
+        let (rec, force) = (&rec[..n], &force[..n]);
         let (v, a) = (&mut v[..n], &mut a[..n]);
         let h = b.h as f32;
         let (sh, sh2, shh4) = (
@@ -252,15 +245,19 @@ impl<const R: usize> WithSimd for StepPass<'_, R> {
         let zero = simd.splat_f32s(0.0);
         let mut out = zero;
         let mut u = [zero; R];
+        // Minus the free acceleration and the free displacement after a sample from (x, v, a).
+        let free = |xj, vj, aj, j: usize| {
+            let vp = simd.mul_add_e_f32s(sh2, aj, vj);
+            let x0 = simd.mul_add_e_f32s(sh, vj, xj);
+            let xp = simd.mul_add_e_f32s(shh4, aj, x0);
+            let neg_fr = simd.mul_add_e_f32s(stiffness[j], xp, simd.mul_f32s(damping[j], vp));
+            (neg_fr, x0)
+        };
         for j in 0..n {
             let (mut xj, mut vj, mut aj) = (x[j], v[j], a[j]);
             if self.commit {
-                let fr = simd.mul_add_e_f32s(
-                    alpha[j],
-                    xj,
-                    simd.mul_add_e_f32s(beta[j], vj, simd.mul_f32s(gamma[j], aj)),
-                );
-                let a_new = simd.mul_add_e_f32s(force[j], dinv[j], fr);
+                let (neg_fr, _) = free(xj, vj, aj, j);
+                let a_new = simd.mul_add_e_f32s(force[j], dinv[j], simd.neg_f32s(neg_fr));
                 let s = simd.add_f32s(aj, a_new);
                 xj = simd.mul_add_e_f32s(shh4, s, simd.mul_add_e_f32s(sh, vj, xj));
                 vj = simd.mul_add_e_f32s(sh2, s, vj);
@@ -270,11 +267,8 @@ impl<const R: usize> WithSimd for StepPass<'_, R> {
                 a[j] = aj;
                 out = simd.mul_add_e_f32s(rec[j], vj, out);
             }
-            let xpred = simd.mul_add_e_f32s(
-                p[j],
-                xj,
-                simd.mul_add_e_f32s(q[j], vj, simd.mul_f32s(r[j], aj)),
-            );
+            let (neg_fr, x0) = free(xj, vj, aj, j);
+            let xpred = simd.mul_add_e_f32s(shh4, simd.sub_f32s(aj, neg_fr), x0);
             let rows = &blocks[j];
             for i in 0..R {
                 u[i] = simd.mul_add_e_f32s(rows[i], xpred, u[i]);
@@ -301,22 +295,12 @@ impl InterfaceBody {
             v.resize(np, 0.0);
             v
         };
-        let hh = 0.25 * h * h;
-        // fr = -(damp (v + h/2 a) + ω² (x + h v + hh a)) / D, and the next free displacement
-        // x' + h v' + hh (a' + fr'), written out per state component.
-        let alpha = |k: usize| -omega2[k] / d[k];
-        let beta = |k: usize| -(damp[k] + h * omega2[k]) / d[k];
-        let gamma = |k: usize| -(0.5 * h * damp[k] + hh * omega2[k]) / d[k];
         Self {
             len,
             h,
-            alpha: per_mode(&alpha),
-            beta: per_mode(&beta),
-            gamma: per_mode(&gamma),
+            stiffness: per_mode(&|k| omega2[k] / d[k]),
+            damping: per_mode(&|k| damp[k] / d[k]),
             dinv: per_mode(&|k| 1.0 / d[k]),
-            p: per_mode(&|k| 1.0 + hh * alpha(k)),
-            q: per_mode(&|k| h + hh * beta(k)),
-            r: per_mode(&|k| hh * (1.0 + gamma(k))),
             receiver: per_mode(&|k| receiver[k]),
             shapes: vec![0.0; INTERFACE_ROWS * np],
             shapes_by_row: vec![0.0; INTERFACE_ROWS * np],
@@ -495,16 +479,21 @@ impl<const R: usize> StepPass<'_, R> {
         let (mut out, mut u) = (0.0, [0.0f32; R]);
         for k in 0..b.len {
             let (mut x, mut v, mut a) = (b.x[k], b.v[k], b.a[k]);
+            let free = |x: f32, v: f32, a: f32| {
+                let fr = -(b.stiffness[k] * (x + h * v + 0.25 * h * h * a)
+                    + b.damping[k] * (v + 0.5 * h * a));
+                (fr, x + h * v)
+            };
             if self.commit {
-                let fr = b.alpha[k] * x + b.beta[k] * v + b.gamma[k] * a;
-                let a_new = fr + b.force[k] * b.dinv[k];
+                let a_new = free(x, v, a).0 + b.force[k] * b.dinv[k];
                 x += h * v + 0.25 * h * h * (a + a_new);
                 v += 0.5 * h * (a + a_new);
                 a = a_new;
                 (b.x[k], b.v[k], b.a[k]) = (x, v, a);
                 out += b.receiver[k] * v;
             }
-            let xpred = b.p[k] * x + b.q[k] * v + b.r[k] * a;
+            let (fr, x0) = free(x, v, a);
+            let xpred = x0 + 0.25 * h * h * (a + fr);
             for (u, s) in u.iter_mut().zip(&b.shapes[k * R..(k + 1) * R]) {
                 *u += s * xpred;
             }
