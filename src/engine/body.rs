@@ -140,15 +140,14 @@ pub struct InterfaceBody {
     /// Receiving-point shape (skin normal) per mode.
     receiver: Vec<f32>,
     /// Shapes of the live rows (in the order of `live`, then zero rows up to a multiple of
-    /// four, `stored_rows`), blocked mode-major for the passes' vector width `lanes`: for
-    /// each group of `lanes` modes, each row's `lanes` values in turn. One pointer walks
+    /// four, `stored_rows`), blocked mode-major for the passes' vector width (`isa`'s f32
+    /// lanes): for each group of that many modes, each row's values in turn. One pointer walks
     /// them, and a mode group's rows share cache lines.
     shapes: Vec<f32>,
     /// Row-major `INTERFACE_ROWS × padded len` copy, to lay `shapes` out again for another
     /// vector width.
     shapes_by_row: Vec<f32>,
     stored_rows: usize,
-    lanes: usize,
     /// Interface row of each stored row.
     live: [usize; INTERFACE_ROWS],
     /// Live rows.
@@ -180,12 +179,13 @@ impl<const R: usize> WithSimd for ForcePass<'_, R> {
     fn with_simd<S: Simd>(self, simd: S) {
         let b = self.body;
         let np = b.x.len();
-        debug_assert_eq!((b.lanes, b.stored_rows), (S::F32_LANES, R));
+        debug_assert_eq!((b.isa.f32_lanes(), b.stored_rows), (S::F32_LANES, R));
         let (force, _) = S::as_mut_simd_f32s(&mut b.force);
         let (blocks, _) = S::as_simd_f32s(&b.shapes[..R * np]).0.as_chunks::<R>();
         let zero = simd.splat_f32s(0.0);
-        // Loops, not closures, around vector operations: a closure is compiled without the
-        // target features, and its intrinsics become calls.
+        // Loops, not `array::map`/`from_fn` around vector operations: the closure they take is
+        // compiled inside them, without the target features, and its intrinsics become calls
+        // (a closure called directly here, as `StepPass`'s `free`, inlines).
         let mut nl = [zero; R];
         for (v, l) in nl.iter_mut().zip(self.neg_lambda) {
             *v = simd.splat_f32s(l);
@@ -221,7 +221,7 @@ impl<const R: usize> WithSimd for StepPass<'_, R> {
     fn with_simd<S: Simd>(self, simd: S) -> (f32, [f32; R]) {
         let b = self.body;
         let np = b.x.len();
-        debug_assert_eq!((b.lanes, b.stored_rows), (S::F32_LANES, R));
+        debug_assert_eq!((b.isa.f32_lanes(), b.stored_rows), (S::F32_LANES, R));
         let (stiffness, _) = S::as_simd_f32s(&b.stiffness);
         let (damping, _) = S::as_simd_f32s(&b.damping);
         let (dinv, _) = S::as_simd_f32s(&b.dinv);
@@ -305,7 +305,6 @@ impl InterfaceBody {
             shapes: vec![0.0; INTERFACE_ROWS * np],
             shapes_by_row: vec![0.0; INTERFACE_ROWS * np],
             stored_rows: 4,
-            lanes: Isa::detect().f32_lanes(),
             live: [0; INTERFACE_ROWS],
             live_count: 0,
             x: vec![0.0; np],
@@ -365,7 +364,6 @@ impl InterfaceBody {
     /// Blocks `shapes_by_row` for the pass's vector width.
     fn lay_out(&mut self) {
         let (np, rows, lanes) = (self.x.len(), self.stored_rows, self.isa.f32_lanes());
-        self.lanes = lanes;
         for k in 0..np {
             let (group, lane) = (k / lanes, k % lanes);
             for r in 0..rows {
@@ -399,7 +397,7 @@ impl InterfaceBody {
         self.commits += 1;
         if self.commits >= FLUSH_EVERY {
             self.commits = 0;
-            self.flush_denormals();
+            self.silence_quiet_modes();
         }
         out
     }
@@ -442,7 +440,7 @@ impl InterfaceBody {
     }
 
     /// Silences modes too quiet to matter before f32 arithmetic crawls into subnormals.
-    fn flush_denormals(&mut self) {
+    fn silence_quiet_modes(&mut self) {
         for k in 0..self.len {
             if self.v[k].abs() < SILENT_VELOCITY && self.a[k].abs() < SILENT_ACCELERATION {
                 (self.x[k], self.v[k], self.a[k]) = (0.0, 0.0, 0.0);
@@ -463,7 +461,7 @@ impl<const R: usize> ForcePass<'_, R> {
     /// [`ForcePass`] as a plain scalar loop: the reference and the baseline-x86-64 path.
     fn scalar(self) {
         let b = self.body;
-        debug_assert_eq!((b.lanes, b.stored_rows), (1, R));
+        debug_assert_eq!((b.isa.f32_lanes(), b.stored_rows), (1, R));
         for (f, rows) in b.force.iter_mut().zip(b.shapes.chunks_exact(R)) {
             *f = rows.iter().zip(&self.neg_lambda).map(|(s, l)| s * l).sum();
         }
@@ -474,7 +472,7 @@ impl<const R: usize> StepPass<'_, R> {
     /// [`StepPass`] as a plain scalar loop: the reference and the baseline-x86-64 path.
     fn scalar(self) -> (f32, [f32; R]) {
         let b = self.body;
-        debug_assert_eq!((b.lanes, b.stored_rows), (1, R));
+        debug_assert_eq!((b.isa.f32_lanes(), b.stored_rows), (1, R));
         let h = b.h as f32;
         let (mut out, mut u) = (0.0, [0.0f32; R]);
         for k in 0..b.len {
