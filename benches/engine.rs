@@ -1,64 +1,22 @@
-//! Per-sample cost of the engine: the modal bank's update (ns per mode per sample) and one
-//! sample of the coupled model with its full FEM body, as a real-time factor at 48 kHz.
+//! Per-sample cost of the engine: one sample of the coupled model with its full FEM body, as
+//! a real-time factor at 48 kHz, beside this machine's multiply-add peak.
 //! Run with `cargo bench --bench engine`. Each is measured twice: the plain scalar
 //! reference loop and the kernel on the widest instruction set the CPU has (runtime
 //! dispatch, `engine::simd`).
 //!
-//! Measured 2026-12-13 (session 4) on a 2-core KVM Xeon with AVX-512 under a load average
-//! of ~3 (docs/benchmarks.md): modal bank, 256 modes: scalar ~2.05, AVX-512 ~0.43 ns per mode
-//! per sample. Coupled, Default damping, paper body, 48 kHz, open A4: all 421 body modes
-//! scalar ~4.6 µs, dispatched ~1.40 µs per sample (15x real time); 221 modes to 10 kHz
-//! ~1.0-1.17 µs (18-21x); stopped B4, 421 modes, ~1.33 µs. The goals (0.3 ns per mode per
-//! sample, over 100x real time) are below the machine's arithmetic floor for this model: the
-//! `peak` group measures ~100 f32 multiply-adds per ns, and the model's multiply-adds alone
-//! take 0.27 µs a sample at that rate. The scalar runs take the plain loops for the body and
-//! the string segments alike.
+//! What it measures on this project's machine, and what limits it, is in
+//! `docs/benchmarks.md`. The scalar runs take the plain loops for the body and the string
+//! segments alike.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
-use erhu::engine::modal_bank::ModalBank;
 use erhu::engine::simd::{Isa, Simd, WithSimd};
 use erhu::modal::asset::ModalAsset;
-use erhu::modal::report::DampingPreset;
+use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
 use std::hint::black_box;
-
-fn modal_bank(c: &mut Criterion) {
-    let modes = 256;
-    let mut bank = ModalBank::new(
-        (1..=modes).map(|n| {
-            (
-                std::f64::consts::TAU * 50.0 * n as f64,
-                2e-4,
-                1.0 / n as f64,
-            )
-        }),
-        48_000.0,
-    );
-    let mut g = c.benchmark_group("modal_bank");
-    g.throughput(Throughput::Elements(bank.len() as u64));
-    // The same update twice: the plain scalar reference loop, then the kernel on the widest
-    // instruction set this CPU has.
-    for isa in [Isa::Scalar, Isa::detect()] {
-        bank.set_isa(isa);
-        g.bench_function(
-            format!(
-                "predict+commit {}, {} modes (per element: one mode-sample)",
-                isa.name(),
-                bank.len()
-            ),
-            |b| {
-                b.iter(|| {
-                    let v = bank.predict();
-                    bank.commit(black_box(-1e-3 * v));
-                })
-            },
-        );
-    }
-    g.finish();
-}
 
 fn coupled(c: &mut Criterion) {
     let asset = ModalAsset::embedded();
@@ -83,7 +41,8 @@ fn coupled(c: &mut Criterion) {
             sample_rate: 48_000.0,
             body_max_hz,
         };
-        let mut model = Coupled::new(&asset, &settings, FrictionLaw::default());
+        let mut model =
+            Coupled::new(&asset, &settings, FrictionLaw::default()).expect("coupled model");
         let bow = BowInput {
             speed: 0.7,
             force: 1.46,
@@ -172,5 +131,5 @@ fn fma_peak(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, modal_bank, coupled, fma_peak);
+criterion_group!(benches, coupled, fma_peak);
 criterion_main!(benches);

@@ -2,7 +2,7 @@
 //! placed by the ideal-string formula alone and with the player's ear:
 //! `cargo run --release --example coupled_pitch [force N] [speed m/s] [position m] [angle deg], MODEL=kishi|uncoupled`.
 use erhu::engine::instrument::{Gesture, Instrument};
-use erhu::engine::render::Model;
+use erhu::engine::voice::Model;
 use erhu::figures::measure::pitch;
 use erhu::modal::asset::ModalAsset;
 use erhu::model::StringId;

@@ -4,7 +4,7 @@ use erhu::engine::bow::{BowInput, directions};
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
 use erhu::modal::asset::ModalAsset;
-use erhu::modal::report::DampingPreset;
+use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
 
 fn main() {
@@ -34,7 +34,8 @@ fn main() {
             sample_rate: fs,
             body_max_hz: f64::INFINITY,
         };
-        let mut model = Coupled::new(&asset, &settings, FrictionLaw::default());
+        let mut model =
+            Coupled::new(&asset, &settings, FrictionLaw::default()).expect("coupled model");
         let bow = BowInput {
             speed: 0.7,
             force: 1.46,

@@ -3,10 +3,12 @@
 //! spectral lines near each harmonic of the receiver, the bow-point velocity along and across
 //! the bow and the outer string, envelopes per harmonic and their beat modulation, and the
 //! strings' mode energies. `cargo run --release --example d4_transient -- DURATION_S`
-use erhu::engine::observe::render_observed;
-use erhu::engine::render::{Model, RenderSettings, render};
+use erhu::engine::segment::Axis;
+use erhu::engine::voice::Model;
 use erhu::modal::asset::ModalAsset;
 use erhu::model::StringId;
+use erhu::offline::observe::render_observed;
+use erhu::offline::render::{RenderSettings, render};
 use std::f64::consts::TAU;
 
 /// Complex amplitude of `x` at `f` around each sample, Hann window of `w` samples, every
@@ -94,13 +96,13 @@ fn main() {
         rc.push(row.receiver_vel);
         vc.push(row.vel_bow);
         perp_c.push(normal[0] * row.vel[0] + normal[1] * row.vel[1]);
-        outer_v.push([1, 2].map(|axis| {
+        outer_v.push(Axis::TRANSVERSE.map(|axis| {
             let seg = model.segment(StringId::Outer, axis);
             erhu::engine::segment::Segment::dot(&seg.point_shape(0.3 * seg.spec.length), &seg.v)
         }));
         for (string, store) in [(StringId::Outer, &mut e_out), (StringId::Inner, &mut e_in)] {
             let mut e = [0.0; 5];
-            for axis in [1, 2] {
+            for axis in Axis::TRANSVERSE {
                 let seg = model.segment(string, axis);
                 for n in 0..seg.active_modes() {
                     let en = 0.5 * (seg.v[n].powi(2) + seg.omega[n].powi(2) * seg.x[n].powi(2));

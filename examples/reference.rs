@@ -6,10 +6,10 @@
 use erhu::engine::bow::{BowInput, directions};
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
-use erhu::engine::reference::{Reference, ReferenceSettings};
+use erhu::modal::preset::DampingPreset;
 use erhu::modal::reduce::{ReduceOptions, reduce};
-use erhu::modal::report::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize, StringId};
+use erhu::validation::reference::{Reference, ReferenceSettings};
 use std::time::Instant;
 
 fn main() {
@@ -107,7 +107,7 @@ fn main() {
         sample_rate: fs,
         body_max_hz: f64::INFINITY,
     };
-    let mut engine = Coupled::new(&asset, &cs, law);
+    let mut engine = Coupled::new(&asset, &cs, law).expect("coupled model");
     let (along, _) = directions(bow.angle);
     let eo: Vec<_> = (0..n).map(|i| engine.step(bow_at(i))).collect();
     let e: Vec<f64> = eo

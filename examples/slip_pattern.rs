@@ -6,7 +6,7 @@ use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
 use erhu::modal::asset::ModalAsset;
-use erhu::modal::report::DampingPreset;
+use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
 
 fn main() {
@@ -27,7 +27,7 @@ fn main() {
         sample_rate: 48_000.0,
         body_max_hz: f64::INFINITY,
     };
-    let mut model = Coupled::new(&asset, &s, FrictionLaw::default());
+    let mut model = Coupled::new(&asset, &s, FrictionLaw::default()).expect("coupled model");
     let bow = BowInput {
         speed: 0.3,
         force,

@@ -4,10 +4,10 @@
 mod common;
 
 use erhu::engine::bow::BowInput;
-use erhu::engine::coupled::{Coupled, CoupledSettings};
+use erhu::engine::coupled::{Body, Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
 use erhu::modal::asset::ModalAsset;
-use erhu::modal::report::DampingPreset;
+use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
 use faer::{Mat, Side};
 
@@ -31,7 +31,7 @@ fn open_model_to(asset: &ModalAsset, fs: f64, body_max_hz: f64) -> Coupled {
         sample_rate: fs,
         body_max_hz,
     };
-    Coupled::new(asset, &settings, FrictionLaw::default())
+    Coupled::new(asset, &settings, FrictionLaw::default()).expect("coupled model")
 }
 
 fn dense_eigen_hz(m: &[Vec<f64>], k: &[Vec<f64>]) -> Vec<f64> {
@@ -49,11 +49,11 @@ fn dense_eigen_hz(m: &[Vec<f64>], k: &[Vec<f64>]) -> Vec<f64> {
         .collect()
 }
 
-/// DESIGN.md's check that the substructuring is right: for open strings, the run-time
-/// coupled system's string-dominated eigenfrequencies below 5 kHz agree with the full FEM's
-/// (`erhu modes`, stored in the asset). The issue asks for 0.3%; the worst of the 93 modes
-/// is 1e-4, so 1e-3 is asserted: ten times the measured error, and still tight enough to
-/// fail if an axis goes missing (without the twist the torsional modes were 0.3% off).
+/// The check that the substructuring is right: for open strings, the run-time coupled
+/// system's string-dominated eigenfrequencies below 5 kHz agree with the full FEM's (`erhu
+/// modes`, stored in the asset). The worst of the 93 modes is 1e-4, so 1e-3 is asserted: ten
+/// times the measured error, inside the 0.3% the model is held to, and tight enough to fail
+/// if an axis goes missing (the torsional modes are 0.3% off without the twist).
 #[test]
 fn runtime_coupling_reproduces_the_full_fem_string_modes() {
     let asset = ModalAsset::embedded();
@@ -98,33 +98,64 @@ fn string_modes_agree(model: &Coupled, asset: &ModalAsset, tolerance: f64) {
     eprintln!("{checked} string modes, worst relative difference {worst:.2e}");
 }
 
+/// The paper's run on the coupled model settles into Helmholtz motion. Over the second
+/// half of a one-second stroke (the attack's transient rings for a few tenths of a second
+/// under the default damping) the contact slips once per period, and the bow-point velocity,
+/// classed by the sign of its deviation from the mean (not by its distance from the bow
+/// speed, see `common::levels`), sticks at the bow speed within the friction law's v0 (inside
+/// which the contact sticks) and slips at Helmholtz's `-v_B (1 - β)/β` within 10%, as on
+/// Kishi's string. It sticks for a little less than `1 - β` of the period: the strings'
+/// bending stiffness disperses the corner, whose arrival then spreads over several samples
+/// and lengthens the slip (measured 0.845 against 1 - β = 0.876). Asserted: within 0.05
+/// below `1 - β` (the ideal string's ±0.025 for the band-limited corners, and as much again
+/// for their dispersion), and never above it by more than the ideal string's 0.025.
 #[test]
 fn bowed_coupled_string_reaches_stick_slip_at_the_bow_speed() {
     let asset = ModalAsset::embedded();
     let mut model = open_model(&asset, 48_000.0);
     let bow = PAPER_BOW;
-    let n = 48_000 / 5;
-    let mut stick_vel = Vec::new();
-    let mut receiver = Vec::new();
+    let beta = asset.strings[1].paper_bow_distance / asset.strings[1].length;
+    let (along, _) = erhu::engine::bow::directions(bow.angle);
+    let n = 48_000;
+    let (mut vel, mut receiver) = (Vec::new(), Vec::new());
+    let (mut slips, mut was_slipping) = (0, false);
     for i in 0..n {
         let o = model.step(bow);
         assert!(o.velocity.iter().all(|v| v.is_finite()) && o.receiver_velocity.is_finite());
-        if i > n / 2 {
-            if o.relative_velocity.abs() < 0.01 {
-                let (along, _) = erhu::engine::bow::directions(bow.angle);
-                stick_vel.push(along[0] * o.velocity[0] + along[1] * o.velocity[1]);
-            }
+        if i >= n / 2 {
+            vel.push(along[0] * o.velocity[0] + along[1] * o.velocity[1]);
             receiver.push(o.receiver_velocity);
+            slips += usize::from(model.slipping() && !was_slipping);
         }
+        was_slipping = model.slipping();
     }
+    let periods = 0.5 * asset.strings[1].section.tension.sqrt()
+        / asset.strings[1].section.linear_density().sqrt()
+        / (2.0 * asset.strings[1].length);
     assert!(
-        stick_vel.len() > n / 4,
-        "too little sticking: {}",
-        stick_vel.len()
+        (slips as f64 / periods - 1.0).abs() < 0.02,
+        "{slips} slips in {periods:.0} periods"
     );
-    for v in &stick_vel {
-        assert!((v - 0.7).abs() <= 0.01, "sticking at {v}");
-    }
+    let l = common::levels(&vel);
+    eprintln!("β {beta:.3}: {l:?}");
+    assert!(
+        (l.upper - bow.speed).abs() <= FrictionLaw::default().v0,
+        "sticking at {} m/s, bow at {}",
+        l.upper,
+        bow.speed
+    );
+    let stick = 1.0 - beta;
+    assert!(
+        l.upper_fraction > stick - 0.05 && l.upper_fraction < stick + 0.025,
+        "sticking for {} of the period, 1 - β = {stick}",
+        l.upper_fraction
+    );
+    let theory = -bow.speed * (1.0 - beta) / beta;
+    assert!(
+        (l.lower / theory - 1.0).abs() < 0.1,
+        "slipping at {} m/s, theory {theory}",
+        l.lower
+    );
     let rms = (receiver.iter().map(|v| v * v).sum::<f64>() / receiver.len() as f64).sqrt();
     assert!(rms > 1e-5 && rms < 10.0, "receiver rms {rms}");
 }
@@ -193,8 +224,9 @@ fn paper_run_traces_a_two_dimensional_trajectory() {
 /// just-noticeable depth).
 #[test]
 fn coupled_d4_beats_where_uncoupled_does_not() {
-    use erhu::engine::render::{Model, RenderSettings, render};
+    use erhu::engine::voice::Model;
     use erhu::figures::measure::{beat_at, pitch, strongest_line};
+    use erhu::offline::render::{RenderSettings, render};
     let asset = ModalAsset::embedded();
     let fs = 48_000.0;
     let (from, to) = (0.25, 1.5);
@@ -244,31 +276,34 @@ fn coupled_d4_beats_where_uncoupled_does_not() {
     );
 }
 
-/// On a rigid body (interface shapes and residual flexibility zeroed) and without bending
-/// stiffness, the Craig-Bampton string must be Kishi's ideal string: same modes, same
-/// trapezoidal rule, same friction solve. Half a second of bowing agrees to 1e-9 m/s
-/// (measured 2e-11: rounding accumulated over 24,000 samples).
+/// On a body held still (interface shapes and residual flexibility zeroed) and without
+/// bending stiffness, the coupled model must be Kishi's (`Body::RigidIdeal`, what the plugin
+/// and the CLI play as `kishi`): same modes, same trapezoidal rule, same friction solve,
+/// though the coupled model reaches its held ends through the body's (zero) compliance and
+/// Kishi's holds them outright. Both under the paper's damping, which they share. Half a
+/// second of bowing agrees to 1e-9 m/s, far below the 0.2 m/s bow: what is left is rounding
+/// accumulated over 24,000 samples.
 #[test]
-fn on_a_rigid_body_the_coupled_string_is_kishis() {
-    use erhu::engine::kishi::{IdealString, IdealStringSpec};
+fn on_a_body_held_still_the_coupled_string_is_kishis() {
     let mut asset = ModalAsset::embedded();
     asset.hold_body_still();
     for s in &mut asset.strings {
         s.section.i_y = 1e-30;
         s.section.i_z = 1e-30;
     }
-    let ps = asset.strings[1].clone();
-    let xb = ps.paper_bow_distance;
-    let mut coupled = open_model(&asset, 48_000.0);
-    let spec = IdealStringSpec {
-        length: ps.length,
-        tension: ps.section.tension,
-        linear_density: ps.section.linear_density(),
-        bow_position: xb,
+    let settings = CoupledSettings {
+        bowed: StringId::Outer,
+        bow_position: asset.strings[1].paper_bow_distance,
+        lengths: [asset.strings[0].length, asset.strings[1].length],
+        damping: DampingPreset::Paper,
+        sample_rate: 48_000.0,
+        body_max_hz: f64::INFINITY,
     };
-    // The coupled model's default string damping (the modal body's, rising with frequency).
-    let damping = erhu::engine::segment::ModeDamping::string_default();
-    let mut kishi = IdealString::new(spec, 48_000.0, |w| damping.ratio(w), FrictionLaw::default());
+    let law = FrictionLaw::default();
+    let mut coupled = Coupled::new(&asset, &settings, law).expect("coupled model");
+    let mut kishi =
+        Coupled::with_body(&asset, &settings, law, Body::RigidIdeal).expect("kishi model");
+    let mut worst = 0.0f64;
     for angle in [0.0f64, 45.0, 90.0] {
         coupled.reset();
         kishi.reset();
@@ -280,8 +315,10 @@ fn on_a_rigid_body_the_coupled_string_is_kishis() {
         for i in 0..24_000 {
             let (a, b) = (coupled.step(bow), kishi.step(bow));
             for p in 0..2 {
+                let d = (a.velocity[p] - b.velocity[p]).abs();
+                worst = worst.max(d);
                 assert!(
-                    (a.velocity[p] - b.velocity[p]).abs() < 1e-9,
+                    d < 1e-9,
                     "θ {angle}, sample {i}: {:?} vs {:?}",
                     a.velocity,
                     b.velocity
@@ -289,6 +326,7 @@ fn on_a_rigid_body_the_coupled_string_is_kishis() {
             }
         }
     }
+    eprintln!("largest difference {worst:.1e} m/s");
 }
 
 /// A slide (the erhu's portamento): the finger moves from the open A4 to E5 over 0.2 s while

@@ -7,11 +7,10 @@
 //! far past it within a few samples.
 
 use erhu::engine::bow::BowInput;
-use erhu::engine::coupled::{Coupled, CoupledSettings};
+use erhu::engine::coupled::{Body, Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
-use erhu::engine::kishi::{IdealString, IdealStringSpec};
 use erhu::modal::asset::ModalAsset;
-use erhu::modal::report::DampingPreset;
+use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
 use proptest::prelude::*;
 use std::sync::OnceLock;
@@ -56,7 +55,7 @@ proptest! {
             body_max_hz: f64::INFINITY,
         };
         let law = FrictionLaw { mu_s, mu_d: mu_s * mu_d_frac, v0 };
-        let mut m = Coupled::new(a, &settings, law);
+        let mut m = Coupled::new(a, &settings, law).unwrap();
         for (speed, force, angle) in moves {
             for _ in 0..400 {
                 let o = m.step(BowInput { speed, force, angle });
@@ -70,15 +69,26 @@ proptest! {
         }
     }
 
+    /// Kishi's ideal string (the strings on immovable ends), bowed anywhere along it.
     #[test]
     fn ideal_string_stays_finite_and_bounded(moves in automation(), beta in 0.01f64..0.99) {
-        let spec = IdealStringSpec { length: 0.387, tension: 51.5, linear_density: 4.44e-4, bow_position: beta * 0.387 };
-        let mut s = IdealString::new(spec, 96_000.0, |_| 2e-4, FrictionLaw::default());
+        let a = asset();
+        let length = a.strings[1].length;
+        let settings = CoupledSettings {
+            bowed: StringId::Outer,
+            bow_position: beta * length,
+            lengths: [a.strings[0].length, length],
+            damping: DampingPreset::Default,
+            sample_rate: 96_000.0,
+            body_max_hz: f64::INFINITY,
+        };
+        let mut s = Coupled::with_body(a, &settings, FrictionLaw::default(), Body::RigidIdeal).unwrap();
+        let z0 = (a.strings[1].section.tension * a.strings[1].section.linear_density()).sqrt();
         for (speed, force, angle) in moves {
             for _ in 0..800 {
                 let o = s.step(BowInput { speed, force, angle });
-                // Z0 of this string is √(51.5 · 4.44e-4) = 0.151 kg/s; μ_s = 0.8.
-                prop_assert!(o.velocity.iter().all(|v| v.is_finite() && v.abs() < 4.0 * 1.8 * 5.0 / (2.0 * 0.151)));
+                // μ_s = 0.8.
+                prop_assert!(o.velocity.iter().all(|v| v.is_finite() && v.abs() < 4.0 * 1.8 * 5.0 / (2.0 * z0)));
             }
         }
     }
@@ -122,7 +132,7 @@ proptest! {
     #[test]
     fn the_instrument_stays_finite_and_bounded(stretches in playing()) {
         use erhu::engine::instrument::{Gesture, Instrument};
-        use erhu::engine::render::Model;
+        use erhu::engine::voice::Model;
         let fs = 48_000.0;
         let mut inst = Instrument::new(asset(), fs, 10_000.0).unwrap();
         let mut g = Gesture::paper(asset());

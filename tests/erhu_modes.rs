@@ -5,7 +5,8 @@ mod common;
 
 use common::rel;
 use erhu::fem::Coupling;
-use erhu::modal::report::{DampingPreset, solve_full, tabulate};
+use erhu::modal::preset::DampingPreset;
+use erhu::modal::report::{solve_full, tabulate};
 use erhu::model::{ErhuModel, MeshSize, Part, StringId};
 use nalgebra::Vector3;
 
@@ -135,7 +136,8 @@ fn skin_modes_are_reported_with_their_energy_shares() {
 fn lagrange_multipliers_and_elimination_give_the_same_modes() {
     // Eq. 13 solved both ways: Lagrange multipliers with a sparse LU, and the constraints
     // eliminated with an LDLᵀ. They are one problem, so the eigenvalues agree to the
-    // solver's accuracy (residuals 1e-10); 1e-6 relative is the requirement.
+    // solver's accuracy (residuals 1e-10); 1e-6 relative is asserted, far above that and far below any
+    // difference a formulation error would make.
     let model = ErhuModel::paper(MeshSize::Coarse);
     let (sys_e, elim) = solve_full(&model, Coupling::Eliminated, 3000.0, &mut |_, _| {}).unwrap();
     let (sys_l, lagr) = solve_full(&model, Coupling::Lagrange, 3000.0, &mut |_, _| {}).unwrap();

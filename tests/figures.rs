@@ -2,10 +2,11 @@
 //! run's own (they follow the inputs and match an independent recomputation), and bad flags
 //! fail clearly without leaving files behind.
 
-use erhu::engine::render::{Model, ProbeRow, RenderSettings, render};
+use erhu::engine::voice::Model;
 use erhu::figures::{FigureOptions, Report, generate};
 use erhu::modal::asset::ModalAsset;
 use erhu::model::{ErhuModel, MeshSize, StringId};
+use erhu::offline::render::{ProbeRow, RenderSettings, render};
 use std::path::Path;
 use std::process::Command;
 

@@ -3,9 +3,9 @@
 
 use erhu::engine::friction::FrictionLaw;
 use erhu::engine::instrument::Instrument;
-use erhu::engine::render::Model;
+use erhu::engine::voice::Model;
 use erhu::modal::asset::ModalAsset;
-use erhu::modal::report::DampingPreset;
+use erhu::modal::preset::DampingPreset;
 use erhu::plugin::performer::{Controls, Event, Performer};
 
 mod common;
@@ -56,7 +56,7 @@ fn rms(x: &[f64]) -> f64 {
 }
 
 /// The host tests' phrase (D4 open inner, A4 open outer, E5 stopped): every note sounds,
-/// is within 5 cents (the plugin issue's tolerance; measured -0.5, -0.0 and -0.3 cents: the
+/// is within 5 cents (the host tests' tolerance; measured -0.5, -0.0 and -0.3 cents: the
 /// ear tunes the open strings by their pegs and places the finger for E5; without the pegs
 /// the open strings sounded 4 cents flat), and the strings ring down after the last
 /// note-off. Switching strings between notes must not excite any instability (it did twice:

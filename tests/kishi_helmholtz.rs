@@ -1,92 +1,94 @@
 //! Kishi's ideal string under the bow against the textbook Helmholtz motion.
 //!
-//! For a bow at relative position β, Helmholtz motion sticks for (1 - β) of each period at
-//! the bow's velocity and slips for β of it at `-v_B (1 - β) / β`, with the string's own
-//! period. The model keeps the 49 modes below 0.45 fs; a corner of the band-limited wave
-//! spreads over about one sample at each end, and the friction curve's stick branch
-//! (v0 = 0.01 m/s) rounds it a little more, so the slip fraction is held to ±0.025 (±3 of the
-//! 109 samples of a period) and the median slipping velocity to 10%.
+//! Kishi's model is the run-time string on immovable ends without bending stiffness
+//! (`Body::RigidIdeal`), the model the plugin and the CLI both play as `kishi`. For a bow at
+//! relative position β, Helmholtz motion sticks for (1 - β) of each period at the bow's
+//! velocity and slips for β of it at `-v_B (1 - β) / β`, with the string's own period. The
+//! string keeps the 49 modes below 0.45 fs; a corner of the band-limited wave spreads over
+//! about one sample at each end, and the friction curve's stick branch (v0 = 0.01 m/s) rounds
+//! it a little more, so the sticking fraction is held to ±0.025 (±3 of the 109 samples of a
+//! period). The sticking level is within v0 of the bow speed wherever the contact sticks; the
+//! samples are classed by the sign of their deviation from the mean (see
+//! `common::levels`), not by their distance from the bow speed, so the level is measured, not
+//! selected. The slipping level is held to 10%: the band-limited corners and the stick
+//! branch's rounding spread the slip's short plateau.
 
-use erhu::engine::bow::BowInput;
+mod common;
+
+use erhu::engine::bow::{BowInput, directions};
+use erhu::engine::coupled::{Body, Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
-use erhu::engine::kishi::{IdealString, IdealStringSpec};
+use erhu::modal::asset::ModalAsset;
+use erhu::modal::preset::DampingPreset;
+use erhu::model::StringId;
 
 const FS: f64 = 48_000.0;
 
-fn a4_spec(beta: f64) -> IdealStringSpec {
-    let mu = 8363.0 * std::f64::consts::PI * (0.13e-3f64).powi(2);
-    IdealStringSpec {
-        length: 0.387,
-        tension: 51.5,
-        linear_density: mu,
-        bow_position: beta * 0.387,
-    }
+/// Kishi's model of the outer string (A4), bowed `beta` of its length from the bridge.
+fn kishi(asset: &ModalAsset, beta: f64) -> Coupled {
+    let length = asset.strings[1].length;
+    let settings = CoupledSettings {
+        bowed: StringId::Outer,
+        bow_position: beta * length,
+        lengths: [asset.strings[0].length, length],
+        damping: DampingPreset::Default,
+        sample_rate: FS,
+        body_max_hz: f64::INFINITY,
+    };
+    Coupled::with_body(asset, &settings, FrictionLaw::default(), Body::RigidIdeal)
+        .expect("kishi model")
 }
 
-/// Renders `seconds` and returns (velocity along the bow, relative velocity) per sample.
-fn bow(beta: f64, speed: f64, force: f64, angle: f64, seconds: f64) -> (Vec<f64>, Vec<f64>) {
-    let mut s = IdealString::new(a4_spec(beta), FS, |_| 2e-4, FrictionLaw::default());
-    let (along, _) = erhu::engine::bow::directions(angle);
-    let n = (FS * seconds) as usize;
-    let mut v = Vec::with_capacity(n);
-    let mut rel = Vec::with_capacity(n);
-    for _ in 0..n {
-        let o = s.step(BowInput {
-            speed,
-            force,
-            angle,
-        });
-        v.push(along[0] * o.velocity[0] + along[1] * o.velocity[1]);
-        rel.push(o.relative_velocity);
-    }
-    (v, rel)
+/// The outer string's fundamental `c / 2L`.
+fn fundamental(asset: &ModalAsset) -> f64 {
+    let s = &asset.strings[1];
+    (s.section.tension / s.section.linear_density()).sqrt() / (2.0 * s.length)
 }
 
-fn median(mut x: Vec<f64>) -> f64 {
-    x.sort_by(f64::total_cmp);
-    x[x.len() / 2]
+/// Renders `seconds` and returns the velocity along the bow per sample.
+fn bow(beta: f64, speed: f64, force: f64, angle: f64, seconds: f64) -> Vec<f64> {
+    let asset = ModalAsset::embedded();
+    let mut s = kishi(&asset, beta);
+    let (along, _) = directions(angle);
+    (0..(FS * seconds) as usize)
+        .map(|_| {
+            let o = s.step(BowInput {
+                speed,
+                force,
+                angle,
+            });
+            along[0] * o.velocity[0] + along[1] * o.velocity[1]
+        })
+        .collect()
 }
 
 #[test]
 fn helmholtz_motion_sticks_at_bow_speed_and_slips_for_beta_of_the_period() {
     let (beta, speed, force) = (0.2, 0.2, 0.3);
-    let (v, rel) = bow(beta, speed, force, 0.0, 0.6);
-    let tail = v.len() - (FS * 0.1) as usize;
-    let (v, rel) = (&v[tail..], &rel[tail..]);
-    let sticking: Vec<f64> = v
-        .iter()
-        .zip(rel)
-        .filter(|(_, r)| r.abs() < 0.01)
-        .map(|(v, _)| *v)
-        .collect();
-    let slipping: Vec<f64> = v
-        .iter()
-        .zip(rel)
-        .filter(|(_, r)| r.abs() >= 0.01)
-        .map(|(v, _)| *v)
-        .collect();
-    let slip_fraction = slipping.len() as f64 / v.len() as f64;
+    let v = bow(beta, speed, force, 0.0, 0.6);
+    let l = common::levels(&v[v.len() - (FS * 0.1) as usize..]);
     assert!(
-        (slip_fraction - beta).abs() < 0.025,
-        "slip fraction {slip_fraction} for β = {beta}"
+        (l.upper_fraction - (1.0 - beta)).abs() < 0.025,
+        "sticking for {} of the period at β = {beta}",
+        l.upper_fraction
     );
-    for s in &sticking {
-        assert!(
-            (s - speed).abs() < 0.01,
-            "sticking at {s} m/s, bow at {speed}"
-        );
-    }
-    let slip = median(slipping);
+    let v0 = FrictionLaw::default().v0;
+    assert!(
+        (l.upper - speed).abs() <= v0,
+        "sticking at {} m/s, bow at {speed}",
+        l.upper
+    );
     let theory = -speed * (1.0 - beta) / beta;
     assert!(
-        (slip / theory - 1.0).abs() < 0.1,
-        "slipping at {slip} m/s, theory {theory}"
+        (l.lower / theory - 1.0).abs() < 0.1,
+        "slipping at {} m/s, theory {theory}",
+        l.lower
     );
 }
 
 #[test]
 fn bowed_pitch_is_the_strings_own() {
-    let (v, _) = bow(0.2, 0.2, 0.3, 0.0, 0.6);
+    let v = bow(0.2, 0.2, 0.3, 0.0, 0.6);
     // Period from the upward crossings of the mean over the last 0.2 s.
     let tail = &v[v.len() - (FS * 0.2) as usize..];
     let mean = tail.iter().sum::<f64>() / tail.len() as f64;
@@ -98,7 +100,7 @@ fn bowed_pitch_is_the_strings_own() {
         }
     }
     let f = FS * (crossings.len() - 1) as f64 / (crossings.last().unwrap() - crossings[0]);
-    let f0 = a4_spec(0.2).fundamental_hz();
+    let f0 = fundamental(&ModalAsset::embedded());
     let cents = 1200.0 * (f / f0).log2();
     assert!(cents.abs() < 3.0, "{f} Hz vs {f0} Hz ({cents} cents)");
 }
@@ -111,8 +113,9 @@ fn an_isotropic_string_oscillates_along_the_bowing_direction() {
     // The paper's two-dimensional trajectory (fig. 14) needs the coupled model, whose planes
     // differ.
     let angle = 45f64.to_radians();
-    let (along, normal) = erhu::engine::bow::directions(angle);
-    let mut s = IdealString::new(a4_spec(0.122), FS, |_| 2e-4, FrictionLaw::default());
+    let (along, normal) = directions(angle);
+    let asset = ModalAsset::embedded();
+    let mut s = kishi(&asset, 0.122);
     let (mut on, mut off) = (Vec::new(), Vec::new());
     for i in 0..(FS * 0.3) as usize {
         let ramp = (i as f64 / (0.05 * FS)).min(1.0);

@@ -1,11 +1,12 @@
-//! `engine::observe`: the observed render is the coupled render sample for sample, the
+//! `offline::observe`: the observed render is the coupled render sample for sample, the
 //! string's shape passes through the bow point's probe displacement, and lifting the bow
 //! lets the string ring down.
 
-use erhu::engine::observe::{ObserveError, render_observed, string_deflection};
-use erhu::engine::render::{Model, ProbeRow, RenderSettings, render};
+use erhu::engine::voice::Model;
 use erhu::modal::asset::ModalAsset;
 use erhu::model::StringId;
+use erhu::offline::observe::{ObserveError, render_observed, string_deflection};
+use erhu::offline::render::{ProbeRow, RenderSettings, render};
 
 fn settings(string: StringId) -> RenderSettings {
     RenderSettings {

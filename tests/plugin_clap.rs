@@ -77,11 +77,12 @@ fn assert_rings_down(x: &[f32], fs: f64, phrase: &Phrase) {
     );
 }
 
-/// The host tests' tolerance of the issue (cents).
+/// The host tests' pitch tolerance (cents): about the just-noticeable difference for a
+/// sustained tone in this register.
 const PITCH_CENTS: f64 = 5.0;
 
 /// The phrase at 44.1, 48, 96 and 192 kHz: it rings down after the last note-off, every note
-/// is within the issue's 5 cents at every rate, and its level over the note's last 0.5 s is
+/// is within 5 cents at every rate, and its level over the note's last 0.5 s is
 /// within 2 dB of the 48 kHz render (measured: at most 1.4 dB, E5 at 192 kHz, and pitches
 /// within 0.6 cents; a dynamic step, p to mf, is 5-10 dB). The physics is the same at every
 /// rate (modes are prewarped to their exact frequencies, the player's ear listens over the

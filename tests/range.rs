@@ -1,4 +1,4 @@
-//! The erhu's range as the plugin plays it (engine issue "Pitch"): the performer at the
+//! The erhu's range as the plugin plays it: the performer at the
 //! plugin's default controls bows a note on every semitone from D4 (open inner) to A6 on
 //! the string it picks, and a legato glide from D4 to D5 slides without a click.
 

@@ -1,4 +1,4 @@
-//! The reference solver of issue 3 (the full coarse FEM, strings included, integrated by
+//! The reference solver (the full coarse FEM, strings included, integrated by
 //! Dormand-Prince 5(4)) against the run-time coupled engine on the same mesh, damping and
 //! bow: the first 50 ms of the paper's bowed open outer string.
 //!
@@ -20,13 +20,14 @@ mod common;
 use erhu::engine::bow::{BowInput, directions};
 use erhu::engine::coupled::{Coupled, CoupledSample, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
-use erhu::engine::reference::{Reference, ReferenceSample, ReferenceSettings, dense_modes_below};
 use erhu::fem::{Coupling, System, assemble};
 use erhu::modal::analysis::Modes;
 use erhu::modal::asset::ModalAsset;
+use erhu::modal::dense::dense_modes_below;
+use erhu::modal::preset::DampingPreset;
 use erhu::modal::reduce::{ReduceOptions, reduce};
-use erhu::modal::report::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize, StringId};
+use erhu::validation::reference::{Reference, ReferenceSample, ReferenceSettings};
 use std::sync::OnceLock;
 
 /// The paper's run (section 4.3): θ = 45°, f_B = 1.46 N, v_B = 0.70 m/s.
@@ -93,7 +94,7 @@ fn engine(fs: f64, law: FrictionLaw) -> Coupled {
         sample_rate: fs,
         body_max_hz: f64::INFINITY,
     };
-    Coupled::new(asset, &settings, law)
+    Coupled::new(asset, &settings, law).expect("coupled model")
 }
 
 /// The reference at the engine's sample times, half a sample early (see the module notes).
@@ -139,7 +140,7 @@ fn slip_onset(v: &[f64], fs: f64, after: f64) -> Option<f64> {
 /// Lanczos solver (the asset's full-model modes below 1 kHz) to 1e-8, and its shapes
 /// satisfy the eigen-equation: residual below 1e-6 through the audio band that matters
 /// here (it grows for the high string modes, whose eigenvectors carry errors along the
-/// stiff axial directions: 1.4e-3 at worst below 40 kHz; 4e-8 below 2 kHz after two steps of inverse iteration).
+/// stiff axial directions: up to a few 1e-3 below 40 kHz; 1e-7 or less below 2 kHz after three steps of inverse iteration).
 #[test]
 fn dense_modes_match_the_eigen_solver() {
     let f = fixture();
@@ -221,7 +222,7 @@ fn pressing_force_response_agrees() {
     assert!(d < 5e-3, "{d}");
 }
 
-/// The 50 ms comparison of issue 3, bowed, with the engine at 192 kHz.
+/// The 50 ms comparison, bowed, with the engine at 192 kHz.
 ///
 /// Error budget (each measured separately, `examples/reference.rs`): the engine's own
 /// discretisation at 192 kHz, taken as its difference from a 384 kHz run, 1.5% (the
@@ -385,7 +386,7 @@ fn engine_stick_force_has_no_nyquist_chatter() {
         sample_rate: fs,
         body_max_hz: f64::INFINITY,
     };
-    let mut e = Coupled::new(asset, &settings, FrictionLaw::default());
+    let mut e = Coupled::new(asset, &settings, FrictionLaw::default()).expect("coupled model");
     let out: Vec<CoupledSample> = (0..n)
         .map(|i| {
             e.step(BowInput {

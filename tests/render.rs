@@ -4,9 +4,10 @@
 mod common;
 
 use common::pitch;
-use erhu::engine::render::{Model, ProbeRow, RenderError, RenderSettings, render};
+use erhu::engine::voice::Model;
 use erhu::modal::asset::ModalAsset;
 use erhu::model::StringId;
+use erhu::offline::render::{ProbeRow, RenderError, RenderSettings, render};
 use std::process::Command;
 
 fn rows(settings: &RenderSettings) -> Vec<ProbeRow> {
@@ -32,20 +33,19 @@ fn cents(f: f64, want: f64) -> f64 {
 }
 
 /// Equal-tempered pitches from D4 (the open inner string) to A6 on the outer string, each
-/// rendered as a bowed note at 44.1 and 48 kHz: within 3 cents of the note. The ideal
-/// string's modes sit exactly on its harmonics and the modal update is prewarped, so what
-/// remains is the friction's pitch flattening, which grows with bow force toward Schelleng's
-/// maximum. Bowed lightly (an eighth of the maximum) every note is within 3 cents; at a
-/// quarter of the maximum C#5 on the outer string comes out 4 cents flat at 44.1 kHz (1 cent
-/// at 96 kHz), part physical flattening, part the detachment waiting for a sample boundary;
-/// see the notes of this change.
+/// rendered as a bowed note at 44.1 and 48 kHz on Kishi's string, at a quarter of
+/// Schelleng's maximum bow force: within 2 cents of the note. The ideal string's modes sit
+/// exactly on its harmonics and the modal update is prewarped, so what remains is the
+/// friction's flattening, which grows with the force toward Schelleng's maximum (measured at
+/// most 1.1 cents here, C#5 and E4), and table 1's tensions, 0.23 cents (D4) and 0.04 cents
+/// (A4) above the notes.
 #[test]
 fn notes_across_the_range_are_in_tune() {
     for fs in [44_100.0, 48_000.0] {
         for (string, first, last) in [(StringId::Inner, 62, 74), (StringId::Outer, 69, 93)] {
             for midi in (first..=last).step_by(4) {
                 let want = 440.0 * 2f64.powf((midi as f64 - 69.0) / 12.0);
-                let force = 0.5 * quarter_of_schelleng_max(string, want, 0.03, 0.2);
+                let force = quarter_of_schelleng_max(string, want, 0.03, 0.2);
                 let s = RenderSettings {
                     model: Model::Kishi,
                     string,
@@ -62,7 +62,7 @@ fn notes_across_the_range_are_in_tune() {
                 let tail: Vec<f64> = r[r.len() / 2..].iter().map(|r| r.bridge_force[0]).collect();
                 let f = pitch(&tail, fs, want);
                 assert!(
-                    cents(f, want).abs() < 3.0,
+                    cents(f, want).abs() < 2.0,
                     "{string:?} MIDI {midi} at {fs}: {f:.3} Hz vs {want:.3} ({:.2} cents)",
                     cents(f, want)
                 );
@@ -243,10 +243,6 @@ fn render_command_refuses_bad_input_and_leaves_no_file() {
             "sample rate",
         ),
         (vec!["render", "--out", w, "--model", "fdtd"], "coupled"),
-        (
-            vec!["render", "--out", w, "--model", "kishi", "--slide-to", "E5"],
-            "need the coupled model",
-        ),
         (
             vec!["render", "--out", w, "--slide-to", "C4"],
             "below the open outer string",

@@ -77,7 +77,7 @@ pub enum DampingArg {
     Paper,
 }
 
-impl From<DampingArg> for erhu::modal::report::DampingPreset {
+impl From<DampingArg> for erhu::modal::preset::DampingPreset {
     fn from(d: DampingArg) -> Self {
         match d {
             DampingArg::Default => Self::Default,

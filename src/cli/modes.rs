@@ -2,7 +2,8 @@
 
 use super::{CouplingArg, DampingArg, MeshArg, positive_hz};
 use erhu::modal::lanczos::EigenOptions;
-use erhu::modal::report::{DampingPreset, ModeReport, solve_full_with, tabulate};
+use erhu::modal::preset::DampingPreset;
+use erhu::modal::report::{ModeReport, solve_full_with, tabulate};
 use erhu::model::ErhuModel;
 use std::io::Write;
 

@@ -3,9 +3,10 @@
 use super::DampingArg;
 use anyhow::{Context, bail};
 use erhu::engine::friction::FrictionLaw;
-use erhu::engine::render::{Model, ProbeRow, RenderSettings, Slide, Vibrato, render};
+use erhu::engine::voice::Model;
 use erhu::modal::asset::ModalAsset;
 use erhu::model::StringId;
+use erhu::offline::render::{ProbeRow, RenderSettings, Slide, Vibrato, render};
 use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -84,7 +85,7 @@ pub struct Args {
     /// What the WAV holds; default: the receiver, or the bridge for `kishi`.
     #[arg(long, value_enum)]
     output: Option<OutputArg>,
-    /// Slide the finger to this note (name or MIDI number) while bowing (coupled model).
+    /// Slide the finger to this note (name or MIDI number) while bowing.
     #[arg(long)]
     slide_to: Option<String>,
     /// When the slide starts (s).
@@ -93,7 +94,7 @@ pub struct Args {
     /// How long the slide takes (s).
     #[arg(long, default_value = "0.2", allow_hyphen_values = true)]
     slide_time: f64,
-    /// Vibrato depth (± cents); enables vibrato (coupled model).
+    /// Vibrato depth (± cents); enables vibrato.
     #[arg(long, allow_hyphen_values = true)]
     vibrato_depth: Option<f64>,
     /// Vibrato rate (Hz).

@@ -1,8 +1,8 @@
 //! The body substructure from the asset, driven one way at a point (the `uncoupled` model:
 //! the author's earlier method, where the string never feels the body).
 
-use super::modal_bank::TwoPole;
 use super::simd::{Isa, Simd, WithSimd};
+use super::trapezoid::{self, Trapezoid, TwoPole};
 use crate::modal::asset::ModalAsset;
 
 /// Body modes driven by a force at one body point, read out as a velocity at another.
@@ -39,10 +39,11 @@ impl DrivenBody {
             last_force: [0.0; 3],
         };
         for (k, &omega) in b.omega.iter().enumerate() {
-            if !TwoPole::representable(omega, sample_rate) {
+            if !trapezoid::representable(omega, sample_rate) {
                 continue;
             }
-            body.poles.push(TwoPole::new(omega, damping[k], h));
+            body.poles
+                .push(Trapezoid::new(omega, damping[k], h).two_pole(h));
             let s = b.points[drive].shapes[k];
             body.input.push([s[0], s[1], s[2]]);
             let o = b.points[out].shapes[k];
@@ -283,12 +284,12 @@ impl<const R: usize> WithSimd for StepPass<'_, R> {
 }
 
 impl InterfaceBody {
-    /// Modes with prewarped `omega2`, damping `damp` (2ζω̃), step diagonal `d` and receiver
-    /// shape `receiver`, all of one length; shapes start at zero ([`set_shapes`]).
+    /// `modes` with receiver shape `receiver`, of one length, stepped at `h`; shapes start at
+    /// zero ([`set_shapes`]).
     ///
     /// [`set_shapes`]: Self::set_shapes
-    pub fn new(omega2: &[f64], damp: &[f64], d: &[f64], receiver: &[f64], h: f64) -> Self {
-        let len = omega2.len();
+    pub fn new(modes: &[Trapezoid], receiver: &[f64], h: f64) -> Self {
+        let len = modes.len();
         let np = len.div_ceil(PAD32) * PAD32;
         let per_mode = |f: &dyn Fn(usize) -> f64| {
             let mut v: Vec<f32> = (0..len).map(|k| f(k) as f32).collect();
@@ -298,9 +299,9 @@ impl InterfaceBody {
         Self {
             len,
             h,
-            stiffness: per_mode(&|k| omega2[k] / d[k]),
-            damping: per_mode(&|k| damp[k] / d[k]),
-            dinv: per_mode(&|k| 1.0 / d[k]),
+            stiffness: per_mode(&|k| modes[k].stiffness / modes[k].d),
+            damping: per_mode(&|k| modes[k].damping / modes[k].d),
+            dinv: per_mode(&|k| 1.0 / modes[k].d),
             receiver: per_mode(&|k| receiver[k]),
             shapes: vec![0.0; INTERFACE_ROWS * np],
             shapes_by_row: vec![0.0; INTERFACE_ROWS * np],
@@ -564,17 +565,14 @@ mod tests {
     fn bodies(shape: impl Fn(usize, usize) -> f64) -> (InterfaceBody, Reference) {
         let h = 1.0 / 48_000.0;
         let n = 37;
-        let w2: Vec<f64> = (0..n)
-            .map(|k| (std::f64::consts::TAU * (120.0 + 150.0 * k as f64)).powi(2))
+        let modes: Vec<Trapezoid> = (0..n)
+            .map(|k| Trapezoid::new(std::f64::consts::TAU * (120.0 + 150.0 * k as f64), 0.01, h))
             .collect();
-        let damp: Vec<f64> = w2.iter().map(|w2| 2.0 * 0.01 * w2.sqrt()).collect();
-        let d: Vec<f64> = w2
-            .iter()
-            .zip(&damp)
-            .map(|(w2, c)| 1.0 + 0.5 * h * c + 0.25 * h * h * w2)
-            .collect();
+        let w2: Vec<f64> = modes.iter().map(|m| m.stiffness).collect();
+        let damp: Vec<f64> = modes.iter().map(|m| m.damping).collect();
+        let d: Vec<f64> = modes.iter().map(|m| m.d).collect();
         let rec: Vec<f64> = (0..n).map(|k| (k as f64 * 0.3).cos()).collect();
-        let mut body = InterfaceBody::new(&w2, &damp, &d, &rec, h);
+        let mut body = InterfaceBody::new(&modes, &rec, h);
         body.set_shapes(&shape);
         let reference = Reference {
             shape: (0..n)

@@ -1,4 +1,5 @@
-//! The paper's coupled model at run time (DESIGN.md "Pitch"): each string's playing segment
+//! The paper's coupled model at run time, substructured so the strings' length can follow the
+//! finger: each string's playing segment
 //! as Craig-Bampton subsystems (axial x_S and transverse y_S, z_S), the body as its truncated
 //! modal basis from the asset, joined at the bridge and nut by Lagrange multipliers (eq. 13
 //! on reduced blocks) solved every sample together with the bow's friction law.
@@ -17,25 +18,18 @@
 
 use super::body::{INTERFACE_ROWS, InterfaceBody};
 use super::bow::{BowInput, directions};
-use super::friction::{Contact, FrictionLaw};
-use super::modal_bank::TwoPole;
-use super::segment::{AxisSpec, BowCommit, BowLoad, ModeDamping, Predicted, Segment};
+use super::friction::{ContactForce, FrictionLaw, ThetaContact};
+use super::segment::{Axis, AxisSpec, BowCommit, BowLoad, ModeDamping, Predicted, Segment};
 use super::simd::{Isa, Simd, WithSimd};
+use super::trapezoid::{self, Trapezoid};
 use crate::modal::asset::ModalAsset;
-use crate::modal::report::DampingPreset;
+use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
 
-/// Weight θ of the new friction force in the contact's impulse over a sample,
-/// `h (θ f_new + (1 - θ) f_old)` (see the friction solve in `Coupled::step`). ½ is the
-/// trapezoidal rule, whose stick alternates undamped; 1 is backward Euler, which damps it at
-/// once but shifts the friction half a sample and moved the bowed pitch by a cent. At
-/// 48 kHz θ = 0.6 damps the stick's alternation by 0.67 a sample and keeps the pitch within
-/// 0.2 cent of the trapezoidal rule's (`tests/instrument.rs`, `tests/reference.rs`). θ - ½
-/// falls as the step, so the alternation dies at the same rate in time at every sample rate
-/// (about 2·10⁴ per second, a 50 µs time constant) while the rule's first-order error,
-/// (θ - ½) h, shrinks as h²: the scheme stays second order.
-pub fn contact_theta(sample_rate: f64) -> f64 {
-    0.5 + 0.1 * (48_000.0 / sample_rate).min(2.0)
+/// Where the segment of `string` along `axis` sits in [`Coupled`]'s segments: string-major,
+/// in [`Axis::ALL`] order.
+fn segment_id(string: StringId, axis: Axis) -> usize {
+    Axis::ALL.len() * string.index() + axis.index()
 }
 
 /// Constraint rows at most: two strings, two ends, four axes.
@@ -47,7 +41,8 @@ const MAX_ROWS: usize = INTERFACE_ROWS;
 struct Row {
     segment: usize,
     end: usize,
-    /// 0 for a translation axis, 3 for the twist (the body's rotation components).
+    /// First of the body point's three DOFs the row projects on: 0 (the translations) for a
+    /// translation axis, 3 (the rotations) for the twist.
     dof: usize,
     /// Body modal shapes projected on the axis, per kept body mode.
     body: Vec<f64>,
@@ -59,8 +54,8 @@ pub struct Coupled {
     rows: Vec<Row>,
     /// S⁻¹ e for each row's end coordinate, within its segment.
     end_response: Vec<Vec<f64>>,
-    body_omega2: Vec<f64>,
-    body_d: Vec<f64>,
+    /// The stepped body modes' terms in the trapezoidal rule.
+    body_modes: Vec<Trapezoid>,
     /// The body's modes, their state and their per-sample pass (the vectorised kernel).
     body: InterfaceBody,
     g_inv: Vec<f64>,
@@ -91,12 +86,8 @@ pub struct Coupled {
     /// `Segment::end_projection` of each bow shape: lets the fused step add the bow's force
     /// without a pass of its own.
     bow_p: [[f64; 2]; 2],
-    /// The friction force of the last sample on the bowed string's (y_S, z_S) planes (N),
-    /// the one the stored accelerations hold.
-    friction_prev: [f64; 2],
-    /// θ of the contact's impulse at this sample rate ([`contact_theta`]).
-    contact_theta: f64,
-    contact: Contact,
+    /// The bow-string contact; its last force is the one the stored accelerations hold.
+    contact: ThetaContact,
     /// The last bow angle and its [`directions`], kept: the angle changes at the control
     /// rate at most, and a sine and cosine every sample were 3% of the step.
     bow_angle: f64,
@@ -166,6 +157,32 @@ pub struct CoupledSettings {
     /// Body modes above this frequency (Hz) are not stepped; their static compliance stays
     /// at the interface. `f64::INFINITY` keeps every mode the sample rate allows.
     pub body_max_hz: f64,
+}
+
+/// Sample rates the engine runs at (Hz): below, the body's audible modes would not all be
+/// representable; above, nothing a host offers.
+pub const SAMPLE_RATES: std::ops::RangeInclusive<f64> = 44_100.0..=192_000.0;
+
+impl CoupledSettings {
+    fn check(&self) -> Result<(), CoupledError> {
+        if !SAMPLE_RATES.contains(&self.sample_rate) {
+            return Err(CoupledError::SampleRate(self.sample_rate));
+        }
+        let setting = |name, value: f64, ok: bool, range| {
+            if ok {
+                Ok(())
+            } else {
+                Err(CoupledError::Setting { name, value, range })
+            }
+        };
+        let p = self.bow_position;
+        setting("bow position", p, p.is_finite() && p > 0.0, "positive")?;
+        for l in self.lengths {
+            setting("string length", l, l.is_finite() && l > 0.0, "positive")?;
+        }
+        let m = self.body_max_hz;
+        setting("body_max_hz", m, m > 0.0, "positive")
+    }
 }
 
 /// Inverts the `n × n` row-major `a` into `inv` (Gauss-Jordan with partial pivoting) without
@@ -246,18 +263,42 @@ impl InterfaceSolve<'_> {
     }
 }
 
+/// Why a coupled model cannot be built.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum CoupledError {
+    #[error("sample rate {0} Hz is outside {min} to {max} Hz", min = SAMPLE_RATES.start(), max = SAMPLE_RATES.end())]
+    SampleRate(f64),
+    #[error("the modal asset is inconsistent: {0}")]
+    Asset(String),
+    #[error("{name} must be {range}, got {value}")]
+    Setting {
+        name: &'static str,
+        value: f64,
+        range: &'static str,
+    },
+}
+
 impl Coupled {
-    pub fn new(asset: &ModalAsset, s: &CoupledSettings, law: FrictionLaw) -> Self {
+    /// The paper's coupled model: the strings joined to the asset's modal body.
+    pub fn new(
+        asset: &ModalAsset,
+        s: &CoupledSettings,
+        law: FrictionLaw,
+    ) -> Result<Self, CoupledError> {
         Self::with_body(asset, s, law, Body::Modal)
     }
 
-    /// As [`new`](Self::new), joined to `body`.
+    /// As [`new`](Self::new), joined to `body`. Allocates: call off the audio thread.
     pub fn with_body(
         asset: &ModalAsset,
         s: &CoupledSettings,
         law: FrictionLaw,
         body: Body,
-    ) -> Self {
+    ) -> Result<Self, CoupledError> {
+        s.check()?;
+        asset
+            .validate()
+            .map_err(|e| CoupledError::Asset(e.to_string()))?;
         let h = 1.0 / s.sample_rate;
         let body_moves = body == Body::Modal;
         let damping = match s.damping {
@@ -269,14 +310,11 @@ impl Coupled {
             }
             DampingPreset::Paper => ModeDamping::Proportional(0.5e-4),
         };
-        let body_damping = match s.damping {
-            DampingPreset::Default => &asset.body.damping_default,
-            DampingPreset::Paper => &asset.body.damping_paper,
-        };
+        let body_damping = asset.body_damping(s.damping);
         let keeps = |k: usize| {
             let w = asset.body.omega[k];
             body_moves
-                && TwoPole::representable(w, s.sample_rate)
+                && trapezoid::representable(w, s.sample_rate)
                 && w <= std::f64::consts::TAU * s.body_max_hz
         };
         let kept: Vec<usize> = (0..asset.body.omega.len()).filter(|&k| keeps(k)).collect();
@@ -285,16 +323,16 @@ impl Coupled {
         let mut rows = Vec::new();
         let mut points = Vec::new();
         let mut row_string = Vec::new();
-        let mut bow_segments = [0; 2];
+        let bow_segments = Axis::TRANSVERSE.map(|axis| segment_id(s.bowed, axis));
         for st in StringId::BOTH {
             let ps = &asset.strings[st.index()];
             let sec = &ps.section;
-            // Axes: x_S (axial), y_S, z_S (transverse), then the twist about x_S.
-            for axis in 0..4 {
+            for axis in Axis::ALL {
+                debug_assert_eq!(segments.len(), segment_id(st, axis));
                 let (density, stiffness, bending) = match axis {
-                    0 => (sec.linear_density(), sec.youngs_modulus * sec.area, 0.0),
-                    3 => (sec.density * sec.i_p, sec.shear_modulus() * sec.i_p, 0.0),
-                    _ => (
+                    Axis::Axial => (sec.linear_density(), sec.youngs_modulus * sec.area, 0.0),
+                    Axis::Twist => (sec.density * sec.i_p, sec.shear_modulus() * sec.i_p, 0.0),
+                    Axis::Y | Axis::Z => (
                         sec.linear_density(),
                         sec.tension,
                         if body_moves {
@@ -312,12 +350,9 @@ impl Coupled {
                 };
                 let seg = segments.len();
                 segments.push(Segment::new(spec, ps.length, s.sample_rate, damping));
-                let dir = ps.axes[if axis == 3 { 0 } else { axis }];
-                let dof = if axis == 3 { 3 } else { 0 };
+                let dir = ps.axes[axis.direction()];
+                let dof = if axis.is_rotation() { 3 } else { 0 };
                 axes.push(dir);
-                if st == s.bowed && (axis == 1 || axis == 2) {
-                    bow_segments[axis - 1] = seg;
-                }
                 for (end, point) in [(0, ps.bridge_point), (1, ps.nut_point)] {
                     let body = kept
                         .iter()
@@ -341,20 +376,14 @@ impl Coupled {
             }
         }
         let nr = rows.len();
-        assert!(nr <= MAX_ROWS, "two strings with two ends of four axes");
-        let body_omega2: Vec<f64> = kept
+        debug_assert_eq!(nr, MAX_ROWS, "a validated asset has two strings");
+        let body_modes: Vec<Trapezoid> = kept
             .iter()
-            .map(|&k| (2.0 / h * (0.5 * asset.body.omega[k] * h).tan()).powi(2))
-            .collect();
-        let body_zeta: Vec<f64> = kept.iter().map(|&k| body_damping[k]).collect();
-        let body_d: Vec<f64> = body_omega2
-            .iter()
-            .zip(&body_zeta)
-            .map(|(&w2, &z)| 1.0 + h * z * w2.sqrt() + 0.25 * h * h * w2)
+            .map(|&k| Trapezoid::new(asset.body.omega[k], body_damping[k], h))
             .collect();
         let receiver_point = asset
-            .point("receiver")
-            .expect("validated asset has a receiver");
+            .receiver_point()
+            .ok_or_else(|| CoupledError::Asset("no receiver point".into()))?;
         let receiver: Vec<f64> = kept
             .iter()
             .map(|&k| asset.body.points[receiver_point].shapes[k][2])
@@ -365,7 +394,7 @@ impl Coupled {
             for j in 0..nr {
                 let (ri, rj) = (&rows[i], &rows[j]);
                 let modal: f64 = (0..ri.body.len())
-                    .map(|k| ri.body[k] * rj.body[k] / body_d[k])
+                    .map(|k| ri.body[k] * rj.body[k] / body_modes[k].d)
                     .sum();
                 let (ai, aj) = (axes[ri.segment], axes[rj.segment]);
                 let mut residual = 0.0;
@@ -397,13 +426,8 @@ impl Coupled {
                 };
             }
         }
-        let nb = body_d.len();
-        let body_c: Vec<f64> = body_omega2
-            .iter()
-            .zip(&body_zeta)
-            .map(|(w2, z)| 2.0 * z * w2.sqrt())
-            .collect();
-        let body_kernel = InterfaceBody::new(&body_omega2, &body_c, &body_d, &receiver, h);
+        let nb = body_modes.len();
+        let body_kernel = InterfaceBody::new(&body_modes, &receiver, h);
         let seg_free: Vec<Vec<f64>> = segments
             .iter()
             .map(|sg| vec![0.0; sg.modes() + 2])
@@ -412,8 +436,9 @@ impl Coupled {
             .iter()
             .map(|r| vec![0.0; segments[r.segment].modes() + 2])
             .collect();
-        let widest = (0..segments.len())
-            .filter(|i| i % 4 == 1 || i % 4 == 2)
+        let widest = StringId::BOTH
+            .into_iter()
+            .flat_map(|st| Axis::TRANSVERSE.map(|axis| segment_id(st, axis)))
             .map(|i| segments[i].modes() + 2)
             .max()
             .unwrap_or(2);
@@ -424,8 +449,7 @@ impl Coupled {
             segments,
             end_response,
             rows,
-            body_omega2,
-            body_d,
+            body_modes,
             body: body_kernel,
             g_inv: vec![0.0; nr * nr],
             g_inv_cols: [[0.0; MAX_ROWS]; MAX_ROWS],
@@ -441,9 +465,7 @@ impl Coupled {
             bow_inertial,
             bow_inertial_reaction: [[0.0; 2]; 2],
             bow_p: [[0.0; 2]; 2],
-            friction_prev: [0.0; 2],
-            contact_theta: contact_theta(s.sample_rate),
-            contact: Contact::Stick,
+            contact: ThetaContact::new(s.sample_rate),
             bow_angle: 0.0,
             bow_directions: directions(0.0),
             law: law.sanitized(),
@@ -462,7 +484,7 @@ impl Coupled {
         for st in StringId::BOTH {
             model.set_length(st, s.lengths[st.index()]);
         }
-        model
+        Ok(model)
     }
 
     /// Writes the body shapes each row sees: a stopped string's far end sees no body.
@@ -577,7 +599,7 @@ impl Coupled {
     /// with the force the contact holds, so the next step's friction solve stays exact.
     fn shift_friction(&mut self, sign: f64) {
         for b in 0..2 {
-            let f = sign * self.friction_prev[b];
+            let f = sign * self.contact.held()[b];
             let sg = &mut self.segments[self.bow_segments[b]];
             for (a, r) in sg.a.iter_mut().zip(&self.bow_inertial[b]) {
                 *a += f * r;
@@ -619,8 +641,7 @@ impl Coupled {
     /// allocating. The position is kept within the sounding length.
     pub fn set_bow(&mut self, string: StringId, position: f64) {
         self.shift_friction(-1.0);
-        let first = 4 * string.index();
-        self.bow_segments = [first + 1, first + 2];
+        self.bow_segments = Axis::TRANSVERSE.map(|axis| segment_id(string, axis));
         let open_len = self.open_length[string.index()];
         self.bow_position = if position.is_finite() {
             position.clamp(1e-3, open_len)
@@ -639,30 +660,30 @@ impl Coupled {
         if !(tension.is_finite() && tension > 0.0) {
             return;
         }
-        for axis in [1, 2] {
-            self.segments[4 * string.index() + axis].spec.stiffness = tension;
+        for axis in Axis::TRANSVERSE {
+            self.segments[segment_id(string, axis)].spec.stiffness = tension;
         }
         self.set_length(string, self.length(string));
     }
 
     /// Tension of `string` (N).
     pub fn tension(&self, string: StringId) -> f64 {
-        self.segments[4 * string.index() + 1].spec.stiffness
+        self.segment(string, Axis::Y).spec.stiffness
     }
 
     /// The bowed string.
     pub fn bowed(&self) -> StringId {
-        StringId::BOTH[self.bow_segments[0] / 4]
+        StringId::BOTH[self.bow_segments[0] / Axis::ALL.len()]
     }
 
     /// Sounding length of `string` (m).
     pub fn length(&self, string: StringId) -> f64 {
-        self.segments[4 * string.index() + 1].spec.length
+        self.segment(string, Axis::Y).spec.length
     }
 
     /// Whether the bow slipped in the last sample.
     pub fn slipping(&self) -> bool {
-        self.contact != Contact::Stick
+        self.contact.slipping()
     }
 
     fn refresh_bow_coupling(&mut self) {
@@ -714,13 +735,13 @@ impl Coupled {
 
     /// Body modes kept at this sample rate.
     pub fn body_modes(&self) -> usize {
-        self.body_d.len()
+        self.body_modes.len()
     }
 
-    /// The playing segment of `string` along `axis` (0: x_S, 1: y_S, 2: z_S, 3: the twist),
-    /// read-only: its modal state gives the string's shape (`engine::observe`).
-    pub fn segment(&self, string: StringId, axis: usize) -> &Segment {
-        &self.segments[4 * string.index() + axis]
+    /// The playing segment of `string` along `axis`, read-only: its modal state gives the
+    /// string's shape (`offline::observe`).
+    pub fn segment(&self, string: StringId, axis: Axis) -> &Segment {
+        &self.segments[segment_id(string, axis)]
     }
 
     /// One sample under the bow.
@@ -794,33 +815,20 @@ impl Coupled {
                 y_along[b2] += along[b] * (own - bc.q[b][b2]);
             }
         }
-        let y_eff = along[0] * y_along[0] + along[1] * y_along[1];
-        // The contact force is integrated by a θ-method, the rest by the trapezoidal rule:
-        // over the sample the string receives the impulse h (θ f_N + (1 - θ) f_prev),
-        // applied below as the trapezoidal pair (f_prev + applied)/2. Under the
-        // trapezoidal rule (θ = ½) the stick branch, a damper k = μ_s f_B / v0 on a bow
-        // point of admittance Y ~1 m/s per N per sample, has the amplification
-        // (1 - kY)/(1 + kY) ≈ -1: the stick force alternates sample to sample and its
-        // peaks reach μ_s f_B early (`tests/reference.rs`). With θ > ½ it is
-        // -(1 - θ)/θ in the stiff limit, damped; only the contact force is treated so,
-        // the free string keeps its trapezoidal (prewarped) pitch.
-        let f_prev = self.friction_prev;
-        let th = self.contact_theta;
-        let dv_free =
-            v_free + (1.0 - 2.0 * th) * (y_along[0] * f_prev[0] + y_along[1] * f_prev[1]) - speed;
-        let (f_n, state) = self.law.solve(dv_free, 2.0 * th * y_eff, f_b, self.contact);
-        self.contact = if f_b > 0.0 { state } else { Contact::Stick };
-        let applied = [0, 1].map(|b| 2.0 * th * f_n * along[b] + (1.0 - 2.0 * th) * f_prev[b]);
+        let ContactForce {
+            friction: f_n,
+            applied,
+            excess,
+        } = self
+            .contact
+            .solve(&self.law, v_free, y_along, along, speed, f_b);
         let mut lambda = [0.0f64; MAX_ROWS];
         for i in 0..nr {
             lambda[i] = lam_d[i] - bc.w[0][i] * applied[0] - bc.w[1][i] * applied[1];
         }
-        // The accelerations will hold `applied`, not the force f_N: the excess, alternating
-        // from sample to sample, moves neither displacement nor velocity (the trapezoidal
-        // rule's response at the Nyquist rate is nil), only the accelerations, by
-        // M⁻¹ b, and the rigid rows' reactions. Taking it out leaves the state that f_N
-        // itself gives, so the excess cannot accumulate.
-        let excess = [0, 1].map(|b| applied[b] - f_n * along[b]);
+        // The accelerations will hold `applied`, not the force f_N: the excess moves only
+        // them, by M⁻¹ b, and the rigid rows' reactions. Taking it out leaves the state that
+        // f_N itself gives, so the excess cannot accumulate.
         // New accelerations: free + responses to λ (on the ends) and to the friction force,
         // and the new state.
         let mut ends = [[0.0f64; 2]; MAX_ROWS / 2];
@@ -842,7 +850,6 @@ impl Coupled {
                 at_bow[b] = out;
             }
         }
-        self.friction_prev = [f_n * along[0], f_n * along[1]];
         let receiver = self.body.commit(&lambda);
         let disp = [at_bow[0][0], at_bow[1][0]];
         let vel = [at_bow[0][1], at_bow[1][1]];
@@ -870,7 +877,7 @@ impl Coupled {
     /// run-time model's eigenproblem without the residual flexibility, for checking against
     /// the full FEM. Allocates; not for the audio thread.
     pub fn dense_system(&self) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
-        let nb = self.body_d.len();
+        let nb = self.body_modes.len();
         let offsets: Vec<usize> = self
             .segments
             .iter()
@@ -889,7 +896,7 @@ impl Coupled {
         }
         for (b, row) in k.iter_mut().enumerate().skip(np) {
             // Unwarped: ω² from the prewarped value.
-            let w = 2.0 / self.h * (self.body_omega2[b - np].sqrt() * 0.5 * self.h).atan();
+            let w = trapezoid::unwarp(self.body_modes[b - np].stiffness.sqrt(), self.h);
             row[b] = w * w;
         }
         for (s, sg) in self.segments.iter().enumerate() {
@@ -931,7 +938,6 @@ impl Coupled {
     pub fn reset(&mut self) {
         self.segments.iter_mut().for_each(|s| s.reset());
         self.body.reset();
-        self.contact = Contact::Stick;
-        self.friction_prev = [0.0; 2];
+        self.contact.reset();
     }
 }

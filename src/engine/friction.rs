@@ -150,6 +150,109 @@ impl FrictionLaw {
     }
 }
 
+/// Weight θ of the new friction force in the contact's impulse over a sample,
+/// `h (θ f_new + (1 - θ) f_old)` (see [`ThetaContact`]). ½ is the
+/// trapezoidal rule, whose stick alternates undamped; 1 is backward Euler, which damps it at
+/// once but shifts the friction half a sample and moved the bowed pitch by a cent. At
+/// 48 kHz θ = 0.6 damps the stick's alternation by 0.67 a sample and keeps the pitch within
+/// 0.2 cent of the trapezoidal rule's (`tests/instrument.rs`, `tests/reference.rs`). θ - ½
+/// falls as the step, so the alternation dies at the same rate in time at every sample rate
+/// (about 2·10⁴ per second, a 50 µs time constant) while the rule's first-order error,
+/// (θ - ½) h, shrinks as h²: the scheme stays second order.
+pub fn contact_theta(sample_rate: f64) -> f64 {
+    0.5 + 0.1 * (48_000.0 / sample_rate).min(2.0)
+}
+
+/// The bow-string contact over one sample, its force integrated by the θ-method of
+/// [`contact_theta`] while the string's modes keep the trapezoidal rule.
+///
+/// The bowed string has two transverse planes (y_S, z_S); the friction force `f_N` acts along
+/// the bowing direction `along` and so on both. Over a sample the string receives the impulse
+/// `h (θ f_N + (1 - θ) f_prev)` on each plane, which the modes' trapezoidal sum takes as the
+/// pair `(f_prev + applied)/2` with `applied = 2θ f_N + (1 - 2θ) f_prev`. Under the
+/// trapezoidal rule (θ = ½) the stick branch, a damper `k = μ_s f_B / v0` on a bow point of
+/// admittance `Y` (about 1 m/s per N per sample), has the amplification
+/// `(1 - kY)/(1 + kY) ≈ -1`: the stick force alternates sample to sample and its peaks reach
+/// `μ_s f_B` early. With θ > ½ it is `-(1 - θ)/θ` in the stiff limit, damped; only the contact
+/// force is treated so, and the free string keeps its trapezoidal (prewarped) pitch.
+#[derive(Clone, Debug)]
+pub struct ThetaContact {
+    theta: f64,
+    state: Contact,
+    /// The friction force of the last sample on each plane (N), the one the string's stored
+    /// accelerations hold.
+    held: [f64; 2],
+}
+
+/// What [`ThetaContact::solve`] decided for one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactForce {
+    /// The friction force `f_N` along the bowing direction (N).
+    pub friction: f64,
+    /// What each plane's trapezoidal sum takes as this sample's force (N).
+    pub applied: [f64; 2],
+    /// `applied - f_N along`: alternating from sample to sample, it moves neither
+    /// displacement nor velocity (the trapezoidal rule's response at the Nyquist rate is
+    /// nil), only the stored accelerations, from which the string takes it back out.
+    pub excess: [f64; 2],
+}
+
+impl ThetaContact {
+    /// A contact at rest (sticking, no force) for a string stepped at `sample_rate`.
+    pub fn new(sample_rate: f64) -> Self {
+        Self {
+            theta: contact_theta(sample_rate),
+            state: Contact::Stick,
+            held: [0.0; 2],
+        }
+    }
+
+    /// Solves eq. 1 for this sample. `v_free` is the bow point's velocity along the bowing
+    /// direction with no new friction force (m/s), `admittance[b]` that velocity's response
+    /// to a newton on plane `b` (m/s per N), `along` the bowing direction in (y_S, z_S),
+    /// `speed` the bow's and `force` the bow force `f_B` (N).
+    pub fn solve(
+        &mut self,
+        law: &FrictionLaw,
+        v_free: f64,
+        admittance: [f64; 2],
+        along: [f64; 2],
+        speed: f64,
+        force: f64,
+    ) -> ContactForce {
+        let (th, held) = (self.theta, self.held);
+        let y_eff = along[0] * admittance[0] + along[1] * admittance[1];
+        let dv_free =
+            v_free + (1.0 - 2.0 * th) * (admittance[0] * held[0] + admittance[1] * held[1]) - speed;
+        let (f_n, state) = law.solve(dv_free, 2.0 * th * y_eff, force, self.state);
+        self.state = if force > 0.0 { state } else { Contact::Stick };
+        let applied = [0, 1].map(|b| 2.0 * th * f_n * along[b] + (1.0 - 2.0 * th) * held[b]);
+        let excess = [0, 1].map(|b| applied[b] - f_n * along[b]);
+        self.held = [f_n * along[0], f_n * along[1]];
+        ContactForce {
+            friction: f_n,
+            applied,
+            excess,
+        }
+    }
+
+    /// The last sample's friction force on each plane (N).
+    pub fn held(&self) -> [f64; 2] {
+        self.held
+    }
+
+    /// Whether the bow slipped in the last sample.
+    pub fn slipping(&self) -> bool {
+        self.state != Contact::Stick
+    }
+
+    /// Back to rest, at the same sample rate.
+    pub fn reset(&mut self) {
+        self.state = Contact::Stick;
+        self.held = [0.0; 2];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,14 +8,13 @@
 //! the wanted pitch through the player's [`Ear`]. A voice whose bow is off and whose sound
 //! has died away is not stepped at all.
 
-use super::body::DrivenBody;
 use super::bow::BowInput;
-use super::coupled::{Body, Coupled, CoupledSettings};
+use super::coupled::{CoupledError, CoupledSettings};
 use super::friction::FrictionLaw;
 use super::intonation::Ear;
-use super::render::Model;
+use super::voice::{Model, Voice};
 use crate::modal::asset::ModalAsset;
-use crate::modal::report::DampingPreset;
+use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
 
 /// Samples between finger and bow-position updates: 0.67 ms at 48 kHz, far below audible
@@ -97,50 +96,11 @@ impl Gesture {
     }
 }
 
-/// One model at one damping preset.
-struct Voice {
-    strings: Coupled,
-    /// The `uncoupled` model's body, driven at each string's bridge point.
-    driven: Option<[DrivenBody; 2]>,
-    model: Model,
-}
-
-impl Voice {
-    fn step(&mut self, bow: BowInput, axes: &[[[f64; 3]; 3]; 2]) -> f64 {
-        let o = self.strings.step(bow);
-        let gain = output_gain(self.model);
-        match (&mut self.driven, self.model) {
-            (_, Model::Coupled) => gain * o.receiver_velocity,
-            (Some(bodies), _) => {
-                // Both bodies see their string's bridge force; only the bowed one is driven.
-                let st = self.strings.bowed().index();
-                let [fy, fz] = o.bridge_force;
-                let ax = &axes[st];
-                let f = [0, 1, 2].map(|c| fy * ax[1][c] + fz * ax[2][c]);
-                gain * bodies[st].step(f)
-            }
-            (None, _) => {
-                // Kishi's output: the bridge force, its component along the skin normal.
-                let [fy, fz] = o.bridge_force;
-                let ax = &axes[self.strings.bowed().index()];
-                gain * (fy * ax[1][2] + fz * ax[2][2])
-            }
-        }
-    }
-
-    fn reset(&mut self) {
-        self.strings.reset();
-        if let Some(b) = &mut self.driven {
-            b.iter_mut().for_each(|d| d.reset());
-        }
-    }
-}
-
 /// Why an instrument cannot be built.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum InstrumentError {
-    #[error("sample rate {0} Hz is outside 44,100 to 192,000 Hz")]
-    SampleRate(f64),
+    #[error(transparent)]
+    Model(#[from] CoupledError),
 }
 
 /// Both strings on every model, the ear, and the switch between models.
@@ -152,8 +112,6 @@ pub struct Instrument {
     fading: Option<(usize, usize)>,
     fade_len: usize,
     ear: Ear,
-    /// String axes (from the asset) to turn bridge forces into global ones.
-    axes: [[[f64; 3]; 3]; 2],
     open_length: [f64; 2],
     /// Length × pitch of each string at its nominal tension: the finger's place for a
     /// pitch, before the ear and the peg.
@@ -167,8 +125,10 @@ pub struct Instrument {
     /// What the strings were last set to, so unchanged controls cost nothing.
     set_string: StringId,
     set_position: f64,
-    /// The finger's pitch last applied; `None` for the open string.
-    set_finger_hz: Option<f64>,
+    /// Where the finger was last placed: `None` before the first placement (so the first
+    /// control tick always places), `Some(None)` for the open string, `Some(Some(hz))` for a
+    /// stopped one.
+    set_finger_hz: Option<Option<f64>>,
     law: FrictionLaw,
     /// Share of the gesture's bow force the player uses at the current sounding length
     /// ([`bow_force_scale`]).
@@ -201,14 +161,11 @@ impl Instrument {
         sample_rate: f64,
         body_max_hz: f64,
     ) -> Result<Self, InstrumentError> {
-        if !(44_100.0..=192_000.0).contains(&sample_rate) {
-            return Err(InstrumentError::SampleRate(sample_rate));
-        }
         let g = Gesture::paper(asset);
         let open_length = [asset.strings[0].length, asset.strings[1].length];
         let mut voices = Vec::new();
-        for model in [Model::Kishi, Model::Uncoupled, Model::Coupled] {
-            for damping in [DampingPreset::Default, DampingPreset::Paper] {
+        for model in Model::ALL {
+            for damping in DampingPreset::ALL {
                 let settings = CoupledSettings {
                     bowed: g.string,
                     bow_position: g.bow_position,
@@ -217,36 +174,7 @@ impl Instrument {
                     sample_rate,
                     body_max_hz,
                 };
-                let body = if model == Model::Coupled {
-                    Body::Modal
-                } else {
-                    Body::RigidIdeal
-                };
-                let strings = Coupled::with_body(asset, &settings, g.law, body);
-                let driven = (model == Model::Uncoupled).then(|| {
-                    let receiver = asset
-                        .point("receiver")
-                        .expect("validated asset has a receiver");
-                    let zeta = match damping {
-                        DampingPreset::Default => &asset.body.damping_default,
-                        DampingPreset::Paper => &asset.body.damping_paper,
-                    };
-                    StringId::BOTH.map(|st| {
-                        DrivenBody::new(
-                            asset,
-                            zeta,
-                            sample_rate,
-                            asset.strings[st.index()].bridge_point,
-                            receiver,
-                            [0.0, 0.0, 1.0],
-                        )
-                    })
-                });
-                voices.push(Voice {
-                    strings,
-                    driven,
-                    model,
-                });
+                voices.push(Voice::new(asset, model, &settings, g.law)?);
             }
         }
         let length_times_hz = StringId::BOTH.map(|st| {
@@ -265,12 +193,11 @@ impl Instrument {
             fading: None,
             fade_len: (SWITCH_SECONDS * sample_rate).round() as usize,
             ear: Ear::new(sample_rate),
-            axes: [asset.strings[0].axes, asset.strings[1].axes],
             open_length,
             length_times_hz,
             set_string: g.string,
             set_position: g.bow_position,
-            set_finger_hz: Some(0.0),
+            set_finger_hz: None,
             law: g.law,
             force_scale: 1.0,
             counter: 0,
@@ -298,7 +225,7 @@ impl Instrument {
     /// Whether the bow slipped on the sounding model in the last sample (one slip per period
     /// is Helmholtz motion).
     pub fn slipping(&self) -> bool {
-        self.voices[self.active].strings.slipping()
+        self.voices[self.active].strings().slipping()
     }
 
     /// Whether the voice is resting (bow off, sound died away, nothing computed).
@@ -327,7 +254,7 @@ impl Instrument {
         for st in StringId::BOTH {
             let ratio = (self.set_peg[st.index()] / 1200.0).exp2();
             let tension = self.nominal_tension[st.index()] * ratio * ratio;
-            let v = &mut self.voices[voice].strings;
+            let v = self.voices[voice].strings_mut();
             if v.tension(st) != tension {
                 v.set_tension(st, tension);
             }
@@ -344,7 +271,7 @@ impl Instrument {
             .min(MAX_BETA * length)
             .clamp(1e-3, (length - FINGER_CLEARANCE).max(1e-3));
         let open_other = self.open_length[other.index()];
-        let v = &mut self.voices[voice].strings;
+        let v = self.voices[voice].strings_mut();
         if v.length(other) < open_other {
             // The finger has left the other string: it sounds open.
             v.set_length(other, open_other);
@@ -384,7 +311,7 @@ impl Instrument {
             let pegs = StringId::BOTH.map(|st| self.ear.peg_cents(st));
             let changed = g.string != self.set_string
                 || g.bow_position != self.set_position
-                || finger_hz != self.set_finger_hz
+                || self.set_finger_hz != Some(finger_hz)
                 || pegs != self.set_peg
                 || g.law != self.law;
             if changed || self.fading.is_some() {
@@ -398,7 +325,7 @@ impl Instrument {
                 }
                 self.set_string = g.string;
                 self.set_position = g.bow_position;
-                self.set_finger_hz = finger_hz;
+                self.set_finger_hz = Some(finger_hz);
                 self.law = g.law;
             }
         }
@@ -421,17 +348,17 @@ impl Instrument {
             }
             None => played,
         };
-        let mut out = self.voices[self.active].step(bow, &self.axes);
+        let mut out = self.sound(self.active, bow);
         self.ear.listen(
             g.string,
             g.pitch_hz,
-            force > 0.0 && self.voices[self.active].strings.slipping(),
+            force > 0.0 && self.voices[self.active].strings().slipping(),
             open,
             force,
         );
         if let Some((old, left)) = self.fading {
             let w = left as f64 / self.fade_len.max(1) as f64;
-            out = (1.0 - w) * out + w * self.voices[old].step(played, &self.axes);
+            out = (1.0 - w) * out + w * self.sound(old, played);
             self.fading = (left > 1).then_some((old, left - 1));
         }
         if !out.is_finite() {
@@ -441,6 +368,13 @@ impl Instrument {
         }
         self.watch_silence(out, force);
         out
+    }
+
+    /// One sample of voice `v` as the instrument outputs it, at the model's loudness.
+    fn sound(&mut self, v: usize, bow: BowInput) -> f64 {
+        let voice = &mut self.voices[v];
+        let sample = voice.step(bow);
+        output_gain(voice.model()) * voice.sound(&sample)
     }
 
     /// Renders `out.len()` samples of the same gesture.
@@ -473,7 +407,7 @@ impl Instrument {
         self.idle = true;
         self.ear.reset();
         self.counter = 0;
-        self.set_finger_hz = Some(0.0);
+        self.set_finger_hz = None;
         self.set_peg = [0.0; 2];
         self.force_scale = 1.0;
     }

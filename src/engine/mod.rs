@@ -1,7 +1,11 @@
 //! The real-time engine: modal state advanced per sample with the bow-friction law.
-//! The per-sample paths (`step`, `predict`/`commit`, `set_length`) do not allocate, lock or
-//! do I/O; construction, the offline `render` driver and the dense eigen-check helpers do,
-//! and so does the offline [`reference`] solver, which is validation only.
+//!
+//! Everything here runs on, or is built for, the audio thread. The per-sample paths (`step`,
+//! `set_length`, `set_bow`, `set_tension`) do not allocate, lock or do I/O; constructors do,
+//! and are called off the audio thread. The engine reads the reduced [`ModalAsset`] and
+//! knows nothing of the FEM that made it, of files, or of the CLI.
+//!
+//! [`ModalAsset`]: crate::modal::asset::ModalAsset
 
 pub mod body;
 pub mod bow;
@@ -9,10 +13,7 @@ pub mod coupled;
 pub mod friction;
 pub mod instrument;
 pub mod intonation;
-pub mod kishi;
-pub mod modal_bank;
-pub mod observe;
-pub mod reference;
-pub mod render;
 pub mod segment;
 pub mod simd;
+pub mod trapezoid;
+pub mod voice;

@@ -1,8 +1,9 @@
 //! One axis (transverse y_S or z_S, or axial x_S) of a string's playing segment as a
 //! Craig-Bampton subsystem: fixed-interface modes `sin(nπx/L)` plus one static constraint
-//! mode per coupled end (`1 - x/L` at the bridge, `x/L` at the nut). DESIGN.md "Pitch":
-//! this basis matches a fine FEM reference to 0.001 cent with ten modes, where free-
-//! interface modes are cents off with hundreds.
+//! mode per coupled end (`1 - x/L` at the bridge, `x/L` at the nut). Joined to a body by a
+//! point constraint, this basis matches a fine FEM reference to 0.001 cent with ten modes,
+//! where free-interface modes (`cos((n - ½)πx/L)`) converge as 1/N and are still cents off
+//! with hundreds.
 //!
 //! The same subsystem serves the twist about x_S, with `linear_density` read as ρ·I_p
 //! (kg m) and `stiffness` as G·I_p (N m²).
@@ -15,8 +16,45 @@
 // formulas; iterator chains would hide that.
 #![allow(clippy::needless_range_loop)]
 
-use super::modal_bank::TwoPole;
 use super::simd::{self, Isa, Simd, WithSimd};
+use super::trapezoid::{self, Trapezoid};
+
+/// The axes of a string's playing segment, each its own [`Segment`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axis {
+    /// Along the string, x_S: its stiffness is E·A.
+    Axial,
+    /// The two transverse planes y_S and z_S, under the tension; the bow drives both.
+    Y,
+    Z,
+    /// The twist about x_S: ρ·I_p and G·I_p.
+    Twist,
+}
+
+impl Axis {
+    pub const ALL: [Axis; 4] = [Axis::Axial, Axis::Y, Axis::Z, Axis::Twist];
+    /// The planes the bow drives, in the order of its (y_S, z_S) components.
+    pub const TRANSVERSE: [Axis; 2] = [Axis::Y, Axis::Z];
+
+    /// Position in [`Axis::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Whether the axis is a rotation (it meets the body's rotational DOFs).
+    pub fn is_rotation(self) -> bool {
+        self == Axis::Twist
+    }
+
+    /// The string's local axis (0: x_S, 1: y_S, 2: z_S) it moves along or turns about.
+    pub fn direction(self) -> usize {
+        match self {
+            Axis::Axial | Axis::Twist => 0,
+            Axis::Y => 1,
+            Axis::Z => 2,
+        }
+    }
+}
 
 /// Physical constants of one axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -441,7 +479,7 @@ impl Segment {
     }
 
     fn representable(spec: &AxisSpec, n: usize, sample_rate: f64) -> bool {
-        TwoPole::representable(Self::mode_omega(spec, n), sample_rate)
+        trapezoid::representable(Self::mode_omega(spec, n), sample_rate)
     }
 
     /// Sets a new length in place, keeping each mode's action E/ω (the modes stretch with
@@ -456,7 +494,7 @@ impl Segment {
             let n = i + 1;
             let w = Self::mode_omega(&self.spec, n);
             let w_old = std::mem::replace(&mut self.omega[i], w);
-            if TwoPole::representable(w, self.sample_rate) {
+            if trapezoid::representable(w, self.sample_rate) {
                 self.active = n;
                 // The adiabatic invariant: a mode whose frequency changes slowly against its
                 // period keeps its action E/ω, so its amplitude scales as (ω_old/ω)^½ and
@@ -475,11 +513,10 @@ impl Segment {
                 self.m_end[i] = [norm / nf, norm * if n % 2 == 1 { 1.0 } else { -1.0 } / nf];
                 self.m_end_by[0][i] = self.m_end[i][0];
                 self.m_end_by[1][i] = self.m_end[i][1];
-                let w2 = (2.0 / h * (0.5 * w * h).tan()).powi(2);
-                let z = self.damping.ratio(w);
-                self.omega2[i] = w2;
-                self.damp[i] = 2.0 * z * w2.sqrt();
-                self.s_inv[i] = 1.0 / (1.0 + h * z * w2.sqrt() + 0.25 * h * h * w2);
+                let step = Trapezoid::new(w, self.damping.ratio(w), h);
+                self.omega2[i] = step.stiffness;
+                self.damp[i] = step.damping;
+                self.s_inv[i] = 1.0 / step.d;
             } else {
                 self.m_end[i] = [0.0; 2];
                 self.m_end_by[0][i] = 0.0;

@@ -1,5 +1,4 @@
-//! Runtime instruction-set dispatch for the per-sample mode loops (DESIGN.md "Per sample"),
-//! through `pulp`, the crate faer itself uses: one binary runs on any x86-64, taking AVX-512
+//! Runtime instruction-set dispatch for the per-sample mode loops, through `pulp`, the crate faer itself uses: one binary runs on any x86-64, taking AVX-512
 //! (x86-64-v4) or AVX2 + FMA (v3) where the CPU has them and a plain scalar loop otherwise.
 //!
 //! The kernels are written once, generic over [`pulp::Simd`]; their state vectors are padded

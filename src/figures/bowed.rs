@@ -9,11 +9,12 @@ use super::measure::{
 use super::plot::{PALETTE, Series, line_chart, png, range, spectrum_db};
 use super::{Figure, FigureError, FigureOptions, Number};
 use crate::engine::bow::directions;
-use crate::engine::observe::{render_observed, string_deflection};
-use crate::engine::render::{Model, ProbeRow, RenderSettings, render};
-use crate::engine::segment::Segment;
+use crate::engine::segment::{Axis, Segment};
+use crate::engine::voice::Model;
 use crate::modal::asset::ModalAsset;
 use crate::model::StringId;
+use crate::offline::observe::{render_observed, string_deflection};
+use crate::offline::render::{ProbeRow, RenderSettings, render};
 use plotters::prelude::*;
 
 /// Points along the string in each snapshot.
@@ -79,7 +80,7 @@ impl Runs {
                 );
                 velocities.push(
                     xs.map(|x| {
-                        let [vy, vz] = [1, 2].map(|axis| {
+                        let [vy, vz] = Axis::TRANSVERSE.map(|axis| {
                             let seg = model.segment(string, axis);
                             Segment::dot(&seg.point_shape(x.min(seg.spec.length)), &seg.v)
                         });

@@ -2,11 +2,20 @@
 //! motion, beats (the periodic modulation of one harmonic's envelope), the trajectory's
 //! principal axes, and the Schelleng classification.
 
-use crate::engine::render::ProbeRow;
+use crate::offline::render::ProbeRow;
 
 /// Fundamental of `x` (sampled at `fs`) within ±25% of `near_hz`, by normalised
-/// autocorrelation with parabolic peak refinement. Returns (Hz, correlation at that lag),
-/// the correlation 1 for a perfectly periodic signal.
+/// autocorrelation. Returns (Hz, correlation at one period), the correlation 1 for a
+/// perfectly periodic signal.
+///
+/// The period's lag is found within ±25% of the guess, then refined at the peaks 2, 4, 8, ...
+/// periods on, as far as half the signal, each by a parabola through its three highest
+/// lags. A parabola through the first peak alone misjudges a harmonically rich signal's
+/// period by a tenth of a sample or more (±3 cents at 700 Hz, and differently for the bridge
+/// force and the bow-point velocity of one note); at `m` periods that error is divided by
+/// `m`. Doubling keeps each search within a quarter period of the true peak (the estimate's
+/// error grows with the periods at most as fast as the step halves it), so a harmonic's
+/// sub-peak half a period away is never taken.
 pub fn pitch(x: &[f64], fs: f64, near_hz: f64) -> (f64, f64) {
     let n = x.len();
     let mean = x.iter().sum::<f64>() / n.max(1) as f64;
@@ -26,17 +35,32 @@ pub fn pitch(x: &[f64], fs: f64, near_hz: f64) -> (f64, f64) {
         let bb: f64 = b.iter().map(|q| q * q).sum();
         ab / (aa * bb).sqrt().max(1e-300)
     };
-    let best = (lo..=hi)
-        .max_by(|&a, &b| r(a).total_cmp(&r(b)))
-        .unwrap_or(lo);
-    let (a, b, c) = (r(best - 1), r(best), r(best + 1));
-    let den = a - 2.0 * b + c;
-    let shift = if den.abs() > 1e-300 {
-        (0.5 * (a - c) / den).clamp(-0.5, 0.5)
-    } else {
-        0.0
+    let peak = |lo: usize, hi: usize| {
+        (lo..=hi)
+            .max_by(|&a, &b| r(a).total_cmp(&r(b)))
+            .unwrap_or(lo)
     };
-    (fs / (best as f64 + shift), b)
+    let refined = |best: usize| {
+        let (a, b, c) = (r(best - 1), r(best), r(best + 1));
+        let den = a - 2.0 * b + c;
+        let shift = if den.abs() > 1e-300 {
+            (0.5 * (a - c) / den).clamp(-0.5, 0.5)
+        } else {
+            0.0
+        };
+        best as f64 + shift
+    };
+    let first = peak(lo, hi);
+    let correlation = r(first);
+    let mut period = refined(first);
+    let (mut periods, last) = (1.0, n / 2 - 1);
+    while 2.0 * periods * period < last as f64 {
+        periods *= 2.0;
+        let around = (periods * period).round() as usize;
+        let spread = ((period / 4.0) as usize).max(2);
+        period = refined(peak(around - spread, (around + spread).min(last))) / periods;
+    }
+    (fs / period, correlation)
 }
 
 /// Stick-slip statistics of a window of probe rows.

@@ -21,11 +21,11 @@ pub mod mesh;
 pub mod plot;
 pub mod schelleng;
 
-use crate::engine::observe::ObserveError;
-use crate::engine::render::RenderError;
 use crate::modal::asset::ModalAsset;
 use crate::modal::report::AnalysisError;
 use crate::model::{ErhuModel, MeshSize, StringId};
+use crate::offline::observe::ObserveError;
+use crate::offline::render::RenderError;
 use std::path::{Path, PathBuf};
 
 /// Progress: (stage, done, total); `total` 0 when unknown.

@@ -15,10 +15,11 @@
 use super::measure::{Classified, Regime, classify, pitch};
 use super::plot::{FONT, PALETTE, png};
 use super::{Figure, FigureError, FigureOptions, Number, Progress};
-use crate::engine::observe::render_observed;
-use crate::engine::render::{Model, ProbeRow, RenderSettings, render};
+use crate::engine::voice::Model;
 use crate::modal::asset::ModalAsset;
 use crate::model::StringId;
+use crate::offline::observe::render_observed;
+use crate::offline::render::{ProbeRow, RenderSettings, render};
 use plotters::prelude::*;
 
 /// The string's termination resistance, from a measured free decay.

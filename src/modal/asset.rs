@@ -10,6 +10,7 @@
 //! The header makes a truncated, corrupt or foreign file fail with a message that says which,
 //! before any JSON is parsed; the version guards against files of another layout.
 
+use super::preset::DampingPreset;
 use crate::fem::BeamSection;
 use crate::model::{Dimensions, Materials, MeshSize};
 
@@ -284,6 +285,20 @@ impl ModalAsset {
     /// Body point by name.
     pub fn point(&self, name: &str) -> Option<usize> {
         self.body.points.iter().position(|p| p.name == name)
+    }
+
+    /// The receiving point on the skin, whose velocity is the paper's audio (figs. 15, 18);
+    /// `None` only in an asset that fails [`validate`](Self::validate).
+    pub fn receiver_point(&self) -> Option<usize> {
+        self.point("receiver")
+    }
+
+    /// The body's damping ratio of each mode under `preset`.
+    pub fn body_damping(&self, preset: DampingPreset) -> &[f64] {
+        match preset {
+            DampingPreset::Default => &self.body.damping_default,
+            DampingPreset::Paper => &self.body.damping_paper,
+        }
     }
 
     /// Holds the body still: every mode shape at the body points and the residual

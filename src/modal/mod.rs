@@ -3,7 +3,9 @@
 
 pub mod analysis;
 pub mod asset;
+pub mod dense;
 pub mod lanczos;
+pub mod preset;
 pub mod reduce;
 pub mod report;
 pub mod shift_invert;

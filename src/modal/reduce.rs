@@ -1,11 +1,12 @@
-//! The offline reduction (DESIGN.md "Pitch"): the body substructure (the instrument without
+//! The offline reduction: the body substructure (the instrument without
 //! the strings' playing segments) to a truncated modal basis at its interface and output
 //! points, plus the full coupled instrument's open-string modes for validation.
 
 use super::analysis::{Modes, modes_below};
 use super::asset::{BodyModes, BodyPoint, FORMAT_VERSION, FullMode, ModalAsset, PlayingString};
 use super::lanczos::{EigenError, EigenOptions};
-use super::report::{AnalysisError, DampingPreset, solve_full};
+use super::preset::DampingPreset;
+use super::report::{AnalysisError, solve_full};
 use super::shift_invert::{FactorError, LdltShiftInvert, ShiftInvert};
 use crate::fem::{AssemblyError, Coupling, Mesh, NodeId, System, assemble};
 use crate::model::{ErhuModel, Part, StringId};

@@ -2,28 +2,10 @@
 
 use super::analysis::{Modes, modes_below};
 use super::lanczos::{EigenError, EigenOptions, Progress};
+use super::preset::DampingPreset;
 use crate::fem::{AssemblyError, Coupling, Damping, System, assemble};
-use crate::model::{ErhuModel, LossFactors, Part};
+use crate::model::{ErhuModel, Part};
 use std::collections::BTreeMap;
-
-/// The damping presets users choose between.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DampingPreset {
-    /// Per-part loss factors ([`LossFactors`]): a sensible instrument.
-    Default,
-    /// The paper's `C = 1e-4 K`.
-    Paper,
-}
-
-impl DampingPreset {
-    pub fn damping(self) -> Damping {
-        match self {
-            DampingPreset::Default => Damping::LossFactors(LossFactors::default().per_part()),
-            DampingPreset::Paper => Damping::paper(),
-        }
-    }
-}
 
 /// One row of the mode table.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]

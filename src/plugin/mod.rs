@@ -11,9 +11,9 @@ use nice_plug::prelude::*;
 
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::Instrument;
-use crate::engine::render::Model;
+use crate::engine::voice::Model;
 use crate::modal::asset::ModalAsset;
-use crate::modal::report::DampingPreset;
+use crate::modal::preset::DampingPreset;
 use params::{DampingChoice, ErhuParams, ModelChoice};
 use performer::{Controls, Event, Performer};
 

@@ -8,8 +8,8 @@
 use crate::engine::bow::BowInput;
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::{Gesture, Instrument};
-use crate::engine::render::Model;
-use crate::modal::report::DampingPreset;
+use crate::engine::voice::Model;
+use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
 
 use super::params::StringChoice;

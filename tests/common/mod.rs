@@ -18,22 +18,36 @@ pub fn rel(got: f64, want: f64) -> f64 {
     (got - want).abs() / want.abs()
 }
 
-/// Fundamental of `x` (sampled at `fs`) near `near_hz`, by autocorrelation with parabolic
-/// peak refinement; searches ±25% around the guess.
+/// Fundamental of `x` (sampled at `fs`) near `near_hz` ([`erhu::figures::measure::pitch`]).
 pub fn pitch(x: &[f64], fs: f64, near_hz: f64) -> f64 {
-    let mean = x.iter().sum::<f64>() / x.len() as f64;
-    let x: Vec<f64> = x.iter().map(|v| v - mean).collect();
-    let r = |lag: usize| -> f64 {
-        x[..x.len() - lag]
-            .iter()
-            .zip(&x[lag..])
-            .map(|(a, b)| a * b)
-            .sum()
+    erhu::figures::measure::pitch(x, fs, near_hz).0
+}
+
+/// The two levels of a bowed string's velocity at the bow, split by the sign of the
+/// deviation from its mean, which knows nothing of the bow speed or of the contact state.
+/// In Helmholtz motion the velocity is `v_B` for `(1 - β)` of the period and
+/// `-v_B (1 - β)/β` for the rest, and its mean is zero: the upper class is the sticking,
+/// the lower the slipping.
+#[derive(Clone, Copy, Debug)]
+pub struct Levels {
+    /// Share of the samples above the mean.
+    pub upper_fraction: f64,
+    /// Medians of the samples above and below the mean.
+    pub upper: f64,
+    pub lower: f64,
+}
+
+pub fn levels(v: &[f64]) -> Levels {
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let median = |mut x: Vec<f64>| {
+        x.sort_by(f64::total_cmp);
+        x[x.len() / 2]
     };
-    let guess = fs / near_hz;
-    let (lo, hi) = ((guess * 0.8) as usize, (guess * 1.25) as usize);
-    let best = (lo..=hi).max_by(|&a, &b| r(a).total_cmp(&r(b))).unwrap();
-    let (a, b, c) = (r(best - 1), r(best), r(best + 1));
-    let shift = 0.5 * (a - c) / (a - 2.0 * b + c);
-    fs / (best as f64 + shift)
+    let upper: Vec<f64> = v.iter().copied().filter(|&x| x > mean).collect();
+    let lower: Vec<f64> = v.iter().copied().filter(|&x| x <= mean).collect();
+    Levels {
+        upper_fraction: upper.len() as f64 / v.len() as f64,
+        upper: median(upper),
+        lower: median(lower),
+    }
 }

@@ -17,7 +17,8 @@ PHRASE = json.load(open(os.path.join(HERE, "phrase.json")))
 FS = PHRASE["sample_rate"]
 DURATION = PHRASE["duration"]
 
-# Pitch tolerance of the issue (cents). The engine's ear settles the finger within about
+# Pitch tolerance (cents): 5 cents is about the just-noticeable difference for a sustained
+# tone in this register. The engine's ear settles the finger within about
 # 0.5 s; the pitch is measured over each note's last 0.5 s.
 PITCH_CENTS = 5.0
 failures = []

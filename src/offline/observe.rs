@@ -3,9 +3,10 @@
 //! whole string), the string's deflected shape along its length from the segments' modal
 //! state, and lifting the bow part-way (for measuring a free decay). Offline: allocates.
 
-use super::coupled::Coupled;
-use super::render::{Model, ProbeRow, RenderError, RenderSettings, render_with};
-use super::segment::Segment;
+use super::render::{ProbeRow, RenderError, RenderSettings, render_with};
+use crate::engine::coupled::Coupled;
+use crate::engine::segment::{Axis, Segment};
+use crate::engine::voice::Model;
 use crate::modal::asset::ModalAsset;
 use crate::model::StringId;
 
@@ -21,7 +22,7 @@ pub enum ObserveError {
 /// Deflection of `string` along y_S and z_S (m) at `x` metres from the bridge, the string's
 /// ends moving with the body. `x` is clamped to the sounding length.
 pub fn string_deflection(model: &Coupled, string: StringId, x: f64) -> [f64; 2] {
-    [1, 2].map(|axis| {
+    Axis::TRANSVERSE.map(|axis| {
         let seg = model.segment(string, axis);
         let x = x.clamp(0.0, seg.spec.length);
         Segment::dot(&seg.point_shape(x), &seg.x)

@@ -1,24 +1,13 @@
 //! Offline rendering of one bowed note: the driver `erhu render` and the tests share.
 
-use super::body::DrivenBody;
-use super::bow::BowInput;
-use super::coupled::{Coupled, CoupledSettings};
-use super::friction::FrictionLaw;
-use super::kishi::{IdealString, IdealStringSpec};
+use crate::engine::bow::{BowInput, directions};
+use crate::engine::coupled::{Coupled, CoupledError, CoupledSettings, SAMPLE_RATES};
+use crate::engine::friction::FrictionLaw;
+use crate::engine::instrument::{CONTROL_INTERVAL, FINGER_CLEARANCE};
+use crate::engine::voice::{Model, Voice};
 use crate::modal::asset::ModalAsset;
-use crate::modal::report::DampingPreset;
+use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
-
-/// Which of the paper's models renders.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Model {
-    /// Ideal string with fixed ends; the bridge force is its output (section 2.1).
-    Kishi,
-    /// Kishi's bridge force driving the FEM body one way (the author's earlier method).
-    Uncoupled,
-    /// Strings and body in one system (the paper's method).
-    Coupled,
-}
 
 /// What one render plays.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,9 +47,6 @@ pub struct Vibrato {
     pub rate_hz: f64,
     pub depth_cents: f64,
 }
-
-/// Samples between finger updates: 0.67 ms at 48 kHz, far below audible stepping.
-const FINGER_INTERVAL: usize = 32;
 
 /// One probe row: the bow point in the string's local axes, the contact, the outputs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -103,10 +89,10 @@ pub enum RenderError {
     TooHigh { freq: f64, stopped: f64, bow: f64 },
     #[error("mu_d ({mu_d}) must be below mu_s ({mu_s}) and v0 positive ({v0})")]
     Friction { mu_s: f64, mu_d: f64, v0: f64 },
-    #[error("slides and vibrato move the finger: they need the coupled model")]
-    FingerNeedsCoupled,
     #[error("slide or vibrato out of range: {0}")]
     Finger(String),
+    #[error(transparent)]
+    Model(#[from] CoupledError),
 }
 
 impl RenderSettings {
@@ -130,7 +116,7 @@ impl RenderSettings {
     }
 
     fn check(&self) -> Result<(), RenderError> {
-        if !(44_100.0..=192_000.0).contains(&self.sample_rate) {
+        if !SAMPLE_RATES.contains(&self.sample_rate) {
             return Err(RenderError::SampleRate(self.sample_rate));
         }
         if !(self.duration > 0.0 && self.duration <= 600.0) {
@@ -152,9 +138,6 @@ impl RenderSettings {
                 value: self.bow_force,
                 extra: " and non-negative",
             });
-        }
-        if (self.slide.is_some() || self.vibrato.is_some()) && self.model != Model::Coupled {
-            return Err(RenderError::FingerNeedsCoupled);
         }
         if let Some(sl) = self.slide
             && !(sl.to_hz.is_finite()
@@ -230,12 +213,10 @@ pub fn render_with(
     } else {
         "outer"
     };
-    let mu = ps.section.linear_density();
-    // The pegs tune the open string to its note: table 1's tensions give D4 + 0.23 cents and
-    // A4 + 0.04 cents at 0.387 m; the tension is trimmed by that much.
-    let table_open = (ps.section.tension / mu).sqrt() / (2.0 * ps.length);
+    // The finger's place for a pitch is the ideal string's, from the note's nominal open
+    // pitch; the strings keep table 1's tensions (which put D4 0.23 cents and A4 0.04 cents
+    // above their notes at 0.387 m), as the plugin's do before its ear tunes the pegs.
     let open = s.string.nominal_hz();
-    let tension = ps.section.tension * (open / table_open).powi(2);
     let freq = s.freq_hz.unwrap_or(open);
     if !(freq.is_finite() && freq > 0.0) {
         return Err(RenderError::Value {
@@ -260,109 +241,31 @@ pub fn render_with(
             extra: " and positive",
         });
     }
-    // The bow needs some string between it and the finger (5 mm, about a finger's width).
-    if bow_pos + 5e-3 > stopped {
+    if bow_pos + FINGER_CLEARANCE > stopped {
         return Err(RenderError::TooHigh {
             freq,
             stopped,
             bow: bow_pos,
         });
     }
-    let spec = IdealStringSpec {
-        length: stopped,
-        tension,
-        linear_density: mu,
-        bow_position: bow_pos,
-    };
-    let (string_zeta, body_damping) = match s.damping {
-        DampingPreset::Default => (
-            crate::model::LossFactors::default().strings / 2.0,
-            asset.body.damping_default.as_slice(),
-        ),
-        DampingPreset::Paper => (f64::NAN, asset.body.damping_paper.as_slice()),
-    };
-    let zeta = move |omega: f64| {
-        if string_zeta.is_nan() {
-            0.5e-4 * omega
-        } else {
-            string_zeta
+    if let Some(sl) = s.slide {
+        // The slide's target must be playable too.
+        if sl.to_hz < open * (1.0 - 1e-9) {
+            return Err(RenderError::BelowOpen {
+                freq: sl.to_hz,
+                open,
+                string: name,
+            });
         }
-    };
-    if s.model == Model::Coupled {
-        if let Some(sl) = s.slide {
-            // The slide's target must be playable too.
-            if sl.to_hz < open * (1.0 - 1e-9) {
-                return Err(RenderError::BelowOpen {
-                    freq: sl.to_hz,
-                    open,
-                    string: name,
-                });
-            }
-            let target = ps.length * open / sl.to_hz;
-            if bow_pos + 5e-3 > target {
-                return Err(RenderError::TooHigh {
-                    freq: sl.to_hz,
-                    stopped: target,
-                    bow: bow_pos,
-                });
-            }
+        let target = ps.length * open / sl.to_hz;
+        if bow_pos + FINGER_CLEARANCE > target {
+            return Err(RenderError::TooHigh {
+                freq: sl.to_hz,
+                stopped: target,
+                bow: bow_pos,
+            });
         }
-        let finger = (stopped, freq, ps.length * open);
-        return render_coupled(asset, s, finger, bow_pos, lift, sink);
     }
-    let mut string = IdealString::new(spec, s.sample_rate, zeta, s.law);
-    let mut body = (s.model == Model::Uncoupled).then(|| {
-        let receiver = asset
-            .point("receiver")
-            .expect("validated asset has a receiver");
-        DrivenBody::new(
-            asset,
-            body_damping,
-            s.sample_rate,
-            ps.bridge_point,
-            receiver,
-            [0.0, 0.0, 1.0],
-        )
-    });
-    let axes = ps.axes;
-    let (along, _) = super::bow::directions(s.bow_angle);
-    let n = (s.duration * s.sample_rate).round() as usize;
-    for i in 0..n {
-        let o = string.step(bow_at(s, i, lift));
-        let receiver_vel = match body.as_mut() {
-            Some(b) => {
-                // The string's bridge force, from its local axes (y_S, z_S) to global.
-                let [fy, fz] = o.bridge_force;
-                let f = [0, 1, 2].map(|c| fy * axes[1][c] + fz * axes[2][c]);
-                b.step(f)
-            }
-            None => f64::NAN,
-        };
-        let row = ProbeRow {
-            t: i as f64 / s.sample_rate,
-            disp: o.displacement,
-            vel: o.velocity,
-            vel_bow: along[0] * o.velocity[0] + along[1] * o.velocity[1],
-            friction: o.friction,
-            bridge_force: o.bridge_force,
-            receiver_vel,
-        };
-        sink(&row, None);
-    }
-    Ok(())
-}
-
-/// The coupled model: the bowed string stopped at `stopped`, the other string open.
-/// The coupled model; `finger` is (stopped length, its pitch, length × pitch constant).
-fn render_coupled(
-    asset: &ModalAsset,
-    s: &RenderSettings,
-    finger: (f64, f64, f64),
-    bow_pos: f64,
-    lift: usize,
-    mut sink: impl FnMut(&ProbeRow, Option<&Coupled>),
-) -> Result<(), RenderError> {
-    let (stopped, freq, length_times_freq) = finger;
     let mut lengths = [asset.strings[0].length, asset.strings[1].length];
     lengths[s.string.index()] = stopped;
     let settings = CoupledSettings {
@@ -373,13 +276,14 @@ fn render_coupled(
         sample_rate: s.sample_rate,
         body_max_hz: f64::INFINITY,
     };
-    let mut model = Coupled::new(asset, &settings, s.law);
-    let (along, _) = super::bow::directions(s.bow_angle);
+    let mut voice = Voice::new(asset, s.model, &settings, s.law)?;
+    let length_times_freq = ps.length * open;
+    let (along, _) = directions(s.bow_angle);
     let n = (s.duration * s.sample_rate).round() as usize;
     let moving = s.slide.is_some() || s.vibrato.is_some();
     for i in 0..n {
         let t = i as f64 / s.sample_rate;
-        if moving && i % FINGER_INTERVAL == 0 {
+        if moving && i % CONTROL_INTERVAL == 0 {
             let mut pitch = freq;
             if let Some(sl) = s.slide {
                 let x = ((t - sl.start) / sl.time).clamp(0.0, 1.0);
@@ -389,19 +293,23 @@ fn render_coupled(
                 pitch *= 2f64
                     .powf(v.depth_cents / 1200.0 * (std::f64::consts::TAU * v.rate_hz * t).sin());
             }
-            model.set_length(s.string, length_times_freq / pitch);
+            voice
+                .strings_mut()
+                .set_length(s.string, length_times_freq / pitch);
         }
-        let o = model.step(bow_at(s, i, lift));
+        let o = voice.step(bow_at(s, i, lift));
+        let st = o.strings;
         let row = ProbeRow {
             t,
-            disp: o.displacement,
-            vel: o.velocity,
-            vel_bow: along[0] * o.velocity[0] + along[1] * o.velocity[1],
-            friction: o.friction,
-            bridge_force: o.bridge_force,
-            receiver_vel: o.receiver_velocity,
+            disp: st.displacement,
+            vel: st.velocity,
+            vel_bow: along[0] * st.velocity[0] + along[1] * st.velocity[1],
+            friction: st.friction,
+            bridge_force: st.bridge_force,
+            receiver_vel: o.receiver_velocity.unwrap_or(f64::NAN),
         };
-        sink(&row, Some(&model));
+        let observed = (s.model == Model::Coupled).then(|| voice.strings());
+        sink(&row, observed);
     }
     Ok(())
 }

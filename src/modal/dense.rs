@@ -1,0 +1,197 @@
+//! Every mode of a system by a dense eigen-decomposition: slow (seconds for a few thousand
+//! DOFs) but it cannot miss a mode, which a slicing solver can. It checks the sparse
+//! solver on coarse meshes and gives the validation's reference solver its basis.
+
+use super::analysis::Modes;
+use super::shift_invert::{LdltShiftInvert, ShiftInvert};
+use crate::fem::System;
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
+use faer::sparse::linalg::matmul::sparse_dense_matmul;
+use faer::{Accum, Mat, Par, Side};
+
+/// Why the dense decomposition failed.
+#[derive(Debug, thiserror::Error)]
+#[error("dense eigen-decomposition failed: {0}")]
+pub struct DenseEigenError(String);
+
+/// Steps of inverse iteration refining the dense eigenvectors.
+const INVERSE_ITERATION_STEPS: usize = 3;
+
+/// Every mode of the full system below `max_freq_hz`, by a dense eigen-decomposition of
+/// the inverse (shift-invert at 0) problem: with `M = L Lᵀ`, `S = Lᵀ K⁻¹ L` (K⁻¹ applied by
+/// the sparse LDLᵀ of K) has eigenvalues `1/ω²` and `Φ = L⁻ᵀ Z` from its eigenvectors `Z`.
+/// Working with `K⁻¹` makes the audio-range modes the well-resolved top of the spectrum; the
+/// direct `L⁻¹ K L⁻ᵀ` loses them under the drilling and axial stiffnesses (its rounding is
+/// relative to ω_max², and the outer string's fundamental came out 1.2 cents off). On the
+/// coarse mesh (about 3,000 DOFs) this takes seconds and cannot miss a mode, which a slicing
+/// solver can. Residuals and energy shares as [`crate::modal::analysis::modes_below`] gives
+/// them.
+pub fn dense_modes_below(system: &System, max_freq_hz: f64) -> Result<Modes, DenseEigenError> {
+    let par = Par::rayon(0);
+    let md = system.mass.to_dense();
+    let llt = md
+        .llt(Side::Lower)
+        .map_err(|e| DenseEigenError(format!("mass not positive definite: {e:?}")))?;
+    let l = llt.L();
+    let mut op = LdltShiftInvert::new(&system.stiffness, &system.mass, par)
+        .map_err(|e| DenseEigenError(e.to_string()))?;
+    op.factor(0.0).map_err(|e| DenseEigenError(e.to_string()))?;
+    let mut x = l.to_owned();
+    op.solve_in_place(x.as_mut());
+    let mut sm = l.transpose() * &x;
+    let n = sm.nrows();
+    for i in 0..n {
+        for j in 0..i {
+            let v = 0.5 * (sm[(i, j)] + sm[(j, i)]);
+            sm[(i, j)] = v;
+            sm[(j, i)] = v;
+        }
+    }
+    let eig = sm
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| DenseEigenError(format!("{e:?}")))?;
+    let theta = eig.S().column_vector();
+    let lower_theta = (std::f64::consts::TAU * max_freq_hz).powi(-2);
+    // θ ascending: the modes below the cut are the top of the spectrum, lowest ω first.
+    let kept: Vec<usize> = (0..n)
+        .rev()
+        .take_while(|&i| theta[i] >= lower_theta)
+        .collect();
+    let m = kept.len();
+    let mut shapes = Mat::<f64>::from_fn(n, m, |r, c| eig.U()[(r, kept[c])]);
+    solve_upper_triangular_in_place(l.transpose(), shapes.as_mut(), par);
+    // One step of inverse iteration, Φ ← K⁻¹ M Φ, and Rayleigh-Ritz on that subspace: the
+    // dense solve leaves errors along the stiff (axial, drilling) directions that are small
+    // in energy but show in `Kφ`; the step shrinks them by the ratio of the eigenvalues,
+    // and Rayleigh-Ritz (in the inverse form) re-orthonormalises the basis.
+    // Three steps: the dense solve's rounding (and so what each step leaves) depends on the
+    // CPU and the kernels faer dispatches to; after two the worst residual below 2 kHz was
+    // 4e-8 on one AVX-512 machine and 1.2e-6 on an AVX2 one, after three 1.3e-7 there.
+    let mut eigenvalues = Vec::new();
+    for _ in 0..INVERSE_ITERATION_STEPS {
+        let mut y = Mat::<f64>::zeros(n, m);
+        sparse_dense_matmul(
+            y.as_mut(),
+            Accum::Replace,
+            system.mass.as_ref(),
+            shapes.as_ref(),
+            1.0,
+            par,
+        );
+        op.solve_in_place(y.as_mut());
+        (shapes, eigenvalues) = rayleigh_ritz_inverse(system, &mut op, y, par)?;
+    }
+    let m = eigenvalues.len();
+    let n = shapes.nrows();
+    let mut km = Mat::<f64>::zeros(n, m);
+    let mut mm = Mat::<f64>::zeros(n, m);
+    sparse_dense_matmul(
+        km.as_mut(),
+        Accum::Replace,
+        system.stiffness.as_ref(),
+        shapes.as_ref(),
+        1.0,
+        par,
+    );
+    sparse_dense_matmul(
+        mm.as_mut(),
+        Accum::Replace,
+        system.mass.as_ref(),
+        shapes.as_ref(),
+        1.0,
+        par,
+    );
+    let residuals = (0..m)
+        .map(|i| {
+            let (k, mv, lam) = (km.col(i), mm.col(i), eigenvalues[i]);
+            let r: f64 = (0..n)
+                .map(|j| (k[j] - lam * mv[j]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            r / (k.norm_l2() + lam.abs() * mv.norm_l2())
+        })
+        .collect();
+    let shares = |parts: &[crate::fem::Sparse]| -> Vec<Vec<f64>> {
+        let mut forms = vec![vec![0.0; parts.len()]; m];
+        let mut y = Mat::<f64>::zeros(n, m);
+        for (p, part) in parts.iter().enumerate() {
+            sparse_dense_matmul(
+                y.as_mut(),
+                Accum::Replace,
+                part.as_ref(),
+                shapes.as_ref(),
+                1.0,
+                par,
+            );
+            for (i, f) in forms.iter_mut().enumerate() {
+                f[p] = (shapes.col(i).transpose() * y.col(i)).max(0.0);
+            }
+        }
+        forms
+            .into_iter()
+            .map(|f| {
+                let total: f64 = f.iter().sum();
+                f.into_iter()
+                    .map(|e| if total > 0.0 { e / total } else { 0.0 })
+                    .collect()
+            })
+            .collect()
+    };
+    let kinetic = shares(&system.part_mass);
+    let strain = shares(&system.part_stiffness);
+    Ok(Modes {
+        eigenvalues,
+        shapes,
+        residuals,
+        kinetic,
+        strain,
+    })
+}
+
+/// Rayleigh-Ritz on the span of `basis` in the inverse form: the pencil `(M K⁻¹ M, M)`,
+/// whose eigenvalues are `1/ω²`. Forming `ΦᵀKΦ` instead would bring back the rounding of the
+/// stiff directions (`‖K‖` times machine precision) this whole route avoids. Returns the
+/// M-orthonormal Ritz vectors and `ω²`, ascending.
+fn rayleigh_ritz_inverse(
+    system: &System,
+    op: &mut LdltShiftInvert<'_>,
+    basis: Mat<f64>,
+    par: Par,
+) -> Result<(Mat<f64>, Vec<f64>), DenseEigenError> {
+    let (n, m) = (basis.nrows(), basis.ncols());
+    let mut mb = Mat::<f64>::zeros(n, m);
+    sparse_dense_matmul(
+        mb.as_mut(),
+        Accum::Replace,
+        system.mass.as_ref(),
+        basis.as_ref(),
+        1.0,
+        par,
+    );
+    let mut z = mb.clone();
+    op.solve_in_place(z.as_mut());
+    let sym = |a: Mat<f64>| Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
+    let sr = sym(mb.transpose() * &z);
+    let mr = sym(basis.transpose() * &mb);
+    let llt = mr
+        .llt(Side::Lower)
+        .map_err(|e| DenseEigenError(format!("reduced mass not definite: {e:?}")))?;
+    let lr = llt.L();
+    let mut a = sr;
+    solve_lower_triangular_in_place(lr, a.as_mut(), par);
+    let mut a = a.transpose().to_owned();
+    solve_lower_triangular_in_place(lr, a.as_mut(), par);
+    let eig = sym(a)
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| DenseEigenError(format!("{e:?}")))?;
+    // θ ascending: lowest ω² last.
+    let mut q = Mat::<f64>::from_fn(m, m, |r, c| eig.U()[(r, m - 1 - c)]);
+    solve_upper_triangular_in_place(lr.transpose(), q.as_mut(), par);
+    let theta = eig.S().column_vector();
+    Ok((
+        &basis * &q,
+        (0..m).map(|i| 1.0 / theta[m - 1 - i]).collect(),
+    ))
+}

@@ -1,0 +1,6 @@
+//! Offline drivers: a bowed note rendered to probe rows, and read-only views of the coupled
+//! model while it renders. They allocate and are for the CLI, the figures and the tests;
+//! nothing on the audio path imports them.
+
+pub mod observe;
+pub mod render;
