@@ -6,6 +6,7 @@ mod common;
 use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Body, Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
+use erhu::engine::instrument::CONTROL_INTERVAL;
 use erhu::modal::asset::ModalAsset;
 use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
@@ -330,7 +331,7 @@ fn on_a_body_held_still_the_coupled_string_is_kishis() {
 }
 
 /// A slide (the erhu's portamento): the finger moves from the open A4 to E5 over 0.2 s while
-/// bowing, the length updated every 32 samples. The pitch must arrive at E5 (within 10
+/// bowing, the length updated every control interval (32 samples). The pitch must arrive at E5 (within 10
 /// cents: the stopped string still loads the bridge, and the bowed pitch carries the
 /// friction's flattening), and the length updates must not click: the largest
 /// sample-to-sample jump of the receiver signal on an update's samples may not exceed the
@@ -356,7 +357,7 @@ fn a_slide_is_continuous_and_lands_in_tune() {
     );
     let (mut rec, mut vel) = (Vec::new(), Vec::new());
     for i in 0..t2 {
-        if i >= t0 && i <= t1 && (i - t0) % 32 == 0 {
+        if i >= t0 && i <= t1 && (i - t0) % CONTROL_INTERVAL == 0 {
             let x = (i - t0) as f64 / (t1 - t0) as f64;
             // Equal steps in pitch: the length falls geometrically.
             model.set_length(StringId::Outer, open * (440.0 / e5).powf(x));
@@ -370,7 +371,7 @@ fn a_slide_is_continuous_and_lands_in_tune() {
     // Jumps into sample i of the slide, on the update's sample and the one after, or not.
     let jump = |on_update: bool| {
         (t0 + 1..t1)
-            .filter(|i| ((i - t0) % 32 <= 1) == on_update)
+            .filter(|i| ((i - t0) % CONTROL_INTERVAL <= 1) == on_update)
             .map(|i| (rec[i] - rec[i - 1]).abs())
             .fold(0.0, f64::max)
     };
@@ -394,31 +395,32 @@ fn a_slide_is_continuous_and_lands_in_tune() {
     );
 }
 
-/// Blocks of 1, 64 and 4096 samples render the same note, and `reset` brings the model back
-/// to exactly its initial state (the second render equals the first bit for bit).
+/// `reset` brings the model back to exactly its initial state: after a stroke that moved
+/// the finger and the bow to the other string and back, a reset model renders the note bit
+/// for bit as a freshly built one. (Block sizes are the plugin's business: its tests render
+/// blocks of 1 to 8192 through the CLAP and VST3 hosts.)
 #[test]
-fn blocks_and_reset_do_not_change_the_output() {
+fn reset_restores_the_initial_state() {
     let asset = ModalAsset::embedded();
-    let n = 12_288;
-    let bows: Vec<BowInput> = (0..n)
-        .map(|i| BowInput {
-            speed: 0.5 + 0.2 * (i as f64 * 1e-3).sin(),
-            force: 1.0,
-            angle: 0.6,
-        })
-        .collect();
-    let render = |model: &mut Coupled, block: usize| {
-        let mut out = vec![0.0; n];
-        for (b, o) in bows.chunks(block).zip(out.chunks_mut(block)) {
-            model.process_block(b, o);
-        }
-        out
+    let bow = |i: usize| BowInput {
+        speed: 0.5 + 0.2 * (i as f64 * 1e-3).sin(),
+        force: 1.0,
+        angle: 0.6,
     };
-    let mut model = open_model(&asset, 48_000.0);
-    let reference = render(&mut model, 1);
-    for block in [64, 4096] {
-        model.reset();
-        assert_eq!(render(&mut model, block), reference, "block of {block}");
-    }
+    let render = |model: &mut Coupled| -> Vec<f64> {
+        (0..12_288)
+            .map(|i| model.step(bow(i)).receiver_velocity)
+            .collect()
+    };
+    let mut fresh = open_model(&asset, 48_000.0);
+    let reference = render(&mut fresh);
     assert!(reference.iter().any(|v| v.abs() > 1e-4));
+    let mut model = open_model(&asset, 48_000.0);
+    let placed = model.placement();
+    model.set_length(StringId::Outer, 0.8 * asset.strings[1].length);
+    model.set_bow(StringId::Inner, 0.04);
+    render(&mut model);
+    model.place(&placed);
+    model.reset();
+    assert_eq!(render(&mut model), reference);
 }

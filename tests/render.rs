@@ -37,8 +37,7 @@ fn cents(f: f64, want: f64) -> f64 {
 /// Schelleng's maximum bow force: within 2 cents of the note. The ideal string's modes sit
 /// exactly on its harmonics and the modal update is prewarped, so what remains is the
 /// friction's flattening, which grows with the force toward Schelleng's maximum (measured at
-/// most 1.1 cents here, C#5 and E4), and table 1's tensions, 0.23 cents (D4) and 0.04 cents
-/// (A4) above the notes.
+/// most 1.1 cents here, C#5 and E4).
 #[test]
 fn notes_across_the_range_are_in_tune() {
     for fs in [44_100.0, 48_000.0] {

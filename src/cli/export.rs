@@ -4,6 +4,7 @@ use super::{CouplingArg, MeshArg};
 use anyhow::Context;
 use erhu::fem::export::{write_dof_map, write_matrix_market};
 use erhu::fem::{Sparse, assemble};
+use erhu::modal::preset::PAPER_STIFFNESS_DAMPING;
 use erhu::model::ErhuModel;
 use std::fs;
 use std::io::BufWriter;
@@ -59,7 +60,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         write_matrix_market(
             w,
             &c,
-            &format!("damping C = 1e-4 K (the paper's preset)\n{note}"),
+            &format!("damping C = {PAPER_STIFFNESS_DAMPING:e} K (the paper's preset)\n{note}"),
         )
     })?;
     write(&a.out.join("dofs.csv"), |w| {
@@ -74,11 +75,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `C = 1e-4 K` on K's pattern; multiplier rows carry no damping.
+/// The paper's `C = β K` on K's pattern; multiplier rows carry no damping.
 fn paper_damping(k: &Sparse) -> Sparse {
     let mut c = k.clone();
     for v in c.val_mut() {
-        *v *= 1e-4;
+        *v *= PAPER_STIFFNESS_DAMPING;
     }
     c
 }

@@ -23,7 +23,7 @@ use super::segment::{Axis, AxisSpec, BowCommit, BowLoad, ModeDamping, Predicted,
 use super::simd::{Isa, Simd, WithSimd};
 use super::trapezoid::{self, Trapezoid};
 use crate::modal::asset::ModalAsset;
-use crate::modal::preset::DampingPreset;
+use crate::modal::preset::{DampingPreset, PAPER_STIFFNESS_DAMPING};
 use crate::model::StringId;
 
 /// Where the segment of `string` along `axis` sits in [`Coupled`]'s segments: string-major,
@@ -118,6 +118,18 @@ struct BowCoupling {
     w: [[f64; MAX_ROWS]; 2],
     q: [[f64; 2]; 2],
     y_bb: [f64; 2],
+}
+
+/// Where the pegs, the fingers and the bow are: what [`Coupled::place`] sets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placement {
+    /// Each string's tension (N), indexed by [`StringId::index`].
+    pub tension: [f64; 2],
+    /// Each string's sounding length, from the bridge to the finger or the nut (m).
+    pub length: [f64; 2],
+    pub bowed: StringId,
+    /// Bowing point, from the bridge (m).
+    pub bow_position: f64,
 }
 
 /// What one sample produced.
@@ -308,7 +320,7 @@ impl Coupled {
             DampingPreset::Default => {
                 ModeDamping::Constant(0.5 * crate::model::LossFactors::default().strings)
             }
-            DampingPreset::Paper => ModeDamping::Proportional(0.5e-4),
+            DampingPreset::Paper => ModeDamping::Proportional(0.5 * PAPER_STIFFNESS_DAMPING),
         };
         let body_damping = asset.body_damping(s.damping);
         let keeps = |k: usize| {
@@ -481,9 +493,11 @@ impl Coupled {
             model.open[st.index()] = s.lengths[st.index()] >= open_len * (1.0 - 1e-9);
         }
         model.refresh_masks();
-        for st in StringId::BOTH {
-            model.set_length(st, s.lengths[st.index()]);
-        }
+        let placement = Placement {
+            length: s.lengths,
+            ..model.placement()
+        };
+        model.place(&placement);
         Ok(model)
     }
 
@@ -508,33 +522,76 @@ impl Coupled {
         self.body_moves && (self.rows[i].end == 0 || self.open[self.row_string[i]])
     }
 
-    /// Sets the sounding length of a string (the finger's distance from the bridge), in
-    /// place and without allocating: its segments retune keeping each mode's action (E/ω), and
-    /// the interface solve is refreshed. At the open length the nut couples to the body;
-    /// shorter, the far end is held by the finger.
-    pub fn set_length(&mut self, string: StringId, length: f64) {
-        let si = string.index();
-        let open_len = self.open_length[si];
-        let length = if length.is_finite() {
-            length.clamp(0.02 * open_len, open_len)
-        } else {
-            open_len
-        };
-        let open = length >= open_len * (1.0 - 1e-9);
+    /// Where the pegs, the fingers and the bow are now.
+    pub fn placement(&self) -> Placement {
+        Placement {
+            tension: StringId::BOTH.map(|st| self.tension(st)),
+            length: StringId::BOTH.map(|st| self.length(st)),
+            bowed: self.bowed(),
+            bow_position: self.bow_position,
+        }
+    }
+
+    /// Sets the pegs (tensions), the fingers (sounding lengths) and the bow at once, in place
+    /// and without allocating, with one refresh of the interface solve (a 16 × 16 inversion)
+    /// however many of them changed. Strings whose tension or length changed retune keeping
+    /// each mode's action (E/ω). At the open length the nut couples to the body; shorter,
+    /// the far end is held by the finger. A tension that is not finite and positive keeps
+    /// the string's; a length that is not finite is the open length, and any length is kept
+    /// within 2% to 100% of it; the bow stays between 1 mm from the bridge and the nut.
+    pub fn place(&mut self, p: &Placement) {
         self.shift_friction(-1.0);
-        for r in 0..self.rows.len() {
-            if self.row_string[r] == si && self.rows[r].end == 0 {
-                let seg = self.rows[r].segment;
-                self.segments[seg].retune(length);
+        for st in StringId::BOTH {
+            let si = st.index();
+            let open_len = self.open_length[si];
+            let length = if p.length[si].is_finite() {
+                p.length[si].clamp(0.02 * open_len, open_len)
+            } else {
+                open_len
+            };
+            let tension = p.tension[si];
+            let retension = tension.is_finite() && tension > 0.0 && tension != self.tension(st);
+            if retension {
+                for axis in Axis::TRANSVERSE {
+                    self.segments[segment_id(st, axis)].spec.stiffness = tension;
+                }
+            }
+            if retension || length != self.length(st) {
+                for axis in Axis::ALL {
+                    self.segments[segment_id(st, axis)].retune(length);
+                }
+            }
+            let open = length >= open_len * (1.0 - 1e-9);
+            if self.open[si] != open {
+                if !open {
+                    self.stop_far_ends(si);
+                }
+                self.open[si] = open;
+                self.refresh_masks();
             }
         }
-        if self.open[si] != open {
-            if !open {
-                self.stop_far_ends(si);
-            }
-            self.open[si] = open;
-            self.refresh_masks();
+        self.bow_segments = Axis::TRANSVERSE.map(|axis| segment_id(p.bowed, axis));
+        if p.bow_position.is_finite() {
+            self.bow_position = p
+                .bow_position
+                .clamp(1e-3, self.open_length[p.bowed.index()]);
         }
+        self.refresh_interface();
+        self.shift_friction(1.0);
+    }
+
+    /// Sets the sounding length of a string (the finger's distance from the bridge): a
+    /// [`place`](Self::place) that moves one finger.
+    pub fn set_length(&mut self, string: StringId, length: f64) {
+        let mut p = self.placement();
+        p.length[string.index()] = length;
+        self.place(&p);
+    }
+
+    /// The interface solve for the segments as they are now: each row's end response, the
+    /// bow's shapes, G = h²/4 (string compliance) + the body's compliance on the rows that
+    /// see it, its inverse, and the bow's coupling through it.
+    fn refresh_interface(&mut self) {
         for (i, row) in self.rows.iter().enumerate() {
             let seg = &self.segments[row.segment];
             let e = &mut self.end_response[i];
@@ -543,7 +600,6 @@ impl Coupled {
             seg.solve(e);
         }
         self.refresh_bow_shapes();
-        // G = h²/4 (string compliance) + body compliance on the unmasked rows.
         let nr = self.rows.len();
         let h = self.h;
         let mut seen = [false; MAX_ROWS];
@@ -575,7 +631,6 @@ impl Coupled {
             }
         }
         self.refresh_bow_coupling();
-        self.shift_friction(1.0);
     }
 
     /// The finger comes down on a ringing open string: it stops the string where it is, so
@@ -637,33 +692,22 @@ impl Coupled {
         }
     }
 
-    /// Moves the bow to `string`, `position` from the bridge (m), in place and without
-    /// allocating. The position is kept within the sounding length.
+    /// Moves the bow to `string`, `position` from the bridge (m): a [`place`](Self::place)
+    /// that moves the bow. The position is kept within the string's open length.
     pub fn set_bow(&mut self, string: StringId, position: f64) {
-        self.shift_friction(-1.0);
-        self.bow_segments = Axis::TRANSVERSE.map(|axis| segment_id(string, axis));
-        let open_len = self.open_length[string.index()];
-        self.bow_position = if position.is_finite() {
-            position.clamp(1e-3, open_len)
-        } else {
-            self.bow_position
-        };
-        self.refresh_bow_shapes();
-        self.refresh_bow_coupling();
-        self.shift_friction(1.0);
+        let mut p = self.placement();
+        p.bowed = string;
+        p.bow_position = position;
+        self.place(&p);
     }
 
-    /// Sets the tension of `string` (N), as its peg does, in place and without allocating:
-    /// the transverse segments retune keeping each mode's action (axial and torsional
-    /// stiffness do not depend on the tension).
+    /// Sets the tension of `string` (N), as its peg does: a [`place`](Self::place) that turns
+    /// one peg. The transverse segments retune keeping each mode's action; axial and
+    /// torsional stiffness do not depend on the tension.
     pub fn set_tension(&mut self, string: StringId, tension: f64) {
-        if !(tension.is_finite() && tension > 0.0) {
-            return;
-        }
-        for axis in Axis::TRANSVERSE {
-            self.segments[segment_id(string, axis)].spec.stiffness = tension;
-        }
-        self.set_length(string, self.length(string));
+        let mut p = self.placement();
+        p.tension[string.index()] = tension;
+        self.place(&p);
     }
 
     /// Tension of `string` (N).
@@ -711,14 +755,6 @@ impl Coupled {
             }
         }
         self.bow_coupling = bc;
-    }
-
-    /// Renders a block: one bow input per sample in, the receiver velocity per sample out.
-    /// Equivalent to calling [`step`](Self::step) per sample, whatever the block length.
-    pub fn process_block(&mut self, bow: &[BowInput], receiver: &mut [f64]) {
-        for (b, out) in bow.iter().zip(receiver.iter_mut()) {
-            *out = self.step(*b).receiver_velocity;
-        }
     }
 
     /// Replaces the friction constants (clamped to a physical range).

@@ -9,7 +9,7 @@
 //! has died away is not stepped at all.
 
 use super::bow::BowInput;
-use super::coupled::{CoupledError, CoupledSettings};
+use super::coupled::{CoupledError, CoupledSettings, Placement};
 use super::friction::FrictionLaw;
 use super::intonation::Ear;
 use super::voice::{Model, Voice};
@@ -249,36 +249,34 @@ impl Instrument {
         (peg * self.length_times_hz[string.index()] / hz).min(open)
     }
 
-    /// Applies the pegs, the finger and the bow of `g` to one voice.
+    /// Applies the pegs, the finger and the bow of `g` to one voice, with one refresh of
+    /// its interface solve.
     fn place(&mut self, voice: usize, g: &Gesture, finger_hz: Option<f64>) {
-        for st in StringId::BOTH {
-            let ratio = (self.set_peg[st.index()] / 1200.0).exp2();
-            let tension = self.nominal_tension[st.index()] * ratio * ratio;
-            let v = self.voices[voice].strings_mut();
-            if v.tension(st) != tension {
-                v.set_tension(st, tension);
-            }
-        }
-        let other = StringId::BOTH[1 - g.string.index()];
+        let tension = [0, 1].map(|i| {
+            let ratio = (self.set_peg[i] / 1200.0).exp2();
+            self.nominal_tension[i] * ratio * ratio
+        });
         // Open is the nut's length, whatever the peg: a finger a hair from the nut would
         // stop the string there, and its held end pumps energy.
         let length = match finger_hz {
             Some(hz) => self.finger_length(g.string, hz),
             None => self.open_length[g.string.index()],
         };
-        let position = g
+        let bow_position = g
             .bow_position
             .min(MAX_BETA * length)
             .clamp(1e-3, (length - FINGER_CLEARANCE).max(1e-3));
-        let open_other = self.open_length[other.index()];
-        let v = self.voices[voice].strings_mut();
-        if v.length(other) < open_other {
-            // The finger has left the other string: it sounds open.
-            v.set_length(other, open_other);
-        }
-        v.set_length(g.string, length);
-        v.set_bow(g.string, position);
-        v.set_law(g.law);
+        // The finger has left the other string: it sounds open.
+        let mut lengths = self.open_length;
+        lengths[g.string.index()] = length;
+        let strings = self.voices[voice].strings_mut();
+        strings.place(&Placement {
+            tension,
+            length: lengths,
+            bowed: g.string,
+            bow_position,
+        });
+        strings.set_law(g.law);
         self.force_scale = bow_force_scale(length, self.open_length[g.string.index()]);
     }
 
@@ -375,13 +373,6 @@ impl Instrument {
         let voice = &mut self.voices[v];
         let sample = voice.step(bow);
         output_gain(voice.model()) * voice.sound(&sample)
-    }
-
-    /// Renders `out.len()` samples of the same gesture.
-    pub fn process_block(&mut self, g: &Gesture, out: &mut [f64]) {
-        for o in out {
-            *o = self.step(g);
-        }
     }
 
     fn watch_silence(&mut self, out: f64, force: f64) {

@@ -1,7 +1,7 @@
 //! Damping models, applied per mode (the engine runs modal coordinates).
 //!
-//! - Rayleigh stiffness-proportional `C = β K` (the paper: β = 1e-4 s): a mode at ω gets
-//!   `ζ = β ω / 2`, which grows with frequency (ζ ≈ 0.14 at 440 Hz).
+//! - Rayleigh `C = α M + β K`; stiffness-proportional (α = 0) a mode at ω gets `ζ = β ω / 2`,
+//!   which grows with frequency.
 //! - Loss factors per part by the modal strain energy method: `ζ = ½ Σ_p η_p E_p / E`, where
 //!   `E_p / E` is the part's share of the mode's strain energy. The standard way to give an
 //!   assembled structure of different materials its damping (Johnson & Kienholz, AIAA J. 20,
@@ -17,14 +17,6 @@ pub enum Damping {
 }
 
 impl Damping {
-    /// The paper's `C = 1e-4 K`.
-    pub fn paper() -> Self {
-        Damping::Rayleigh {
-            alpha: 0.0,
-            beta: 1e-4,
-        }
-    }
-
     /// Damping ratio of a mode with angular frequency `omega` and the given strain-energy
     /// shares per part.
     pub fn ratio(&self, omega: f64, strain_shares: &[f64]) -> f64 {
@@ -52,10 +44,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn paper_damping_at_440_hz_is_about_q_3_6() {
-        let zeta = Damping::paper().ratio(std::f64::consts::TAU * 440.0, &[]);
-        assert!((zeta - 0.1382).abs() < 1e-3, "{zeta}");
-        assert!((1.0 / (2.0 * zeta) - 3.6).abs() < 0.05);
+    fn stiffness_proportional_damping_grows_with_frequency() {
+        let d = Damping::Rayleigh {
+            alpha: 0.0,
+            beta: 2e-4,
+        };
+        assert!((d.ratio(1000.0, &[]) - 0.1).abs() < 1e-15);
+        assert!((d.ratio(2000.0, &[]) - 0.2).abs() < 1e-15);
     }
 
     #[test]

@@ -4,6 +4,10 @@
 use crate::fem::Damping;
 use crate::model::LossFactors;
 
+/// The paper's damping `C = β K`: β (s). It gives a 440 Hz mode ζ ≈ 0.14 (Q ≈ 3.6), far more
+/// than a real string's, which is why it is a preset for study and not the default.
+pub const PAPER_STIFFNESS_DAMPING: f64 = 1e-4;
+
 /// The damping presets users choose between.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -21,7 +25,24 @@ impl DampingPreset {
     pub fn damping(self) -> Damping {
         match self {
             DampingPreset::Default => Damping::LossFactors(LossFactors::default().per_part()),
-            DampingPreset::Paper => Damping::paper(),
+            DampingPreset::Paper => Damping::Rayleigh {
+                alpha: 0.0,
+                beta: PAPER_STIFFNESS_DAMPING,
+            },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_damping_at_440_hz_is_about_q_3_6() {
+        let zeta = DampingPreset::Paper
+            .damping()
+            .ratio(std::f64::consts::TAU * 440.0, &[]);
+        assert!((zeta - 0.1382).abs() < 1e-3, "{zeta}");
+        assert!((1.0 / (2.0 * zeta) - 3.6).abs() < 0.05);
     }
 }

@@ -213,9 +213,9 @@ pub fn render_with(
     } else {
         "outer"
     };
-    // The finger's place for a pitch is the ideal string's, from the note's nominal open
-    // pitch; the strings keep table 1's tensions (which put D4 0.23 cents and A4 0.04 cents
-    // above their notes at 0.387 m), as the plugin's do before its ear tunes the pegs.
+    // The pegs tune each open string to its note (table 1's tensions put D4 0.23 cents and
+    // A4 0.04 cents above it at 0.387 m), and the finger's place for a pitch is the ideal
+    // string's from there.
     let open = s.string.nominal_hz();
     let freq = s.freq_hz.unwrap_or(open);
     if !(freq.is_finite() && freq > 0.0) {
@@ -277,6 +277,11 @@ pub fn render_with(
         body_max_hz: f64::INFINITY,
     };
     let mut voice = Voice::new(asset, s.model, &settings, s.law)?;
+    for st in StringId::BOTH {
+        voice
+            .strings_mut()
+            .set_tension(st, tuned_tension(asset, st));
+    }
     let length_times_freq = ps.length * open;
     let (along, _) = directions(s.bow_angle);
     let n = (s.duration * s.sample_rate).round() as usize;
@@ -312,6 +317,13 @@ pub fn render_with(
         sink(&row, observed);
     }
     Ok(())
+}
+
+/// The tension (N) that tunes `string`'s open length to its note, as its peg would.
+pub fn tuned_tension(asset: &ModalAsset, string: StringId) -> f64 {
+    let ps = &asset.strings[string.index()];
+    let table_open = (ps.section.tension / ps.section.linear_density()).sqrt() / (2.0 * ps.length);
+    ps.section.tension * (string.nominal_hz() / table_open).powi(2)
 }
 
 /// The bow of sample `i`: the settings' bow, lifted from sample `lift` on.
