@@ -10,7 +10,6 @@ use erhu::engine::instrument::CONTROL_INTERVAL;
 use erhu::modal::asset::ModalAsset;
 use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
-use faer::{Mat, Side};
 
 /// The paper's run (section 4.3): θ = 45°, f_B = 1.46 N, v_B = 0.70 m/s.
 const PAPER_BOW: BowInput = BowInput {
@@ -36,18 +35,7 @@ fn open_model_to(asset: &ModalAsset, fs: f64, body_max_hz: f64) -> Coupled {
 }
 
 fn dense_eigen_hz(m: &[Vec<f64>], k: &[Vec<f64>]) -> Vec<f64> {
-    let n = m.len();
-    let mm = Mat::<f64>::from_fn(n, n, |i, j| m[i][j]);
-    let km = Mat::<f64>::from_fn(n, n, |i, j| k[i][j]);
-    let l = mm.llt(Side::Lower).expect("mass positive definite");
-    let mut li = Mat::<f64>::zeros(n, n);
-    faer::linalg::triangular_inverse::invert_lower_triangular(li.as_mut(), l.L(), faer::Par::Seq);
-    let c = &li * &km * li.transpose();
-    let mut ev = c.self_adjoint_eigenvalues(Side::Lower).unwrap();
-    ev.sort_by(f64::total_cmp);
-    ev.into_iter()
-        .map(|l| l.max(0.0).sqrt() / std::f64::consts::TAU)
-        .collect()
+    common::dense_eigen(m, k).0
 }
 
 /// The check that the substructuring is right: for open strings, the run-time coupled

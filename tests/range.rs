@@ -81,6 +81,16 @@ fn every_semitone_from_d4_to_a6_is_in_tune() {
         render(&mut perf, &mut inst, &c, 0.1);
     }
     assert!(bad.is_empty(), "out of tune or not Helmholtz: {bad:?}");
+    // What the ear corrects is bounded by the physics, not only by its own 60-cent limit:
+    // the formula finger's distance from the note is the linear mode's departure from the
+    // ideal string (up to 14 cents, tests/intonation.rs) plus the flattening of the bowed
+    // pitch below that mode (within 8 cents, asserted there). Measured 15.9 cents.
+    let largest = inst.largest_correction_cents();
+    eprintln!("largest correction the ear applied: {largest:+.2} cents");
+    assert!(
+        largest.abs() < 22.0,
+        "the ear corrected the finger by {largest:+.1} cents"
+    );
 }
 
 /// Largest sample-to-sample step of `x`.

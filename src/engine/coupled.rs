@@ -908,6 +908,14 @@ impl Coupled {
         }
     }
 
+    /// Where the sine modes of `string`'s segment along `axis` sit among the coordinates of
+    /// [`dense_system`](Self::dense_system).
+    pub fn dense_range(&self, string: StringId, axis: Axis) -> std::ops::Range<usize> {
+        let id = segment_id(string, axis);
+        let start: usize = self.segments[..id].iter().map(|s| s.modes()).sum();
+        start..start + self.segments[id].modes()
+    }
+
     /// Continuous-time mass and stiffness of the coupled system in coordinates (every
     /// segment's sine modes, then the body modes), the string ends slaved to the body: the
     /// run-time model's eigenproblem without the residual flexibility, for checking against

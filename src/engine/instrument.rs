@@ -233,6 +233,25 @@ impl Instrument {
         self.idle
     }
 
+    /// Sounding length of `string` on the model playing now (m): where the finger stops it,
+    /// or the open length.
+    pub fn sounding_length(&self, string: StringId) -> f64 {
+        self.voices[self.active].strings().length(string)
+    }
+
+    /// Turns the player's ear on (the default) or off. Off, the finger stops each note where
+    /// the ideal string's formula puts it and the pegs stay at table 1's tensions: the model's
+    /// own intonation, uncorrected.
+    pub fn set_ear(&mut self, on: bool) {
+        self.ear.set_hearing(on);
+    }
+
+    /// The largest correction (cents, finger or peg) the ear has applied since the last
+    /// reset: how far the model's own intonation was off where it played.
+    pub fn largest_correction_cents(&self) -> f64 {
+        self.ear.largest_correction_cents()
+    }
+
     /// The peg's correction the ear has learned for `string` (cents).
     pub fn peg_cents(&self, string: StringId) -> f64 {
         self.ear.peg_cents(string)

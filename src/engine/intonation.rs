@@ -65,6 +65,12 @@ pub struct Ear {
     wanted_samples: u64,
     /// Smallest and largest bow force over the window.
     force_range: (f64, f64),
+    /// Whether the ear listens: off, it corrects nothing, and the finger and the pegs stay
+    /// where the string's formula puts them (for measuring the model's own intonation).
+    hearing: bool,
+    /// The largest correction the hand has applied since the last reset (cents, either
+    /// sign), to fingers and pegs alike: how far the model's own intonation is off.
+    largest_applied: f64,
 }
 
 impl Ear {
@@ -83,7 +89,23 @@ impl Ear {
             wanted_sum: 0.0,
             wanted_samples: 0,
             force_range: (f64::INFINITY, 0.0),
+            hearing: true,
+            largest_applied: 0.0,
         }
+    }
+
+    /// Turns the ear on or off. Off, it forgets what it learned and corrects nothing.
+    pub fn set_hearing(&mut self, on: bool) {
+        if !on {
+            self.reset();
+        }
+        self.hearing = on;
+    }
+
+    /// The largest correction (cents, finger or peg) the hand has applied since the last
+    /// reset.
+    pub fn largest_correction_cents(&self) -> f64 {
+        self.largest_applied
     }
 
     /// The remembered positions either side of `wanted_hz` on `string` and the weight of the
@@ -136,6 +158,7 @@ impl Ear {
         self.peg = [0.0; 2];
         self.peg_applied = [0.0; 2];
         self.clock = 0;
+        self.largest_applied = 0.0;
     }
 
     /// Moves the hand for `samples` samples towards what was learned for the note being
@@ -143,7 +166,13 @@ impl Ear {
     /// [`SLEW_CENTS_PER_SECOND`]. Called at the rate the finger is placed, not per sample.
     pub fn move_hand(&mut self, string: StringId, wanted_hz: f64, open: bool, samples: usize) {
         let step = SLEW_CENTS_PER_SECOND * samples as f64 / self.sample_rate;
-        let slew = |hand: &mut f64, target: f64| *hand += (target - *hand).clamp(-step, step);
+        let largest = &mut self.largest_applied;
+        let mut slew = |hand: &mut f64, target: f64| {
+            *hand += (target - *hand).clamp(-step, step);
+            if hand.abs() > largest.abs() {
+                *largest = *hand;
+            }
+        };
         let si = string.index();
         if open {
             slew(&mut self.peg_applied[si], self.peg[si]);
@@ -167,6 +196,9 @@ impl Ear {
         open: bool,
         bow_force: f64,
     ) {
+        if !self.hearing {
+            return;
+        }
         self.clock += 1;
         let onset = slipping && !self.was_slipping;
         self.was_slipping = slipping;

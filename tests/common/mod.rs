@@ -51,3 +51,32 @@ pub fn levels(v: &[f64]) -> Levels {
         lower: median(lower),
     }
 }
+
+/// Eigenpairs of the dense pencil `(k, m)` (m positive definite): frequencies (Hz, ascending)
+/// and their M-orthonormal eigenvectors as columns of the returned rows-of-columns matrix
+/// (`vectors[c][i]` is coordinate `i` of mode `c`).
+pub fn dense_eigen(m: &[Vec<f64>], k: &[Vec<f64>]) -> (Vec<f64>, Vec<Vec<f64>>) {
+    use faer::{Mat, Side};
+    let n = m.len();
+    let mm = Mat::<f64>::from_fn(n, n, |i, j| m[i][j]);
+    let km = Mat::<f64>::from_fn(n, n, |i, j| k[i][j]);
+    let l = mm.llt(Side::Lower).expect("mass positive definite");
+    let mut li = Mat::<f64>::zeros(n, n);
+    faer::linalg::triangular_inverse::invert_lower_triangular(li.as_mut(), l.L(), faer::Par::Seq);
+    let c = &li * &km * li.transpose();
+    let eig = c.self_adjoint_eigen(Side::Lower).expect("eigen");
+    // x = L⁻ᵀ z.
+    let x = li.transpose() * eig.U();
+    let s = eig.S().column_vector();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| s[a].total_cmp(&s[b]));
+    let hz = order
+        .iter()
+        .map(|&c| s[c].max(0.0).sqrt() / std::f64::consts::TAU)
+        .collect();
+    let vectors = order
+        .iter()
+        .map(|&c| (0..n).map(|i| x[(i, c)]).collect())
+        .collect();
+    (hz, vectors)
+}

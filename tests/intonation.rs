@@ -1,0 +1,159 @@
+//! The model's own intonation, the ear off: the finger stops each note where the ideal
+//! string's formula puts it, the pegs stay at table 1's tensions, and the performer bows as
+//! the plugin does (its default patch: the bow within 0.2 of the sounding length, the force
+//! scaled with it). Every semitone of both strings is compared with the coupled model's own
+//! linear fundamental for the length the finger left, not with the equal-tempered note: what
+//! the ear would have to correct is then the physics' own pitch error, bounded here.
+//!
+//! The body splits each string's fundamental into a mode mostly in y_S and one mostly in z_S
+//! (their difference is the beat of figs. 17-19), and near a body resonance into several.
+//! The plugin bows along y_S (angle 0), so the bowed pitch is compared with the mode that has
+//! the largest share in the bowed string's y_S sine modes. What separates them is the
+//! flattening effect: Helmholtz motion sounds below the string's own fundamental by an amount
+//! that grows with the bow force, a few cents at ordinary forces and about ten near
+//! Schelleng's maximum (McIntyre, Schumacher & Woodhouse 1981, "Aperiodicity in bowed-string
+//! motion"). Measured here, at the plugin's default force: from 6.1 cents flat (F4 on the
+//! inner string, which slips twice a period where the ear's finger would not put it; the
+//! open A4, at full force, 5.5) to 2.1 cents sharp. Asserted: within 8 cents either way, below the
+//! flattening at the maximum force and far inside the 60 cents the ear may correct. The
+//! formula finger itself is off the note by what the body and the stiffness do to the
+//! linear mode: up to 14 cents flat at D#6 on the outer string, where a body mode near
+//! 1.26 kHz pulls the string's fundamental down.
+
+mod common;
+
+use erhu::engine::coupled::{Coupled, CoupledSettings};
+use erhu::engine::instrument::Instrument;
+use erhu::engine::segment::Axis;
+use erhu::figures::measure::pitch;
+use erhu::modal::asset::ModalAsset;
+use erhu::model::StringId;
+use erhu::plugin::params::StringChoice;
+use erhu::plugin::performer::{Controls, Event, Performer};
+
+const FS: f64 = 48_000.0;
+/// As the plugin steps its body.
+const BODY_MAX_HZ: f64 = 10_000.0;
+
+fn hz(key: u8) -> f64 {
+    440.0 * ((key as f64 - 69.0) / 12.0).exp2()
+}
+
+/// The coupled model's string-dominated modes within 3% of `near_hz` with `string` stopped
+/// at `length`: (Hz, share of the mode's modal mass in the string's y_S and z_S sine modes).
+fn linear_modes(
+    asset: &ModalAsset,
+    string: StringId,
+    length: f64,
+    near_hz: f64,
+) -> Vec<(f64, [f64; 2])> {
+    let mut lengths = [asset.strings[0].length, asset.strings[1].length];
+    lengths[string.index()] = length;
+    let settings = CoupledSettings {
+        bowed: string,
+        bow_position: 0.1 * length,
+        lengths,
+        damping: erhu::modal::preset::DampingPreset::Default,
+        sample_rate: FS,
+        body_max_hz: BODY_MAX_HZ,
+    };
+    let model = Coupled::new(asset, &settings, Default::default()).expect("coupled model");
+    let (m, k) = model.dense_system();
+    let (freqs, vectors) = common::dense_eigen(&m, &k);
+    let planes = [Axis::Y, Axis::Z].map(|a| model.dense_range(string, a));
+    freqs
+        .iter()
+        .zip(&vectors)
+        .filter(|(f, _)| (**f / near_hz - 1.0).abs() < 0.03)
+        .map(|(&f, x)| {
+            // Mass-weighted share: xᵀ M x is 1; the sine modes have unit modal mass.
+            let mx: Vec<f64> = m
+                .iter()
+                .map(|row| row.iter().zip(x).map(|(a, b)| a * b).sum())
+                .collect();
+            let share = planes.clone().map(|r| r.map(|i| x[i] * mx[i]).sum::<f64>());
+            (f, share)
+        })
+        .filter(|(_, s)| s[0] + s[1] > 0.3)
+        .collect()
+}
+
+#[test]
+fn the_bowed_pitch_is_the_coupled_strings_own() {
+    let asset = ModalAsset::embedded();
+    let mut worst = (0.0f64, StringId::Inner, 0u8);
+    for (string, choice, keys) in [
+        (StringId::Inner, StringChoice::Inner, 62u8..=81),
+        (StringId::Outer, StringChoice::Outer, 69u8..=93),
+    ] {
+        let c = Controls {
+            string: choice,
+            ..Controls::default()
+        };
+        let mut inst = Instrument::new(&asset, FS, BODY_MAX_HZ).unwrap();
+        inst.set_ear(false);
+        let mut perf = Performer::new(FS);
+        for key in keys {
+            perf.event(
+                Event::NoteOn {
+                    key,
+                    hz: hz(key),
+                    velocity: 0.8,
+                },
+                &c,
+                &inst,
+            );
+            let n = (1.5 * FS) as usize;
+            let (mut out, mut slips, mut was) = (Vec::with_capacity(n), 0, false);
+            for i in 0..n {
+                let g = perf.next(&c);
+                out.push(inst.step(&g));
+                let s = inst.slipping();
+                if i >= n / 3 * 2 && s && !was {
+                    slips += 1;
+                }
+                was = s;
+            }
+            let tail = &out[n / 3 * 2..];
+            let (bowed, _) = pitch(tail, FS, hz(key));
+            let length = inst.sounding_length(string);
+            let modes = linear_modes(&asset, string, length, hz(key));
+            let per_period = slips as f64 / (0.5 * bowed);
+            eprintln!(
+                "{string:?} key {key}: bowed {bowed:.2} Hz, {per_period:.3} slips/period, length {length:.4}; linear {:?}",
+                modes
+                    .iter()
+                    .map(|(f, s)| format!(
+                        "{f:.2} ({:.2}/{:.2}, {:+.1} c)",
+                        s[0],
+                        s[1],
+                        1200.0 * (bowed / f).log2()
+                    ))
+                    .collect::<Vec<_>>()
+            );
+            let own = modes
+                .iter()
+                .max_by(|a, b| a.1[0].total_cmp(&b.1[0]))
+                .map(|(f, _)| *f)
+                .unwrap_or_else(|| panic!("{string:?} key {key}: no string mode near the note"));
+            let cents = 1200.0 * (bowed / own).log2();
+            if cents.abs() > worst.0.abs() {
+                worst = (cents, string, key);
+            }
+            assert!(
+                cents.abs() < 8.0,
+                "{string:?} key {key}: bowed {bowed:.2} Hz is {cents:+.1} cents from the string's own {own:.2} Hz"
+            );
+            perf.event(Event::NoteOff { key }, &c, &inst);
+            for _ in 0..(0.1 * FS) as usize {
+                let g = perf.next(&c);
+                inst.step(&g);
+            }
+        }
+        assert_eq!(inst.largest_correction_cents(), 0.0, "the ear is off");
+    }
+    eprintln!(
+        "worst: {:+.2} cents ({:?} key {})",
+        worst.0, worst.1, worst.2
+    );
+}
