@@ -16,7 +16,7 @@ fn main() {
         (false, true, 1.0),
         (true, true, 1.0),
     ] {
-        let mut asset = ModalAsset::embedded();
+        let mut asset = ModalAsset::embedded().into_inner();
         if rigid {
             asset.hold_body_still();
         }
@@ -26,6 +26,7 @@ fn main() {
                 s.section.i_z = 1e-30;
             }
         }
+        let asset = asset.validated().expect("asset");
         let settings = CoupledSettings {
             bowed: StringId::Inner,
             bow_position: asset.strings[0].paper_bow_distance,

@@ -6,15 +6,15 @@ mod common;
 
 use common::rel;
 use erhu::fem::{Coupling, assemble};
-use erhu::modal::asset::{AssetError, FORMAT_VERSION, ModalAsset};
+use erhu::modal::asset::{AssetError, FORMAT_VERSION, ModalAsset, ValidAsset};
 use erhu::modal::reduce::{ReduceOptions, body_mesh, reduce};
 use erhu::modal::shift_invert::{LdltShiftInvert, ShiftInvert};
 use erhu::model::{Dimensions, ErhuModel, Materials, MeshSize, StringId};
 use faer::{Mat, Par};
 use std::sync::OnceLock;
 
-fn coarse_asset() -> &'static ModalAsset {
-    static ASSET: OnceLock<ModalAsset> = OnceLock::new();
+fn coarse_asset() -> &'static ValidAsset {
+    static ASSET: OnceLock<ValidAsset> = OnceLock::new();
     ASSET.get_or_init(|| {
         let model = ErhuModel::paper(MeshSize::Coarse);
         let opts = ReduceOptions {
@@ -128,12 +128,12 @@ fn well_formed_but_wrong_payloads_are_rejected() {
         ModalAsset::from_bytes(&rewrap("{\"not\": \"an asset\"}")),
         Err(AssetError::Payload(_))
     ));
-    let mut a = coarse_asset().clone();
+    let mut a = coarse_asset().clone().into_inner();
     a.body.points[0].shapes.pop();
     let payload = serde_json::to_string(&a).unwrap();
     let err = ModalAsset::from_bytes(&rewrap(&payload)).unwrap_err();
     assert!(matches!(err, AssetError::Inconsistent(_)), "{err}");
-    let mut a = coarse_asset().clone();
+    let mut a = coarse_asset().clone().into_inner();
     a.body.omega[3] = -1.0;
     let err = ModalAsset::from_bytes(&rewrap(&serde_json::to_string(&a).unwrap())).unwrap_err();
     assert!(matches!(err, AssetError::Inconsistent(_)), "{err}");

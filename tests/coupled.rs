@@ -7,7 +7,7 @@ use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Body, Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
 use erhu::engine::instrument::CONTROL_INTERVAL;
-use erhu::modal::asset::ModalAsset;
+use erhu::modal::asset::{ModalAsset, ValidAsset};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
 
@@ -18,11 +18,11 @@ const PAPER_BOW: BowInput = BowInput {
     angle: std::f64::consts::FRAC_PI_4,
 };
 
-fn open_model(asset: &ModalAsset, fs: f64) -> Coupled {
+fn open_model(asset: &ValidAsset, fs: f64) -> Coupled {
     open_model_to(asset, fs, f64::INFINITY)
 }
 
-fn open_model_to(asset: &ModalAsset, fs: f64, body_max_hz: f64) -> Coupled {
+fn open_model_to(asset: &ValidAsset, fs: f64, body_max_hz: f64) -> Coupled {
     let settings = CoupledSettings {
         bowed: StringId::Outer,
         bow_position: asset.strings[1].paper_bow_distance,
@@ -60,7 +60,7 @@ fn a_body_truncated_at_10_khz_still_matches_the_string_modes() {
     string_modes_agree(&model, &asset, 1e-3);
 }
 
-fn string_modes_agree(model: &Coupled, asset: &ModalAsset, tolerance: f64) {
+fn string_modes_agree(model: &Coupled, asset: &ValidAsset, tolerance: f64) {
     let (m, k) = model.dense_system();
     let runtime = dense_eigen_hz(&m, &k);
     let mut worst: f64 = 0.0;
@@ -274,12 +274,13 @@ fn coupled_d4_beats_where_uncoupled_does_not() {
 /// accumulated over 24,000 samples.
 #[test]
 fn on_a_body_held_still_the_coupled_string_is_kishis() {
-    let mut asset = ModalAsset::embedded();
+    let mut asset = ModalAsset::embedded().into_inner();
     asset.hold_body_still();
     for s in &mut asset.strings {
         s.section.i_y = 1e-30;
         s.section.i_z = 1e-30;
     }
+    let asset = asset.validated().expect("a held body is a valid asset");
     let settings = CoupledSettings {
         bowed: StringId::Outer,
         bow_position: asset.strings[1].paper_bow_distance,

@@ -9,14 +9,14 @@
 use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Body, Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
-use erhu::modal::asset::ModalAsset;
+use erhu::modal::asset::{ModalAsset, ValidAsset};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
 use proptest::prelude::*;
 use std::sync::OnceLock;
 
-fn asset() -> &'static ModalAsset {
-    static A: OnceLock<ModalAsset> = OnceLock::new();
+fn asset() -> &'static ValidAsset {
+    static A: OnceLock<ValidAsset> = OnceLock::new();
     A.get_or_init(ModalAsset::embedded)
 }
 

@@ -26,7 +26,7 @@ use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::instrument::Instrument;
 use erhu::engine::segment::Axis;
 use erhu::figures::measure::pitch;
-use erhu::modal::asset::ModalAsset;
+use erhu::modal::asset::{ModalAsset, ValidAsset};
 use erhu::model::StringId;
 use erhu::plugin::params::StringChoice;
 use erhu::plugin::performer::{Controls, Event, Performer};
@@ -42,7 +42,7 @@ fn hz(key: u8) -> f64 {
 /// The coupled model's string-dominated modes within 3% of `near_hz` with `string` stopped
 /// at `length`: (Hz, share of the mode's modal mass in the string's y_S and z_S sine modes).
 fn linear_modes(
-    asset: &ModalAsset,
+    asset: &ValidAsset,
     string: StringId,
     length: f64,
     near_hz: f64,

@@ -18,14 +18,14 @@ mod common;
 use erhu::engine::bow::{BowInput, directions};
 use erhu::engine::coupled::{Body, Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
-use erhu::modal::asset::ModalAsset;
+use erhu::modal::asset::{ModalAsset, ValidAsset};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
 
 const FS: f64 = 48_000.0;
 
 /// Kishi's model of the outer string (A4), bowed `beta` of its length from the bridge.
-fn kishi(asset: &ModalAsset, beta: f64) -> Coupled {
+fn kishi(asset: &ValidAsset, beta: f64) -> Coupled {
     let length = asset.strings[1].length;
     let settings = CoupledSettings {
         bowed: StringId::Outer,
@@ -40,7 +40,7 @@ fn kishi(asset: &ModalAsset, beta: f64) -> Coupled {
 }
 
 /// The outer string's fundamental `c / 2L`.
-fn fundamental(asset: &ModalAsset) -> f64 {
+fn fundamental(asset: &ValidAsset) -> f64 {
     let s = &asset.strings[1];
     (s.section.tension / s.section.linear_density()).sqrt() / (2.0 * s.length)
 }

@@ -22,7 +22,7 @@ use erhu::engine::coupled::{Coupled, CoupledSample, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
 use erhu::fem::{Coupling, System, assemble};
 use erhu::modal::analysis::Modes;
-use erhu::modal::asset::ModalAsset;
+use erhu::modal::asset::ValidAsset;
 use erhu::modal::dense::dense_modes_below;
 use erhu::modal::preset::DampingPreset;
 use erhu::modal::reduce::{ReduceOptions, reduce};
@@ -49,7 +49,7 @@ struct Fixture {
     model: ErhuModel,
     system: System,
     modes: Modes,
-    asset: ModalAsset,
+    asset: ValidAsset,
 }
 
 fn fixture() -> &'static Fixture {

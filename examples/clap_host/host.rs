@@ -9,6 +9,8 @@ use std::ptr;
 use anyhow::{Result, anyhow, bail};
 use clap_sys::audio_buffer::clap_audio_buffer;
 use clap_sys::entry::clap_plugin_entry;
+use clap_sys::ext::state::{CLAP_EXT_STATE, clap_plugin_state};
+use clap_sys::stream::{clap_istream, clap_ostream};
 use clap_sys::events::{
     CLAP_CORE_EVENT_SPACE_ID, CLAP_EVENT_NOTE_EXPRESSION, CLAP_EVENT_NOTE_OFF, CLAP_EVENT_NOTE_ON,
     CLAP_NOTE_EXPRESSION_TUNING, clap_event_header, clap_event_note, clap_event_note_expression,
@@ -276,6 +278,76 @@ impl Instance {
             t += n;
         }
         out
+    }
+}
+
+/// A byte stream the plugin reads its state from.
+struct ReadStream<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+unsafe extern "C" fn stream_read(stream: *const clap_istream, buffer: *mut c_void, size: u64) -> i64 {
+    // SAFETY: `ctx` is the `ReadStream` of `Instance::load_state`, alive for the call.
+    let s = unsafe { &mut *((*stream).ctx as *mut ReadStream) };
+    let n = (s.bytes.len() - s.at).min(usize::try_from(size).unwrap_or(usize::MAX));
+    unsafe { ptr::copy_nonoverlapping(s.bytes[s.at..].as_ptr(), buffer as *mut u8, n) };
+    s.at += n;
+    n as i64
+}
+
+unsafe extern "C" fn stream_write(
+    stream: *const clap_ostream,
+    buffer: *const c_void,
+    size: u64,
+) -> i64 {
+    // SAFETY: `ctx` is the `Vec` of `Instance::save_state`, alive for the call.
+    let out = unsafe { &mut *((*stream).ctx as *mut Vec<u8>) };
+    let n = usize::try_from(size).unwrap_or(0);
+    out.extend_from_slice(unsafe { std::slice::from_raw_parts(buffer as *const u8, n) });
+    n as i64
+}
+
+impl Instance {
+    fn state_extension(&self) -> Option<&clap_plugin_state> {
+        // SAFETY: the plugin is alive; a non-null extension outlives it.
+        unsafe {
+            let get = (*self.plugin).get_extension?;
+            let ext = get(self.plugin, CLAP_EXT_STATE.as_ptr()) as *const clap_plugin_state;
+            ext.as_ref()
+        }
+    }
+
+    /// The plugin's state as the CLAP state extension saves it (what a DAW stores in a
+    /// project); `None` if it has no state extension or the save fails.
+    pub fn save_state(&self) -> Option<Vec<u8>> {
+        let save = self.state_extension()?.save?;
+        let mut out = Vec::new();
+        let stream = clap_ostream {
+            ctx: &mut out as *mut Vec<u8> as *mut c_void,
+            write: Some(stream_write),
+        };
+        // SAFETY: the stream and its buffer outlive the call.
+        unsafe { save(self.plugin, &stream) }.then_some(out)
+    }
+
+    /// Hands `bytes` to the plugin's state loader, as a DAW opening a project does, then
+    /// lets the plugin run its main-thread tasks; returns whether the plugin accepted them.
+    pub fn load_state(&self, bytes: &[u8]) -> bool {
+        let Some(load) = self.state_extension().and_then(|e| e.load) else {
+            return false;
+        };
+        let mut source = ReadStream { bytes, at: 0 };
+        let stream = clap_istream {
+            ctx: &mut source as *mut ReadStream as *mut c_void,
+            read: Some(stream_read),
+        };
+        // SAFETY: the stream and its bytes outlive the call; main thread.
+        let accepted = unsafe { load(self.plugin, &stream) };
+        if let Some(on_main_thread) = unsafe { (*self.plugin).on_main_thread } {
+            unsafe { on_main_thread(self.plugin) };
+        }
+        accepted
     }
 }
 

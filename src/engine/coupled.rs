@@ -22,7 +22,7 @@ use super::friction::{ContactForce, FrictionLaw, ThetaContact};
 use super::segment::{Axis, AxisSpec, BowCommit, BowLoad, ModeDamping, Predicted, Segment};
 use super::simd::{Isa, Simd, WithSimd};
 use super::trapezoid::{self, Trapezoid};
-use crate::modal::asset::ModalAsset;
+use crate::modal::asset::ValidAsset;
 use crate::modal::preset::{DampingPreset, PAPER_STIFFNESS_DAMPING};
 use crate::model::StringId;
 
@@ -293,7 +293,7 @@ pub enum CoupledError {
 impl Coupled {
     /// The paper's coupled model: the strings joined to the asset's modal body.
     pub fn new(
-        asset: &ModalAsset,
+        asset: &ValidAsset,
         s: &CoupledSettings,
         law: FrictionLaw,
     ) -> Result<Self, CoupledError> {
@@ -302,15 +302,12 @@ impl Coupled {
 
     /// As [`new`](Self::new), joined to `body`. Allocates: call off the audio thread.
     pub fn with_body(
-        asset: &ModalAsset,
+        asset: &ValidAsset,
         s: &CoupledSettings,
         law: FrictionLaw,
         body: Body,
     ) -> Result<Self, CoupledError> {
         s.check()?;
-        asset
-            .validate()
-            .map_err(|e| CoupledError::Asset(e.to_string()))?;
         let h = 1.0 / s.sample_rate;
         let body_moves = body == Body::Modal;
         let damping = match s.damping {

@@ -13,7 +13,7 @@ use super::coupled::{CoupledError, CoupledSettings, Placement};
 use super::friction::FrictionLaw;
 use super::intonation::Ear;
 use super::voice::{Model, Voice};
-use crate::modal::asset::ModalAsset;
+use crate::modal::asset::ValidAsset;
 use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
 
@@ -79,7 +79,7 @@ pub struct Gesture {
 
 impl Gesture {
     /// The paper's bow (section 4.3) on the open outer string, coupled model.
-    pub fn paper(asset: &ModalAsset) -> Self {
+    pub fn paper(asset: &ValidAsset) -> Self {
         Self {
             string: StringId::Outer,
             pitch_hz: StringId::Outer.nominal_hz(),
@@ -157,7 +157,7 @@ impl Instrument {
     /// Builds every model at `sample_rate`, stepping body modes up to `body_max_hz` (their
     /// static compliance above it stays). Allocates: call off the audio thread.
     pub fn new(
-        asset: &ModalAsset,
+        asset: &ValidAsset,
         sample_rate: f64,
         body_max_hz: f64,
     ) -> Result<Self, InstrumentError> {

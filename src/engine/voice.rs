@@ -6,7 +6,7 @@ use super::body::DrivenBody;
 use super::bow::BowInput;
 use super::coupled::{Body, Coupled, CoupledError, CoupledSample, CoupledSettings};
 use super::friction::FrictionLaw;
-use crate::modal::asset::ModalAsset;
+use crate::modal::asset::ValidAsset;
 use crate::model::StringId;
 
 /// Which of the paper's models plays.
@@ -68,7 +68,7 @@ impl Voice {
     /// `model` with the strings as `settings` place them. Allocates: call off the audio
     /// thread.
     pub fn new(
-        asset: &ModalAsset,
+        asset: &ValidAsset,
         model: Model,
         settings: &CoupledSettings,
         law: FrictionLaw,

@@ -11,7 +11,7 @@ use super::{Figure, FigureError, FigureOptions, Number};
 use crate::engine::bow::directions;
 use crate::engine::segment::{Axis, Segment};
 use crate::engine::voice::Model;
-use crate::modal::asset::ModalAsset;
+use crate::modal::asset::ValidAsset;
 use crate::model::StringId;
 use crate::offline::observe::{render_observed, string_deflection};
 use crate::offline::render::{ProbeRow, RenderSettings, render};
@@ -46,7 +46,7 @@ pub struct Runs {
 
 impl Runs {
     pub fn render(
-        asset: &ModalAsset,
+        asset: &ValidAsset,
         string: StringId,
         o: &FigureOptions,
     ) -> Result<Self, FigureError> {

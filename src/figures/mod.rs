@@ -21,7 +21,7 @@ pub mod mesh;
 pub mod plot;
 pub mod schelleng;
 
-use crate::modal::asset::ModalAsset;
+use crate::modal::asset::ValidAsset;
 use crate::modal::report::AnalysisError;
 use crate::model::{ErhuModel, MeshSize, StringId};
 use crate::offline::observe::ObserveError;
@@ -258,7 +258,7 @@ const STAGES: usize = 8;
 
 /// Makes every figure into `out` (created if missing) and writes `results.md` last.
 pub fn generate(
-    asset: &ModalAsset,
+    asset: &ValidAsset,
     o: &FigureOptions,
     out: &Path,
     progress: &mut Progress<'_>,

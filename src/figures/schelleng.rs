@@ -16,7 +16,7 @@ use super::measure::{Classified, Regime, classify, pitch};
 use super::plot::{FONT, PALETTE, png};
 use super::{Figure, FigureError, FigureOptions, Number, Progress};
 use crate::engine::voice::Model;
-use crate::modal::asset::ModalAsset;
+use crate::modal::asset::ValidAsset;
 use crate::model::StringId;
 use crate::offline::observe::render_observed;
 use crate::offline::render::{ProbeRow, RenderSettings, render};
@@ -40,7 +40,7 @@ pub struct Termination {
 /// fundamental over the next `ring_time` seconds (windows of eight periods, both planes'
 /// energy, so the planes' slightly different frequencies do not beat in the fit).
 pub fn measure_termination(
-    asset: &ModalAsset,
+    asset: &ValidAsset,
     settings: &RenderSettings,
     bow_time: f64,
     ring_time: f64,
@@ -133,7 +133,7 @@ pub fn model_name(m: Model) -> &'static str {
 }
 
 pub fn schelleng_figure(
-    asset: &ModalAsset,
+    asset: &ValidAsset,
     o: &FigureOptions,
     progress: &mut Progress<'_>,
 ) -> Result<(Vec<u8>, Figure, Vec<Point>), FigureError> {

@@ -99,6 +99,36 @@ pub struct ModalAsset {
     pub full_modes: Vec<FullMode>,
 }
 
+/// A [`ModalAsset`] that has passed [`ModalAsset::validate`]: what the engine runs on. It is
+/// made only by validation ([`ModalAsset::validated`], [`ModalAsset::from_bytes`]), so the
+/// engine can index it without checking again; to change one, take it apart with
+/// [`into_inner`](Self::into_inner) and validate the result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidAsset(ModalAsset);
+
+impl std::ops::Deref for ValidAsset {
+    type Target = ModalAsset;
+
+    fn deref(&self) -> &ModalAsset {
+        &self.0
+    }
+}
+
+impl ValidAsset {
+    /// The asset itself, to change it (then [`ModalAsset::validated`] again).
+    pub fn into_inner(self) -> ModalAsset {
+        self.0
+    }
+}
+
+impl TryFrom<ModalAsset> for ValidAsset {
+    type Error = AssetError;
+
+    fn try_from(asset: ModalAsset) -> Result<Self, AssetError> {
+        asset.validated()
+    }
+}
+
 /// Why an asset could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum AssetError {
@@ -144,7 +174,7 @@ impl ModalAsset {
     }
 
     /// Parses and checks a file's bytes.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Self, AssetError> {
+    pub fn from_bytes(bytes: &[u8]) -> Result<ValidAsset, AssetError> {
         if !bytes.starts_with(MAGIC.as_bytes()) {
             return Err(AssetError::NotAnAsset);
         }
@@ -188,12 +218,11 @@ impl ModalAsset {
         }
         let asset: ModalAsset =
             serde_json::from_slice(payload).map_err(|e| AssetError::Payload(e.to_string()))?;
-        asset.validate()?;
-        Ok(asset)
+        asset.validated()
     }
 
     /// Reads and checks a file.
-    pub fn load(path: &std::path::Path) -> Result<Self, AssetError> {
+    pub fn load(path: &std::path::Path) -> Result<ValidAsset, AssetError> {
         Self::from_bytes(&std::fs::read(path)?)
     }
 
@@ -208,11 +237,18 @@ impl ModalAsset {
     }
 
     /// The paper-mesh asset built into the program.
-    pub fn embedded() -> Self {
+    pub fn embedded() -> ValidAsset {
         Self::from_bytes(EMBEDDED).expect("the embedded asset is valid (checked by tests)")
     }
 
-    /// Internal consistency: the engine indexes these without further checks.
+    /// The asset, checked: the only way to the [`ValidAsset`] the engine runs on.
+    pub fn validated(self) -> Result<ValidAsset, AssetError> {
+        self.validate()?;
+        Ok(ValidAsset(self))
+    }
+
+    /// Internal consistency and physical ranges: the engine indexes these without further
+    /// checks, and builds its state from their values.
     pub fn validate(&self) -> Result<(), AssetError> {
         let bad = |m: String| Err(AssetError::Inconsistent(m));
         if self.format_version != FORMAT_VERSION {
@@ -268,16 +304,92 @@ impl ModalAsset {
         if self.strings.len() != 2 {
             return bad(format!("expected 2 strings, found {}", self.strings.len()));
         }
-        for s in &self.strings {
+        let d_max = b
+            .residual_flexibility
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in 0..d {
+            if b.residual_flexibility[i * d + i] < -1e-9 * d_max {
+                return bad(format!(
+                    "residual flexibility has a negative diagonal at {i}"
+                ));
+            }
+            for j in 0..i {
+                let (u, l) = (
+                    b.residual_flexibility[i * d + j],
+                    b.residual_flexibility[j * d + i],
+                );
+                if (u - l).abs() > 1e-9 * d_max {
+                    return bad(format!(
+                        "residual flexibility is not symmetric at ({i}, {j})"
+                    ));
+                }
+            }
+        }
+        if b.points
+            .iter()
+            .any(|p| p.position.iter().any(|x| !x.is_finite()))
+        {
+            return bad("body point positions must be finite".into());
+        }
+        for (s, expected) in self.strings.iter().zip(["inner", "outer"]) {
+            if s.name != expected {
+                return bad(format!("string `{}` where `{expected}` belongs", s.name));
+            }
             if s.bridge_point >= b.points.len() || s.nut_point >= b.points.len() {
                 return bad(format!("string {} refers to a missing body point", s.name));
             }
-            if !(s.length > 0.0 && s.section.tension > 0.0 && s.section.linear_density() > 0.0) {
+            let c = &s.section;
+            let positive = [
+                c.youngs_modulus,
+                c.density,
+                c.area,
+                c.i_p,
+                c.tension,
+                c.shear_modulus(),
+                s.length,
+            ];
+            let non_negative = [c.i_y, c.i_z];
+            if !(positive.iter().all(|v| v.is_finite() && *v > 0.0)
+                && non_negative.iter().all(|v| v.is_finite() && *v >= 0.0)
+                && c.poisson_ratio.is_finite()
+                && (-1.0..0.5).contains(&c.poisson_ratio))
+            {
                 return bad(format!(
                     "string {} has a non-physical section or length",
                     s.name
                 ));
             }
+            if !(s.paper_bow_distance.is_finite()
+                && s.paper_bow_distance > 0.0
+                && s.paper_bow_distance < s.length)
+            {
+                return bad(format!(
+                    "string {}'s bowing point is off the string",
+                    s.name
+                ));
+            }
+            if s.bridge.iter().chain(&s.nut).any(|x| !x.is_finite()) {
+                return bad(format!("string {}'s ends must be finite", s.name));
+            }
+            for (i, a) in s.axes.iter().enumerate() {
+                for (j, b) in s.axes.iter().enumerate() {
+                    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+                    let want = if i == j { 1.0 } else { 0.0 };
+                    if (dot - want).abs().is_nan() || (dot - want).abs() >= 1e-6 {
+                        return bad(format!("string {}'s axes are not orthonormal", s.name));
+                    }
+                }
+            }
+        }
+        let frequencies = [self.max_freq_hz, self.validation_freq_hz];
+        if frequencies.iter().any(|f| !(f.is_finite() && *f > 0.0))
+            || self
+                .full_modes
+                .iter()
+                .any(|m| !(m.freq_hz.is_finite() && m.string_share.iter().all(|s| s.is_finite())))
+        {
+            return bad("frequencies must be finite and positive".into());
         }
         Ok(())
     }

@@ -3,7 +3,10 @@
 //! points, plus the full coupled instrument's open-string modes for validation.
 
 use super::analysis::{Modes, modes_below};
-use super::asset::{BodyModes, BodyPoint, FORMAT_VERSION, FullMode, ModalAsset, PlayingString};
+use super::asset::{
+    AssetError, BodyModes, BodyPoint, FORMAT_VERSION, FullMode, ModalAsset, PlayingString,
+    ValidAsset,
+};
 use super::lanczos::{EigenError, EigenOptions};
 use super::preset::DampingPreset;
 use super::report::{AnalysisError, solve_full};
@@ -50,6 +53,8 @@ pub enum ReduceError {
     Analysis(#[from] AnalysisError),
     #[error("bad reduction options: {0}")]
     Options(String),
+    #[error("the reduction produced an invalid asset: {0}")]
+    Invalid(AssetError),
 }
 
 /// The instrument without the strings' playing segments.
@@ -123,7 +128,7 @@ pub fn reduce(
     model: &ErhuModel,
     opts: &ReduceOptions,
     progress: &mut dyn FnMut(Stage, usize, Option<usize>),
-) -> Result<ModalAsset, ReduceError> {
+) -> Result<ValidAsset, ReduceError> {
     for (name, f) in [
         ("max_freq_hz", opts.max_freq_hz),
         ("validation_freq_hz", opts.validation_freq_hz),
@@ -233,8 +238,5 @@ pub fn reduce(
         validation_freq_hz: opts.validation_freq_hz,
         full_modes,
     };
-    asset
-        .validate()
-        .map_err(|e| ReduceError::Options(format!("reduction produced an invalid asset: {e}")))?;
-    Ok(asset)
+    asset.validated().map_err(ReduceError::Invalid)
 }

@@ -7,7 +7,7 @@ use super::render::{ProbeRow, RenderError, RenderSettings, render_with};
 use crate::engine::coupled::Coupled;
 use crate::engine::segment::{Axis, Segment};
 use crate::engine::voice::Model;
-use crate::modal::asset::ModalAsset;
+use crate::modal::asset::ValidAsset;
 use crate::model::StringId;
 
 /// Why an observed render cannot start.
@@ -33,7 +33,7 @@ pub fn string_deflection(model: &Coupled, string: StringId, x: f64) -> [f64; 2] 
 /// `observe` with each sample's probe row and the model after that sample. From `lift_at`
 /// seconds on (if given) the bow is lifted (force zero), so the string rings freely.
 pub fn render_observed(
-    asset: &ModalAsset,
+    asset: &ValidAsset,
     s: &RenderSettings,
     lift_at: Option<f64>,
     mut observe: impl FnMut(&ProbeRow, &Coupled),

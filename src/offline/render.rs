@@ -5,7 +5,7 @@ use crate::engine::coupled::{Coupled, CoupledError, CoupledSettings, SAMPLE_RATE
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::{CONTROL_INTERVAL, FINGER_CLEARANCE};
 use crate::engine::voice::{Model, Voice};
-use crate::modal::asset::ModalAsset;
+use crate::modal::asset::ValidAsset;
 use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
 
@@ -183,7 +183,7 @@ impl RenderSettings {
 
 /// Renders the note, handing each sample's probe row to `sink`.
 pub fn render(
-    asset: &ModalAsset,
+    asset: &ValidAsset,
     s: &RenderSettings,
     mut sink: impl FnMut(&ProbeRow),
 ) -> Result<(), RenderError> {
@@ -194,7 +194,7 @@ pub fn render(
 /// other models, which have no such state), with the bow lifted (force zero) from
 /// `lift_at` seconds on, if given, so the strings ring freely.
 pub fn render_with(
-    asset: &ModalAsset,
+    asset: &ValidAsset,
     s: &RenderSettings,
     lift_at: Option<f64>,
     mut sink: impl FnMut(&ProbeRow, Option<&Coupled>),
@@ -320,7 +320,7 @@ pub fn render_with(
 }
 
 /// The tension (N) that tunes `string`'s open length to its note, as its peg would.
-pub fn tuned_tension(asset: &ModalAsset, string: StringId) -> f64 {
+pub fn tuned_tension(asset: &ValidAsset, string: StringId) -> f64 {
     let ps = &asset.strings[string.index()];
     let table_open = (ps.section.tension / ps.section.linear_density()).sqrt() / (2.0 * ps.length);
     ps.section.tension * (string.nominal_hz() / table_open).powi(2)

@@ -12,7 +12,7 @@ use nice_plug::prelude::*;
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::Instrument;
 use crate::engine::voice::Model;
-use crate::modal::asset::ModalAsset;
+use crate::modal::asset::{ModalAsset, ValidAsset};
 use crate::modal::preset::DampingPreset;
 use params::{DampingChoice, ErhuParams, ModelChoice};
 use performer::{Controls, Event, Performer};
@@ -29,7 +29,7 @@ const OUTPUT_LIMIT: f32 = 8.0;
 pub struct ErhuPlugin {
     params: Arc<ErhuParams>,
     /// The modal asset, loaded once (the embedded one unless `ERHU_ASSET` names a good file).
-    asset: Arc<ModalAsset>,
+    asset: Arc<ValidAsset>,
     /// Built in `activate` for the host's sample rate.
     instrument: Option<Instrument>,
     performer: Performer,
@@ -47,7 +47,7 @@ impl Default for ErhuPlugin {
 }
 
 /// The asset named by `ERHU_ASSET`, or the embedded one (with a log line saying why).
-fn load_asset() -> ModalAsset {
+fn load_asset() -> ValidAsset {
     let (asset, problem) = asset_or_embedded(std::env::var_os(ASSET_ENV).as_deref());
     if let Some(problem) = problem {
         nice_warn!("erhu: {problem}; playing the embedded asset");
@@ -57,7 +57,7 @@ fn load_asset() -> ModalAsset {
 
 /// The asset at `path`, or the embedded one and why the file could not be used (missing,
 /// truncated, corrupt, another version): the host never fails to load the plugin.
-pub fn asset_or_embedded(path: Option<&std::ffi::OsStr>) -> (ModalAsset, Option<String>) {
+pub fn asset_or_embedded(path: Option<&std::ffi::OsStr>) -> (ValidAsset, Option<String>) {
     let Some(path) = path else {
         return (ModalAsset::embedded(), None);
     };
