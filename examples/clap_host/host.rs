@@ -9,17 +9,17 @@ use std::ptr;
 use anyhow::{Result, anyhow, bail};
 use clap_sys::audio_buffer::clap_audio_buffer;
 use clap_sys::entry::clap_plugin_entry;
-use clap_sys::ext::state::{CLAP_EXT_STATE, clap_plugin_state};
-use clap_sys::stream::{clap_istream, clap_ostream};
 use clap_sys::events::{
     CLAP_CORE_EVENT_SPACE_ID, CLAP_EVENT_NOTE_EXPRESSION, CLAP_EVENT_NOTE_OFF, CLAP_EVENT_NOTE_ON,
     CLAP_NOTE_EXPRESSION_TUNING, clap_event_header, clap_event_note, clap_event_note_expression,
     clap_input_events, clap_output_events,
 };
+use clap_sys::ext::state::{CLAP_EXT_STATE, clap_plugin_state};
 use clap_sys::factory::plugin_factory::{CLAP_PLUGIN_FACTORY_ID, clap_plugin_factory};
 use clap_sys::host::clap_host;
 use clap_sys::plugin::clap_plugin;
 use clap_sys::process::clap_process;
+use clap_sys::stream::{clap_istream, clap_ostream};
 use clap_sys::version::CLAP_VERSION;
 
 /// A note event at a sample offset within its block.
@@ -287,7 +287,11 @@ struct ReadStream<'a> {
     at: usize,
 }
 
-unsafe extern "C" fn stream_read(stream: *const clap_istream, buffer: *mut c_void, size: u64) -> i64 {
+unsafe extern "C" fn stream_read(
+    stream: *const clap_istream,
+    buffer: *mut c_void,
+    size: u64,
+) -> i64 {
     // SAFETY: `ctx` is the `ReadStream` of `Instance::load_state`, alive for the call.
     let s = unsafe { &mut *((*stream).ctx as *mut ReadStream) };
     let n = (s.bytes.len() - s.at).min(usize::try_from(size).unwrap_or(usize::MAX));

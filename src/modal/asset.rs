@@ -152,6 +152,19 @@ pub enum AssetError {
     Io(#[from] std::io::Error),
 }
 
+fn inconsistent<T>(message: String) -> Result<T, AssetError> {
+    Err(AssetError::Inconsistent(message))
+}
+
+/// `value` within `lo..=hi` (and so finite), or an error naming it.
+fn in_range(name: &str, value: f64, lo: f64, hi: f64) -> Result<(), AssetError> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        inconsistent(format!("{name} is {value:e}, outside {lo:e} to {hi:e}"))
+    }
+}
+
 /// FNV-1a, 64 bit: a dependency-free checksum, ample for catching damage.
 fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
@@ -248,148 +261,145 @@ impl ModalAsset {
     }
 
     /// Internal consistency and physical ranges: the engine indexes these without further
-    /// checks, and builds its state from their values.
+    /// checks, and builds its state from their values. The ranges are wide (any bowed
+    /// string instrument's body and strings lie well inside them) and keep every quantity the
+    /// engine derives finite.
     pub fn validate(&self) -> Result<(), AssetError> {
-        let bad = |m: String| Err(AssetError::Inconsistent(m));
         if self.format_version != FORMAT_VERSION {
             return Err(AssetError::Version {
                 found: self.format_version,
             });
         }
+        in_range("max_freq_hz", self.max_freq_hz, 1.0, 1e6)?;
+        in_range("validation_freq_hz", self.validation_freq_hz, 1.0, 1e6)?;
+        if self
+            .full_modes
+            .iter()
+            .any(|m| !(m.freq_hz.is_finite() && m.string_share.iter().all(|s| s.is_finite())))
+        {
+            return inconsistent("full-model modes must be finite".into());
+        }
+        self.validate_body()?;
+        self.validate_strings()
+    }
+
+    fn validate_body(&self) -> Result<(), AssetError> {
         let b = &self.body;
         let n = b.omega.len();
         if b.damping_default.len() != n || b.damping_paper.len() != n || b.dominant.len() != n {
-            return bad(format!(
+            return inconsistent(format!(
                 "{n} body modes but damping/dominant lists of other lengths"
             ));
         }
-        if b.omega.iter().any(|w| !(w.is_finite() && *w > 0.0))
-            || b.omega.windows(2).any(|w| w[1] < w[0])
-        {
-            return bad("body frequencies must be positive, finite and ascending".into());
+        let top = std::f64::consts::TAU * self.max_freq_hz * 1.01;
+        for &w in &b.omega {
+            in_range("body mode ω (rad/s)", w, f64::MIN_POSITIVE, top)?;
         }
-        if b.damping_default
-            .iter()
-            .chain(&b.damping_paper)
-            .any(|z| !(z.is_finite() && *z >= 0.0))
-        {
-            return bad("damping ratios must be finite and non-negative".into());
+        if b.omega.windows(2).any(|w| w[1] < w[0]) {
+            return inconsistent("body frequencies must be ascending".into());
+        }
+        // A thousand times critical is no vibration at all; beyond, 1/D loses its digits.
+        for &z in b.damping_default.iter().chain(&b.damping_paper) {
+            in_range("body damping ratio", z, 0.0, 1e3)?;
         }
         for p in &b.points {
             if p.shapes.len() != n {
-                return bad(format!(
+                return inconsistent(format!(
                     "point {} has {} shapes for {n} modes",
                     p.name,
                     p.shapes.len()
                 ));
             }
-            if p.shapes.iter().flatten().any(|v| !v.is_finite()) {
-                return bad(format!("point {} has non-finite shapes", p.name));
+            // Mass-normalised shapes are at most 1/√m at a point of effective mass m: no
+            // point of an instrument carries less than a milligram, or less rotary inertia
+            // than a 1 mm steel ball (4e-13 kg m²).
+            for s in &p.shapes {
+                for &v in &s[..3] {
+                    in_range("translational mode shape (1/√kg)", v.abs(), 0.0, 1e3)?;
+                }
+                for &v in &s[3..] {
+                    in_range("rotational mode shape (1/√(kg m²))", v.abs(), 0.0, 2e6)?;
+                }
+            }
+            for &x in &p.position {
+                in_range("body point position (m)", x.abs(), 0.0, 10.0)?;
             }
         }
         let d = 6 * b.points.len();
-        if b.residual_flexibility.len() != d * d {
-            return bad(format!(
+        let r = &b.residual_flexibility;
+        if r.len() != d * d {
+            return inconsistent(format!(
                 "residual flexibility has {} entries, expected {}",
-                b.residual_flexibility.len(),
+                r.len(),
                 d * d
             ));
         }
-        if b.residual_flexibility.iter().any(|v| !v.is_finite()) {
-            return bad("residual flexibility has non-finite entries".into());
+        // A compliance: no interface point yields a kilometre per newton.
+        for &v in r {
+            in_range("residual flexibility", v.abs(), 0.0, 1e3)?;
         }
-        if !b.points.iter().any(|p| p.name == "receiver") {
-            return bad("no `receiver` point".into());
-        }
-        if self.strings.len() != 2 {
-            return bad(format!("expected 2 strings, found {}", self.strings.len()));
-        }
-        let d_max = b
-            .residual_flexibility
-            .iter()
-            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let r_max = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         for i in 0..d {
-            if b.residual_flexibility[i * d + i] < -1e-9 * d_max {
-                return bad(format!(
+            if r[i * d + i] < -1e-9 * r_max {
+                return inconsistent(format!(
                     "residual flexibility has a negative diagonal at {i}"
                 ));
             }
             for j in 0..i {
-                let (u, l) = (
-                    b.residual_flexibility[i * d + j],
-                    b.residual_flexibility[j * d + i],
-                );
-                if (u - l).abs() > 1e-9 * d_max {
-                    return bad(format!(
+                if (r[i * d + j] - r[j * d + i]).abs() > 1e-9 * r_max {
+                    return inconsistent(format!(
                         "residual flexibility is not symmetric at ({i}, {j})"
                     ));
                 }
             }
         }
-        if b.points
-            .iter()
-            .any(|p| p.position.iter().any(|x| !x.is_finite()))
-        {
-            return bad("body point positions must be finite".into());
+        if !b.points.iter().any(|p| p.name == "receiver") {
+            return inconsistent("no `receiver` point".into());
+        }
+        Ok(())
+    }
+
+    fn validate_strings(&self) -> Result<(), AssetError> {
+        let points = self.body.points.len();
+        if self.strings.len() != 2 {
+            return inconsistent(format!("expected 2 strings, found {}", self.strings.len()));
         }
         for (s, expected) in self.strings.iter().zip(["inner", "outer"]) {
             if s.name != expected {
-                return bad(format!("string `{}` where `{expected}` belongs", s.name));
+                return inconsistent(format!("string `{}` where `{expected}` belongs", s.name));
             }
-            if s.bridge_point >= b.points.len() || s.nut_point >= b.points.len() {
-                return bad(format!("string {} refers to a missing body point", s.name));
+            if s.bridge_point >= points || s.nut_point >= points {
+                return inconsistent(format!("string {} refers to a missing body point", s.name));
             }
+            // Strings of metal, gut or polymer, from a fine violin E to a double bass C.
             let c = &s.section;
-            let positive = [
-                c.youngs_modulus,
-                c.density,
-                c.area,
-                c.i_p,
-                c.tension,
-                c.shear_modulus(),
-                s.length,
-            ];
-            let non_negative = [c.i_y, c.i_z];
-            if !(positive.iter().all(|v| v.is_finite() && *v > 0.0)
-                && non_negative.iter().all(|v| v.is_finite() && *v >= 0.0)
-                && c.poisson_ratio.is_finite()
-                && (-1.0..0.5).contains(&c.poisson_ratio))
-            {
-                return bad(format!(
-                    "string {} has a non-physical section or length",
-                    s.name
-                ));
-            }
-            if !(s.paper_bow_distance.is_finite()
-                && s.paper_bow_distance > 0.0
-                && s.paper_bow_distance < s.length)
-            {
-                return bad(format!(
-                    "string {}'s bowing point is off the string",
-                    s.name
-                ));
-            }
-            if s.bridge.iter().chain(&s.nut).any(|x| !x.is_finite()) {
-                return bad(format!("string {}'s ends must be finite", s.name));
+            in_range("string Young's modulus (Pa)", c.youngs_modulus, 1e8, 1e13)?;
+            in_range("string Poisson's ratio", c.poisson_ratio, -0.99, 0.5)?;
+            in_range("string density (kg/m³)", c.density, 100.0, 3e4)?;
+            in_range("string section area (m²)", c.area, 1e-10, 1e-4)?;
+            in_range("string I_y (m⁴)", c.i_y, 0.0, 1e-8)?;
+            in_range("string I_z (m⁴)", c.i_z, 0.0, 1e-8)?;
+            in_range("string I_p (m⁴)", c.i_p, 1e-30, 1e-8)?;
+            in_range("string tension (N)", c.tension, 0.1, 1e4)?;
+            in_range("string length (m)", s.length, 0.01, 3.0)?;
+            let fundamental = (c.tension / c.linear_density()).sqrt() / (2.0 * s.length);
+            in_range("open string's fundamental (Hz)", fundamental, 10.0, 5e3)?;
+            in_range("bowing point (m)", s.paper_bow_distance, 1e-4, s.length)?;
+            for &x in s.bridge.iter().chain(&s.nut) {
+                in_range("string end position (m)", x.abs(), 0.0, 10.0)?;
             }
             for (i, a) in s.axes.iter().enumerate() {
                 for (j, b) in s.axes.iter().enumerate() {
                     let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
                     let want = if i == j { 1.0 } else { 0.0 };
                     if (dot - want).abs().is_nan() || (dot - want).abs() >= 1e-6 {
-                        return bad(format!("string {}'s axes are not orthonormal", s.name));
+                        return inconsistent(format!(
+                            "string {}'s axes are not orthonormal",
+                            s.name
+                        ));
                     }
                 }
             }
-        }
-        let frequencies = [self.max_freq_hz, self.validation_freq_hz];
-        if frequencies.iter().any(|f| !(f.is_finite() && *f > 0.0))
-            || self
-                .full_modes
-                .iter()
-                .any(|m| !(m.freq_hz.is_finite() && m.string_share.iter().all(|s| s.is_finite())))
-        {
-            return bad("frequencies must be finite and positive".into());
         }
         Ok(())
     }
