@@ -323,3 +323,53 @@ fn switching_models_presets_and_friction_does_not_click() {
         );
     }
 }
+
+/// One implementation per model: the CLI's render (`offline::render`, with table 1's
+/// tensions) and the plugin's instrument (its ear off, so it places the finger by the same
+/// formula and leaves the pegs) play the paper's bowed A4 to the same samples on every
+/// model, up to the instrument's loudness matching (`output_gain`). They step the same `Voice`; this ties the two drivers
+/// that place it.
+#[test]
+fn the_render_and_the_instrument_play_the_same_samples() {
+    use erhu::engine::instrument::{Gesture, output_gain};
+    use erhu::offline::render::{RenderSettings, Tuning, render};
+    let asset = ModalAsset::embedded();
+    let n = 4_800;
+    for model in Model::ALL {
+        let mut reference = Vec::with_capacity(n);
+        let axes = asset.strings[1].axes;
+        let s = RenderSettings {
+            duration: n as f64 / FS,
+            tuning: Tuning::Table,
+            ..RenderSettings::paper(model)
+        };
+        render(&asset, &s, |row| {
+            reference.push(if model == Model::Kishi {
+                let [fy, fz] = row.bridge_force;
+                fy * axes[1][2] + fz * axes[2][2]
+            } else {
+                row.receiver_vel
+            })
+        })
+        .unwrap();
+        let mut inst = Instrument::new(&asset, FS, f64::INFINITY).unwrap();
+        inst.set_ear(false);
+        let mut g = Gesture::paper(&asset);
+        g.model = model;
+        // Switch to the model at rest, so no crossfade plays into the comparison.
+        g.bow.force = 0.0;
+        inst.step(&g);
+        inst.reset();
+        g.bow.force = RenderSettings::paper(model).bow_force;
+        let gain = output_gain(model);
+        let peak = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(peak > 0.0, "{model:?} is silent");
+        for (i, want) in reference.iter().enumerate() {
+            let got = inst.step(&g) / gain;
+            assert!(
+                (got - want).abs() <= 1e-9 * peak,
+                "{model:?}, sample {i}: instrument {got:e}, render {want:e}"
+            );
+        }
+    }
+}

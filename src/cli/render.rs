@@ -6,7 +6,7 @@ use erhu::engine::friction::FrictionLaw;
 use erhu::engine::voice::Model;
 use erhu::modal::asset::ModalAsset;
 use erhu::model::StringId;
-use erhu::offline::render::{ProbeRow, RenderSettings, Slide, Vibrato, render};
+use erhu::offline::render::{ProbeRow, RenderSettings, Slide, Tuning, Vibrato, render};
 use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -19,6 +19,14 @@ pub enum ModelArg {
     Kishi,
     /// Kishi's bridge force driving the FEM body one way.
     Uncoupled,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum TuningArg {
+    /// Each open string to its note (D4, A4) by the ideal-string formula.
+    Notes,
+    /// Table 1's tensions, as the plugin starts before its ear tunes the pegs.
+    Table,
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -100,6 +108,9 @@ pub struct Args {
     /// Vibrato rate (Hz).
     #[arg(long, default_value = "5.5", allow_hyphen_values = true)]
     vibrato_rate: f64,
+    /// How the pegs tune the open strings before the note.
+    #[arg(long, value_enum, default_value = "notes")]
+    tuning: TuningArg,
     /// Modal asset to use instead of the built-in paper-mesh one.
     #[arg(long)]
     asset: Option<PathBuf>,
@@ -193,6 +204,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         },
         sample_rate: a.sample_rate,
         duration: a.duration,
+        tuning: match a.tuning {
+            TuningArg::Notes => Tuning::Notes,
+            TuningArg::Table => Tuning::Table,
+        },
         slide: match &a.slide_to {
             Some(n) => Some(Slide {
                 to_hz: note_to_hz(n)?,

@@ -54,7 +54,7 @@ fn bow_force_scale(length: f64, open_length: f64) -> f64 {
 /// Output scale per model, so the three play at comparable loudness (receiver velocity in
 /// m/s for `coupled`/`uncoupled`, bridge force in N for `kishi`): the paper's bowed A4
 /// peaks at 0.5-1.5 on each.
-fn output_gain(model: Model) -> f64 {
+pub fn output_gain(model: Model) -> f64 {
     match model {
         Model::Kishi => 0.25,
         Model::Uncoupled | Model::Coupled => 4.0,
@@ -178,8 +178,7 @@ impl Instrument {
             }
         }
         let length_times_hz = StringId::BOTH.map(|st| {
-            let ps = &asset.strings[st.index()];
-            let sec = &ps.section;
+            let sec = &asset.strings[st.index()].section;
             (sec.tension / sec.linear_density()).sqrt() / 2.0
         });
         let open_limit_hz = [0, 1].map(|i| OPEN_TOLERANCE * length_times_hz[i] / open_length[i]);
@@ -239,9 +238,9 @@ impl Instrument {
         self.voices[self.active].strings().length(string)
     }
 
-    /// Turns the player's ear on (the default) or off. Off, the finger stops each note where
-    /// the ideal string's formula puts it and the pegs stay at table 1's tensions: the model's
-    /// own intonation, uncorrected.
+    /// Turns the player's ear on (the default) or off. Off, the pegs stay at table 1's
+    /// tensions and the finger stops each note where the ideal string's formula puts it: the
+    /// model's own intonation, uncorrected.
     pub fn set_ear(&mut self, on: bool) {
         self.ear.set_hearing(on);
     }

@@ -26,10 +26,23 @@ pub struct RenderSettings {
     pub law: FrictionLaw,
     pub sample_rate: f64,
     pub duration: f64,
-    /// A slide of the finger to another pitch (coupled model only).
+    /// A slide of the finger to another pitch.
     pub slide: Option<Slide>,
-    /// Vibrato of the finger (coupled model only).
+    /// Vibrato of the finger.
     pub vibrato: Option<Vibrato>,
+    /// How the pegs tune the open strings.
+    pub tuning: Tuning,
+}
+
+/// How the pegs tune the open strings before a render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Tuning {
+    /// Each open string to its note by the ideal-string formula ([`tuned_tension`]).
+    #[default]
+    Notes,
+    /// Table 1's tensions, as the plugin's instrument starts before its ear tunes the pegs
+    /// (D4 0.23 cents and A4 0.04 cents sharp).
+    Table,
 }
 
 /// The finger slides from the note's pitch to `to_hz`, starting at `start` (s) and taking
@@ -112,6 +125,7 @@ impl RenderSettings {
             duration: 0.2,
             slide: None,
             vibrato: None,
+            tuning: Tuning::Notes,
         }
     }
 
@@ -213,9 +227,8 @@ pub fn render_with(
     } else {
         "outer"
     };
-    // The pegs tune each open string to its note (table 1's tensions put D4 0.23 cents and
-    // A4 0.04 cents above it at 0.387 m), and the finger's place for a pitch is the ideal
-    // string's from there.
+    // The finger's place for a pitch is the ideal string's from the note's open pitch; the
+    // pegs tune the open strings to it unless the settings keep table 1's tensions.
     let open = s.string.nominal_hz();
     let freq = s.freq_hz.unwrap_or(open);
     if !(freq.is_finite() && freq > 0.0) {
@@ -277,10 +290,12 @@ pub fn render_with(
         body_max_hz: f64::INFINITY,
     };
     let mut voice = Voice::new(asset, s.model, &settings, s.law)?;
-    for st in StringId::BOTH {
-        voice
-            .strings_mut()
-            .set_tension(st, tuned_tension(asset, st));
+    if s.tuning == Tuning::Notes {
+        for st in StringId::BOTH {
+            voice
+                .strings_mut()
+                .set_tension(st, tuned_tension(asset, st));
+        }
     }
     let length_times_freq = ps.length * open;
     let (along, _) = directions(s.bow_angle);
@@ -319,7 +334,9 @@ pub fn render_with(
     Ok(())
 }
 
-/// The tension (N) that tunes `string`'s open length to its note, as its peg would.
+/// The tension (N) that tunes `string`'s open length to its note by the ideal-string
+/// formula, as a peg tuned by a tuner would: table 1's tensions put D4 0.23 cents and A4
+/// 0.04 cents above their notes at 0.387 m.
 pub fn tuned_tension(asset: &ValidAsset, string: StringId) -> f64 {
     let ps = &asset.strings[string.index()];
     let table_open = (ps.section.tension / ps.section.linear_density()).sqrt() / (2.0 * ps.length);
