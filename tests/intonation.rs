@@ -8,8 +8,9 @@
 //! The body splits each string's fundamental into a mode mostly in y_S and one mostly in z_S
 //! (their difference is the beat of figs. 17-19), and near a body resonance into several.
 //! The plugin bows along y_S (angle 0), and Helmholtz motion locks to one of the modes it
-//! drives there: mostly the one with the larger y_S share, but on some notes (B flat 5 on the
-//! outer string, 0.25 of its mode in y_S) the other. The bowed pitch is compared with the
+//! drives there: mostly the one with the larger y_S share, but on some notes the other (here
+//! the open A4, nearest its mode with 0.26 in y_S; with the pegs 0.04 cents higher, B flat 5
+//! instead: which one a note locks to is as sensitive as any regime boundary). The bowed pitch is compared with the
 //! nearest of the fundamentals with at least 0.2 of their modal mass in the bowed string's
 //! y_S sine modes (the pair is 5 cents apart at D4 and 10 to 35 cents above). What
 //! separates the pitch from its mode is the
