@@ -174,6 +174,51 @@ fn clap_tuning_expression_retunes_the_held_note() {
     );
 }
 
+/// A host's parameter event reaches the instrument on its own sample: switching the model
+/// to `kishi` (its bridge force, a different sound) mid-note changes the output from the
+/// switch on, and not before. (The worst-case benchmark switches models this way.)
+#[test]
+fn a_parameter_event_switches_the_model_on_its_sample() {
+    let fs = 48_000.0;
+    let on = (
+        0,
+        Note::On {
+            key: 69,
+            velocity: 0.8,
+        },
+    );
+    let at = 24_000 + 100;
+    let plain = instance(fs, 512).render(&[on], 48_000, 512);
+    let switched = instance(fs, 512).render(
+        &[
+            on,
+            (
+                at,
+                Note::Param {
+                    id: "model",
+                    value: 2.0,
+                },
+            ),
+        ],
+        48_000,
+        512,
+    );
+    assert_eq!(
+        plain[..at],
+        switched[..at],
+        "the output changed before the event"
+    );
+    let after = plain[at..]
+        .iter()
+        .zip(&switched[at..])
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(
+        after > 1e-3,
+        "the switch did not reach the instrument ({after})"
+    );
+}
+
 /// An external asset (`ERHU_ASSET`) that is missing, truncated or corrupt falls back to the
 /// embedded one with a message naming the file and the problem; a good file is played.
 #[test]

@@ -11,8 +11,8 @@ use clap_sys::audio_buffer::clap_audio_buffer;
 use clap_sys::entry::clap_plugin_entry;
 use clap_sys::events::{
     CLAP_CORE_EVENT_SPACE_ID, CLAP_EVENT_NOTE_EXPRESSION, CLAP_EVENT_NOTE_OFF, CLAP_EVENT_NOTE_ON,
-    CLAP_NOTE_EXPRESSION_TUNING, clap_event_header, clap_event_note, clap_event_note_expression,
-    clap_input_events, clap_output_events,
+    CLAP_EVENT_PARAM_VALUE, CLAP_NOTE_EXPRESSION_TUNING, clap_event_header, clap_event_note,
+    clap_event_note_expression, clap_event_param_value, clap_input_events, clap_output_events,
 };
 use clap_sys::ext::state::{CLAP_EXT_STATE, clap_plugin_state};
 use clap_sys::factory::plugin_factory::{CLAP_PLUGIN_FACTORY_ID, clap_plugin_factory};
@@ -37,6 +37,20 @@ pub enum Note {
         key: u8,
         semitones: f64,
     },
+    /// A parameter, by its string id, set to a plain value (an enum's variant index).
+    Param {
+        id: &'static str,
+        value: f64,
+    },
+}
+
+/// The CLAP id nice-plug gives the parameter with string id `id`: its Java-style string
+/// hash with the top bit cleared (VST3 reserves it).
+pub fn param_id(id: &str) -> u32 {
+    let hash = id
+        .bytes()
+        .fold(0u32, |h, b| h.wrapping_mul(31).wrapping_add(u32::from(b)));
+    hash & !(1 << 31)
 }
 
 /// One event as the CLAP ABI carries it; both layouts start with the header.
@@ -45,6 +59,7 @@ pub enum Note {
 union Event {
     note: clap_event_note,
     expression: clap_event_note_expression,
+    param: clap_event_param_value,
 }
 
 impl Event {
@@ -69,6 +84,21 @@ impl Event {
         match note {
             Note::On { key, velocity } => note_event(CLAP_EVENT_NOTE_ON, key, velocity),
             Note::Off { key } => note_event(CLAP_EVENT_NOTE_OFF, key, 0.0),
+            Note::Param { id, value } => Event {
+                param: clap_event_param_value {
+                    header: header(
+                        CLAP_EVENT_PARAM_VALUE,
+                        std::mem::size_of::<clap_event_param_value>(),
+                    ),
+                    param_id: param_id(id),
+                    cookie: ptr::null_mut(),
+                    note_id: -1,
+                    port_index: -1,
+                    channel: -1,
+                    key: -1,
+                    value,
+                },
+            },
             Note::Tuning { key, semitones } => Event {
                 expression: clap_event_note_expression {
                     header: header(

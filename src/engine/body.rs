@@ -18,12 +18,14 @@ pub struct DrivenBody {
 }
 
 impl DrivenBody {
-    /// Modes of `asset` representable at `sample_rate`, with the given damping ratios,
-    /// driven at body point `drive` and read at point `out` along `direction` (global).
+    /// Modes of `asset` representable at `sample_rate` and at most `max_hz`, with the given
+    /// damping ratios, driven at body point `drive` and read at point `out` along
+    /// `direction` (global).
     pub fn new(
         asset: &ModalAsset,
         damping: &[f64],
         sample_rate: f64,
+        max_hz: f64,
         drive: usize,
         out: usize,
         direction: [f64; 3],
@@ -39,7 +41,9 @@ impl DrivenBody {
             last_force: [0.0; 3],
         };
         for (k, &omega) in b.omega.iter().enumerate() {
-            if !trapezoid::representable(omega, sample_rate) {
+            if !trapezoid::representable(omega, sample_rate)
+                || omega > std::f64::consts::TAU * max_hz
+            {
                 continue;
             }
             body.poles

@@ -110,6 +110,9 @@ pub struct Instrument {
     active: usize,
     /// The voice being faded out and the samples left in the fade.
     fading: Option<(usize, usize)>,
+    /// Whether the voice switched to still waits for its first placement (at the next
+    /// control tick).
+    unplaced: bool,
     fade_len: usize,
     ear: Ear,
     open_length: [f64; 2],
@@ -190,6 +193,7 @@ impl Instrument {
             open_limit_hz,
             active: slot(g.model, g.damping),
             fading: None,
+            unplaced: false,
             fade_len: (SWITCH_SECONDS * sample_rate).round() as usize,
             ear: Ear::new(sample_rate),
             open_length,
@@ -307,6 +311,7 @@ impl Instrument {
             self.fading = Some((self.active, self.fade_len));
             self.active = wanted;
             self.voices[wanted].reset();
+            self.unplaced = true;
             self.counter = 0;
         }
         if self.idle {
@@ -330,15 +335,18 @@ impl Instrument {
                 || self.set_finger_hz != Some(finger_hz)
                 || pegs != self.set_peg
                 || g.law != self.law;
-            if changed || self.fading.is_some() {
+            if changed || self.unplaced {
                 self.set_peg = pegs;
                 if g.string != self.set_string {
                     self.ear.restart();
                 }
+                // One refresh a voice: the voice switched to is placed once, the one fading
+                // out only when the player moves, not at every tick of the fade.
                 self.place(self.active, g, finger_hz);
-                if let Some((old, _)) = self.fading {
+                if let Some((old, _)) = self.fading.filter(|_| changed) {
                     self.place(old, g, finger_hz);
                 }
+                self.unplaced = false;
                 self.set_string = g.string;
                 self.set_position = g.bow_position;
                 self.set_finger_hz = Some(finger_hz);
@@ -413,6 +421,7 @@ impl Instrument {
     pub fn reset(&mut self) {
         self.voices.iter_mut().for_each(Voice::reset);
         self.fading = None;
+        self.unplaced = false;
         self.idle = true;
         self.ear.reset();
         self.counter = 0;

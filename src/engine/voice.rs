@@ -85,6 +85,7 @@ impl Voice {
                     asset,
                     zeta,
                     settings.sample_rate,
+                    settings.body_max_hz,
                     asset.strings[st.index()].bridge_point,
                     receiver,
                     [0.0, 0.0, 1.0],
