@@ -127,8 +127,8 @@ proptest! {
     /// The whole instrument as the plugin plays it, under random jumps of every control
     /// (string, finger, bow, model, damping preset, friction law) every 20 ms, with the ear
     /// moving fingers and pegs: its output stays finite and under the plugin's runaway
-    /// limit (8, far above any physical output at these gains; the blow-ups found while
-    /// building the pegs ran past it within milliseconds).
+    /// limit (8, far above any physical output at these gains; a blow-up runs past it within
+    /// milliseconds).
     #[test]
     fn the_instrument_stays_finite_and_bounded(stretches in playing()) {
         use erhu::engine::instrument::{Gesture, Instrument};

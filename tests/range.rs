@@ -51,10 +51,10 @@ fn render(
 /// Every semitone from D4 to A6, one stroke each (1.5 s, then 0.1 s of ring), one after
 /// another on one instrument as a player would: over each note's last 0.5 s the pitch is
 /// within 3 cents of equal temperament and the string slips once per period (Helmholtz
-/// motion). Measured: within 2 cents everywhere, F#6 the worst (-1.9); before the bow
-/// lightened with the stopped length, C#6 to D6 were 15-18 cents flat, and before the finger
-/// brought a ringing open string's far end to rest every note after an open one grew
-/// raucous and the outer string went unstable.
+/// motion, and the ear's largest correction is what the physics explains. The bow lightens
+/// with the stopped length (at the open string's force C#6 to D6 are 15-18 cents flat), and
+/// the finger brings a ringing open string's far end to rest (else every note after an open
+/// one grows raucous).
 #[test]
 fn every_semitone_from_d4_to_a6_is_in_tune() {
     let c = controls();

@@ -258,13 +258,12 @@ fn bowed_open_string_first_50_ms_agree_at_192_khz() {
     assert!((e - r).abs() <= 2.0 / fs, "first slip {e} s vs {r} s");
 }
 
-/// Finding: at 48 kHz the trapezoidal contact's friction force chattered while sticking:
-/// with the stick branch's stiff damper (`μ_s f_B / v0`, 117 N s/m, on a bow point of
-/// admittance ~1 m/s per N per sample) it has an undamped `(-1)ⁿ` mode, so the force
-/// alternated ±0.26 N about the right value (the reference's force is smooth); the
-/// θ-method contact leaves ±0.02 N. What must agree is the force's two-sample mean,
-/// asserted here to 0.05 N (4% of the 1.17 N limit μ_s f_B; measured 0.02 N) over the
-/// stick's first millisecond.
+/// At 48 kHz a trapezoidal contact (θ = ½) chatters while sticking: with the stick branch's
+/// stiff damper (`μ_s f_B / v0`, 117 N s/m, on a bow point of admittance ~1 m/s per N per
+/// sample) it has an undamped `(-1)ⁿ` mode, so its friction force alternates ±0.26 N about
+/// the right value (the reference's force is smooth); the θ-method contact leaves ±0.02 N.
+/// What must agree is the force's two-sample mean, asserted here to 0.05 N (4% of the 1.17 N
+/// limit μ_s f_B; measured 0.02 N) over the stick's first millisecond.
 #[test]
 fn engine_stick_force_agrees_on_average_at_48_khz() {
     let fs = 48_000.0;
@@ -303,7 +302,8 @@ fn engine_stick_force_agrees_on_average_at_48_khz() {
 /// from rest to the bow speed, an acceleration of ~2 v_B / h that the stuck contact then
 /// keeps alternating. With the bow speed ramped from 0 over 0.5 ms (the same per-sample
 /// input to both models) the engine's stick force is smooth, and its first slip at 48 kHz
-/// comes 0.041 ms (two samples) before the reference's instead of 0.23 ms.
+/// comes 0.041 ms (two samples) before the reference's, against 0.23 ms for a trapezoidal
+/// contact after an abrupt onset.
 ///
 /// Budget: one sample for the engine's quantisation of the slip instant, and the remaining
 /// stick-force excess (0.02 N at the release, measured) over the force's growth rate there
@@ -340,11 +340,11 @@ fn with_a_smooth_bow_onset_the_first_slip_agrees_at_48_khz() {
     assert!((te - tr).abs() <= 2.5 / fs, "first slip {te} s vs {tr} s");
 }
 
-/// The first slip at 48 kHz within two samples of the reference. With the trapezoidal
-/// contact it came at 1.10 ms vs the reference's 1.33 ms (11 samples early), because the
-/// stick-force chatter crossed μ_s f_B before the force itself did; with the θ-method
-/// contact (`coupled::contact_theta`) 1.29 ms, two samples early, and the 50 ms relative
-/// RMS difference fell from 0.77 to 0.25.
+/// The first slip at 48 kHz within two samples of the reference: with the θ-method contact
+/// (`friction::contact_theta`) it comes at 1.29 ms vs the reference's 1.33 ms, two samples
+/// early, and the 50 ms relative RMS difference is 0.25. A trapezoidal contact slips at
+/// 1.10 ms (11 samples early), because its stick-force chatter crosses μ_s f_B before the
+/// force itself does, and its 50 ms relative RMS difference is 0.77.
 #[test]
 fn bowed_open_string_first_slip_agrees_at_48_khz() {
     let fs = 48_000.0;
@@ -366,12 +366,11 @@ fn bowed_open_string_first_slip_agrees_at_48_khz() {
 
 /// The chatter recurs at every capture, not only at the bow's onset: with the default
 /// (light) damping the string keeps stick-slipping, and at 48 kHz, bow ramped in over
-/// 0.5 ms, the trapezoidal contact's force carried a coherent Nyquist-rate component of up
-/// to 0.21 N in the sticks after the first, median 0.047 N (θ-method contact: below
-/// 0.005 N). The reference's, sampled alike over its
-/// first twelve sticks: median 0.01 N (one stick 0.12 N: the Helmholtz corners' genuine
-/// fast ripple). This checks the engine alone, so it is cheap; it asserts the median below
-/// 0.03 N, three times the reference's.
+/// 0.5 ms, a trapezoidal contact's force carries a coherent Nyquist-rate component of up to
+/// 0.21 N in the sticks after the first, median 0.047 N; the θ-method contact's stays below
+/// 0.005 N. The reference's, sampled alike over its first twelve sticks: median 0.01 N (one
+/// stick 0.12 N: the Helmholtz corners' genuine fast ripple). This checks the engine alone,
+/// so it is cheap; it asserts the median below 0.03 N, three times the reference's.
 #[test]
 fn engine_stick_force_has_no_nyquist_chatter() {
     let fs = 48_000.0;

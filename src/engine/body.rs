@@ -107,7 +107,8 @@ const FLUSH_EVERY: u32 = 64;
 /// kg^½·m/s²) at a sweep is silenced: both at once means its amplitude is below them, since
 /// they are in quadrature; 10⁻²⁰ is 10⁻¹⁶ of a bowed note's modal velocities. The test is on
 /// the mode, not on each value: a displacement is smaller than its velocity by ω (up to
-/// 1.3·10⁵ s⁻¹) and went subnormal at its zero crossings while the velocity was 10⁻³².
+/// 1.3·10⁵ s⁻¹), so a per-value test lets it go subnormal at its zero crossings while the
+/// velocity is still 10⁻³².
 const SILENT_VELOCITY: f32 = 1e-20;
 const SILENT_ACCELERATION: f32 = 1e-15;
 
@@ -130,8 +131,8 @@ const SILENT_ACCELERATION: f32 = 1e-15;
 /// `a' = fr + F/D`, `x' = x + h v + hh (a + a')`, `v' = v + h/2 (a + a')`; the next sample's
 /// free displacement is `x' + h v' + hh (a' + fr')`, fr' from the new state. Four
 /// coefficient streams (ω²/D, c/D, 1/D, the receiver): in the coupled step the pass is bound
-/// by what it reads (with the strings' data the working set exceeds L1), and folding the
-/// rule into seven per-mode coefficients, though fewer operations, was 3-4% slower.
+/// by what it reads (with the strings' data the working set exceeds L1), so fewer streams
+/// beat fewer operations: folding the rule into seven per-mode coefficients is 3-4% slower.
 #[derive(Clone, Debug)]
 pub struct InterfaceBody {
     /// Modes kept (the vectors are longer by the padding).
@@ -654,8 +655,8 @@ mod tests {
     /// A kicked body left to decay never holds subnormal f32 states (which cost a hundred
     /// cycles an operation): over 3 s of free decay of the 37-mode body (ζ = 1%: the fastest
     /// mode, 5.5 kHz, falls by 10⁻³⁰ in 0.2 s) every state is zero or normal at every sample,
-    /// and the slowest (120 Hz, down by 10⁻¹⁰) still rings. With a per-value threshold the
-    /// displacements went subnormal at their zero crossings.
+    /// and the slowest (120 Hz, down by 10⁻¹⁰) still rings. A per-value threshold would let
+    /// the displacements go subnormal at their zero crossings.
     #[test]
     fn a_decayed_body_is_flushed_not_subnormal() {
         let (mut body, _) = bodies(mixed_shapes);

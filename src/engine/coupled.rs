@@ -89,7 +89,7 @@ pub struct Coupled {
     /// The bow-string contact; its last force is the one the stored accelerations hold.
     contact: ThetaContact,
     /// The last bow angle and its [`directions`], kept: the angle changes at the control
-    /// rate at most, and a sine and cosine every sample were 3% of the step.
+    /// rate at most, and a sine and cosine every sample would be 3% of the step.
     bow_angle: f64,
     bow_directions: ([f64; 2], [f64; 2]),
     law: FrictionLaw,
@@ -633,8 +633,8 @@ impl Coupled {
     /// The finger comes down on a ringing open string: it stops the string where it is, so
     /// the far ends (moving with the nut until now) come to rest. Left moving, a held end's
     /// displacement constraint pulls it back to rest in one sample and the trapezoidal rule
-    /// leaves it a velocity alternating at the Nyquist rate, undamped, that the bow feels
-    /// (a stopped note after an open one went raucous, and the string later unstable).
+    /// leaves it a velocity alternating at the Nyquist rate, undamped, that the bow feels: the
+    /// stopped note after an open one goes raucous, and the string later unstable.
     fn stop_far_ends(&mut self, si: usize) {
         for r in 0..self.rows.len() {
             if self.row_string[r] == si && self.rows[r].end == 1 {

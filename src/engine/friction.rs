@@ -153,7 +153,7 @@ impl FrictionLaw {
 /// Weight θ of the new friction force in the contact's impulse over a sample,
 /// `h (θ f_new + (1 - θ) f_old)` (see [`ThetaContact`]). ½ is the
 /// trapezoidal rule, whose stick alternates undamped; 1 is backward Euler, which damps it at
-/// once but shifts the friction half a sample and moved the bowed pitch by a cent. At
+/// once but shifts the friction half a sample and moves the bowed pitch by a cent. At
 /// 48 kHz θ = 0.6 damps the stick's alternation by 0.67 a sample and keeps the pitch within
 /// 0.2 cent of the trapezoidal rule's (`tests/instrument.rs`, `tests/reference.rs`). θ - ½
 /// falls as the step, so the alternation dies at the same rate in time at every sample rate

@@ -41,12 +41,12 @@ pub const MAX_BETA: f64 = 0.2;
 /// (`Z = sqrt(T μ)`, the string's wave impedance, the same at any length) is
 /// `2 Z v_B L/((μ_s - μ_d) d)`, proportional to `L`; the minimum, `Z² v_B/(2 R β²)`, falls
 /// as `L²`. The set force is the open string's; a stopped string of length `L` gets
-/// `L/L_open` of it. Without this the default 0.5 N (in the middle of the open string's
-/// range) was too heavy from C6 up on the outer string even with the bow brought to
-/// [`MAX_BETA`]: the string slipped once per period but a free component a few per cent
-/// below the note sounded with it (D6 18 cents flat, C#6 15 cents, G#5 5 cents; at 0.8 N
-/// the high notes went raucous), while 0.15-0.2 N played every note from C6 to A6 within
-/// 2 cents (`examples/range_pitch.rs`).
+/// `L/L_open` of it. At the open string's force, the default 0.5 N (in the middle of the open
+/// string's range) is too heavy from C6 up on the outer string even with the bow brought to
+/// [`MAX_BETA`]: the string slips once per period but a free component a few per cent below
+/// the note sounds with it (D6 18 cents flat, C#6 15 cents, G#5 5 cents; at 0.8 N the high
+/// notes go raucous), while 0.15-0.2 N plays every note from C6 to A6 within 2 cents
+/// (`examples/range_pitch.rs`).
 fn bow_force_scale(length: f64, open_length: f64) -> f64 {
     (length / open_length).clamp(0.0, 1.0)
 }

@@ -36,7 +36,7 @@ const MIN_WINDOW_SECONDS: f64 = 1024.0 / 48_000.0;
 const GAIN: f64 = 0.5;
 /// Fastest the hand moves a finger or a peg to a new correction (cents per second): a
 /// 5-cent correction takes 20 ms, about one listening window, but never lands in a
-/// single control step (a finger jumping 5 cents mid-stroke shocked the bowed string, at
+/// single control step (a finger jumping 5 cents mid-stroke shocks the bowed string, at
 /// 192 kHz into a peak five times the note's).
 const SLEW_CENTS_PER_SECOND: f64 = 250.0;
 
@@ -232,7 +232,7 @@ impl Ear {
         // Onsets fall on whole samples: a window of 21 ms or more (1,024 samples at 48 kHz)
         // keeps the quantisation of its mean period under 2 cents at A6 and under 0.2 cents
         // at D4. In time, not samples: at 192 kHz 1,024 samples are 5 ms, and corrections
-        // that quick chase the finger's own transients (the ear hunted by ±25 cents there).
+        // that quick chase the finger's own transients (the ear hunts by ±25 cents there).
         let (lo, hi) = self.force_range;
         let steady = hi - lo <= STEADY_FORCE * hi;
         if span >= MIN_WINDOW_SECONDS * self.sample_rate && self.periods >= 4 && !steady {

@@ -307,8 +307,8 @@ impl AdvancePass<'_> {
 
     /// The plain scalar loop: the reference and the baseline-x86-64 path.
     fn scalar(mut self) -> [f64; 2] {
-        // As `PredictPass::scalar`: two named partial sums. Written out in both passes: one
-        // helper taking the mode update as a closure measured 0.1 µs a sample slower.
+        // As `PredictPass::scalar`: two named partial sums. Written out in both passes: a
+        // shared helper taking the mode update as a closure is 0.1 µs a sample slower.
         let (mut even, mut odd) = ([0.0f64; 2], [0.0f64; 2]);
         let n = self.x.len();
         for j in (0..n - n % 2).step_by(2) {
@@ -500,7 +500,7 @@ impl Segment {
                 // period keeps its action E/ω, so its amplitude scales as (ω_old/ω)^½ and
                 // its velocity as (ω/ω_old)^½. Keeping the amplitude instead would raise
                 // the energy as ω², 36 times for a finger jumping 31 semitones up a ringing
-                // string (found by the instrument's property test).
+                // string.
                 if w_old > 0.0 && (self.x[i] != 0.0 || self.v[i] != 0.0) {
                     let r = (w / w_old.max(f64::MIN_POSITIVE)).sqrt();
                     if r.is_finite() && r > 0.0 {
@@ -787,7 +787,7 @@ impl Segment {
     /// The instruction set for a pass over `n` sine modes: the axial and torsional axes'
     /// handful of modes run faster as scalar code than as one vector and a reduction, and
     /// a transverse axis's ~50 modes faster on AVX2's 4 lanes than on AVX-512's 8 (shorter
-    /// remainder and reductions; measured ~0.1 µs a sample less over the four).
+    /// remainder and reductions: ~0.1 µs a sample less over the four).
     fn short_scalar(isa: Isa, n: usize) -> Isa {
         match isa {
             _ if n < 2 * simd::PAD => Isa::Scalar,
@@ -1081,7 +1081,7 @@ mod tests {
             s.solve(&mut g_resp);
             let inertial: Vec<f64> = (0..d).map(|i| 0.1 * (i as f64).sin()).collect();
             let (f_pre, f_more, excess, ends) = (0.7, -0.3, 0.05, [0.2, -0.4]);
-            // Reference: the old passes.
+            // Reference: the multi-pass step, one pass per operation.
             let mut free = vec![0.0; d];
             reference.free_rhs(&mut free);
             reference.solve(&mut free);

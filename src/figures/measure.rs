@@ -448,8 +448,8 @@ mod tests {
     /// over one period. The paper's A4 (T = 51.5 N, c = 341 m/s, v_B/β = 5.8 m/s) has a corner
     /// slope jump of 0.017 and a bow kink of up to μ_s f_B / T = 0.023; the kink here is 0.6
     /// of the corner's. The corner must be found where the velocity jumps analytically, and
-    /// span the string; the deflection's largest curvature (fig. 13's old detector) sits at
-    /// the bow instead, which this test also checks, so that it fails on the old detector.
+    /// span the string; a naive detector, the deflection's largest curvature, sits at the bow
+    /// instead, which this test also checks: the shape is one that detector fails on.
     #[test]
     fn helmholtz_corner_tracks_the_travelling_corner() {
         use std::f64::consts::PI;
@@ -497,7 +497,7 @@ mod tests {
                 "t {t}: corner at {corner}, analytic {want}"
             );
             found.push(corner);
-            // The old detector: the largest |second difference| of the deflection.
+            // The naive detector: the largest |second difference| of the deflection.
             let curv = (2..points - 2)
                 .max_by(|&a, &b| {
                     let c = |i: usize| (y[i + 1] - 2.0 * y[i] + y[i - 1]).abs();

@@ -24,7 +24,7 @@ const INVERSE_ITERATION_STEPS: usize = 3;
 /// the sparse LDLᵀ of K) has eigenvalues `1/ω²` and `Φ = L⁻ᵀ Z` from its eigenvectors `Z`.
 /// Working with `K⁻¹` makes the audio-range modes the well-resolved top of the spectrum; the
 /// direct `L⁻¹ K L⁻ᵀ` loses them under the drilling and axial stiffnesses (its rounding is
-/// relative to ω_max², and the outer string's fundamental came out 1.2 cents off). On the
+/// relative to ω_max², and the outer string's fundamental comes out 1.2 cents off). On the
 /// coarse mesh (about 3,000 DOFs) this takes seconds and cannot miss a mode, which a slicing
 /// solver can. Residuals and energy shares as [`crate::modal::analysis::modes_below`] gives
 /// them.
@@ -67,7 +67,7 @@ pub fn dense_modes_below(system: &System, max_freq_hz: f64) -> Result<Modes, Den
     // in energy but show in `Kφ`; the step shrinks them by the ratio of the eigenvalues,
     // and Rayleigh-Ritz (in the inverse form) re-orthonormalises the basis.
     // Three steps: the dense solve's rounding (and so what each step leaves) depends on the
-    // CPU and the kernels faer dispatches to; after two the worst residual below 2 kHz was
+    // CPU and the kernels faer dispatches to; after two the worst residual below 2 kHz is
     // 4e-8 on one AVX-512 machine and 1.2e-6 on an AVX2 one, after three 1.3e-7 there.
     let mut eigenvalues = Vec::new();
     for _ in 0..INVERSE_ITERATION_STEPS {

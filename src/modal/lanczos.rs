@@ -259,8 +259,8 @@ struct SliceSolver<'s> {
     rng: Rng,
 }
 
-/// Sparse products run sequentially whatever `par` says: they are memory-bound, and on the
-/// 2-core machine the eigen-solver was tuned on the threads only cost synchronisation.
+/// Sparse products run sequentially whatever `par` says: they are memory-bound, and on a
+/// 2-core machine the threads only cost synchronisation.
 fn spmm(a: &Sparse, x: MatRef<'_, f64>, out: MatMut<'_, f64>) {
     sparse_dense_matmul(out, Accum::Replace, a.as_ref(), x, 1.0, Par::Seq);
 }
