@@ -4,10 +4,13 @@
 //! soundbox and bridge as shells, coupled by the FEM, reduced offline to modes, and played
 //! per sample by a bow-friction law.
 //!
-//! Rooms, each depending only on those above it (`docs/architecture.md` walks through them):
+//! Rooms, each depending only on those above it (`docs/architecture.md` walks through them;
+//! `tests/layering.rs` checks it):
 //!
-//! - [`model`]: the erhu's dimensions, materials and mesh; knows nothing of audio.
-//! - [`fem`]: beam and shell elements, assembly, constraints, damping; generic.
+//! - [`fem`]: beam and shell elements, meshes, assembly, constraints, damping; generic, it
+//!   knows no instrument.
+//! - [`model`]: the erhu's dimensions, materials, and its mesh built from `fem`'s types;
+//!   knows nothing of audio.
 //! - [`modal`]: the eigen-solvers, the reduction and the asset file the engine loads.
 //! - [`engine`]: what runs per sample (strings, body, bow, instrument); reads the asset,
 //!   never the FEM.

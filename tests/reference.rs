@@ -308,7 +308,7 @@ fn engine_stick_force_agrees_on_average_at_48_khz() {
 /// Budget: one sample for the engine's quantisation of the slip instant, and the remaining
 /// stick-force excess (0.02 N at the release, measured) over the force's growth rate there
 /// (0.75 N/ms): 0.027 ms, 1.3 samples. Tolerance 2.5 samples. (The 50 ms relative RMS
-/// difference, 0.21, follows from the shifted release and is printed, not asserted.)
+/// difference, 0.22, follows from the shifted release and is printed, not asserted.)
 #[test]
 fn with_a_smooth_bow_onset_the_first_slip_agrees_at_48_khz() {
     let fs = 48_000.0;
