@@ -127,7 +127,12 @@ pub fn assemble(mesh: &Mesh, coupling: Coupling) -> Result<System, AssemblyError
                 index,
             });
         }
-        let (k, m) = shell::element_matrices(&mesh.shell_sections[el.section], &p);
+        let (k, m) = shell::element_matrices(&mesh.shell_sections[el.section], &p).ok_or(
+            AssemblyError::Degenerate {
+                kind: "shell",
+                index,
+            },
+        )?;
         let mut eqs = [None; 24];
         for (a, &n) in el.nodes.iter().enumerate() {
             eqs[6 * a..6 * a + 6].copy_from_slice(&dofs.node_equations(n));

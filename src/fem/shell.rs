@@ -131,7 +131,7 @@ fn add_btdb<const R: usize>(
 }
 
 /// Local membrane stiffness with incompatible modes condensed out.
-fn membrane(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) {
+fn membrane(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) -> Option<()> {
     let nu = sec.poisson_ratio;
     let c = sec.youngs_modulus * sec.thickness / (1.0 - nu * nu);
     let d = Matrix3::new(
@@ -148,7 +148,7 @@ fn membrane(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix)
     // Taylor's fix: incompatible-mode gradients use the centre Jacobian, scaled by det J0 /
     // det J, so the element passes the patch test on distorted shapes.
     let j0 = jacobian(&shape(0.0, 0.0), x, y);
-    let j0inv = j0.try_inverse().expect("degenerate shell element");
+    let j0inv = j0.try_inverse()?;
     let det0 = j0.determinant();
     let mut kcc = SMatrix::<f64, 8, 8>::zeros();
     let mut kci = SMatrix::<f64, 8, 4>::zeros();
@@ -157,7 +157,7 @@ fn membrane(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix)
         let s = shape(xi, eta);
         let j = jacobian(&s, x, y);
         let det = j.determinant();
-        let jinv = j.try_inverse().expect("degenerate shell element");
+        let jinv = j.try_inverse()?;
         let (dx, dy) = cartesian(&s, &jinv);
         let mut bc = SMatrix::<f64, 3, 8>::zeros();
         for i in 0..4 {
@@ -181,7 +181,7 @@ fn membrane(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix)
         kci += bc.transpose() * d * bi * det;
         kii += bi.transpose() * d * bi * det;
     }
-    let kii_inv = kii.try_inverse().expect("singular incompatible-mode block");
+    let kii_inv = kii.try_inverse()?;
     let kc = kcc - kci * kii_inv * kci.transpose();
     for a in 0..4 {
         for b in 0..4 {
@@ -192,6 +192,7 @@ fn membrane(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix)
             }
         }
     }
+    Some(())
 }
 
 /// Rows of the covariant transverse shear strains `(γ_ξ, γ_η)` at (ξ, η), over all DOFs.
@@ -212,7 +213,7 @@ fn covariant_shear(x: &[f64; 4], y: &[f64; 4], xi: f64, eta: f64) -> SMatrix<f64
 }
 
 /// Local MITC4 plate stiffness (bending + assumed transverse shear).
-fn plate(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) {
+fn plate(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) -> Option<()> {
     let nu = sec.poisson_ratio;
     let dflex = sec.flexural_rigidity();
     let db = Matrix3::new(1.0, nu, 0.0, nu, 1.0, 0.0, 0.0, 0.0, 0.5 * (1.0 - nu)) * dflex;
@@ -227,7 +228,7 @@ fn plate(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) {
         let s = shape(xi, eta);
         let j = jacobian(&s, x, y);
         let det = j.determinant();
-        let jinv = j.try_inverse().expect("degenerate shell element");
+        let jinv = j.try_inverse()?;
         let (dx, dy) = cartesian(&s, &jinv);
         let mut bb = SMatrix::<f64, 3, 24>::zeros();
         for i in 0..4 {
@@ -251,17 +252,18 @@ fn plate(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) {
         let bs = jinv * cov;
         add_btdb(k, &bs, &ds, det);
     }
+    Some(())
 }
 
 /// Drilling penalty tying θz to the membrane rotation ω.
-fn drilling(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) {
+fn drilling(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) -> Option<()> {
     let gamma = DRILLING_PENALTY * sec.shear_modulus() * sec.thickness;
     let d = SMatrix::<f64, 1, 1>::new(gamma);
     for (xi, eta) in gauss_points() {
         let s = shape(xi, eta);
         let j = jacobian(&s, x, y);
         let det = j.determinant();
-        let jinv = j.try_inverse().expect("degenerate shell element");
+        let jinv = j.try_inverse()?;
         let (dx, dy) = cartesian(&s, &jinv);
         let mut b = SMatrix::<f64, 1, 24>::zeros();
         for i in 0..4 {
@@ -271,18 +273,19 @@ fn drilling(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix)
         }
         add_btdb(k, &b, &d, det);
     }
+    Some(())
 }
 
 /// Geometric stiffness `T_H ∫ ∇N·∇N dA` of the out-of-plane displacement.
-fn tension(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) {
+fn tension(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) -> Option<()> {
     if sec.tension == 0.0 {
-        return;
+        return Some(());
     }
     for (xi, eta) in gauss_points() {
         let s = shape(xi, eta);
         let j = jacobian(&s, x, y);
         let det = j.determinant();
-        let jinv = j.try_inverse().expect("degenerate shell element");
+        let jinv = j.try_inverse()?;
         let (dx, dy) = cartesian(&s, &jinv);
         for a in 0..4 {
             for b in 0..4 {
@@ -290,6 +293,7 @@ fn tension(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4], k: &mut ShellMatrix) 
             }
         }
     }
+    Some(())
 }
 
 /// Local consistent mass.
@@ -344,19 +348,30 @@ pub struct LocalShell {
     pub mass: ShellMatrix,
 }
 
-/// Local matrices of a quad with in-plane node coordinates `x`, `y`.
-pub fn local_matrices(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4]) -> LocalShell {
+/// Local matrices of a quad with in-plane node coordinates `x`, `y`; `None` for a
+/// degenerate quad (collapsed, inverted or crossing itself, or an incompatible-mode block
+/// that cannot be inverted).
+pub fn local_matrices(sec: &ShellSection, x: &[f64; 4], y: &[f64; 4]) -> Option<LocalShell> {
+    // A collapsed, inverted or self-crossing quad has a Jacobian that vanishes, turns
+    // negative or is not a number somewhere inside it.
+    let sound = |(xi, eta): (f64, f64)| {
+        let det = jacobian(&shape(xi, eta), x, y).determinant();
+        det.is_finite() && det > 0.0
+    };
+    if !(sound((0.0, 0.0)) && gauss_points().into_iter().all(sound)) {
+        return None;
+    }
     let mut elastic = ShellMatrix::zeros();
-    membrane(sec, x, y, &mut elastic);
-    plate(sec, x, y, &mut elastic);
-    drilling(sec, x, y, &mut elastic);
+    membrane(sec, x, y, &mut elastic)?;
+    plate(sec, x, y, &mut elastic)?;
+    drilling(sec, x, y, &mut elastic)?;
     let mut geometric = ShellMatrix::zeros();
-    tension(sec, x, y, &mut geometric);
-    LocalShell {
+    tension(sec, x, y, &mut geometric)?;
+    Some(LocalShell {
         elastic,
         geometric,
         mass: mass(sec, x, y),
-    }
+    })
 }
 
 /// `Tᵀ A T` with `T = diag(R, ..., R)` (8 blocks).
@@ -368,14 +383,18 @@ pub fn to_global(local: &ShellMatrix, r: &Matrix3<f64>) -> ShellMatrix {
     t.transpose() * local * t
 }
 
-/// Global stiffness (elastic + tension) and mass of a quad with corner positions `p`.
-pub fn element_matrices(sec: &ShellSection, p: &[Vector3<f64>; 4]) -> (ShellMatrix, ShellMatrix) {
+/// Global stiffness (elastic + tension) and mass of a quad with corner positions `p`;
+/// `None` for a degenerate quad.
+pub fn element_matrices(
+    sec: &ShellSection,
+    p: &[Vector3<f64>; 4],
+) -> Option<(ShellMatrix, ShellMatrix)> {
     let (r, x, y) = local_frame(p);
-    let l = local_matrices(sec, &x, &y);
-    (
+    let l = local_matrices(sec, &x, &y)?;
+    Some((
         to_global(&(l.elastic + l.geometric), &r),
         to_global(&l.mass, &r),
-    )
+    ))
 }
 
 /// Area of the quad (exact for a flat quad: two triangles).
@@ -420,7 +439,8 @@ mod tests {
             },
             &x,
             &y,
-        );
+        )
+        .expect("a sound quad");
         let k = to_global(&l.elastic, &r);
         let eig = k.symmetric_eigen();
         let mut ev: Vec<f64> = eig.eigenvalues.iter().copied().collect();
@@ -443,7 +463,8 @@ mod tests {
                 ..skin()
             },
             &p,
-        );
+        )
+        .expect("a sound quad");
         let omega = Vector3::new(0.2, -0.4, 0.3);
         let mut u = ShellVector::zeros();
         for (i, pi) in p.iter().enumerate() {
@@ -465,7 +486,7 @@ mod tests {
             ..skin()
         };
         let (_, x, y) = local_frame(&p);
-        let l = local_matrices(&sec, &x, &y);
+        let l = local_matrices(&sec, &x, &y).expect("a sound quad");
         let (a, b, c, d) = (1e-3, 2e-4, -3e-4, 5e-4);
         let mut u = ShellVector::zeros();
         for i in 0..4 {
@@ -490,7 +511,7 @@ mod tests {
     fn mass_sums_to_element_mass() {
         let p = distorted();
         let sec = skin();
-        let (_, m) = element_matrices(&sec, &p);
+        let (_, m) = element_matrices(&sec, &p).expect("a sound quad");
         let mut u = ShellVector::zeros();
         for i in 0..4 {
             u[6 * i + 2] = 1.0;
@@ -498,5 +519,26 @@ mod tests {
         let total: f64 = (u.transpose() * m * u)[0];
         let expected = sec.areal_density() * area(&p);
         assert!((total - expected).abs() < 1e-12 * expected);
+    }
+
+    /// A quad whose corners fall on a line, or one that crosses itself (a bow tie, whose
+    /// two triangles still have an area), has no sound Jacobian: the element says so (and
+    /// assembly reports it as degenerate) instead of panicking or returning NaN.
+    #[test]
+    fn collapsed_and_crossed_quads_are_refused() {
+        let v = |x: f64, y: f64| Vector3::new(x, y, 0.0);
+        let line = [v(0.0, 0.0), v(1.0, 0.0), v(2.0, 0.0), v(3.0, 0.0)];
+        let bow_tie = [v(0.0, 0.0), v(1.0, 1.0), v(1.0, 0.0), v(0.0, 1.0)];
+        assert!(area(&bow_tie) > 0.0);
+        for p in [line, bow_tie] {
+            assert!(element_matrices(&skin(), &p).is_none(), "{p:?}");
+        }
+        assert!(
+            element_matrices(
+                &skin(),
+                &[v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0), v(0.0, 1.0)]
+            )
+            .is_some()
+        );
     }
 }
