@@ -28,10 +28,13 @@ fn coupled(c: &mut Criterion) {
     // are: its nut rows leave the body pass (12 rows of 16).
     let open = [asset.strings[0].length, asset.strings[1].length];
     let stopped = [open[0], open[1] * 2f64.powf(-2.0 / 12.0)];
+    // An octave up: the stopped string steps half its modes.
+    let octave = [open[0], open[1] * 0.5];
     for (body_max_hz, lengths, note) in [
         (f64::INFINITY, open, "open A4"),
         (10_000.0, open, "open A4"),
         (f64::INFINITY, stopped, "stopped B4"),
+        (f64::INFINITY, octave, "stopped A5"),
     ] {
         let settings = CoupledSettings {
             bowed: StringId::Outer,

@@ -432,6 +432,8 @@ pub struct Segment {
     head_inv: [[f64; 2]; 2],
     /// Sine modes representable at the current length.
     active: usize,
+    /// Sine modes the per-sample passes cover ([`Segment::stepped_for`]), set with `active`.
+    stepped: usize,
     h: f64,
     pub x: Vec<f64>,
     pub v: Vec<f64>,
@@ -464,6 +466,7 @@ impl Segment {
             damp: vec![0.0; capacity],
             head_inv: [[0.0; 2]; 2],
             active: 0,
+            stepped: 0,
             h: 1.0 / sample_rate,
             x: vec![0.0; dim],
             v: vec![0.0; dim],
@@ -529,6 +532,7 @@ impl Segment {
                 self.a[i] = 0.0;
             }
         }
+        self.stepped = Self::stepped_for(self.active, cap);
         let kl = self.spec.stiffness / l;
         self.m_cc = [[mu * l / 3.0, mu * l / 6.0], [mu * l / 6.0, mu * l / 3.0]];
         self.k_cc = [[kl, -kl], [-kl, kl]];
@@ -729,6 +733,7 @@ impl Segment {
     /// give the same accelerations in three.
     pub fn predict(&self, bow: Option<BowLoad>, t: &mut [f64], isa: Isa) -> Predicted {
         let (n, h) = (self.modes(), self.h);
+        let m = self.stepped;
         let (h2, hh) = (0.5 * h, 0.25 * h * h);
         let (g, force) = match bow {
             Some(b) => (Some(&b.shape[..n + 2]), b.force),
@@ -736,17 +741,17 @@ impl Segment {
         };
         let pass = PredictPass {
             h,
-            x: &self.x[..n],
-            v: &self.v[..n],
-            a: &self.a[..n],
-            damp: &self.damp[..n],
-            omega2: &self.omega2[..n],
-            s_inv: &self.s_inv[..n],
-            m0: &self.m_end_by[0][..n],
-            m1: &self.m_end_by[1][..n],
-            g: g.map(|g| &g[..n]),
+            x: &self.x[..m],
+            v: &self.v[..m],
+            a: &self.a[..m],
+            damp: &self.damp[..m],
+            omega2: &self.omega2[..m],
+            s_inv: &self.s_inv[..m],
+            m0: &self.m_end_by[0][..m],
+            m1: &self.m_end_by[1][..m],
+            g: g.map(|g| &g[..m]),
             force,
-            t: &mut t[..n],
+            t: &mut t[..m],
         };
         let [sum0, sum1, vel_sum] = Self::short_scalar(isa, n).dispatch(pass, PredictPass::scalar);
         let xp = |j: usize| self.x[n + j] + h * self.v[n + j] + hh * self.a[n + j];
@@ -781,6 +786,21 @@ impl Segment {
             rc,
             ac,
             bow_velocity,
+        }
+    }
+
+    /// Sine modes the per-sample passes cover, of `slots` with `active` active: the active
+    /// ones rounded up to whole chunks of [`simd::PAD`] lanes within the vector part of the
+    /// slots. A stopped string steps only the modes its length can represent (half of them
+    /// an octave up); the modes beyond are inert, all-zero coefficients and state, so leaving
+    /// them out changes no sum, and the rounding keeps every active mode in the lane it had,
+    /// so the sums are the same to the last bit.
+    fn stepped_for(active: usize, slots: usize) -> usize {
+        let m = active.div_ceil(simd::PAD) * simd::PAD;
+        if m <= slots - slots % simd::PAD {
+            m
+        } else {
+            slots
         }
     }
 
@@ -820,6 +840,7 @@ impl Segment {
         isa: Isa,
     ) -> [f64; 2] {
         let (n, h) = (self.modes(), self.h);
+        let m = self.stepped;
         let (h2, hh) = (0.5 * h, 0.25 * h * h);
         let mut rc = [pred.rc[0] + ends[0], pred.rc[1] + ends[1]];
         if let Some(b) = &bow {
@@ -831,14 +852,15 @@ impl Segment {
         let (x, x_ends) = self.x.split_at_mut(n);
         let (v, v_ends) = self.v.split_at_mut(n);
         let (a, a_ends) = self.a.split_at_mut(n);
+        let (x, v, a) = (&mut x[..m], &mut v[..m], &mut a[..m]);
         let pass = AdvancePass {
             h,
             acc,
-            s_inv: &self.s_inv[..n],
-            m0: &self.m_end_by[0][..n],
-            m1: &self.m_end_by[1][..n],
-            t: &t[..n],
-            bow: bow.map(|b| (&b.shape[..n], &b.inertial[..n], b.force, b.excess)),
+            s_inv: &self.s_inv[..m],
+            m0: &self.m_end_by[0][..m],
+            m1: &self.m_end_by[1][..m],
+            t: &t[..m],
+            bow: bow.map(|b| (&b.shape[..m], &b.inertial[..m], b.force, b.excess)),
             x,
             v,
             a,
@@ -1070,16 +1092,30 @@ mod tests {
             );
             s.retune(0.3);
             let d = s.modes() + 2;
-            for i in 0..d {
+            // The active modes and the ends move; the modes the shorter length cannot
+            // represent are inert, their state zero, as `retune` leaves them.
+            let (active, slots) = (s.active_modes(), s.modes());
+            let moving = |i: usize| i < active || i >= slots;
+            for i in (0..d).filter(|&i| moving(i)) {
                 s.x[i] = 1e-5 * ((i * 7 % 5) as f64 - 2.0);
                 s.v[i] = 1e-2 * ((i * 3 % 7) as f64 - 3.0);
                 s.a[i] = 3.0 * ((i * 5 % 11) as f64 - 5.0);
             }
+            assert!(s.active_modes() < s.modes(), "the test needs inert modes");
             let mut reference = s.clone();
             let g = s.point_shape(0.04);
             let mut g_resp = g.clone();
             s.solve(&mut g_resp);
-            let inertial: Vec<f64> = (0..d).map(|i| 0.1 * (i as f64).sin()).collect();
+            // M⁻¹ g: zero on the inert modes, as the bow's shape is.
+            let inertial: Vec<f64> = (0..d)
+                .map(|i| {
+                    if moving(i) {
+                        0.1 * (i as f64).sin()
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
             let (f_pre, f_more, excess, ends) = (0.7, -0.3, 0.05, [0.2, -0.4]);
             // Reference: the multi-pass step, one pass per operation.
             let mut free = vec![0.0; d];
