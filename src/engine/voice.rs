@@ -113,11 +113,6 @@ impl Voice {
         &mut self.strings
     }
 
-    /// Local axes of `string` (x_S, y_S, z_S), global coordinates.
-    pub fn axes(&self, string: StringId) -> &[[f64; 3]; 3] {
-        &self.axes[string.index()]
-    }
-
     /// One sample under the bow.
     pub fn step(&mut self, bow: BowInput) -> VoiceSample {
         let o = self.strings.step(bow);

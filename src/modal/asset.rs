@@ -121,14 +121,6 @@ impl ValidAsset {
     }
 }
 
-impl TryFrom<ModalAsset> for ValidAsset {
-    type Error = AssetError;
-
-    fn try_from(asset: ModalAsset) -> Result<Self, AssetError> {
-        asset.validated()
-    }
-}
-
 /// Why an asset could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum AssetError {
