@@ -9,6 +9,8 @@
 //!
 //! - [`fem`]: beam and shell elements, meshes, assembly, constraints, damping; generic, it
 //!   knows no instrument.
+//! - [`acoustics`]: the air; the thin-obstacle BEM of the paper's eqs. 2-4 over any oriented
+//!   triangulated surface, the radiated pressure and the air's load on the surface.
 //! - [`model`]: the erhu's dimensions, materials, and its mesh built from `fem`'s types;
 //!   knows nothing of audio.
 //! - [`modal`]: the eigen-solvers, the reduction and the asset file the engine loads.
@@ -19,6 +21,7 @@
 //! - [`figures`]: the paper's figures as PNG, from renders and mode analyses.
 //! - [`plugin`]: the VST3/CLAP glue around [`engine::instrument`]; the CLI is `src/main.rs`.
 
+pub mod acoustics;
 pub mod engine;
 pub mod fem;
 pub mod figures;

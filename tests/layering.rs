@@ -5,9 +5,22 @@
 use std::path::Path;
 
 /// Each room and the rooms it must not import.
-const FORBIDDEN: [(&str, &[&str]); 7] = [
+const FORBIDDEN: [(&str, &[&str]); 8] = [
     (
         "fem",
+        &[
+            "acoustics",
+            "model",
+            "modal",
+            "engine",
+            "offline",
+            "validation",
+            "figures",
+            "plugin",
+        ],
+    ),
+    (
+        "acoustics",
         &[
             "model",
             "modal",
@@ -35,11 +48,11 @@ const FORBIDDEN: [(&str, &[&str]); 7] = [
     ),
     (
         "engine",
-        &["fem", "offline", "validation", "figures", "plugin"],
+        &["fem", "acoustics", "offline", "validation", "figures", "plugin"],
     ),
     ("offline", &["validation", "figures", "plugin"]),
     ("validation", &["offline", "figures", "plugin"]),
-    ("plugin", &["fem", "offline", "validation", "figures"]),
+    ("plugin", &["fem", "acoustics", "offline", "validation", "figures"]),
 ];
 
 fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {

@@ -1,0 +1,53 @@
+//! The free-space Green's function of the Helmholtz equation, with time dependence
+//! `e^{jωt}`: `G(R) = e^{-jkR} / (4πR)`, and the pieces the quadratures need.
+
+use faer::c64;
+use std::f64::consts::PI;
+
+/// `G(R) = e^{-jkR} / (4πR)`.
+pub fn green(k: f64, r: f64) -> c64 {
+    let (s, c) = (k * r).sin_cos();
+    c64::new(c, -s) / (4.0 * PI * r)
+}
+
+/// `G(R) - 1/(4πR)`: bounded, `-jk/(4π)` at `R = 0`, so plain Gauss rules integrate it over
+/// the triangle that contains the singularity.
+pub fn green_regular_part(k: f64, r: f64) -> c64 {
+    if r * k < 1e-8 {
+        return c64::new(-0.5 * k * k * r, -k) / (4.0 * PI);
+    }
+    let half = (0.5 * k * r).sin();
+    // cos(kR) - 1 = -2 sin²(kR/2), without the cancellation.
+    c64::new(-2.0 * half * half, -(k * r).sin()) / (4.0 * PI * r)
+}
+
+/// `dG/dR = -(1 + jkR) e^{-jkR} / (4πR²)`.
+pub fn green_radial_derivative(k: f64, r: f64) -> c64 {
+    let (s, c) = (k * r).sin_cos();
+    -(c64::new(1.0, k * r) * c64::new(c, -s)) / (4.0 * PI * r * r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_regular_part_is_continuous_through_its_small_argument_branch() {
+        let k = 30.0;
+        for r in [1e-12, 1e-10, 3.3e-10, 1e-9, 1e-6, 1e-3, 0.1] {
+            let direct = green(k, r) - c64::new(1.0 / (4.0 * PI * r), 0.0);
+            let reg = green_regular_part(k, r);
+            // The direct difference loses digits to cancellation at small R: compare absolutely.
+            let tol = 1e-15 / r + 1e-12;
+            assert!((direct - reg).norm() < tol, "R = {r}: {direct} vs {reg}");
+        }
+    }
+
+    #[test]
+    fn the_radial_derivative_matches_a_finite_difference() {
+        let (k, r, h) = (20.0, 0.07, 1e-6);
+        let fd = (green(k, r + h) - green(k, r - h)) / (2.0 * h);
+        let exact = green_radial_derivative(k, r);
+        assert!((fd - exact).norm() < 1e-7 * exact.norm());
+    }
+}

@@ -1,0 +1,24 @@
+//! The air: the radiated sound field of a thin vibrating obstacle by the boundary-element
+//! method of the paper's eqs. 2-4 (the normally differentiated Kirchhoff-Huygens formula).
+//! Generic: it knows triangulated surfaces, not erhus.
+//!
+//! The pieces are separate, as in BEM libraries: a [`Grid`] (the oriented surface), a
+//! [`LinearSpace`] on it (the jump of the potential), the [`hypersingular`] operator assembled
+//! through Maue's identity, the [`double_layer`] potential that carries the jump into the air,
+//! and the [`Radiation`] problem that solves one frequency.
+
+pub mod air;
+pub mod double_layer;
+pub mod grid;
+pub mod hypersingular;
+pub mod kernel;
+pub mod potential_integrals;
+pub mod quadrature;
+pub mod radiation;
+pub mod shapes;
+pub mod space;
+
+pub use air::Air;
+pub use grid::{Grid, GridError, Triangle};
+pub use radiation::{Jump, Radiation, RadiationError};
+pub use space::LinearSpace;
