@@ -48,11 +48,21 @@ const FORBIDDEN: [(&str, &[&str]); 8] = [
     ),
     (
         "engine",
-        &["fem", "acoustics", "offline", "validation", "figures", "plugin"],
+        &[
+            "fem",
+            "acoustics",
+            "offline",
+            "validation",
+            "figures",
+            "plugin",
+        ],
     ),
     ("offline", &["validation", "figures", "plugin"]),
     ("validation", &["offline", "figures", "plugin"]),
-    ("plugin", &["fem", "acoustics", "offline", "validation", "figures"]),
+    (
+        "plugin",
+        &["fem", "acoustics", "offline", "validation", "figures"],
+    ),
 ];
 
 fn sources(dir: &Path, out: &mut Vec<std::path::PathBuf>) {

@@ -12,6 +12,7 @@ pub mod double_layer;
 pub mod grid;
 pub mod hypersingular;
 pub mod kernel;
+pub mod modal_load;
 pub mod potential_integrals;
 pub mod quadrature;
 pub mod radiation;
@@ -20,5 +21,6 @@ pub mod space;
 
 pub use air::Air;
 pub use grid::{Grid, GridError, Triangle};
+pub use modal_load::{ModalLoad, NodalShapes};
 pub use radiation::{Jump, Radiation, RadiationError};
 pub use space::LinearSpace;

@@ -158,7 +158,13 @@ impl<'a> Radiation<'a> {
         Ok(self.solve(rhs)?.remove(0))
     }
 
-    fn check_receiver(&self, x: Vector3<f64>) -> Result<(), RadiationError> {
+    /// The factorised `W(k)`.
+    pub fn lu(&self) -> &PartialPivLu<c64> {
+        &self.lu
+    }
+
+    /// An error unless `x` is a finite point off the surface.
+    pub fn check_receiver(&self, x: Vector3<f64>) -> Result<(), RadiationError> {
         let point = [x.x, x.y, x.z];
         if !point.iter().all(|c| c.is_finite()) {
             return Err(RadiationError::NotFinite(point));

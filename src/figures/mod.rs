@@ -19,6 +19,7 @@ pub mod bowed;
 pub mod measure;
 pub mod mesh;
 pub mod plot;
+pub mod radiation;
 pub mod schelleng;
 
 use crate::modal::asset::ValidAsset;

@@ -74,6 +74,20 @@ impl Dimensions {
         0.5 * self.skin_width
     }
 
+    /// Whether `p` lies within the soundbox: inside the hexagonal tube between the skin and
+    /// the open back, or within `margin` of its skin and walls.
+    pub fn in_soundbox(&self, p: [f64; 3], margin: f64) -> bool {
+        let [x, y, z] = p;
+        if z > margin || z < -self.box_depth - margin {
+            return false;
+        }
+        // The hexagon (flats at top and bottom) as six half-planes at the apothem.
+        (0..6).all(|k| {
+            let a = std::f64::consts::FRAC_PI_3 * k as f64 + std::f64::consts::FRAC_PI_6;
+            x * a.cos() + y * a.sin() <= self.hex_apothem() + margin
+        })
+    }
+
     /// Distance from the skin centre to its top and bottom flats.
     pub fn hex_apothem(&self) -> f64 {
         self.hex_radius() * 3f64.sqrt() / 2.0

@@ -3,4 +3,5 @@
 //! nothing on the audio path imports them.
 
 pub mod observe;
+pub mod radiate;
 pub mod render;
