@@ -150,3 +150,60 @@ fn export_writes_matrix_market_and_a_dof_map() {
         "one row per equation plus the header"
     );
 }
+
+#[test]
+fn radiate_writes_a_transfer_per_microphone() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = erhu(&[
+        "radiate",
+        "--mesh",
+        "coarse",
+        "--freq-range",
+        "200:2000",
+        "--points",
+        "4",
+        "--mic",
+        "0,0,1",
+        "--mic",
+        "0.5,0,0.8",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.path().join("transfer.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 1 + 2 * 4 + 2, "{header:?}");
+    assert!(header.contains(&"mic1_coupled_db") && header.contains(&"receiver_in_vacuo_db"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 4);
+    assert!((rows[0][0] - 200.0).abs() < 1e-6 && (rows[3][0] - 2000.0).abs() < 1e-3);
+    assert!(rows.iter().flatten().all(|v| v.is_finite()));
+    let png = std::fs::read(dir.path().join("transfer.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG"));
+}
+
+#[test]
+fn radiate_refuses_bad_microphones_and_ranges_and_writes_nothing() {
+    for (extra, needle) in [
+        (vec!["--mic", "0,0,-0.05"], "inside the soundbox"),
+        (vec!["--mic", "0.01,0.01,0.001"], "within 5 mm of its skin"),
+        (vec!["--mic", "0,0"], "not X,Y,Z"),
+        (vec!["--mic", "0,nan,1"], "within 100 m"),
+        (vec!["--freq-range", "5000:100"], "out of order"),
+        (vec!["--freq-range", "100"], "not LO:HI"),
+        (vec!["--freq-range", "0:100"], "positive frequency"),
+        (vec!["--points", "1"], "1 is not in 2..=5000"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let mut args = vec!["radiate", "--mesh", "coarse", "--out", out.to_str().unwrap()];
+        args.extend(extra.iter());
+        let o = erhu(&args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(stderr(&o).contains(needle), "{args:?}: stderr lacks `{needle}`:\n{}", stderr(&o));
+        assert!(!out.join("transfer.csv").exists() && !out.join("transfer.png").exists());
+    }
+}

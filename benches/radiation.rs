@@ -1,0 +1,46 @@
+//! The BEM offline: assembling the hypersingular matrix `W(k)` and factorising it, per
+//! frequency, on spheres of growing size and on the erhu's skin-and-walls surface (coarse and
+//! paper meshes), at 1 kHz. Assembly grows as the square of the triangles, the dense LU as the
+//! cube of the unknowns; each case prints its sizes so the growth can be read off.
+//! Run with `cargo bench --bench radiation`.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use erhu::acoustics::{Grid, LinearSpace, hypersingular, shapes};
+use erhu::model::{ErhuModel, MeshSize};
+use erhu::offline::radiate::air_surface;
+use std::hint::black_box;
+
+fn cases() -> Vec<(String, Grid)> {
+    let mut cases: Vec<(String, Grid)> = (2..=3)
+        .map(|l| (format!("sphere level {l}"), shapes::sphere(0.1, l).unwrap()))
+        .collect();
+    for (name, size) in [("erhu coarse", MeshSize::Coarse), ("erhu paper", MeshSize::Paper)] {
+        cases.push((name.into(), air_surface(&ErhuModel::paper(size)).unwrap()));
+    }
+    cases
+}
+
+fn radiation(c: &mut Criterion) {
+    let k = erhu::acoustics::Air::default().wavenumber(1000.0);
+    let mut g = c.benchmark_group("bem_1khz");
+    g.sample_size(10);
+    for (name, grid) in cases() {
+        let space = LinearSpace::new(grid);
+        eprintln!(
+            "{name}: {} triangles, {} unknowns",
+            space.grid().triangles().len(),
+            space.dofs()
+        );
+        g.bench_function(format!("assemble {name}"), |b| {
+            b.iter(|| black_box(hypersingular::assemble(&space, k)))
+        });
+        let w = hypersingular::assemble(&space, k);
+        g.bench_function(format!("factorise {name}"), |b| {
+            b.iter(|| black_box(w.partial_piv_lu()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, radiation);
+criterion_main!(benches);
