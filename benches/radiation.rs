@@ -14,7 +14,10 @@ fn cases() -> Vec<(String, Grid)> {
     let mut cases: Vec<(String, Grid)> = (2..=3)
         .map(|l| (format!("sphere level {l}"), shapes::sphere(0.1, l).unwrap()))
         .collect();
-    for (name, size) in [("erhu coarse", MeshSize::Coarse), ("erhu paper", MeshSize::Paper)] {
+    for (name, size) in [
+        ("erhu coarse", MeshSize::Coarse),
+        ("erhu paper", MeshSize::Paper),
+    ] {
         cases.push((name.into(), air_surface(&ErhuModel::paper(size)).unwrap()));
     }
     cases

@@ -199,11 +199,21 @@ fn radiate_refuses_bad_microphones_and_ranges_and_writes_nothing() {
     ] {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("out");
-        let mut args = vec!["radiate", "--mesh", "coarse", "--out", out.to_str().unwrap()];
+        let mut args = vec![
+            "radiate",
+            "--mesh",
+            "coarse",
+            "--out",
+            out.to_str().unwrap(),
+        ];
         args.extend(extra.iter());
         let o = erhu(&args);
         assert!(!o.status.success(), "{args:?} should fail");
-        assert!(stderr(&o).contains(needle), "{args:?}: stderr lacks `{needle}`:\n{}", stderr(&o));
+        assert!(
+            stderr(&o).contains(needle),
+            "{args:?}: stderr lacks `{needle}`:\n{}",
+            stderr(&o)
+        );
         assert!(!out.join("transfer.csv").exists() && !out.join("transfer.png").exists());
     }
 }

@@ -1,6 +1,7 @@
 //! Modal analysis: the sparse generalized eigen-solver, mode classification and damping,
 //! and the reduced asset the run-time engine loads.
 
+pub mod air;
 pub mod analysis;
 pub mod asset;
 pub mod dense;

@@ -11,15 +11,12 @@
 //! The pressure at each microphone and the skin-normal velocity at the paper's receiving
 //! point, per newton of force along the skin normal (+z) at the inner string's bridge point.
 
-use crate::acoustics::{Air, Grid, GridError, LinearSpace, ModalLoad, Radiation, RadiationError};
-use crate::fem::{AssemblyError, Coupling, assemble};
-use crate::modal::analysis::modes_below;
-use crate::modal::lanczos::{EigenError, EigenOptions};
+use crate::acoustics::{Air, RadiationError};
+pub use crate::modal::air::air_surface;
+use crate::modal::air::{AirError, BodyInAir};
 use crate::modal::preset::DampingPreset;
-use crate::modal::reduce::body_mesh;
-use crate::model::{ErhuModel, Part, StringId};
-use faer::linalg::solvers::Solve;
-use faer::{Mat, c64};
+use crate::model::ErhuModel;
+use faer::c64;
 use nalgebra::Vector3;
 
 /// What to compute.
@@ -60,14 +57,10 @@ pub enum RadiateError {
     },
     #[error("{0}")]
     Frequencies(String),
-    #[error("the skin and soundbox are not a usable surface: {0}")]
-    Grid(#[from] GridError),
+    #[error(transparent)]
+    Air(#[from] AirError),
     #[error(transparent)]
     Radiation(#[from] RadiationError),
-    #[error(transparent)]
-    Assembly(#[from] AssemblyError),
-    #[error(transparent)]
-    Eigen(#[from] EigenError),
 }
 
 /// The log-spaced frequencies `lo..=hi` (Hz), `count` of them.
@@ -106,132 +99,6 @@ pub fn check_microphones(model: &ErhuModel, mics: &[[f64; 3]]) -> Result<(), Rad
         }
     }
     Ok(())
-}
-
-/// The skin and the soundbox walls as one oriented surface, the skin's normal toward the
-/// listener (+z), on the mesh's own node numbering.
-pub fn air_surface(model: &ErhuModel) -> Result<Grid, GridError> {
-    Grid::from_shells(&model.mesh, &[Part::Skin.index(), Part::Soundbox.index()])
-}
-
-/// The body's modes as the air sees them: built once, then asked at each frequency.
-pub struct BodyInAir {
-    /// Undamped angular frequency of each body mode (rad/s).
-    pub omega: Vec<f64>,
-    /// Damping ratio of each mode (structural, without the air).
-    pub zeta: Vec<f64>,
-    /// Share of each part (in [`Part::ALL`] order) in each mode's kinetic energy.
-    pub kinetic: Vec<Vec<f64>>,
-    /// Each mode's velocity at every grid node per unit modal velocity.
-    pub shapes: Vec<Vec<Vector3<f64>>>,
-    /// Each mode's skin-normal (z) shape at the inner string's bridge point.
-    pub drive: Vec<f64>,
-    /// Each mode's z shape at the receiving point.
-    pub receiver: Vec<f64>,
-    pub space: LinearSpace,
-    pub air: Air,
-}
-
-impl BodyInAir {
-    /// The body's modes up to `max_mode_hz` and the skin-and-walls surface.
-    pub fn new(
-        model: &ErhuModel,
-        max_mode_hz: f64,
-        damping: DampingPreset,
-        air: Air,
-    ) -> Result<Self, RadiateError> {
-        let body = body_mesh(model);
-        let system = assemble(&body, Coupling::Eliminated)?;
-        let eig = EigenOptions {
-            par: faer::Par::rayon(0),
-            ..Default::default()
-        };
-        let modes = modes_below(&system, max_mode_hz, &eig, &mut |_, _| {})?;
-        let damping = damping.damping();
-        let omega: Vec<f64> = modes
-            .eigenvalues
-            .iter()
-            .map(|l| l.max(0.0).sqrt())
-            .collect();
-        let zeta: Vec<f64> = (0..modes.len())
-            .map(|i| damping.ratio(omega[i], &modes.strain[i]))
-            .collect();
-        let translation = |node: usize, m: usize, axis: usize| {
-            system.dofs.node_equations(node)[axis].map_or(0.0, |e| modes.shapes[(e, m)])
-        };
-        let grid = air_surface(model)?;
-        let used = grid.used_nodes();
-        let shapes = (0..modes.len())
-            .map(|m| {
-                (0..grid.node_count())
-                    .map(|n| {
-                        if used[n] {
-                            Vector3::from_fn(|axis, _| translation(n, m, axis))
-                        } else {
-                            Vector3::zeros()
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        let bridge = model.string(StringId::Inner).bridge;
-        Ok(Self {
-            drive: (0..modes.len())
-                .map(|m| translation(bridge, m, 2))
-                .collect(),
-            receiver: (0..modes.len())
-                .map(|m| translation(model.receiving_point, m, 2))
-                .collect(),
-            omega,
-            zeta,
-            kinetic: modes.kinetic,
-            shapes,
-            space: LinearSpace::new(grid),
-            air,
-        })
-    }
-
-    pub fn len(&self) -> usize {
-        self.omega.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.omega.is_empty()
-    }
-
-    /// The air's load on the modes and their pressure at `mics`, at `frequency`.
-    pub fn load(&self, frequency: f64, mics: &[Vector3<f64>]) -> Result<ModalLoad, RadiateError> {
-        let bem = Radiation::new(&self.space, self.air, frequency)?;
-        Ok(ModalLoad::new(&bem, &self.shapes, mics, self.air.density)?)
-    }
-
-    /// `Ω² − ω² + 2jζΩω` of mode `m`.
-    fn dynamic(&self, m: usize, w: f64) -> c64 {
-        let o = self.omega[m];
-        c64::new(o * o - w * w, 2.0 * self.zeta[m] * o * w)
-    }
-
-    /// Modal velocities for a unit force at the bridge: with the air's load when `load` is
-    /// given, in vacuo otherwise.
-    pub fn velocities(&self, frequency: f64, load: Option<&ModalLoad>) -> Vec<c64> {
-        let n = self.len();
-        let w = std::f64::consts::TAU * frequency;
-        let jw = c64::new(0.0, w);
-        match load {
-            None => (0..n)
-                .map(|m| jw * c64::new(self.drive[m], 0.0) / self.dynamic(m, w))
-                .collect(),
-            Some(load) => {
-                let force = Mat::<c64>::from_fn(n, 1, |m, _| c64::new(self.drive[m], 0.0));
-                let matrix = Mat::<c64>::from_fn(n, n, |a, b| {
-                    let z = jw * load.impedance[(a, b)];
-                    if a == b { self.dynamic(a, w) + z } else { z }
-                });
-                let q = matrix.partial_piv_lu().solve(&force);
-                (0..n).map(|m| jw * q[(m, 0)]).collect()
-            }
-        }
-    }
 }
 
 /// Runs the sweep; `progress(done, total)` after each frequency.

@@ -1,0 +1,388 @@
+//! The body's modes in air. The air's load on the modes at each frequency comes from the BEM
+//! (`acoustics::ModalLoad`); here it becomes what the real-time engine can run: real modes of
+//! the body in air, each at a frequency where the air-loaded system
+//! `D(ω) = Ω² − ω² (I + M_a(ω))`, `M_a = Im Z / ω`, is singular (its added mass taken at the
+//! mode's own frequency), with the radiation resistance `Re Z` as extra damping.
+//!
+//! The air's reactance is a mass above the tube's resonances and a stiffness between them, and
+//! its poles are the air's own resonances; so the sweep finds the body's modes moved by the air
+//! and new modes where the tube's air pairs with the skin. Below the tube's resonance and
+//! above the sweep the air's effect on a mode is small and slowly varying.
+
+use super::analysis::modes_below;
+use super::lanczos::{EigenError, EigenOptions};
+use super::preset::DampingPreset;
+use super::reduce::body_mesh;
+use crate::acoustics::{Air, Grid, GridError, LinearSpace, ModalLoad, Radiation, RadiationError};
+use crate::fem::{AssemblyError, Coupling, assemble};
+use crate::model::{ErhuModel, Part, StringId};
+use faer::linalg::solvers::Solve;
+use faer::{Mat, Side, c64};
+use nalgebra::Vector3;
+
+/// Why the body in air could not be built or solved.
+#[derive(Debug, thiserror::Error)]
+pub enum AirError {
+    #[error("the skin and soundbox are not a usable surface: {0}")]
+    Grid(#[from] GridError),
+    #[error(transparent)]
+    Radiation(#[from] RadiationError),
+    #[error(transparent)]
+    Assembly(#[from] AssemblyError),
+    #[error(transparent)]
+    Eigen(#[from] EigenError),
+    #[error("bad air sweep: {0}")]
+    Sweep(String),
+    #[error("the air-loaded eigenproblem at {0:.1} Hz did not decompose")]
+    Decomposition(f64),
+}
+
+/// The skin and the soundbox walls as one oriented surface, the skin's normal toward the
+/// listener (+z), on the mesh's own node numbering.
+pub fn air_surface(model: &ErhuModel) -> Result<Grid, GridError> {
+    Grid::from_shells(&model.mesh, &[Part::Skin.index(), Part::Soundbox.index()])
+}
+
+/// The body's modes as the air sees them: built once, then asked at each frequency.
+pub struct BodyInAir {
+    /// Undamped angular frequency of each body mode (rad/s).
+    pub omega: Vec<f64>,
+    /// Damping ratio of each mode (structural, without the air).
+    pub zeta: Vec<f64>,
+    /// Share of each part (in [`Part::ALL`] order) in each mode's kinetic energy.
+    pub kinetic: Vec<Vec<f64>>,
+    /// Each mode's velocity at every grid node per unit modal velocity.
+    pub shapes: Vec<Vec<Vector3<f64>>>,
+    /// Each mode's skin-normal (z) shape at the inner string's bridge point.
+    pub drive: Vec<f64>,
+    /// Each mode's z shape at the receiving point.
+    pub receiver: Vec<f64>,
+    pub space: LinearSpace,
+    pub air: Air,
+}
+
+impl BodyInAir {
+    /// The body's modes up to `max_mode_hz` and the skin-and-walls surface.
+    pub fn new(
+        model: &ErhuModel,
+        max_mode_hz: f64,
+        damping: DampingPreset,
+        air: Air,
+    ) -> Result<Self, AirError> {
+        let body = body_mesh(model);
+        let system = assemble(&body, Coupling::Eliminated)?;
+        let eig = EigenOptions {
+            par: faer::Par::rayon(0),
+            ..Default::default()
+        };
+        let modes = modes_below(&system, max_mode_hz, &eig, &mut |_, _| {})?;
+        let damping = damping.damping();
+        let omega: Vec<f64> = modes
+            .eigenvalues
+            .iter()
+            .map(|l| l.max(0.0).sqrt())
+            .collect();
+        let zeta: Vec<f64> = (0..modes.len())
+            .map(|i| damping.ratio(omega[i], &modes.strain[i]))
+            .collect();
+        let translation = |node: usize, m: usize, axis: usize| {
+            system.dofs.node_equations(node)[axis].map_or(0.0, |e| modes.shapes[(e, m)])
+        };
+        let grid = air_surface(model)?;
+        let used = grid.used_nodes();
+        let shapes = (0..modes.len())
+            .map(|m| {
+                (0..grid.node_count())
+                    .map(|n| {
+                        if used[n] {
+                            Vector3::from_fn(|axis, _| translation(n, m, axis))
+                        } else {
+                            Vector3::zeros()
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let bridge = model.string(StringId::Inner).bridge;
+        Ok(Self {
+            drive: (0..modes.len())
+                .map(|m| translation(bridge, m, 2))
+                .collect(),
+            receiver: (0..modes.len())
+                .map(|m| translation(model.receiving_point, m, 2))
+                .collect(),
+            omega,
+            zeta,
+            kinetic: modes.kinetic,
+            shapes,
+            space: LinearSpace::new(grid),
+            air,
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.omega.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.omega.is_empty()
+    }
+
+    /// The air's load on the modes and their pressure at `mics`, at `frequency`.
+    pub fn load(&self, frequency: f64, mics: &[Vector3<f64>]) -> Result<ModalLoad, AirError> {
+        let bem = Radiation::new(&self.space, self.air, frequency)?;
+        Ok(ModalLoad::new(&bem, &self.shapes, mics, self.air.density)?)
+    }
+
+    /// `Ω² − ω² + 2jζΩω` of mode `m`.
+    fn dynamic(&self, m: usize, w: f64) -> c64 {
+        let o = self.omega[m];
+        c64::new(o * o - w * w, 2.0 * self.zeta[m] * o * w)
+    }
+
+    /// Modal velocities for a unit force at the bridge: with the air's load when `load` is
+    /// given, in vacuo otherwise.
+    pub fn velocities(&self, frequency: f64, load: Option<&ModalLoad>) -> Vec<c64> {
+        let n = self.len();
+        let w = std::f64::consts::TAU * frequency;
+        let jw = c64::new(0.0, w);
+        match load {
+            None => (0..n)
+                .map(|m| jw * c64::new(self.drive[m], 0.0) / self.dynamic(m, w))
+                .collect(),
+            Some(load) => {
+                let force = Mat::<c64>::from_fn(n, 1, |m, _| c64::new(self.drive[m], 0.0));
+                let matrix = Mat::<c64>::from_fn(n, n, |a, b| {
+                    let z = jw * load.impedance[(a, b)];
+                    if a == b { self.dynamic(a, w) + z } else { z }
+                });
+                let q = matrix.partial_piv_lu().solve(&force);
+                (0..n).map(|m| jw * q[(m, 0)]).collect()
+            }
+        }
+    }
+}
+
+/// The air's load sampled over a band, and interpolated between the samples.
+pub struct AirSweep {
+    /// Sample frequencies (Hz), ascending.
+    pub frequencies: Vec<f64>,
+    /// `Z` at each (N·s/m per unit modal velocity), symmetrised.
+    pub impedance: Vec<Mat<c64>>,
+}
+
+impl AirSweep {
+    /// `Z` at `count` log-spaced frequencies over `lo..=hi` Hz; `progress(done, total)`.
+    pub fn new(
+        body: &BodyInAir,
+        lo: f64,
+        hi: f64,
+        count: usize,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<Self, AirError> {
+        if !(lo > 0.0 && hi > lo && hi.is_finite()) || count < 4 {
+            return Err(AirError::Sweep(format!(
+                "{count} samples over {lo}:{hi} Hz (need a positive ascending band and 4 or more)"
+            )));
+        }
+        let ratio = (hi / lo).ln() / (count - 1) as f64;
+        let frequencies: Vec<f64> = (0..count).map(|i| lo * (ratio * i as f64).exp()).collect();
+        let mut impedance = Vec::with_capacity(count);
+        for (i, &f) in frequencies.iter().enumerate() {
+            let z = body.load(f, &[])?.impedance;
+            let n = z.nrows();
+            impedance.push(Mat::from_fn(n, n, |a, b| (z[(a, b)] + z[(b, a)]) * 0.5));
+            progress(i + 1, count);
+        }
+        Ok(Self {
+            frequencies,
+            impedance,
+        })
+    }
+
+    /// `Z(f)` by cubic Hermite interpolation in log frequency (slopes by finite differences),
+    /// clamped to the band's ends.
+    pub fn at(&self, f: f64) -> Mat<c64> {
+        let fs = &self.frequencies;
+        let last = fs.len() - 1;
+        if f <= fs[0] {
+            return self.impedance[0].clone();
+        }
+        if f >= fs[last] {
+            return self.impedance[last].clone();
+        }
+        let k = fs.partition_point(|&x| x <= f) - 1;
+        let x: Vec<f64> = fs.iter().map(|f| f.ln()).collect();
+        let h = x[k + 1] - x[k];
+        let t = (f.ln() - x[k]) / h;
+        let slope = |i: usize| -> Mat<c64> {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(last));
+            let scale = 1.0 / (x[b] - x[a]);
+            Mat::from_fn(
+                self.impedance[i].nrows(),
+                self.impedance[i].ncols(),
+                |r, c| (self.impedance[b][(r, c)] - self.impedance[a][(r, c)]) * scale,
+            )
+        };
+        let (m0, m1) = (slope(k), slope(k + 1));
+        let (t2, t3) = (t * t, t * t * t);
+        let (h00, h10, h01, h11) = (
+            2.0 * t3 - 3.0 * t2 + 1.0,
+            t3 - 2.0 * t2 + t,
+            -2.0 * t3 + 3.0 * t2,
+            t3 - t2,
+        );
+        let (z0, z1) = (&self.impedance[k], &self.impedance[k + 1]);
+        Mat::from_fn(z0.nrows(), z0.ncols(), |r, c| {
+            z0[(r, c)] * h00 + m0[(r, c)] * (h10 * h) + z1[(r, c)] * h01 + m1[(r, c)] * (h11 * h)
+        })
+    }
+}
+
+/// One mode of the body in air.
+#[derive(Clone, Debug)]
+pub struct AirMode {
+    /// Angular frequency (rad/s).
+    pub omega: f64,
+    /// Damping ratio from the structure's own losses and from radiation.
+    pub zeta_structure: f64,
+    pub zeta_radiation: f64,
+    /// The air's share of the mode's energy: the energy its reactance stores, against that
+    /// plus the structure's kinetic energy.
+    pub air_share: f64,
+    /// The mode in the body's in-vacuo modal coordinates, scaled so that its contribution to
+    /// the receptance is `x xᵀ / (ω² − ω_in² + 2jζω ω_in)` (unit modal mass in air).
+    pub coordinates: Vec<f64>,
+}
+
+/// The body in air over a sweep's band.
+#[derive(Clone, Debug)]
+pub struct AirModes {
+    /// The in-vacuo modes `0..below` lie below the band; the air barely moves them.
+    pub below: usize,
+    /// The modes in the band, in air.
+    pub modes: Vec<AirMode>,
+    /// The in-vacuo modes from `above` on lie above the band.
+    pub above: usize,
+}
+
+/// `Ω² − ω²(I + Im Z/ω)` and `(I + Im Z/ω)` at `f`.
+fn loaded(body: &BodyInAir, sweep: &AirSweep, f: f64) -> (Mat<f64>, Mat<f64>) {
+    let w = std::f64::consts::TAU * f;
+    let z = sweep.at(f);
+    let n = body.len();
+    let mass = Mat::from_fn(n, n, |a, b| f64::from(a == b) + z[(a, b)].im / w);
+    let d = Mat::from_fn(n, n, |a, b| {
+        let k = if a == b {
+            body.omega[a] * body.omega[a]
+        } else {
+            0.0
+        };
+        k - w * w * mass[(a, b)]
+    });
+    (d, mass)
+}
+
+fn eigenvalues(m: &Mat<f64>, f: f64) -> Result<Vec<f64>, AirError> {
+    m.self_adjoint_eigenvalues(Side::Lower)
+        .map_err(|_| AirError::Decomposition(f))
+}
+
+/// The modes of the body in air between the sweep's ends: every frequency where `D(ω)` is
+/// singular. Each sorted eigenvalue of `D` is followed over a grid four times finer than the
+/// samples and each change of sign bisected on the interpolated load. Where the air's
+/// reactance falls with frequency (across a lossy resonance of the tube, where a lossless one
+/// never does) a branch may cross back; such a root has a negative modal mass, is no
+/// oscillator, and is dropped, so that the modes kept rise by one at each resonance.
+pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirError> {
+    let fs = &sweep.frequencies;
+    let mut grid = Vec::new();
+    for w in fs.windows(2) {
+        for s in 0..4 {
+            grid.push(w[0] * (w[1] / w[0]).powf(s as f64 / 4.0));
+        }
+    }
+    grid.push(fs[fs.len() - 1]);
+    let mut values = Vec::with_capacity(grid.len());
+    for &f in &grid {
+        values.push(eigenvalues(&loaded(body, sweep, f).0, f)?);
+    }
+    let negatives = |v: &[f64]| v.iter().filter(|&&x| x < 0.0).count();
+    let mut modes = Vec::new();
+    for i in 0..grid.len() - 1 {
+        for (j, (&v0, &v1)) in values[i].iter().zip(&values[i + 1]).enumerate() {
+            if (v0 >= 0.0) == (v1 >= 0.0) {
+                continue;
+            }
+            let (mut lo, mut hi) = (grid[i], grid[i + 1]);
+            for _ in 0..40 {
+                let mid = (lo * hi).sqrt();
+                let v = eigenvalues(&loaded(body, sweep, mid).0, mid)?[j];
+                if (v >= 0.0) == (v0 >= 0.0) {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            if let Some(mode) = mode_at(body, sweep, (lo * hi).sqrt(), j)? {
+                modes.push(mode);
+            }
+        }
+    }
+    modes.sort_by(|a, b| a.omega.total_cmp(&b.omega));
+    Ok(AirModes {
+        below: negatives(&values[0]),
+        modes,
+        above: negatives(&values[values.len() - 1]),
+    })
+}
+
+/// The mode whose eigenvalue of `D` is the `j`-th smallest (and zero) at `f`.
+fn mode_at(
+    body: &BodyInAir,
+    sweep: &AirSweep,
+    f: f64,
+    j: usize,
+) -> Result<Option<AirMode>, AirError> {
+    let (d, mass) = loaded(body, sweep, f);
+    let evd = d
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| AirError::Decomposition(f))?;
+    let n = body.len();
+    let x: Vec<f64> = (0..n).map(|r| evd.U()[(r, j)]).collect();
+    let w = std::f64::consts::TAU * f;
+    // The residue of a nonlinear eigenproblem T(λ) = K − λ M(λ) at its root is x xᵀ over
+    // xᵀ (M + λ dM/dλ) x: the load's change with frequency enters the modal mass.
+    let df = 1e-3 * f;
+    let (_, m_plus) = loaded(body, sweep, f + df);
+    let (_, m_minus) = loaded(body, sweep, f - df);
+    let quad = |m: &Mat<f64>| -> f64 {
+        (0..n)
+            .map(|a| x[a] * (0..n).map(|b| m[(a, b)] * x[b]).sum::<f64>())
+            .sum()
+    };
+    let dm_dlambda =
+        (quad(&m_plus) - quad(&m_minus)) / (2.0 * df) / (2.0 * w * std::f64::consts::TAU);
+    let norm = quad(&mass) + w * w * dm_dlambda;
+    if norm.is_nan() || norm <= 0.0 {
+        return Ok(None);
+    }
+    let scale = 1.0 / norm.sqrt();
+    let coordinates: Vec<f64> = x.iter().map(|v| v * scale).collect();
+    let z = sweep.at(f);
+    let structure: f64 = (0..n)
+        .map(|a| 2.0 * body.zeta[a] * body.omega[a] * coordinates[a] * coordinates[a])
+        .sum();
+    let radiation: f64 = (0..n)
+        .map(|a| coordinates[a] * (0..n).map(|b| z[(a, b)].re * coordinates[b]).sum::<f64>())
+        .sum();
+    let structural_kinetic: f64 = x.iter().map(|v| v * v).sum();
+    let air = (quad(&mass) - structural_kinetic).abs();
+    Ok(Some(AirMode {
+        omega: w,
+        zeta_structure: structure / (2.0 * w),
+        zeta_radiation: radiation / (2.0 * w),
+        air_share: air / (air + structural_kinetic),
+        coordinates,
+    }))
+}
