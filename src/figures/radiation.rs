@@ -11,6 +11,22 @@ pub fn db(h: faer::c64) -> f64 {
     20.0 * h.norm().max(1e-12).log10()
 }
 
+/// 1-2-5 ticks inside `lo..=hi`.
+fn ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut decade = 10f64.powf(lo.log10().floor());
+    while decade <= hi {
+        for m in [1.0, 2.0, 5.0] {
+            let t = m * decade;
+            if (lo..=hi).contains(&t) {
+                out.push(t);
+            }
+        }
+        decade *= 10.0;
+    }
+    out
+}
+
 /// The transfer at microphone `mic` (dB re 1 Pa/N) against frequency, as PNG bytes.
 pub fn transfer_png(
     rows: &[TransferRow],
@@ -38,11 +54,10 @@ pub fn transfer_png(
             .margin(12)
             .x_label_area_size(42)
             .y_label_area_size(72)
-            .build_cartesian_2d((lo..hi).log_scale(), y.0..y.1)?;
+            .build_cartesian_2d((lo..hi).log_scale().with_key_points(ticks(lo, hi)), y.0..y.1)?;
         chart
             .configure_mesh()
             .x_desc("frequency (Hz)")
-            .x_labels(10)
             .x_label_formatter(&|f| format!("{f:.0}"))
             .y_label_formatter(&|v| format!("{v:.0}"))
             .y_desc("pressure per bridge force (dB re 1 Pa/N)")
