@@ -3,7 +3,7 @@
 //! far sphere, and the air's mass lowers the skin's resonances.
 
 use erhu::acoustics::Air;
-use erhu::modal::air::{AirSweep, BodyInAir, air_modes};
+use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, air_modes};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize, Part};
 use faer::c64;
@@ -15,7 +15,14 @@ fn body() -> &'static BodyInAir {
     static BODY: OnceLock<BodyInAir> = OnceLock::new();
     BODY.get_or_init(|| {
         let model = ErhuModel::paper(MeshSize::Coarse);
-        BodyInAir::new(&model, 8000.0, DampingPreset::Default, Air::default()).unwrap()
+        BodyInAir::new(
+            &model,
+            8000.0,
+            DampingPreset::Default,
+            Air::default(),
+            AirGrid::Structural,
+        )
+        .unwrap()
     })
 }
 
@@ -378,4 +385,53 @@ fn golden_max(g: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
         }
     }
     0.5 * (lo + hi)
+}
+
+#[test]
+fn an_air_mesh_of_its_own_converges_on_the_same_transfer() {
+    // The air on meshes of 10 mm and 6.7 mm, the structure's motion carried onto each: the
+    // BEM's error is second order in h, so the 10 mm mesh's own error is about 1.8 times
+    // their difference. Up to 2.5 kHz they agree within 0.41 dB (measured); above, the
+    // skin's bending waves are short enough that the level near its resonances moves with
+    // the mesh by several dB (and a 3.3 mm mesh moves again), so the structure's own, finer
+    // grid stays the default of `erhu radiate`.
+    let model = ErhuModel::paper(MeshSize::Coarse);
+    let build = |size: f64| {
+        BodyInAir::new(
+            &model,
+            8000.0,
+            DampingPreset::Default,
+            Air::default(),
+            AirGrid::Own { size },
+        )
+        .unwrap()
+    };
+    let (coarse, fine) = (build(0.010), build(0.0067));
+    println!("{} and {} unknowns", coarse.space.dofs(), fine.space.dofs());
+    let mut worst: f64 = 0.0;
+    for band in 0..13 {
+        let centre = 160.0 * 2f64.powf(band as f64 / 3.0);
+        // A band's energy from three frequencies across it: a single frequency at a sharp
+        // dip would weigh a shift of the dip as a level error.
+        let level = |b: &BodyInAir| {
+            let energy: f64 = (-1..=1)
+                .map(|i| {
+                    let f = centre * 2f64.powf(i as f64 / 9.0);
+                    let load = b.load(f, &[Vector3::new(0.0, 0.0, 1.0)]).unwrap();
+                    let u = b.velocities(f, Some(&load));
+                    let p: c64 = u
+                        .iter()
+                        .enumerate()
+                        .map(|(m, u)| load.pressure[(0, m)] * u)
+                        .sum();
+                    p.norm_sqr()
+                })
+                .sum();
+            10.0 * energy.log10()
+        };
+        let d = level(&coarse) - level(&fine);
+        println!("band {centre:.0} Hz: 10 mm {d:+.2} dB against 6.7 mm");
+        worst = worst.max(d.abs());
+    }
+    assert!(worst < 0.5, "{worst} dB");
 }

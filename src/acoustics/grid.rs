@@ -263,7 +263,7 @@ fn orient(triangles: &[[usize; 3]]) -> Result<Vec<[usize; 3]>, GridError> {
 }
 
 /// Distance from `p` to the triangle `v` (Ericson's closest-point construction).
-fn point_triangle_distance(p: Vector3<f64>, v: &[Vector3<f64>; 3]) -> f64 {
+pub(crate) fn point_triangle_distance(p: Vector3<f64>, v: &[Vector3<f64>; 3]) -> f64 {
     let (a, b, c) = (v[0], v[1], v[2]);
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(&ap), ac.dot(&ap));

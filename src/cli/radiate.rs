@@ -6,6 +6,7 @@ use anyhow::Context;
 use erhu::acoustics::Air;
 use erhu::figures::radiation::{db, transfer_png};
 use erhu::figures::write_atomic;
+use erhu::modal::air::AirGrid;
 use erhu::model::ErhuModel;
 use erhu::offline::radiate::{RadiateOptions, TransferRow, log_frequencies, radiate};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -26,6 +27,11 @@ pub struct Args {
     /// A microphone at X,Y,Z (m; z out of the skin toward the listener). Repeat for more.
     #[arg(long = "mic", value_parser = point, allow_hyphen_values = true)]
     mics: Vec<[f64; 3]>,
+    /// Solve the air on a mesh of its own with elements of this size (mm), the structure's
+    /// motion interpolated onto it, instead of on the structure's shells (the default: finer
+    /// and slower; the skin's bending waves above about 2.5 kHz need its resolution).
+    #[arg(long, value_parser = air_size)]
+    air_size: Option<f64>,
     /// Damping preset of the body's modes.
     #[arg(long, value_enum, default_value = "default")]
     damping: DampingArg,
@@ -61,6 +67,17 @@ fn freq_range(s: &str) -> Result<(f64, f64), String> {
         ));
     }
     Ok((lo, hi))
+}
+
+fn air_size(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if (2.0..=40.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "`{s}` mm is outside 2..40 mm (the BEM needs about six elements a wavelength)"
+        ))
+    }
 }
 
 fn point(s: &str) -> Result<[f64; 3], String> {
@@ -130,6 +147,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         max_mode_hz: 2.0 * hi,
         damping: a.damping.into(),
         air: Air::default(),
+        grid: match a.air_size {
+            None => AirGrid::Structural,
+            Some(mm) => AirGrid::Own { size: mm * 1e-3 },
+        },
     };
     erhu::offline::radiate::check_microphones(&model, &mics)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;

@@ -54,7 +54,10 @@ pub fn transfer_png(
             .margin(12)
             .x_label_area_size(42)
             .y_label_area_size(72)
-            .build_cartesian_2d((lo..hi).log_scale().with_key_points(ticks(lo, hi)), y.0..y.1)?;
+            .build_cartesian_2d(
+                (lo..hi).log_scale().with_key_points(ticks(lo, hi)),
+                y.0..y.1,
+            )?;
         chart
             .configure_mesh()
             .x_desc("frequency (Hz)")

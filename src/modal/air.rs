@@ -13,7 +13,9 @@ use super::analysis::modes_below;
 use super::lanczos::{EigenError, EigenOptions};
 use super::preset::DampingPreset;
 use super::reduce::body_mesh;
-use crate::acoustics::{Air, Grid, GridError, LinearSpace, ModalLoad, Radiation, RadiationError};
+use crate::acoustics::{
+    Air, Grid, GridError, LinearSpace, ModalLoad, NodeMap, OffSurface, Radiation, RadiationError,
+};
 use crate::fem::{AssemblyError, Coupling, assemble};
 use crate::model::{ErhuModel, Part, StringId};
 use faer::linalg::solvers::Solve;
@@ -31,10 +33,22 @@ pub enum AirError {
     Assembly(#[from] AssemblyError),
     #[error(transparent)]
     Eigen(#[from] EigenError),
+    #[error("the air's mesh does not lie on the structure: {0}")]
+    OffSurface(#[from] OffSurface),
     #[error("bad air sweep: {0}")]
     Sweep(String),
     #[error("the air-loaded eigenproblem at {0:.1} Hz did not decompose")]
     Decomposition(f64),
+}
+
+/// Which mesh the air is solved on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AirGrid {
+    /// The structure's own skin and wall shells (each quad split in two).
+    Structural,
+    /// A mesh of the same surfaces with elements of about `size` (m), the structure's motion
+    /// interpolated onto it: the BEM's cost goes as the square of its triangles.
+    Own { size: f64 },
 }
 
 /// The skin and the soundbox walls as one oriented surface, the skin's normal toward the
@@ -62,12 +76,13 @@ pub struct BodyInAir {
 }
 
 impl BodyInAir {
-    /// The body's modes up to `max_mode_hz` and the skin-and-walls surface.
+    /// The body's modes up to `max_mode_hz` and the skin-and-walls surface the air sees.
     pub fn new(
         model: &ErhuModel,
         max_mode_hz: f64,
         damping: DampingPreset,
         air: Air,
+        surface: AirGrid,
     ) -> Result<Self, AirError> {
         let body = body_mesh(model);
         let system = assemble(&body, Coupling::Eliminated)?;
@@ -88,21 +103,34 @@ impl BodyInAir {
         let translation = |node: usize, m: usize, axis: usize| {
             system.dofs.node_equations(node)[axis].map_or(0.0, |e| modes.shapes[(e, m)])
         };
-        let grid = air_surface(model)?;
-        let used = grid.used_nodes();
-        let shapes = (0..modes.len())
-            .map(|m| {
-                (0..grid.node_count())
-                    .map(|n| {
-                        if used[n] {
-                            Vector3::from_fn(|axis, _| translation(n, m, axis))
-                        } else {
-                            Vector3::zeros()
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
+        let structural = air_surface(model)?;
+        let used = structural.used_nodes();
+        let on_structure = |m: usize| -> Vec<Vector3<f64>> {
+            (0..structural.node_count())
+                .map(|n| {
+                    if used[n] {
+                        Vector3::from_fn(|axis, _| translation(n, m, axis))
+                    } else {
+                        Vector3::zeros()
+                    }
+                })
+                .collect()
+        };
+        let (grid, shapes) = match surface {
+            AirGrid::Structural => {
+                let shapes = (0..modes.len()).map(on_structure).collect();
+                (structural, shapes)
+            }
+            AirGrid::Own { size } => {
+                let own = crate::model::air_surface::air_surface(&model.dimensions, size)?;
+                // Both meshes lie on the same flat faces: a node off them is a bug of shape.
+                let map = NodeMap::new(&structural, &own, 1e-6)?;
+                let shapes = (0..modes.len())
+                    .map(|m| map.apply(&on_structure(m)))
+                    .collect();
+                (own, shapes)
+            }
+        };
         let bridge = model.string(StringId::Inner).bridge;
         Ok(Self {
             drive: (0..modes.len())

@@ -1,6 +1,7 @@
 //! The erhu itself: dimensions, materials (tables 1-2), and the finite-element mesh.
 //! Knows the instrument's shape; knows nothing of audio.
 
+pub mod air_surface;
 pub mod dimensions;
 pub mod erhu;
 pub mod materials;

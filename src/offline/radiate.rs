@@ -13,7 +13,7 @@
 
 use crate::acoustics::{Air, RadiationError};
 pub use crate::modal::air::air_surface;
-use crate::modal::air::{AirError, BodyInAir};
+use crate::modal::air::{AirError, AirGrid, BodyInAir};
 use crate::modal::preset::DampingPreset;
 use crate::model::ErhuModel;
 use faer::c64;
@@ -31,6 +31,8 @@ pub struct RadiateOptions {
     pub max_mode_hz: f64,
     pub damping: DampingPreset,
     pub air: Air,
+    /// The mesh the air is solved on.
+    pub grid: AirGrid,
 }
 
 /// One frequency's transfers, per newton at the bridge.
@@ -116,7 +118,7 @@ pub fn radiate(
             "frequencies must be positive and ascending".into(),
         ));
     }
-    let body = BodyInAir::new(model, opts.max_mode_hz, opts.damping, opts.air)?;
+    let body = BodyInAir::new(model, opts.max_mode_hz, opts.damping, opts.air, opts.grid)?;
     let mics: Vec<Vector3<f64>> = opts.microphones.iter().map(|&p| Vector3::from(p)).collect();
     let n = body.len();
     let mut rows = Vec::with_capacity(opts.frequencies.len());
