@@ -217,3 +217,47 @@ fn radiate_refuses_bad_microphones_and_ranges_and_writes_nothing() {
         assert!(!out.join("transfer.csv").exists() && !out.join("transfer.png").exists());
     }
 }
+
+#[test]
+fn modes_in_air_list_the_air_s_share_and_each_mode_s_radiation() {
+    let o = erhu(&[
+        "modes",
+        "--mesh",
+        "coarse",
+        "--max-freq",
+        "900",
+        "--air",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert!(rows.len() >= 20, "{} modes", rows.len());
+    let mut radiating = 0;
+    for r in rows {
+        let f = r["fractions"].as_object().unwrap();
+        assert!(f.contains_key("air"), "{r}");
+        let sum: f64 = f.values().map(|v| v.as_f64().unwrap()).sum();
+        assert!((sum - 1.0).abs() < 1e-9, "{r}");
+        assert!(f.contains_key(r["dominant"].as_str().unwrap()));
+        // Passive air: no mode gains energy from it (rounding aside).
+        let eta = r["radiation_loss_factor"].as_f64().unwrap();
+        assert!(eta > -1e-9, "{r}");
+        if eta > 1e-5 {
+            radiating += 1;
+        }
+    }
+    // The soundbox modes at 728 and 949 Hz radiate; the strings' barely do.
+    assert!(radiating >= 2, "{radiating} radiating modes");
+    let freqs: Vec<f64> = rows
+        .iter()
+        .map(|r| r["freq_hz"].as_f64().unwrap())
+        .collect();
+    assert!(freqs.windows(2).all(|w| w[0] <= w[1]) && *freqs.last().unwrap() <= 900.0);
+    let bad = erhu(&["modes", "--mesh", "coarse", "--air-size", "5"]);
+    assert!(
+        !bad.status.success() && stderr(&bad).contains("--air"),
+        "{}",
+        stderr(&bad)
+    );
+}

@@ -1,10 +1,13 @@
 //! `erhu modes`: the full coupled system's eigenmodes.
 
 use super::{CouplingArg, DampingArg, MeshArg, positive_hz};
+use erhu::acoustics::Air;
+use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, air_modes};
 use erhu::modal::lanczos::EigenOptions;
 use erhu::modal::preset::DampingPreset;
-use erhu::modal::report::{ModeReport, solve_full_with, tabulate};
+use erhu::modal::report::{ModeReport, solve_full_with, tabulate, tabulate_in_air};
 use erhu::model::ErhuModel;
+use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 
 #[derive(clap::Args)]
@@ -24,6 +27,14 @@ pub struct Args {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// The modes in air: the air's load from the BEM over the band (a progress bar), each
+    /// mode's share of energy in the air (`air` in `fractions`) and its radiation loss factor.
+    #[arg(long)]
+    air: bool,
+    /// With `--air`: solve the air on a mesh of its own with elements of this size (mm)
+    /// instead of on the structure's shells.
+    #[arg(long, requires = "air", value_parser = super::radiate::air_size)]
+    air_size: Option<f64>,
     /// Print solver statistics (DOFs, modes, wall time, residuals) to stderr.
     #[arg(long)]
     stats: bool,
@@ -50,8 +61,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         par: faer::Par::rayon(0),
         ..Default::default()
     };
+    // In air, the modes a little above the band too: they carry some of its load.
+    let solve_to = if a.air { 1.25 * a.max_freq } else { a.max_freq };
     let (system, modes) =
-        solve_full_with(&model, a.coupling.into(), a.max_freq, &opts, &mut |_, _| {})?;
+        solve_full_with(&model, a.coupling.into(), solve_to, &opts, &mut |_, _| {})?;
     let seconds = start.elapsed().as_secs_f64();
     if a.stats {
         let mut r = modes.residuals.clone();
@@ -67,7 +80,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         eprintln!("{stats}");
     }
     let damping: DampingPreset = a.damping.into();
-    let report: Vec<ModeReport> = tabulate(&modes, &damping.damping());
+    let report: Vec<ModeReport> = if a.air {
+        in_air(&model, &system, &modes, damping, a.max_freq, a.air_size)?
+    } else {
+        tabulate(&modes, &damping.damping())
+    };
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     if a.json {
@@ -76,20 +93,63 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     } else {
         writeln!(
             out,
-            "{:>5} {:>11} {:>10}  {:<13} {:>6}",
-            "index", "freq_hz", "damping", "dominant", "share"
+            "{:>5} {:>11} {:>10}  {:<13} {:>6} {:>6} {:>10}",
+            "index", "freq_hz", "damping", "dominant", "share", "air", "eta_rad"
         )?;
         for m in &report {
+            let air = m
+                .fractions
+                .get("air")
+                .map_or("-".to_string(), |v| format!("{:.1}%", 100.0 * v));
+            let eta = m
+                .radiation_loss_factor
+                .map_or("-".to_string(), |v| format!("{v:.2e}"));
             writeln!(
                 out,
-                "{:>5} {:>11.3} {:>10.2e}  {:<13} {:>5.1}%",
+                "{:>5} {:>11.3} {:>10.2e}  {:<13} {:>5.1}% {:>6} {:>10}",
                 m.index,
                 m.freq_hz,
                 m.damping_ratio,
                 m.dominant,
-                100.0 * m.fractions[&m.dominant]
+                100.0 * m.fractions[&m.dominant],
+                air,
+                eta
             )?;
         }
     }
     Ok(())
+}
+
+/// The modes in air up to `max_freq`, from the BEM's load sampled every 2% over the band.
+fn in_air(
+    model: &ErhuModel,
+    system: &erhu::fem::System,
+    modes: &erhu::modal::analysis::Modes,
+    damping: DampingPreset,
+    max_freq: f64,
+    air_size: Option<f64>,
+) -> anyhow::Result<Vec<ModeReport>> {
+    let grid = match air_size {
+        None => AirGrid::Structural,
+        Some(mm) => AirGrid::Own { size: mm * 1e-3 },
+    };
+    let d = damping.damping();
+    let body = BodyInAir::from_modes(model, system, modes, &d, Air::default(), grid)?;
+    let lowest = modes.frequencies_hz().first().copied().unwrap_or(max_freq);
+    let lo = (0.8 * lowest).clamp(20.0, 0.5 * max_freq);
+    let hi = 1.1 * max_freq;
+    let count = ((hi / lo).ln() / 1.02f64.ln()).ceil() as usize + 1;
+    let bar = ProgressBar::new(count as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} frequencies, {elapsed}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message("air (BEM)");
+    let sweep = AirSweep::new(&body, lo, hi, count, &mut |done, _| {
+        bar.set_position(done as u64)
+    })?;
+    bar.finish_and_clear();
+    let found = air_modes(&body, &sweep)?;
+    Ok(tabulate_in_air(system, modes, &d, &found, max_freq))
 }

@@ -69,7 +69,7 @@ fn freq_range(s: &str) -> Result<(f64, f64), String> {
     Ok((lo, hi))
 }
 
-fn air_size(s: &str) -> Result<f64, String> {
+pub fn air_size(s: &str) -> Result<f64, String> {
     let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
     if (2.0..=40.0).contains(&v) {
         Ok(v)

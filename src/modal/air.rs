@@ -9,14 +9,14 @@
 //! and new modes where the tube's air pairs with the skin. Below the tube's resonance and
 //! above the sweep the air's effect on a mode is small and slowly varying.
 
-use super::analysis::modes_below;
+use super::analysis::{Modes, modes_below};
 use super::lanczos::{EigenError, EigenOptions};
 use super::preset::DampingPreset;
 use super::reduce::body_mesh;
 use crate::acoustics::{
     Air, Grid, GridError, LinearSpace, ModalLoad, NodeMap, OffSurface, Radiation, RadiationError,
 };
-use crate::fem::{AssemblyError, Coupling, assemble};
+use crate::fem::{AssemblyError, Coupling, Damping, System, assemble};
 use crate::model::{ErhuModel, Part, StringId};
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side, c64};
@@ -91,7 +91,20 @@ impl BodyInAir {
             ..Default::default()
         };
         let modes = modes_below(&system, max_mode_hz, &eig, &mut |_, _| {})?;
-        let damping = damping.damping();
+        Self::from_modes(model, &system, &modes, &damping.damping(), air, surface)
+    }
+
+    /// Given modes of any system of the model's mesh (the body, or the whole instrument with
+    /// its strings): their damping, their motion on the air's surface, at the inner string's
+    /// bridge point and at the receiving point.
+    pub fn from_modes(
+        model: &ErhuModel,
+        system: &System,
+        modes: &Modes,
+        damping: &Damping,
+        air: Air,
+        surface: AirGrid,
+    ) -> Result<Self, AirError> {
         let omega: Vec<f64> = modes
             .eigenvalues
             .iter()
@@ -141,7 +154,7 @@ impl BodyInAir {
                 .collect(),
             omega,
             zeta,
-            kinetic: modes.kinetic,
+            kinetic: modes.kinetic.clone(),
             shapes,
             space: LinearSpace::new(grid),
             air,

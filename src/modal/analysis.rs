@@ -76,6 +76,15 @@ fn quadratic_forms(parts: &[Sparse], x: MatRef<'_, f64>, par: Par) -> Vec<Vec<f6
     forms
 }
 
+/// Share of each part in the kinetic energy `xᵀ M_p x` of each column of `x` (shapes over the
+/// displacement equations, as [`Modes::shapes`]).
+pub fn kinetic_shares(system: &System, x: MatRef<'_, f64>) -> Vec<Vec<f64>> {
+    quadratic_forms(&system.part_mass, x, Par::Seq)
+        .into_iter()
+        .map(shares)
+        .collect()
+}
+
 fn shares(v: Vec<f64>) -> Vec<f64> {
     let total: f64 = v.iter().map(|e| e.max(0.0)).sum();
     v.into_iter()

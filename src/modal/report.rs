@@ -1,10 +1,12 @@
 //! Mode tables of the erhu, as `erhu modes` prints them.
 
-use super::analysis::{Modes, modes_below};
+use super::air::AirModes;
+use super::analysis::{Modes, kinetic_shares, modes_below};
 use super::lanczos::{EigenError, EigenOptions, Progress};
 use super::preset::DampingPreset;
 use crate::fem::{AssemblyError, Coupling, Damping, System, assemble};
 use crate::model::{ErhuModel, Part};
+use faer::Mat;
 use std::collections::BTreeMap;
 
 /// One row of the mode table.
@@ -15,8 +17,12 @@ pub struct ModeReport {
     pub damping_ratio: f64,
     /// Part holding most of the kinetic energy.
     pub dominant: String,
-    /// Kinetic-energy share of every part.
+    /// Kinetic-energy share of every part; in air, also `air`: the energy its reactance
+    /// stores, the parts sharing the rest.
     pub fractions: BTreeMap<String, f64>,
+    /// In air: the loss factor `2ζ` of the mode's radiation alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radiation_loss_factor: Option<f64>,
 }
 
 /// Why a mode analysis failed.
@@ -70,6 +76,7 @@ pub fn tabulate(modes: &Modes, damping: &Damping) -> Vec<ModeReport> {
                     .ratio(modes.eigenvalues[i].max(0.0).sqrt(), &modes.strain[i]),
                 dominant: Part::ALL[modes.dominant_part(i)].name().to_string(),
                 fractions,
+                radiation_loss_factor: None,
             }
         })
         .collect()
@@ -85,4 +92,54 @@ pub fn full_modes(
 ) -> Result<Vec<ModeReport>, AnalysisError> {
     let (_, modes) = solve_full(model, coupling, max_freq_hz, progress)?;
     Ok(tabulate(&modes, &damping.damping()))
+}
+
+/// Rows of the mode table for the modes in air up to `max_freq_hz`: the modes below the
+/// sweep's band as in vacuo, then those the air moved, with the air's share and the
+/// radiation's loss factor.
+pub fn tabulate_in_air(
+    system: &System,
+    modes: &Modes,
+    damping: &Damping,
+    in_air: &AirModes,
+    max_freq_hz: f64,
+) -> Vec<ModeReport> {
+    let mut rows: Vec<ModeReport> = tabulate(modes, damping)
+        .into_iter()
+        .take(in_air.below)
+        .collect();
+    for m in &in_air.modes {
+        let freq_hz = m.omega / std::f64::consts::TAU;
+        if freq_hz > max_freq_hz {
+            break;
+        }
+        let shape = Mat::from_fn(modes.shapes.nrows(), 1, |r, _| {
+            (0..modes.len())
+                .map(|k| modes.shapes[(r, k)] * m.coordinates[k])
+                .sum::<f64>()
+        });
+        let parts = &kinetic_shares(system, shape.as_ref())[0];
+        let mut fractions: BTreeMap<String, f64> = Part::ALL
+            .iter()
+            .map(|p| (p.name().to_string(), parts[p.index()] * (1.0 - m.air_share)))
+            .collect();
+        fractions.insert("air".into(), m.air_share);
+        let dominant = fractions
+            .iter()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map(|(k, _)| k.clone())
+            .unwrap_or_default();
+        rows.push(ModeReport {
+            index: 0,
+            freq_hz,
+            damping_ratio: m.zeta_structure + m.zeta_radiation,
+            dominant,
+            fractions,
+            radiation_loss_factor: Some(2.0 * m.zeta_radiation),
+        });
+    }
+    for (i, r) in rows.iter_mut().enumerate() {
+        r.index = i;
+    }
+    rows
 }
