@@ -6,7 +6,7 @@
 use erhu::acoustics::{Air, LinearSpace, Radiation, shapes};
 use faer::c64;
 use nalgebra::Vector3;
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
 
 fn j() -> c64 {
     c64::new(0.0, 1.0)
@@ -245,4 +245,96 @@ fn the_transfer_from_a_source_to_a_receiver_past_an_obstacle_is_reciprocal() {
     println!("scattered {forward} vs {backward}: {rel:.1e}");
     assert!(forward.norm() > 1e-3, "the tube must scatter: {forward}");
     assert!(rel < 1e-10, "{rel}");
+}
+
+#[test]
+fn the_air_inside_a_closed_shell_resonates_at_its_neumann_modes() {
+    // A closed thin shell traps the air inside: W(k) is singular where the inside has a mode
+    // with no normal velocity at the wall, for a sphere where j_l'(ka) = 0. The first is
+    // l = 1 (three-fold) at ka = 2.081576; the faceted sphere splits and shifts it by O(h²).
+    use erhu::acoustics::resonance::{Contour, resonances};
+    let a = 0.1;
+    let exact = 2.081_576 / a;
+    let mut errors = Vec::new();
+    for level in [2, 3] {
+        let space = LinearSpace::new(shapes::sphere(a, level).unwrap());
+        let contour = Contour {
+            centre: c64::new(exact, 0.0),
+            radius: 3.0,
+            nodes: 16,
+            probes: 8,
+        };
+        let found = resonances(&space, &contour).unwrap();
+        for r in &found {
+            println!(
+                "level {level}: ka = {:.5} {:+.2e}j (residual {:.1e})",
+                r.wavenumber.re * a,
+                r.wavenumber.im * a,
+                r.residual
+            );
+        }
+        assert_eq!(found.len(), 3, "{found:?}");
+        let worst = found
+            .iter()
+            .map(|r| (r.wavenumber.re / exact - 1.0).abs())
+            .fold(0.0, f64::max);
+        // The inside radiates nothing through a closed shell: the resonances are real, but for
+        // the discretisation's own loss (measured 1.4e-6 of Re k at level 2; the open tube's
+        // radiation damping below is 0.024).
+        assert!(
+            found.iter().all(|r| r.wavenumber.im.abs() < 1e-4 * exact),
+            "{found:?}"
+        );
+        assert!(found.iter().all(|r| r.residual < 1e-8), "{found:?}");
+        errors.push(worst);
+    }
+    println!("errors {errors:?}");
+    // Second order: a halving of h cuts the error by about four.
+    assert!(
+        errors[1] < 0.01 && errors[1] < 0.35 * errors[0],
+        "{errors:?}"
+    );
+}
+
+#[test]
+fn an_open_tube_s_first_resonance_is_damped_by_what_its_open_end_radiates() {
+    // The rigid tube closed at one end: its quarter-wave mode at c / 4(L + δ), with
+    // Im k > 0 (e^{jωt}: the mode decays) from the open end's radiation.
+    use erhu::acoustics::resonance::{Contour, resonances};
+    let air = Air::default();
+    let (a, length) = (0.04, 0.13);
+    let space = LinearSpace::new(shapes::closed_tube(a, length, 5, 16).unwrap());
+    let k_expected = air.wavenumber(558.0);
+    let contour = Contour {
+        centre: c64::new(k_expected, 0.3),
+        radius: 2.0,
+        nodes: 16,
+        probes: 4,
+    };
+    let found = resonances(&space, &contour).unwrap();
+    for r in &found {
+        let f = r.wavenumber.re * air.sound_speed / TAU;
+        println!(
+            "tube: {f:.1} Hz, Q = {:.1} (residual {:.1e})",
+            r.wavenumber.re / (2.0 * r.wavenumber.im),
+            r.residual
+        );
+    }
+    assert_eq!(found.len(), 1, "{found:?}");
+    let r = &found[0];
+    let f = r.wavenumber.re * air.sound_speed / TAU;
+    // The driven piston's impedance peaks at 561.3 Hz on this mesh (the test above).
+    assert!((f / 558.0 - 1.0).abs() < 0.01, "{f} Hz");
+    // The plane-wave estimate: an unflanged end's radiation resistance is ρc S (ka)²/4, and a
+    // quarter-wave pipe's Q is π / (4 Re z) = π / (ka)², 18.6 at ka = 0.41 (measured 20.7).
+    // Within 25%: the estimate leaves out what the end's near field stores and the walls'
+    // outer faces.
+    assert!(r.wavenumber.im > 0.0, "{r:?}");
+    let q = r.wavenumber.re / (2.0 * r.wavenumber.im);
+    let ka = r.wavenumber.re * a;
+    let estimate = PI / (ka * ka);
+    assert!(
+        (q / estimate - 1.0).abs() < 0.25,
+        "Q = {q} against {estimate}"
+    );
 }

@@ -7,7 +7,7 @@
 //! exactly (each pair of triangles once), which keeps the discrete transfer reciprocal.
 
 use super::grid::Triangle;
-use super::kernel::{green, green_regular_part};
+use super::kernel::{green, green_complex, green_regular_part, green_regular_part_complex};
 use super::potential_integrals::inverse_distance;
 use super::quadrature::TriangleRule;
 use super::space::LinearSpace;
@@ -20,14 +20,45 @@ const NEAR: f64 = 2.0;
 /// Pairs closer than this (and not near) get degree-4 rules on both; farther, degree-2.
 const MIDDLE: f64 = 6.0;
 
+/// A wavenumber: real (a frequency) or complex (a resonance).
+trait Wavenumber: Copy + Send + Sync {
+    fn green(self, r: f64) -> c64;
+    fn green_regular(self, r: f64) -> c64;
+    fn squared(self) -> c64;
+}
+
+impl Wavenumber for f64 {
+    fn green(self, r: f64) -> c64 {
+        green(self, r)
+    }
+    fn green_regular(self, r: f64) -> c64 {
+        green_regular_part(self, r)
+    }
+    fn squared(self) -> c64 {
+        c64::new(self * self, 0.0)
+    }
+}
+
+impl Wavenumber for c64 {
+    fn green(self, r: f64) -> c64 {
+        green_complex(self, r)
+    }
+    fn green_regular(self, r: f64) -> c64 {
+        green_regular_part_complex(self, r)
+    }
+    fn squared(self) -> c64 {
+        self * self
+    }
+}
+
 /// The 3×3 block of one test triangle `a` against one trial triangle `b`.
-fn pair_block(a: &Triangle, b: &Triangle, k: f64) -> [[c64; 3]; 3] {
+fn pair_block<K: Wavenumber>(a: &Triangle, b: &Triangle, k: K) -> [[c64; 3]; 3] {
     let curl_a = a.curls();
     let curl_b = b.curls();
     let normals = a.normal.dot(&b.normal);
     let curls: [[f64; 3]; 3] =
         std::array::from_fn(|i| std::array::from_fn(|j| curl_a[i].dot(&curl_b[j])));
-    let k2 = k * k;
+    let k2 = k.squared();
     let mut block = [[c64::new(0.0, 0.0); 3]; 3];
     let size = 0.5 * (a.diameter + b.diameter);
     let distance = (a.centroid - b.centroid).norm();
@@ -53,7 +84,7 @@ fn pair_block(a: &Triangle, b: &Triangle, k: f64) -> [[c64; 3]; 3] {
                 c64::new(value / (4.0 * PI), 0.0)
             });
             for (ly, wy) in inner_rule.points.iter().zip(inner_rule.weights) {
-                let g = green_regular_part(k, (x - b.point(ly)).norm()) * (wy * b.area);
+                let g = k.green_regular((x - b.point(ly)).norm()) * (wy * b.area);
                 for j in 0..3 {
                     inner[j] += g * ly[j];
                 }
@@ -71,7 +102,7 @@ fn pair_block(a: &Triangle, b: &Triangle, k: f64) -> [[c64; 3]; 3] {
             let x = a.point(lx);
             let mut inner = [c64::new(0.0, 0.0); 3];
             for ((ly, wy), y) in rule.points.iter().zip(rule.weights).zip(&ys) {
-                let g = green(k, (x - y).norm()) * (wy * b.area);
+                let g = k.green((x - y).norm()) * (wy * b.area);
                 for j in 0..3 {
                     inner[j] += g * ly[j];
                 }
@@ -84,6 +115,15 @@ fn pair_block(a: &Triangle, b: &Triangle, k: f64) -> [[c64; 3]; 3] {
 
 /// The Galerkin matrix `W_ij = ⟨ψ_i, W ψ_j⟩` at wavenumber `k` (rad/m), on every core.
 pub fn assemble(space: &LinearSpace, k: f64) -> Mat<c64> {
+    assemble_with(space, k)
+}
+
+/// [`assemble`] at a complex wavenumber.
+pub fn assemble_complex(space: &LinearSpace, k: c64) -> Mat<c64> {
+    assemble_with(space, k)
+}
+
+fn assemble_with<K: Wavenumber>(space: &LinearSpace, k: K) -> Mat<c64> {
     let n = space.dofs();
     let triangles = space.grid().triangles();
     let dofs: Vec<[Option<usize>; 3]> = (0..triangles.len())

@@ -27,6 +27,22 @@ pub fn green_radial_derivative(k: f64, r: f64) -> c64 {
     -(c64::new(1.0, k * r) * c64::new(c, -s)) / (4.0 * PI * r * r)
 }
 
+/// `G` at a complex wavenumber (a resonance: `Im k > 0` grows outward).
+pub fn green_complex(k: c64, r: f64) -> c64 {
+    (c64::new(0.0, -1.0) * k * r).exp() / (4.0 * PI * r)
+}
+
+/// `G − 1/(4πR)` at a complex wavenumber, by its series where `|kR|` is small.
+pub fn green_regular_part_complex(k: c64, r: f64) -> c64 {
+    let z = c64::new(0.0, -1.0) * k * r;
+    if z.norm() < 1e-3 {
+        // (e^z − 1)/R = −jk (1 + z/2 + z²/6 + z³/24 + …), finite at R = 0.
+        let series = c64::new(1.0, 0.0) + z * (0.5 + z * (1.0 / 6.0 + z / 24.0));
+        return c64::new(0.0, -1.0) * k * series / (4.0 * PI);
+    }
+    (z.exp() - c64::new(1.0, 0.0)) / (4.0 * PI * r)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -40,6 +56,22 @@ mod tests {
             // The direct difference loses digits to cancellation at small R: compare absolutely.
             let tol = 1e-15 / r + 1e-12;
             assert!((direct - reg).norm() < tol, "R = {r}: {direct} vs {reg}");
+        }
+    }
+
+    #[test]
+    fn complex_wavenumbers_agree_with_real_ones_on_the_real_axis() {
+        for r in [0.0, 1e-9, 1e-5, 0.01, 0.3] {
+            let k = 37.0;
+            let kc = c64::new(k, 0.0);
+            if r > 0.0 {
+                assert!((green_complex(kc, r) - green(k, r)).norm() < 1e-13 * green(k, r).norm());
+            }
+            let (a, b) = (green_regular_part_complex(kc, r), green_regular_part(k, r));
+            assert!(
+                (a - b).norm() < 1e-12 * b.norm().max(1.0),
+                "R = {r}: {a} vs {b}"
+            );
         }
     }
 

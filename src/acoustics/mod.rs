@@ -17,6 +17,7 @@ pub mod node_map;
 pub mod potential_integrals;
 pub mod quadrature;
 pub mod radiation;
+pub mod resonance;
 pub mod shapes;
 pub mod space;
 
