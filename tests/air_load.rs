@@ -435,3 +435,45 @@ fn an_air_mesh_of_its_own_converges_on_the_same_transfer() {
     }
     assert!(worst < 0.5, "{worst} dB");
 }
+
+#[test]
+fn the_soundbox_s_air_resonates_as_an_open_hexagonal_tube() {
+    // The skin and walls held still: the air's own first resonance is the tube's quarter
+    // wave, c / 4(L + δ), δ = (0.6133 − 0.1168 (ka)²) a (Levine and Schwinger, the equal-area
+    // radius for the hexagon), damped by the open back (Q near the plane-wave estimate π/(ka)²).
+    use erhu::acoustics::resonance::{Contour, resonances};
+    let model = ErhuModel::paper(MeshSize::Coarse);
+    let d = model.dimensions;
+    let air = Air::default();
+    let a_eq = (1.5 * 3f64.sqrt() * d.hex_radius().powi(2) / PI).sqrt();
+    let mut f_t = air.sound_speed / (4.0 * (d.box_depth + 0.6133 * a_eq));
+    for _ in 0..4 {
+        let ka = air.wavenumber(f_t) * a_eq;
+        f_t = air.sound_speed / (4.0 * (d.box_depth + (0.6133 - 0.1168 * ka * ka) * a_eq));
+    }
+    let grid = erhu::model::air_surface::air_surface(&d, 0.008).unwrap();
+    let space = erhu::acoustics::LinearSpace::new(grid);
+    let contour = Contour {
+        centre: c64::new(air.wavenumber(f_t), 0.3),
+        radius: 2.0,
+        nodes: 16,
+        probes: 4,
+    };
+    let found = resonances(&space, &contour).unwrap();
+    assert_eq!(found.len(), 1, "{found:?}");
+    let k = found[0].wavenumber;
+    let f = k.re * air.sound_speed / TAU;
+    let q = k.re / (2.0 * k.im);
+    let estimate = PI / (k.re * a_eq).powi(2);
+    println!(
+        "the soundbox's air: {f:.1} Hz (tube formula {f_t:.1} Hz), Q = {q:.1} (estimate {estimate:.1})"
+    );
+    // Measured +0.6%, as the circular tube of the same area and length on a 14 mm mesh
+    // (tests/radiation.rs); the hexagon's end correction differs from the circle's by a
+    // few percent of δ, a few tenths of a percent of f.
+    assert!((f / f_t - 1.0).abs() < 0.015, "{f} vs {f_t}");
+    assert!(
+        (q / estimate - 1.0).abs() < 0.25,
+        "Q = {q} against {estimate}"
+    );
+}
