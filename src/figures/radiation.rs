@@ -18,8 +18,9 @@ fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     while decade <= hi {
         for m in [1.0, 2.0, 5.0] {
             let t = m * decade;
-            if (lo..=hi).contains(&t) {
-                out.push(t);
+            // The sweep's ends are computed by exp: let a tick at either end stand.
+            if (lo * (1.0 - 1e-9)..=hi * (1.0 + 1e-9)).contains(&t) {
+                out.push(t.clamp(lo, hi));
             }
         }
         decade *= 10.0;
