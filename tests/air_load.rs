@@ -255,19 +255,8 @@ fn modal_receiver(body: &BodyInAir, air: &erhu::modal::air::AirModes, f: f64) ->
         .map(|m| body.drive[m] * body.receiver[m] / (body.omega[m] * body.omega[m]))
         .sum();
     for m in &air.modes {
-        let d: f64 = m
-            .coordinates
-            .iter()
-            .zip(&body.drive)
-            .map(|(x, d)| x * d)
-            .sum();
-        let r: f64 = m
-            .coordinates
-            .iter()
-            .zip(&body.receiver)
-            .map(|(x, r)| x * r)
-            .sum();
-        h += term(m.omega, m.zeta_structure + m.zeta_radiation, d, r);
+        let (d, r) = (m.at(&body.drive), m.at(&body.receiver));
+        h += term(m.omega, m.zeta(), d, r);
         residual -= d * r / (m.omega * m.omega);
     }
     h + jw * residual
@@ -333,19 +322,8 @@ fn real_modes_in_air_reproduce_the_coupled_transfer() {
         .iter()
         .filter(|m| (TAU * 300.0..TAU * 3000.0).contains(&m.omega))
         .map(|m| {
-            let d: f64 = m
-                .coordinates
-                .iter()
-                .zip(&body.drive)
-                .map(|(x, d)| x * d)
-                .sum();
-            let r: f64 = m
-                .coordinates
-                .iter()
-                .zip(&body.receiver)
-                .map(|(x, r)| x * r)
-                .sum();
-            let zeta = m.zeta_structure + m.zeta_radiation;
+            let (d, r) = (m.at(&body.drive), m.at(&body.receiver));
+            let zeta = m.zeta();
             (m.omega / TAU, (d * r).abs() / (2.0 * zeta * m.omega))
         })
         .collect();

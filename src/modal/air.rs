@@ -296,6 +296,22 @@ pub struct AirMode {
     pub coordinates: Vec<f64>,
 }
 
+impl AirMode {
+    /// The mode's value at a point, from the in-vacuo modes' values there (`Σ x_m φ_m`).
+    pub fn at(&self, in_vacuo: &[f64]) -> f64 {
+        self.coordinates
+            .iter()
+            .zip(in_vacuo)
+            .map(|(x, v)| x * v)
+            .sum()
+    }
+
+    /// The damping ratio, the structure's and the radiation's together.
+    pub fn zeta(&self) -> f64 {
+        self.zeta_structure + self.zeta_radiation
+    }
+}
+
 /// The body in air over a sweep's band.
 #[derive(Clone, Debug)]
 pub struct AirModes {
