@@ -337,4 +337,45 @@ fn an_open_tube_s_first_resonance_is_damped_by_what_its_open_end_radiates() {
         (q / estimate - 1.0).abs() < 0.25,
         "Q = {q} against {estimate}"
     );
+
+    // Near the resonance the piston's jump is the pole's part plus a smooth rest: the pole
+    // carries most of it at the peak (measured 98%), and what is left changes little across
+    // three half-widths (2.3%) while the whole changes by 314%. A wrong normalisation of the
+    // pole would leave its error in the rest, changing as fast as the whole.
+    let piston =
+        |_: Vector3<f64>, n: Vector3<f64>| c64::new(if n.z > 0.5 { 1.0 } else { 0.0 }, 0.0);
+    let norm = |v: &[c64]| v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+    let solve = |k: f64| {
+        let bem = Radiation::new(&space, air, k * air.sound_speed / TAU).unwrap();
+        let jump = bem.jump_for_normal_velocity(piston).unwrap().0;
+        // The right-hand side the jump answers: b = W μ.
+        let w = erhu::acoustics::hypersingular::assemble(&space, k);
+        let mu = faer::Mat::<c64>::from_fn(jump.len(), 1, |i, _| jump[i]);
+        let wm = &w * &mu;
+        let b: Vec<c64> = (0..jump.len()).map(|i| wm[(i, 0)]).collect();
+        let pole = r.pole_part(c64::new(k, 0.0), &b);
+        let rest: Vec<c64> = jump.iter().zip(&pole).map(|(j, p)| j - p).collect();
+        (jump, rest)
+    };
+    let (k0, half_width) = (r.wavenumber.re, r.wavenumber.im);
+    let (j0, rest0) = solve(k0);
+    let (j1, rest1) = solve(k0 + 3.0 * half_width);
+    let diff = |a: &[c64], b: &[c64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).norm_sqr())
+            .sum::<f64>()
+            .sqrt()
+    };
+    let share = norm(&rest0) / norm(&j0);
+    let rest_change = diff(&rest0, &rest1) / norm(&rest0);
+    let whole_change = diff(&j0, &j1) / norm(&j1);
+    println!(
+        "at the peak the rest is {share:.3} of the jump; across 3 half-widths the rest changes {rest_change:.3}, the whole {whole_change:.3}"
+    );
+    assert!(share < 0.1, "{share}");
+    assert!(
+        rest_change < 0.05 * whole_change,
+        "{rest_change} vs {whole_change}"
+    );
 }

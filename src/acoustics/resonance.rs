@@ -16,6 +16,30 @@ pub struct Resonance {
     pub jump: Vec<c64>,
     /// `‖W(k) μ‖ / ‖W(k)‖ ‖μ‖` at the resonance: how singular `W` is there.
     pub residual: f64,
+    /// `μᵀ W'(k_p) μ`: with it, near the resonance `W(k)⁻¹ ≈ μ μᵀ / (c (k − k_p))` plus a
+    /// part that is smooth in k (`W` is complex symmetric, so its left null vector is `μ`).
+    pub normalisation: c64,
+}
+
+impl Resonance {
+    /// The resonance's part of `W(k)⁻¹ b`: `μ (μᵀ b) / (c (k − k_p))`.
+    pub fn pole_part(&self, k: c64, b: &[c64]) -> Vec<c64> {
+        let projection: c64 = self.jump.iter().zip(b).map(|(m, b)| m * b).sum();
+        let scale = projection / (self.normalisation * (k - self.wavenumber));
+        self.jump.iter().map(|m| m * scale).collect()
+    }
+}
+
+/// `μᵀ W'(k) μ` by a central difference of the assembled operator.
+fn normalisation(space: &LinearSpace, k: c64, jump: &[c64]) -> c64 {
+    let h = 1e-4 * k.norm();
+    let quadratic = |kk: c64| -> c64 {
+        let w = hypersingular::assemble_complex(space, kk);
+        let mu = Mat::<c64>::from_fn(jump.len(), 1, |r, _| jump[r]);
+        let wm = &w * &mu;
+        (0..jump.len()).map(|r| jump[r] * wm[(r, 0)]).sum()
+    };
+    (quadratic(k + h) - quadratic(k - h)) / (2.0 * h)
 }
 
 /// Why the search failed.
@@ -130,10 +154,12 @@ pub fn resonances(
         let w = hypersingular::assemble_complex(space, k);
         let mu = Mat::<c64>::from_fn(n, 1, |r, _| jump[r]);
         let residual = (&w * &mu).norm_l2() / w.norm_l2();
+        let normalisation = normalisation(space, k, &jump);
         out.push(Resonance {
             wavenumber: k,
             jump,
             residual,
+            normalisation,
         });
     }
     out.sort_by(|a, b| a.wavenumber.re.total_cmp(&b.wavenumber.re));
