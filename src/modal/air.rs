@@ -4,10 +4,12 @@
 //! `D(ω) = Ω² − ω² (I + M_a(ω))`, `M_a = Im Z / ω`, is singular (its added mass taken at the
 //! mode's own frequency), with the radiation resistance `Re Z` as extra damping.
 //!
-//! The air's reactance is a mass above the tube's resonances and a stiffness between them, and
-//! its poles are the air's own resonances; so the sweep finds the body's modes moved by the air
-//! and new modes where the tube's air pairs with the skin. Below the tube's resonance and
-//! above the sweep the air's effect on a mode is small and slowly varying.
+//! Seen from the skin, the tube's air is a mass below its first resonance, then by turns a
+//! stiffness and a mass between successive resonances (the poles of `Z`); so the sweep finds
+//! the body's modes moved by the air, and a new mode where the tube's air pairs strongly with
+//! the skin. Where a tube resonance couples weakly to every mode (the whole instrument, whose
+//! strings hold the bridge), no root appears for it: the air's resonances themselves are in
+//! `acoustics::resonance`.
 
 use super::analysis::{Modes, modes_below};
 use super::lanczos::{EigenError, EigenOptions};
