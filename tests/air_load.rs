@@ -2,6 +2,9 @@
 //! energy), every skin mode radiates, the power the surface gives the air leaves through a
 //! far sphere, and the air's mass lowers the skin's resonances.
 
+mod common;
+
+use common::golden_max;
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, air_modes};
 use erhu::modal::preset::DampingPreset;
@@ -157,11 +160,7 @@ fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
 fn receiver(body: &BodyInAir, f: f64, in_air: bool) -> f64 {
     let load = in_air.then(|| body.load(f, &[]).unwrap());
     let u = body.velocities(f, load.as_ref());
-    u.iter()
-        .zip(&body.receiver)
-        .map(|(u, r)| u * r)
-        .sum::<c64>()
-        .norm()
+    body.at_receiver(&u).norm()
 }
 
 /// Frequency of the largest of `values` over `freqs`.
@@ -292,10 +291,7 @@ fn real_modes_in_air_reproduce_the_coupled_transfer() {
         let (mut exact, mut modal) = (0.0, 0.0);
         for i in 0..5 {
             let f = centre * 2f64.powf((i as f64 - 2.0) / 15.0);
-            let load = body.load(f, &[]).unwrap();
-            let u = body.velocities(f, Some(&load));
-            let e: c64 = u.iter().zip(&body.receiver).map(|(u, r)| u * r).sum();
-            exact += e.norm_sqr();
+            exact += receiver(body, f, true).powi(2);
             modal += modal_receiver(body, &air, f).norm_sqr();
         }
         let db = 10.0 * (modal / exact).log10();
@@ -308,15 +304,7 @@ fn real_modes_in_air_reproduce_the_coupled_transfer() {
 
     // The strongest resonances at the receiver: the same peak, found the same way, in the
     // exact coupled transfer and in the modes.
-    let exact = |f: f64| {
-        let load = body.load(f, &[]).unwrap();
-        let u = body.velocities(f, Some(&load));
-        u.iter()
-            .zip(&body.receiver)
-            .map(|(u, r)| u * r)
-            .sum::<c64>()
-            .norm()
-    };
+    let exact = |f: f64| receiver(body, f, true);
     let mut strongest: Vec<(f64, f64)> = air
         .modes
         .iter()
@@ -329,11 +317,13 @@ fn real_modes_in_air_reproduce_the_coupled_transfer() {
         .collect();
     strongest.sort_by(|a, b| b.1.total_cmp(&a.1));
     for &(f, _) in strongest.iter().take(4) {
-        let found = golden_max(&exact, 0.96 * f, 1.04 * f);
+        // Both to 0.02% of the frequency.
+        let found = golden_max(&exact, 0.96 * f, 1.04 * f, 2e-4 * f);
         let modal = golden_max(
             &|g| modal_receiver(body, &air, g).norm(),
             0.96 * f,
             1.04 * f,
+            2e-4 * f,
         );
         let err = modal / found - 1.0;
         println!(
@@ -342,27 +332,6 @@ fn real_modes_in_air_reproduce_the_coupled_transfer() {
         );
         assert!(err.abs() < 0.02, "{found} vs {modal}");
     }
-}
-
-/// The argument of the largest `g` in `lo..hi` (golden-section search to 0.02%).
-fn golden_max(g: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
-    let r = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
-    let (mut g1, mut g2) = (g(x1), g(x2));
-    while hi - lo > 2e-4 * lo {
-        if g1 > g2 {
-            hi = x2;
-            (x2, g2) = (x1, g1);
-            x1 = hi - r * (hi - lo);
-            g1 = g(x1);
-        } else {
-            lo = x1;
-            (x1, g1) = (x2, g2);
-            x2 = lo + r * (hi - lo);
-            g2 = g(x2);
-        }
-    }
-    0.5 * (lo + hi)
 }
 
 #[test]

@@ -3,6 +3,9 @@
 //! added mass and dipole radiation), an open tube's quarter-wave resonance with the unflanged
 //! end correction, and the reciprocity of the discrete transfer.
 
+mod common;
+
+use common::golden_max;
 use erhu::acoustics::{Air, LinearSpace, Radiation, shapes};
 use faer::c64;
 use nalgebra::Vector3;
@@ -171,27 +174,6 @@ fn tube_load(space: &LinearSpace, air: Air, f: f64) -> f64 {
     (force * (2.0 * PI * f * air.density)).norm()
 }
 
-/// The frequency of the largest `|Z|` in `lo..hi` by golden-section search.
-fn peak(space: &LinearSpace, air: Air, mut lo: f64, mut hi: f64) -> f64 {
-    let g = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
-    let (mut f1, mut f2) = (tube_load(space, air, x1), tube_load(space, air, x2));
-    while hi - lo > 0.2 {
-        if f1 > f2 {
-            hi = x2;
-            (x2, f2) = (x1, f1);
-            x1 = hi - g * (hi - lo);
-            f1 = tube_load(space, air, x1);
-        } else {
-            lo = x1;
-            (x1, f1) = (x2, f2);
-            x2 = lo + g * (hi - lo);
-            f2 = tube_load(space, air, x2);
-        }
-    }
-    0.5 * (lo + hi)
-}
-
 #[test]
 fn a_tube_closed_by_a_piston_resonates_a_quarter_wave_with_the_unflanged_end_correction() {
     // The erhu's air in its simplest form: 13 cm of 4 cm radius, closed at one end, open at
@@ -208,7 +190,8 @@ fn a_tube_closed_by_a_piston_resonates_a_quarter_wave_with_the_unflanged_end_cor
     let mut errors = Vec::new();
     for (rings, along) in [(3, 10), (5, 16)] {
         let space = LinearSpace::new(shapes::closed_tube(a, length, rings, along).unwrap());
-        let found = peak(&space, air, 0.8 * f, 1.2 * f);
+        // The frequency of the largest |Z|, to 0.2 Hz.
+        let found = golden_max(&|g| tube_load(&space, air, g), 0.8 * f, 1.2 * f, 0.2);
         let err = found / f - 1.0;
         println!(
             "{rings} rings, {along} along (h = {:.1} mm): peak at {found:.1} Hz, expected {f:.1} Hz ({:+.2}%)",

@@ -42,6 +42,8 @@ pub struct Triangle {
     pub diameter: f64,
     /// In-plane gradients of the three barycentric (hat) functions.
     pub gradients: [Vector3<f64>; 3],
+    /// Their surface curls `n × ∇λ_i`, which Maue's form takes for every pair of triangles.
+    pub curls: [Vector3<f64>; 3],
 }
 
 impl Triangle {
@@ -55,6 +57,7 @@ impl Triangle {
         let opposite = [p2 - p1, p0 - p2, p1 - p0];
         let gradients = opposite.map(|e| normal.cross(&e) / (2.0 * area));
         let diameter = opposite.iter().map(|e| e.norm()).fold(0.0, f64::max);
+        let curls = gradients.map(|g| normal.cross(&g));
         Self {
             nodes,
             vertices,
@@ -63,17 +66,13 @@ impl Triangle {
             centroid: (p0 + p1 + p2) / 3.0,
             diameter,
             gradients,
+            curls,
         }
     }
 
     /// The point at barycentric coordinates `b`.
     pub fn point(&self, b: &[f64; 3]) -> Vector3<f64> {
         self.vertices[0] * b[0] + self.vertices[1] * b[1] + self.vertices[2] * b[2]
-    }
-
-    /// Surface curl `n × ∇λ_i` of each hat function: constant on the triangle.
-    pub fn curls(&self) -> [Vector3<f64>; 3] {
-        self.gradients.map(|g| self.normal.cross(&g))
     }
 }
 

@@ -53,11 +53,9 @@ impl Wavenumber for c64 {
 
 /// The 3×3 block of one test triangle `a` against one trial triangle `b`.
 fn pair_block<K: Wavenumber>(a: &Triangle, b: &Triangle, k: K) -> [[c64; 3]; 3] {
-    let curl_a = a.curls();
-    let curl_b = b.curls();
     let normals = a.normal.dot(&b.normal);
     let curls: [[f64; 3]; 3] =
-        std::array::from_fn(|i| std::array::from_fn(|j| curl_a[i].dot(&curl_b[j])));
+        std::array::from_fn(|i| std::array::from_fn(|j| a.curls[i].dot(&b.curls[j])));
     let k2 = k.squared();
     let mut block = [[c64::new(0.0, 0.0); 3]; 3];
     let size = 0.5 * (a.diameter + b.diameter);

@@ -97,32 +97,6 @@ impl<'a> Radiation<'a> {
         Ok(out)
     }
 
-    /// The jump for nodal velocity vectors (m/s, complex amplitudes) interpolated linearly
-    /// over each triangle and projected on its normal; `velocities` is indexed by grid node.
-    pub fn jump_for_velocities(&self, velocities: &[Vector3<c64>]) -> Result<Jump, RadiationError> {
-        let grid = self.space.grid();
-        if velocities.len() != grid.node_count() {
-            return Err(RadiationError::VelocityCount {
-                got: velocities.len(),
-                nodes: grid.node_count(),
-            });
-        }
-        let mut rhs = Mat::<c64>::zeros(self.space.dofs(), 1);
-        for (t, tri) in grid.triangles().iter().enumerate() {
-            let vn: [c64; 3] = tri.nodes.map(|n| {
-                let v = velocities[n];
-                v.x * tri.normal.x + v.y * tri.normal.y + v.z * tri.normal.z
-            });
-            // ∫ λ_i λ_m = A (1 + δ_im) / 12.
-            for (i, d) in self.space.triangle_dofs(t).iter().enumerate() {
-                let Some(d) = d else { continue };
-                let sum = vn[0] + vn[1] + vn[2] + vn[i];
-                rhs[(*d, 0)] -= sum * (tri.area / 12.0);
-            }
-        }
-        Ok(self.solve(rhs)?.remove(0))
-    }
-
     /// The jump for a normal velocity given as a function of the point and the normal.
     pub fn jump_for_normal_velocity(
         &self,

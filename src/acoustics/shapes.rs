@@ -98,6 +98,17 @@ fn zip_rings(
     }
 }
 
+/// `count` nodes evenly around the circle of radius `r` at height `z`; returns their ids.
+fn circle(nodes: &mut Vec<[f64; 3]>, r: f64, count: usize, z: f64) -> Vec<usize> {
+    (0..count)
+        .map(|k| {
+            let a = 2.0 * PI * k as f64 / count as f64;
+            nodes.push([r * a.cos(), r * a.sin(), z]);
+            nodes.len() - 1
+        })
+        .collect()
+}
+
 /// A flat disk of radius `radius` in the plane z = `z`, normal +z: `rings` rings of 6, 12, 18…
 /// nodes about a centre node. Returns the nodes and triangles, and the outer ring's nodes.
 fn disk_patch(
@@ -113,13 +124,7 @@ fn disk_patch(
     for ring in 1..=rings {
         let count = 6 * ring;
         let r = radius * ring as f64 / rings as f64;
-        let ids: Vec<usize> = (0..count)
-            .map(|k| {
-                let a = 2.0 * PI * k as f64 / count as f64;
-                nodes.push([r * a.cos(), r * a.sin(), z]);
-                nodes.len() - 1
-            })
-            .collect();
+        let ids = circle(nodes, r, count, z);
         let prev_count = previous.len();
         let inner_angle = move |i: usize| 2.0 * PI * i as f64 / prev_count as f64;
         let outer_angle = move |j: usize| 2.0 * PI * j as f64 / count as f64;
@@ -157,13 +162,7 @@ pub fn closed_tube(
     let mut previous = rim;
     for ring in 1..=along {
         let z = -length * ring as f64 / along as f64;
-        let ids: Vec<usize> = (0..around)
-            .map(|k| {
-                let a = 2.0 * PI * k as f64 / around as f64;
-                nodes.push([radius * a.cos(), radius * a.sin(), z]);
-                nodes.len() - 1
-            })
-            .collect();
+        let ids = circle(&mut nodes, radius, around, z);
         for k in 0..around {
             let (a, b) = (previous[k], previous[(k + 1) % around]);
             let (c, d) = (ids[k], ids[(k + 1) % around]);

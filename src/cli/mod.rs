@@ -89,6 +89,19 @@ impl From<DampingArg> for erhu::modal::preset::DampingPreset {
     }
 }
 
+/// A progress bar of `len` steps counted in `unit` ("modes", "frequencies"), on stderr.
+pub fn progress_bar(len: u64, unit: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{msg:>12}} [{{bar:40}}] {{pos}}/{{len}} {unit}, {{elapsed}}"
+        ))
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}
+
 /// Parses a positive, finite frequency.
 pub fn positive_hz(s: &str) -> Result<f64, String> {
     let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;

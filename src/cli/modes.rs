@@ -2,12 +2,11 @@
 
 use super::{CouplingArg, DampingArg, MeshArg, positive_hz};
 use erhu::acoustics::Air;
-use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, air_modes};
+use erhu::modal::air::{AirSweep, BodyInAir, air_modes};
 use erhu::modal::lanczos::EigenOptions;
 use erhu::modal::preset::DampingPreset;
 use erhu::modal::report::{ModeReport, solve_full_with, tabulate, tabulate_in_air};
 use erhu::model::ErhuModel;
-use indicatif::{ProgressBar, ProgressStyle};
 use std::io::Write;
 
 #[derive(clap::Args)]
@@ -129,22 +128,14 @@ fn in_air(
     max_freq: f64,
     air_size: Option<f64>,
 ) -> anyhow::Result<Vec<ModeReport>> {
-    let grid = match air_size {
-        None => AirGrid::Structural,
-        Some(mm) => AirGrid::Own { size: mm * 1e-3 },
-    };
+    let grid = super::radiate::air_grid(air_size);
     let d = damping.damping();
     let body = BodyInAir::from_modes(model, system, modes, &d, Air::default(), grid)?;
     let lowest = modes.frequencies_hz().first().copied().unwrap_or(max_freq);
     let lo = (0.8 * lowest).clamp(20.0, 0.5 * max_freq);
     let hi = 1.1 * max_freq;
     let count = ((hi / lo).ln() / 1.02f64.ln()).ceil() as usize + 1;
-    let bar = ProgressBar::new(count as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} frequencies, {elapsed}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
+    let bar = super::progress_bar(count as u64, "frequencies");
     bar.set_message("air (BEM)");
     let sweep = AirSweep::new(&body, lo, hi, count, &mut |done, _| {
         bar.set_position(done as u64)

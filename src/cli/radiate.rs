@@ -9,7 +9,6 @@ use erhu::figures::write_atomic;
 use erhu::modal::air::AirGrid;
 use erhu::model::ErhuModel;
 use erhu::offline::radiate::{RadiateOptions, TransferRow, log_frequencies, radiate};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::fmt::Write;
 use std::path::PathBuf;
 
@@ -67,6 +66,14 @@ fn freq_range(s: &str) -> Result<(f64, f64), String> {
         ));
     }
     Ok((lo, hi))
+}
+
+/// The mesh the air is solved on, from `--air-size` (mm): the structure's shells without it.
+pub fn air_grid(air_size_mm: Option<f64>) -> AirGrid {
+    match air_size_mm {
+        None => AirGrid::Structural,
+        Some(mm) => AirGrid::Own { size: mm * 1e-3 },
+    }
 }
 
 pub fn air_size(s: &str) -> Result<f64, String> {
@@ -147,19 +154,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         max_mode_hz: 2.0 * hi,
         damping: a.damping.into(),
         air: Air::default(),
-        grid: match a.air_size {
-            None => AirGrid::Structural,
-            Some(mm) => AirGrid::Own { size: mm * 1e-3 },
-        },
+        grid: air_grid(a.air_size),
     };
     erhu::offline::radiate::check_microphones(&model, &mics)?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let bar = ProgressBar::new(opts.frequencies.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} frequencies, {elapsed}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
+    let bar = super::progress_bar(opts.frequencies.len() as u64, "frequencies");
     bar.set_message("BEM");
     let start = std::time::Instant::now();
     let rows = radiate(&model, &opts, &mut |done, _| bar.set_position(done as u64))?;

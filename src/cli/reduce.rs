@@ -4,7 +4,6 @@ use super::{MeshArg, positive_hz};
 use anyhow::Context;
 use erhu::modal::reduce::{ReduceOptions, Stage, reduce};
 use erhu::model::ErhuModel;
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -25,12 +24,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> anyhow::Result<()> {
     let model = ErhuModel::paper(a.mesh.into());
-    let bar = ProgressBar::new(0);
-    bar.set_style(
-        ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} modes, {elapsed}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
+    let bar = super::progress_bar(0, "modes");
     let start = std::time::Instant::now();
     let asset = reduce(
         &model,

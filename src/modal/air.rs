@@ -177,6 +177,11 @@ impl BodyInAir {
         Ok(ModalLoad::new(&bem, &self.shapes, mics, self.air.density)?)
     }
 
+    /// The skin-normal velocity at the receiving point for modal velocities `u`.
+    pub fn at_receiver(&self, u: &[c64]) -> c64 {
+        u.iter().zip(&self.receiver).map(|(u, r)| u * r).sum()
+    }
+
     /// `Ω² − ω² + 2jζΩω` of mode `m`.
     fn dynamic(&self, m: usize, w: f64) -> c64 {
         let o = self.omega[m];
@@ -206,6 +211,12 @@ impl BodyInAir {
     }
 }
 
+/// `count` (≥ 2) frequencies from `lo` to `hi`, evenly spaced in their logarithm.
+pub fn log_spaced(lo: f64, hi: f64, count: usize) -> Vec<f64> {
+    let ratio = (hi / lo).ln() / (count - 1) as f64;
+    (0..count).map(|i| lo * (ratio * i as f64).exp()).collect()
+}
+
 /// The air's load sampled over a band, and interpolated between the samples.
 pub struct AirSweep {
     /// Sample frequencies (Hz), ascending.
@@ -228,8 +239,7 @@ impl AirSweep {
                 "{count} samples over {lo}:{hi} Hz (need a positive ascending band and 4 or more)"
             )));
         }
-        let ratio = (hi / lo).ln() / (count - 1) as f64;
-        let frequencies: Vec<f64> = (0..count).map(|i| lo * (ratio * i as f64).exp()).collect();
+        let frequencies = log_spaced(lo, hi, count);
         let mut impedance = Vec::with_capacity(count);
         for (i, &f) in frequencies.iter().enumerate() {
             let z = body.load(f, &[])?.impedance;
@@ -255,12 +265,12 @@ impl AirSweep {
             return self.impedance[last].clone();
         }
         let k = fs.partition_point(|&x| x <= f) - 1;
-        let x: Vec<f64> = fs.iter().map(|f| f.ln()).collect();
-        let h = x[k + 1] - x[k];
-        let t = (f.ln() - x[k]) / h;
+        let x = |i: usize| fs[i].ln();
+        let h = x(k + 1) - x(k);
+        let t = (f.ln() - x(k)) / h;
         let slope = |i: usize| -> Mat<c64> {
             let (a, b) = (i.saturating_sub(1), (i + 1).min(last));
-            let scale = 1.0 / (x[b] - x[a]);
+            let scale = 1.0 / (x(b) - x(a));
             Mat::from_fn(
                 self.impedance[i].nrows(),
                 self.impedance[i].ncols(),
@@ -325,10 +335,14 @@ pub struct AirModes {
     pub above: usize,
 }
 
-/// `Ω² − ω²(I + Im Z/ω)` and `(I + Im Z/ω)` at `f`.
+/// `Ω² − ω²(I + Im Z/ω)` and `(I + Im Z/ω)` at `f`, the load interpolated from the sweep.
 fn loaded(body: &BodyInAir, sweep: &AirSweep, f: f64) -> (Mat<f64>, Mat<f64>) {
+    loaded_by(body, &sweep.at(f), f)
+}
+
+/// [`loaded`] for the load `z` at `f`.
+fn loaded_by(body: &BodyInAir, z: &Mat<c64>, f: f64) -> (Mat<f64>, Mat<f64>) {
     let w = std::f64::consts::TAU * f;
-    let z = sweep.at(f);
     let n = body.len();
     let mass = Mat::from_fn(n, n, |a, b| f64::from(a == b) + z[(a, b)].im / w);
     let d = Mat::from_fn(n, n, |a, b| {
@@ -403,7 +417,8 @@ fn mode_at(
     f: f64,
     j: usize,
 ) -> Result<Option<AirMode>, AirError> {
-    let (d, mass) = loaded(body, sweep, f);
+    let z = sweep.at(f);
+    let (d, mass) = loaded_by(body, &z, f);
     let evd = d
         .self_adjoint_eigen(Side::Lower)
         .map_err(|_| AirError::Decomposition(f))?;
@@ -422,13 +437,13 @@ fn mode_at(
     };
     let dm_dlambda =
         (quad(&m_plus) - quad(&m_minus)) / (2.0 * df) / (2.0 * w * std::f64::consts::TAU);
-    let norm = quad(&mass) + w * w * dm_dlambda;
+    let modal_mass = quad(&mass);
+    let norm = modal_mass + w * w * dm_dlambda;
     if norm.is_nan() || norm <= 0.0 {
         return Ok(None);
     }
     let scale = 1.0 / norm.sqrt();
     let coordinates: Vec<f64> = x.iter().map(|v| v * scale).collect();
-    let z = sweep.at(f);
     let structure: f64 = (0..n)
         .map(|a| 2.0 * body.zeta[a] * body.omega[a] * coordinates[a] * coordinates[a])
         .sum();
@@ -436,7 +451,7 @@ fn mode_at(
         .map(|a| coordinates[a] * (0..n).map(|b| z[(a, b)].re * coordinates[b]).sum::<f64>())
         .sum();
     let structural_kinetic: f64 = x.iter().map(|v| v * v).sum();
-    let air = (quad(&mass) - structural_kinetic).abs();
+    let air = (modal_mass - structural_kinetic).abs();
     Ok(Some(AirMode {
         omega: w,
         zeta_structure: structure / (2.0 * w),

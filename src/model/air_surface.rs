@@ -6,7 +6,6 @@ use super::dimensions::Dimensions;
 use crate::acoustics::{Grid, GridError};
 use crate::fem::Mesh;
 use crate::fem::meshgen::{NodePool, quad_patch};
-use nalgebra::Vector3;
 
 /// The skin (part 0) and the six walls (part 1), no element longer than about `h` (m), on the
 /// same surfaces as the structural mesh: the hexagon of [`Dimensions::hex_radius`] at z = 0,
@@ -18,10 +17,7 @@ pub fn air_surface(dims: &Dimensions, h: f64) -> Result<Grid, GridError> {
     let across = ((2.0 * r / h).ceil() as usize).max(2);
     let side = ((r / h).ceil() as usize).max(2);
     let depth = ((dims.box_depth / h).ceil() as usize).max(2);
-    let vertex = |k: usize, z: f64| {
-        let a = std::f64::consts::FRAC_PI_3 * k as f64;
-        Vector3::new(r * a.cos(), r * a.sin(), z)
-    };
+    let vertex = |k: usize, z: f64| dims.hex_vertex(k, z);
     let mut mesh = Mesh::default();
     let mut pool = NodePool::default();
     // Two trapezoids meeting on y = 0, counter-clockwise about +z; the flats at top (1-2)

@@ -74,6 +74,12 @@ impl Dimensions {
         0.5 * self.skin_width
     }
 
+    /// Vertex `k` of the hexagon (at 60° k from +x, flats at top and bottom) at depth `z`.
+    pub fn hex_vertex(&self, k: usize, z: f64) -> nalgebra::Vector3<f64> {
+        let a = std::f64::consts::FRAC_PI_3 * k as f64;
+        nalgebra::Vector3::new(self.hex_radius() * a.cos(), self.hex_radius() * a.sin(), z)
+    }
+
     /// Whether `p` lies within the soundbox: inside the hexagonal tube between the skin and
     /// the open back, or within `margin` of its skin and walls.
     pub fn in_soundbox(&self, p: [f64; 3], margin: f64) -> bool {

@@ -232,13 +232,10 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
     let mut shells = NodePool::default();
     let mut beams = NodePool::default();
 
-    // Hexagon with flats at top and bottom: vertex k at angle 60° k.
+    // Hexagon with flats at top and bottom.
     let r = dims.hex_radius();
     let apothem = dims.hex_apothem();
-    let vertex = |k: usize, z: f64| {
-        let a = std::f64::consts::FRAC_PI_3 * k as f64;
-        Vector3::new(r * a.cos(), r * a.sin(), z)
-    };
+    let vertex = |k: usize, z: f64| dims.hex_vertex(k, z);
 
     // Bridge: a trapezoid standing on the y = 0 line of the skin, strings at its top
     // corners. The skin's grading puts nodes under its foot.

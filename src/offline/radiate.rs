@@ -13,7 +13,7 @@
 
 use crate::acoustics::{Air, RadiationError};
 pub use crate::modal::air::air_surface;
-use crate::modal::air::{AirError, AirGrid, BodyInAir};
+use crate::modal::air::{AirError, AirGrid, BodyInAir, log_spaced};
 use crate::modal::preset::DampingPreset;
 use crate::model::ErhuModel;
 use faer::c64;
@@ -77,8 +77,7 @@ pub fn log_frequencies(lo: f64, hi: f64, count: usize) -> Result<Vec<f64>, Radia
             "{count} frequencies: at least two are needed to span {lo}:{hi} Hz"
         )));
     }
-    let ratio = (hi / lo).ln() / (count - 1) as f64;
-    Ok((0..count).map(|i| lo * (ratio * i as f64).exp()).collect())
+    Ok(log_spaced(lo, hi, count))
 }
 
 /// A microphone must be in the air: outside the soundbox (its inside is air, but a
@@ -131,13 +130,12 @@ pub fn radiate(
                 .map(|r| (0..n).map(|m| load.pressure[(r, m)] * u[m]).sum())
                 .collect()
         };
-        let at_receiver = |u: &[c64]| -> c64 { (0..n).map(|m| u[m] * body.receiver[m]).sum() };
         rows.push(TransferRow {
             frequency: f,
             coupled: at_mics(&coupled),
             in_vacuo: at_mics(&vacuo),
-            receiver_coupled: at_receiver(&coupled),
-            receiver_in_vacuo: at_receiver(&vacuo),
+            receiver_coupled: body.at_receiver(&coupled),
+            receiver_in_vacuo: body.at_receiver(&vacuo),
         });
         progress(done + 1, opts.frequencies.len());
     }

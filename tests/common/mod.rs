@@ -80,3 +80,25 @@ pub fn dense_eigen(m: &[Vec<f64>], k: &[Vec<f64>]) -> (Vec<f64>, Vec<Vec<f64>>) 
         .collect();
     (hz, vectors)
 }
+
+/// The argument of the largest `g` in `lo..hi`, by golden-section search until the bracket is
+/// narrower than `width` (for a function with one maximum there).
+pub fn golden_max(g: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64, width: f64) -> f64 {
+    let r = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
+    let (mut g1, mut g2) = (g(x1), g(x2));
+    while hi - lo > width {
+        if g1 > g2 {
+            hi = x2;
+            (x2, g2) = (x1, g1);
+            x1 = hi - r * (hi - lo);
+            g1 = g(x1);
+        } else {
+            lo = x1;
+            (x1, g1) = (x2, g2);
+            x2 = lo + r * (hi - lo);
+            g2 = g(x2);
+        }
+    }
+    0.5 * (lo + hi)
+}
