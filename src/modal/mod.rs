@@ -6,6 +6,7 @@ pub mod analysis;
 pub mod asset;
 pub mod dense;
 pub mod lanczos;
+pub mod multipole;
 pub mod preset;
 pub mod reduce;
 pub mod report;

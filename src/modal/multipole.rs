@@ -1,0 +1,328 @@
+//! A mode's radiated field outside a sphere, as outgoing spherical waves: with the time
+//! dependence `e^{jωt}`, `p(x) = Σ_lm c_lm h_l⁽²⁾(k r) Y_lm(x̂)` about a centre, `Y_lm` the real
+//! orthonormal spherical harmonics. The series converges outside the smallest sphere about
+//! the centre that holds the radiator, so a field fitted on a sphere of radius `r_f` around the
+//! body gives the pressure at every point farther out, near field included, from a few
+//! hundred numbers. The coefficients are kept as `d_lm = c_lm h_l⁽²⁾(k r_f)`, the field's
+//! harmonic content on the fit sphere itself (Pa per unit modal velocity), well scaled at
+//! every degree.
+//!
+//! Nothing here allocates after construction: [`Scratch`] holds the buffers an evaluation
+//! needs, so a microphone can be moved on the audio thread.
+
+use faer::c64;
+
+/// Highest degree a field may have (the buffers of [`Scratch`] are sized for it).
+pub const MAX_DEGREE: usize = 16;
+const TERMS: usize = (MAX_DEGREE + 1) * (MAX_DEGREE + 1);
+
+/// One mode's field at one wavenumber.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Multipole {
+    /// `k = ω/c` (1/m) of the mode.
+    pub wavenumber: f64,
+    /// Highest degree `L`; `(L+1)²` coefficients.
+    pub degree: usize,
+    /// `d_lm` as `[re, im]` (Pa·s/m), in the order `l² + l + m`, `m = −l..=l`.
+    pub coefficients: Vec<[f64; 2]>,
+}
+
+/// Buffers for evaluating a field without allocating.
+pub struct Scratch {
+    harmonics: [f64; TERMS],
+    radial: [c64; MAX_DEGREE + 1],
+    at_fit: [c64; MAX_DEGREE + 1],
+}
+
+impl Default for Scratch {
+    fn default() -> Self {
+        Self {
+            harmonics: [0.0; TERMS],
+            radial: [c64::new(0.0, 0.0); MAX_DEGREE + 1],
+            at_fit: [c64::new(0.0, 0.0); MAX_DEGREE + 1],
+        }
+    }
+}
+
+/// The real orthonormal spherical harmonics up to `degree` at the unit vector `u`, into
+/// `out[l² + l + m]`, by the stable recurrences of the normalised associated Legendre
+/// functions (no factorials, so no overflow at any degree).
+pub fn harmonics(degree: usize, u: [f64; 3], out: &mut [f64]) {
+    let (x, y, z) = (u[0], u[1], u[2]);
+    let s = (x * x + y * y).sqrt();
+    // cos mφ and sin mφ as (x + jy)^m / s^m, by recurrence.
+    let (c1, s1) = if s > 0.0 { (x / s, y / s) } else { (1.0, 0.0) };
+    let mut p_mm = (0.25 / std::f64::consts::PI).sqrt();
+    let (mut cm, mut sm) = (1.0, 0.0);
+    for m in 0..=degree {
+        if m > 0 {
+            p_mm *= -((2 * m + 1) as f64 / (2 * m) as f64).sqrt() * s;
+            (cm, sm) = (cm * c1 - sm * s1, sm * c1 + cm * s1);
+        }
+        let put = |out: &mut [f64], l: usize, p: f64| {
+            let base = l * l + l;
+            if m == 0 {
+                out[base] = p;
+            } else {
+                let r2 = std::f64::consts::SQRT_2 * p;
+                out[base + m] = r2 * cm;
+                out[base - m] = r2 * sm;
+            }
+        };
+        put(out, m, p_mm);
+        if m == degree {
+            break;
+        }
+        let mut p_prev = p_mm;
+        let mut p = (2.0 * m as f64 + 3.0).sqrt() * z * p_mm;
+        put(out, m + 1, p);
+        for l in m + 2..=degree {
+            let (lf, mf) = (l as f64, m as f64);
+            let a = ((4.0 * lf * lf - 1.0) / (lf * lf - mf * mf)).sqrt();
+            let b = (((lf - 1.0).powi(2) - mf * mf) / (4.0 * (lf - 1.0).powi(2) - 1.0)).sqrt();
+            let next = a * (z * p - b * p_prev);
+            p_prev = p;
+            p = next;
+            put(out, l, p);
+        }
+    }
+}
+
+/// `h_l⁽²⁾(x) e^{jx}` for `l = 0..=degree` into `out`: the outgoing radial functions without
+/// their phase `e^{−jx}`, by the upward recurrence (stable for the Hankel functions) from
+/// `h_{−1} e^{jx} = 1/x` and `h_0 e^{jx} = j/x`.
+pub fn outgoing(degree: usize, x: f64, out: &mut [c64]) {
+    let mut prev = c64::new(1.0 / x, 0.0);
+    let mut cur = c64::new(0.0, 1.0 / x);
+    out[0] = cur;
+    for l in 0..degree {
+        let next = cur * ((2 * l + 1) as f64 / x) - prev;
+        prev = cur;
+        cur = next;
+        out[l + 1] = cur;
+    }
+}
+
+/// Why a field could not be fitted.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum MultipoleError {
+    #[error("multipole degree {0} is above the supported {MAX_DEGREE}")]
+    Degree(usize),
+    #[error("{points} samples cannot fit {terms} terms (need at least as many samples)")]
+    TooFewSamples { points: usize, terms: usize },
+    #[error("the samples are not on one sphere about the centre")]
+    NotOnSphere,
+}
+
+impl Multipole {
+    /// The field of degree `degree` best fitting (least squares) the pressures `values`
+    /// sampled at points `points` (relative to the centre) on a sphere of radius `radius`.
+    pub fn fit(
+        wavenumber: f64,
+        degree: usize,
+        radius: f64,
+        points: &[[f64; 3]],
+        values: &[c64],
+    ) -> Result<Self, MultipoleError> {
+        use faer::linalg::solvers::SolveLstsq;
+        if degree > MAX_DEGREE {
+            return Err(MultipoleError::Degree(degree));
+        }
+        let terms = (degree + 1) * (degree + 1);
+        if points.len() < terms || values.len() != points.len() {
+            return Err(MultipoleError::TooFewSamples {
+                points: points.len().min(values.len()),
+                terms,
+            });
+        }
+        let mut basis = faer::Mat::<c64>::zeros(points.len(), terms);
+        let mut y = [0.0; TERMS];
+        for (i, p) in points.iter().enumerate() {
+            let r = norm(*p);
+            if ((r - radius) / radius).abs() > 1e-9 {
+                return Err(MultipoleError::NotOnSphere);
+            }
+            harmonics(degree, p.map(|c| c / r), &mut y);
+            for j in 0..terms {
+                basis[(i, j)] = c64::new(y[j], 0.0);
+            }
+        }
+        let rhs = faer::Mat::<c64>::from_fn(values.len(), 1, |i, _| values[i]);
+        let d = basis.qr().solve_lstsq(&rhs);
+        Ok(Self {
+            wavenumber,
+            degree,
+            coefficients: (0..terms).map(|j| [d[(j, 0)].re, d[(j, 0)].im]).collect(),
+        })
+    }
+
+    /// A point source of radiated power `power` (W per unit modal velocity amplitude
+    /// squared) and the phase of a compact breathing source, `p ∝ j·q̇`, signed by `sign`.
+    pub fn monopole(wavenumber: f64, radius: f64, power: f64, impedance: f64, sign: f64) -> Self {
+        // Power Σ|c|²/(2ρc k²) with c = d / h_0(k r_f); h_0(x) = j e^{−jx}/x.
+        let c = wavenumber * (2.0 * impedance * power).max(0.0).sqrt() * sign.signum();
+        let x = wavenumber * radius;
+        // c real: p = c h_0(kr) Y_00 = j c e^{−jkr}/(kr √4π), along +j after the delay.
+        let d = c64::new(0.0, c / x) * c64::new(x.cos(), -x.sin());
+        Self {
+            wavenumber,
+            degree: 0,
+            coefficients: vec![[d.re, d.im]],
+        }
+    }
+
+    /// `(L+1)²`.
+    pub fn terms(&self) -> usize {
+        self.coefficients.len()
+    }
+
+    /// The pressure at `x` (relative to the centre, farther out than `radius`) times
+    /// `e^{jkr}`: the field with the propagation delay `r/c` taken out.
+    pub fn delayed(&self, radius: f64, x: [f64; 3], scratch: &mut Scratch) -> c64 {
+        let r = norm(x);
+        let k = self.wavenumber;
+        let l_max = self.degree;
+        harmonics(l_max, x.map(|c| c / r), &mut scratch.harmonics);
+        outgoing(l_max, k * r, &mut scratch.radial);
+        outgoing(l_max, k * radius, &mut scratch.at_fit);
+        let mut sum = c64::new(0.0, 0.0);
+        for l in 0..=l_max {
+            let ratio = scratch.radial[l] / scratch.at_fit[l];
+            let mut part = c64::new(0.0, 0.0);
+            for j in l * l..(l + 1) * (l + 1) {
+                let [re, im] = self.coefficients[j];
+                part += c64::new(re, im) * scratch.harmonics[j];
+            }
+            sum += part * ratio;
+        }
+        let x = k * radius;
+        sum * c64::new(x.cos(), x.sin())
+    }
+
+    /// The pressure at `x` (relative to the centre).
+    pub fn pressure(&self, radius: f64, x: [f64; 3], scratch: &mut Scratch) -> c64 {
+        let kr = self.wavenumber * norm(x);
+        self.delayed(radius, x, scratch) * c64::new(kr.cos(), -kr.sin())
+    }
+
+    /// Radiated power per unit modal velocity amplitude, `Σ|c_lm|²/(2ρc k²)` (W·s²/m²): the
+    /// far field of each outgoing wave is `c_lm j^{l+1} e^{−jkr}/(kr) Y_lm`.
+    pub fn power(&self, radius: f64, impedance: f64, scratch: &mut Scratch) -> f64 {
+        let k = self.wavenumber;
+        outgoing(self.degree, k * radius, &mut scratch.at_fit);
+        let mut sum = 0.0;
+        for l in 0..=self.degree {
+            // |h_l(x)| = |h_l(x) e^{jx}|.
+            let h = scratch.at_fit[l].norm();
+            for j in l * l..(l + 1) * (l + 1) {
+                let [re, im] = self.coefficients[j];
+                sum += (re * re + im * im) / (h * h);
+            }
+        }
+        sum / (2.0 * impedance * k * k)
+    }
+}
+
+fn norm(x: [f64; 3]) -> f64 {
+    (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+}
+
+/// `n` points spread evenly over the sphere of radius `radius` (a Fibonacci lattice).
+pub fn sphere_points(n: usize, radius: f64) -> Vec<[f64; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+            let s = (1.0 - z * z).sqrt();
+            let phi = golden * i as f64;
+            [radius * s * phi.cos(), radius * s * phi.sin(), radius * z]
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A point source's pressure `e^{−jkR}/(4πR)` with `R` from `source`.
+    fn point_source(k: f64, source: [f64; 3], x: [f64; 3]) -> c64 {
+        let d = [x[0] - source[0], x[1] - source[1], x[2] - source[2]];
+        let r = norm(d);
+        c64::new((k * r).cos(), -(k * r).sin()) / (4.0 * std::f64::consts::PI * r)
+    }
+
+    #[test]
+    fn harmonics_are_orthonormal() {
+        // The lattice's mean is a quadrature with error O(1/n) for smooth integrands.
+        let n = 40_000;
+        let pts = sphere_points(n, 1.0);
+        let l = 6;
+        let terms = (l + 1) * (l + 1);
+        let mut gram = vec![0.0; terms * terms];
+        let mut y = [0.0; TERMS];
+        for p in &pts {
+            harmonics(l, *p, &mut y);
+            for a in 0..terms {
+                for b in 0..terms {
+                    gram[a * terms + b] += y[a] * y[b] * 4.0 * std::f64::consts::PI / n as f64;
+                }
+            }
+        }
+        for a in 0..terms {
+            for b in 0..terms {
+                let want = f64::from(a == b);
+                assert!((gram[a * terms + b] - want).abs() < 2e-3, "{a} {b}");
+            }
+        }
+    }
+
+    #[test]
+    fn outgoing_matches_the_closed_forms() {
+        let x = 1.7;
+        let mut h = [c64::new(0.0, 0.0); 3];
+        outgoing(2, x, &mut h);
+        // h_l⁽²⁾ = j_l − j y_l from the closed forms of j_1, y_1, j_2, y_2.
+        let (s, c) = (x.sin(), x.cos());
+        let j1 = s / (x * x) - c / x;
+        let y1 = -c / (x * x) - s / x;
+        let h1 = c64::new(j1, -y1) * c64::new(c, s);
+        assert!((h[1] - h1).norm() < 1e-12);
+        let j2 = (3.0 / (x * x) - 1.0) * s / x - 3.0 * c / (x * x);
+        let y2 = -(3.0 / (x * x) - 1.0) * c / x - 3.0 * s / (x * x);
+        let h2 = c64::new(j2, -y2) * c64::new(c, s);
+        assert!((h[2] - h2).norm() < 1e-12);
+    }
+
+    #[test]
+    fn an_offset_point_source_is_reproduced_outside_the_fit_sphere() {
+        // Source 8 cm off centre, ka = 4: degree 12 reaches the series' truncation error
+        // (ka)^L/L!-like decay well below 1e-4.
+        let (k, a, radius) = (50.0, [0.05, 0.03, -0.05], 0.3);
+        let degree = 12;
+        let pts = sphere_points(2 * (degree + 1) * (degree + 1), radius);
+        let values: Vec<c64> = pts.iter().map(|&p| point_source(k, a, p)).collect();
+        let field = Multipole::fit(k, degree, radius, &pts, &values).unwrap();
+        let mut s = Scratch::default();
+        for x in [[0.0, 0.0, 1.0], [0.7, -0.4, 0.2], [0.0, 0.31, 0.0], [-2.0, 1.0, 3.0]] {
+            let want = point_source(k, a, x);
+            let got = field.pressure(radius, x, &mut s);
+            assert!((got - want).norm() < 1e-4 * want.norm(), "{x:?}: {got} vs {want}");
+        }
+        // |p| = 1/(4πr) far out: power ∫|p|² r² dΩ / (2ρc) = 1/(8πρc).
+        let imp = 413.0;
+        let power = field.power(radius, imp, &mut s);
+        let want = 1.0 / (8.0 * std::f64::consts::PI * imp);
+        assert!((power / want - 1.0).abs() < 1e-4, "{power} vs {want}");
+    }
+
+    #[test]
+    fn a_monopole_radiates_its_power_with_a_breathing_phase() {
+        let (k, radius, imp, power) = (20.0, 0.25, 413.0, 3e-4);
+        let m = Multipole::monopole(k, radius, power, imp, 1.0);
+        let mut s = Scratch::default();
+        assert!((m.power(radius, imp, &mut s) / power - 1.0).abs() < 1e-12);
+        // In the far field p e^{jkr} is along +j: the pressure of an accelerating source.
+        let p = m.delayed(radius, [0.0, 0.0, 50.0], &mut s);
+        assert!(p.re.abs() < 1e-3 * p.im.abs() && p.im > 0.0, "{p}");
+    }
+}
