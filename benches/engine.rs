@@ -43,6 +43,7 @@ fn coupled(c: &mut Criterion) {
             damping: DampingPreset::Default,
             sample_rate: 48_000.0,
             body_max_hz,
+            medium: erhu::modal::asset::Medium::Vacuum,
         };
         let mut model =
             Coupled::new(&asset, &settings, FrictionLaw::default()).expect("coupled model");

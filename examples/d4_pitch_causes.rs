@@ -34,6 +34,7 @@ fn main() {
             damping: DampingPreset::Default,
             sample_rate: fs,
             body_max_hz: f64::INFINITY,
+            medium: erhu::modal::asset::Medium::Vacuum,
         };
         let mut model =
             Coupled::new(&asset, &settings, FrictionLaw::default()).expect("coupled model");

@@ -96,6 +96,7 @@ fn main() {
     let opts = ReduceOptions {
         max_freq_hz: 20_000.0,
         validation_freq_hz: 100.0,
+        air: None,
     };
     let asset = reduce(&model, &opts, &mut |_, _, _| {}).unwrap();
     eprintln!("asset in {:.1} s", t0.elapsed().as_secs_f64());
@@ -106,6 +107,7 @@ fn main() {
         damping,
         sample_rate: fs,
         body_max_hz: f64::INFINITY,
+        medium: erhu::modal::asset::Medium::Vacuum,
     };
     let mut engine = Coupled::new(&asset, &cs, law).expect("coupled model");
     let (along, _) = directions(bow.angle);

@@ -26,6 +26,7 @@ fn main() {
         damping: DampingPreset::Default,
         sample_rate: 48_000.0,
         body_max_hz: f64::INFINITY,
+        medium: erhu::modal::asset::Medium::Vacuum,
     };
     let mut model = Coupled::new(&asset, &s, FrictionLaw::default()).expect("coupled model");
     let bow = BowInput {

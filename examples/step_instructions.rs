@@ -23,6 +23,7 @@ fn main() {
         damping: DampingPreset::Default,
         sample_rate: 48_000.0,
         body_max_hz: f64::INFINITY,
+        medium: erhu::modal::asset::Medium::Vacuum,
     };
     let mut model = Coupled::new(&asset, &settings, Default::default()).expect("coupled model");
     let bow = BowInput {

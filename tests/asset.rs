@@ -6,6 +6,7 @@ mod common;
 
 use common::rel;
 use erhu::fem::{Coupling, assemble};
+use erhu::modal::air_body::AirOptions;
 use erhu::modal::asset::{AssetError, FORMAT_VERSION, ModalAsset, ValidAsset};
 use erhu::modal::reduce::{ReduceOptions, body_mesh, reduce};
 use erhu::modal::shift_invert::{LdltShiftInvert, ShiftInvert};
@@ -20,6 +21,7 @@ fn coarse_asset() -> &'static ValidAsset {
         let opts = ReduceOptions {
             max_freq_hz: 20_000.0,
             validation_freq_hz: 3_000.0,
+            air: Some(AirOptions::default()),
         };
         reduce(&model, &opts, &mut |_, _, _| {}).expect("reduction")
     })
@@ -30,6 +32,7 @@ fn embedded_asset_is_current() {
     let a = ModalAsset::embedded();
     assert_eq!(a.format_version, FORMAT_VERSION);
     assert_eq!(a.mesh, MeshSize::Paper);
+    assert!(a.air.is_some(), "the shipped asset holds the body in air");
     // A change of the default instrument must come with a regenerated asset
     // (`erhu reduce --mesh paper --out assets/erhu-paper.asset`).
     assert_eq!(

@@ -30,6 +30,7 @@ fn open_model_to(asset: &ValidAsset, fs: f64, body_max_hz: f64) -> Coupled {
         damping: DampingPreset::Default,
         sample_rate: fs,
         body_max_hz,
+        medium: erhu::modal::asset::Medium::Vacuum,
     };
     Coupled::new(asset, &settings, FrictionLaw::default()).expect("coupled model")
 }
@@ -288,6 +289,7 @@ fn on_a_body_held_still_the_coupled_string_is_kishis() {
         damping: DampingPreset::Paper,
         sample_rate: 48_000.0,
         body_max_hz: f64::INFINITY,
+        medium: erhu::modal::asset::Medium::Vacuum,
     };
     let law = FrictionLaw::default();
     let mut coupled = Coupled::new(&asset, &settings, law).expect("coupled model");

@@ -53,6 +53,7 @@ proptest! {
             damping: if paper { DampingPreset::Paper } else { DampingPreset::Default },
             sample_rate: 44_100.0,
             body_max_hz: f64::INFINITY,
+            medium: erhu::modal::asset::Medium::Vacuum,
         };
         let law = FrictionLaw { mu_s, mu_d: mu_s * mu_d_frac, v0 };
         let mut m = Coupled::new(a, &settings, law).unwrap();
@@ -81,6 +82,7 @@ proptest! {
             damping: DampingPreset::Default,
             sample_rate: 96_000.0,
             body_max_hz: f64::INFINITY,
+            medium: erhu::modal::asset::Medium::Vacuum,
         };
         let mut s = Coupled::with_body(a, &settings, FrictionLaw::default(), Body::RigidIdeal).unwrap();
         let z0 = (a.strings[1].section.tension * a.strings[1].section.linear_density()).sqrt();

@@ -195,6 +195,7 @@ fn check_asset(bytes: &[u8]) -> Result<(), TestCaseError> {
                 damping: DampingPreset::Default,
                 sample_rate: 48_000.0,
                 body_max_hz: 10_000.0,
+                medium: erhu::modal::asset::Medium::Vacuum,
             };
             let mut model = Coupled::new(&asset, &settings, Default::default())
                 .map_err(|e| TestCaseError::fail(format!("valid asset, no model: {e}")))?;

@@ -61,6 +61,7 @@ fn linear_modes(
         damping: erhu::modal::preset::DampingPreset::Default,
         sample_rate: FS,
         body_max_hz: BODY_MAX_HZ,
+        medium: erhu::modal::asset::Medium::Vacuum,
     };
     let model = Coupled::new(asset, &settings, Default::default()).expect("coupled model");
     let (m, k) = model.dense_system();

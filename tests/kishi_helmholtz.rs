@@ -34,6 +34,7 @@ fn kishi(asset: &ValidAsset, beta: f64) -> Coupled {
         damping: DampingPreset::Default,
         sample_rate: FS,
         body_max_hz: f64::INFINITY,
+        medium: erhu::modal::asset::Medium::Vacuum,
     };
     Coupled::with_body(asset, &settings, FrictionLaw::default(), Body::RigidIdeal)
         .expect("kishi model")

@@ -61,6 +61,7 @@ fn fixture() -> &'static Fixture {
         let opts = ReduceOptions {
             max_freq_hz: 20_000.0,
             validation_freq_hz: 1_000.0,
+            air: None,
         };
         let asset = reduce(&model, &opts, &mut |_, _, _| {}).expect("reduction");
         Fixture {
@@ -93,6 +94,7 @@ fn engine(fs: f64, law: FrictionLaw) -> Coupled {
         damping: DampingPreset::Paper,
         sample_rate: fs,
         body_max_hz: f64::INFINITY,
+        medium: erhu::modal::asset::Medium::Vacuum,
     };
     Coupled::new(asset, &settings, law).expect("coupled model")
 }
@@ -384,6 +386,7 @@ fn engine_stick_force_has_no_nyquist_chatter() {
         damping: DampingPreset::Default,
         sample_rate: fs,
         body_max_hz: f64::INFINITY,
+        medium: erhu::modal::asset::Medium::Vacuum,
     };
     let mut e = Coupled::new(asset, &settings, FrictionLaw::default()).expect("coupled model");
     let out: Vec<CoupledSample> = (0..n)

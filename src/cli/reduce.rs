@@ -2,6 +2,7 @@
 
 use super::{MeshArg, positive_hz};
 use anyhow::Context;
+use erhu::modal::air_body::AirOptions;
 use erhu::modal::reduce::{ReduceOptions, Stage, reduce};
 use erhu::model::ErhuModel;
 use std::path::PathBuf;
@@ -17,6 +18,9 @@ pub struct Args {
     /// Store the full instrument's modes up to this frequency (Hz), for validation.
     #[arg(long, default_value = "5000", value_parser = positive_hz, allow_hyphen_values = true)]
     validation_freq: f64,
+    /// Leave the air out (an asset for the in-vacuo body only, built in a fraction of the time).
+    #[arg(long)]
+    no_air: bool,
     /// Where to write the asset.
     #[arg(long)]
     out: PathBuf,
@@ -31,11 +35,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         &ReduceOptions {
             max_freq_hz: a.max_freq,
             validation_freq_hz: a.validation_freq,
+            air: (!a.no_air).then(AirOptions::default),
         },
         &mut |stage, found, total| {
             bar.set_message(match stage {
                 Stage::BodyModes => "body modes",
                 Stage::FullModes => "full modes",
+                Stage::AirSweep => "air's load",
+                Stage::AirFields => "radiated fields",
             });
             if let Some(t) = total {
                 bar.set_length(t as u64);

@@ -95,6 +95,11 @@ impl DrivenBody {
 /// Interface rows the coupled body is projected on: two strings, two ends, four axes.
 pub const INTERFACE_ROWS: usize = 16;
 
+/// Microphones the body can be heard at.
+pub const MICROPHONES: usize = 2;
+/// Gain rows of the microphones: a velocity and an acceleration row each.
+const MIC_ROWS: usize = 2 * MICROPHONES;
+
 /// Padding of the body's f32 vectors: the widest vector (AVX-512, 16 × f32).
 const PAD32: usize = 16;
 
@@ -145,6 +150,15 @@ pub struct InterfaceBody {
     dinv: Vec<f32>,
     /// Receiving-point shape (skin normal) per mode.
     receiver: Vec<f32>,
+    /// Each microphone's pressure per unit modal velocity and per unit modal acceleration,
+    /// blocked like `shapes` (for each group of modes: mic 0's velocity gains, its
+    /// acceleration gains, then mic 1's), stepped only while `listening`.
+    mics: Vec<f32>,
+    /// Row-major `MIC_ROWS × padded len` copy, to lay `mics` out again.
+    mics_by_row: Vec<f32>,
+    listening: bool,
+    /// The microphones' undelayed pressures at the last commit.
+    mic_out: [f64; MICROPHONES],
     /// Shapes of the live rows (in the order of `live`, then zero rows up to a multiple of
     /// four, `stored_rows`), blocked mode-major for the passes' vector width (`isa`'s f32
     /// lanes): for each group of that many modes, each row's values in turn. One pointer walks
@@ -214,17 +228,20 @@ impl<const R: usize> WithSimd for ForcePass<'_, R> {
 
 /// The second pass: with `commit`, step every mode under `InterfaceBody::force`; then
 /// predict the next sample's free interface displacements on the `R` stored rows. Returns
-/// the receiver velocity (when committing) and the displacements.
-struct StepPass<'a, const R: usize> {
+/// the receiver velocity and (with `MICS`) the microphones' pressures when committing, and
+/// the displacements.
+struct StepPass<'a, const R: usize, const MICS: bool> {
     body: &'a mut InterfaceBody,
     commit: bool,
 }
 
-impl<const R: usize> WithSimd for StepPass<'_, R> {
-    type Output = (f32, [f32; R]);
+type StepOutput<const R: usize> = (f32, [f32; MICROPHONES], [f32; R]);
+
+impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
+    type Output = StepOutput<R>;
 
     #[inline(always)]
-    fn with_simd<S: Simd>(self, simd: S) -> (f32, [f32; R]) {
+    fn with_simd<S: Simd>(self, simd: S) -> StepOutput<R> {
         let b = self.body;
         let np = b.x.len();
         debug_assert_eq!((b.isa.f32_lanes(), b.stored_rows), (S::F32_LANES, R));
@@ -239,6 +256,7 @@ impl<const R: usize> WithSimd for StepPass<'_, R> {
         let n = x.len();
         let (blocks, _) = S::as_simd_f32s(&b.shapes[..R * np]).0.as_chunks::<R>();
         let blocks = &blocks[..n];
+        let (mic_blocks, _) = S::as_simd_f32s(&b.mics).0.as_chunks::<MIC_ROWS>();
         let (stiffness, damping, dinv) = (&stiffness[..n], &damping[..n], &dinv[..n]);
         let (rec, force) = (&rec[..n], &force[..n]);
         let (v, a) = (&mut v[..n], &mut a[..n]);
@@ -250,6 +268,7 @@ impl<const R: usize> WithSimd for StepPass<'_, R> {
         );
         let zero = simd.splat_f32s(0.0);
         let mut out = zero;
+        let mut heard = [zero; MICROPHONES];
         let mut u = [zero; R];
         // Minus the free acceleration and the free displacement after a sample from (x, v, a).
         let free = |xj, vj, aj, j: usize| {
@@ -272,6 +291,13 @@ impl<const R: usize> WithSimd for StepPass<'_, R> {
                 v[j] = vj;
                 a[j] = aj;
                 out = simd.mul_add_e_f32s(rec[j], vj, out);
+                if MICS {
+                    let g = &mic_blocks[j];
+                    for (m, p) in heard.iter_mut().enumerate() {
+                        *p = simd.mul_add_e_f32s(g[2 * m], vj, *p);
+                        *p = simd.mul_add_e_f32s(g[2 * m + 1], aj, *p);
+                    }
+                }
             }
             let (neg_fr, x0) = free(xj, vj, aj, j);
             let xpred = simd.mul_add_e_f32s(shh4, simd.sub_f32s(aj, neg_fr), x0);
@@ -284,7 +310,11 @@ impl<const R: usize> WithSimd for StepPass<'_, R> {
         for i in 0..R {
             sums[i] = simd.reduce_sum_f32s(u[i]);
         }
-        (simd.reduce_sum_f32s(out), sums)
+        let mut mics = [0.0f32; MICROPHONES];
+        for (m, p) in mics.iter_mut().zip(heard) {
+            *m = simd.reduce_sum_f32s(p);
+        }
+        (simd.reduce_sum_f32s(out), mics, sums)
     }
 }
 
@@ -308,6 +338,10 @@ impl InterfaceBody {
             damping: per_mode(&|k| modes[k].damping / modes[k].d),
             dinv: per_mode(&|k| 1.0 / modes[k].d),
             receiver: per_mode(&|k| receiver[k]),
+            mics: vec![0.0; MIC_ROWS * np],
+            mics_by_row: vec![0.0; MIC_ROWS * np],
+            listening: false,
+            mic_out: [0.0; MICROPHONES],
             shapes: vec![0.0; INTERFACE_ROWS * np],
             shapes_by_row: vec![0.0; INTERFACE_ROWS * np],
             stored_rows: 4,
@@ -367,7 +401,7 @@ impl InterfaceBody {
         self.ready = false;
     }
 
-    /// Blocks `shapes_by_row` for the pass's vector width.
+    /// Blocks `shapes_by_row` and `mics_by_row` for the pass's vector width.
     fn lay_out(&mut self) {
         let (np, rows, lanes) = (self.x.len(), self.stored_rows, self.isa.f32_lanes());
         for k in 0..np {
@@ -375,7 +409,33 @@ impl InterfaceBody {
             for r in 0..rows {
                 self.shapes[(group * rows + r) * lanes + lane] = self.shapes_by_row[r * np + k];
             }
+            for r in 0..MIC_ROWS {
+                self.mics[(group * MIC_ROWS + r) * lanes + lane] = self.mics_by_row[r * np + k];
+            }
         }
+    }
+
+    /// Microphone `mic`'s pressure per unit modal velocity and per unit modal acceleration
+    /// of each mode; from now on the microphones are stepped. Allocates nothing.
+    pub fn set_microphone(
+        &mut self,
+        mic: usize,
+        velocity: impl Fn(usize) -> f64,
+        acceleration: impl Fn(usize) -> f64,
+    ) {
+        let np = self.x.len();
+        for k in 0..self.len {
+            self.mics_by_row[2 * mic * np + k] = velocity(k) as f32;
+            self.mics_by_row[(2 * mic + 1) * np + k] = acceleration(k) as f32;
+        }
+        self.listening = true;
+        self.lay_out();
+    }
+
+    /// The microphones' pressures (undelayed) at the last commit; zero until
+    /// [`set_microphone`](Self::set_microphone).
+    pub fn microphones(&self) -> [f64; MICROPHONES] {
+        self.mic_out
     }
 
     /// Mode `k`'s shape on row `i`, as stored.
@@ -431,13 +491,19 @@ impl InterfaceBody {
                 ForcePass::scalar,
             );
         }
-        let (out, u) = self.isa.dispatch(
-            StepPass::<R> {
-                body: self,
-                commit: lambda.is_some(),
-            },
-            StepPass::scalar,
-        );
+        let commit = lambda.is_some();
+        let (out, mics, u) = if self.listening {
+            self.isa
+                .dispatch(StepPass::<R, true> { body: self, commit }, StepPass::scalar)
+        } else {
+            self.isa.dispatch(
+                StepPass::<R, false> { body: self, commit },
+                StepPass::scalar,
+            )
+        };
+        if commit {
+            self.mic_out = mics.map(f64::from);
+        }
         self.u_free = [0.0; INTERFACE_ROWS];
         for r in 0..count {
             self.u_free[live[r]] = u[r] as f64;
@@ -460,6 +526,7 @@ impl InterfaceBody {
         }
         self.ready = false;
         self.commits = 0;
+        self.mic_out = [0.0; MICROPHONES];
     }
 }
 
@@ -474,13 +541,14 @@ impl<const R: usize> ForcePass<'_, R> {
     }
 }
 
-impl<const R: usize> StepPass<'_, R> {
+impl<const R: usize, const MICS: bool> StepPass<'_, R, MICS> {
     /// [`StepPass`] as a plain scalar loop: the reference and the baseline-x86-64 path.
-    fn scalar(self) -> (f32, [f32; R]) {
+    fn scalar(self) -> StepOutput<R> {
         let b = self.body;
         debug_assert_eq!((b.isa.f32_lanes(), b.stored_rows), (1, R));
         let h = b.h as f32;
         let (mut out, mut u) = (0.0, [0.0f32; R]);
+        let mut heard = [0.0f32; MICROPHONES];
         for k in 0..b.len {
             let (mut x, mut v, mut a) = (b.x[k], b.v[k], b.a[k]);
             let free = |x: f32, v: f32, a: f32| {
@@ -495,6 +563,12 @@ impl<const R: usize> StepPass<'_, R> {
                 a = a_new;
                 (b.x[k], b.v[k], b.a[k]) = (x, v, a);
                 out += b.receiver[k] * v;
+                if MICS {
+                    let g = &b.mics[k * MIC_ROWS..(k + 1) * MIC_ROWS];
+                    for (m, p) in heard.iter_mut().enumerate() {
+                        *p += g[2 * m] * v + g[2 * m + 1] * a;
+                    }
+                }
             }
             let (fr, x0) = free(x, v, a);
             let xpred = x0 + 0.25 * h * h * (a + fr);
@@ -502,7 +576,7 @@ impl<const R: usize> StepPass<'_, R> {
                 *u += s * xpred;
             }
         }
-        (out, u)
+        (out, heard, u)
     }
 }
 

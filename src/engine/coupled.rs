@@ -16,13 +16,14 @@
 // formulas; iterator chains would hide that.
 #![allow(clippy::needless_range_loop)]
 
-use super::body::{INTERFACE_ROWS, InterfaceBody};
+use super::body::{INTERFACE_ROWS, InterfaceBody, MICROPHONES};
 use super::bow::{BowInput, directions};
 use super::friction::{ContactForce, FrictionLaw, ThetaContact};
+use super::microphone::{DelayLine, Fields, MicrophoneError};
 use super::segment::{Axis, AxisSpec, BowCommit, BowLoad, ModeDamping, Predicted, Segment};
 use super::simd::{Isa, Simd, WithSimd};
 use super::trapezoid::{self, Trapezoid};
-use crate::modal::asset::ValidAsset;
+use crate::modal::asset::{Medium, ValidAsset};
 use crate::modal::preset::{DampingPreset, PAPER_STIFFNESS_DAMPING};
 use crate::model::StringId;
 
@@ -107,6 +108,15 @@ pub struct Coupled {
     /// The bow's coupling to the interface solve, per transverse plane, refreshed by
     /// `set_length` (it depends on the lengths, not on the per-sample bow values).
     bow_coupling: BowCoupling,
+    /// In air: the modes' radiated fields, and each microphone's propagation delay.
+    listener: Option<Listener>,
+}
+
+/// What the microphones need beyond the body's gain rows.
+struct Listener {
+    fields: Fields,
+    delays: [DelayLine; MICROPHONES],
+    sample_rate: f64,
 }
 
 /// Per bowed plane b (y_S, z_S), with a unit bowing direction along it: `c[b]` maps λ to the
@@ -143,6 +153,9 @@ pub struct CoupledSample {
     pub bridge_force: [f64; 2],
     /// Skin-normal velocity at the receiving point (m/s).
     pub receiver_velocity: f64,
+    /// Sound pressure at each microphone (Pa); zero in vacuo or before a microphone is
+    /// placed.
+    pub pressure: [f64; MICROPHONES],
 }
 
 /// What the strings are joined to.
@@ -169,6 +182,8 @@ pub struct CoupledSettings {
     /// Body modes above this frequency (Hz) are not stepped; their static compliance stays
     /// at the interface. `f64::INFINITY` keeps every mode the sample rate allows.
     pub body_max_hz: f64,
+    /// The body in vacuo (the paper's) or in air (with microphones).
+    pub medium: Medium,
 }
 
 /// Sample rates the engine runs at (Hz): below, the body's audible modes would not all be
@@ -282,6 +297,10 @@ pub enum CoupledError {
     SampleRate(f64),
     #[error("the modal asset is inconsistent: {0}")]
     Asset(String),
+    #[error(transparent)]
+    Microphone(#[from] MicrophoneError),
+    #[error("microphones need the body in air")]
+    NoMicrophones,
     #[error("{name} must be {range}, got {value}")]
     Setting {
         name: &'static str,
@@ -319,14 +338,17 @@ impl Coupled {
             }
             DampingPreset::Paper => ModeDamping::Proportional(0.5 * PAPER_STIFFNESS_DAMPING),
         };
-        let body_damping = asset.body_damping(s.damping);
+        let modal_body = asset
+            .body_in(s.medium)
+            .map_err(|e| CoupledError::Asset(e.to_string()))?;
+        let body_damping = modal_body.damping(s.damping);
         let keeps = |k: usize| {
-            let w = asset.body.omega[k];
+            let w = modal_body.omega[k];
             body_moves
                 && trapezoid::representable(w, s.sample_rate)
                 && w <= std::f64::consts::TAU * s.body_max_hz
         };
-        let kept: Vec<usize> = (0..asset.body.omega.len()).filter(|&k| keeps(k)).collect();
+        let kept: Vec<usize> = (0..modal_body.omega.len()).filter(|&k| keeps(k)).collect();
         let mut segments = Vec::new();
         let mut axes: Vec<[f64; 3]> = Vec::new();
         let mut rows = Vec::new();
@@ -366,7 +388,7 @@ impl Coupled {
                     let body = kept
                         .iter()
                         .map(|&k| {
-                            let sh = asset.body.points[point].shapes[k];
+                            let sh = modal_body.points[point].shapes[k];
                             // As the body's pass stores it, so G matches the stepped body.
                             InterfaceBody::stored(
                                 sh[dof] * dir[0] + sh[dof + 1] * dir[1] + sh[dof + 2] * dir[2],
@@ -388,16 +410,16 @@ impl Coupled {
         debug_assert_eq!(nr, MAX_ROWS, "a validated asset has two strings");
         let body_modes: Vec<Trapezoid> = kept
             .iter()
-            .map(|&k| Trapezoid::new(asset.body.omega[k], body_damping[k], h))
+            .map(|&k| Trapezoid::new(modal_body.omega[k], body_damping[k], h))
             .collect();
         let receiver_point = asset
             .receiver_point()
             .ok_or_else(|| CoupledError::Asset("no receiver point".into()))?;
         let receiver: Vec<f64> = kept
             .iter()
-            .map(|&k| asset.body.points[receiver_point].shapes[k][2])
+            .map(|&k| modal_body.points[receiver_point].shapes[k][2])
             .collect();
-        let dpts = 6 * asset.body.points.len();
+        let dpts = 6 * modal_body.points.len();
         let mut g_body = vec![0.0; nr * nr];
         for i in 0..nr {
             for j in 0..nr {
@@ -410,22 +432,22 @@ impl Coupled {
                 for a in 0..3 {
                     for b in 0..3 {
                         let idx = (6 * points[i] + ri.dof + a) * dpts + 6 * points[j] + rj.dof + b;
-                        residual += ai[a] * asset.body.residual_flexibility[idx] * aj[b];
+                        residual += ai[a] * modal_body.residual_flexibility[idx] * aj[b];
                     }
                 }
                 // Modes not stepped (above the sample rate's limit or `body_max_hz`) still
                 // count statically: their φφᵀ/ω²
                 // joins the residual flexibility, so the interface's static stiffness stays
                 // that of the asset.
-                let dropped: f64 = (0..asset.body.omega.len())
+                let dropped: f64 = (0..modal_body.omega.len())
                     .filter(|&k| !keeps(k))
                     .map(|k| {
                         let proj = |p: usize, dof: usize, dir: [f64; 3]| {
-                            let sh = asset.body.points[p].shapes[k];
+                            let sh = modal_body.points[p].shapes[k];
                             sh[dof] * dir[0] + sh[dof + 1] * dir[1] + sh[dof + 2] * dir[2]
                         };
                         proj(points[i], ri.dof, ai) * proj(points[j], rj.dof, aj)
-                            / asset.body.omega[k].powi(2)
+                            / modal_body.omega[k].powi(2)
                     })
                     .sum();
                 g_body[i * nr + j] = if body_moves {
@@ -484,6 +506,21 @@ impl Coupled {
             shape_by_mode: vec![[0.0; MAX_ROWS]; nb],
             g_scratch: vec![0.0; 2 * nr * nr],
             bow_coupling: BowCoupling::default(),
+            listener: match (s.medium, body_moves) {
+                (Medium::Air, true) => {
+                    let air = asset
+                        .air()
+                        .map_err(|e| CoupledError::Asset(e.to_string()))?;
+                    Some(Listener {
+                        fields: Fields::new(air, &kept),
+                        delays: std::array::from_fn(|_| {
+                            DelayLine::new(s.sample_rate, air.sound_speed)
+                        }),
+                        sample_rate: s.sample_rate,
+                    })
+                }
+                _ => None,
+            },
         };
         for st in StringId::BOTH {
             let open_len = model.open_length[st.index()];
@@ -496,6 +533,20 @@ impl Coupled {
         };
         model.place(&placement);
         Ok(model)
+    }
+
+    /// Places microphone `index` (`0..MICROPHONES`) at `position` (m, the instrument's axes:
+    /// z out of the skin): its gains on every mode and its propagation delay. Allocates
+    /// nothing; a jump in position is a jump in the sound (move it smoothly).
+    pub fn set_microphone(&mut self, index: usize, position: [f64; 3]) -> Result<(), CoupledError> {
+        let listener = self.listener.as_mut().ok_or(CoupledError::NoMicrophones)?;
+        let index = index.min(MICROPHONES - 1);
+        let delay = listener.fields.gains(position)?;
+        listener.delays[index].set_delay(delay, listener.sample_rate);
+        let f = &listener.fields;
+        self.body
+            .set_microphone(index, |k| f.velocity[k], |k| f.acceleration[k]);
+        Ok(())
     }
 
     /// Writes the body shapes each row sees: a stopped string's far end sees no body.
@@ -884,6 +935,13 @@ impl Coupled {
             }
         }
         let receiver = self.body.commit(&lambda);
+        let mut pressure = [0.0; MICROPHONES];
+        if let Some(listener) = &mut self.listener {
+            let heard = self.body.microphones();
+            for (m, p) in pressure.iter_mut().enumerate() {
+                *p = listener.delays[m].process(heard[m]);
+            }
+        }
         let disp = [at_bow[0][0], at_bow[1][0]];
         let vel = [at_bow[0][1], at_bow[1][1]];
         // The string's force on the bridge is minus the body's force on the string end.
@@ -902,6 +960,7 @@ impl Coupled {
             friction: f_n,
             bridge_force: bridge,
             receiver_velocity: receiver,
+            pressure,
         }
     }
 
@@ -980,5 +1039,8 @@ impl Coupled {
         self.segments.iter_mut().for_each(|s| s.reset());
         self.body.reset();
         self.contact.reset();
+        if let Some(listener) = &mut self.listener {
+            listener.delays.iter_mut().for_each(DelayLine::reset);
+        }
     }
 }

@@ -176,6 +176,7 @@ impl Instrument {
                     damping,
                     sample_rate,
                     body_max_hz,
+                    medium: crate::modal::asset::Medium::Vacuum,
                 };
                 voices.push(Voice::new(asset, model, &settings, g.law)?);
             }

@@ -13,6 +13,7 @@ pub mod coupled;
 pub mod friction;
 pub mod instrument;
 pub mod intonation;
+pub mod microphone;
 pub mod segment;
 pub mod simd;
 pub mod trapezoid;

@@ -39,6 +39,8 @@ pub enum AirError {
     OffSurface(#[from] OffSurface),
     #[error("bad air sweep: {0}")]
     Sweep(String),
+    #[error("the modes' radiated fields: {0}")]
+    Field(String),
     #[error("the air-loaded eigenproblem at {0:.1} Hz did not decompose")]
     Decomposition(f64),
 }

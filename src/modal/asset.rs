@@ -10,12 +10,15 @@
 //! The header makes a truncated, corrupt or foreign file fail with a message that says which,
 //! before any JSON is parsed; the version guards against files of another layout.
 
+use super::multipole::{MAX_DEGREE, Multipole};
 use super::preset::DampingPreset;
 use crate::fem::BeamSection;
 use crate::model::{Dimensions, Materials, MeshSize};
 
 /// Layout version of [`ModalAsset`]; bump on any change of its fields.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest version still read: version 1 is version 2 without the air.
+const OLDEST_VERSION: u32 = 1;
 const MAGIC: &str = "ERHU-MODAL-ASSET";
 
 /// The paper-mesh asset shipped with the program.
@@ -52,6 +55,16 @@ pub struct BodyModes {
     pub residual_flexibility: Vec<f64>,
 }
 
+impl BodyModes {
+    /// The damping ratio of each mode under `preset`.
+    pub fn damping(&self, preset: DampingPreset) -> &[f64] {
+        match preset {
+            DampingPreset::Default => &self.damping_default,
+            DampingPreset::Paper => &self.damping_paper,
+        }
+    }
+}
+
 /// One string's playing segment, as the engine models it.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PlayingString {
@@ -70,6 +83,34 @@ pub struct PlayingString {
     pub nut_point: usize,
     /// Distance of the paper's bowing point from the bridge along the string (m).
     pub paper_bow_distance: f64,
+}
+
+/// The body in air: its modes with the air's load on them (added mass, radiation damping, the
+/// tube's air resonating with the skin), and each mode's radiated field.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AirBody {
+    /// The air (kg/m³, m/s).
+    pub density: f64,
+    pub sound_speed: f64,
+    /// The band the air's load was solved over (Hz). Modes below it keep their in-vacuo
+    /// shapes; modes above it keep theirs and radiate by the high-frequency model (each a
+    /// point source of its power at unit radiation efficiency).
+    pub band_hz: [f64; 2],
+    /// Centre of the fields' expansion, and the radius of the sphere they were fitted on (m):
+    /// each field holds outside that sphere.
+    pub centre: [f64; 3],
+    pub radius: f64,
+    /// The modes in air, at the same points as the in-vacuo body; their damping ratios include
+    /// the radiation's.
+    pub body: BodyModes,
+    /// The air's share of each mode's energy.
+    pub air_share: Vec<f64>,
+    /// The radiation's part of each mode's damping ratio.
+    pub radiation_damping: Vec<f64>,
+    /// Each mode's pressure field per unit modal velocity.
+    pub fields: Vec<Multipole>,
+    /// Relative rms misfit of each field on its fit sphere (0 for the high-frequency model).
+    pub fit_error: Vec<f64>,
 }
 
 /// A mode of the full coupled instrument (eq. 13 with the strings), for validation.
@@ -97,6 +138,19 @@ pub struct ModalAsset {
     /// Open-string modes of the full coupled model below `validation_freq_hz`.
     pub validation_freq_hz: f64,
     pub full_modes: Vec<FullMode>,
+    /// The body in air; `None` in a version-1 file.
+    #[serde(default)]
+    pub air: Option<AirBody>,
+}
+
+/// Which body the strings and the listener meet.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Medium {
+    /// The body alone, as the paper models it.
+    #[default]
+    Vacuum,
+    /// The body loaded by the air around and inside it.
+    Air,
 }
 
 /// A [`ModalAsset`] that has passed [`ModalAsset::validate`]: what the engine runs on. It is
@@ -140,6 +194,10 @@ pub enum AssetError {
     Payload(String),
     #[error("asset is inconsistent: {0}")]
     Inconsistent(String),
+    #[error(
+        "this asset has no air (format version {0}, or reduced without it): re-run `erhu reduce` to add it"
+    )]
+    NoAir(u32),
     #[error("cannot read or write the asset: {0}")]
     Io(#[from] std::io::Error),
 }
@@ -169,7 +227,8 @@ impl ModalAsset {
     pub fn to_bytes(&self) -> Vec<u8> {
         let payload = serde_json::to_vec(self).expect("asset serialises");
         let mut out = format!(
-            "{MAGIC} {FORMAT_VERSION} {} {:016x}\n",
+            "{MAGIC} {} {} {:016x}\n",
+            self.format_version,
             payload.len(),
             fnv1a(&payload)
         )
@@ -199,7 +258,7 @@ impl ModalAsset {
         let version: u32 = fields[1]
             .parse()
             .map_err(|_| AssetError::Header(format!("bad version `{}`", fields[1])))?;
-        if version != FORMAT_VERSION {
+        if !(OLDEST_VERSION..=FORMAT_VERSION).contains(&version) {
             return Err(AssetError::Version { found: version });
         }
         let len: usize = fields[2]
@@ -223,6 +282,12 @@ impl ModalAsset {
         }
         let asset: ModalAsset =
             serde_json::from_slice(payload).map_err(|e| AssetError::Payload(e.to_string()))?;
+        if asset.format_version != version {
+            return Err(AssetError::Header(format!(
+                "header says version {version}, payload {}",
+                asset.format_version
+            )));
+        }
         asset.validated()
     }
 
@@ -257,10 +322,13 @@ impl ModalAsset {
     /// string instrument's body and strings lie well inside them) and keep every quantity the
     /// engine derives finite.
     pub fn validate(&self) -> Result<(), AssetError> {
-        if self.format_version != FORMAT_VERSION {
+        if !(OLDEST_VERSION..=FORMAT_VERSION).contains(&self.format_version) {
             return Err(AssetError::Version {
                 found: self.format_version,
             });
+        }
+        if self.format_version < 2 && self.air.is_some() {
+            return inconsistent("a version-1 asset cannot hold the air".into());
         }
         in_range("max_freq_hz", self.max_freq_hz, 1.0, 1e6)?;
         in_range("validation_freq_hz", self.validation_freq_hz, 1.0, 1e6)?;
@@ -271,86 +339,165 @@ impl ModalAsset {
         {
             return inconsistent("full-model modes must be finite".into());
         }
-        self.validate_body()?;
+        validate_modes(&self.body, self.max_freq_hz)?;
+        if let Some(air) = &self.air {
+            self.validate_air(air)?;
+        }
         self.validate_strings()
     }
 
-    fn validate_body(&self) -> Result<(), AssetError> {
-        let b = &self.body;
-        let n = b.omega.len();
-        if b.damping_default.len() != n || b.damping_paper.len() != n || b.dominant.len() != n {
+    fn validate_air(&self, air: &AirBody) -> Result<(), AssetError> {
+        in_range("air density (kg/m³)", air.density, 0.01, 2000.0)?;
+        in_range("speed of sound (m/s)", air.sound_speed, 50.0, 2000.0)?;
+        let [lo, hi] = air.band_hz;
+        in_range("air band's lower end (Hz)", lo, 1.0, 1e6)?;
+        in_range("air band's upper end (Hz)", hi, lo, 1e6)?;
+        for &c in &air.centre {
+            in_range("field centre (m)", c.abs(), 0.0, 10.0)?;
+        }
+        in_range("field sphere's radius (m)", air.radius, 1e-3, 10.0)?;
+        // The air's modes also stretch the band's top by a little: allow the body's top.
+        validate_modes(&air.body, self.max_freq_hz)?;
+        let n = air.body.omega.len();
+        if air.air_share.len() != n
+            || air.radiation_damping.len() != n
+            || air.fields.len() != n
+            || air.fit_error.len() != n
+        {
             return inconsistent(format!(
-                "{n} body modes but damping/dominant lists of other lengths"
+                "{n} modes in air but air-share, radiation or field lists of other lengths"
             ));
         }
-        let top = std::f64::consts::TAU * self.max_freq_hz * 1.01;
-        for &w in &b.omega {
-            in_range("body mode ω (rad/s)", w, f64::MIN_POSITIVE, top)?;
+        let same_points = air.body.points.len() == self.body.points.len()
+            && air
+                .body
+                .points
+                .iter()
+                .zip(&self.body.points)
+                .all(|(a, b)| a.name == b.name && a.position == b.position);
+        if !same_points {
+            return inconsistent("the body in air has other points than the body".into());
         }
-        if b.omega.windows(2).any(|w| w[1] < w[0]) {
-            return inconsistent("body frequencies must be ascending".into());
-        }
-        // A thousand times critical is no vibration at all; beyond, 1/D loses its digits.
-        for &z in b.damping_default.iter().chain(&b.damping_paper) {
-            in_range("body damping ratio", z, 0.0, 1e3)?;
-        }
-        for p in &b.points {
-            if p.shapes.len() != n {
-                return inconsistent(format!(
-                    "point {} has {} shapes for {n} modes",
-                    p.name,
-                    p.shapes.len()
-                ));
+        for k in 0..n {
+            in_range("air share", air.air_share[k], 0.0, 1.0)?;
+            in_range(
+                "radiation damping ratio",
+                air.radiation_damping[k],
+                0.0,
+                1e3,
+            )?;
+            in_range("field fit error", air.fit_error[k], 0.0, 1e3)?;
+            let f = &air.fields[k];
+            if f.degree > MAX_DEGREE || f.coefficients.len() != (f.degree + 1).pow(2) {
+                return inconsistent(format!("mode {k}'s field has a bad degree or length"));
             }
-            // Mass-normalised shapes are at most 1/√m at a point of effective mass m: no
-            // point of an instrument carries less than a milligram, or less rotary inertia
-            // than a 1 mm steel ball (4e-13 kg m²).
-            for s in &p.shapes {
-                for &v in &s[..3] {
-                    in_range("translational mode shape (1/√kg)", v.abs(), 0.0, 1e3)?;
-                }
-                for &v in &s[3..] {
-                    in_range("rotational mode shape (1/√(kg m²))", v.abs(), 0.0, 2e6)?;
-                }
+            let k_mode = air.body.omega[k] / air.sound_speed;
+            let off = (f.wavenumber - k_mode).abs();
+            if off.is_nan() || off > 1e-9 * k_mode {
+                return inconsistent(format!("mode {k}'s field is not at its frequency"));
             }
-            for &x in &p.position {
-                in_range("body point position (m)", x.abs(), 0.0, 10.0)?;
+            // Pa per m/s of modal velocity (kg^½·m/s): far above any body's radiation.
+            for c in f.coefficients.iter().flatten() {
+                in_range("field coefficient", c.abs(), 0.0, 1e9)?;
             }
-        }
-        let d = 6 * b.points.len();
-        let r = &b.residual_flexibility;
-        if r.len() != d * d {
-            return inconsistent(format!(
-                "residual flexibility has {} entries, expected {}",
-                r.len(),
-                d * d
-            ));
-        }
-        // A compliance: no interface point yields a kilometre per newton.
-        for &v in r {
-            in_range("residual flexibility", v.abs(), 0.0, 1e3)?;
-        }
-        let r_max = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for i in 0..d {
-            if r[i * d + i] < -1e-9 * r_max {
-                return inconsistent(format!(
-                    "residual flexibility has a negative diagonal at {i}"
-                ));
-            }
-            for j in 0..i {
-                if (r[i * d + j] - r[j * d + i]).abs() > 1e-9 * r_max {
-                    return inconsistent(format!(
-                        "residual flexibility is not symmetric at ({i}, {j})"
-                    ));
-                }
-            }
-        }
-        if !b.points.iter().any(|p| p.name == "receiver") {
-            return inconsistent("no `receiver` point".into());
         }
         Ok(())
     }
 
+    /// The body the strings meet in `medium`.
+    pub fn body_in(&self, medium: Medium) -> Result<&BodyModes, AssetError> {
+        match (medium, &self.air) {
+            (Medium::Vacuum, _) => Ok(&self.body),
+            (Medium::Air, Some(air)) => Ok(&air.body),
+            (Medium::Air, None) => Err(AssetError::NoAir(self.format_version)),
+        }
+    }
+
+    /// The body in air, or why there is none.
+    pub fn air(&self) -> Result<&AirBody, AssetError> {
+        self.air
+            .as_ref()
+            .ok_or(AssetError::NoAir(self.format_version))
+    }
+}
+
+/// The checks of one body's modes (in vacuo or in air).
+fn validate_modes(b: &BodyModes, max_freq_hz: f64) -> Result<(), AssetError> {
+    let n = b.omega.len();
+    if b.damping_default.len() != n || b.damping_paper.len() != n || b.dominant.len() != n {
+        return inconsistent(format!(
+            "{n} body modes but damping/dominant lists of other lengths"
+        ));
+    }
+    let top = std::f64::consts::TAU * max_freq_hz * 1.01;
+    for &w in &b.omega {
+        in_range("body mode ω (rad/s)", w, f64::MIN_POSITIVE, top)?;
+    }
+    if b.omega.windows(2).any(|w| w[1] < w[0]) {
+        return inconsistent("body frequencies must be ascending".into());
+    }
+    // A thousand times critical is no vibration at all; beyond, 1/D loses its digits.
+    for &z in b.damping_default.iter().chain(&b.damping_paper) {
+        in_range("body damping ratio", z, 0.0, 1e3)?;
+    }
+    for p in &b.points {
+        if p.shapes.len() != n {
+            return inconsistent(format!(
+                "point {} has {} shapes for {n} modes",
+                p.name,
+                p.shapes.len()
+            ));
+        }
+        // Mass-normalised shapes are at most 1/√m at a point of effective mass m: no
+        // point of an instrument carries less than a milligram, or less rotary inertia
+        // than a 1 mm steel ball (4e-13 kg m²).
+        for s in &p.shapes {
+            for &v in &s[..3] {
+                in_range("translational mode shape (1/√kg)", v.abs(), 0.0, 1e3)?;
+            }
+            for &v in &s[3..] {
+                in_range("rotational mode shape (1/√(kg m²))", v.abs(), 0.0, 2e6)?;
+            }
+        }
+        for &x in &p.position {
+            in_range("body point position (m)", x.abs(), 0.0, 10.0)?;
+        }
+    }
+    let d = 6 * b.points.len();
+    let r = &b.residual_flexibility;
+    if r.len() != d * d {
+        return inconsistent(format!(
+            "residual flexibility has {} entries, expected {}",
+            r.len(),
+            d * d
+        ));
+    }
+    // A compliance: no interface point yields a kilometre per newton.
+    for &v in r {
+        in_range("residual flexibility", v.abs(), 0.0, 1e3)?;
+    }
+    let r_max = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for i in 0..d {
+        if r[i * d + i] < -1e-9 * r_max {
+            return inconsistent(format!(
+                "residual flexibility has a negative diagonal at {i}"
+            ));
+        }
+        for j in 0..i {
+            if (r[i * d + j] - r[j * d + i]).abs() > 1e-9 * r_max {
+                return inconsistent(format!(
+                    "residual flexibility is not symmetric at ({i}, {j})"
+                ));
+            }
+        }
+    }
+    if !b.points.iter().any(|p| p.name == "receiver") {
+        return inconsistent("no `receiver` point".into());
+    }
+    Ok(())
+}
+
+impl ModalAsset {
     fn validate_strings(&self) -> Result<(), AssetError> {
         let points = self.body.points.len();
         if self.strings.len() != 2 {
@@ -409,10 +556,7 @@ impl ModalAsset {
 
     /// The body's damping ratio of each mode under `preset`.
     pub fn body_damping(&self, preset: DampingPreset) -> &[f64] {
-        match preset {
-            DampingPreset::Default => &self.body.damping_default,
-            DampingPreset::Paper => &self.body.damping_paper,
-        }
+        self.body.damping(preset)
     }
 
     /// Holds the body still: every mode shape at the body points and the residual

@@ -2,6 +2,7 @@
 //! and the reduced asset the run-time engine loads.
 
 pub mod air;
+pub mod air_body;
 pub mod analysis;
 pub mod asset;
 pub mod dense;

@@ -171,6 +171,15 @@ impl Multipole {
         }
     }
 
+    /// No field at all: a mode that does not move the surface.
+    pub fn silent(wavenumber: f64) -> Self {
+        Self {
+            wavenumber,
+            degree: 0,
+            coefficients: vec![[0.0, 0.0]],
+        }
+    }
+
     /// `(L+1)²`.
     pub fn terms(&self) -> usize {
         self.coefficients.len()
@@ -303,10 +312,18 @@ mod tests {
         let values: Vec<c64> = pts.iter().map(|&p| point_source(k, a, p)).collect();
         let field = Multipole::fit(k, degree, radius, &pts, &values).unwrap();
         let mut s = Scratch::default();
-        for x in [[0.0, 0.0, 1.0], [0.7, -0.4, 0.2], [0.0, 0.31, 0.0], [-2.0, 1.0, 3.0]] {
+        for x in [
+            [0.0, 0.0, 1.0],
+            [0.7, -0.4, 0.2],
+            [0.0, 0.31, 0.0],
+            [-2.0, 1.0, 3.0],
+        ] {
             let want = point_source(k, a, x);
             let got = field.pressure(radius, x, &mut s);
-            assert!((got - want).norm() < 1e-4 * want.norm(), "{x:?}: {got} vs {want}");
+            assert!(
+                (got - want).norm() < 1e-4 * want.norm(),
+                "{x:?}: {got} vs {want}"
+            );
         }
         // |p| = 1/(4πr) far out: power ∫|p|² r² dΩ / (2ρc) = 1/(8πρc).
         let imp = 413.0;

@@ -2,6 +2,8 @@
 //! the strings' playing segments) to a truncated modal basis at its interface and output
 //! points, plus the full coupled instrument's open-string modes for validation.
 
+use super::air::AirError;
+use super::air_body::{AirOptions, AirStage, air_body};
 use super::analysis::{Modes, modes_below};
 use super::asset::{
     AssetError, BodyModes, BodyPoint, FORMAT_VERSION, FullMode, ModalAsset, PlayingString,
@@ -22,6 +24,8 @@ pub struct ReduceOptions {
     pub max_freq_hz: f64,
     /// Full-model modes up to this frequency (Hz), for validating the run-time coupling.
     pub validation_freq_hz: f64,
+    /// The body in air, if wanted.
+    pub air: Option<AirOptions>,
 }
 
 impl Default for ReduceOptions {
@@ -29,6 +33,7 @@ impl Default for ReduceOptions {
         Self {
             max_freq_hz: 20_000.0,
             validation_freq_hz: 5_000.0,
+            air: Some(AirOptions::default()),
         }
     }
 }
@@ -38,6 +43,10 @@ impl Default for ReduceOptions {
 pub enum Stage {
     BodyModes,
     FullModes,
+    /// The air's load over its band.
+    AirSweep,
+    /// Each mode's radiated field.
+    AirFields,
 }
 
 /// Why the reduction failed.
@@ -53,6 +62,8 @@ pub enum ReduceError {
     Analysis(#[from] AnalysisError),
     #[error("bad reduction options: {0}")]
     Options(String),
+    #[error(transparent)]
+    Air(#[from] AirError),
     #[error("the reduction produced an invalid asset: {0}")]
     Invalid(AssetError),
 }
@@ -209,6 +220,24 @@ pub fn reduce(
         residual_flexibility,
     };
 
+    let air = match &opts.air {
+        Some(air_opts) => Some(air_body(
+            model,
+            &system,
+            &modes,
+            &body,
+            air_opts,
+            &mut |stage, done, total| {
+                let stage = match stage {
+                    AirStage::Sweep => Stage::AirSweep,
+                    AirStage::Fields => Stage::AirFields,
+                };
+                progress(stage, done, Some(total))
+            },
+        )?),
+        None => None,
+    };
+
     let (_, full) = solve_full(
         model,
         Coupling::Eliminated,
@@ -237,6 +266,7 @@ pub fn reduce(
         body,
         validation_freq_hz: opts.validation_freq_hz,
         full_modes,
+        air,
     };
     asset.validated().map_err(ReduceError::Invalid)
 }

@@ -288,6 +288,7 @@ pub fn render_with(
         damping: s.damping,
         sample_rate: s.sample_rate,
         body_max_hz: f64::INFINITY,
+        medium: crate::modal::asset::Medium::Vacuum,
     };
     let mut voice = Voice::new(asset, s.model, &settings, s.law)?;
     if s.tuning == Tuning::Notes {

@@ -1,0 +1,449 @@
+//! The body in air, as the modal asset holds it: the real modes of the air-loaded body over a
+//! band (`modal::air`), the in-vacuo modes outside it, and each mode's radiated field as
+//! outgoing spherical waves (`modal::multipole`), so that the engine can run the air per
+//! sample and hear any microphone outside the fit sphere.
+//!
+//! - Below the band the air barely moves a mode: it keeps its in-vacuo shape and frequency,
+//!   with the radiation damping and the field the BEM gives at that frequency.
+//! - In the band each mode is a root of the air-loaded modal equations (added mass at the
+//!   mode's own frequency, radiation resistance as damping); its field comes from a BEM
+//!   solve at its frequency driven by its own surface velocity.
+//! - Above the band the BEM on the structure's mesh is no longer converged (skin bending
+//!   waves shorter than a few elements): each mode radiates as a point source at the body's
+//!   centre with the power `½ρc σ ∫ v_n² dS` of each face, `σ` the radiation efficiency the
+//!   BEM measured over the band's top third-octave, and the phase of an accelerating source.
+//!   It gets the level of the highest partials about right (σ only rises toward the skin's
+//!   coincidence, so it errs low) and says nothing about their directivity.
+//!
+//! Modes that do not move the surface (the neck's, the pegs', the strings' remnants) have no
+//! field and cost no BEM solve.
+
+use super::air::{AirError, AirGrid, AirSweep, BodyInAir, air_modes, air_surface};
+use super::analysis::{Modes, kinetic_shares};
+use super::asset::{AirBody, BodyModes, BodyPoint};
+use super::multipole::{MAX_DEGREE, Multipole, sphere_points};
+use super::preset::DampingPreset;
+use crate::acoustics::{Air, Grid, ModalLoad, Radiation};
+use crate::fem::System;
+use crate::model::{ErhuModel, Part};
+use faer::{Mat, c64};
+use nalgebra::Vector3;
+
+/// What the air's part of the asset is built from.
+#[derive(Clone, Copy, Debug)]
+pub struct AirOptions {
+    /// The band the air's load is solved over (Hz).
+    pub band_hz: [f64; 2],
+    /// Frequencies the load is sampled at over the band (log spaced; between them it is
+    /// interpolated).
+    pub samples: usize,
+    pub air: Air,
+    pub grid: AirGrid,
+    /// Radius of the sphere about the body's centre each field is fitted on (m); microphones
+    /// must be farther out.
+    pub radius: f64,
+}
+
+impl Default for AirOptions {
+    fn default() -> Self {
+        Self {
+            band_hz: [80.0, 5000.0],
+            samples: 40,
+            air: Air::default(),
+            grid: AirGrid::Structural,
+            radius: 0.25,
+        }
+    }
+}
+
+/// Stage of the build, for progress reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AirStage {
+    /// The air's load at each sample frequency.
+    Sweep,
+    /// Each mode's field.
+    Fields,
+}
+
+/// Modes of the air-loaded basis above the band's top, by this factor: they carry the
+/// stiffness the truncation would otherwise lose (as in `erhu radiate`, twice the top).
+const BASIS_FACTOR: f64 = 2.0;
+
+/// Samples on the fit sphere per term of the field: twice as many as unknowns keeps the
+/// least-squares fit well posed on a lattice that is no exact quadrature.
+const SAMPLES_PER_TERM: usize = 2;
+
+/// A mode whose `∫ v_n²` is below this fraction of the loudest one's does not move the
+/// surface: its field is zero (its radiation would be 90 dB below the loudest mode's).
+const SILENT_SURFACE: f64 = 1e-9;
+
+/// Where a mode of the body in air comes from.
+enum Source {
+    /// In-vacuo mode `i`, below the band (the BEM gives its field).
+    Below(usize),
+    /// The `p`-th root in the band.
+    Band(usize),
+    /// In-vacuo mode `i`, above the band (the high-frequency model).
+    Above(usize),
+}
+
+/// The body in air from the in-vacuo `modes` of `system` (the body without the strings'
+/// playing lengths) and the asset's in-vacuo `body` built from them.
+pub fn air_body(
+    model: &ErhuModel,
+    system: &System,
+    modes: &Modes,
+    body: &BodyModes,
+    opts: &AirOptions,
+    progress: &mut dyn FnMut(AirStage, usize, usize),
+) -> Result<AirBody, AirError> {
+    let [lo, hi] = opts.band_hz;
+    let basis_len = modes
+        .eigenvalues
+        .iter()
+        .filter(|&&l| l.max(0.0).sqrt() <= std::f64::consts::TAU * hi * BASIS_FACTOR)
+        .count();
+    let basis = first_modes(modes, basis_len);
+    let default_damping = DampingPreset::Default.damping();
+    let in_air =
+        BodyInAir::from_modes(model, system, &basis, &default_damping, opts.air, opts.grid)?;
+    let sweep = AirSweep::new(&in_air, lo, hi, opts.samples, &mut |d, t| {
+        progress(AirStage::Sweep, d, t)
+    })?;
+    let roots = air_modes(&in_air, &sweep)?;
+
+    let grid = in_air.space.grid();
+    let (centre, extent) = centre_and_extent(grid);
+    if opts.radius <= 1.05 * extent {
+        return Err(AirError::Field(format!(
+            "the fit sphere's radius {:.3} m does not clear the body (it reaches {:.3} m from its centre)",
+            opts.radius, extent
+        )));
+    }
+    let mut sources: Vec<Source> = (0..roots.below).map(Source::Below).collect();
+    sources.extend((0..roots.modes.len()).map(Source::Band));
+    sources.extend((roots.above..modes.len()).map(Source::Above));
+
+    let rho_c = opts.air.impedance();
+    let structural = air_surface(model)?;
+    let receiver = body
+        .points
+        .iter()
+        .position(|p| p.name == "receiver")
+        .ok_or_else(|| AirError::Field("the body has no receiving point".into()))?;
+    let n = sources.len();
+    let mut omega = Vec::with_capacity(n);
+    let mut coordinates: Vec<Option<&[f64]>> = Vec::with_capacity(n);
+    for s in &sources {
+        match *s {
+            Source::Below(i) | Source::Above(i) => {
+                omega.push(body.omega[i]);
+                coordinates.push(None);
+            }
+            Source::Band(p) => {
+                omega.push(roots.modes[p].omega);
+                coordinates.push(Some(&roots.modes[p].coordinates));
+            }
+        }
+    }
+    // Each mode's ∫ v_n² over one face: the BEM is not asked about modes that do not move
+    // the surface (the neck's, the pegs', the strings' remnants).
+    let velocities: Vec<Option<Vec<Vector3<f64>>>> = sources
+        .iter()
+        .map(|s| match *s {
+            Source::Below(i) => Some(in_air.shapes[i].clone()),
+            Source::Band(p) => Some(combine(&in_air.shapes, &roots.modes[p].coordinates)),
+            Source::Above(_) => None,
+        })
+        .collect();
+    let square: Vec<f64> = sources
+        .iter()
+        .zip(&velocities)
+        .map(|(s, v)| match (s, v) {
+            (_, Some(v)) => normal_velocity_square(grid, &|node| v[node]),
+            (Source::Above(i), None) => {
+                normal_velocity_square(&structural, &|node| translation(system, modes, node, *i))
+            }
+            _ => unreachable!(),
+        })
+        .collect();
+    let loudest = square.iter().copied().fold(0.0, f64::max);
+    let still = |k: usize| square[k] <= SILENT_SURFACE * loudest;
+    let fielded = (0..n)
+        .filter(|&k| velocities[k].is_some() && !still(k))
+        .count();
+
+    let mut fields = vec![Multipole::silent(0.0); n];
+    let mut fit_error = vec![0.0; n];
+    let mut radiation_damping = vec![0.0; n];
+    let mut air_share = vec![0.0; n];
+    // Radiation efficiency R/(2ρc ∫v_n²) of the modes in the band's top third-octave.
+    let (mut top_resistance, mut top_square) = (0.0, 0.0);
+    let mut done = 0;
+    for k in 0..n {
+        let w = omega[k];
+        fields[k] = Multipole::silent(w / opts.air.sound_speed);
+        let Some(velocity) = &velocities[k] else {
+            continue;
+        };
+        if still(k) {
+            continue;
+        }
+        let fit = field_of(&in_air, velocity, w, centre, opts)?;
+        // Unit modal mass: ζ = R/(2ω); the added mass m_a = Im Z/ω.
+        let resistance = fit.impedance.re.max(0.0);
+        radiation_damping[k] = resistance / (2.0 * w);
+        air_share[k] = match sources[k] {
+            Source::Band(p) => roots.modes[p].air_share,
+            _ => {
+                let added = (fit.impedance.im / w).max(0.0);
+                added / (1.0 + added)
+            }
+        };
+        if w >= std::f64::consts::TAU * hi / 2f64.powf(1.0 / 3.0) {
+            top_resistance += resistance;
+            top_square += square[k];
+        }
+        fields[k] = fit.field;
+        fit_error[k] = fit.error;
+        done += 1;
+        progress(AirStage::Fields, done, fielded);
+    }
+    // Above the band, each mode radiates with the efficiency the band's top measured (it
+    // only rises toward the skin's coincidence, so this errs low), from both faces; a
+    // listener hears one.
+    let efficiency = if top_square > 0.0 {
+        (top_resistance / (2.0 * rho_c * top_square)).min(1.0)
+    } else {
+        0.0
+    };
+    for (k, s) in sources.iter().enumerate() {
+        if let Source::Above(i) = *s {
+            let w = omega[k];
+            let power = efficiency * rho_c * square[k];
+            let sign = if body.points[receiver].shapes[i][2] < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            fields[k] = Multipole::monopole(
+                w / opts.air.sound_speed,
+                opts.radius,
+                0.5 * power,
+                rho_c,
+                sign,
+            );
+            // Both faces: R = 2·(ρc σ ∫v_n²), ζ = R/(2ω).
+            radiation_damping[k] = power / w;
+        }
+    }
+
+    let damping = |preset: DampingPreset| -> Vec<f64> {
+        let zeta = body.damping(preset);
+        (0..n)
+            .map(|k| {
+                let structure = match (&sources[k], coordinates[k]) {
+                    (Source::Band(_), Some(x)) => {
+                        (0..x.len())
+                            .map(|a| zeta[a] * body.omega[a] * x[a] * x[a])
+                            .sum::<f64>()
+                            / omega[k]
+                    }
+                    (Source::Below(i) | Source::Above(i), _) => zeta[*i],
+                    _ => unreachable!(),
+                };
+                structure + radiation_damping[k]
+            })
+            .collect()
+    };
+    let points: Vec<BodyPoint> = body
+        .points
+        .iter()
+        .map(|p| BodyPoint {
+            name: p.name.clone(),
+            position: p.position,
+            shapes: (0..n)
+                .map(|k| match (&sources[k], coordinates[k]) {
+                    (Source::Band(_), Some(x)) => std::array::from_fn(|d| {
+                        (0..x.len()).map(|a| x[a] * p.shapes[a][d]).sum::<f64>()
+                    }),
+                    (Source::Below(i) | Source::Above(i), _) => p.shapes[*i],
+                    _ => unreachable!(),
+                })
+                .collect(),
+        })
+        .collect();
+    let dominant = (0..n)
+        .map(|k| match (&sources[k], coordinates[k]) {
+            (Source::Band(_), Some(x)) => {
+                let shape = Mat::from_fn(basis.shapes.nrows(), 1, |r, _| {
+                    (0..x.len())
+                        .map(|a| basis.shapes[(r, a)] * x[a])
+                        .sum::<f64>()
+                });
+                let parts = &kinetic_shares(system, shape.as_ref())[0];
+                let (best, share) = (0..parts.len())
+                    .map(|p| (p, parts[p] * (1.0 - air_share[k])))
+                    .max_by(|a, b| a.1.total_cmp(&b.1))
+                    .unwrap_or((0, 0.0));
+                if air_share[k] > share {
+                    "air".to_string()
+                } else {
+                    Part::ALL[best].name().to_string()
+                }
+            }
+            (Source::Below(i) | Source::Above(i), _) => body.dominant[*i].clone(),
+            _ => unreachable!(),
+        })
+        .collect();
+    // The modes above 20 kHz that the residual stands for are the same in air. The roots'
+    // own static part, Σ ψψᵀ/ω², is not the in-vacuo one: where the air's mass varies with
+    // frequency (across the tube's resonance) the loaded equations' inverse is more than
+    // the sum of its poles, and what is left is a negative compliance. Put into the
+    // interface, a negative compliance makes it unstable, so it is left out: the body in air
+    // is that much more compliant near the band's lowest roots (measured by the tests).
+    let residual_flexibility = body.residual_flexibility.clone();
+    let (damping_default, damping_paper) = (
+        damping(DampingPreset::Default),
+        damping(DampingPreset::Paper),
+    );
+    let in_air_body = BodyModes {
+        omega,
+        damping_default,
+        damping_paper,
+        dominant,
+        points,
+        residual_flexibility,
+    };
+    Ok(AirBody {
+        density: opts.air.density,
+        sound_speed: opts.air.sound_speed,
+        band_hz: opts.band_hz,
+        centre: centre.into(),
+        radius: opts.radius,
+        body: in_air_body,
+        air_share,
+        radiation_damping,
+        fields,
+        fit_error,
+    })
+}
+
+/// The first `n` of `modes`.
+fn first_modes(modes: &Modes, n: usize) -> Modes {
+    Modes {
+        eigenvalues: modes.eigenvalues[..n].to_vec(),
+        shapes: modes.shapes.subcols(0, n).to_owned(),
+        residuals: modes.residuals[..n].to_vec(),
+        kinetic: modes.kinetic[..n].to_vec(),
+        strain: modes.strain[..n].to_vec(),
+    }
+}
+
+/// `Σ_m x_m shapes_m`.
+fn combine(shapes: &[Vec<Vector3<f64>>], x: &[f64]) -> Vec<Vector3<f64>> {
+    let mut out = vec![Vector3::zeros(); shapes[0].len()];
+    for (shape, &xm) in shapes.iter().zip(x) {
+        for (o, s) in out.iter_mut().zip(shape) {
+            *o += s * xm;
+        }
+    }
+    out
+}
+
+/// Mode `m`'s translation at `node`, zero where held.
+fn translation(system: &System, modes: &Modes, node: usize, m: usize) -> Vector3<f64> {
+    let eqs = system.dofs.node_equations(node);
+    Vector3::from_fn(|axis, _| eqs[axis].map_or(0.0, |e| modes.shapes[(e, m)]))
+}
+
+/// `∫ v_n² dS` over one face of `grid` for the nodal velocities `velocity(node)`, exactly for
+/// linear interpolation (`∫ λ_i λ_j = A (1 + δ_ij)/12`).
+fn normal_velocity_square(grid: &Grid, velocity: &dyn Fn(usize) -> Vector3<f64>) -> f64 {
+    grid.triangles()
+        .iter()
+        .map(|t| {
+            let vn = t.nodes.map(|n| velocity(n).dot(&t.normal));
+            let sum = vn[0] + vn[1] + vn[2];
+            t.area / 12.0 * (vn.iter().map(|v| v * v).sum::<f64>() + sum * sum)
+        })
+        .sum()
+}
+
+/// The centre of the grid's bounding box and the largest distance of a node from it.
+fn centre_and_extent(grid: &Grid) -> (Vector3<f64>, f64) {
+    let used = grid.used_nodes();
+    let nodes: Vec<Vector3<f64>> = (0..grid.node_count())
+        .filter(|&n| used[n])
+        .map(|n| grid.position(n))
+        .collect();
+    let lo = nodes
+        .iter()
+        .fold(Vector3::repeat(f64::INFINITY), |a, p| a.inf(p));
+    let hi = nodes
+        .iter()
+        .fold(Vector3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
+    let centre = (lo + hi) * 0.5;
+    let extent = nodes
+        .iter()
+        .map(|p| (p - centre).norm())
+        .fold(0.0, f64::max);
+    (centre, extent)
+}
+
+/// One mode's field, fitted, with its impedance.
+struct Fitted {
+    field: Multipole,
+    error: f64,
+    /// `Z` of the mode on itself (N·s/m per unit modal velocity).
+    impedance: c64,
+}
+
+/// The BEM at `omega` driven by the surface velocity `velocity`: the load on it and its
+/// field, fitted on the sphere of `opts.radius` about `centre`.
+fn field_of(
+    in_air: &BodyInAir,
+    velocity: &[Vector3<f64>],
+    omega: f64,
+    centre: Vector3<f64>,
+    opts: &AirOptions,
+) -> Result<Fitted, AirError> {
+    let frequency = omega / std::f64::consts::TAU;
+    let k = omega / opts.air.sound_speed;
+    let (_, extent) = centre_and_extent(in_air.space.grid());
+    // The series' terms past k·a fall off faster than geometrically; four more reach the
+    // fit's noise.
+    let degree = ((k * extent).ceil() as usize + 4).clamp(2, MAX_DEGREE);
+    let relative = sphere_points(SAMPLES_PER_TERM * (degree + 1).pow(2), opts.radius);
+    let receivers: Vec<Vector3<f64>> = relative
+        .iter()
+        .map(|p| centre + Vector3::from(*p))
+        .collect();
+    let bem = Radiation::new(&in_air.space, opts.air, frequency)?;
+    let load = ModalLoad::new(
+        &bem,
+        std::slice::from_ref(&velocity.to_vec()),
+        &receivers,
+        opts.air.density,
+    )?;
+    let values: Vec<c64> = (0..receivers.len())
+        .map(|r| load.pressure[(r, 0)])
+        .collect();
+    let field = Multipole::fit(k, degree, opts.radius, &relative, &values)
+        .map_err(|e| AirError::Field(e.to_string()))?;
+    let mut scratch = super::multipole::Scratch::default();
+    let (mut miss, mut total) = (0.0, 0.0);
+    for (p, v) in relative.iter().zip(&values) {
+        miss += (field.pressure(opts.radius, *p, &mut scratch) - v).norm_sqr();
+        total += v.norm_sqr();
+    }
+    Ok(Fitted {
+        field,
+        error: if total > 0.0 {
+            (miss / total).sqrt()
+        } else {
+            0.0
+        },
+        impedance: load.impedance[(0, 0)],
+    })
+}

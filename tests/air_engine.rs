@@ -1,0 +1,235 @@
+//! The body in air as the engine runs it, against the frequency-domain BEM of the same body:
+//! the real-time body kernel, driven at the inner string's bridge by a known force, heard at
+//! a microphone 1 m in front of the skin through the asset's radiated fields.
+
+use erhu::engine::body::InterfaceBody;
+use erhu::engine::microphone::{DelayLine, Fields};
+use erhu::engine::trapezoid::{self, Trapezoid};
+use erhu::modal::air_body::AirOptions;
+use erhu::modal::asset::{AssetError, Medium, ModalAsset, ValidAsset};
+use erhu::modal::reduce::{ReduceOptions, reduce};
+use erhu::model::{ErhuModel, MeshSize};
+use faer::c64;
+use std::f64::consts::TAU;
+use std::sync::OnceLock;
+
+const FS: f64 = 48_000.0;
+const MIC: [f64; 3] = [0.0, 0.0, 1.0];
+
+fn model() -> ErhuModel {
+    ErhuModel::paper(MeshSize::Coarse)
+}
+
+fn asset() -> &'static ValidAsset {
+    static A: OnceLock<ValidAsset> = OnceLock::new();
+    A.get_or_init(|| {
+        let opts = ReduceOptions {
+            max_freq_hz: 20_000.0,
+            validation_freq_hz: 500.0,
+            air: Some(AirOptions::default()),
+        };
+        reduce(&model(), &opts, &mut |_, _, _| {}).expect("reduction")
+    })
+}
+
+/// The engine's body in air, struck at the inner bridge by one sample of 1 N along +z: the
+/// pressure at the microphone, `len` samples.
+fn engine_impulse_response(len: usize) -> Vec<f64> {
+    let asset = asset();
+    let air = asset.air().unwrap();
+    let body = &air.body;
+    let h = 1.0 / FS;
+    let kept: Vec<usize> = (0..body.omega.len())
+        .filter(|&k| trapezoid::representable(body.omega[k], FS))
+        .collect();
+    let modes: Vec<Trapezoid> = kept
+        .iter()
+        .map(|&k| Trapezoid::new(body.omega[k], body.damping_default[k], h))
+        .collect();
+    let bridge = asset.point("inner_bridge").unwrap();
+    let receiver = asset.receiver_point().unwrap();
+    let rec: Vec<f64> = kept
+        .iter()
+        .map(|&k| body.points[receiver].shapes[k][2])
+        .collect();
+    let mut kernel = InterfaceBody::new(&modes, &rec, h);
+    kernel.set_shapes(|k, i| {
+        if i == 0 {
+            body.points[bridge].shapes[kept[k]][2]
+        } else {
+            0.0
+        }
+    });
+    let mut fields = Fields::new(air, &kept);
+    let delay = fields.gains(MIC).expect("microphone");
+    kernel.set_microphone(0, |k| fields.velocity[k], |k| fields.acceleration[k]);
+    let mut line = DelayLine::new(FS, air.sound_speed);
+    line.set_delay(delay, FS);
+    (0..len)
+        .map(|n| {
+            kernel.interface_free();
+            // The body's force is −Σ shape·λ: λ = −1 N pushes it along +z.
+            let mut lambda = [0.0; 16];
+            lambda[0] = if n == 0 { -1.0 } else { 0.0 };
+            kernel.commit(&lambda);
+            line.process(kernel.microphones()[0])
+        })
+        .collect()
+}
+
+/// The discrete-time Fourier transform of `x` at `f` (per unit input of one sample).
+fn dtft(x: &[f64], f: f64) -> c64 {
+    let w = TAU * f / FS;
+    let (c, s) = (w.cos(), w.sin());
+    // e^{−jωn} by rotation, renormalised now and then against drift.
+    let mut z = c64::new(1.0, 0.0);
+    let mut sum = c64::new(0.0, 0.0);
+    for (n, &v) in x.iter().enumerate() {
+        sum += z * v;
+        z *= c64::new(c, -s);
+        if n % 1024 == 0 {
+            z /= z.norm();
+        }
+    }
+    sum
+}
+
+#[test]
+fn an_asset_without_the_air_says_so() {
+    let mut old = asset().clone().into_inner();
+    old.air = None;
+    old.format_version = 1;
+    let bytes = old.to_bytes();
+    let read = ModalAsset::from_bytes(&bytes).expect("a version-1 asset still reads");
+    assert!(read.air.is_none());
+    let err = read.body_in(Medium::Air).unwrap_err();
+    assert!(matches!(err, AssetError::NoAir(1)), "{err}");
+    assert!(err.to_string().contains("erhu reduce"), "{err}");
+}
+
+#[test]
+fn the_engine_runs_its_radiation_law_in_time() {
+    // The engine's microphone is, per mode, p = Re h̃ · v + (Im h̃ / ω) · a after the
+    // propagation delay. Its struck response, Fourier-transformed, against that law written
+    // in the frequency domain with the continuous-time modes. The trapezoidal rule is
+    // prewarped to each mode's own frequency; between the modes its tails see the bilinear
+    // map's warp, a relative error of about (ωh)²/12 (0.045, 0.19 dB, at the top band's
+    // upper edge, 5.7 kHz at 48 kHz), and the cubic delay line loses under 0.05 dB there:
+    // 0.25 dB in all. f32 rounding is 1e-7.
+    let asset = asset();
+    let air = asset.air().unwrap();
+    let body = &air.body;
+    let bridge = asset.point("inner_bridge").unwrap();
+    let kept: Vec<usize> = (0..body.omega.len())
+        .filter(|&k| trapezoid::representable(body.omega[k], FS))
+        .collect();
+    let mut fields = Fields::new(air, &kept);
+    let delay = fields.gains(MIC).unwrap();
+    let law = |f: f64| -> c64 {
+        let w = TAU * f;
+        let jw = c64::new(0.0, w);
+        let sum: c64 = kept
+            .iter()
+            .enumerate()
+            .map(|(i, &k)| {
+                let o = body.omega[k];
+                let z = body.damping_default[k];
+                let d = body.points[bridge].shapes[k][2];
+                let v = jw * d / c64::new(o * o - w * w, 2.0 * z * o * w);
+                (fields.velocity[i] + jw * fields.acceleration[i]) * v
+            })
+            .sum();
+        sum * c64::new((w * delay).cos(), -(w * delay).sin())
+    };
+    let response = engine_impulse_response(1 << 17);
+    assert!(response.iter().all(|p| p.is_finite()));
+    let mut worst: f64 = 0.0;
+    for b in 0..16 {
+        let centre = 160.0 * 2f64.powf(b as f64 / 3.0);
+        let (mut want, mut got) = (0.0, 0.0);
+        for i in 0..5 {
+            let f = centre * 2f64.powf((i as f64 - 2.0) / 15.0);
+            want += law(f).norm_sqr();
+            got += dtft(&response, f).norm_sqr();
+        }
+        let db = 10.0 * (got / want).log10();
+        println!("band {centre:.0} Hz: engine {db:+.3} dB against its law");
+        worst = worst.max(db.abs());
+    }
+    assert!(worst < 0.25, "{worst} dB");
+}
+
+#[test]
+fn each_mode_radiates_through_the_sphere_what_it_loses_to_the_air() {
+    // Energy: a mode's field carries Σ|c|²/(2ρc k²) through any sphere around the body per
+    // unit modal velocity; the BEM's load takes ½ Re Z = ω ζ_rad from the mode. The two come
+    // from different sums (the field's fit on a sphere of 0.25 m, the jump on the surface):
+    // they agree to the fit's error and the BEM's discretisation (both under 1%, measured on
+    // the sphere tests), so within 5%.
+    let air = asset().air().unwrap();
+    let impedance = air.density * air.sound_speed;
+    let mut scratch = erhu::modal::multipole::Scratch::default();
+    let [lo, hi] = air.band_hz;
+    let mut checked = 0;
+    for k in 0..air.body.omega.len() {
+        let w = air.body.omega[k];
+        let lost = w * air.radiation_damping[k];
+        let f = w / TAU;
+        let field = &air.fields[k];
+        if !(lo..=hi).contains(&f) || field.degree == 0 {
+            continue;
+        }
+        let carried = field.power(air.radius, impedance, &mut scratch);
+        // Modes that barely radiate are left to rounding.
+        if lost < 1e-3 * w * 1e-3 {
+            continue;
+        }
+        checked += 1;
+        let ratio = carried / lost;
+        assert!(
+            (ratio - 1.0).abs() < 0.05,
+            "mode {k} at {f:.0} Hz ({}): field carries {carried:.3e} W, the load takes {lost:.3e} W",
+            air.body.dominant[k]
+        );
+    }
+    assert!(checked >= 10, "only {checked} radiating modes");
+}
+
+#[test]
+fn the_skin_radiates_and_the_tube_joins_it() {
+    let air = asset().air().unwrap();
+    let [lo, hi] = air.band_hz;
+    for k in 0..air.body.omega.len() {
+        let f = air.body.omega[k] / TAU;
+        if (lo..=hi).contains(&f) && air.body.dominant[k] == "skin" {
+            assert!(air.radiation_damping[k] > 0.0, "skin mode at {f:.0} Hz");
+        }
+    }
+    // The tube's first resonance pairs with the skin: a mode whose energy is largely in the
+    // air, near the soundbox's quarter-wave frequency (c/4L_eff ≈ 560 Hz on the paper box).
+    let tube = (0..air.body.omega.len())
+        .filter(|&k| air.body.dominant[k] == "air")
+        .map(|k| air.body.omega[k] / TAU)
+        .next()
+        .expect("an air-dominated mode");
+    assert!((400.0..700.0).contains(&tube), "{tube} Hz");
+}
+
+#[test]
+fn a_microphone_on_the_body_is_refused() {
+    let asset = asset();
+    let air = asset.air().unwrap();
+    let mut fields = Fields::new(air, &[0, 1, 2]);
+    let centre = air.centre;
+    for bad in [
+        centre,
+        [centre[0], centre[1], centre[2] + 0.1],
+        [f64::NAN, 0.0, 1.0],
+        [0.0, 0.0, 100.0],
+    ] {
+        let err = fields.gains(bad).unwrap_err();
+        println!("{err}");
+        assert!(!err.to_string().is_empty());
+    }
+    assert!(fields.gains(MIC).is_ok());
+}
