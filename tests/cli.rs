@@ -261,3 +261,52 @@ fn modes_in_air_list_the_air_s_share_and_each_mode_s_radiation() {
         stderr(&bad)
     );
 }
+
+#[test]
+fn render_in_air_needs_an_asset_with_the_air() {
+    let dir = tempfile::tempdir().unwrap();
+    let wav = dir.path().join("air.wav");
+    let o = erhu(&[
+        "render",
+        "--string",
+        "inner",
+        "--duration",
+        "0.2",
+        "--medium",
+        "air",
+        "--out",
+        wav.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(wav.exists());
+
+    let asset = dir.path().join("vacuum.asset");
+    let o = erhu(&[
+        "reduce",
+        "--mesh",
+        "coarse",
+        "--max-freq",
+        "3000",
+        "--validation-freq",
+        "200",
+        "--no-air",
+        "--out",
+        asset.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let refused = dir.path().join("refused.wav");
+    let o = erhu(&[
+        "render",
+        "--asset",
+        asset.to_str().unwrap(),
+        "--medium",
+        "air",
+        "--duration",
+        "0.2",
+        "--out",
+        refused.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("no air"), "{}", stderr(&o));
+    assert!(!refused.exists(), "nothing half-written");
+}

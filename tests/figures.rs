@@ -10,7 +10,7 @@ use erhu::offline::render::{ProbeRow, RenderSettings, render};
 use std::path::Path;
 use std::process::Command;
 
-const FILES: [&str; 13] = [
+const FILES: [&str; 15] = [
     "fig09_mesh.png",
     "fig10_string_modes.png",
     "fig11_skin_modes.png",
@@ -24,6 +24,8 @@ const FILES: [&str; 13] = [
     "fig19_d4_receiver_uncoupled.png",
     "fig20_d4_spectra.png",
     "schelleng.png",
+    "air_directivity.png",
+    "air_efficiency.png",
 ];
 
 /// Short renders on the coarse mesh: seconds in the dev profile.
@@ -170,6 +172,23 @@ fn the_numbers_are_measured_from_the_run() {
     let sec = &asset.strings[StringId::Outer.index()].section;
     let z0 = (sec.tension * sec.linear_density()).sqrt();
     assert!((report.number("schelleng.z0").unwrap() / z0 - 1.0).abs() < 1e-12);
+
+    // The body in air: its first radiating mode is the tube's air with the skin, below the
+    // soundbox's own quarter-wave resonance (561 Hz) as a coupled pair's lower member is, and
+    // it breathes: its radiation efficiency is far above the skin's bending modes'.
+    let air = asset.air().unwrap();
+    let first = report.number("air.directivity.mode1.freq").unwrap();
+    let k = (0..air.body.omega.len())
+        .find(|&k| (air.body.omega[k] / std::f64::consts::TAU - first).abs() < 1e-9 * first)
+        .expect("the mode is the asset's");
+    assert_eq!(air.body.dominant[k], "air");
+    assert!((400.0..561.0).contains(&first), "{first} Hz");
+    let breathing = report.number("air.efficiency.air_mode").unwrap();
+    let skin = report.number("air.efficiency.skin_median").unwrap();
+    assert!(
+        breathing > 10.0 * skin,
+        "σ {breathing} against the skin's {skin}"
+    );
 
     // Another bow force: the bow-point and receiver numbers move with it.
     let dir2 = tempfile::tempdir().unwrap();

@@ -4,7 +4,7 @@ use super::DampingArg;
 use anyhow::{Context, bail};
 use erhu::engine::friction::FrictionLaw;
 use erhu::engine::voice::Model;
-use erhu::modal::asset::ModalAsset;
+use erhu::modal::asset::{Medium, ModalAsset};
 use erhu::model::StringId;
 use erhu::offline::render::{ProbeRow, RenderSettings, Slide, Tuning, Vibrato, render};
 use std::fs;
@@ -111,9 +111,19 @@ pub struct Args {
     /// How the pegs tune the open strings before the note.
     #[arg(long, value_enum, default_value = "notes")]
     tuning: TuningArg,
+    /// The body in vacuo (the paper's) or loaded by the air around and inside it (needs an
+    /// asset with the air, as the built-in one is).
+    #[arg(long, value_enum, default_value = "vacuum")]
+    medium: MediumArg,
     /// Modal asset to use instead of the built-in paper-mesh one.
     #[arg(long)]
     asset: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum MediumArg {
+    Vacuum,
+    Air,
 }
 
 /// `A4`, `C#5`, `Bb3` or a MIDI number, to Hz (equal temperament, A4 = 440 Hz).
@@ -207,6 +217,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         tuning: match a.tuning {
             TuningArg::Notes => Tuning::Notes,
             TuningArg::Table => Tuning::Table,
+        },
+        medium: match a.medium {
+            MediumArg::Vacuum => Medium::Vacuum,
+            MediumArg::Air => Medium::Air,
         },
         slide: match &a.slide_to {
             Some(n) => Some(Slide {

@@ -3,7 +3,7 @@
 
 use super::simd::{Isa, Simd, WithSimd};
 use super::trapezoid::{self, Trapezoid, TwoPole};
-use crate::modal::asset::ModalAsset;
+use crate::modal::asset::BodyModes;
 
 /// Body modes driven by a force at one body point, read out as a velocity at another.
 pub struct DrivenBody {
@@ -18,11 +18,11 @@ pub struct DrivenBody {
 }
 
 impl DrivenBody {
-    /// Modes of `asset` representable at `sample_rate` and at most `max_hz`, with the given
-    /// damping ratios, driven at body point `drive` and read at point `out` along
-    /// `direction` (global).
+    /// Modes of the asset's body `b` (in vacuo or in air) representable at `sample_rate` and
+    /// at most `max_hz`, with the given damping ratios, driven at body point `drive` and read
+    /// at point `out` along `direction` (global).
     pub fn new(
-        asset: &ModalAsset,
+        b: &BodyModes,
         damping: &[f64],
         sample_rate: f64,
         max_hz: f64,
@@ -31,7 +31,6 @@ impl DrivenBody {
         direction: [f64; 3],
     ) -> Self {
         let h = 1.0 / sample_rate;
-        let b = &asset.body;
         let mut body = DrivenBody {
             poles: Vec::new(),
             q: Vec::new(),

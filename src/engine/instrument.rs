@@ -13,7 +13,7 @@ use super::coupled::{CoupledError, CoupledSettings, Placement};
 use super::friction::FrictionLaw;
 use super::intonation::Ear;
 use super::voice::{Model, Voice};
-use crate::modal::asset::ValidAsset;
+use crate::modal::asset::{Medium, ValidAsset};
 use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
 
@@ -166,6 +166,9 @@ impl Instrument {
     ) -> Result<Self, InstrumentError> {
         let g = Gesture::paper(asset);
         let open_length = [asset.strings[0].length, asset.strings[1].length];
+        // The body in vacuo, as the paper's: the air's load moves its modes (the asset has
+        // them), but what a listener hears of the air waits for the microphones.
+        let medium = Medium::Vacuum;
         let mut voices = Vec::new();
         for model in Model::ALL {
             for damping in DampingPreset::ALL {
@@ -176,7 +179,7 @@ impl Instrument {
                     damping,
                     sample_rate,
                     body_max_hz,
-                    medium: crate::modal::asset::Medium::Vacuum,
+                    medium,
                 };
                 voices.push(Voice::new(asset, model, &settings, g.law)?);
             }

@@ -78,11 +78,14 @@ impl Voice {
         let receiver = asset
             .receiver_point()
             .ok_or_else(|| CoupledError::Asset("no receiver point".into()))?;
+        let body = asset
+            .body_in(settings.medium)
+            .map_err(|e| CoupledError::Asset(e.to_string()))?;
         let driven = (model == Model::Uncoupled).then(|| {
-            let zeta = asset.body_damping(settings.damping);
+            let zeta = body.damping(settings.damping);
             StringId::BOTH.map(|st| {
                 DrivenBody::new(
-                    asset,
+                    body,
                     zeta,
                     settings.sample_rate,
                     settings.body_max_hz,

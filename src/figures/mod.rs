@@ -15,6 +15,7 @@
 //! | `fig16_a4_spectra.png`, `fig20_d4_spectra.png` | figs. 16, 20 | spectra of bridge force and receiver velocity |
 //! | `schelleng.png` | (Schelleng 1973) | playability against bow force and position |
 
+pub mod air;
 pub mod bowed;
 pub mod measure;
 pub mod mesh;
@@ -337,6 +338,11 @@ pub fn generate(
             format_value(p.class.pitch_hz),
             p.class.correlation
         ));
+    }
+    // The body in air, when the asset has it.
+    if let Some(air_body) = &asset.air {
+        put(air::directivity_figure(air_body)?)?;
+        put(air::efficiency_figure(air_body)?)?;
     }
     progress("done", STAGES, STAGES);
     let report = Report {

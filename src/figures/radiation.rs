@@ -12,7 +12,7 @@ pub fn db(h: faer::c64) -> f64 {
 }
 
 /// 1-2-5 ticks inside `lo..=hi`.
-fn ticks(lo: f64, hi: f64) -> Vec<f64> {
+pub(crate) fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     let mut out = Vec::new();
     let mut decade = 10f64.powf(lo.log10().floor());
     while decade <= hi {

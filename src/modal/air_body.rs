@@ -326,6 +326,7 @@ pub fn air_body(
         radiation_damping,
         fields,
         fit_error,
+        surface_velocity: square,
     })
 }
 

@@ -111,6 +111,9 @@ pub struct AirBody {
     pub fields: Vec<Multipole>,
     /// Relative rms misfit of each field on its fit sphere (0 for the high-frequency model).
     pub fit_error: Vec<f64>,
+    /// `∫ v_n² dS` of each mode over one face of the skin and walls per unit modal velocity
+    /// (m²): with the radiation damping, the mode's radiation efficiency.
+    pub surface_velocity: Vec<f64>,
 }
 
 /// A mode of the full coupled instrument (eq. 13 with the strings), for validation.
@@ -363,6 +366,7 @@ impl ModalAsset {
             || air.radiation_damping.len() != n
             || air.fields.len() != n
             || air.fit_error.len() != n
+            || air.surface_velocity.len() != n
         {
             return inconsistent(format!(
                 "{n} modes in air but air-share, radiation or field lists of other lengths"
@@ -387,6 +391,12 @@ impl ModalAsset {
                 1e3,
             )?;
             in_range("field fit error", air.fit_error[k], 0.0, 1e3)?;
+            in_range(
+                "surface velocity integral (m²)",
+                air.surface_velocity[k],
+                0.0,
+                1e6,
+            )?;
             let f = &air.fields[k];
             if f.degree > MAX_DEGREE || f.coefficients.len() != (f.degree + 1).pow(2) {
                 return inconsistent(format!("mode {k}'s field has a bad degree or length"));

@@ -226,7 +226,14 @@ pub fn reduce(
             &system,
             &modes,
             &body,
-            air_opts,
+            // The air's band ends where the kept modes do.
+            &AirOptions {
+                band_hz: [
+                    air_opts.band_hz[0],
+                    air_opts.band_hz[1].min(opts.max_freq_hz),
+                ],
+                ..*air_opts
+            },
             &mut |stage, done, total| {
                 let stage = match stage {
                     AirStage::Sweep => Stage::AirSweep,

@@ -5,7 +5,7 @@ use crate::engine::coupled::{Coupled, CoupledError, CoupledSettings, SAMPLE_RATE
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::{CONTROL_INTERVAL, FINGER_CLEARANCE};
 use crate::engine::voice::{Model, Voice};
-use crate::modal::asset::ValidAsset;
+use crate::modal::asset::{Medium, ValidAsset};
 use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
 
@@ -32,6 +32,8 @@ pub struct RenderSettings {
     pub vibrato: Option<Vibrato>,
     /// How the pegs tune the open strings.
     pub tuning: Tuning,
+    /// The body in vacuo (the paper's) or loaded by the air.
+    pub medium: Medium,
 }
 
 /// How the pegs tune the open strings before a render.
@@ -126,6 +128,7 @@ impl RenderSettings {
             slide: None,
             vibrato: None,
             tuning: Tuning::Notes,
+            medium: Medium::Vacuum,
         }
     }
 
@@ -288,7 +291,7 @@ pub fn render_with(
         damping: s.damping,
         sample_rate: s.sample_rate,
         body_max_hz: f64::INFINITY,
-        medium: crate::modal::asset::Medium::Vacuum,
+        medium: s.medium,
     };
     let mut voice = Voice::new(asset, s.model, &settings, s.law)?;
     if s.tuning == Tuning::Notes {
