@@ -68,7 +68,9 @@ fn png_size(path: &Path) -> (u32, u32) {
 /// `| key | value | unit | meaning |` rows of results.md.
 fn table(md: &str) -> Vec<(String, String)> {
     md.lines()
-        .filter(|l| l.starts_with("| fig") || l.starts_with("| schelleng."))
+        .filter(|l| {
+            l.starts_with("| fig") || l.starts_with("| schelleng.") || l.starts_with("| air.")
+        })
         .map(|l| {
             let cells: Vec<&str> = l.split('|').map(str::trim).collect();
             (cells[1].to_string(), cells[2].to_string())
