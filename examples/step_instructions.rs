@@ -2,7 +2,9 @@
 //! instructions under `valgrind --tool=callgrind` (repeatable on a shared machine, where
 //! timings are not): `cargo build --release --example step_instructions`, then
 //! `valgrind --tool=callgrind target/release/examples/step_instructions [semitones] [samples]`.
-//! The bowed outer string is stopped `semitones` above A4 (default 12, A5).
+//! The bowed outer string is stopped `semitones` above A4 (default 12, A5). A third argument
+//! `air` steps the body in air with two microphones (1 m in front, 0.5 m apart), so the two
+//! counts give the microphones' cost.
 
 use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
@@ -14,6 +16,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let semitones: f64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(12.0);
     let samples: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(20_000);
+    let in_air = args.next().as_deref() == Some("air");
     let asset = ModalAsset::embedded();
     let open = [asset.strings[0].length, asset.strings[1].length];
     let settings = CoupledSettings {
@@ -23,9 +26,18 @@ fn main() {
         damping: DampingPreset::Default,
         sample_rate: 48_000.0,
         body_max_hz: f64::INFINITY,
-        medium: erhu::modal::asset::Medium::Vacuum,
+        medium: if in_air {
+            erhu::modal::asset::Medium::Air
+        } else {
+            erhu::modal::asset::Medium::Vacuum
+        },
     };
     let mut model = Coupled::new(&asset, &settings, Default::default()).expect("coupled model");
+    if in_air {
+        for (i, x) in [-0.25, 0.25].into_iter().enumerate() {
+            model.set_microphone(i, [x, 0.0, 1.0]).expect("microphone");
+        }
+    }
     let bow = BowInput {
         speed: 0.3,
         force: 0.3,
@@ -33,7 +45,8 @@ fn main() {
     };
     let mut sum = 0.0;
     for _ in 0..samples {
-        sum += model.step(bow).receiver_velocity;
+        let out = model.step(bow);
+        sum += out.receiver_velocity + out.pressure[0] + out.pressure[1];
     }
     println!("{samples} samples, {semitones} semitones up: receiver sum {sum:e}");
 }
