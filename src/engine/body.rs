@@ -317,6 +317,17 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
     }
 }
 
+/// `rows` row-major rows of `np` values into `out`, blocked mode-major for `lanes`: for each
+/// group of `lanes` modes, each row's values in turn.
+fn block(by_row: &[f32], np: usize, rows: usize, lanes: usize, out: &mut [f32]) {
+    for k in 0..np {
+        let (group, lane) = (k / lanes, k % lanes);
+        for r in 0..rows {
+            out[(group * rows + r) * lanes + lane] = by_row[r * np + k];
+        }
+    }
+}
+
 impl InterfaceBody {
     /// `modes` with receiver shape `receiver`, of one length, stepped at `h`; shapes start at
     /// zero ([`set_shapes`]).
@@ -403,15 +414,14 @@ impl InterfaceBody {
     /// Blocks `shapes_by_row` and `mics_by_row` for the pass's vector width.
     fn lay_out(&mut self) {
         let (np, rows, lanes) = (self.x.len(), self.stored_rows, self.isa.f32_lanes());
-        for k in 0..np {
-            let (group, lane) = (k / lanes, k % lanes);
-            for r in 0..rows {
-                self.shapes[(group * rows + r) * lanes + lane] = self.shapes_by_row[r * np + k];
-            }
-            for r in 0..MIC_ROWS {
-                self.mics[(group * MIC_ROWS + r) * lanes + lane] = self.mics_by_row[r * np + k];
-            }
-        }
+        block(&self.shapes_by_row, np, rows, lanes, &mut self.shapes);
+        self.lay_out_mics();
+    }
+
+    /// Blocks `mics_by_row` alone (a microphone moved; the shapes did not).
+    fn lay_out_mics(&mut self) {
+        let (np, lanes) = (self.x.len(), self.isa.f32_lanes());
+        block(&self.mics_by_row, np, MIC_ROWS, lanes, &mut self.mics);
     }
 
     /// Microphone `mic`'s pressure per unit modal velocity and per unit modal acceleration
@@ -428,7 +438,7 @@ impl InterfaceBody {
             self.mics_by_row[(2 * mic + 1) * np + k] = acceleration(k) as f32;
         }
         self.listening = true;
-        self.lay_out();
+        self.lay_out_mics();
     }
 
     /// The microphones' pressures (undelayed) at the last commit; zero until

@@ -132,20 +132,13 @@ pub fn air_body(
         .position(|p| p.name == "receiver")
         .ok_or_else(|| AirError::Field("the body has no receiving point".into()))?;
     let n = sources.len();
-    let mut omega = Vec::with_capacity(n);
-    let mut coordinates: Vec<Option<&[f64]>> = Vec::with_capacity(n);
-    for s in &sources {
-        match *s {
-            Source::Below(i) | Source::Above(i) => {
-                omega.push(body.omega[i]);
-                coordinates.push(None);
-            }
-            Source::Band(p) => {
-                omega.push(roots.modes[p].omega);
-                coordinates.push(Some(&roots.modes[p].coordinates));
-            }
-        }
-    }
+    let omega: Vec<f64> = sources
+        .iter()
+        .map(|s| match *s {
+            Source::Below(i) | Source::Above(i) => body.omega[i],
+            Source::Band(p) => roots.modes[p].omega,
+        })
+        .collect();
     // Each mode's ∫ v_n² over one face: the BEM is not asked about modes that do not move
     // the surface (the neck's, the pegs', the strings' remnants).
     let velocities: Vec<Option<Vec<Vector3<f64>>>> = sources
@@ -160,11 +153,15 @@ pub fn air_body(
         .iter()
         .zip(&velocities)
         .map(|(s, v)| match (s, v) {
-            (_, Some(v)) => normal_velocity_square(grid, &|node| v[node]),
-            (Source::Above(i), None) => {
+            (Source::Above(i), _) => {
                 normal_velocity_square(&structural, &|node| translation(system, modes, node, *i))
             }
-            _ => unreachable!(),
+            (_, v) => {
+                let v = v
+                    .as_ref()
+                    .expect("modes in or below the band have a velocity");
+                normal_velocity_square(grid, &|node| v[node])
+            }
         })
         .collect();
     let loudest = square.iter().copied().fold(0.0, f64::max);
@@ -189,7 +186,7 @@ pub fn air_body(
         if still(k) {
             continue;
         }
-        let fit = field_of(&in_air, velocity, w, centre, opts)?;
+        let fit = field_of(&in_air, velocity, w, (centre, extent), opts)?;
         // Unit modal mass: ζ = R/(2ω); the added mass m_a = Im Z/ω.
         let resistance = fit.impedance.re.max(0.0);
         radiation_damping[k] = resistance / (2.0 * w);
@@ -242,15 +239,15 @@ pub fn air_body(
         let zeta = body.damping(preset);
         (0..n)
             .map(|k| {
-                let structure = match (&sources[k], coordinates[k]) {
-                    (Source::Band(_), Some(x)) => {
+                let structure = match sources[k] {
+                    Source::Band(p) => {
+                        let x = &roots.modes[p].coordinates;
                         (0..x.len())
                             .map(|a| zeta[a] * body.omega[a] * x[a] * x[a])
                             .sum::<f64>()
                             / omega[k]
                     }
-                    (Source::Below(i) | Source::Above(i), _) => zeta[*i],
-                    _ => unreachable!(),
+                    Source::Below(i) | Source::Above(i) => zeta[i],
                 };
                 structure + radiation_damping[k]
             })
@@ -263,19 +260,22 @@ pub fn air_body(
             name: p.name.clone(),
             position: p.position,
             shapes: (0..n)
-                .map(|k| match (&sources[k], coordinates[k]) {
-                    (Source::Band(_), Some(x)) => std::array::from_fn(|d| {
-                        (0..x.len()).map(|a| x[a] * p.shapes[a][d]).sum::<f64>()
-                    }),
-                    (Source::Below(i) | Source::Above(i), _) => p.shapes[*i],
-                    _ => unreachable!(),
+                .map(|k| match sources[k] {
+                    Source::Band(b) => {
+                        let x = &roots.modes[b].coordinates;
+                        std::array::from_fn(|d| {
+                            (0..x.len()).map(|a| x[a] * p.shapes[a][d]).sum::<f64>()
+                        })
+                    }
+                    Source::Below(i) | Source::Above(i) => p.shapes[i],
                 })
                 .collect(),
         })
         .collect();
     let dominant = (0..n)
-        .map(|k| match (&sources[k], coordinates[k]) {
-            (Source::Band(_), Some(x)) => {
+        .map(|k| match sources[k] {
+            Source::Band(p) => {
+                let x = &roots.modes[p].coordinates;
                 let shape = Mat::from_fn(basis.shapes.nrows(), 1, |r, _| {
                     (0..x.len())
                         .map(|a| basis.shapes[(r, a)] * x[a])
@@ -292,8 +292,7 @@ pub fn air_body(
                     Part::ALL[best].name().to_string()
                 }
             }
-            (Source::Below(i) | Source::Above(i), _) => body.dominant[*i].clone(),
-            _ => unreachable!(),
+            Source::Below(i) | Source::Above(i) => body.dominant[i].clone(),
         })
         .collect();
     // The modes above 20 kHz that the residual stands for are the same in air. The roots'
@@ -401,17 +400,17 @@ struct Fitted {
 }
 
 /// The BEM at `omega` driven by the surface velocity `velocity`: the load on it and its
-/// field, fitted on the sphere of `opts.radius` about `centre`.
+/// field, fitted on the sphere of `opts.radius` about `centre` (the surface reaching
+/// `extent` from it).
 fn field_of(
     in_air: &BodyInAir,
-    velocity: &[Vector3<f64>],
+    velocity: &Vec<Vector3<f64>>,
     omega: f64,
-    centre: Vector3<f64>,
+    (centre, extent): (Vector3<f64>, f64),
     opts: &AirOptions,
 ) -> Result<Fitted, AirError> {
     let frequency = omega / std::f64::consts::TAU;
     let k = omega / opts.air.sound_speed;
-    let (_, extent) = centre_and_extent(in_air.space.grid());
     // The series' terms past k·a fall off faster than geometrically; four more reach the
     // fit's noise.
     let degree = ((k * extent).ceil() as usize + 4).clamp(2, MAX_DEGREE);
@@ -423,7 +422,7 @@ fn field_of(
     let bem = Radiation::new(&in_air.space, opts.air, frequency)?;
     let load = ModalLoad::new(
         &bem,
-        std::slice::from_ref(&velocity.to_vec()),
+        std::slice::from_ref(velocity),
         &receivers,
         opts.air.density,
     )?;
