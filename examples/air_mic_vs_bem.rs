@@ -1,20 +1,25 @@
-//! The engine's microphone law against the coupled BEM, per third-octave band, on the coarse
-//! body: the measurement that says how far the radiation's frequency dependence still is
-//! from the frequency-domain solution. `cargo run --release --example air_mic_vs_bem`
+//! The engine's microphone law (the compact sources, `modal::compact`) against the coupled
+//! BEM, per third-octave band, on the coarse body, at microphones 1 m away in front, at 45°,
+//! behind and beside the box: the measurement that says how far the radiation law is from the
+//! frequency-domain solution. `cargo run --release --example air_mic_vs_bem`
 
 use erhu::acoustics::Air;
-use erhu::engine::microphone::Fields;
 use erhu::modal::air::AirGrid;
 use erhu::modal::air_body::AirOptions;
 use erhu::modal::preset::DampingPreset;
 use erhu::modal::reduce::{ReduceOptions, reduce};
 use erhu::model::{ErhuModel, MeshSize};
-use erhu::offline::radiate::{RadiateOptions, radiate};
-use faer::c64;
-use std::f64::consts::TAU;
+use erhu::offline::radiate::{RadiateOptions, radiate, realtime_transfer};
+use std::f64::consts::FRAC_1_SQRT_2;
 
 fn main() {
-    let mic = [0.0, 0.0, 1.0];
+    let mics = [
+        [0.0, 0.0, 1.0],
+        [FRAC_1_SQRT_2, 0.0, FRAC_1_SQRT_2],
+        [0.0, 0.0, -1.0],
+        [1.0, 0.0, -0.065],
+        [0.0, 1.0, -0.065],
+    ];
     let model = ErhuModel::paper(MeshSize::Coarse);
     let opts = ReduceOptions {
         max_freq_hz: 20_000.0,
@@ -22,22 +27,21 @@ fn main() {
         air: Some(AirOptions::default()),
     };
     let asset = reduce(&model, &opts, &mut |_, _, _| {}).expect("reduction");
-    let air = asset.air().unwrap();
-    let body = &air.body;
-    let bridge = asset.point("inner_bridge").unwrap();
-    let kept: Vec<usize> = (0..body.omega.len()).collect();
-    let mut fields = Fields::new(air, &kept);
-    fields.gains(mic).unwrap();
     let bands: Vec<f64> = (0..16).map(|b| 160.0 * 2f64.powf(b as f64 / 3.0)).collect();
+    let per_band = 7;
     let frequencies: Vec<f64> = bands
         .iter()
-        .flat_map(|c| (0..5).map(move |i| c * 2f64.powf((i as f64 - 2.0) / 15.0)))
+        .flat_map(|c| {
+            (0..per_band).map(move |i| {
+                c * 2f64.powf((i as f64 - (per_band - 1) as f64 / 2.0) / (3.0 * per_band as f64))
+            })
+        })
         .collect();
-    let reference: Vec<c64> = radiate(
+    let rows = radiate(
         &model,
         &RadiateOptions {
-            frequencies: frequencies.clone(),
-            microphones: vec![mic],
+            frequencies,
+            microphones: mics.to_vec(),
             max_mode_hz: 10_000.0,
             damping: DampingPreset::Default,
             air: Air::default(),
@@ -45,32 +49,20 @@ fn main() {
         },
         &mut |_, _| {},
     )
-    .expect("radiate")
-    .into_iter()
-    .map(|r| r.coupled[0])
-    .collect();
-    let law = |f: f64| -> c64 {
-        let w = TAU * f;
-        let jw = c64::new(0.0, w);
-        (0..body.omega.len())
-            .map(|k| {
-                let o = body.omega[k];
-                let z = body.damping_default[k];
-                let d = body.points[bridge].shapes[k][2];
-                let v = jw * d / c64::new(o * o - w * w, 2.0 * z * o * w);
-                (fields.velocity[k] + jw * fields.acceleration[k]) * v
-            })
-            .sum()
-    };
-    for (b, centre) in bands.iter().enumerate() {
-        let (mut exact, mut modal) = (0.0, 0.0);
-        for i in 0..5 {
-            exact += reference[5 * b + i].norm_sqr();
-            modal += law(frequencies[5 * b + i]).norm_sqr();
+    .expect("radiate");
+    let header: String = bands.iter().map(|c| format!(" {c:5.0}")).collect();
+    println!("{:>22} |{header}", "band (Hz)");
+    for (m, &mic) in mics.iter().enumerate() {
+        let mut line = String::new();
+        for b in 0..bands.len() {
+            let (mut exact, mut modal) = (0.0, 0.0);
+            for i in 0..per_band {
+                let row = &rows[per_band * b + i];
+                exact += row.coupled[m].norm_sqr();
+                modal += realtime_transfer(&asset, row.frequency, &[mic]).unwrap()[0].norm_sqr();
+            }
+            line.push_str(&format!(" {:+5.1}", 10.0 * (modal / exact).log10()));
         }
-        println!(
-            "band {centre:5.0} Hz: modes' law {:+6.2} dB against the BEM",
-            10.0 * (modal / exact).log10()
-        );
+        println!("{:>22} |{line}", format!("{mic:?}"));
     }
 }

@@ -1,9 +1,11 @@
-//! The body in air as the engine runs it, against the frequency-domain BEM of the same body:
-//! the real-time body kernel, driven at the inner string's bridge by a known force, heard at
-//! a microphone 1 m in front of the skin through the asset's radiated fields.
+//! The body in air as the engine runs it: the real-time body kernel, driven at the inner
+//! string's bridge by a known force, heard at a microphone 1 m in front of the skin through
+//! the asset's compact sources, against the same law in the frequency domain; and the asset's
+//! air against the physics it must hold.
 
+use erhu::acoustics::Air;
 use erhu::engine::body::InterfaceBody;
-use erhu::engine::microphone::{DelayLine, Fields};
+use erhu::engine::microphone::Microphones;
 use erhu::engine::trapezoid::{self, Trapezoid};
 use erhu::modal::air_body::AirOptions;
 use erhu::modal::asset::{AssetError, Medium, ModalAsset, ValidAsset};
@@ -60,11 +62,10 @@ fn engine_impulse_response(len: usize) -> Vec<f64> {
             0.0
         }
     });
-    let mut fields = Fields::new(air, &kept);
-    let delay = fields.gains(MIC).expect("microphone");
-    kernel.set_microphone(0, |k| fields.velocity[k], |k| fields.acceleration[k]);
-    let mut line = DelayLine::new(FS, air.sound_speed);
-    line.set_delay(delay, FS);
+    let sources = &air.sources;
+    kernel.set_sources(|k| sources.skin[kept[k]], |k| sources.walls[kept[k]]);
+    let mut mics = Microphones::new(air, FS);
+    mics.place(0, MIC).expect("microphone");
     (0..len)
         .map(|n| {
             kernel.interface_free();
@@ -72,7 +73,8 @@ fn engine_impulse_response(len: usize) -> Vec<f64> {
             let mut lambda = [0.0; 16];
             lambda[0] = if n == 0 { -1.0 } else { 0.0 };
             kernel.commit(&lambda);
-            line.process(kernel.microphones()[0])
+            let [skin, walls] = kernel.sources();
+            mics.process(skin, walls)[0]
         })
         .collect()
 }
@@ -105,41 +107,48 @@ fn an_asset_without_the_air_says_so() {
     let err = read.body_in(Medium::Air).unwrap_err();
     assert!(matches!(err, AssetError::NoAir(1)), "{err}");
     assert!(err.to_string().contains("erhu reduce"), "{err}");
+    // Version 2's air had no compact sources: it reads, without the air, and says so.
+    let mut two = asset().clone().into_inner();
+    two.format_version = 2;
+    let read = ModalAsset::from_bytes(&two.to_bytes()).expect("a version-2 asset still reads");
+    assert!(read.air.is_none());
+    let err = read.body_in(Medium::Air).unwrap_err();
+    assert!(matches!(err, AssetError::NoAir(2)), "{err}");
 }
 
 #[test]
 fn the_engine_runs_its_radiation_law_in_time() {
-    // The engine's microphone is, per mode, p = Re h̃ · v + (Im h̃ / ω) · a after the
-    // propagation delay. Its struck response, Fourier-transformed, against that law written
-    // in the frequency domain with the continuous-time modes. The trapezoidal rule is
-    // prewarped to each mode's own frequency; between the modes its tails see the bilinear
-    // map's warp, a relative error of about (ωh)²/12 (0.045, 0.19 dB, at the top band's
-    // upper edge, 5.7 kHz at 48 kHz), and the cubic delay line loses under 0.05 dB there:
-    // 0.25 dB in all. f32 rounding is 1e-7.
+    // The engine's microphone hears three monopoles (the skin's front face, the walls', the
+    // open back through the tube's resonances) after their delays. Its struck response,
+    // Fourier-transformed, against that law written in the frequency domain with the
+    // continuous-time modes. The trapezoidal rule is prewarped to each mode's own frequency;
+    // between the modes its tails see the bilinear map's warp, a relative error of about
+    // (ωh)²/12 (0.045, 0.19 dB, at the top band's upper edge, 5.7 kHz at 48 kHz). The tube's
+    // sections are prewarped to its resonances and warp the same way between them, which in
+    // the dips of |T| between the resonances moves the back's strength by up to 6.7% at
+    // 5 kHz (0.56 dB, the filters' own test); the cubic delay lines lose under 0.05 dB. The
+    // back is one of three sources: 0.6 dB in all (measured 0.42 at 3.2 and 5.1 kHz). f32
+    // rounding is 1e-7.
     let asset = asset();
     let air = asset.air().unwrap();
+    let medium = Air::new(air.density, air.sound_speed).unwrap();
     let body = &air.body;
     let bridge = asset.point("inner_bridge").unwrap();
     let kept: Vec<usize> = (0..body.omega.len())
         .filter(|&k| trapezoid::representable(body.omega[k], FS))
         .collect();
-    let mut fields = Fields::new(air, &kept);
-    let delay = fields.gains(MIC).unwrap();
     let law = |f: f64| -> c64 {
         let w = TAU * f;
         let jw = c64::new(0.0, w);
-        let sum: c64 = kept
-            .iter()
-            .enumerate()
-            .map(|(i, &k)| {
+        kept.iter()
+            .map(|&k| {
                 let o = body.omega[k];
                 let z = body.damping_default[k];
                 let d = body.points[bridge].shapes[k][2];
                 let v = jw * d / c64::new(o * o - w * w, 2.0 * z * o * w);
-                (fields.velocity[i] + jw * fields.acceleration[i]) * v
+                air.sources.transfer(k, w, MIC, medium) * v
             })
-            .sum();
-        sum * c64::new((w * delay).cos(), -(w * delay).sin())
+            .sum()
     };
     let response = engine_impulse_response(1 << 17);
     assert!(response.iter().all(|p| p.is_finite()));
@@ -156,7 +165,7 @@ fn the_engine_runs_its_radiation_law_in_time() {
         println!("band {centre:.0} Hz: engine {db:+.3} dB against its law");
         worst = worst.max(db.abs());
     }
-    assert!(worst < 0.25, "{worst} dB");
+    assert!(worst < 0.6, "{worst} dB");
 }
 
 #[test]
@@ -219,7 +228,7 @@ fn the_skin_radiates_and_the_tube_joins_it() {
 fn a_microphone_on_the_body_is_refused() {
     let asset = asset();
     let air = asset.air().unwrap();
-    let mut fields = Fields::new(air, &[0, 1, 2]);
+    let mut mics = Microphones::new(air, FS);
     let centre = air.centre;
     for bad in [
         centre,
@@ -227,9 +236,61 @@ fn a_microphone_on_the_body_is_refused() {
         [f64::NAN, 0.0, 1.0],
         [0.0, 0.0, 100.0],
     ] {
-        let err = fields.gains(bad).unwrap_err();
+        let err = mics.place(0, bad).unwrap_err();
         println!("{err}");
         assert!(!err.to_string().is_empty());
     }
-    assert!(fields.gains(MIC).is_ok());
+    assert!(mics.place(0, MIC).is_ok());
+}
+
+#[test]
+fn the_compact_sources_hear_the_bem_below_the_tube_resonance() {
+    // The microphone law against the coupled BEM (the body's modes with the air's load,
+    // eq. 2 at the microphone) per third-octave band, 1 m in front of the skin and 1 m behind
+    // the open back, in the bands below the tube's first resonance (160-403 Hz). There the box
+    // is compact (its depth is under a sixth of the wavelength, the skin's ka ≤ 0.3): the skin
+    // and the back are a dipole, which a law fitted at each mode's own frequency misses by
+    // 13-41 dB. Two errors are known: the point sources' O((ka)²), under 0.4 dB; and the body
+    // in air's own excess, its modes' sum with each mode's exact BEM field being 2.7-3.6 dB
+    // above the coupled solution here (the roots' static compliance, examples/air_law_exact):
+    // 4 dB. Above, where the faces are no longer small, the law errs by up to 14 dB (1.3 kHz on
+    // the axis, where the compact front and back cancel and the real faces do not): measured
+    // by examples/air_mic_vs_bem and documented, not asserted.
+    use erhu::modal::air::AirGrid;
+    use erhu::modal::preset::DampingPreset;
+    use erhu::offline::radiate::{RadiateOptions, radiate, realtime_transfer};
+    let mics = [MIC, [0.0, 0.0, -1.0]];
+    let bands: Vec<f64> = (0..5).map(|b| 160.0 * 2f64.powf(b as f64 / 3.0)).collect();
+    let frequencies: Vec<f64> = bands
+        .iter()
+        .flat_map(|c| (0..5).map(move |i| c * 2f64.powf((i as f64 - 2.0) / 15.0)))
+        .collect();
+    let rows = radiate(
+        &model(),
+        &RadiateOptions {
+            frequencies,
+            microphones: mics.to_vec(),
+            max_mode_hz: 10_000.0,
+            damping: DampingPreset::Default,
+            air: Air::default(),
+            grid: AirGrid::Structural,
+        },
+        &mut |_, _| {},
+    )
+    .expect("radiate");
+    for (m, &mic) in mics.iter().enumerate() {
+        for (b, centre) in bands.iter().enumerate() {
+            let (mut exact, mut modal) = (0.0, 0.0);
+            for row in &rows[5 * b..5 * b + 5] {
+                exact += row.coupled[m].norm_sqr();
+                modal += realtime_transfer(asset(), row.frequency, &mics).unwrap()[m].norm_sqr();
+            }
+            let db = 10.0 * (modal / exact).log10();
+            println!("mic {mic:?}, band {centre:.0} Hz: law {db:+.2} dB against the BEM");
+            assert!(
+                db.abs() < 4.0,
+                "mic {mic:?}, band {centre:.0} Hz: {db:+.2} dB"
+            );
+        }
+    }
 }

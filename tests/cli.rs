@@ -173,8 +173,9 @@ fn radiate_writes_a_transfer_per_microphone() {
     let csv = std::fs::read_to_string(dir.path().join("transfer.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(header.len(), 1 + 2 * 4 + 2, "{header:?}");
+    assert_eq!(header.len(), 1 + 2 * 6 + 2, "{header:?}");
     assert!(header.contains(&"mic1_coupled_db") && header.contains(&"receiver_in_vacuo_db"));
+    assert!(header.contains(&"mic1_realtime_db"), "{header:?}");
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
@@ -309,4 +310,84 @@ fn render_in_air_needs_an_asset_with_the_air() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("no air"), "{}", stderr(&o));
     assert!(!refused.exists(), "nothing half-written");
+}
+
+#[test]
+fn render_hears_microphones_one_channel_each() {
+    let dir = tempfile::tempdir().unwrap();
+    let wav = dir.path().join("mics.wav");
+    let probe = dir.path().join("mics.csv");
+    let o = erhu(&[
+        "render",
+        "--string",
+        "inner",
+        "--duration",
+        "0.3",
+        "--output",
+        "mic",
+        "--mic",
+        "0,0,1",
+        "--mic",
+        "0.5,0,0.8",
+        "--probe",
+        probe.to_str().unwrap(),
+        "--out",
+        wav.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("Pa"), "{}", stderr(&o));
+    let mut reader = hound::WavReader::open(&wav).unwrap();
+    assert_eq!(reader.spec().channels, 2);
+    let samples: Vec<f32> = reader.samples::<f32>().map(|s| s.unwrap()).collect();
+    assert_eq!(samples.len(), 2 * (0.3 * 48_000.0) as usize);
+    assert!(samples.iter().all(|s| s.is_finite()));
+    // Peak-normalised together: the louder channel reaches -1 dBFS, both sound.
+    let peak = |c: usize| {
+        samples
+            .iter()
+            .skip(c)
+            .step_by(2)
+            .fold(0.0f32, |m, s| m.max(s.abs()))
+    };
+    let (a, b) = (peak(0), peak(1));
+    assert!((a.max(b) - 10f32.powf(-1.0 / 20.0)).abs() < 1e-3, "{a} {b}");
+    assert!(a.min(b) > 0.1 * a.max(b), "{a} {b}");
+    let text = std::fs::read_to_string(&probe).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(
+        header.ends_with(",receiver_vel,pressure_0,pressure_1"),
+        "{header}"
+    );
+    let row: Vec<&str> = text.lines().nth(1000).unwrap().split(',').collect();
+    assert_eq!(row.len(), header.split(',').count());
+}
+
+#[test]
+fn render_refuses_microphones_it_cannot_hear_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let wav = dir.path().join("refused.wav");
+    for (args, says) in [
+        (&["--output", "mic", "--medium", "vacuum"][..], "air"),
+        (&["--mic", "0,0,0.01"][..], "inside"),
+        (&["--mic", "1,2"][..], "X,Y,Z"),
+        (&["--mic", "0,0,nan"][..], "finite"),
+        (
+            &["--model", "kishi", "--output", "bridge", "--mic", "0,0,1"][..],
+            "coupled",
+        ),
+        (&["--mic", "0,0,100"][..], "beyond"),
+    ] {
+        let mut all = vec![
+            "render",
+            "--duration",
+            "0.1",
+            "--out",
+            wav.to_str().unwrap(),
+        ];
+        all.extend_from_slice(args);
+        let o = erhu(&all);
+        assert!(!o.status.success(), "{args:?} was accepted");
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+        assert!(!wav.exists(), "{args:?}: nothing half-written");
+    }
 }

@@ -20,6 +20,7 @@ pub mod radiation;
 pub mod resonance;
 pub mod shapes;
 pub mod space;
+pub mod tube;
 
 pub use air::Air;
 pub use grid::{Grid, GridError, Triangle};
@@ -27,3 +28,4 @@ pub use modal_load::{ModalLoad, NodalShapes};
 pub use node_map::{NodeMap, OffSurface};
 pub use radiation::{Jump, Radiation, RadiationError};
 pub use space::LinearSpace;
+pub use tube::{OpenTube, Resonance, Resonances};

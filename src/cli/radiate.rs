@@ -7,8 +7,14 @@ use erhu::acoustics::Air;
 use erhu::figures::radiation::{db, transfer_png};
 use erhu::figures::write_atomic;
 use erhu::modal::air::AirGrid;
+use erhu::modal::air_body::AirOptions;
+use erhu::modal::asset::{ModalAsset, ValidAsset};
+use erhu::modal::reduce::{ReduceOptions, reduce};
 use erhu::model::ErhuModel;
-use erhu::offline::radiate::{RadiateOptions, TransferRow, log_frequencies, radiate};
+use erhu::model::MeshSize;
+use erhu::offline::radiate::{
+    RadiateOptions, TransferRow, log_frequencies, radiate, realtime_transfer,
+};
 use std::fmt::Write;
 use std::path::PathBuf;
 
@@ -34,6 +40,11 @@ pub struct Args {
     /// Damping preset of the body's modes.
     #[arg(long, value_enum, default_value = "default")]
     damping: DampingArg,
+    /// The real-time model to set beside the BEM: a modal asset with the air of the same
+    /// mesh (default: the built-in one for the paper mesh; for the coarse mesh one is
+    /// reduced on the fly, about a minute).
+    #[arg(long)]
+    asset: Option<PathBuf>,
     /// Directory for transfer.csv and transfer.png (created if missing).
     #[arg(long)]
     out: PathBuf,
@@ -113,20 +124,22 @@ fn csv(rows: &[TransferRow], mics: &[[f64; 3]]) -> String {
     for i in 0..mics.len() {
         let _ = write!(
             s,
-            ",mic{i}_coupled_db,mic{i}_coupled_phase_deg,mic{i}_in_vacuo_db,mic{i}_in_vacuo_phase_deg"
+            ",mic{i}_coupled_db,mic{i}_coupled_phase_deg,mic{i}_in_vacuo_db,mic{i}_in_vacuo_phase_deg,mic{i}_realtime_db,mic{i}_realtime_phase_deg"
         );
     }
     s.push_str(",receiver_coupled_db,receiver_in_vacuo_db\n");
     for r in rows {
         let _ = write!(s, "{:.4}", r.frequency);
-        for (c, v) in r.coupled.iter().zip(&r.in_vacuo) {
+        for ((c, v), t) in r.coupled.iter().zip(&r.in_vacuo).zip(&r.realtime) {
             let _ = write!(
                 s,
-                ",{:.4},{:.2},{:.4},{:.2}",
+                ",{:.4},{:.2},{:.4},{:.2},{:.4},{:.2}",
                 db(*c),
                 c.arg().to_degrees(),
                 db(*v),
-                v.arg().to_degrees()
+                v.arg().to_degrees(),
+                db(*t),
+                t.arg().to_degrees()
             );
         }
         let _ = writeln!(
@@ -157,12 +170,22 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         grid: air_grid(a.air_size),
     };
     erhu::offline::radiate::check_microphones(&model, &mics)?;
+    let asset = realtime_asset(&a, a.mesh.into())?;
+    let heard = erhu::engine::microphone::Microphones::new(asset.air()?, 48_000.0);
+    for (i, &mic) in mics.iter().enumerate() {
+        heard
+            .check(mic)
+            .with_context(|| format!("microphone {i} for the real-time model"))?;
+    }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let bar = super::progress_bar(opts.frequencies.len() as u64, "frequencies");
     bar.set_message("BEM");
     let start = std::time::Instant::now();
-    let rows = radiate(&model, &opts, &mut |done, _| bar.set_position(done as u64))?;
+    let mut rows = radiate(&model, &opts, &mut |done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
+    for r in &mut rows {
+        r.realtime = realtime_transfer(&asset, r.frequency, &mics)?;
+    }
     let png = transfer_png(
         &rows,
         0,
@@ -181,4 +204,35 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The asset whose real-time law is set beside the BEM: `--asset`, the built-in one, or (for
+/// the coarse mesh) one reduced now; its mesh must be the BEM's.
+fn realtime_asset(a: &Args, mesh: MeshSize) -> anyhow::Result<ValidAsset> {
+    let asset = match (&a.asset, mesh) {
+        (Some(p), _) => ModalAsset::load(p).with_context(|| format!("loading {}", p.display()))?,
+        (None, MeshSize::Paper) => ModalAsset::embedded(),
+        (None, MeshSize::Coarse) => {
+            let bar = super::progress_bar(1, "stages");
+            bar.set_message("reducing the coarse body for the real-time column");
+            let asset = reduce(
+                &ErhuModel::paper(MeshSize::Coarse),
+                &ReduceOptions {
+                    max_freq_hz: 20_000.0,
+                    validation_freq_hz: 500.0,
+                    air: Some(AirOptions::default()),
+                },
+                &mut |_, _, _| bar.tick(),
+            )?;
+            bar.finish_and_clear();
+            asset
+        }
+    };
+    anyhow::ensure!(
+        asset.mesh == mesh,
+        "the asset is of the {:?} mesh, the BEM of the {mesh:?} one: give --mesh or --asset to match",
+        asset.mesh
+    );
+    asset.air()?;
+    Ok(asset)
 }

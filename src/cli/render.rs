@@ -6,7 +6,9 @@ use erhu::engine::friction::FrictionLaw;
 use erhu::engine::voice::Model;
 use erhu::modal::asset::{Medium, ModalAsset};
 use erhu::model::StringId;
-use erhu::offline::render::{ProbeRow, RenderSettings, Slide, Tuning, Vibrato, render};
+use erhu::offline::render::{
+    MicPositions, ProbeRow, RenderSettings, Slide, Tuning, Vibrato, render,
+};
 use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -37,6 +39,9 @@ pub enum StringArg {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum OutputArg {
+    /// Sound pressure at the microphones (`--mic`; 1 m in front of the skin by default, as
+    /// fig. 20c), one WAV channel each; the body in air.
+    Mic,
     /// Skin-normal velocity at the receiving point (fig. 15).
     Receiver,
     /// The string's force on the bridge along y_S (fig. 16a).
@@ -84,7 +89,8 @@ pub struct Args {
     duration: f64,
     #[arg(long, default_value = "48000", allow_hyphen_values = true)]
     sample_rate: f64,
-    /// WAV file to write (32-bit float, mono, peak-normalised to -1 dBFS).
+    /// WAV file to write (32-bit float, peak-normalised to -1 dBFS; one channel, or one per
+    /// microphone).
     #[arg(long)]
     out: PathBuf,
     /// CSV of the bow point, contact and outputs, one row per sample.
@@ -93,6 +99,11 @@ pub struct Args {
     /// What the WAV holds; default: the receiver, or the bridge for `kishi`.
     #[arg(long, value_enum)]
     output: Option<OutputArg>,
+    /// A microphone at X,Y,Z (m; z out of the skin, y up the neck), in the body's air;
+    /// repeat for several (a channel each with `--output mic`, a `pressure_N` probe column
+    /// each). At least 0.25 m from the soundbox's centre.
+    #[arg(long = "mic", value_parser = parse_position, allow_hyphen_values = true)]
+    mics: Vec<[f64; 3]>,
     /// Slide the finger to this note (name or MIDI number) while bowing.
     #[arg(long)]
     slide_to: Option<String>,
@@ -112,18 +123,37 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "notes")]
     tuning: TuningArg,
     /// The body in vacuo (the paper's) or loaded by the air around and inside it (needs an
-    /// asset with the air, as the built-in one is).
-    #[arg(long, value_enum, default_value = "vacuum")]
-    medium: MediumArg,
+    /// asset with the air, as the built-in one is); default: air with microphones, vacuum
+    /// without.
+    #[arg(long, value_enum)]
+    medium: Option<MediumArg>,
     /// Modal asset to use instead of the built-in paper-mesh one.
     #[arg(long)]
     asset: Option<PathBuf>,
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum MediumArg {
     Vacuum,
     Air,
+}
+
+/// `X,Y,Z` in metres.
+fn parse_position(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("`{s}` is not X,Y,Z (three numbers in metres)"));
+    }
+    let mut at = [0.0; 3];
+    for (x, p) in at.iter_mut().zip(&parts) {
+        *x = p
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("`{p}` in `{s}` is not a finite number"))?;
+    }
+    Ok(at)
 }
 
 /// `A4`, `C#5`, `Bb3` or a MIDI number, to Hz (equal temperament, A4 = 440 Hz).
@@ -184,8 +214,22 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     } else {
         OutputArg::Receiver
     });
-    if model == Model::Kishi && output == OutputArg::Receiver {
+    if model == Model::Kishi && output != OutputArg::Bridge {
         bail!("the kishi model has no body: use --output bridge");
+    }
+    let mut mics = a.mics.clone();
+    if output == OutputArg::Mic && mics.is_empty() {
+        mics.push([0.0, 0.0, 1.0]);
+    }
+    let medium = match (a.medium, mics.is_empty()) {
+        (Some(MediumArg::Vacuum), false) => {
+            bail!("microphones hear the body in air: drop --medium vacuum or the microphones")
+        }
+        (Some(MediumArg::Vacuum), true) | (None, true) => Medium::Vacuum,
+        (Some(MediumArg::Air), _) | (None, false) => Medium::Air,
+    };
+    if !mics.is_empty() && model != Model::Coupled {
+        bail!("microphones hear the coupled model only: drop --model or the microphones");
     }
     let asset = match &a.asset {
         Some(p) => ModalAsset::load(p).with_context(|| format!("loading {}", p.display()))?,
@@ -218,10 +262,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             TuningArg::Notes => Tuning::Notes,
             TuningArg::Table => Tuning::Table,
         },
-        medium: match a.medium {
-            MediumArg::Vacuum => Medium::Vacuum,
-            MediumArg::Air => Medium::Air,
-        },
+        medium,
+        microphones: MicPositions::new(&mics)?,
         slide: match &a.slide_to {
             Some(n) => Some(Slide {
                 to_hz: note_to_hz(n)?,
@@ -239,14 +281,20 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         Vec::with_capacity((a.duration.max(0.0) * a.sample_rate.max(0.0)).min(1e9) as usize);
     render(&asset, &settings, |r| rows.push(*r))?;
 
+    // Interleaved channels: one per microphone, or the one structural output.
+    let channels = if output == OutputArg::Mic {
+        mics.len()
+    } else {
+        1
+    };
     let audio: Vec<f64> = rows
         .iter()
-        .map(|r| {
-            if output == OutputArg::Receiver {
-                r.receiver_vel
-            } else {
-                r.bridge_force[0]
-            }
+        .flat_map(|r| {
+            (0..channels).map(move |c| match output {
+                OutputArg::Mic => r.pressure[c],
+                OutputArg::Receiver => r.receiver_vel,
+                OutputArg::Bridge => r.bridge_force[0],
+            })
         })
         .collect();
     let peak = audio.iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -257,7 +305,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     };
     write_atomic(&a.out, |tmp| {
         let spec = hound::WavSpec {
-            channels: 1,
+            channels: channels as u16,
             sample_rate: a.sample_rate as u32,
             bits_per_sample: 32,
             sample_format: hound::SampleFormat::Float,
@@ -274,23 +322,28 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(p) = &a.probe {
         write_atomic(p, |tmp| {
             let mut w = BufWriter::new(fs::File::create(tmp).with_context(|| format!("cannot create {}", p.display()))?);
-            writeln!(w, "t,disp_y,disp_z,vel_y,vel_z,vel_bow,friction,bridge_force_y,bridge_force_z,receiver_vel")?;
+            let pressures: String = (0..mics.len()).map(|m| format!(",pressure_{m}")).collect();
+            writeln!(w, "t,disp_y,disp_z,vel_y,vel_z,vel_bow,friction,bridge_force_y,bridge_force_z,receiver_vel{pressures}")?;
             for r in &rows {
-                writeln!(
+                write!(
                     w,
                     "{:.9},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
                     r.t, r.disp[0], r.disp[1], r.vel[0], r.vel[1], r.vel_bow, r.friction, r.bridge_force[0], r.bridge_force[1], r.receiver_vel
                 )?;
+                for p in &r.pressure[..mics.len()] {
+                    write!(w, ",{p:e}")?;
+                }
+                writeln!(w)?;
             }
             w.flush()?;
             Ok(())
         })
         .with_context(|| format!("writing {}", p.display()))?;
     }
-    let unit = if output == OutputArg::Receiver {
-        "m/s"
-    } else {
-        "N"
+    let unit = match output {
+        OutputArg::Mic => "Pa",
+        OutputArg::Receiver => "m/s",
+        OutputArg::Bridge => "N",
     };
     eprintln!(
         "wrote {} ({:.2} s, peak {peak:.4e} {unit} = -1 dBFS)",

@@ -94,10 +94,9 @@ impl DrivenBody {
 /// Interface rows the coupled body is projected on: two strings, two ends, four axes.
 pub const INTERFACE_ROWS: usize = 16;
 
-/// Microphones the body can be heard at.
-pub const MICROPHONES: usize = 2;
-/// Gain rows of the microphones: a velocity and an acceleration row each.
-const MIC_ROWS: usize = 2 * MICROPHONES;
+/// Compact sources the body radiates through (the skin's front face and the walls' outer
+/// faces): one acceleration-gain row each, whatever the number of microphones.
+pub const SOURCES: usize = 2;
 
 /// Padding of the body's f32 vectors: the widest vector (AVX-512, 16 × f32).
 const PAD32: usize = 16;
@@ -149,15 +148,15 @@ pub struct InterfaceBody {
     dinv: Vec<f32>,
     /// Receiving-point shape (skin normal) per mode.
     receiver: Vec<f32>,
-    /// Each microphone's pressure per unit modal velocity and per unit modal acceleration,
-    /// blocked like `shapes` (for each group of modes: mic 0's velocity gains, its
-    /// acceleration gains, then mic 1's), stepped only while `listening`.
-    mics: Vec<f32>,
-    /// Row-major `MIC_ROWS × padded len` copy, to lay `mics` out again.
-    mics_by_row: Vec<f32>,
+    /// Each source's volume acceleration per unit modal acceleration, blocked like `shapes`
+    /// (for each group of modes: the skin's gains, then the walls'), stepped only while
+    /// `listening`.
+    sources: Vec<f32>,
+    /// Row-major `SOURCES × padded len` copy, to lay `sources` out again.
+    sources_by_row: Vec<f32>,
     listening: bool,
-    /// The microphones' undelayed pressures at the last commit.
-    mic_out: [f64; MICROPHONES],
+    /// The sources' volume accelerations at the last commit (m³/s²).
+    source_out: [f64; SOURCES],
     /// Shapes of the live rows (in the order of `live`, then zero rows up to a multiple of
     /// four, `stored_rows`), blocked mode-major for the passes' vector width (`isa`'s f32
     /// lanes): for each group of that many modes, each row's values in turn. One pointer walks
@@ -227,14 +226,14 @@ impl<const R: usize> WithSimd for ForcePass<'_, R> {
 
 /// The second pass: with `commit`, step every mode under `InterfaceBody::force`; then
 /// predict the next sample's free interface displacements on the `R` stored rows. Returns
-/// the receiver velocity and (with `MICS`) the microphones' pressures when committing, and
-/// the displacements.
+/// the receiver velocity and (with `MICS`) the sources' volume accelerations when committing,
+/// and the displacements.
 struct StepPass<'a, const R: usize, const MICS: bool> {
     body: &'a mut InterfaceBody,
     commit: bool,
 }
 
-type StepOutput<const R: usize> = (f32, [f32; MICROPHONES], [f32; R]);
+type StepOutput<const R: usize> = (f32, [f32; SOURCES], [f32; R]);
 
 impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
     type Output = StepOutput<R>;
@@ -255,7 +254,7 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
         let n = x.len();
         let (blocks, _) = S::as_simd_f32s(&b.shapes[..R * np]).0.as_chunks::<R>();
         let blocks = &blocks[..n];
-        let (mic_blocks, _) = S::as_simd_f32s(&b.mics).0.as_chunks::<MIC_ROWS>();
+        let (source_blocks, _) = S::as_simd_f32s(&b.sources).0.as_chunks::<SOURCES>();
         let (stiffness, damping, dinv) = (&stiffness[..n], &damping[..n], &dinv[..n]);
         let (rec, force) = (&rec[..n], &force[..n]);
         let (v, a) = (&mut v[..n], &mut a[..n]);
@@ -267,7 +266,7 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
         );
         let zero = simd.splat_f32s(0.0);
         let mut out = zero;
-        let mut heard = [zero; MICROPHONES];
+        let mut heard = [zero; SOURCES];
         let mut u = [zero; R];
         // Minus the free acceleration and the free displacement after a sample from (x, v, a).
         let free = |xj, vj, aj, j: usize| {
@@ -291,10 +290,9 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
                 a[j] = aj;
                 out = simd.mul_add_e_f32s(rec[j], vj, out);
                 if MICS {
-                    let g = &mic_blocks[j];
-                    for (m, p) in heard.iter_mut().enumerate() {
-                        *p = simd.mul_add_e_f32s(g[2 * m], vj, *p);
-                        *p = simd.mul_add_e_f32s(g[2 * m + 1], aj, *p);
+                    let g = &source_blocks[j];
+                    for (q, g) in heard.iter_mut().zip(g) {
+                        *q = simd.mul_add_e_f32s(*g, aj, *q);
                     }
                 }
             }
@@ -309,11 +307,11 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
         for i in 0..R {
             sums[i] = simd.reduce_sum_f32s(u[i]);
         }
-        let mut mics = [0.0f32; MICROPHONES];
-        for (m, p) in mics.iter_mut().zip(heard) {
-            *m = simd.reduce_sum_f32s(p);
+        let mut sources = [0.0f32; SOURCES];
+        for (s, q) in sources.iter_mut().zip(heard) {
+            *s = simd.reduce_sum_f32s(q);
         }
-        (simd.reduce_sum_f32s(out), mics, sums)
+        (simd.reduce_sum_f32s(out), sources, sums)
     }
 }
 
@@ -348,10 +346,10 @@ impl InterfaceBody {
             damping: per_mode(&|k| modes[k].damping / modes[k].d),
             dinv: per_mode(&|k| 1.0 / modes[k].d),
             receiver: per_mode(&|k| receiver[k]),
-            mics: vec![0.0; MIC_ROWS * np],
-            mics_by_row: vec![0.0; MIC_ROWS * np],
+            sources: vec![0.0; SOURCES * np],
+            sources_by_row: vec![0.0; SOURCES * np],
             listening: false,
-            mic_out: [0.0; MICROPHONES],
+            source_out: [0.0; SOURCES],
             shapes: vec![0.0; INTERFACE_ROWS * np],
             shapes_by_row: vec![0.0; INTERFACE_ROWS * np],
             stored_rows: 4,
@@ -411,40 +409,29 @@ impl InterfaceBody {
         self.ready = false;
     }
 
-    /// Blocks `shapes_by_row` and `mics_by_row` for the pass's vector width.
+    /// Blocks `shapes_by_row` and `sources_by_row` for the pass's vector width.
     fn lay_out(&mut self) {
         let (np, rows, lanes) = (self.x.len(), self.stored_rows, self.isa.f32_lanes());
         block(&self.shapes_by_row, np, rows, lanes, &mut self.shapes);
-        self.lay_out_mics();
+        block(&self.sources_by_row, np, SOURCES, lanes, &mut self.sources);
     }
 
-    /// Blocks `mics_by_row` alone (a microphone moved; the shapes did not).
-    fn lay_out_mics(&mut self) {
-        let (np, lanes) = (self.x.len(), self.isa.f32_lanes());
-        block(&self.mics_by_row, np, MIC_ROWS, lanes, &mut self.mics);
-    }
-
-    /// Microphone `mic`'s pressure per unit modal velocity and per unit modal acceleration
-    /// of each mode; from now on the microphones are stepped. Allocates nothing.
-    pub fn set_microphone(
-        &mut self,
-        mic: usize,
-        velocity: impl Fn(usize) -> f64,
-        acceleration: impl Fn(usize) -> f64,
-    ) {
+    /// Each source's volume velocity per unit modal velocity of each mode (m²), the skin's
+    /// and the walls'; from now on the sources are stepped. Allocates nothing.
+    pub fn set_sources(&mut self, skin: impl Fn(usize) -> f64, walls: impl Fn(usize) -> f64) {
         let np = self.x.len();
         for k in 0..self.len {
-            self.mics_by_row[2 * mic * np + k] = velocity(k) as f32;
-            self.mics_by_row[(2 * mic + 1) * np + k] = acceleration(k) as f32;
+            self.sources_by_row[k] = skin(k) as f32;
+            self.sources_by_row[np + k] = walls(k) as f32;
         }
         self.listening = true;
-        self.lay_out_mics();
+        self.lay_out();
     }
 
-    /// The microphones' pressures (undelayed) at the last commit; zero until
-    /// [`set_microphone`](Self::set_microphone).
-    pub fn microphones(&self) -> [f64; MICROPHONES] {
-        self.mic_out
+    /// The sources' volume accelerations (m³/s²: the skin's, the walls') at the last commit;
+    /// zero until [`set_sources`](Self::set_sources).
+    pub fn sources(&self) -> [f64; SOURCES] {
+        self.source_out
     }
 
     /// Mode `k`'s shape on row `i`, as stored.
@@ -501,7 +488,7 @@ impl InterfaceBody {
             );
         }
         let commit = lambda.is_some();
-        let (out, mics, u) = if self.listening {
+        let (out, sources, u) = if self.listening {
             self.isa
                 .dispatch(StepPass::<R, true> { body: self, commit }, StepPass::scalar)
         } else {
@@ -511,7 +498,7 @@ impl InterfaceBody {
             )
         };
         if commit {
-            self.mic_out = mics.map(f64::from);
+            self.source_out = sources.map(f64::from);
         }
         self.u_free = [0.0; INTERFACE_ROWS];
         for r in 0..count {
@@ -535,7 +522,7 @@ impl InterfaceBody {
         }
         self.ready = false;
         self.commits = 0;
-        self.mic_out = [0.0; MICROPHONES];
+        self.source_out = [0.0; SOURCES];
     }
 }
 
@@ -557,7 +544,7 @@ impl<const R: usize, const MICS: bool> StepPass<'_, R, MICS> {
         debug_assert_eq!((b.isa.f32_lanes(), b.stored_rows), (1, R));
         let h = b.h as f32;
         let (mut out, mut u) = (0.0, [0.0f32; R]);
-        let mut heard = [0.0f32; MICROPHONES];
+        let mut heard = [0.0f32; SOURCES];
         for k in 0..b.len {
             let (mut x, mut v, mut a) = (b.x[k], b.v[k], b.a[k]);
             let free = |x: f32, v: f32, a: f32| {
@@ -573,9 +560,9 @@ impl<const R: usize, const MICS: bool> StepPass<'_, R, MICS> {
                 (b.x[k], b.v[k], b.a[k]) = (x, v, a);
                 out += b.receiver[k] * v;
                 if MICS {
-                    let g = &b.mics[k * MIC_ROWS..(k + 1) * MIC_ROWS];
-                    for (m, p) in heard.iter_mut().enumerate() {
-                        *p += g[2 * m] * v + g[2 * m + 1] * a;
+                    let g = &b.sources[k * SOURCES..(k + 1) * SOURCES];
+                    for (q, g) in heard.iter_mut().zip(g) {
+                        *q += g * a;
                     }
                 }
             }

@@ -16,10 +16,10 @@
 // formulas; iterator chains would hide that.
 #![allow(clippy::needless_range_loop)]
 
-use super::body::{INTERFACE_ROWS, InterfaceBody, MICROPHONES};
+use super::body::{INTERFACE_ROWS, InterfaceBody};
 use super::bow::{BowInput, directions};
 use super::friction::{ContactForce, FrictionLaw, ThetaContact};
-use super::microphone::{DelayLine, Fields, MicrophoneError};
+use super::microphone::{MICROPHONES, MicrophoneError, Microphones};
 use super::segment::{Axis, AxisSpec, BowCommit, BowLoad, ModeDamping, Predicted, Segment};
 use super::simd::{Isa, Simd, WithSimd};
 use super::trapezoid::{self, Trapezoid};
@@ -108,15 +108,8 @@ pub struct Coupled {
     /// The bow's coupling to the interface solve, per transverse plane, refreshed by
     /// `set_length` (it depends on the lengths, not on the per-sample bow values).
     bow_coupling: BowCoupling,
-    /// In air: the modes' radiated fields, and each microphone's propagation delay.
-    listener: Option<Listener>,
-}
-
-/// What the microphones need beyond the body's gain rows.
-struct Listener {
-    fields: Fields,
-    delays: [DelayLine; MICROPHONES],
-    sample_rate: f64,
+    /// In air: the microphones that hear the body's compact sources.
+    listener: Option<Microphones>,
 }
 
 /// Per bowed plane b (y_S, z_S), with a unit bowing direction along it: `c[b]` maps λ to the
@@ -458,7 +451,18 @@ impl Coupled {
             }
         }
         let nb = body_modes.len();
-        let body_kernel = InterfaceBody::new(&body_modes, &receiver, h);
+        let mut body_kernel = InterfaceBody::new(&body_modes, &receiver, h);
+        let listener = match (s.medium, body_moves) {
+            (Medium::Air, true) => {
+                let air = asset
+                    .air()
+                    .map_err(|e| CoupledError::Asset(e.to_string()))?;
+                let sources = &air.sources;
+                body_kernel.set_sources(|k| sources.skin[kept[k]], |k| sources.walls[kept[k]]);
+                Some(Microphones::new(air, s.sample_rate))
+            }
+            _ => None,
+        };
         let seg_free: Vec<Vec<f64>> = segments
             .iter()
             .map(|sg| vec![0.0; sg.modes() + 2])
@@ -506,21 +510,7 @@ impl Coupled {
             shape_by_mode: vec![[0.0; MAX_ROWS]; nb],
             g_scratch: vec![0.0; 2 * nr * nr],
             bow_coupling: BowCoupling::default(),
-            listener: match (s.medium, body_moves) {
-                (Medium::Air, true) => {
-                    let air = asset
-                        .air()
-                        .map_err(|e| CoupledError::Asset(e.to_string()))?;
-                    Some(Listener {
-                        fields: Fields::new(air, &kept),
-                        delays: std::array::from_fn(|_| {
-                            DelayLine::new(s.sample_rate, air.sound_speed)
-                        }),
-                        sample_rate: s.sample_rate,
-                    })
-                }
-                _ => None,
-            },
+            listener,
         };
         for st in StringId::BOTH {
             let open_len = model.open_length[st.index()];
@@ -536,16 +526,11 @@ impl Coupled {
     }
 
     /// Places microphone `index` (`0..MICROPHONES`) at `position` (m, the instrument's axes:
-    /// z out of the skin): its gains on every mode and its propagation delay. Allocates
-    /// nothing; a jump in position is a jump in the sound (move it smoothly).
+    /// z out of the skin): its distance to each compact source. Allocates nothing; a jump in
+    /// position is a jump in the sound (move it smoothly).
     pub fn set_microphone(&mut self, index: usize, position: [f64; 3]) -> Result<(), CoupledError> {
         let listener = self.listener.as_mut().ok_or(CoupledError::NoMicrophones)?;
-        let index = index.min(MICROPHONES - 1);
-        let delay = listener.fields.gains(position)?;
-        listener.delays[index].set_delay(delay, listener.sample_rate);
-        let f = &listener.fields;
-        self.body
-            .set_microphone(index, |k| f.velocity[k], |k| f.acceleration[k]);
+        listener.place(index, position)?;
         Ok(())
     }
 
@@ -935,13 +920,13 @@ impl Coupled {
             }
         }
         let receiver = self.body.commit(&lambda);
-        let mut pressure = [0.0; MICROPHONES];
-        if let Some(listener) = &mut self.listener {
-            let heard = self.body.microphones();
-            for (m, p) in pressure.iter_mut().enumerate() {
-                *p = listener.delays[m].process(heard[m]);
+        let pressure = match &mut self.listener {
+            Some(listener) => {
+                let [skin, walls] = self.body.sources();
+                listener.process(skin, walls)
             }
-        }
+            None => [0.0; MICROPHONES],
+        };
         let disp = [at_bow[0][0], at_bow[1][0]];
         let vel = [at_bow[0][1], at_bow[1][1]];
         // The string's force on the bridge is minus the body's force on the string end.
@@ -1040,7 +1025,7 @@ impl Coupled {
         self.body.reset();
         self.contact.reset();
         if let Some(listener) = &mut self.listener {
-            listener.delays.iter_mut().for_each(DelayLine::reset);
+            listener.reset();
         }
     }
 }

@@ -47,8 +47,12 @@ pub fn transfer_png(
         .iter()
         .map(|r| (r.frequency, db(r.in_vacuo[mic])))
         .collect();
+    let realtime: Vec<(f64, f64)> = rows
+        .iter()
+        .filter_map(|r| r.realtime.get(mic).map(|p| (r.frequency, db(*p))))
+        .collect();
     let (lo, hi) = (rows[0].frequency, rows[rows.len() - 1].frequency);
-    let y = range(coupled.iter().chain(&vacuo).map(|p| p.1));
+    let y = range(coupled.iter().chain(&vacuo).chain(&realtime).map(|p| p.1));
     png(1000, 520, |area| {
         let mut chart = ChartBuilder::on(area)
             .caption(caption, (FONT, 20))
@@ -76,7 +80,15 @@ pub fn transfer_png(
                 "body in vacuo, air driven one way (the paper)",
                 PALETTE[1],
             ),
+            (
+                &realtime,
+                "real-time model (modes in air, compact sources)",
+                PALETTE[2],
+            ),
         ] {
+            if points.is_empty() {
+                continue;
+            }
             chart
                 .draw_series(LineSeries::new(
                     points.iter().copied(),

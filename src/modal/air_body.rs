@@ -21,6 +21,7 @@
 use super::air::{AirError, AirGrid, AirSweep, BodyInAir, air_modes, air_surface};
 use super::analysis::{Modes, kinetic_shares};
 use super::asset::{AirBody, BodyModes, BodyPoint};
+use super::compact::{CompactSources, volume_velocities};
 use super::multipole::{MAX_DEGREE, Multipole, sphere_points};
 use super::preset::DampingPreset;
 use crate::acoustics::{Air, Grid, ModalLoad, Radiation};
@@ -76,6 +77,9 @@ const SAMPLES_PER_TERM: usize = 2;
 /// A mode whose `∫ v_n²` is below this fraction of the loudest one's does not move the
 /// surface: its field is zero (its radiation would be 90 dB below the loudest mode's).
 const SILENT_SURFACE: f64 = 1e-9;
+
+/// The skin's plane: the instrument's axes put the skin at z = 0, the box behind it.
+const SKIN_Z: f64 = 0.0;
 
 /// Where a mode of the body in air comes from.
 enum Source {
@@ -161,6 +165,22 @@ pub fn air_body(
                     .as_ref()
                     .expect("modes in or below the band have a velocity");
                 normal_velocity_square(grid, &|node| v[node])
+            }
+        })
+        .collect();
+    // Each mode's outward volume velocities, the skin's and the walls': the compact sources.
+    let volumes: Vec<(f64, f64)> = sources
+        .iter()
+        .zip(&velocities)
+        .map(|(s, v)| match (s, v) {
+            (Source::Above(i), _) => volume_velocities(&structural, SKIN_Z, &|node| {
+                translation(system, modes, node, *i)
+            }),
+            (_, v) => {
+                let v = v
+                    .as_ref()
+                    .expect("modes in or below the band have a velocity");
+                volume_velocities(grid, SKIN_Z, &|node| v[node])
             }
         })
         .collect();
@@ -314,6 +334,15 @@ pub fn air_body(
         points,
         residual_flexibility,
     };
+    let dims = &model.dimensions;
+    let compact = CompactSources::new(
+        volumes.iter().map(|v| v.0).collect(),
+        volumes.iter().map(|v| v.1).collect(),
+        [0.0, 0.0, SKIN_Z],
+        dims.box_depth,
+        1.5 * 3f64.sqrt() * dims.hex_radius().powi(2),
+        opts.air.sound_speed,
+    );
     Ok(AirBody {
         density: opts.air.density,
         sound_speed: opts.air.sound_speed,
@@ -326,6 +355,7 @@ pub fn air_body(
         fields,
         fit_error,
         surface_velocity: square,
+        sources: compact,
     })
 }
 

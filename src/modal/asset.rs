@@ -10,15 +10,19 @@
 //! The header makes a truncated, corrupt or foreign file fail with a message that says which,
 //! before any JSON is parsed; the version guards against files of another layout.
 
+use super::compact::CompactSources;
 use super::multipole::{MAX_DEGREE, Multipole};
 use super::preset::DampingPreset;
 use crate::fem::BeamSection;
 use crate::model::{Dimensions, Materials, MeshSize};
 
 /// Layout version of [`ModalAsset`]; bump on any change of its fields.
-pub const FORMAT_VERSION: u32 = 2;
-/// The oldest version still read: version 1 is version 2 without the air.
+pub const FORMAT_VERSION: u32 = 3;
+/// The oldest version still read: version 1 is version 3 without the air, and version 2's air
+/// lacks the compact sources the microphones hear, so it is read without its air.
 const OLDEST_VERSION: u32 = 1;
+/// The first version whose air the engine can hear.
+const AIR_VERSION: u32 = 3;
 const MAGIC: &str = "ERHU-MODAL-ASSET";
 
 /// The paper-mesh asset shipped with the program.
@@ -114,6 +118,10 @@ pub struct AirBody {
     /// `∫ v_n² dS` of each mode over one face of the skin and walls per unit modal velocity
     /// (m²): with the radiation damping, the mode's radiation efficiency.
     pub surface_velocity: Vec<f64>,
+    /// The radiation as compact sources: what the engine's microphones hear. Absent (empty)
+    /// in a version-2 file, whose air is not read.
+    #[serde(default)]
+    pub sources: CompactSources,
 }
 
 /// A mode of the full coupled instrument (eq. 13 with the strings), for validation.
@@ -198,7 +206,7 @@ pub enum AssetError {
     #[error("asset is inconsistent: {0}")]
     Inconsistent(String),
     #[error(
-        "this asset has no air (format version {0}, or reduced without it): re-run `erhu reduce` to add it"
+        "this asset has no air the microphones can hear (format version {0}, or reduced without it): re-run `erhu reduce` to add it"
     )]
     NoAir(u32),
     #[error("cannot read or write the asset: {0}")]
@@ -283,8 +291,11 @@ impl ModalAsset {
                 found,
             });
         }
-        let asset: ModalAsset =
+        let mut asset: ModalAsset =
             serde_json::from_slice(payload).map_err(|e| AssetError::Payload(e.to_string()))?;
+        if version < AIR_VERSION {
+            asset.air = None;
+        }
         if asset.format_version != version {
             return Err(AssetError::Header(format!(
                 "header says version {version}, payload {}",
@@ -330,8 +341,11 @@ impl ModalAsset {
                 found: self.format_version,
             });
         }
-        if self.format_version < 2 && self.air.is_some() {
-            return inconsistent("a version-1 asset cannot hold the air".into());
+        if self.format_version < AIR_VERSION && self.air.is_some() {
+            return inconsistent(format!(
+                "a version-{} asset's air is not read",
+                self.format_version
+            ));
         }
         in_range("max_freq_hz", self.max_freq_hz, 1.0, 1e6)?;
         in_range("validation_freq_hz", self.validation_freq_hz, 1.0, 1e6)?;
@@ -372,6 +386,7 @@ impl ModalAsset {
                 "{n} modes in air but air-share, radiation or field lists of other lengths"
             ));
         }
+        validate_sources(&air.sources, n)?;
         let same_points = air.body.points.len() == self.body.points.len()
             && air
                 .body
@@ -429,6 +444,41 @@ impl ModalAsset {
             .as_ref()
             .ok_or(AssetError::NoAir(self.format_version))
     }
+}
+
+/// The compact sources of `n` modes: the engine runs the tube's resonances as filters, so
+/// each must be a damped oscillator.
+fn validate_sources(s: &CompactSources, n: usize) -> Result<(), AssetError> {
+    if s.skin.len() != n || s.walls.len() != n {
+        return inconsistent(format!(
+            "{n} modes in air but {} skin and {} wall volume velocities",
+            s.skin.len(),
+            s.walls.len()
+        ));
+    }
+    // m² per unit modal velocity (kg^-½): a square metre of skin at a gram of modal mass.
+    for &q in s.skin.iter().chain(&s.walls) {
+        in_range("source volume velocity", q.abs(), 0.0, 1e3)?;
+    }
+    for c in [s.skin_centre, s.walls_centre, s.back_centre]
+        .iter()
+        .flatten()
+    {
+        in_range("source position (m)", c.abs(), 0.0, 10.0)?;
+    }
+    in_range("tube length (m)", s.tube_length, 1e-3, 10.0)?;
+    in_range("tube area (m²)", s.tube_area, 1e-6, 10.0)?;
+    in_range("tube constant", s.tube.constant.abs(), 0.0, 10.0)?;
+    for r in &s.tube.resonances {
+        let [re, im] = r.pole;
+        if !(re < 0.0 && re > -1e6 && im.abs() < 1e6) {
+            return inconsistent(format!(
+                "a tube resonance's pole {re:e}{im:+e}j is not damped"
+            ));
+        }
+        in_range("tube residue", r.residue[0].hypot(r.residue[1]), 0.0, 1e7)?;
+    }
+    Ok(())
 }
 
 /// The checks of one body's modes (in vacuo or in air).

@@ -5,6 +5,7 @@ pub mod air;
 pub mod air_body;
 pub mod analysis;
 pub mod asset;
+pub mod compact;
 pub mod dense;
 pub mod lanczos;
 pub mod multipole;

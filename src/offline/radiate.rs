@@ -14,6 +14,7 @@
 use crate::acoustics::{Air, RadiationError};
 pub use crate::modal::air::air_surface;
 use crate::modal::air::{AirError, AirGrid, BodyInAir, log_spaced};
+use crate::modal::asset::{AssetError, ValidAsset};
 use crate::modal::preset::DampingPreset;
 use crate::model::ErhuModel;
 use faer::c64;
@@ -46,6 +47,9 @@ pub struct TransferRow {
     /// Skin-normal velocity at the receiving point (m/s/N), coupled and in vacuo.
     pub receiver_coupled: c64,
     pub receiver_in_vacuo: c64,
+    /// The pressure at each microphone as the real-time model has it (the asset's body in
+    /// air heard through its compact sources, [`realtime_transfer`]); empty until asked.
+    pub realtime: Vec<c64>,
 }
 
 /// Why a radiation run failed.
@@ -136,8 +140,47 @@ pub fn radiate(
             in_vacuo: at_mics(&vacuo),
             receiver_coupled: body.at_receiver(&coupled),
             receiver_in_vacuo: body.at_receiver(&vacuo),
+            realtime: Vec::new(),
         });
         progress(done + 1, opts.frequencies.len());
     }
     Ok(rows)
+}
+
+/// The pressure at `mics` per newton along +z at the inner string's bridge, at `frequency`
+/// (Hz), as the real-time model has it: the asset's modes of the body in air (default
+/// damping), each heard through the compact sources (`modal::compact`). The law the engine
+/// runs per sample, in the frequency domain.
+pub fn realtime_transfer(
+    asset: &ValidAsset,
+    frequency: f64,
+    mics: &[[f64; 3]],
+) -> Result<Vec<c64>, AssetError> {
+    let air = asset.air()?;
+    let medium = Air {
+        density: air.density,
+        sound_speed: air.sound_speed,
+    };
+    let body = &air.body;
+    let bridge = asset
+        .point("inner_bridge")
+        .ok_or_else(|| AssetError::Inconsistent("no inner bridge point".into()))?;
+    let w = std::f64::consts::TAU * frequency;
+    let jw = c64::new(0.0, w);
+    let velocity: Vec<c64> = (0..body.omega.len())
+        .map(|k| {
+            let (o, z) = (body.omega[k], body.damping_default[k]);
+            jw * body.points[bridge].shapes[k][2] / c64::new(o * o - w * w, 2.0 * z * o * w)
+        })
+        .collect();
+    Ok(mics
+        .iter()
+        .map(|&mic| {
+            velocity
+                .iter()
+                .enumerate()
+                .map(|(k, v)| air.sources.transfer(k, w, mic, medium) * v)
+                .sum()
+        })
+        .collect())
 }

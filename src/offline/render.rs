@@ -4,6 +4,7 @@ use crate::engine::bow::{BowInput, directions};
 use crate::engine::coupled::{Coupled, CoupledError, CoupledSettings, SAMPLE_RATES};
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::{CONTROL_INTERVAL, FINGER_CLEARANCE};
+use crate::engine::microphone::MICROPHONES;
 use crate::engine::voice::{Model, Voice};
 use crate::modal::asset::{Medium, ValidAsset};
 use crate::modal::preset::DampingPreset;
@@ -34,6 +35,46 @@ pub struct RenderSettings {
     pub tuning: Tuning,
     /// The body in vacuo (the paper's) or loaded by the air.
     pub medium: Medium,
+    /// Where microphones hear the body in air (the coupled model's only).
+    pub microphones: MicPositions,
+}
+
+/// Up to [`MICROPHONES`] microphone positions (m, the instrument's axes: z out of the skin),
+/// held by value so that the settings stay `Copy`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MicPositions {
+    count: usize,
+    at: [[f64; 3]; MICROPHONES],
+}
+
+impl MicPositions {
+    /// The positions, or why there are too many.
+    pub fn new(positions: &[[f64; 3]]) -> Result<Self, RenderError> {
+        if positions.len() > MICROPHONES {
+            return Err(RenderError::Microphones(format!(
+                "{} microphones: at most {MICROPHONES}",
+                positions.len()
+            )));
+        }
+        let mut at = [[0.0; 3]; MICROPHONES];
+        at[..positions.len()].copy_from_slice(positions);
+        Ok(Self {
+            count: positions.len(),
+            at,
+        })
+    }
+
+    pub fn as_slice(&self) -> &[[f64; 3]] {
+        &self.at[..self.count]
+    }
+
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
 }
 
 /// How the pegs tune the open strings before a render.
@@ -75,6 +116,8 @@ pub struct ProbeRow {
     pub bridge_force: [f64; 2],
     /// Skin-normal velocity at the receiving point; NaN where the model has no body.
     pub receiver_vel: f64,
+    /// Sound pressure at each microphone of the settings (Pa), in their order; zero beyond.
+    pub pressure: [f64; MICROPHONES],
 }
 
 /// Why a render cannot start.
@@ -106,6 +149,8 @@ pub enum RenderError {
     Friction { mu_s: f64, mu_d: f64, v0: f64 },
     #[error("slide or vibrato out of range: {0}")]
     Finger(String),
+    #[error("microphones: {0}")]
+    Microphones(String),
     #[error(transparent)]
     Model(#[from] CoupledError),
 }
@@ -129,6 +174,7 @@ impl RenderSettings {
             vibrato: None,
             tuning: Tuning::Notes,
             medium: Medium::Vacuum,
+            microphones: MicPositions::default(),
         }
     }
 
@@ -293,7 +339,15 @@ pub fn render_with(
         body_max_hz: f64::INFINITY,
         medium: s.medium,
     };
+    if !s.microphones.is_empty() && (s.model != Model::Coupled || s.medium != Medium::Air) {
+        return Err(RenderError::Microphones(
+            "microphones hear the coupled model's body in air only (the coupled model with the air medium)".into(),
+        ));
+    }
     let mut voice = Voice::new(asset, s.model, &settings, s.law)?;
+    for (i, &at) in s.microphones.as_slice().iter().enumerate() {
+        voice.strings_mut().set_microphone(i, at)?;
+    }
     if s.tuning == Tuning::Notes {
         for st in StringId::BOTH {
             voice
@@ -331,6 +385,7 @@ pub fn render_with(
             friction: st.friction,
             bridge_force: st.bridge_force,
             receiver_vel: o.receiver_velocity.unwrap_or(f64::NAN),
+            pressure: st.pressure,
         };
         let observed = (s.model == Model::Coupled).then(|| voice.strings());
         sink(&row, observed);

@@ -1,0 +1,186 @@
+//! What each mode of the body in air radiates to a microphone at every frequency, not only
+//! its own: `h_k(ω) = Σ_m P_m(ω) x_mk` from the BEM's pressure per unit velocity of each
+//! in-vacuo basis mode, on the coarse body. Checks that the modes in air with their exact
+//! `h_k(ω)` give the coupled BEM's transfer (so what the microphone law misses is only the
+//! frequency dependence of `h_k`), and what a law exact at each mode's own frequency, held
+//! there, makes of it.
+//! `cargo run --release --example air_law_exact [X,Y,Z]` (cached in the temporary directory)
+
+use erhu::acoustics::Air;
+use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, air_modes, log_spaced};
+use erhu::modal::preset::DampingPreset;
+use erhu::model::{ErhuModel, MeshSize};
+use faer::c64;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
+
+#[derive(Serialize, Deserialize)]
+struct Data {
+    freqs: Vec<f64>,
+    truth: Vec<[f64; 2]>,
+    /// pressure[f][m] per unit velocity of basis mode m.
+    pressure: Vec<Vec<[f64; 2]>>,
+    omega: Vec<f64>,
+    zeta: Vec<f64>,
+    drive: Vec<f64>,
+    /// coordinates[k][m].
+    coordinates: Vec<Vec<f64>>,
+    band: usize,
+}
+
+fn c(v: [f64; 2]) -> c64 {
+    c64::new(v[0], v[1])
+}
+
+fn main() {
+    let mic: [f64; 3] = std::env::args()
+        .nth(1)
+        .map(|s| {
+            let v: Vec<f64> = s.split(',').map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .unwrap_or([0.0, 0.0, 1.0]);
+    let bands: Vec<f64> = (0..16).map(|b| 160.0 * 2f64.powf(b as f64 / 3.0)).collect();
+    let cache = std::env::temp_dir().join(format!(
+        "erhu_air_law_exact_{}_{}_{}.json",
+        mic[0], mic[1], mic[2]
+    ));
+    let data: Data = match std::fs::read_to_string(&cache) {
+        Ok(text) => serde_json::from_str(&text).unwrap(),
+        Err(_) => {
+            let model = ErhuModel::paper(MeshSize::Coarse);
+            let body = BodyInAir::new(
+                &model,
+                10_000.0,
+                DampingPreset::Default,
+                Air::default(),
+                AirGrid::Structural,
+            )
+            .unwrap();
+            let sweep = AirSweep::new(&body, 80.0, 5000.0, 40, &mut |_, _| {}).unwrap();
+            let roots = air_modes(&body, &sweep).unwrap();
+            let nb = body.len();
+            let unit = |i: usize| (0..nb).map(|m| f64::from(m == i)).collect::<Vec<_>>();
+            let mut omega = Vec::new();
+            let mut zeta = Vec::new();
+            let mut coordinates = Vec::new();
+            for i in 0..roots.below {
+                omega.push(body.omega[i]);
+                zeta.push(body.zeta[i]);
+                coordinates.push(unit(i));
+            }
+            for m in &roots.modes {
+                omega.push(m.omega);
+                zeta.push(m.zeta());
+                coordinates.push(m.coordinates.clone());
+            }
+            let band = roots.modes.len();
+            for i in roots.above..nb {
+                omega.push(body.omega[i]);
+                zeta.push(body.zeta[i]);
+                coordinates.push(unit(i));
+            }
+            let drive = coordinates
+                .iter()
+                .map(|x| x.iter().zip(&body.drive).map(|(a, b)| a * b).sum())
+                .collect();
+            let freqs: Vec<f64> = log_spaced(120.0, 6000.0, 160);
+            let mics = [Vector3::from(mic)];
+            let mut truth = Vec::new();
+            let mut pressure = Vec::new();
+            for &f in &freqs {
+                let load = body.load(f, &mics).unwrap();
+                let u = body.velocities(f, Some(&load));
+                let p: c64 = (0..nb).map(|m| load.pressure[(0, m)] * u[m]).sum();
+                truth.push([p.re, p.im]);
+                pressure.push(
+                    (0..nb)
+                        .map(|m| [load.pressure[(0, m)].re, load.pressure[(0, m)].im])
+                        .collect(),
+                );
+            }
+            let data = Data {
+                freqs,
+                truth,
+                pressure,
+                omega,
+                zeta,
+                drive,
+                coordinates,
+                band,
+            };
+            std::fs::write(&cache, serde_json::to_string(&data).unwrap()).unwrap();
+            data
+        }
+    };
+    let n = data.omega.len();
+    let h = |k: usize, fi: usize| -> c64 {
+        data.coordinates[k]
+            .iter()
+            .zip(&data.pressure[fi])
+            .map(|(x, p)| c(*p) * *x)
+            .sum()
+    };
+    let velocity = |k: usize, f: f64| -> c64 {
+        let (w, o, z) = (TAU * f, data.omega[k], data.zeta[k]);
+        c64::new(0.0, w) * data.drive[k] / c64::new(o * o - w * w, 2.0 * z * o * w)
+    };
+    let band_of = |f: f64| bands.iter().position(|b| (f / b).log2().abs() <= 1.0 / 6.0);
+    let per_band = |value: &dyn Fn(usize) -> c64| -> String {
+        let mut exact = [0.0; 16];
+        let mut got = [0.0; 16];
+        for (fi, &f) in data.freqs.iter().enumerate() {
+            if let Some(b) = band_of(f) {
+                exact[b] += c(data.truth[fi]).norm_sqr();
+                got[b] += value(fi).norm_sqr();
+            }
+        }
+        (0..16)
+            .map(|b| format!(" {:+.1}", 10.0 * (got[b] / exact[b]).log10()))
+            .collect()
+    };
+    println!(
+        "{} modes ({} in the band), {} frequencies",
+        n,
+        data.band,
+        data.freqs.len()
+    );
+    println!(
+        "exact h_k(ω), modes in air:   |{}",
+        per_band(&|fi| {
+            let f = data.freqs[fi];
+            (0..n).map(|k| h(k, fi) * velocity(k, f)).sum()
+        })
+    );
+    // The own-frequency value by interpolation in the fine grid (log-linear on re, im).
+    let own = |k: usize| -> c64 {
+        let f = data.omega[k] / TAU;
+        let fs = &data.freqs;
+        if f <= fs[0] {
+            return h(k, 0);
+        }
+        if f >= fs[fs.len() - 1] {
+            return h(k, fs.len() - 1);
+        }
+        let i = fs.partition_point(|&x| x <= f) - 1;
+        let t = (f / fs[i]).ln() / (fs[i + 1] / fs[i]).ln();
+        h(k, i) * (1.0 - t) + h(k, i + 1) * t
+    };
+    let owns: Vec<c64> = (0..n).map(own).collect();
+    println!(
+        "own-frequency (1, jω) law:    |{}",
+        per_band(&|fi| {
+            let f = data.freqs[fi];
+            let w = TAU * f;
+            (0..n)
+                .map(|k| {
+                    let o = data.omega[k];
+                    c64::new(owns[k].re, owns[k].im * w / o) * velocity(k, f)
+                })
+                .sum()
+        })
+    );
+    let header: String = bands.iter().map(|c| format!(" {c:4.0}")).collect();
+    println!("{:>30}|{header}", "band (Hz)");
+}
