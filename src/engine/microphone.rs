@@ -41,59 +41,46 @@ pub enum MicrophoneError {
     TooFar { position: [f64; 3], distance: f64 },
 }
 
-/// One resonance as a second-order section, transposed direct form II in f64.
-#[derive(Clone, Debug)]
-struct Section {
-    b: [f64; 3],
-    a: [f64; 2],
-    s: [f64; 2],
+/// One resonance's second-order section: `(b0 + b1 z⁻¹ + b2 z⁻²) / (1 + a1 z⁻¹ + a2 z⁻²)`,
+/// `r/(s − p) + r̄/(s − p̄)` by the bilinear map prewarped to `|p|`, where the resonance's
+/// peak and phase are exact.
+fn section(r: &Resonance, sample_rate: f64) -> [f64; 5] {
+    let (pr, pi) = (r.pole[0], r.pole[1]);
+    let (rr, ri) = (r.residue[0], r.residue[1]);
+    // (β1 s + β0) / (s² + α1 s + α0).
+    let (beta1, beta0) = (2.0 * rr, -2.0 * (rr * pr + ri * pi));
+    let (alpha1, alpha0) = (-2.0 * pr, pr * pr + pi * pi);
+    let w0 = alpha0.sqrt();
+    let k = w0 / (0.5 * w0 / sample_rate).tan();
+    let d0 = k * k + alpha1 * k + alpha0;
+    [
+        (beta1 * k + beta0) / d0,
+        2.0 * beta0 / d0,
+        (beta0 - beta1 * k) / d0,
+        (2.0 * alpha0 - 2.0 * k * k) / d0,
+        (k * k - alpha1 * k + alpha0) / d0,
+    ]
 }
 
-impl Section {
-    /// `r/(s − p) + r̄/(s − p̄)` by the bilinear map prewarped to `|p|`, where the
-    /// resonance's peak and phase are exact.
-    fn new(r: &Resonance, sample_rate: f64) -> Self {
-        let (pr, pi) = (r.pole[0], r.pole[1]);
-        let (rr, ri) = (r.residue[0], r.residue[1]);
-        // (β1 s + β0) / (s² + α1 s + α0).
-        let (beta1, beta0) = (2.0 * rr, -2.0 * (rr * pr + ri * pi));
-        let (alpha1, alpha0) = (-2.0 * pr, pr * pr + pi * pi);
-        let w0 = alpha0.sqrt();
-        let k = w0 / (0.5 * w0 / sample_rate).tan();
-        let d0 = k * k + alpha1 * k + alpha0;
-        Self {
-            b: [
-                (beta1 * k + beta0) / d0,
-                2.0 * beta0 / d0,
-                (beta0 - beta1 * k) / d0,
-            ],
-            a: [
-                (2.0 * alpha0 - 2.0 * k * k) / d0,
-                (k * k - alpha1 * k + alpha0) / d0,
-            ],
-            s: [0.0; 2],
-        }
-    }
-
-    fn process(&mut self, x: f64) -> f64 {
-        let y = self.b[0] * x + self.s[0];
-        self.s[0] = self.b[1] * x - self.a[0] * y + self.s[1];
-        self.s[1] = self.b[2] * x - self.a[1] * y;
-        for s in &mut self.s {
-            if s.abs() < FLUSH {
-                *s = 0.0;
-            }
-        }
-        y
-    }
-}
+/// Samples between flushes of the tube's states: its slowest resonance loses 60 dB in a
+/// few hundred samples, so a state only reaches the subnormals after the sound has stopped.
+const FLUSH_EVERY: u32 = 1024;
 
 /// The soundbox's air as the engine runs it: what leaves the open back per unit volume
-/// pushed in at the skin, as a bank of resonances and a constant.
+/// pushed in at the skin, as a bank of resonances (second-order sections in parallel,
+/// transposed direct form II, stored by coefficient so the bank is one vector pass) and
+/// a constant.
 #[derive(Clone, Debug)]
 pub struct Tube {
-    sections: Vec<Section>,
+    b0: Vec<f64>,
+    b1: Vec<f64>,
+    b2: Vec<f64>,
+    a1: Vec<f64>,
+    a2: Vec<f64>,
+    s0: Vec<f64>,
+    s1: Vec<f64>,
     constant: f64,
+    until_flush: u32,
 }
 
 impl Tube {
@@ -105,29 +92,87 @@ impl Tube {
             .resonances
             .iter()
             .partition(|r| r.pole[0].hypot(r.pole[1]) < top);
+        let sections: Vec<[f64; 5]> = kept.iter().map(|r| section(r, sample_rate)).collect();
+        let column = |i: usize| sections.iter().map(|c| c[i]).collect::<Vec<f64>>();
         Self {
-            sections: kept.iter().map(|r| Section::new(r, sample_rate)).collect(),
+            b0: column(0),
+            b1: column(1),
+            b2: column(2),
+            a1: column(3),
+            a2: column(4),
+            s0: vec![0.0; sections.len()],
+            s1: vec![0.0; sections.len()],
             constant: tube.constant + folded.iter().map(|r| r.at(0.0).re).sum::<f64>(),
+            until_flush: FLUSH_EVERY,
         }
     }
 
     pub fn process(&mut self, x: f64) -> f64 {
-        self.sections
-            .iter_mut()
-            .map(|s| s.process(x))
-            .fold(self.constant * x, |a, b| a + b)
+        let n = self.s0.len();
+        let (b0, b1, b2) = (&self.b0[..n], &self.b1[..n], &self.b2[..n]);
+        let (a1, a2) = (&self.a1[..n], &self.a2[..n]);
+        let (s0, s1) = (&mut self.s0[..n], &mut self.s1[..n]);
+        let mut sum = self.constant * x;
+        for i in 0..n {
+            let y = b0[i] * x + s0[i];
+            s0[i] = b1[i] * x - a1[i] * y + s1[i];
+            s1[i] = b2[i] * x - a2[i] * y;
+            sum += y;
+        }
+        self.until_flush -= 1;
+        if self.until_flush == 0 {
+            self.until_flush = FLUSH_EVERY;
+            for s in self.s0.iter_mut().chain(self.s1.iter_mut()) {
+                if s.abs() < FLUSH {
+                    *s = 0.0;
+                }
+            }
+        }
+        sum
     }
 
     pub fn reset(&mut self) {
-        self.sections.iter_mut().for_each(|s| s.s = [0.0; 2]);
+        self.s0.iter_mut().for_each(|s| *s = 0.0);
+        self.s1.iter_mut().for_each(|s| *s = 0.0);
     }
 }
 
-/// A delay line with one writer and any number of readers, read between samples by cubic
-/// Lagrange interpolation (flat within 0.1 dB to a quarter of the sample rate).
+/// Where a reader takes a delayed signal from: the four taps of cubic Lagrange
+/// interpolation (flat within 0.1 dB to a quarter of the sample rate), found once when the
+/// delay is set so a read is four multiply-adds.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Tap {
+    /// How far back the newest of the four taps is (samples).
+    back: usize,
+    /// The four taps' weights, newest first, times the reader's gain.
+    weights: [f64; 4],
+}
+
+impl Tap {
+    /// A read `delay` samples (at least 1) back, scaled by `gain`.
+    pub fn new(delay: f64, gain: f64) -> Self {
+        let delay = delay.max(1.0);
+        let whole = delay.floor();
+        // Taps at delays whole − 1 .. whole + 2: fractional position d in 1..2 from the
+        // newest of them.
+        let d = delay - whole + 1.0;
+        let c0 = -(d - 1.0) * (d - 2.0) * (d - 3.0) / 6.0;
+        let c1 = d * (d - 2.0) * (d - 3.0) / 2.0;
+        let c2 = -d * (d - 1.0) * (d - 3.0) / 2.0;
+        let c3 = d * (d - 1.0) * (d - 2.0) / 6.0;
+        Self {
+            back: whole as usize - 1,
+            weights: [c0, c1, c2, c3].map(|c| c * gain),
+        }
+    }
+}
+
+/// A delay line with one writer and any number of readers; its length a power of two, so
+/// wrapping is a mask.
 #[derive(Clone, Debug)]
 pub struct DelayLine {
     buffer: Vec<f64>,
+    mask: usize,
     /// Where the newest sample is.
     newest: usize,
 }
@@ -135,9 +180,10 @@ pub struct DelayLine {
 impl DelayLine {
     /// Room for `MAX_DISTANCE` at `sample_rate` with sound speed `c`. Allocates.
     pub fn new(sample_rate: f64, c: f64) -> Self {
-        let len = (MAX_DISTANCE / c * sample_rate).ceil() as usize + 8;
+        let len = ((MAX_DISTANCE / c * sample_rate).ceil() as usize + 8).next_power_of_two();
         Self {
             buffer: vec![0.0; len],
+            mask: len - 1,
             newest: 0,
         }
     }
@@ -148,39 +194,20 @@ impl DelayLine {
     }
 
     pub fn push(&mut self, x: f64) {
-        self.newest = (self.newest + 1) % self.buffer.len();
+        self.newest = (self.newest + 1) & self.mask;
         self.buffer[self.newest] = x;
     }
 
-    /// The signal `delay` samples (at least 1, at most [`longest`](Self::longest)) before
-    /// the newest.
-    pub fn read(&self, delay: f64) -> f64 {
-        let n = self.buffer.len();
-        let delay = delay.clamp(1.0, self.longest());
-        let whole = delay.floor();
-        let d = delay - whole + 1.0;
-        // Taps at delays whole − 1 .. whole + 2: fractional position d in 0..3 from the
-        // newest of them.
-        let at = |back: usize| self.buffer[(self.newest + n - back) % n];
-        let base = whole as usize - 1;
-        let (y0, y1, y2, y3) = (at(base), at(base + 1), at(base + 2), at(base + 3));
-        let c0 = -(d - 1.0) * (d - 2.0) * (d - 3.0) / 6.0;
-        let c1 = d * (d - 2.0) * (d - 3.0) / 2.0;
-        let c2 = -d * (d - 1.0) * (d - 3.0) / 2.0;
-        let c3 = d * (d - 1.0) * (d - 2.0) / 6.0;
-        c0 * y0 + c1 * y1 + c2 * y2 + c3 * y3
+    /// The signal at `tap` (made for a delay within [`longest`](Self::longest)).
+    pub fn read(&self, tap: &Tap) -> f64 {
+        let at = |i: usize| self.buffer[(self.newest.wrapping_sub(tap.back + i)) & self.mask];
+        let w = &tap.weights;
+        w[0] * at(0) + w[1] * at(1) + w[2] * at(2) + w[3] * at(3)
     }
 
     pub fn reset(&mut self) {
         self.buffer.iter_mut().for_each(|x| *x = 0.0);
     }
-}
-
-/// Where a microphone hears each source from: a delay (samples) and a gain `ρ/(4π r)`.
-#[derive(Clone, Copy, Debug, Default)]
-struct Tap {
-    delay: f64,
-    gain: f64,
 }
 
 /// The sources: the skin's front face, the walls' outer faces, the open back.
@@ -248,10 +275,9 @@ impl Microphones {
         self.placed = self.placed.max(index + 1);
         for (tap, &source) in self.taps[index].iter_mut().zip(&self.positions) {
             let r = distance(position, source);
-            *tap = Tap {
-                delay: r / self.sound_speed * self.sample_rate,
-                gain: self.density / (4.0 * std::f64::consts::PI * r),
-            };
+            // ρ/(4π r) · Q̇(t − r/c); the clamp only guards a source off the body's centre.
+            let delay = (r / self.sound_speed * self.sample_rate).min(self.lines[0].longest());
+            *tap = Tap::new(delay, self.density / (4.0 * std::f64::consts::PI * r));
         }
         Ok(())
     }
@@ -268,7 +294,7 @@ impl Microphones {
             *p = taps
                 .iter()
                 .zip(&self.lines)
-                .map(|(tap, line)| tap.gain * line.read(tap.delay))
+                .map(|(tap, line)| line.read(tap))
                 .sum();
         }
         out
@@ -299,7 +325,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         for n in 0..2000 {
             line.push((w * n as f64).sin());
-            let y = line.read(delay);
+            let y = line.read(&Tap::new(delay, 1.0));
             if n > 100 {
                 worst = worst.max((y - (w * (n as f64 - delay)).sin()).abs());
             }
