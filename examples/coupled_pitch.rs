@@ -4,7 +4,7 @@
 use erhu::engine::instrument::{Gesture, Instrument};
 use erhu::engine::voice::Model;
 use erhu::figures::measure::pitch;
-use erhu::modal::asset::ModalAsset;
+use erhu::modal::asset::{Medium, ModalAsset};
 use erhu::model::StringId;
 
 fn main() {
@@ -24,7 +24,7 @@ fn main() {
     ] {
         for midi in notes {
             let f0 = 440.0 * 2f64.powf((midi as f64 - 69.0) / 12.0);
-            let mut inst = Instrument::new(&asset, fs, f64::INFINITY).unwrap();
+            let mut inst = Instrument::new(&asset, fs, f64::INFINITY, Medium::Air).unwrap();
             let mut g = Gesture::paper(&asset);
             g.string = st;
             g.pitch_hz = f0;
@@ -33,7 +33,7 @@ fn main() {
             g.bow.angle = angle.to_radians();
             g.bow_position = position;
             g.model = model;
-            let out: Vec<f64> = (0..(1.0 * fs) as usize).map(|_| inst.step(&g)).collect();
+            let out: Vec<f64> = (0..(1.0 * fs) as usize).map(|_| inst.step(&g)[0]).collect();
             let (early, _) = pitch(&out[4800..14400], fs, f0);
             let (late, _) = pitch(&out[out.len() - 14400..], fs, f0);
             let peak = out.iter().fold(0.0f64, |m, x| m.max(x.abs()));

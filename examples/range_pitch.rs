@@ -8,7 +8,7 @@
 //! intervals.
 use erhu::engine::instrument::Instrument;
 use erhu::figures::measure::pitch;
-use erhu::modal::asset::ModalAsset;
+use erhu::modal::asset::{Medium, ModalAsset};
 use erhu::plugin::performer::{Controls, Event, Performer};
 
 const SECONDS: f64 = 1.5;
@@ -25,7 +25,7 @@ fn main() {
     };
     let fs = 48_000.0;
     let asset = ModalAsset::embedded();
-    let mut inst = Instrument::new(&asset, fs, 10_000.0).unwrap();
+    let mut inst = Instrument::new(&asset, fs, 10_000.0, Medium::Air).unwrap();
     let mut perf = Performer::new(fs);
     let fresh = std::env::var("FRESH").is_ok();
     let keys: Vec<u8> = match std::env::var("KEYS") {
@@ -35,7 +35,7 @@ fn main() {
     let gap: f64 = std::env::var("GAP").map_or(0.2, |g| g.parse().unwrap());
     for key in keys {
         if fresh {
-            inst = Instrument::new(&asset, fs, 10_000.0).unwrap();
+            inst = Instrument::new(&asset, fs, 10_000.0, Medium::Air).unwrap();
             perf = Performer::new(fs);
         }
         let hz = 440.0 * ((key as f64 - 69.0) / 12.0).exp2();
@@ -56,7 +56,7 @@ fn main() {
         let mut g = perf.next(&c);
         for i in 0..n {
             g = perf.next(&c);
-            out.push(inst.step(&g));
+            out.push(inst.step(&g)[0]);
             let s = inst.slipping();
             if i >= n - tail && s && !was {
                 onsets += 1;

@@ -97,8 +97,12 @@ proptest! {
 }
 
 /// One stretch of random playing: (string, semitones above its open pitch, bow speed,
-/// force, angle, position, model, damping, μ_s, μ_d share of μ_s, v0).
-type Stretch = (bool, f64, f64, f64, f64, f64, u8, bool, f64, f64, f64);
+/// force, angle, position, model, damping, μ_s, μ_d share of μ_s, v0), and what is heard:
+/// (output, microphone distance, angle and spread, each also beyond its range).
+type Stretch = (
+    (bool, f64, f64, f64, f64, f64, u8, bool, f64, f64, f64),
+    (u8, f64, f64, f64),
+);
 
 fn playing() -> impl Strategy<Value = Vec<Stretch>> {
     prop::collection::vec(
@@ -114,7 +118,13 @@ fn playing() -> impl Strategy<Value = Vec<Stretch>> {
             0.2f64..1.5,
             0.05f64..0.95,
             0.001f64..0.2,
-        ),
+        )
+            .prop_flat_map(|played| {
+                (
+                    Just(played),
+                    (0u8..3, -1.0f64..25.0, -400.0f64..400.0, -10.0f64..100.0),
+                )
+            }),
         2..8,
     )
 }
@@ -127,7 +137,8 @@ proptest! {
     })]
 
     /// The whole instrument as the plugin plays it, under random jumps of every control
-    /// (string, finger, bow, model, damping preset, friction law) every 20 ms, with the ear
+    /// (string, finger, bow, model, damping preset, friction law, output, microphones)
+    /// every 20 ms, the body in air, with the ear
     /// moving fingers and pegs: its output stays finite and under the plugin's runaway
     /// limit (8, far above any physical output at these gains; a blow-up runs past it within
     /// milliseconds).
@@ -136,9 +147,13 @@ proptest! {
         use erhu::engine::instrument::{Gesture, Instrument};
         use erhu::engine::voice::Model;
         let fs = 48_000.0;
-        let mut inst = Instrument::new(asset(), fs, 10_000.0).unwrap();
+        let mut inst = Instrument::new(asset(), fs, 10_000.0, erhu::modal::asset::Medium::Air).unwrap();
         let mut g = Gesture::paper(asset());
-        for (outer, semis, speed, force, angle, position, model, paper, mu_s, mu_d, v0) in stretches {
+        use erhu::engine::output::{MicPair, Output};
+        for ((outer, semis, speed, force, angle, position, model, paper, mu_s, mu_d, v0), heard) in stretches {
+            let (output, distance, mic_angle, spread) = heard;
+            g.output = Output::ALL[output as usize];
+            g.mics = MicPair { distance, angle: mic_angle, spread, compensated: outer };
             g.string = if outer { StringId::Outer } else { StringId::Inner };
             g.pitch_hz = g.string.nominal_hz() * (semis / 12.0).exp2();
             g.bow = BowInput { speed, force, angle };
@@ -148,7 +163,7 @@ proptest! {
             g.law = FrictionLaw { mu_s, mu_d: mu_d * mu_s, v0 };
             for _ in 0..(0.02 * fs) as usize {
                 let y = inst.step(&g);
-                prop_assert!(y.is_finite() && y.abs() < 8.0, "output {y} under {g:?}");
+                prop_assert!(y.iter().all(|y| y.is_finite() && y.abs() < 8.0), "output {y:?} under {g:?}");
             }
         }
     }

@@ -4,7 +4,7 @@
 use erhu::engine::friction::FrictionLaw;
 use erhu::engine::instrument::Instrument;
 use erhu::engine::voice::Model;
-use erhu::modal::asset::ModalAsset;
+use erhu::modal::asset::{Medium, ModalAsset};
 use erhu::modal::preset::DampingPreset;
 use erhu::plugin::performer::{Controls, Event, Performer};
 
@@ -22,7 +22,7 @@ const PHRASE: [(u8, f64, f64); 3] = [(62, 0.0, 1.2), (69, 1.5, 2.7), (76, 3.0, 4
 
 fn play(c: &Controls, seconds: f64) -> Vec<f64> {
     let asset = ModalAsset::embedded();
-    let mut inst = Instrument::new(&asset, FS, 10_000.0).unwrap();
+    let mut inst = Instrument::new(&asset, FS, 10_000.0, Medium::Air).unwrap();
     let mut perf = Performer::new(FS);
     let n = (seconds * FS) as usize;
     let mut events: Vec<(usize, Event)> = Vec::new();
@@ -46,7 +46,7 @@ fn play(c: &Controls, seconds: f64) -> Vec<f64> {
             next += 1;
         }
         let g = perf.next(c);
-        out.push(inst.step(&g));
+        out.push(inst.step(&g)[0]);
     }
     out
 }
@@ -97,15 +97,15 @@ fn the_phrase_is_in_tune_and_decays() {
 #[test]
 fn silence_is_idle_and_reset_reproduces() {
     let asset = ModalAsset::embedded();
-    let mut inst = Instrument::new(&asset, FS, 10_000.0).unwrap();
+    let mut inst = Instrument::new(&asset, FS, 10_000.0, Medium::Air).unwrap();
     assert!(inst.is_idle());
     let mut g = erhu::engine::instrument::Gesture::paper(&asset);
     g.bow.force = 0.5;
     g.bow.speed = 0.4;
-    let first: Vec<f64> = (0..4800).map(|_| inst.step(&g)).collect();
+    let first: Vec<[f64; 2]> = (0..4800).map(|_| inst.step(&g)).collect();
     assert!(!inst.is_idle());
     inst.reset();
-    let again: Vec<f64> = (0..4800).map(|_| inst.step(&g)).collect();
+    let again: Vec<[f64; 2]> = (0..4800).map(|_| inst.step(&g)).collect();
     assert_eq!(first, again);
     g.bow.force = 0.0;
     let mut samples = 0;
@@ -117,7 +117,7 @@ fn silence_is_idle_and_reset_reproduces() {
         inst.is_idle(),
         "still computing after {samples} samples of silence"
     );
-    assert_eq!(inst.step(&g), 0.0);
+    assert_eq!(inst.step(&g), [0.0; 2]);
 }
 
 /// Out-of-range sample rates are refused with a clear error, not a panic.
@@ -125,7 +125,7 @@ fn silence_is_idle_and_reset_reproduces() {
 fn bad_sample_rates_are_refused() {
     let asset = ModalAsset::embedded();
     for fs in [8_000.0, 400_000.0, f64::NAN] {
-        let e = Instrument::new(&asset, fs, 10_000.0)
+        let e = Instrument::new(&asset, fs, 10_000.0, Medium::Air)
             .err()
             .expect("refused");
         assert!(e.to_string().contains("sample rate"), "{e}");
@@ -137,7 +137,7 @@ fn bad_sample_rates_are_refused() {
 #[test]
 fn legato_slides_a_gap_reverses_the_bow_and_tuning_follows() {
     let asset = ModalAsset::embedded();
-    let inst = Instrument::new(&asset, FS, 10_000.0).unwrap();
+    let inst = Instrument::new(&asset, FS, 10_000.0, Medium::Air).unwrap();
     let c = controls();
     let mut perf = Performer::new(FS);
     let hz = |key: u8| 440.0 * ((key as f64 - 69.0) / 12.0).exp2();
@@ -234,16 +234,20 @@ fn max_step(x: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// No clicks on switches and jumps: the model or the damping preset switched (the
-/// instrument crossfades over 20 ms) and the friction law's constants jumped (ramped over
-/// 20 ms, as the plugin's smoothers do). A click is a step larger than any the bowed string
-/// makes on its own: within 30 ms of the change, no sample-to-sample step exceeds the
-/// largest one of the steady motion before (0.3 s) or after (0.2-0.5 s later) it.
-/// (Stick-slip has sharp corners of its own, and a change of timbre may bring larger steady
-/// steps: the after-window allows for them.)
+/// No clicks on switches and jumps: the model, the damping preset or the output switched
+/// (the instrument crossfades over 20 ms), and the friction law's constants (ramped over
+/// 20 ms) or the microphones (over 200 ms) moved, as the plugin's smoothers do. A click is
+/// a step larger than any the bowed string makes on its own: from the change to 10 ms
+/// after its ramp, no sample-to-sample step on either channel exceeds the largest one of
+/// the steady motion before (0.3 s) or after (0.3-1.0 s later) it. (Stick-slip has sharp corners of its own,
+/// and a change of timbre may bring larger steady steps: the after-window allows for them.
+/// It is long because in air the motion at μ_s = 1.2 wanders: its largest step in each
+/// 50 ms goes from 0.065 to 0.099 over the second after the change, whether μ_s is ramped
+/// over 20 ms or 200 ms.)
 #[test]
-fn switching_models_presets_and_friction_does_not_click() {
+fn switching_models_presets_outputs_and_friction_does_not_click() {
     use erhu::engine::instrument::Gesture;
+    use erhu::engine::output::{MicPair, Output};
     let asset = ModalAsset::embedded();
     let base = {
         let mut g = Gesture::paper(&asset);
@@ -254,122 +258,321 @@ fn switching_models_presets_and_friction_does_not_click() {
         g
     };
     let law = |mu_s, mu_d, v0| FrictionLaw { mu_s, mu_d, v0 };
-    let changes: [(&str, Model, DampingPreset, FrictionLaw); 6] = [
+    let with = |f: &dyn Fn(&mut Gesture)| {
+        let mut g = base;
+        f(&mut g);
+        g
+    };
+    let changes: [(&str, Gesture); 11] = [
         (
             "coupled -> uncoupled",
-            Model::Uncoupled,
-            DampingPreset::Default,
-            base.law,
+            with(&|g| g.model = Model::Uncoupled),
         ),
-        (
-            "coupled -> kishi",
-            Model::Kishi,
-            DampingPreset::Default,
-            base.law,
-        ),
+        ("coupled -> kishi", with(&|g| g.model = Model::Kishi)),
         (
             "default -> paper damping",
-            Model::Coupled,
-            DampingPreset::Paper,
-            base.law,
+            with(&|g| g.damping = DampingPreset::Paper),
+        ),
+        ("mu_s 0.8 -> 1.2", with(&|g| g.law = law(1.2, 0.3, 0.01))),
+        ("mu_d 0.3 -> 0.5", with(&|g| g.law = law(0.8, 0.5, 0.01))),
+        ("v0 0.01 -> 0.05", with(&|g| g.law = law(0.8, 0.3, 0.05))),
+        (
+            "microphone -> skin velocity",
+            with(&|g| g.output = Output::SkinVelocity),
         ),
         (
-            "mu_s 0.8 -> 1.2",
-            Model::Coupled,
-            DampingPreset::Default,
-            law(1.2, 0.3, 0.01),
+            "microphone -> bridge force",
+            with(&|g| g.output = Output::BridgeForce),
+        ),
+        ("microphones 1 m -> 3 m", with(&|g| g.mics.distance = 3.0)),
+        (
+            "microphones in front -> beside",
+            with(&|g| g.mics.angle = 90.0),
         ),
         (
-            "mu_d 0.3 -> 0.5",
-            Model::Coupled,
-            DampingPreset::Default,
-            law(0.8, 0.5, 0.01),
-        ),
-        (
-            "v0 0.01 -> 0.05",
-            Model::Coupled,
-            DampingPreset::Default,
-            law(0.8, 0.3, 0.05),
+            "microphones uncompensated 1 m -> 0.5 m",
+            with(&|g| {
+                g.mics.compensated = false;
+                g.mics.distance = 0.5;
+            }),
         ),
     ];
     let ramp = (0.02 * FS) as usize;
-    for (what, model, damping, to) in changes {
-        let mut inst = Instrument::new(&asset, FS, 10_000.0).unwrap();
+    let mic_ramp = (f64::from(erhu::plugin::params::MIC_SMOOTH_MS) * 1e-3 * FS) as usize;
+    for (what, to) in changes {
+        let mut inst = Instrument::new(&asset, FS, 10_000.0, Medium::Air).unwrap();
         let mut g = base;
-        let before: Vec<f64> = (0..(0.6 * FS) as usize).map(|_| inst.step(&g)).collect();
-        g.model = model;
-        g.damping = damping;
-        let after: Vec<f64> = (0..(0.5 * FS) as usize)
+        g.mics.compensated = to.mics.compensated;
+        let before: Vec<[f64; 2]> = (0..(0.6 * FS) as usize).map(|_| inst.step(&g)).collect();
+        g.model = to.model;
+        g.damping = to.damping;
+        g.output = to.output;
+        let after: Vec<[f64; 2]> = (0..(1.0 * FS) as usize)
             .map(|i| {
                 let w = (i as f64 / ramp as f64).min(1.0);
                 let mix = |a: f64, b: f64| a + w * (b - a);
                 g.law = law(
-                    mix(base.law.mu_s, to.mu_s),
-                    mix(base.law.mu_d, to.mu_d),
-                    mix(base.law.v0, to.v0),
+                    mix(base.law.mu_s, to.law.mu_s),
+                    mix(base.law.mu_d, to.law.mu_d),
+                    mix(base.law.v0, to.law.v0),
                 );
+                let w = (i as f64 / mic_ramp as f64).min(1.0);
+                let mix = |a: f64, b: f64| a + w * (b - a);
+                g.mics = MicPair {
+                    distance: mix(base.mics.distance, to.mics.distance),
+                    angle: mix(base.mics.angle, to.mics.angle),
+                    ..to.mics
+                };
                 inst.step(&g)
             })
             .collect();
-        let steady =
-            max_step(&before[(0.3 * FS) as usize..]).max(max_step(&after[(0.2 * FS) as usize..]));
-        let mut around = vec![*before.last().unwrap()];
-        around.extend_from_slice(&after[..(0.03 * FS) as usize]);
-        let switch = max_step(&around);
-        eprintln!("{what}: largest step {switch:.4} at the change, {steady:.4} steady");
-        assert!(
-            switch <= steady,
-            "{what}: a step of {switch} at the change, {steady} in steady bowing"
-        );
+        // The change and 10 ms after its ramp.
+        let moved = to.mics != base.mics;
+        let change = if moved { mic_ramp } else { ramp } + (0.01 * FS) as usize;
+        // A moving pair passes places louder than both ends (turned off the axis, one
+        // side hears more of the open back): its steady motion there counts as steady.
+        // The microphones do not touch the strings, so the same bowing heard by a still
+        // pair at each of 33 places along the path, over the same samples, is what the
+        // moving pair may reach, raised by its Doppler factor 1 + v/c.
+        let along: Vec<[f64; 2]> = if moved {
+            let speed = ((to.mics.distance - base.mics.distance).abs()
+                + base.mics.distance.max(to.mics.distance)
+                    * (to.mics.angle - base.mics.angle).abs().to_radians())
+                / (mic_ramp as f64 / FS);
+            let doppler = 1.0 + speed / 343.0;
+            let mut loudest = [0.0f64; 2];
+            for k in 0..=32 {
+                let w = k as f64 / 32.0;
+                let mut still = Instrument::new(&asset, FS, 10_000.0, Medium::Air).unwrap();
+                let mut h = g;
+                h.mics = MicPair {
+                    distance: base.mics.distance + w * (to.mics.distance - base.mics.distance),
+                    angle: base.mics.angle + w * (to.mics.angle - base.mics.angle),
+                    ..to.mics
+                };
+                h.law = base.law;
+                let out: Vec<[f64; 2]> =
+                    (0..before.len() + change).map(|_| still.step(&h)).collect();
+                for (c, l) in loudest.iter_mut().enumerate() {
+                    let x: Vec<f64> = out[before.len() - 1..].iter().map(|y| y[c]).collect();
+                    *l = l.max(doppler * max_step(&x));
+                }
+            }
+            vec![loudest]
+        } else {
+            vec![[0.0; 2]]
+        };
+        for c in 0..2 {
+            let channel = |x: &[[f64; 2]]| x.iter().map(|y| y[c]).collect::<Vec<f64>>();
+            let (before, after) = (channel(&before), channel(&after));
+            let steady = max_step(&before[(0.3 * FS) as usize..])
+                .max(max_step(&after[(0.3 * FS) as usize..]))
+                .max(along[0][c]);
+            let mut around = vec![*before.last().unwrap()];
+            around.extend_from_slice(&after[..change]);
+            let switch = max_step(&around);
+            eprintln!(
+                "{what}, channel {c}: largest step {switch:.4} at the change, {steady:.4} steady"
+            );
+            assert!(
+                switch <= steady,
+                "{what}, channel {c}: a step of {switch} at the change, {steady} in steady bowing"
+            );
+        }
     }
 }
 
 /// One implementation per model: the CLI's render (`offline::render`, with table 1's
 /// tensions) and the plugin's instrument (its ear off, so it places the finger by the same
 /// formula and leaves the pegs) play the paper's bowed A4 to the same samples on every
-/// model, up to the instrument's loudness matching (`output_gain`). They step the same `Voice`; this ties the two drivers
-/// that place it.
+/// model, in vacuo and in air, and at the microphones, up to the instrument's loudness
+/// matching (`output_gain`, `PRESSURE_GAIN`). They step the same `Voice`; this ties the two
+/// drivers that place it.
 #[test]
 fn the_render_and_the_instrument_play_the_same_samples() {
-    use erhu::engine::instrument::{Gesture, output_gain};
-    use erhu::offline::render::{RenderSettings, Tuning, render};
+    use erhu::engine::instrument::Gesture;
+    use erhu::engine::output::{MicPair, Output, PRESSURE_GAIN, output_gain};
+    use erhu::offline::render::{MicPositions, RenderSettings, Tuning, render};
     let asset = ModalAsset::embedded();
     let n = 4_800;
+    // The instrument's uncompensated pair at 1.5 m, 40° off the skin's normal.
+    let mics = MicPair {
+        distance: 1.5,
+        angle: 40.0,
+        spread: 20.0,
+        compensated: false,
+    };
+    let mut runs = vec![];
     for model in Model::ALL {
+        for medium in [Medium::Vacuum, Medium::Air] {
+            runs.push((model, medium, Output::SkinVelocity));
+        }
+    }
+    runs.push((Model::Coupled, Medium::Air, Output::Microphone));
+    for (model, medium, output) in runs {
         let mut reference = Vec::with_capacity(n);
         let axes = asset.strings[1].axes;
+        let heard = output == Output::Microphone;
+        let microphones = if heard {
+            MicPositions::new(&mics.positions()).unwrap()
+        } else {
+            MicPositions::default()
+        };
         let s = RenderSettings {
             duration: n as f64 / FS,
             tuning: Tuning::Table,
+            medium,
+            microphones,
             ..RenderSettings::paper(model)
         };
         render(&asset, &s, |row| {
-            reference.push(if model == Model::Kishi {
+            reference.push(if heard {
+                let side = 0.5 * (row.pressure[1] - row.pressure[2]);
+                [row.pressure[0] + side, row.pressure[0] - side]
+            } else if model == Model::Kishi {
                 let [fy, fz] = row.bridge_force;
-                fy * axes[1][2] + fz * axes[2][2]
+                [fy * axes[1][2] + fz * axes[2][2]; 2]
             } else {
-                row.receiver_vel
+                [row.receiver_vel; 2]
             })
         })
         .unwrap();
-        let mut inst = Instrument::new(&asset, FS, f64::INFINITY).unwrap();
+        let mut inst = Instrument::new(&asset, FS, f64::INFINITY, medium).unwrap();
         inst.set_ear(false);
         let mut g = Gesture::paper(&asset);
         g.model = model;
+        g.output = output;
+        g.mics = mics;
         // Switch to the model at rest, so no crossfade plays into the comparison.
         g.bow.force = 0.0;
         inst.step(&g);
         inst.reset();
         g.bow.force = RenderSettings::paper(model).bow_force;
-        let gain = output_gain(model);
-        let peak = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        assert!(peak > 0.0, "{model:?} is silent");
+        let gain = if heard {
+            PRESSURE_GAIN
+        } else {
+            output_gain(model)
+        };
+        let peak = reference
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v[0].abs()).max(v[1].abs()));
+        assert!(peak > 0.0, "{model:?} {medium:?} {output:?} is silent");
         for (i, want) in reference.iter().enumerate() {
-            let got = inst.step(&g) / gain;
-            assert!(
-                (got - want).abs() <= 1e-9 * peak,
-                "{model:?}, sample {i}: instrument {got:e}, render {want:e}"
+            let got = inst.step(&g).map(|y| y / gain);
+            for c in 0..2 {
+                assert!(
+                    (got[c] - want[c]).abs() <= 1e-9 * peak,
+                    "{model:?} {medium:?} {output:?}, sample {i}, channel {c}: instrument {:e}, render {:e}",
+                    got[c],
+                    want[c]
+                );
+            }
+        }
+    }
+}
+
+/// Amplitude of `x` at `hz` (Hann-windowed projection).
+fn amplitude(x: &[f64], hz: f64) -> f64 {
+    let n = x.len() as f64;
+    let w = std::f64::consts::TAU * hz / FS;
+    let (mut re, mut im) = (0.0, 0.0);
+    for (i, &v) in x.iter().enumerate() {
+        let hann = 0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / n).cos();
+        re += hann * v * (w * i as f64).cos();
+        im -= hann * v * (w * i as f64).sin();
+    }
+    2.0 * (re * re + im * im).sqrt() / (0.5 * n)
+}
+
+/// The stereo pair is mono-compatible: for the bowed A4 and D4 with the pair at its widest
+/// spread (30°, the default) in front, turned 45°, beside the body and behind it, the mono sum
+/// `L + R` (a host's fold-down) is never more than 3 dB below the louder channel at any
+/// harmonic below 2 kHz within 40 dB of the strongest (below that a harmonic is noise in a
+/// 0.5 s window). Losing 3 dB needs the two channels 139° apart in phase at equal levels:
+/// the sum cancels only where the pair's paths differ by well over a quarter wavelength.
+/// (Half the sum, against the louder, would also count a mere difference of level: with
+/// one microphone near a null of the body's pattern it is 6 dB down with nothing
+/// cancelled.) The pair being mid-side, the sum is the centre's pressure; what can fail is
+/// a side larger than the mid. Off the body's axis, the channels must also differ (by more
+/// than 1 dB at some harmonic): a pair that were one microphone twice would pass the rest.
+#[test]
+fn the_stereo_pair_sums_to_mono_without_a_comb() {
+    use erhu::engine::instrument::Gesture;
+    use erhu::engine::output::MicPair;
+    let asset = ModalAsset::embedded();
+    let pairs = [
+        MicPair::default(),
+        MicPair {
+            angle: 45.0,
+            ..MicPair::default()
+        },
+        MicPair {
+            angle: 90.0,
+            ..MicPair::default()
+        },
+        MicPair {
+            angle: 135.0,
+            distance: 3.0,
+            ..MicPair::default()
+        },
+    ];
+    for (string, hz) in [
+        (erhu::model::StringId::Outer, 440.0),
+        (erhu::model::StringId::Inner, 293.66),
+    ] {
+        for mics in pairs {
+            let mut inst = Instrument::new(&asset, FS, 10_000.0, Medium::Air).unwrap();
+            let mut g = Gesture::paper(&asset);
+            g.string = string;
+            g.pitch_hz = hz;
+            g.bow.force = 0.5;
+            g.bow.speed = 0.4;
+            g.mics = mics;
+            let out: Vec<[f64; 2]> = (0..FS as usize).map(|_| inst.step(&g)).collect();
+            let tail = &out[out.len() / 2..];
+            let channel = |c: usize| tail.iter().map(|y| y[c]).collect::<Vec<f64>>();
+            let (l, r) = (channel(0), channel(1));
+            let mono: Vec<f64> = l.iter().zip(&r).map(|(a, b)| a + b).collect();
+            let f0 = common::pitch(&l, FS, hz);
+            let harmonics: Vec<f64> = (1..)
+                .map(|h| h as f64 * f0)
+                .take_while(|&f| f < 2000.0)
+                .collect();
+            let levels: Vec<[f64; 3]> = harmonics
+                .iter()
+                .map(|&f| [amplitude(&l, f), amplitude(&r, f), amplitude(&mono, f)])
+                .collect();
+            let strongest = levels.iter().fold(0.0f64, |m, a| m.max(a[0]).max(a[1]));
+            let mut worst = f64::INFINITY;
+            for (h, a) in levels.iter().enumerate() {
+                let louder = a[0].max(a[1]);
+                if louder < 0.01 * strongest {
+                    continue;
+                }
+                let db = 20.0 * (a[2] / louder).log10();
+                worst = worst.min(db);
+                assert!(
+                    db > -3.0,
+                    "{mics:?} on {hz} Hz: harmonic {} ({:.0} Hz) is {db:.1} dB down in mono",
+                    h + 1,
+                    harmonics[h]
+                );
+            }
+            // And it is a stereo pair: off the body's axis its channels differ.
+            let apart = levels
+                .iter()
+                .filter(|a| a[0].max(a[1]) >= 0.01 * strongest)
+                .map(|a| (20.0 * (a[0] / a[1]).log10()).abs())
+                .fold(0.0f64, f64::max);
+            eprintln!(
+                "{hz} Hz, {mics:?}: mono sum at worst {worst:.2} dB from the louder; channels up to {apart:.2} dB apart"
             );
+            if mics.angle != 0.0 {
+                assert!(
+                    apart > 1.0,
+                    "{mics:?} on {hz} Hz: no stereo ({apart:.2} dB)"
+                );
+            }
         }
     }
 }

@@ -17,13 +17,14 @@
 //! flattening effect: Helmholtz motion sounds below the string's own fundamental by an amount
 //! that grows with the bow force, a few cents at ordinary forces and about ten near
 //! Schelleng's maximum (McIntyre, Schumacher & Woodhouse 1981, "Aperiodicity in bowed-string
-//! motion"). Measured here, at the plugin's default force: from 4.3 cents flat (C#5 on the
-//! outer string) to 2.1 cents sharp (F6); F4 on the inner string slips twice a period where
-//! the formula puts the finger, 6.1 cents flat. Asserted: within 8 cents either way, below
+//! motion"). Measured here, the body in air as the plugin plays it, at the plugin's default
+//! force: from 4.6 cents flat (D#4 on the inner string) to 2.6 cents sharp (A#5 on the
+//! outer, which slips 1.19 times a period). Asserted: within 8 cents either way, below
 //! the flattening at the maximum force and far inside the 60 cents the ear may correct. The
 //! formula finger itself is off the note by what the body and the stiffness do to the
-//! linear mode: up to 14 cents flat at D#6 on the outer string, where a body mode near
-//! 1.26 kHz pulls the string's fundamental down.
+//! linear mode: up to 24.5 cents flat at A#5 on the outer string (the mode its bow locks to,
+//! 919 Hz), where the body in air has modes near 0.93 kHz that split the string's
+//! fundamental; bowed there, 21.9 cents flat.
 
 mod common;
 
@@ -31,7 +32,7 @@ use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::instrument::Instrument;
 use erhu::engine::segment::Axis;
 use erhu::figures::measure::pitch;
-use erhu::modal::asset::{ModalAsset, ValidAsset};
+use erhu::modal::asset::{Medium, ModalAsset, ValidAsset};
 use erhu::model::StringId;
 use erhu::plugin::params::StringChoice;
 use erhu::plugin::performer::{Controls, Event, Performer};
@@ -61,7 +62,7 @@ fn linear_modes(
         damping: erhu::modal::preset::DampingPreset::Default,
         sample_rate: FS,
         body_max_hz: BODY_MAX_HZ,
-        medium: erhu::modal::asset::Medium::Vacuum,
+        medium: Medium::Air,
     };
     let model = Coupled::new(asset, &settings, Default::default()).expect("coupled model");
     let (m, k) = model.dense_system();
@@ -96,7 +97,7 @@ fn the_bowed_pitch_is_the_coupled_strings_own() {
             string: choice,
             ..Controls::default()
         };
-        let mut inst = Instrument::new(&asset, FS, BODY_MAX_HZ).unwrap();
+        let mut inst = Instrument::new(&asset, FS, BODY_MAX_HZ, Medium::Air).unwrap();
         inst.set_ear(false);
         let mut perf = Performer::new(FS);
         for key in keys {
@@ -113,7 +114,7 @@ fn the_bowed_pitch_is_the_coupled_strings_own() {
             let (mut out, mut slips, mut was) = (Vec::with_capacity(n), 0, false);
             for i in 0..n {
                 let g = perf.next(&c);
-                out.push(inst.step(&g));
+                out.push(inst.step(&g)[0]);
                 let s = inst.slipping();
                 if i >= n / 3 * 2 && s && !was {
                     slips += 1;

@@ -4,7 +4,7 @@
 
 use erhu::engine::instrument::Instrument;
 use erhu::figures::measure::pitch;
-use erhu::modal::asset::ModalAsset;
+use erhu::modal::asset::{Medium, ModalAsset};
 use erhu::plugin::performer::{Controls, Event, Performer};
 
 const FS: f64 = 48_000.0;
@@ -38,7 +38,7 @@ fn render(
     let (mut out, mut onsets, mut was) = (Vec::with_capacity(n), Vec::new(), false);
     for i in 0..n {
         let g = perf.next(c);
-        out.push(inst.step(&g));
+        out.push(inst.step(&g)[0]);
         let s = inst.slipping();
         if s && !was {
             onsets.push(i);
@@ -59,7 +59,7 @@ fn render(
 fn every_semitone_from_d4_to_a6_is_in_tune() {
     let c = controls();
     let asset = ModalAsset::embedded();
-    let mut inst = Instrument::new(&asset, FS, 10_000.0).unwrap();
+    let mut inst = Instrument::new(&asset, FS, 10_000.0, Medium::Air).unwrap();
     let mut perf = Performer::new(FS);
     let tail = (0.5 * FS) as usize;
     let mut bad = Vec::new();
@@ -83,12 +83,13 @@ fn every_semitone_from_d4_to_a6_is_in_tune() {
     assert!(bad.is_empty(), "out of tune or not Helmholtz: {bad:?}");
     // What the ear corrects is bounded by the physics, not only by its own 60-cent limit:
     // the formula finger's distance from the note is the linear mode's departure from the
-    // ideal string (up to 14 cents, tests/intonation.rs) plus the flattening of the bowed
-    // pitch below that mode (within 8 cents, asserted there). Measured 15.9 cents.
+    // ideal string (up to 24.5 cents with the body in air, at A#5, tests/intonation.rs;
+    // 14 in vacuo) plus the flattening of the bowed pitch below that mode (within 8 cents,
+    // asserted there). Measured 22.6 cents (15.9 in vacuo).
     let largest = inst.largest_correction_cents();
     eprintln!("largest correction the ear applied: {largest:+.2} cents");
     assert!(
-        largest.abs() < 22.0,
+        largest.abs() < 24.5 + 8.0,
         "the ear corrected the finger by {largest:+.1} cents"
     );
 }
@@ -112,7 +113,7 @@ fn a_glide_from_d4_to_d5_is_continuous() {
     use erhu::engine::instrument::CONTROL_INTERVAL;
     let c = controls();
     let asset = ModalAsset::embedded();
-    let mut inst = Instrument::new(&asset, FS, 10_000.0).unwrap();
+    let mut inst = Instrument::new(&asset, FS, 10_000.0, Medium::Air).unwrap();
     let mut perf = Performer::new(FS);
     perf.event(note_on(62), &c, &inst);
     // A whole number of control intervals, so the updates fall on `after`'s multiples.

@@ -534,6 +534,19 @@ impl Coupled {
         Ok(())
     }
 
+    /// Takes `metres` off the path to every microphone placed from now on (see
+    /// [`Microphones::set_advance`]); nothing in vacuo.
+    pub fn set_microphone_advance(&mut self, metres: f64) {
+        if let Some(listener) = &mut self.listener {
+            listener.set_advance(metres);
+        }
+    }
+
+    /// Whether the body radiates to microphones (the modal body in air).
+    pub fn hears_air(&self) -> bool {
+        self.listener.is_some()
+    }
+
     /// Writes the body shapes each row sees: a stopped string's far end sees no body.
     fn refresh_masks(&mut self) {
         let mut seen = [false; MAX_ROWS];

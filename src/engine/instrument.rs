@@ -12,6 +12,7 @@ use super::bow::BowInput;
 use super::coupled::{CoupledError, CoupledSettings, Placement};
 use super::friction::FrictionLaw;
 use super::intonation::Ear;
+use super::output::{MicPair, Output, heard};
 use super::voice::{Model, Voice};
 use crate::modal::asset::{Medium, ValidAsset};
 use crate::modal::preset::DampingPreset;
@@ -51,16 +52,6 @@ fn bow_force_scale(length: f64, open_length: f64) -> f64 {
     (length / open_length).clamp(0.0, 1.0)
 }
 
-/// Output scale per model, so the three play at comparable loudness (receiver velocity in
-/// m/s for `coupled`/`uncoupled`, bridge force in N for `kishi`): the paper's bowed A4
-/// peaks at 0.5-1.5 on each.
-pub fn output_gain(model: Model) -> f64 {
-    match model {
-        Model::Kishi => 0.25,
-        Model::Uncoupled | Model::Coupled => 4.0,
-    }
-}
-
 /// What the player does at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gesture {
@@ -75,6 +66,10 @@ pub struct Gesture {
     pub law: FrictionLaw,
     pub model: Model,
     pub damping: DampingPreset,
+    /// What the instrument sounds.
+    pub output: Output,
+    /// Where the microphones stand.
+    pub mics: MicPair,
 }
 
 impl Gesture {
@@ -92,6 +87,8 @@ impl Gesture {
             law: FrictionLaw::default(),
             model: Model::Coupled,
             damping: DampingPreset::Default,
+            output: Output::Microphone,
+            mics: MicPair::default(),
         }
     }
 }
@@ -110,6 +107,11 @@ pub struct Instrument {
     active: usize,
     /// The voice being faded out and the samples left in the fade.
     fading: Option<(usize, usize)>,
+    /// What the instrument sounds, and the output being faded out with the samples left.
+    output: Output,
+    output_fading: Option<(Output, usize)>,
+    /// Where the voices' microphones were last placed (`None` before the first placement).
+    set_mics: Option<MicPair>,
     /// Whether the voice switched to still waits for its first placement (at the next
     /// control tick).
     unplaced: bool,
@@ -157,18 +159,17 @@ fn slot(model: Model, damping: DampingPreset) -> usize {
 }
 
 impl Instrument {
-    /// Builds every model at `sample_rate`, stepping body modes up to `body_max_hz` (their
-    /// static compliance above it stays). Allocates: call off the audio thread.
+    /// Builds every model at `sample_rate` with the body in `medium`, stepping body modes
+    /// up to `body_max_hz` (their static compliance above it stays). In air the coupled
+    /// model radiates to the microphones. Allocates: call off the audio thread.
     pub fn new(
         asset: &ValidAsset,
         sample_rate: f64,
         body_max_hz: f64,
+        medium: Medium,
     ) -> Result<Self, InstrumentError> {
         let g = Gesture::paper(asset);
         let open_length = [asset.strings[0].length, asset.strings[1].length];
-        // The body in vacuo, as the paper's: the air's load moves its modes (the asset has
-        // them), but what a listener hears of the air waits for the microphones.
-        let medium = Medium::Vacuum;
         let mut voices = Vec::new();
         for model in Model::ALL {
             for damping in DampingPreset::ALL {
@@ -197,6 +198,9 @@ impl Instrument {
             open_limit_hz,
             active: slot(g.model, g.damping),
             fading: None,
+            output: g.output,
+            output_fading: None,
+            set_mics: None,
             unplaced: false,
             fade_len: (SWITCH_SECONDS * sample_rate).round() as usize,
             ear: Ear::new(sample_rate),
@@ -306,9 +310,45 @@ impl Instrument {
         self.force_scale = bow_force_scale(length, self.open_length[g.string.index()]);
     }
 
-    /// Renders one sample of `g`.
-    pub fn step(&mut self, g: &Gesture) -> f64 {
+    /// Whether the coupled model hears the air (its body in air, with microphones): if not,
+    /// the microphone output sounds the skin's velocity.
+    pub fn hears_air(&self) -> bool {
+        self.voices[slot(Model::Coupled, DampingPreset::Default)]
+            .strings()
+            .hears_air()
+    }
+
+    /// Places every voice's microphones where `mics` stands them, when it moves.
+    fn place_mics(&mut self, mics: MicPair) {
+        if self.set_mics == Some(mics) {
+            return;
+        }
+        self.set_mics = Some(mics);
+        let positions = mics.positions();
+        for voice in &mut self.voices {
+            let strings = voice.strings_mut();
+            if !strings.hears_air() {
+                continue;
+            }
+            strings.set_microphone_advance(mics.advance());
+            for (i, &at) in positions.iter().enumerate() {
+                // The pair's ranges keep it outside the body's sphere on the embedded asset;
+                // on another where a position is refused, that microphone stays put.
+                let _ = strings.set_microphone(i, at);
+            }
+        }
+    }
+
+    /// Renders one sample of `g`: the left and right channels.
+    pub fn step(&mut self, g: &Gesture) -> [f64; 2] {
         let (_, force, _) = g.bow.sanitized();
+        if g.output != self.output {
+            // The outputs are heard from the same sample of the same voice: a short fade
+            // from one to the other, no restart.
+            self.output_fading = Some((self.output, self.fade_len));
+            self.output = g.output;
+        }
+        self.place_mics(g.mics);
         let wanted = slot(g.model, g.damping);
         if wanted != self.active {
             // Fade the old model out; the new one starts at rest under the same gesture.
@@ -320,7 +360,7 @@ impl Instrument {
         }
         if self.idle {
             if force <= 0.0 {
-                return 0.0;
+                return [0.0; 2];
             }
             self.idle = false;
             self.quiet = 0;
@@ -386,27 +426,42 @@ impl Instrument {
         );
         if let Some((old, left)) = self.fading {
             let w = left as f64 / self.fade_len.max(1) as f64;
-            out = (1.0 - w) * out + w * self.sound(old, played);
+            let faded = self.sound(old, played);
+            out = [0, 1].map(|c| (1.0 - w) * out[c] + w * faded[c]);
             self.fading = (left > 1).then_some((old, left - 1));
         }
-        if !out.is_finite() {
+        if let Some((old, left)) = self.output_fading {
+            self.output_fading = (left > 1).then_some((old, left - 1));
+        }
+        if !out.iter().all(|x| x.is_finite()) {
             // Unreachable with sanitised inputs; if it ever happens, fall silent, not loud.
             self.reset();
-            return 0.0;
+            return [0.0; 2];
         }
         self.watch_silence(out, force);
         out
     }
 
-    /// One sample of voice `v` as the instrument outputs it, at the model's loudness.
-    fn sound(&mut self, v: usize, bow: BowInput) -> f64 {
+    /// One sample of voice `v` as the instrument outputs it (left, right), at the outputs'
+    /// common loudness, faded from the previous output after a change of output.
+    fn sound(&mut self, v: usize, bow: BowInput) -> [f64; 2] {
         let voice = &mut self.voices[v];
         let sample = voice.step(bow);
-        output_gain(voice.model()) * voice.sound(&sample)
+        let (model, hears) = (voice.model(), voice.strings().hears_air());
+        let axes = voice.axes();
+        let now = heard(self.output, model, &sample, axes, hears);
+        match self.output_fading {
+            Some((old, left)) => {
+                let w = left as f64 / self.fade_len.max(1) as f64;
+                let before = heard(old, model, &sample, axes, hears);
+                [0, 1].map(|c| (1.0 - w) * now[c] + w * before[c])
+            }
+            None => now,
+        }
     }
 
-    fn watch_silence(&mut self, out: f64, force: f64) {
-        let level = out.abs();
+    fn watch_silence(&mut self, out: [f64; 2], force: f64) {
+        let level = out[0].abs().max(out[1].abs());
         if force > 0.0 || level > IDLE_LEVEL {
             self.quiet = 0;
             return;
@@ -425,6 +480,7 @@ impl Instrument {
     pub fn reset(&mut self) {
         self.voices.iter_mut().for_each(Voice::reset);
         self.fading = None;
+        self.output_fading = None;
         self.unplaced = false;
         self.idle = true;
         self.ear.reset();

@@ -227,6 +227,8 @@ pub struct Microphones {
     taps: [[Tap; SOURCES]; MICROPHONES],
     /// Microphones `0..placed` are heard (one past the highest placed).
     placed: usize,
+    /// Path taken off every microphone's distance (m): the propagation delay compensated.
+    advance: f64,
 }
 
 impl Microphones {
@@ -245,6 +247,7 @@ impl Microphones {
             lines: std::array::from_fn(|_| DelayLine::new(sample_rate, air.sound_speed)),
             taps: [[Tap::default(); SOURCES]; MICROPHONES],
             placed: 0,
+            advance: 0.0,
         }
     }
 
@@ -267,6 +270,18 @@ impl Microphones {
         Ok(distance)
     }
 
+    /// Takes `metres` off the path to every microphone placed from now on, so the sound
+    /// arrives that much earlier: a host's compensation of the propagation delay. Each
+    /// source's delay stays at least one sample, and the differences between sources and
+    /// between microphones stay as they are while the advance is below every path.
+    pub fn set_advance(&mut self, metres: f64) {
+        self.advance = if metres.is_finite() {
+            metres.clamp(0.0, MAX_DISTANCE)
+        } else {
+            0.0
+        };
+    }
+
     /// Places microphone `index` (`0..MICROPHONES`) at `position` (m, the instrument's
     /// axes). Allocates nothing; a jump in position is a jump in the sound.
     pub fn place(&mut self, index: usize, position: [f64; 3]) -> Result<(), MicrophoneError> {
@@ -276,7 +291,8 @@ impl Microphones {
         for (tap, &source) in self.taps[index].iter_mut().zip(&self.positions) {
             let r = distance(position, source);
             // ρ/(4π r) · Q̇(t − r/c); the clamp only guards a source off the body's centre.
-            let delay = (r / self.sound_speed * self.sample_rate).min(self.lines[0].longest());
+            let delay = ((r - self.advance) / self.sound_speed * self.sample_rate)
+                .min(self.lines[0].longest());
             *tap = Tap::new(delay, self.density / (4.0 * std::f64::consts::PI * r));
         }
         Ok(())

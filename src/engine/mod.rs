@@ -14,6 +14,7 @@ pub mod friction;
 pub mod instrument;
 pub mod intonation;
 pub mod microphone;
+pub mod output;
 pub mod segment;
 pub mod simd;
 pub mod trapezoid;

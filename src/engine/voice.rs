@@ -137,6 +137,11 @@ impl Voice {
         }
     }
 
+    /// The bowed string's local axes (x_S, y_S, z_S) in global coordinates.
+    pub fn axes(&self) -> &[[f64; 3]; 3] {
+        &self.axes[self.strings.bowed().index()]
+    }
+
     /// What the model sounds this sample (see [`VoiceSample::sound`]).
     pub fn sound(&self, sample: &VoiceSample) -> f64 {
         sample.sound(&self.axes[self.strings.bowed().index()])

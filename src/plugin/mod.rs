@@ -1,5 +1,6 @@
 //! The VST3/CLAP instrument (nice-plug glue): parameters, MIDI and expression in, the
-//! [`Instrument`] played by the [`Performer`], mono sound out on both channels.
+//! [`Instrument`] played by the [`Performer`], stereo sound out (a microphone pair, or one
+//! structural output on both channels).
 
 pub mod params;
 pub mod performer;
@@ -11,10 +12,11 @@ use nice_plug::prelude::*;
 
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::Instrument;
+use crate::engine::output::{MicPair, Output};
 use crate::engine::voice::Model;
-use crate::modal::asset::{ModalAsset, ValidAsset};
+use crate::modal::asset::{Medium, ModalAsset, ValidAsset};
 use crate::modal::preset::DampingPreset;
-use params::{DampingChoice, ErhuParams, ModelChoice};
+use params::{DampingChoice, ErhuParams, ModelChoice, OutputChoice};
 use performer::{Controls, Event, Performer};
 
 /// Environment variable naming an external asset file to play instead of the embedded one.
@@ -101,6 +103,17 @@ fn controls_of(p: &ErhuParams, read: impl Fn(&FloatParam) -> f32) -> Controls {
         vibrato_rate: f(&p.vibrato_rate),
         vibrato_depth: f(&p.vibrato_depth),
         portamento: f(&p.portamento) * 1e-3,
+        output: match p.output.value() {
+            OutputChoice::Microphone => Output::Microphone,
+            OutputChoice::SkinVelocity => Output::SkinVelocity,
+            OutputChoice::BridgeForce => Output::BridgeForce,
+        },
+        mics: MicPair {
+            distance: f(&p.mic_distance),
+            angle: f(&p.mic_angle),
+            spread: f(&p.mic_spread),
+            compensated: p.mic_compensated.value(),
+        },
     }
 }
 
@@ -184,7 +197,16 @@ impl Plugin for ErhuPlugin {
         _context: &mut impl ActivateContext<Self>,
     ) -> bool {
         let fs = f64::from(config.sample_rate);
-        match Instrument::new(&self.asset, fs, BODY_MAX_HZ) {
+        // The body in air when the asset has it; an older asset plays in vacuo, its
+        // microphone output the skin's velocity.
+        let medium = match self.asset.air() {
+            Ok(_) => Medium::Air,
+            Err(e) => {
+                nice_warn!("erhu: {e}; the microphone output plays the skin's velocity");
+                Medium::Vacuum
+            }
+        };
+        match Instrument::new(&self.asset, fs, BODY_MAX_HZ, medium) {
             Ok(inst) => {
                 self.instrument = Some(inst);
                 self.performer = Performer::new(fs);
@@ -228,8 +250,10 @@ impl Plugin for ErhuPlugin {
             }
             let gesture = self.performer.next(&controls);
             let level = self.params.level.smoothed.next();
-            let y = (inst.step(&gesture) as f32 * level).clamp(-OUTPUT_LIMIT, OUTPUT_LIMIT);
-            for sample in frame.iter_mut() {
+            let y = inst
+                .step(&gesture)
+                .map(|y| (y as f32 * level).clamp(-OUTPUT_LIMIT, OUTPUT_LIMIT));
+            for (sample, y) in frame.iter_mut().zip(y) {
                 *sample = y;
             }
         }
@@ -252,7 +276,7 @@ impl ClapPlugin for ErhuPlugin {
     const CLAP_FEATURES: &'static [ClapFeature] = &[
         ClapFeature::Instrument,
         ClapFeature::Synthesizer,
-        ClapFeature::Mono,
+        ClapFeature::Stereo,
     ];
 }
 

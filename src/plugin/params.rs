@@ -4,6 +4,8 @@ use std::sync::Arc;
 
 use nice_plug::prelude::*;
 
+use crate::engine::output::{MAX_MIC_DISTANCE, MAX_MIC_SPREAD, MIN_MIC_DISTANCE};
+
 /// Which string the bow plays.
 #[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StringChoice {
@@ -37,6 +39,23 @@ pub enum DampingChoice {
     /// The paper's `C = 1e-4 K`.
     #[id = "paper"]
     Paper,
+}
+
+/// What the plugin sounds.
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputChoice {
+    /// The sound pressure at a stereo pair of microphones around the body in air.
+    #[id = "mic"]
+    #[name = "Microphone"]
+    Microphone,
+    /// The skin's velocity at the receiving point (the paper's fig. 16b).
+    #[id = "skin"]
+    #[name = "Skin velocity"]
+    SkinVelocity,
+    /// The bowed string's force on the bridge.
+    #[id = "bridge"]
+    #[name = "Bridge force"]
+    BridgeForce,
 }
 
 /// Smoothing of the continuous bow controls: 20 ms, short of audible lag, long enough that
@@ -73,8 +92,26 @@ pub struct ErhuParams {
     pub vibrato_depth: FloatParam,
     #[id = "portamento"]
     pub portamento: FloatParam,
+    #[id = "output"]
+    pub output: EnumParam<OutputChoice>,
+    #[id = "mic_distance"]
+    pub mic_distance: FloatParam,
+    #[id = "mic_angle"]
+    pub mic_angle: FloatParam,
+    #[id = "mic_spread"]
+    pub mic_spread: FloatParam,
+    #[id = "mic_delay_comp"]
+    pub mic_compensated: BoolParam,
     #[id = "level"]
     pub level: FloatParam,
+}
+
+/// Smoothing of the microphones' placement: a 90° turn of the pair at 1 m within 20 ms
+/// would sweep it at 78 m/s, a 23% Doppler shift; over 200 ms it moves as a stand is moved.
+pub const MIC_SMOOTH_MS: f32 = 200.0;
+
+fn mic(name: &str, default: f32, range: FloatRange, unit: &'static str) -> FloatParam {
+    float(name, default, range, unit).with_smoother(SmoothingStyle::Linear(MIC_SMOOTH_MS))
 }
 
 fn float(name: &str, default: f32, range: FloatRange, unit: &'static str) -> FloatParam {
@@ -202,6 +239,39 @@ impl Default for ErhuParams {
             )
             .with_unit(" ms")
             .with_value_to_string(formatters::v2s_f32_rounded(0)),
+            output: EnumParam::new("Output", OutputChoice::Microphone),
+            mic_distance: mic(
+                "Mic distance",
+                1.0,
+                FloatRange::Skewed {
+                    min: MIN_MIC_DISTANCE as f32,
+                    max: MAX_MIC_DISTANCE as f32,
+                    factor: FloatRange::skew_factor(-2.0),
+                },
+                " m",
+            )
+            .with_value_to_string(formatters::v2s_f32_rounded(2)),
+            mic_angle: mic(
+                "Mic angle",
+                0.0,
+                FloatRange::Linear {
+                    min: -180.0,
+                    max: 180.0,
+                },
+                " deg",
+            )
+            .with_value_to_string(formatters::v2s_f32_rounded(0)),
+            mic_spread: mic(
+                "Mic spread",
+                30.0,
+                FloatRange::Linear {
+                    min: 0.0,
+                    max: MAX_MIC_SPREAD as f32,
+                },
+                " deg",
+            )
+            .with_value_to_string(formatters::v2s_f32_rounded(0)),
+            mic_compensated: BoolParam::new("Mic delay compensation", true),
             level: FloatParam::new(
                 "Output level",
                 util::db_to_gain(-6.0),

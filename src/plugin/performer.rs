@@ -8,6 +8,7 @@
 use crate::engine::bow::BowInput;
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::{Gesture, Instrument};
+use crate::engine::output::{MicPair, Output};
 use crate::engine::voice::Model;
 use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
@@ -50,6 +51,8 @@ pub struct Controls {
     pub vibrato_depth: f64,
     /// Seconds.
     pub portamento: f64,
+    pub output: Output,
+    pub mics: MicPair,
 }
 
 /// A note or controller event, already decoded from MIDI/CLAP.
@@ -353,6 +356,8 @@ impl Performer {
             law: c.law,
             model: c.model,
             damping: c.damping,
+            output: c.output,
+            mics: c.mics,
         }
     }
 

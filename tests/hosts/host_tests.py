@@ -133,6 +133,63 @@ def test_pedalboard(vst3):
     return x
 
 
+def harmonic_levels(x, f0, fs=FS, top=2000.0):
+    """Amplitude of each harmonic of f0 below `top` (Hann-windowed projection)."""
+    n = len(x)
+    t = np.arange(n)
+    w = 0.5 - 0.5 * np.cos(2 * np.pi * t / n)
+    out = []
+    h = 1
+    while h * f0 < top:
+        e = np.exp(-2j * np.pi * h * f0 * t / fs)
+        out.append(abs(np.sum(w * x * e)) * 4.0 / n)
+        h += 1
+    return np.array(out)
+
+
+def test_stereo_and_outputs(vst3):
+    """The microphone pair is stereo off the body's axis and mono-compatible: the host's
+    fold-down L + R is never more than 3 dB below the louder channel at any harmonic of the
+    bowed A4 below 2 kHz (within 40 dB of the strongest). The skin-velocity output is one
+    signal on both channels, in tune."""
+    import pedalboard
+
+    plugin = pedalboard.load_plugin(vst3)
+    names = set(plugin.parameters.keys())
+    wanted = {"output", "mic_distance_m", "mic_angle_deg", "mic_spread_deg"}
+    check(wanted <= names, f"pedalboard: output parameters {sorted(wanted & names)}")
+    a4 = PHRASE["notes"][1]
+    f0 = key_hz(a4["key"])
+    # Turned 45 degrees off the skin's normal (the angle's range is -180..180).
+    plugin.parameters["mic_angle_deg"].raw_value = (45.0 + 180.0) / 360.0
+    plugin([], duration=0.3, sample_rate=FS, num_channels=2)
+    stereo = np.asarray(
+        plugin(midi_messages(), duration=DURATION, sample_rate=FS, num_channels=2, buffer_size=512, reset=True)
+    ).astype(np.float64)
+    left, right = (span(c, a4["end"] - 0.5, a4["end"] - 0.02) for c in stereo[:2])
+    ll, rl, ml = (harmonic_levels(c, pitch(left, f0)) for c in (left, right, left + right))
+    louder = np.maximum(ll, rl)
+    heard = louder >= 0.01 * louder.max()
+    mono_db = 20 * np.log10(ml[heard] / louder[heard])
+    apart_db = np.abs(20 * np.log10(ll[heard] / rl[heard]))
+    check(
+        float(mono_db.min()) > -3.0,
+        f"pedalboard: mic pair at 45 deg folds to mono without a comb (worst {mono_db.min():+.2f} dB at the A4's harmonics)",
+    )
+    check(
+        float(apart_db.max()) > 1.0,
+        f"pedalboard: mic pair at 45 deg is stereo (channels up to {apart_db.max():.2f} dB apart)",
+    )
+    # The skin's velocity: one signal on both channels.
+    plugin.parameters["output"].raw_value = 0.5
+    plugin([], duration=0.1, sample_rate=FS, num_channels=2)
+    skin = np.asarray(
+        plugin(midi_messages(), duration=DURATION, sample_rate=FS, num_channels=2, buffer_size=512, reset=True)
+    ).astype(np.float64)
+    check(float(np.max(np.abs(skin[0] - skin[1]))) == 0.0, "pedalboard: skin velocity on both channels")
+    check_phrase(skin[0], "pedalboard, skin velocity output")
+
+
 def test_rates_and_blocks(vst3):
     """Sample rates 44.1 to 192 kHz and block sizes 1 to 8192 in a real host: the phrase
     passes every check at each rate, and blocks of 1 render exactly what blocks of 512 do."""
@@ -222,6 +279,7 @@ def main():
     bundle_dir, clap_wav = sys.argv[1], sys.argv[2]
     vst3 = os.path.join(bundle_dir, "Erhu.vst3")
     x_pb = test_pedalboard(vst3)
+    test_stereo_and_outputs(vst3)
     test_rates_and_blocks(vst3)
     x_dd = test_dawdreamer(vst3)
     # pedalboard and dawdreamer place MIDI events on slightly different samples, so their
