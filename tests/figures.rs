@@ -161,6 +161,29 @@ fn the_numbers_are_measured_from_the_run() {
         "fig. 15 RMS {got} vs {want}"
     );
 
+    // Fig. 20(c)'s pressure 1 m in front of the skin, from an independent render of the D4
+    // in air; a real sound level for a bowed string at 1 m (tens of dB SPL, under 100).
+    let s = RenderSettings {
+        string: StringId::Inner,
+        medium: erhu::modal::asset::Medium::Air,
+        microphones: erhu::offline::render::MicPositions::new(&[[0.0, 0.0, 1.0]]).unwrap(),
+        ..s
+    };
+    let mut rows: Vec<ProbeRow> = Vec::new();
+    render(&asset, &s, |r| rows.push(*r)).unwrap();
+    let p: Vec<f64> = rows[rows.len() / 2..]
+        .iter()
+        .map(|r| r.pressure[0])
+        .collect();
+    let got = report.number("fig20.microphone_rms_pa").unwrap();
+    assert!(
+        (got / rms(&p) - 1.0).abs() < 1e-12,
+        "fig. 20(c) RMS {got} vs {}",
+        rms(&p)
+    );
+    let spl = report.number("fig20.microphone_spl_db").unwrap();
+    assert!((40.0..100.0).contains(&spl), "{spl} dB SPL");
+
     // Fig. 13 tracks the Helmholtz corner: eight snapshots T/8 apart put a corner travelling
     // bridge-nut-bridge once per period at positions a quarter of the length apart, folded,
     // so they span at least 0.75 of the length whatever the phase (less the 2% end margins).

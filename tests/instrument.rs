@@ -576,3 +576,26 @@ fn the_stereo_pair_sums_to_mono_without_a_comb() {
         }
     }
 }
+
+/// An output chosen while the instrument rests is the output from the first sample of the
+/// next note (nothing to crossfade from): the skin's velocity on both channels, though the
+/// pair stood off the axis, where its channels differ.
+#[test]
+fn an_output_chosen_at_rest_sounds_from_the_first_sample() {
+    use erhu::engine::instrument::Gesture;
+    use erhu::engine::output::Output;
+    let asset = ModalAsset::embedded();
+    let mut inst = Instrument::new(&asset, FS, 10_000.0, Medium::Air).unwrap();
+    let mut g = Gesture::paper(&asset);
+    g.mics.angle = 45.0;
+    g.bow.force = 0.0;
+    for _ in 0..4800 {
+        inst.step(&g);
+    }
+    g.output = Output::SkinVelocity;
+    inst.step(&g);
+    g.bow.force = 0.5;
+    let out: Vec<[f64; 2]> = (0..4800).map(|_| inst.step(&g)).collect();
+    assert!(out.iter().any(|y| y[0] != 0.0), "silent");
+    assert!(out.iter().all(|y| y[0] == y[1]), "the channels differ");
+}

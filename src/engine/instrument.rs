@@ -344,8 +344,8 @@ impl Instrument {
         let (_, force, _) = g.bow.sanitized();
         if g.output != self.output {
             // The outputs are heard from the same sample of the same voice: a short fade
-            // from one to the other, no restart.
-            self.output_fading = Some((self.output, self.fade_len));
+            // from one to the other, no restart; a resting instrument has nothing to fade.
+            self.output_fading = (!self.idle).then_some((self.output, self.fade_len));
             self.output = g.output;
         }
         self.place_mics(g.mics);

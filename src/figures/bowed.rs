@@ -1,21 +1,25 @@
 //! Figs. 12-20: the bowed string at the bowing point, snapshots of the string over one
 //! period, the bow point's trajectory, the receiving point's velocity (coupled and
-//! uncoupled) and the spectra of the bridge force and the receiver velocity.
+//! uncoupled) and the spectra of the bridge force, the receiver velocity and the pressure
+//! radiated to a microphone 1 m in front of the skin.
 
 use super::measure::{
     Modulation, beat_at, helmholtz_corner, periodic_from, pitch, principal_axes, rms, stick_slip,
     strongest_line,
 };
-use super::plot::{PALETTE, Series, line_chart, png, range, spectrum_db};
+use super::plot::{PALETTE, Series, line_chart, png, range, spectrum_db, text};
 use super::{Figure, FigureError, FigureOptions, Number};
 use crate::engine::bow::directions;
 use crate::engine::segment::{Axis, Segment};
 use crate::engine::voice::Model;
-use crate::modal::asset::ValidAsset;
+use crate::modal::asset::{Medium, ValidAsset};
 use crate::model::StringId;
 use crate::offline::observe::{render_observed, string_deflection};
-use crate::offline::render::{ProbeRow, RenderSettings, render};
+use crate::offline::render::{MicPositions, ProbeRow, RenderSettings, render};
 use plotters::prelude::*;
+
+/// Fig. 20(c)'s microphone: 1 m in front of the skin's centre (m).
+pub const MICROPHONE: [f64; 3] = [0.0, 0.0, 1.0];
 
 /// Points along the string in each snapshot.
 const SHAPE_POINTS: usize = 241;
@@ -35,6 +39,9 @@ pub struct Runs {
     pub coupled: Vec<ProbeRow>,
     pub uncoupled: Vec<ProbeRow>,
     pub kishi: Vec<ProbeRow>,
+    /// The coupled model with the body in air, heard at [`MICROPHONE`] (pressure 0); `None`
+    /// if the asset has no air.
+    pub heard: Option<Vec<ProbeRow>>,
     /// Shapes at every sample of the snapshot window, and the window's first sample.
     shapes: Vec<Shape>,
     /// The string's velocity along its length at the same samples: (x, v_y, v_z), m/s.
@@ -97,9 +104,23 @@ impl Runs {
             })?;
             Ok(rows)
         };
+        let heard = match asset.air() {
+            Ok(_) => {
+                let mut rows = Vec::with_capacity(n);
+                let in_air = RenderSettings {
+                    medium: Medium::Air,
+                    microphones: MicPositions::new(&[MICROPHONE])?,
+                    ..settings
+                };
+                render(asset, &in_air, |r| rows.push(*r))?;
+                Some(rows)
+            }
+            Err(_) => None,
+        };
         Ok(Self {
             string,
             settings,
+            heard,
             uncoupled: run(Model::Uncoupled)?,
             kishi: run(Model::Kishi)?,
             coupled,
@@ -693,7 +714,9 @@ pub fn receiver_figure(
     ))
 }
 
-/// Figs. 16 and 20: spectra of Kishi's bridge force and the coupled receiver velocity.
+/// Figs. 16 and 20 in the paper's three panels: spectra of (a) Kishi's bridge force, (b) the
+/// coupled receiver velocity and (c) the pressure the coupled model's body in air radiates
+/// to a microphone 1 m in front of the skin.
 pub fn spectra_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
     let fig = if r.string == StringId::Outer { 16 } else { 20 };
     let fs = r.fs();
@@ -708,10 +731,18 @@ pub fn spectra_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
         .iter()
         .map(|x| x.receiver_vel)
         .collect();
+    let pressure: Option<Vec<f64>> = r
+        .heard
+        .as_ref()
+        .map(|rows| r.steady(rows).iter().map(|x| x.pressure[0]).collect());
     let sb = spectrum_db(&bridge, fs, max_hz);
     let sr = spectrum_db(&recv, fs, max_hz);
+    let sp = pressure.as_ref().map(|p| spectrum_db(p, fs, max_hz));
     let f_kishi = pitch(&bridge, fs, r.string.nominal_hz()).0;
     let f0 = r.pitch_hz();
+    let f_air = pressure
+        .as_ref()
+        .map(|p| pitch(p, fs, r.string.nominal_hz()).0);
     // Harmonic levels: the spectrum's maximum within ±f/4 of each harmonic.
     let level = |s: &[(f64, f64)], f: f64, h: usize| {
         let c = h as f64 * f;
@@ -723,15 +754,20 @@ pub fn spectra_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
     let harmonics = ((max_hz / f0).floor() as usize).max(1);
     let lb: Vec<f64> = (1..=harmonics).map(|h| level(&sb, f_kishi, h)).collect();
     let lr: Vec<f64> = (1..=harmonics).map(|h| level(&sr, f0, h)).collect();
+    let lp: Option<Vec<f64>> = sp
+        .as_ref()
+        .zip(f_air)
+        .map(|(s, f)| (1..=harmonics).map(|h| level(s, f, h)).collect());
     let strongest = |l: &[f64]| {
         1 + (0..l.len())
             .max_by(|&a, &b| l[a].total_cmp(&l[b]))
             .unwrap_or(0)
     };
-    let band_mean = |lo: f64, hi: f64| {
+    // Band mean of `upper - lower` over the harmonics in lo..hi.
+    let band_mean = |upper: &[f64], lower: &[f64], lo: f64, hi: f64| {
         let d: Vec<f64> = (1..=harmonics)
             .filter(|&h| (lo..hi).contains(&(h as f64 * f0)))
-            .map(|h| lr[h - 1] - lb[h - 1])
+            .map(|h| upper[h - 1] - lower[h - 1])
             .collect();
         if d.is_empty() {
             f64::NAN
@@ -739,42 +775,67 @@ pub fn spectra_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
             d.iter().sum::<f64>() / d.len() as f64
         }
     };
-    let emphasis = band_mean(500.0, 1000.0) - band_mean(2000.0, 5000.0);
-    let bytes = png(1200, 700, |root| {
+    let emphasis = band_mean(&lr, &lb, 500.0, 1000.0) - band_mean(&lr, &lb, 2000.0, 5000.0);
+    // What the air adds to the receiver's spectrum: radiation rises with frequency.
+    let air_tilt = lp
+        .as_ref()
+        .map(|lp| band_mean(lp, &lr, 2000.0, 5000.0) - band_mean(lp, &lr, 500.0, 1000.0));
+    let pressure_rms = pressure.as_ref().map(|p| rms(p));
+    let bytes = png(1200, 1080, |root| {
+        let panels = root.split_evenly((3, 1));
+        let db = "dB re peak";
+        let hz = "frequency (Hz)";
         line_chart(
-            root,
+            &panels[0],
             &format!(
-                "Fig. {fig} analogue: {} string ({}), spectra of the steady second half",
+                "Fig. {fig} analogue (a): {} string ({}), bridge force f_S, Kishi's model",
                 r.which(),
                 r.note()
             ),
-            "frequency (Hz)",
-            "level (dB re each signal's peak)",
+            hz,
+            db,
             (0.0, max_hz),
             (-100.0, 5.0),
-            &[
-                Series::new(
-                    "bridge force f_S, Kishi's model (a)",
-                    sb.clone(),
-                    PALETTE[1],
-                ),
-                Series::new(
-                    "receiver velocity v_p, coupled model (b)",
-                    sr.clone(),
-                    PALETTE[0],
-                ),
-            ],
-        )
+            &[Series::new("", sb.clone(), PALETTE[1])],
+        )?;
+        line_chart(
+            &panels[1],
+            "(b) receiver velocity v_p, coupled model (body in vacuo)",
+            hz,
+            db,
+            (0.0, max_hz),
+            (-100.0, 5.0),
+            &[Series::new("", sr.clone(), PALETTE[0])],
+        )?;
+        match &sp {
+            Some(sp) => line_chart(
+                &panels[2],
+                "(c) sound pressure 1 m in front of the skin, coupled model (body in air)",
+                hz,
+                db,
+                (0.0, max_hz),
+                (-100.0, 5.0),
+                &[Series::new("", sp.clone(), PALETTE[2])],
+            ),
+            None => text(
+                &panels[2],
+                "(c) the asset has no air: no microphone",
+                (40, 150),
+                20,
+                BLACK,
+            ),
+        }
     })?;
     let p = format!("fig{fig}");
-    let figure = Figure {
+    let mut figure = Figure {
         file: format!("fig{fig}_{}_spectra.png", r.note().to_lowercase()),
         caption: format!(
-            "Power spectra (Hann window, {} samples) of Kishi's bridge force and of the coupled \
-             model's receiver velocity, {} string ({}), each in dB re its own peak: pitch \
+            "Power spectra (Hann window, {} samples) of (a) Kishi's bridge force, (b) the coupled \
+             model's receiver velocity and (c) the sound pressure its body in air radiates 1 m \
+             in front of the skin, {} string ({}), each in dB re its own peak: pitch \
              {:.2} Hz (Kishi) and {:.2} Hz (coupled); strongest harmonic {} (bridge force) and \
              {} (receiver); the body lifts the 500-1000 Hz harmonics by {:.1} dB relative to \
-             those at 2-5 kHz (receiver minus bridge force level, band means).",
+             those at 2-5 kHz (receiver minus bridge force level, band means). {}",
             1usize << (usize::BITS - 1 - bridge.len().leading_zeros()),
             r.which(),
             r.note(),
@@ -782,7 +843,22 @@ pub fn spectra_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
             f0,
             strongest(&lb),
             strongest(&lr),
-            emphasis
+            emphasis,
+            match (f_air, &lp, pressure_rms, air_tilt) {
+                (Some(f), Some(lp), Some(p_rms), Some(tilt)) => format!(
+                    "At the microphone: pitch {f:.2} Hz, {p_rms:.4} Pa RMS ({:.1} dB SPL), \
+                     strongest harmonic {}. Against the receiver's, the pressure's 2-5 kHz \
+                     harmonics stand {tilt:+.1} dB relative to those at 500-1000 Hz (band \
+                     means of pressure minus receiver level): the skin's higher modes move \
+                     the receiving point more than the air, their volume velocities \
+                     cancelling, and on the axis the compact sources are low above 1.2 kHz \
+                     (docs/architecture.md); the body in air's modes also differ a little \
+                     from those in vacuo.",
+                    20.0 * (p_rms / 2e-5).log10(),
+                    strongest(lp),
+                ),
+                _ => "The asset has no air: no microphone.".to_string(),
+            }
         ),
         numbers: vec![
             Number::new(
@@ -817,5 +893,39 @@ pub fn spectra_figure(r: &Runs) -> Result<(Vec<u8>, Figure), FigureError> {
             ),
         ],
     };
+    if let (Some(f), Some(lp), Some(p_rms), Some(tilt)) = (f_air, &lp, pressure_rms, air_tilt) {
+        figure.numbers.extend([
+            Number::new(
+                &format!("{p}.microphone_pitch_hz"),
+                f,
+                "Hz",
+                "pitch of the pressure 1 m in front of the skin (body in air)",
+            ),
+            Number::new(
+                &format!("{p}.microphone_rms_pa"),
+                p_rms,
+                "Pa",
+                "RMS pressure 1 m in front of the skin, steady second half",
+            ),
+            Number::new(
+                &format!("{p}.microphone_spl_db"),
+                20.0 * (p_rms / 2e-5).log10(),
+                "dB SPL",
+                "the same as a sound pressure level re 20 µPa",
+            ),
+            Number::new(
+                &format!("{p}.microphone_strongest_harmonic"),
+                strongest(lp) as f64,
+                "",
+                "strongest harmonic of the pressure",
+            ),
+            Number::new(
+                &format!("{p}.radiation_tilt_db"),
+                tilt,
+                "dB",
+                "(pressure - receiver) harmonic level, 2-5 kHz mean minus 500-1000 Hz mean",
+            ),
+        ]);
+    }
     Ok((bytes, figure))
 }
