@@ -12,8 +12,9 @@
 //! | `fig13_a4_snapshots.png` | fig. 13 | the bowed string's shape over one period |
 //! | `fig14_a4_trajectory.png` | fig. 14 | the bow point's y_S-z_S trajectory |
 //! | `fig15_a4_receiver.png`, `fig18_…`, `fig19_…` | figs. 15, 18, 19 | receiving-point velocity |
-//! | `fig16_a4_spectra.png`, `fig20_d4_spectra.png` | figs. 16, 20 | spectra of bridge force and receiver velocity |
+//! | `fig16_a4_spectra.png`, `fig20_d4_spectra.png` | figs. 16, 20 | spectra of bridge force, receiver velocity and the pressure 1 m in front (body in air) |
 //! | `schelleng.png` | (Schelleng 1973) | playability against bow force and position |
+//! | `air_directivity.png`, `air_efficiency.png` | (section 2.2) | the first radiating modes' directivity in air, each mode's radiation efficiency |
 
 pub mod air;
 pub mod bowed;
