@@ -4,7 +4,7 @@
 //! `valgrind --tool=callgrind target/release/examples/step_instructions [semitones] [samples]`.
 //! The bowed outer string is stopped `semitones` above A4 (default 12, A5). A third argument
 //! `air` steps the body in air with two microphones (1 m in front, 0.5 m apart), so the two
-//! counts give the microphones' cost.
+//! counts give the microphones' cost; `pair`, with the plugin's mid-side pair (three).
 
 use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
@@ -16,7 +16,9 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let semitones: f64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(12.0);
     let samples: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(20_000);
-    let in_air = args.next().as_deref() == Some("air");
+    let medium_arg = args.next();
+    let pair = medium_arg.as_deref() == Some("pair");
+    let in_air = pair || medium_arg.as_deref() == Some("air");
     let asset = ModalAsset::embedded();
     let open = [asset.strings[0].length, asset.strings[1].length];
     let settings = CoupledSettings {
@@ -33,7 +35,12 @@ fn main() {
         },
     };
     let mut model = Coupled::new(&asset, &settings, Default::default()).expect("coupled model");
-    if in_air {
+    if pair {
+        let mics = erhu::engine::output::MicPair::default();
+        for (i, at) in mics.positions().into_iter().enumerate() {
+            model.set_microphone(i, at).expect("microphone");
+        }
+    } else if in_air {
         for (i, x) in [-0.25, 0.25].into_iter().enumerate() {
             model.set_microphone(i, [x, 0.0, 1.0]).expect("microphone");
         }
