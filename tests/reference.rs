@@ -142,7 +142,7 @@ fn slip_onset(v: &[f64], fs: f64, after: f64) -> Option<f64> {
 /// Lanczos solver (the asset's full-model modes below 1 kHz) to 1e-8, and its shapes
 /// satisfy the eigen-equation: residual below 1e-6 through the audio band that matters
 /// here (it grows for the high string modes, whose eigenvectors carry errors along the
-/// stiff axial directions: up to a few 1e-3 below 40 kHz; 1e-7 or less below 2 kHz after three steps of inverse iteration).
+/// stiff axial directions: up to a few 1e-3 below 40 kHz; 1e-7 or less below 2 kHz after six steps of inverse iteration).
 #[test]
 fn dense_modes_match_the_eigen_solver() {
     let f = fixture();

@@ -17,7 +17,7 @@ use faer::{Accum, Mat, Par, Side};
 pub struct DenseEigenError(String);
 
 /// Steps of inverse iteration refining the dense eigenvectors.
-const INVERSE_ITERATION_STEPS: usize = 3;
+const INVERSE_ITERATION_STEPS: usize = 6;
 
 /// Every mode of the full system below `max_freq_hz`, by a dense eigen-decomposition of
 /// the inverse (shift-invert at 0) problem: with `M = L Lᵀ`, `S = Lᵀ K⁻¹ L` (K⁻¹ applied by
@@ -66,9 +66,11 @@ pub fn dense_modes_below(system: &System, max_freq_hz: f64) -> Result<Modes, Den
     // dense solve leaves errors along the stiff (axial, drilling) directions that are small
     // in energy but show in `Kφ`; the step shrinks them by the ratio of the eigenvalues,
     // and Rayleigh-Ritz (in the inverse form) re-orthonormalises the basis.
-    // Three steps: the dense solve's rounding (and so what each step leaves) depends on the
-    // CPU and the kernels faer dispatches to; after two the worst residual below 2 kHz is
-    // 4e-8 on one AVX-512 machine and 1.2e-6 on an AVX2 one, after three 1.3e-7 there.
+    // Six steps: the dense solve's rounding (and so what each step leaves) depends on the
+    // CPU and the kernels faer dispatches to, and the worst residual below 2 kHz does not
+    // fall evenly with the steps: on an AVX2 machine 1.2e-6 after two and 1.3e-7 after three;
+    // on an AVX-512 one 4.3e-6, 2.7e-8, 2.7e-6 and 1.5e-8 after three to six (a mode of a
+    // close pair taking turns with its partner), so an even count past four.
     let mut eigenvalues = Vec::new();
     for _ in 0..INVERSE_ITERATION_STEPS {
         let mut y = Mat::<f64>::zeros(n, m);
