@@ -2,12 +2,14 @@
 //! its own: `h_k(ω) = Σ_m P_m(ω) x_mk` from the BEM's pressure per unit velocity of each
 //! in-vacuo basis mode, on the coarse body. Checks that the modes in air with their exact
 //! `h_k(ω)` give the coupled BEM's transfer (so what the microphone law misses is only the
-//! frequency dependence of `h_k`), and what a law exact at each mode's own frequency, held
-//! there, makes of it.
+//! frequency dependence of `h_k`), what a law exact at each mode's own frequency, held
+//! there, makes of it, and the compact sources (the engine's law) with and without each
+//! face's first moments as dipoles.
 //! `cargo run --release --example air_law_exact [X,Y,Z]` (cached in the temporary directory)
 
-use erhu::acoustics::Air;
+use erhu::acoustics::{Air, Grid};
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, air_modes, log_spaced};
+use erhu::modal::compact::{CompactSources, volume_velocities};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize};
 use faer::c64;
@@ -46,18 +48,18 @@ fn main() {
         "erhu_air_law_exact_{}_{}_{}.json",
         mic[0], mic[1], mic[2]
     ));
+    let model = ErhuModel::paper(MeshSize::Coarse);
+    let body = BodyInAir::new(
+        &model,
+        10_000.0,
+        DampingPreset::Default,
+        Air::default(),
+        AirGrid::Structural,
+    )
+    .unwrap();
     let data: Data = match std::fs::read_to_string(&cache) {
         Ok(text) => serde_json::from_str(&text).unwrap(),
         Err(_) => {
-            let model = ErhuModel::paper(MeshSize::Coarse);
-            let body = BodyInAir::new(
-                &model,
-                10_000.0,
-                DampingPreset::Default,
-                Air::default(),
-                AirGrid::Structural,
-            )
-            .unwrap();
             let sweep = AirSweep::new(&body, 80.0, 5000.0, 40, &mut |_, _| {}).unwrap();
             let roots = air_modes(&body, &sweep).unwrap();
             let nb = body.len();
@@ -181,6 +183,96 @@ fn main() {
                 .sum()
         })
     );
+    // The engine's compact sources, and the same with each face's first moments as dipoles.
+    let grid = body.space.grid();
+    let nodes = grid.node_count();
+    let shapes: Vec<Vec<Vector3<f64>>> = (0..n)
+        .map(|k| {
+            (0..nodes)
+                .map(|node| {
+                    data.coordinates[k]
+                        .iter()
+                        .zip(&body.shapes)
+                        .map(|(x, s)| s[node] * *x)
+                        .sum()
+                })
+                .collect()
+        })
+        .collect();
+    let volumes: Vec<(f64, f64)> = shapes
+        .iter()
+        .map(|v| volume_velocities(grid, 0.0, &|node| v[node]))
+        .collect();
+    let dims = &model.dimensions;
+    let air = Air::default();
+    let sources = CompactSources::new(
+        volumes.iter().map(|v| v.0).collect(),
+        volumes.iter().map(|v| v.1).collect(),
+        [0.0; 3],
+        dims.box_depth,
+        1.5 * 3f64.sqrt() * dims.hex_radius().powi(2),
+        air.sound_speed,
+    );
+    let centres = [
+        Vector3::from(sources.skin_centre),
+        Vector3::from(sources.walls_centre),
+    ];
+    let dipoles: Vec<[Vector3<f64>; 2]> = shapes
+        .iter()
+        .map(|v| first_moments(grid, &|node| v[node], centres))
+        .collect();
+    let x = Vector3::from(mic);
+    let compact = |fi: usize, with_dipoles: bool| -> c64 {
+        let f = data.freqs[fi];
+        let w = TAU * f;
+        let k_air = w / air.sound_speed;
+        (0..n)
+            .map(|k| {
+                let mut h = sources.transfer(k, w, mic, air);
+                if with_dipoles {
+                    for (d, c) in dipoles[k].iter().zip(&centres) {
+                        let r = (x - c).norm();
+                        let along = d.dot(&((x - c) / r));
+                        let g = c64::new((k_air * r).cos(), -(k_air * r).sin())
+                            * (air.density / (4.0 * std::f64::consts::PI * r));
+                        h += c64::new(0.0, w) * g * c64::new(1.0 / r, k_air) * along;
+                    }
+                }
+                h * velocity(k, f)
+            })
+            .sum()
+    };
+    println!(
+        "compact sources:              |{}",
+        per_band(&|fi| compact(fi, false))
+    );
+    println!(
+        "compact sources + dipoles:    |{}",
+        per_band(&|fi| compact(fi, true))
+    );
     let header: String = bands.iter().map(|c| format!(" {c:4.0}")).collect();
     println!("{:>30}|{header}", "band (Hz)");
+}
+
+/// Each face's first moment of its outward normal velocity (m³/s per unit modal velocity)
+/// about its source's centre: the skin's front face about `centres[0]`, the walls' outer
+/// faces about `centres[1]`, faces told apart as `volume_velocities` does.
+fn first_moments(
+    grid: &Grid,
+    velocity: &dyn Fn(usize) -> Vector3<f64>,
+    centres: [Vector3<f64>; 2],
+) -> [Vector3<f64>; 2] {
+    let mut moments = [Vector3::zeros(); 2];
+    for t in grid.triangles() {
+        let v: Vector3<f64> = t.nodes.iter().map(|&n| velocity(n)).sum::<Vector3<f64>>() / 3.0;
+        let flux = v.dot(&t.normal) * t.area;
+        let skin = t.normal.z.abs() > 0.9 && t.centroid.z.abs() < 1e-4;
+        if skin {
+            moments[0] += (t.centroid - centres[0]) * (flux * t.normal.z.signum());
+        } else {
+            let radial = Vector3::new(t.centroid.x, t.centroid.y, 0.0);
+            moments[1] += (t.centroid - centres[1]) * (flux * t.normal.dot(&radial).signum());
+        }
+    }
+    moments
 }
