@@ -120,6 +120,8 @@ pub fn line_chart(
     let mut chart = ChartBuilder::on(area)
         .caption(caption, (FONT, 20))
         .margin(12)
+        // Room for the last x label, centred on the axis's end.
+        .margin_right(30)
         .x_label_area_size(42)
         .y_label_area_size(72)
         .build_cartesian_2d(x_range.0..x_range.1, y_range.0..y_range.1)?;
