@@ -71,6 +71,55 @@ fn coupled(c: &mut Criterion) {
     g.finish();
 }
 
+/// The body in air with its microphones beside the body in vacuo, in one run: open A4, every
+/// body mode, the widest instruction set; two microphones (the measure: at most 15%
+/// more) and the plugin's mid-side pair (three).
+fn air(c: &mut Criterion) {
+    use erhu::modal::asset::Medium;
+    let asset = ModalAsset::embedded();
+    let mut g = c.benchmark_group("air");
+    g.throughput(Throughput::Elements(1));
+    let pair = erhu::engine::output::MicPair::default().positions();
+    let two = [[-0.25, 0.0, 1.0], [0.25, 0.0, 1.0]];
+    let runs: [(&str, Medium, &[[f64; 3]]); 3] = [
+        ("in vacuo", Medium::Vacuum, &[]),
+        ("in air, two microphones", Medium::Air, &two),
+        (
+            "in air, the plugin's pair (three microphones)",
+            Medium::Air,
+            &pair,
+        ),
+    ];
+    for (what, medium, mics) in runs {
+        let settings = CoupledSettings {
+            bowed: StringId::Outer,
+            bow_position: asset.strings[1].paper_bow_distance,
+            lengths: [asset.strings[0].length, asset.strings[1].length],
+            damping: DampingPreset::Default,
+            sample_rate: 48_000.0,
+            body_max_hz: f64::INFINITY,
+            medium,
+        };
+        let mut model =
+            Coupled::new(&asset, &settings, FrictionLaw::default()).expect("coupled model");
+        for (i, &at) in mics.iter().enumerate() {
+            model.set_microphone(i, at).expect("microphone");
+        }
+        let bow = BowInput {
+            speed: 0.7,
+            force: 1.46,
+            angle: 45f64.to_radians(),
+        };
+        for _ in 0..4_800 {
+            model.step(bow);
+        }
+        g.bench_function(format!("one sample, open A4, {what}"), |b| {
+            b.iter(|| black_box(model.step(black_box(bow))))
+        });
+    }
+    g.finish();
+}
+
 /// Twelve independent chains of f32 multiply-adds, `ROUNDS` deep: the most multiply-adds a
 /// core of this machine does per nanosecond on the instruction set, the floor any mode
 /// update built of them stands on (`docs/benchmarks.md`, "What limits the speed").
@@ -135,5 +184,5 @@ fn fma_peak(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, coupled, fma_peak);
+criterion_group!(benches, coupled, air, fma_peak);
 criterion_main!(benches);
