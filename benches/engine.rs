@@ -13,10 +13,45 @@ use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
 use erhu::engine::simd::{Isa, Simd, WithSimd};
-use erhu::modal::asset::ModalAsset;
+use erhu::modal::asset::{Medium, ModalAsset, ValidAsset};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
 use std::hint::black_box;
+
+/// The paper's bow (section 4.3).
+const PAPER_BOW: BowInput = BowInput {
+    speed: 0.7,
+    force: 1.46,
+    angle: std::f64::consts::FRAC_PI_4,
+};
+
+/// The coupled model bowed on the outer string at the paper's bow past its attack, into
+/// periodic stick-slip (the paper's 60 ms), with microphones at `mics` in air.
+fn bowed(
+    asset: &ValidAsset,
+    lengths: [f64; 2],
+    body_max_hz: f64,
+    medium: Medium,
+    mics: &[[f64; 3]],
+) -> Coupled {
+    let settings = CoupledSettings {
+        bowed: StringId::Outer,
+        bow_position: asset.strings[1].paper_bow_distance,
+        lengths,
+        damping: DampingPreset::Default,
+        sample_rate: 48_000.0,
+        body_max_hz,
+        medium,
+    };
+    let mut model = Coupled::new(asset, &settings, FrictionLaw::default()).expect("coupled model");
+    for (i, &at) in mics.iter().enumerate() {
+        model.set_microphone(i, at).expect("microphone");
+    }
+    for _ in 0..4_800 {
+        model.step(PAPER_BOW);
+    }
+    model
+}
 
 fn coupled(c: &mut Criterion) {
     let asset = ModalAsset::embedded();
@@ -36,26 +71,7 @@ fn coupled(c: &mut Criterion) {
         (f64::INFINITY, stopped, "stopped B4"),
         (f64::INFINITY, octave, "stopped A5"),
     ] {
-        let settings = CoupledSettings {
-            bowed: StringId::Outer,
-            bow_position: asset.strings[1].paper_bow_distance,
-            lengths,
-            damping: DampingPreset::Default,
-            sample_rate: 48_000.0,
-            body_max_hz,
-            medium: erhu::modal::asset::Medium::Vacuum,
-        };
-        let mut model =
-            Coupled::new(&asset, &settings, FrictionLaw::default()).expect("coupled model");
-        let bow = BowInput {
-            speed: 0.7,
-            force: 1.46,
-            angle: 45f64.to_radians(),
-        };
-        // Past the attack, into periodic stick-slip (the paper's 60 ms).
-        for _ in 0..4_800 {
-            model.step(bow);
-        }
+        let mut model = bowed(&asset, lengths, body_max_hz, Medium::Vacuum, &[]);
         for isa in [Isa::Scalar, Isa::detect()] {
             model.set_isa(isa);
             g.bench_function(
@@ -64,7 +80,7 @@ fn coupled(c: &mut Criterion) {
                     isa.name(),
                     model.body_modes()
                 ),
-                |b| b.iter(|| black_box(model.step(black_box(bow)))),
+                |b| b.iter(|| black_box(model.step(black_box(PAPER_BOW)))),
             );
         }
     }
@@ -75,7 +91,6 @@ fn coupled(c: &mut Criterion) {
 /// body mode, the widest instruction set; two microphones (the measure: at most 15%
 /// more) and the plugin's mid-side pair (three).
 fn air(c: &mut Criterion) {
-    use erhu::modal::asset::Medium;
     let asset = ModalAsset::embedded();
     let mut g = c.benchmark_group("air");
     g.throughput(Throughput::Elements(1));
@@ -90,31 +105,11 @@ fn air(c: &mut Criterion) {
             &pair,
         ),
     ];
+    let open = [asset.strings[0].length, asset.strings[1].length];
     for (what, medium, mics) in runs {
-        let settings = CoupledSettings {
-            bowed: StringId::Outer,
-            bow_position: asset.strings[1].paper_bow_distance,
-            lengths: [asset.strings[0].length, asset.strings[1].length],
-            damping: DampingPreset::Default,
-            sample_rate: 48_000.0,
-            body_max_hz: f64::INFINITY,
-            medium,
-        };
-        let mut model =
-            Coupled::new(&asset, &settings, FrictionLaw::default()).expect("coupled model");
-        for (i, &at) in mics.iter().enumerate() {
-            model.set_microphone(i, at).expect("microphone");
-        }
-        let bow = BowInput {
-            speed: 0.7,
-            force: 1.46,
-            angle: 45f64.to_radians(),
-        };
-        for _ in 0..4_800 {
-            model.step(bow);
-        }
+        let mut model = bowed(&asset, open, f64::INFINITY, medium, mics);
         g.bench_function(format!("one sample, open A4, {what}"), |b| {
-            b.iter(|| black_box(model.step(black_box(bow))))
+            b.iter(|| black_box(model.step(black_box(PAPER_BOW))))
         });
     }
     g.finish();

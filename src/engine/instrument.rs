@@ -310,14 +310,6 @@ impl Instrument {
         self.force_scale = bow_force_scale(length, self.open_length[g.string.index()]);
     }
 
-    /// Whether the coupled model hears the air (its body in air, with microphones): if not,
-    /// the microphone output sounds the skin's velocity.
-    pub fn hears_air(&self) -> bool {
-        self.voices[slot(Model::Coupled, DampingPreset::Default)]
-            .strings()
-            .hears_air()
-    }
-
     /// Places every voice's microphones where `mics` stands them, when it moves.
     fn place_mics(&mut self, mics: MicPair) {
         if self.set_mics == Some(mics) {
@@ -447,13 +439,13 @@ impl Instrument {
     fn sound(&mut self, v: usize, bow: BowInput) -> [f64; 2] {
         let voice = &mut self.voices[v];
         let sample = voice.step(bow);
-        let (model, hears) = (voice.model(), voice.strings().hears_air());
+        let hears = voice.strings().hears_air();
         let axes = voice.axes();
-        let now = heard(self.output, model, &sample, axes, hears);
+        let now = heard(self.output, &sample, axes, hears);
         match self.output_fading {
             Some((old, left)) => {
                 let w = left as f64 / self.fade_len.max(1) as f64;
-                let before = heard(old, model, &sample, axes, hears);
+                let before = heard(old, &sample, axes, hears);
                 [0, 1].map(|c| (1.0 - w) * now[c] + w * before[c])
             }
             None => now,

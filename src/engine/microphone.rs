@@ -10,8 +10,8 @@
 use crate::modal::asset::AirBody;
 use crate::modal::compact::{Resonance, Resonances};
 
-/// Microphones the engine can hear at once (the plugin's stereo pair uses two; an offline
-/// render up to all).
+/// Microphones the engine can hear at once (the plugin's mid-side pair uses three: its
+/// centre and two sides; an offline render up to all).
 pub const MICROPHONES: usize = 8;
 
 /// Farthest a microphone may be from the body (m): a large hall's distance.

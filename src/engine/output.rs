@@ -42,29 +42,25 @@ pub fn output_gain(model: Model) -> f64 {
     }
 }
 
-/// What `output` makes of one sample of a voice on `model` (left, right), at the outputs'
-/// common loudness. `axes` are the bowed string's; `hears_air` whether the voice radiates
-/// to microphones 0-2, the [`MicPair`]'s centre, left and right.
+/// What `output` makes of one sample of a voice (left, right), at the outputs' common
+/// loudness. `axes` are the bowed string's; `hears_air` whether the voice radiates to
+/// microphones 0-2, the [`MicPair`]'s centre, left and right (only the coupled model's body
+/// in air does).
 pub fn heard(
     output: Output,
-    model: Model,
     sample: &VoiceSample,
     axes: &[[f64; 3]; 3],
     hears_air: bool,
 ) -> [f64; 2] {
-    let force = || {
-        let [fy, fz] = sample.strings.bridge_force;
-        FORCE_GAIN * (fy * axes[1][2] + fz * axes[2][2])
-    };
     match (output, sample.receiver_velocity) {
-        (Output::Microphone, Some(_)) if hears_air && model == Model::Coupled => {
+        (Output::Microphone, _) if hears_air => {
             let p = &sample.strings.pressure;
             let [mid, left, right] = [p[0], p[1], p[2]];
             let side = 0.5 * (left - right);
             [PRESSURE_GAIN * (mid + side), PRESSURE_GAIN * (mid - side)]
         }
         (Output::Microphone | Output::SkinVelocity, Some(v)) => [VELOCITY_GAIN * v; 2],
-        _ => [force(); 2],
+        _ => [FORCE_GAIN * sample.normal_bridge_force(axes); 2],
     }
 }
 

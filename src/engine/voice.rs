@@ -43,13 +43,11 @@ pub struct VoiceSample {
 }
 
 impl VoiceSample {
-    /// What the model sounds: the receiver velocity (m/s), or for `kishi` the bowed string's
-    /// force on the bridge along the skin normal (N).
-    pub fn sound(&self, axes: &[[f64; 3]; 3]) -> f64 {
-        self.receiver_velocity.unwrap_or_else(|| {
-            let [fy, fz] = self.strings.bridge_force;
-            fy * axes[1][2] + fz * axes[2][2]
-        })
+    /// The bowed string's force on the bridge along the skin normal (N), given the string's
+    /// local `axes`.
+    pub fn normal_bridge_force(&self, axes: &[[f64; 3]; 3]) -> f64 {
+        let [fy, fz] = self.strings.bridge_force;
+        fy * axes[1][2] + fz * axes[2][2]
     }
 }
 
@@ -140,11 +138,6 @@ impl Voice {
     /// The bowed string's local axes (x_S, y_S, z_S) in global coordinates.
     pub fn axes(&self) -> &[[f64; 3]; 3] {
         &self.axes[self.strings.bowed().index()]
-    }
-
-    /// What the model sounds this sample (see [`VoiceSample::sound`]).
-    pub fn sound(&self, sample: &VoiceSample) -> f64 {
-        sample.sound(&self.axes[self.strings.bowed().index()])
     }
 
     pub fn reset(&mut self) {
