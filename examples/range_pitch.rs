@@ -7,9 +7,9 @@
 //! builds a new instrument per note, `DETAIL=1` adds the pitch per 0.1 s and the slip
 //! intervals.
 use erhu::engine::instrument::Instrument;
+use erhu::engine::performer::{Controls, Event, Performer};
 use erhu::figures::measure::pitch;
 use erhu::modal::asset::{Medium, ModalAsset};
-use erhu::plugin::performer::{Controls, Event, Performer};
 
 const SECONDS: f64 = 1.5;
 

@@ -3,10 +3,10 @@
 
 use erhu::engine::friction::FrictionLaw;
 use erhu::engine::instrument::Instrument;
+use erhu::engine::performer::{Controls, Event, Performer};
 use erhu::engine::voice::Model;
 use erhu::modal::asset::{Medium, ModalAsset};
 use erhu::modal::preset::DampingPreset;
-use erhu::plugin::performer::{Controls, Event, Performer};
 
 mod common;
 

@@ -30,12 +30,12 @@ mod common;
 
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::instrument::Instrument;
+use erhu::engine::performer::StringChoice;
+use erhu::engine::performer::{Controls, Event, Performer};
 use erhu::engine::segment::Axis;
 use erhu::figures::measure::pitch;
 use erhu::modal::asset::{Medium, ModalAsset, ValidAsset};
 use erhu::model::StringId;
-use erhu::plugin::params::StringChoice;
-use erhu::plugin::performer::{Controls, Event, Performer};
 
 const FS: f64 = 48_000.0;
 /// As the plugin steps its body.

@@ -3,9 +3,9 @@
 //! the string it picks, and a legato glide from D4 to D5 slides without a click.
 
 use erhu::engine::instrument::Instrument;
+use erhu::engine::performer::{Controls, Event, Performer};
 use erhu::figures::measure::pitch;
 use erhu::modal::asset::{Medium, ModalAsset};
-use erhu::plugin::performer::{Controls, Event, Performer};
 
 const FS: f64 = 48_000.0;
 

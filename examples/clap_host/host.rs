@@ -10,9 +10,10 @@ use anyhow::{Result, anyhow, bail};
 use clap_sys::audio_buffer::clap_audio_buffer;
 use clap_sys::entry::clap_plugin_entry;
 use clap_sys::events::{
-    CLAP_CORE_EVENT_SPACE_ID, CLAP_EVENT_NOTE_EXPRESSION, CLAP_EVENT_NOTE_OFF, CLAP_EVENT_NOTE_ON,
-    CLAP_EVENT_PARAM_VALUE, CLAP_NOTE_EXPRESSION_TUNING, clap_event_header, clap_event_note,
-    clap_event_note_expression, clap_event_param_value, clap_input_events, clap_output_events,
+    CLAP_CORE_EVENT_SPACE_ID, CLAP_EVENT_MIDI, CLAP_EVENT_NOTE_EXPRESSION, CLAP_EVENT_NOTE_OFF,
+    CLAP_EVENT_NOTE_ON, CLAP_EVENT_PARAM_VALUE, CLAP_NOTE_EXPRESSION_TUNING, clap_event_header,
+    clap_event_midi, clap_event_note, clap_event_note_expression, clap_event_param_value,
+    clap_input_events, clap_output_events,
 };
 use clap_sys::ext::state::{CLAP_EXT_STATE, clap_plugin_state};
 use clap_sys::factory::plugin_factory::{CLAP_PLUGIN_FACTORY_ID, clap_plugin_factory};
@@ -37,6 +38,8 @@ pub enum Note {
         key: u8,
         semitones: f64,
     },
+    /// A MIDI 1.0 channel message, as a DAW passes a MIDI track's events on.
+    Midi([u8; 3]),
     /// A parameter, by its string id, set to a plain value (an enum's variant index).
     Param {
         id: &'static str,
@@ -60,6 +63,7 @@ union Event {
     note: clap_event_note,
     expression: clap_event_note_expression,
     param: clap_event_param_value,
+    midi: clap_event_midi,
 }
 
 impl Event {
@@ -84,6 +88,13 @@ impl Event {
         match note {
             Note::On { key, velocity } => note_event(CLAP_EVENT_NOTE_ON, key, velocity),
             Note::Off { key } => note_event(CLAP_EVENT_NOTE_OFF, key, 0.0),
+            Note::Midi(data) => Event {
+                midi: clap_event_midi {
+                    header: header(CLAP_EVENT_MIDI, std::mem::size_of::<clap_event_midi>()),
+                    port_index: 0,
+                    data,
+                },
+            },
             Note::Param { id, value } => Event {
                 param: clap_event_param_value {
                     header: header(
@@ -117,7 +128,7 @@ impl Event {
     }
 
     fn header(&self) -> *const clap_event_header {
-        // SAFETY: both variants are `repr(C)` structs that begin with the header.
+        // SAFETY: every variant is a `repr(C)` struct that begins with the header.
         unsafe { &self.note.header }
     }
 }

@@ -3,6 +3,7 @@
 mod export;
 mod figures;
 mod modes;
+mod play;
 mod radiate;
 mod reduce;
 mod render;
@@ -31,6 +32,8 @@ enum Command {
     Export(export::Args),
     /// Render one bowed note to WAV (and a probe CSV).
     Render(Box<render::Args>),
+    /// Play Standard MIDI Files through the plugin's player to WAV, headless.
+    Play(Box<play::Args>),
     /// The radiated sound: bridge force to microphone pressure by the BEM (CSV and PNG).
     Radiate(radiate::Args),
     /// Regenerate the paper's figures as PNG, with the measured numbers in results.md.
@@ -119,6 +122,7 @@ pub fn run() -> ExitCode {
         Command::Reduce(a) => reduce::run(a),
         Command::Export(a) => export::run(a),
         Command::Render(a) => render::run(*a),
+        Command::Play(a) => play::run(*a),
         Command::Radiate(a) => radiate::run(a),
         Command::Figures(a) => figures::run(a),
     };

@@ -15,6 +15,7 @@ pub mod instrument;
 pub mod intonation;
 pub mod microphone;
 pub mod output;
+pub mod performer;
 pub mod segment;
 pub mod simd;
 pub mod trapezoid;

@@ -1,9 +1,9 @@
 //! The VST3/CLAP instrument (nice-plug glue): parameters, MIDI and expression in, the
-//! [`Instrument`] played by the [`Performer`], stereo sound out (a microphone pair, or one
+//! [`Instrument`] played by the [`Player`], stereo sound out (a microphone pair, or one
 //! structural output on both channels).
 
 pub mod params;
-pub mod performer;
+pub mod settings;
 
 use std::num::NonZeroU32;
 use std::sync::Arc;
@@ -13,28 +13,23 @@ use nice_plug::prelude::*;
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::Instrument;
 use crate::engine::output::{MicPair, Output};
+use crate::engine::performer::{
+    Controls, Event, PLAYED_BODY_MAX_HZ, Player, StringChoice as StringRule, equal_tempered_hz,
+};
 use crate::engine::voice::Model;
 use crate::modal::asset::{Medium, ModalAsset, ValidAsset};
 use crate::modal::preset::DampingPreset;
-use params::{DampingChoice, ErhuParams, ModelChoice, OutputChoice};
-use performer::{Controls, Event, Performer};
+use params::{DampingChoice, ErhuParams, ModelChoice, OutputChoice, StringChoice};
 
 /// Environment variable naming an external asset file to play instead of the embedded one.
 pub const ASSET_ENV: &str = "ERHU_ASSET";
-/// Body modes stepped in the plugin: the coupled string modes stay within 2e-4 of the full
-/// body's (tests/coupled.rs), above it only the static compliance remains.
-const BODY_MAX_HZ: f64 = 10_000.0;
-/// Largest sample the plugin emits: far above any physical output at the default level,
-/// so it only ever catches a runaway.
-const OUTPUT_LIMIT: f32 = 8.0;
 
 pub struct ErhuPlugin {
     params: Arc<ErhuParams>,
     /// The modal asset, loaded once (the embedded one unless `ERHU_ASSET` names a good file).
     asset: Arc<ValidAsset>,
     /// Built in `activate` for the host's sample rate.
-    instrument: Option<Instrument>,
-    performer: Performer,
+    player: Option<Player>,
 }
 
 impl Default for ErhuPlugin {
@@ -42,8 +37,7 @@ impl Default for ErhuPlugin {
         Self {
             params: ErhuParams::new(),
             asset: Arc::new(load_asset()),
-            instrument: None,
-            performer: Performer::new(48_000.0),
+            player: None,
         }
     }
 }
@@ -75,22 +69,63 @@ pub fn asset_or_embedded(path: Option<&std::ffi::OsStr>) -> (ValidAsset, Option<
     }
 }
 
-/// The performer's controls from the parameters, each continuous one read by `read` (its
-/// smoothed next value on the audio thread, its plain value elsewhere).
-fn controls_of(p: &ErhuParams, read: impl Fn(&FloatParam) -> f32) -> Controls {
-    let f = |param: &FloatParam| f64::from(read(param));
+/// How the controls read the parameters: each continuous one by `float` (its smoothed next
+/// value on the audio thread, its plain value elsewhere), each choice by `choice`.
+pub trait ParamReader {
+    fn float(&self, param: &FloatParam) -> f32;
+    fn choice<T: Enum + PartialEq + 'static>(&self, param: &EnumParam<T>) -> T;
+    fn flag(&self, param: &BoolParam) -> bool;
+}
+
+/// The host's values as the audio thread reads them: each continuous one smoothed.
+struct Smoothed;
+
+impl ParamReader for Smoothed {
+    fn float(&self, param: &FloatParam) -> f32 {
+        param.smoothed.next()
+    }
+    fn choice<T: Enum + PartialEq + 'static>(&self, param: &EnumParam<T>) -> T {
+        param.value()
+    }
+    fn flag(&self, param: &BoolParam) -> bool {
+        param.value()
+    }
+}
+
+/// Each parameter's present (plain) value.
+struct Present;
+
+impl ParamReader for Present {
+    fn float(&self, param: &FloatParam) -> f32 {
+        param.value()
+    }
+    fn choice<T: Enum + PartialEq + 'static>(&self, param: &EnumParam<T>) -> T {
+        param.value()
+    }
+    fn flag(&self, param: &BoolParam) -> bool {
+        param.value()
+    }
+}
+
+/// The performer's controls from the parameters as `read` reads them.
+pub fn controls_of(p: &ErhuParams, read: &impl ParamReader) -> Controls {
+    let f = |param: &FloatParam| f64::from(read.float(param));
     Controls {
         bow_force: f(&p.bow_force),
         bow_speed: f(&p.bow_speed),
         bow_angle: f(&p.bow_angle),
         bow_position: f(&p.bow_position),
-        string: p.string.value(),
-        model: match p.model.value() {
+        string: match read.choice(&p.string) {
+            StringChoice::Auto => StringRule::Auto,
+            StringChoice::Inner => StringRule::Inner,
+            StringChoice::Outer => StringRule::Outer,
+        },
+        model: match read.choice(&p.model) {
             ModelChoice::Coupled => Model::Coupled,
             ModelChoice::Uncoupled => Model::Uncoupled,
             ModelChoice::Kishi => Model::Kishi,
         },
-        damping: match p.damping.value() {
+        damping: match read.choice(&p.damping) {
             DampingChoice::Default => DampingPreset::Default,
             DampingChoice::Paper => DampingPreset::Paper,
         },
@@ -103,7 +138,7 @@ fn controls_of(p: &ErhuParams, read: impl Fn(&FloatParam) -> f32) -> Controls {
         vibrato_rate: f(&p.vibrato_rate),
         vibrato_depth: f(&p.vibrato_depth),
         portamento: f(&p.portamento) * 1e-3,
-        output: match p.output.value() {
+        output: match read.choice(&p.output) {
             OutputChoice::Microphone => Output::Microphone,
             OutputChoice::SkinVelocity => Output::SkinVelocity,
             OutputChoice::BridgeForce => Output::BridgeForce,
@@ -112,7 +147,7 @@ fn controls_of(p: &ErhuParams, read: impl Fn(&FloatParam) -> f32) -> Controls {
             distance: f(&p.mic_distance),
             angle: f(&p.mic_angle),
             spread: f(&p.mic_spread),
-            compensated: p.mic_compensated.value(),
+            compensated: read.flag(&p.mic_compensated),
         },
     }
 }
@@ -120,19 +155,19 @@ fn controls_of(p: &ErhuParams, read: impl Fn(&FloatParam) -> f32) -> Controls {
 impl Default for Controls {
     /// The plugin's default patch: every parameter at its default.
     fn default() -> Self {
-        controls_of(&ErhuParams::default(), FloatParam::value)
+        controls_of(&ErhuParams::default(), &Present)
     }
 }
 
 impl ErhuPlugin {
     fn controls(&self) -> Controls {
-        controls_of(&self.params, |param| param.smoothed.next())
+        controls_of(&self.params, &Smoothed)
     }
 }
 
 /// Decodes a host event into the performer's terms; `None` for events it does not play.
-fn decode(event: &NoteEvent<()>) -> Option<Event> {
-    let hz = |key: u8| 440.0 * ((f64::from(key) - 69.0) / 12.0).exp2();
+pub fn decode(event: &NoteEvent<()>) -> Option<Event> {
+    let hz = equal_tempered_hz;
     Some(match *event {
         NoteEvent::NoteOn { key, velocity, .. } => Event::NoteOn {
             key: key.number()?,
@@ -152,17 +187,7 @@ fn decode(event: &NoteEvent<()>) -> Option<Event> {
             key: key.number(),
             semitones: f64::from(tuning),
         },
-        NoteEvent::MidiCC { cc, value, .. } => {
-            let v = f64::from(value);
-            match cc {
-                control_change::MODULATION_MSB => Event::ModWheel(v),
-                control_change::BREATH_CONTROLLER_MSB => Event::Breath(v),
-                control_change::EXPRESSION_CONTROLLER_MSB => Event::Expression(v),
-                control_change::SOUND_CONTROLLER_5 => Event::Timbre(v),
-                control_change::ALL_NOTES_OFF | control_change::ALL_SOUND_OFF => Event::AllNotesOff,
-                _ => return None,
-            }
-        }
+        NoteEvent::MidiCC { cc, value, .. } => Event::controller(cc, f64::from(value))?,
         _ => return None,
     })
 }
@@ -206,10 +231,9 @@ impl Plugin for ErhuPlugin {
                 Medium::Vacuum
             }
         };
-        match Instrument::new(&self.asset, fs, BODY_MAX_HZ, medium) {
+        match Instrument::new(&self.asset, fs, PLAYED_BODY_MAX_HZ, medium) {
             Ok(inst) => {
-                self.instrument = Some(inst);
-                self.performer = Performer::new(fs);
+                self.player = Some(Player::new(inst, fs));
                 true
             }
             Err(e) => {
@@ -220,10 +244,9 @@ impl Plugin for ErhuPlugin {
     }
 
     fn reset(&mut self) {
-        if let Some(inst) = &mut self.instrument {
-            inst.reset();
+        if let Some(player) = &mut self.player {
+            player.reset();
         }
-        self.performer.reset();
     }
 
     fn process(
@@ -232,7 +255,7 @@ impl Plugin for ErhuPlugin {
         _aux: &mut AuxiliaryBuffers,
         context: &mut impl ProcessContext<Self>,
     ) -> ProcessStatus {
-        let Some(mut inst) = self.instrument.take() else {
+        let Some(mut player) = self.player.take() else {
             return ProcessStatus::Error("not activated");
         };
         let mut next_event = context.next_event();
@@ -244,21 +267,17 @@ impl Plugin for ErhuPlugin {
                     break;
                 }
                 if let Some(e) = decode(&event) {
-                    self.performer.event(e, &controls, &inst);
+                    player.event(e, &controls);
                 }
                 next_event = context.next_event();
             }
-            let gesture = self.performer.next(&controls);
             let level = self.params.level.smoothed.next();
-            let y = inst
-                .step(&gesture)
-                .map(|y| (y as f32 * level).clamp(-OUTPUT_LIMIT, OUTPUT_LIMIT));
-            for (sample, y) in frame.iter_mut().zip(y) {
+            for (sample, y) in frame.iter_mut().zip(player.sample(&controls, level)) {
                 *sample = y;
             }
         }
-        let silent = inst.is_idle() && !self.performer.bowing();
-        self.instrument = Some(inst);
+        let silent = player.is_silent();
+        self.player = Some(player);
         if silent {
             ProcessStatus::Normal
         } else {

@@ -3,7 +3,9 @@
 //! erhu's portamento) on one bow stroke; a note after a gap starts a new stroke in the
 //! opposite direction; releasing the last note lifts the bow and lets the string ring.
 //!
-//! No physics here: the [`Instrument`] plays the [`Gesture`] this produces.
+//! No physics here: the [`Instrument`] plays the [`Gesture`] this produces. [`Player`] is the
+//! two together as a host runs them, one sample at a time; the plugin and `erhu play` both
+//! play through it, so a MIDI file renders the samples a host would hear.
 
 use crate::engine::bow::BowInput;
 use crate::engine::friction::FrictionLaw;
@@ -12,8 +14,6 @@ use crate::engine::output::{MicPair, Output};
 use crate::engine::voice::Model;
 use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
-
-use super::params::StringChoice;
 
 /// Notes remembered for legato returns.
 const HELD: usize = 16;
@@ -31,8 +31,30 @@ const ATTACK_FAST: f64 = 0.02;
 const CONTROLLER_SECONDS: f64 = 0.005;
 /// Half a semitone: a note this far below a string's open pitch still counts as on it.
 const HALF_SEMITONE: f64 = 1.029_302_236_643_492;
+/// Largest sample a player emits: far above any physical output at the default level, so
+/// it only ever catches a runaway.
+pub const OUTPUT_LIMIT: f32 = 8.0;
+/// Body modes stepped when playing: the coupled string modes stay within 2e-4 of the full
+/// body's (tests/coupled.rs); above it only the static compliance remains.
+pub const PLAYED_BODY_MAX_HZ: f64 = 10_000.0;
 
-/// What the host's parameters say, read per sample (already smoothed).
+/// MIDI key `key`'s frequency in equal temperament at A4 = 440 Hz.
+pub fn equal_tempered_hz(key: u8) -> f64 {
+    440.0 * ((f64::from(key) - 69.0) / 12.0).exp2()
+}
+
+/// Which string the bow plays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StringChoice {
+    /// The string a player would pick: the inner for notes below the outer string's open
+    /// A4, and through a legato phrase the string already under the bow while it reaches.
+    Auto,
+    Inner,
+    Outer,
+}
+
+/// What the host's parameters say, read per sample (already smoothed). Its `Default` is the
+/// plugin's default patch (every parameter at its default; see `plugin`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Controls {
     pub bow_force: f64,
@@ -82,6 +104,32 @@ pub enum Event {
         semitones: f64,
     },
     AllNotesOff,
+}
+
+/// The MIDI controllers the performer plays, by controller number.
+pub mod cc {
+    pub const MOD_WHEEL: u8 = 1;
+    pub const BREATH: u8 = 2;
+    pub const EXPRESSION: u8 = 11;
+    /// Sound controller 5, "brightness": the bow's distance from the bridge.
+    pub const TIMBRE: u8 = 74;
+    pub const ALL_SOUND_OFF: u8 = 120;
+    pub const ALL_NOTES_OFF: u8 = 123;
+}
+
+impl Event {
+    /// The event a MIDI controller `number` at `value` (0 to 1) makes; `None` for a
+    /// controller the performer does not play.
+    pub fn controller(number: u8, value: f64) -> Option<Self> {
+        Some(match number {
+            cc::MOD_WHEEL => Self::ModWheel(value),
+            cc::BREATH => Self::Breath(value),
+            cc::EXPRESSION => Self::Expression(value),
+            cc::TIMBRE => Self::Timbre(value),
+            cc::ALL_SOUND_OFF | cc::ALL_NOTES_OFF => Self::AllNotesOff,
+            _ => return None,
+        })
+    }
 }
 
 /// One-pole smoothing towards a target.
@@ -366,6 +414,51 @@ impl Performer {
         self.held_len = 0;
         self.stroke = Stroke::Off;
         self.glide_time = 0.0;
+    }
+}
+
+/// The performer and the instrument it plays, stepped as a host steps them: per sample, the
+/// controls read, then the events that land on the sample, then the gesture played.
+pub struct Player {
+    performer: Performer,
+    instrument: Instrument,
+}
+
+impl Player {
+    /// `instrument` must be built for `sample_rate`.
+    pub fn new(instrument: Instrument, sample_rate: f64) -> Self {
+        Self {
+            performer: Performer::new(sample_rate),
+            instrument,
+        }
+    }
+
+    /// Takes one event on the coming sample.
+    pub fn event(&mut self, e: Event, c: &Controls) {
+        self.performer.event(e, c, &self.instrument);
+    }
+
+    /// The next stereo sample at output `level` (a gain), clamped to [`OUTPUT_LIMIT`].
+    pub fn sample(&mut self, c: &Controls, level: f32) -> [f32; 2] {
+        let gesture = self.performer.next(c);
+        self.instrument
+            .step(&gesture)
+            .map(|y| (y as f32 * level).clamp(-OUTPUT_LIMIT, OUTPUT_LIMIT))
+    }
+
+    /// Whether nothing sounds or will sound until the next note.
+    pub fn is_silent(&self) -> bool {
+        self.instrument.is_idle() && !self.performer.bowing()
+    }
+
+    pub fn instrument(&self) -> &Instrument {
+        &self.instrument
+    }
+
+    /// Forgets notes and silences the instrument at once.
+    pub fn reset(&mut self) {
+        self.instrument.reset();
+        self.performer.reset();
     }
 }
 
