@@ -94,6 +94,9 @@ pub struct Coupled {
     bow_angle: f64,
     bow_directions: ([f64; 2], [f64; 2]),
     law: FrictionLaw,
+    /// A finger's pull on the bowed string at the bow point, along the bowing direction (N):
+    /// held until set again; its release plucks the string.
+    pluck: f64,
     /// Instruction set of the string segments' passes (the body keeps its own).
     isa: Isa,
     h: f64,
@@ -504,6 +507,7 @@ impl Coupled {
             bow_angle: 0.0,
             bow_directions: directions(0.0),
             law: law.sanitized(),
+            pluck: 0.0,
             isa: Isa::detect(),
             h,
             seg_free,
@@ -747,6 +751,13 @@ impl Coupled {
         self.place(&p);
     }
 
+    /// Pulls the bowed string at the bow point along the bowing direction with `force` (N)
+    /// from the next sample on, until set again: a finger's pull, whose release plucks it.
+    /// Per sample, no allocation; a non-finite force is no force.
+    pub fn set_pluck(&mut self, force: f64) {
+        self.pluck = if force.is_finite() { force } else { 0.0 };
+    }
+
     /// Sets the tension of `string` (N), as its peg does: a [`place`](Self::place) that turns
     /// one peg. The transverse segments retune keeping each mode's action; axial and
     /// torsional stiffness do not depend on the tension.
@@ -842,8 +853,8 @@ impl Coupled {
         let (along, normal) = self.bow_directions;
         // Which bowed plane each segment is, if any.
         let plane = |s: usize, bs: &[usize; 2]| (0..2).find(|&b| bs[b] == s);
-        // Free accelerations of every subsystem; the pressing force is known, so it is
-        // part of the bowed segments' free response.
+        // Free accelerations of every subsystem; the pressing force and a finger's pull are
+        // known, so they are part of the bowed segments' free response.
         let mut pred = [Predicted::default(); MAX_ROWS / 2];
         for (s, (sg, t)) in self
             .segments
@@ -853,7 +864,7 @@ impl Coupled {
         {
             let load = plane(s, &self.bow_segments).map(|b| BowLoad {
                 shape: &self.bow_shape[b],
-                force: normal[b] * f_b,
+                force: normal[b] * f_b + along[b] * self.pluck,
                 p: self.bow_p[b],
             });
             pred[s] = sg.predict(load, t, self.isa);
@@ -1037,6 +1048,7 @@ impl Coupled {
         self.segments.iter_mut().for_each(|s| s.reset());
         self.body.reset();
         self.contact.reset();
+        self.pluck = 0.0;
         if let Some(listener) = &mut self.listener {
             listener.reset();
         }

@@ -35,6 +35,12 @@ const OPEN_TOLERANCE: f64 = 1.0005;
 /// the bridge, as a player's does: Helmholtz motion needs a small β (Schelleng), and a bow
 /// fixed 5 cm from the bridge would be half-way along the string at A6.
 pub const MAX_BETA: f64 = 0.2;
+/// Most a finger's pressure raises a stopped string's pitch (cents): a player's pressing
+/// vibrato reaches about a semitone.
+pub const MAX_PRESS_CENTS: f64 = 200.0;
+/// Largest pull a finger gives a string (N): at the bow point of the open string it
+/// displaces it by a few millimetres.
+pub const MAX_PLUCK: f64 = 10.0;
 
 /// The bow lightens as the finger climbs, in proportion to the sounding length, so the force
 /// keeps its place in Schelleng's playable range: the bow stays at a distance `d` from the
@@ -48,6 +54,15 @@ pub const MAX_BETA: f64 = 0.2;
 /// the note sounds with it (D6 18 cents flat, C#6 15 cents, G#5 5 cents; at 0.8 N the high
 /// notes go raucous), while 0.15-0.2 N plays every note from C6 to A6 within 2 cents
 /// (`examples/range_pitch.rs`).
+/// The finger's pressure as placed: within its range, none on an open string, and stepped in
+/// tenths of a cent so a held pressure does not refresh the interface at every tick.
+fn pressed_cents(cents: f64, open: bool) -> f64 {
+    if open || !cents.is_finite() {
+        return 0.0;
+    }
+    (cents.clamp(0.0, MAX_PRESS_CENTS) * 10.0).round() / 10.0
+}
+
 fn bow_force_scale(length: f64, open_length: f64) -> f64 {
     (length / open_length).clamp(0.0, 1.0)
 }
@@ -70,6 +85,13 @@ pub struct Gesture {
     pub output: Output,
     /// Where the microphones stand.
     pub mics: MicPair,
+    /// Pressing vibrato: the finger's sideways pressure on a stopped string raises its
+    /// tension by the ratio that raises its pitch this many cents (`T' = T·2^(2c/1200)`, the
+    /// string's `f ∝ √T`), 0 to [`MAX_PRESS_CENTS`]. An open string has no finger to press.
+    pub press_cents: f64,
+    /// A finger's pull on the bowed string at the bow point along the bowing direction
+    /// (N); its release plucks the string. Zero when bowing.
+    pub pluck: f64,
 }
 
 impl Gesture {
@@ -89,6 +111,8 @@ impl Gesture {
             damping: DampingPreset::Default,
             output: Output::Microphone,
             mics: MicPair::default(),
+            press_cents: 0.0,
+            pluck: 0.0,
         }
     }
 }
@@ -134,6 +158,8 @@ pub struct Instrument {
     /// control tick always places), `Some(None)` for the open string, `Some(Some(hz))` for a
     /// stopped one.
     set_finger_hz: Option<Option<f64>>,
+    /// The finger's pressure last placed (cents; zero on an open string).
+    set_press: f64,
     law: FrictionLaw,
     /// Share of the gesture's bow force the player uses at the current sounding length
     /// ([`bow_force_scale`]).
@@ -209,6 +235,7 @@ impl Instrument {
             set_string: g.string,
             set_position: g.bow_position,
             set_finger_hz: None,
+            set_press: 0.0,
             law: g.law,
             force_scale: 1.0,
             counter: 0,
@@ -281,11 +308,12 @@ impl Instrument {
 
     /// Applies the pegs, the finger and the bow of `g` to one voice, with one refresh of
     /// its interface solve.
-    fn place(&mut self, voice: usize, g: &Gesture, finger_hz: Option<f64>) {
-        let tension = [0, 1].map(|i| {
+    fn place(&mut self, voice: usize, g: &Gesture, finger_hz: Option<f64>, press: f64) {
+        let mut tension = [0, 1].map(|i| {
             let ratio = (self.set_peg[i] / 1200.0).exp2();
             self.nominal_tension[i] * ratio * ratio
         });
+        tension[g.string.index()] *= (2.0 * press / 1200.0).exp2();
         // Open is the nut's length, whatever the peg: a finger a hair from the nut would
         // stop the string there, and its held end pumps energy.
         let length = match finger_hz {
@@ -334,6 +362,12 @@ impl Instrument {
     /// Renders one sample of `g`: the left and right channels.
     pub fn step(&mut self, g: &Gesture) -> [f64; 2] {
         let (_, force, _) = g.bow.sanitized();
+        let pluck = if g.pluck.is_finite() {
+            g.pluck.clamp(-MAX_PLUCK, MAX_PLUCK)
+        } else {
+            0.0
+        };
+        let touched = force > 0.0 || pluck != 0.0;
         if g.output != self.output {
             // The outputs are heard from the same sample of the same voice: a short fade
             // from one to the other, no restart; a resting instrument has nothing to fade.
@@ -351,7 +385,7 @@ impl Instrument {
             self.counter = 0;
         }
         if self.idle {
-            if force <= 0.0 {
+            if !touched {
                 return [0.0; 2];
             }
             self.idle = false;
@@ -365,10 +399,12 @@ impl Instrument {
             self.ear
                 .move_hand(g.string, g.pitch_hz, open, CONTROL_INTERVAL);
             let finger_hz = (!open).then(|| self.ear.finger_hz(g.string, g.pitch_hz));
+            let press = pressed_cents(g.press_cents, open);
             let pegs = StringId::BOTH.map(|st| self.ear.peg_cents(st));
             let changed = g.string != self.set_string
                 || g.bow_position != self.set_position
                 || self.set_finger_hz != Some(finger_hz)
+                || press != self.set_press
                 || pegs != self.set_peg
                 || g.law != self.law;
             if changed || self.unplaced {
@@ -378,14 +414,15 @@ impl Instrument {
                 }
                 // One refresh a voice: the voice switched to is placed once, the one fading
                 // out only when the player moves, not at every tick of the fade.
-                self.place(self.active, g, finger_hz);
+                self.place(self.active, g, finger_hz, press);
                 if let Some((old, _)) = self.fading.filter(|_| changed) {
-                    self.place(old, g, finger_hz);
+                    self.place(old, g, finger_hz, press);
                 }
                 self.unplaced = false;
                 self.set_string = g.string;
                 self.set_position = g.bow_position;
                 self.set_finger_hz = Some(finger_hz);
+                self.set_press = press;
                 self.law = g.law;
             }
         }
@@ -408,17 +445,18 @@ impl Instrument {
             }
             None => played,
         };
-        let mut out = self.sound(self.active, bow);
+        let mut out = self.sound(self.active, bow, pluck);
+        // The ear expects the pitch the pressure raises; it corrects only the finger.
         self.ear.listen(
             g.string,
-            g.pitch_hz,
+            g.pitch_hz * (self.set_press / 1200.0).exp2(),
             force > 0.0 && self.voices[self.active].strings().slipping(),
             open,
             force,
         );
         if let Some((old, left)) = self.fading {
             let w = left as f64 / self.fade_len.max(1) as f64;
-            let faded = self.sound(old, played);
+            let faded = self.sound(old, played, pluck);
             out = [0, 1].map(|c| (1.0 - w) * out[c] + w * faded[c]);
             self.fading = (left > 1).then_some((old, left - 1));
         }
@@ -430,14 +468,15 @@ impl Instrument {
             self.reset();
             return [0.0; 2];
         }
-        self.watch_silence(out, force);
+        self.watch_silence(out, touched);
         out
     }
 
     /// One sample of voice `v` as the instrument outputs it (left, right), at the outputs'
     /// common loudness, faded from the previous output after a change of output.
-    fn sound(&mut self, v: usize, bow: BowInput) -> [f64; 2] {
+    fn sound(&mut self, v: usize, bow: BowInput, pluck: f64) -> [f64; 2] {
         let voice = &mut self.voices[v];
+        voice.strings_mut().set_pluck(pluck);
         let sample = voice.step(bow);
         let hears = voice.strings().hears_air();
         let axes = voice.axes();
@@ -452,9 +491,9 @@ impl Instrument {
         }
     }
 
-    fn watch_silence(&mut self, out: [f64; 2], force: f64) {
+    fn watch_silence(&mut self, out: [f64; 2], touched: bool) {
         let level = out[0].abs().max(out[1].abs());
-        if force > 0.0 || level > IDLE_LEVEL {
+        if touched || level > IDLE_LEVEL {
             self.quiet = 0;
             return;
         }
@@ -478,6 +517,7 @@ impl Instrument {
         self.ear.reset();
         self.counter = 0;
         self.set_finger_hz = None;
+        self.set_press = 0.0;
         self.set_peg = [0.0; 2];
         self.force_scale = 1.0;
     }

@@ -18,5 +18,6 @@ pub mod output;
 pub mod performer;
 pub mod segment;
 pub mod simd;
+pub mod technique;
 pub mod trapezoid;
 pub mod voice;

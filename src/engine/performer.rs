@@ -11,6 +11,10 @@ use crate::engine::bow::BowInput;
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::{Gesture, Instrument};
 use crate::engine::output::{MicPair, Output};
+use crate::engine::technique::{
+    Keyswitch, SlideKind, Technique, VibratoKind, keyswitch, pluck_force, pressing_cents,
+    spiccato_force, tremolo_speed,
+};
 use crate::engine::voice::Model;
 use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
@@ -75,6 +79,20 @@ pub struct Controls {
     pub portamento: f64,
     pub output: Output,
     pub mics: MicPair,
+    /// The technique a note starts with, until a keyswitch chooses another.
+    pub technique: Technique,
+    pub vibrato_kind: VibratoKind,
+    pub slide_kind: SlideKind,
+    /// Tremolo bow strokes a second.
+    pub tremolo_rate: f64,
+    /// Trill notes a second (each change of finger is one).
+    pub trill_rate: f64,
+    /// The trill's upper note above the held one (semitones).
+    pub trill_interval: f64,
+    /// Spiccato strokes a second.
+    pub spiccato_rate: f64,
+    /// The finger's largest pull of a pizzicato at full velocity (N).
+    pub pluck_force: f64,
 }
 
 /// A note or controller event, already decoded from MIDI/CLAP.
@@ -170,6 +188,31 @@ enum Stroke {
     },
 }
 
+/// A choice made both by a parameter and by keyswitches: the last keyswitch holds until the
+/// parameter moves.
+#[derive(Clone, Copy, Debug)]
+struct Latched<T> {
+    switched: Option<T>,
+    parameter: T,
+}
+
+impl<T: Copy + PartialEq> Latched<T> {
+    fn new(parameter: T) -> Self {
+        Self {
+            switched: None,
+            parameter,
+        }
+    }
+
+    fn current(&mut self, parameter: T) -> T {
+        if parameter != self.parameter {
+            self.parameter = parameter;
+            self.switched = None;
+        }
+        self.switched.unwrap_or(parameter)
+    }
+}
+
 /// The player's state between samples; fixed-size, so it never allocates.
 pub struct Performer {
     h: f64,
@@ -194,6 +237,16 @@ pub struct Performer {
     /// Per-note tuning offsets (semitones), by key.
     tuning: [f64; 128],
     vibrato_phase: f64,
+    technique: Latched<Technique>,
+    vibrato_kind: Latched<VibratoKind>,
+    slide_kind: Latched<SlideKind>,
+    /// The technique of the note sounding, and seconds since its note-on.
+    playing: Technique,
+    note_t: f64,
+    /// The slide's shape, fixed when it starts.
+    glide_kind: SlideKind,
+    /// A pluck under way: seconds into it and its largest pull (N).
+    pluck: Option<(f64, f64)>,
 }
 
 impl Performer {
@@ -220,12 +273,19 @@ impl Performer {
             timbre: s(0.5),
             tuning: [0.0; 128],
             vibrato_phase: 0.0,
+            technique: Latched::new(Technique::Arco),
+            vibrato_kind: Latched::new(VibratoKind::Rolling),
+            slide_kind: Latched::new(SlideKind::Even),
+            playing: Technique::Arco,
+            note_t: 0.0,
+            glide_kind: SlideKind::Even,
+            pluck: None,
         }
     }
 
-    /// Whether the bow is on the string (bowing or lifting).
-    pub fn bowing(&self) -> bool {
-        self.stroke != Stroke::Off
+    /// Whether the bow or a finger's pluck is on the string.
+    pub fn touching(&self) -> bool {
+        self.stroke != Stroke::Off || self.pluck.is_some()
     }
 
     fn pick_string(&self, hz: f64, c: &Controls, inst: &Instrument, legato: bool) -> StringId {
@@ -259,40 +319,58 @@ impl Performer {
                 if !(hz.is_finite() && hz > 0.0) {
                     return;
                 }
-                let legato = self.held_len > 0;
+                if let Some(switch) = keyswitch(key) {
+                    self.switch(switch, c);
+                    return;
+                }
+                let technique = self.technique.current(c.technique);
+                // A note in a new technique starts afresh; a pluck is always a new note.
+                let legato = self.held_len > 0
+                    && technique == self.playing
+                    && technique != Technique::Pizzicato;
                 self.push(key, hz);
                 let hz = self.tuned(key, hz);
                 let string = self.pick_string(hz, c, inst, legato);
                 let changes_string = string != self.string;
                 self.string = string;
                 if legato && !changes_string {
-                    self.glide_to(hz, c.portamento);
-                } else {
-                    // A new stroke (or a new string): the finger jumps, the bow reverses.
-                    self.pitch_hz = hz;
-                    self.glide_from = hz;
-                    self.target_hz = hz;
-                    self.glide_time = 0.0;
-                    if !legato || !matches!(self.stroke, Stroke::Bowing { .. }) {
-                        self.direction = -self.direction;
-                        self.stroke = Stroke::Bowing {
-                            t: 0.0,
-                            velocity: velocity.clamp(0.0, 1.0),
-                        };
+                    self.glide_to(hz, c.portamento, c);
+                    return;
+                }
+                // A new stroke (or a new string): the finger jumps, the bow reverses.
+                self.pitch_hz = hz;
+                self.glide_from = hz;
+                self.target_hz = hz;
+                self.glide_time = 0.0;
+                self.playing = technique;
+                self.note_t = 0.0;
+                let velocity = finite_clamp(velocity, 0.0, 1.0, 0.0);
+                if technique == Technique::Pizzicato {
+                    // The bow leaves the string; the finger pulls it, harder with velocity.
+                    if matches!(self.stroke, Stroke::Bowing { .. }) {
+                        self.stroke = Stroke::Lifting { t: 0.0 };
                     }
+                    let peak = c.pluck_force.max(0.0) * (0.2 + 0.8 * velocity);
+                    self.pluck = Some((0.0, peak));
+                } else if !legato || !matches!(self.stroke, Stroke::Bowing { .. }) {
+                    self.direction = -self.direction;
+                    self.stroke = Stroke::Bowing { t: 0.0, velocity };
                 }
             }
             Event::NoteOff { key } => {
+                if keyswitch(key).is_some() {
+                    return;
+                }
                 let was_top = self.held_len > 0 && self.held[self.held_len - 1].0 == key;
                 self.remove(key);
                 if self.held_len == 0 {
                     if matches!(self.stroke, Stroke::Bowing { .. }) {
                         self.stroke = Stroke::Lifting { t: 0.0 };
                     }
-                } else if was_top {
+                } else if was_top && self.playing != Technique::Pizzicato {
                     let (k, hz) = self.held[self.held_len - 1];
                     let hz = self.tuned(k, hz);
-                    self.glide_to(hz, c.portamento);
+                    self.glide_to(hz, c.portamento, c);
                 }
             }
             Event::PitchBend(v) => self.bend.target = finite_clamp(v, -1.0, 1.0, 0.0),
@@ -326,7 +404,27 @@ impl Performer {
         }
     }
 
-    fn glide_to(&mut self, hz: f64, seconds: f64) {
+    /// Takes a keyswitch: the next note plays the technique it chooses; a vibrato or slide
+    /// kind applies at once.
+    fn switch(&mut self, switch: Keyswitch, c: &Controls) {
+        match switch {
+            Keyswitch::Technique(t) => {
+                self.technique.current(c.technique);
+                self.technique.switched = Some(t);
+            }
+            Keyswitch::Vibrato(v) => {
+                self.vibrato_kind.current(c.vibrato_kind);
+                self.vibrato_kind.switched = Some(v);
+            }
+            Keyswitch::Slide(k) => {
+                self.slide_kind.current(c.slide_kind);
+                self.slide_kind.switched = Some(k);
+            }
+        }
+    }
+
+    fn glide_to(&mut self, hz: f64, seconds: f64, c: &Controls) {
+        self.glide_kind = self.slide_kind.current(c.slide_kind);
         self.glide_from = self.pitch_hz;
         self.target_hz = hz;
         self.glide_t = 0.0;
@@ -353,25 +451,56 @@ impl Performer {
     /// The gesture for the next sample.
     pub fn next(&mut self, c: &Controls) -> Gesture {
         let h = self.h;
-        // The finger: glide evenly in pitch, then bend and vibrato.
+        // The finger: glide in pitch by the slide's shape, trill, then bend and vibrato.
         if self.glide_time > 0.0 && self.glide_t < self.glide_time {
             self.glide_t += h;
-            let x = (self.glide_t / self.glide_time).min(1.0);
+            let x = self.glide_kind.profile(self.glide_t / self.glide_time);
             self.pitch_hz = self.glide_from * (self.target_hz / self.glide_from).powf(x);
         } else {
             self.pitch_hz = self.target_hz;
         }
+        let note_t = self.note_t;
+        self.note_t += h;
+        let trill_up = self.playing == Technique::Trill
+            && (note_t * c.trill_rate.max(0.0)).floor() as u64 % 2 == 1;
+        let trill = if trill_up {
+            (c.trill_interval / 12.0).exp2()
+        } else {
+            1.0
+        };
         let bend = self.bend.next() * c.bend_range;
         let depth = self.mod_wheel.next() * c.vibrato_depth;
         self.vibrato_phase = (self.vibrato_phase + c.vibrato_rate.max(0.0) * h).fract();
-        let vibrato = depth * (std::f64::consts::TAU * self.vibrato_phase).sin();
-        let pitch = self.pitch_hz * ((bend * 100.0 + vibrato) / 1200.0).exp2();
+        let (vibrato, press_cents) = match self.vibrato_kind.current(c.vibrato_kind) {
+            VibratoKind::Rolling => (
+                depth * (std::f64::consts::TAU * self.vibrato_phase).sin(),
+                0.0,
+            ),
+            VibratoKind::Pressing => (0.0, pressing_cents(depth, self.vibrato_phase)),
+        };
+        let pitch = self.pitch_hz * trill * ((bend * 100.0 + vibrato) / 1200.0).exp2();
         // The bow: expression scales force and speed; pressure adds force; velocity accents.
         let dynamics = self.breath.next() * self.expression.next();
         let pressure = self.pressure.next();
         let timbre = self.timbre.next();
         let set_force = c.bow_force * dynamics * (1.0 + pressure);
         let set_speed = c.bow_speed * (0.5 + 0.5 * dynamics);
+        // Tremolo and spiccato count their strokes from the note-on; each reverses the bow.
+        let strokes = match self.playing {
+            Technique::Tremolo => note_t * c.tremolo_rate.max(0.0),
+            Technique::Spiccato => note_t * c.spiccato_rate.max(0.0),
+            _ => 0.0,
+        };
+        let (stroke, x) = (strokes.floor(), strokes.fract());
+        let sign = if stroke as u64 % 2 == 1 { -1.0 } else { 1.0 };
+        let (shape_force, shape_speed, direction) = match self.playing {
+            Technique::Tremolo => {
+                let speed = tremolo_speed(x);
+                (1.0, speed, sign * self.direction)
+            }
+            Technique::Spiccato => (spiccato_force(x), 1.0, sign * self.direction),
+            _ => (1.0, 1.0, self.direction),
+        };
         let (force, speed) = match &mut self.stroke {
             Stroke::Off => (0.0, 0.0),
             Stroke::Bowing { t, velocity } => {
@@ -379,7 +508,10 @@ impl Performer {
                 let accent = 1.0 + ACCENT * *velocity * (-*t / ACCENT_SECONDS).exp();
                 let ramp = (*t / attack).min(1.0);
                 *t += h;
-                (set_force * accent, set_speed * ramp)
+                (
+                    set_force * accent * shape_force,
+                    set_speed * ramp * shape_speed,
+                )
             }
             Stroke::Lifting { t } => {
                 let left = 1.0 - *t / LIFT_SECONDS;
@@ -388,15 +520,28 @@ impl Performer {
                     self.stroke = Stroke::Off;
                     (0.0, 0.0)
                 } else {
-                    (set_force * left, set_speed)
+                    (set_force * left * shape_force, set_speed * shape_speed)
                 }
             }
+        };
+        let pluck = match self.pluck {
+            Some((t, peak)) => match pluck_force(t, peak) {
+                Some(f) => {
+                    self.pluck = Some((t + h, peak));
+                    f
+                }
+                None => {
+                    self.pluck = None;
+                    0.0
+                }
+            },
+            None => 0.0,
         };
         Gesture {
             string: self.string,
             pitch_hz: pitch,
             bow: BowInput {
-                speed: self.direction * speed,
+                speed: direction * speed,
                 force,
                 angle: c.bow_angle.to_radians(),
             },
@@ -406,14 +551,17 @@ impl Performer {
             damping: c.damping,
             output: c.output,
             mics: c.mics,
+            press_cents,
+            pluck,
         }
     }
 
-    /// Forgets notes and lifts the bow at once.
+    /// Forgets notes and lifts the bow and the finger at once.
     pub fn reset(&mut self) {
         self.held_len = 0;
         self.stroke = Stroke::Off;
         self.glide_time = 0.0;
+        self.pluck = None;
     }
 }
 
@@ -448,7 +596,7 @@ impl Player {
 
     /// Whether nothing sounds or will sound until the next note.
     pub fn is_silent(&self) -> bool {
-        self.instrument.is_idle() && !self.performer.bowing()
+        self.instrument.is_idle() && !self.performer.touching()
     }
 
     pub fn instrument(&self) -> &Instrument {

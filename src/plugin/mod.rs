@@ -16,10 +16,14 @@ use crate::engine::output::{MicPair, Output};
 use crate::engine::performer::{
     Controls, Event, PLAYED_BODY_MAX_HZ, Player, StringChoice as StringRule, equal_tempered_hz,
 };
+use crate::engine::technique::{SlideKind, Technique, VibratoKind};
 use crate::engine::voice::Model;
 use crate::modal::asset::{Medium, ModalAsset, ValidAsset};
 use crate::modal::preset::DampingPreset;
-use params::{DampingChoice, ErhuParams, ModelChoice, OutputChoice, StringChoice};
+use params::{
+    DampingChoice, ErhuParams, ModelChoice, OutputChoice, SlideChoice, StringChoice,
+    TechniqueChoice, VibratoChoice,
+};
 
 /// Environment variable naming an external asset file to play instead of the embedded one.
 pub const ASSET_ENV: &str = "ERHU_ASSET";
@@ -149,6 +153,27 @@ pub fn controls_of(p: &ErhuParams, read: &impl ParamReader) -> Controls {
             spread: f(&p.mic_spread),
             compensated: read.flag(&p.mic_compensated),
         },
+        technique: match read.choice(&p.technique) {
+            TechniqueChoice::Arco => Technique::Arco,
+            TechniqueChoice::Tremolo => Technique::Tremolo,
+            TechniqueChoice::Trill => Technique::Trill,
+            TechniqueChoice::Spiccato => Technique::Spiccato,
+            TechniqueChoice::Pizzicato => Technique::Pizzicato,
+        },
+        vibrato_kind: match read.choice(&p.vibrato_kind) {
+            VibratoChoice::Rolling => VibratoKind::Rolling,
+            VibratoChoice::Pressing => VibratoKind::Pressing,
+        },
+        slide_kind: match read.choice(&p.slide_kind) {
+            SlideChoice::Even => SlideKind::Even,
+            SlideChoice::SlowStart => SlideKind::SlowStart,
+            SlideChoice::FastStart => SlideKind::FastStart,
+        },
+        tremolo_rate: f(&p.tremolo_rate),
+        trill_rate: f(&p.trill_rate),
+        trill_interval: f(&p.trill_interval),
+        spiccato_rate: f(&p.spiccato_rate),
+        pluck_force: f(&p.pluck_force),
     }
 }
 

@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use nice_plug::prelude::*;
 
+use crate::engine::instrument::MAX_PLUCK;
 use crate::engine::output::{MAX_MIC_DISTANCE, MAX_MIC_SPREAD, MIN_MIC_DISTANCE};
 
 /// Which string the bow plays.
@@ -58,6 +59,45 @@ pub enum OutputChoice {
     BridgeForce,
 }
 
+/// How a note sets the string going (keyswitches C2-F2 choose it too).
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TechniqueChoice {
+    #[id = "arco"]
+    Arco,
+    #[id = "tremolo"]
+    Tremolo,
+    #[id = "trill"]
+    Trill,
+    #[id = "spiccato"]
+    Spiccato,
+    #[id = "pizzicato"]
+    Pizzicato,
+}
+
+/// What the vibrato moves (keyswitches G2, G#2).
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VibratoChoice {
+    /// The finger rolls along the string: the pitch goes both ways.
+    #[id = "rolling"]
+    Rolling,
+    /// The finger presses the string sideways: the tension, and the pitch, rise.
+    #[id = "pressing"]
+    Pressing,
+}
+
+/// How a legato slide moves (keyswitches A2-B2).
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SlideChoice {
+    #[id = "even"]
+    Even,
+    #[id = "slow_start"]
+    #[name = "Slow start"]
+    SlowStart,
+    #[id = "fast_start"]
+    #[name = "Fast start"]
+    FastStart,
+}
+
 /// Smoothing of the continuous bow controls: 20 ms, short of audible lag, long enough that
 /// a jump in automation is not a click.
 const SMOOTH_MS: f32 = 20.0;
@@ -104,6 +144,22 @@ pub struct ErhuParams {
     pub mic_compensated: BoolParam,
     #[id = "level"]
     pub level: FloatParam,
+    #[id = "technique"]
+    pub technique: EnumParam<TechniqueChoice>,
+    #[id = "vib_kind"]
+    pub vibrato_kind: EnumParam<VibratoChoice>,
+    #[id = "slide_kind"]
+    pub slide_kind: EnumParam<SlideChoice>,
+    #[id = "tremolo_rate"]
+    pub tremolo_rate: FloatParam,
+    #[id = "trill_rate"]
+    pub trill_rate: FloatParam,
+    #[id = "trill_interval"]
+    pub trill_interval: FloatParam,
+    #[id = "spiccato_rate"]
+    pub spiccato_rate: FloatParam,
+    #[id = "pluck_force"]
+    pub pluck_force: FloatParam,
 }
 
 /// Smoothing of the microphones' placement: a 90° turn of the pair at 1 m within 20 ms
@@ -285,8 +341,39 @@ impl Default for ErhuParams {
             .with_unit(" dB")
             .with_value_to_string(formatters::v2s_f32_gain_to_db(1))
             .with_string_to_value(formatters::s2v_f32_gain_to_db()),
+            technique: EnumParam::new("Technique", TechniqueChoice::Arco),
+            vibrato_kind: EnumParam::new("Vibrato kind", VibratoChoice::Rolling),
+            slide_kind: EnumParam::new("Slide kind", SlideChoice::Even),
+            tremolo_rate: rate("Tremolo rate", 12.0, 2.0, 30.0, " strokes/s"),
+            trill_rate: rate("Trill rate", 12.0, 2.0, 24.0, " notes/s"),
+            trill_interval: FloatParam::new(
+                "Trill interval",
+                2.0,
+                FloatRange::Linear { min: 1.0, max: 4.0 },
+            )
+            .with_step_size(1.0)
+            .with_unit(" st"),
+            spiccato_rate: rate("Spiccato rate", 6.0, 1.0, 16.0, " strokes/s"),
+            pluck_force: FloatParam::new(
+                "Pluck force",
+                3.0,
+                FloatRange::Skewed {
+                    min: 0.2,
+                    max: MAX_PLUCK as f32,
+                    factor: FloatRange::skew_factor(-1.0),
+                },
+            )
+            .with_unit(" N")
+            .with_value_to_string(formatters::v2s_f32_rounded(2)),
         }
     }
+}
+
+/// A rate the performer counts strokes or notes by (not smoothed: it is read as a clock).
+fn rate(name: &str, default: f32, min: f32, max: f32, unit: &'static str) -> FloatParam {
+    FloatParam::new(name, default, FloatRange::Linear { min, max })
+        .with_unit(unit)
+        .with_value_to_string(formatters::v2s_f32_rounded(1))
 }
 
 impl ErhuParams {

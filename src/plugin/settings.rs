@@ -23,7 +23,7 @@ enum Field<'a> {
 
 /// Every parameter by its id, in the order of the plugin's parameter list (a test holds the
 /// two together).
-fn fields(p: &ErhuParams) -> [(&'static str, Field<'_>); 20] {
+fn fields(p: &ErhuParams) -> [(&'static str, Field<'_>); FIELDS] {
     use Field::*;
     [
         ("bow_force", Float(&p.bow_force)),
@@ -46,8 +46,19 @@ fn fields(p: &ErhuParams) -> [(&'static str, Field<'_>); 20] {
         ("mic_spread", Float(&p.mic_spread)),
         ("mic_delay_comp", Flag(&p.mic_compensated)),
         ("level", Gain(&p.level)),
+        ("technique", Choice(&p.technique)),
+        ("vib_kind", Choice(&p.vibrato_kind)),
+        ("slide_kind", Choice(&p.slide_kind)),
+        ("tremolo_rate", Float(&p.tremolo_rate)),
+        ("trill_rate", Float(&p.trill_rate)),
+        ("trill_interval", Float(&p.trill_interval)),
+        ("spiccato_rate", Float(&p.spiccato_rate)),
+        ("pluck_force", Float(&p.pluck_force)),
     ]
 }
+
+/// How many parameters the plugin has.
+const FIELDS: usize = 28;
 
 /// A choice parameter without its type: its choices by id and name.
 trait Choice {
@@ -105,7 +116,7 @@ pub enum SettingError {
 pub struct Settings {
     params: ErhuParams,
     /// By field index.
-    set: [Option<Value>; 20],
+    set: [Option<Value>; FIELDS],
 }
 
 impl Default for Settings {
@@ -119,7 +130,7 @@ impl Settings {
     pub fn new() -> Self {
         Self {
             params: ErhuParams::default(),
-            set: [None; 20],
+            set: [None; FIELDS],
         }
     }
 

@@ -1,0 +1,418 @@
+//! The player's techniques against their physics, played through the same [`Player`] the
+//! plugin runs (the skin velocity heard, the body in air): pressing vibrato's pitch follows
+//! the tension by the string formula, a pluck rings at its note and decays as the free
+//! string does, tremolo's and spiccato's strokes and the trill's notes come at their rates,
+//! the slides keep their shapes, and a keyswitch changes technique without a click.
+
+mod common;
+
+use erhu::engine::bow::BowInput;
+use erhu::engine::coupled::{Coupled, CoupledSettings, Placement};
+use erhu::engine::instrument::{Gesture, Instrument};
+use erhu::engine::output::Output;
+use erhu::engine::performer::{
+    Controls, Event, PLAYED_BODY_MAX_HZ, Performer, Player, equal_tempered_hz,
+};
+use erhu::engine::segment::Axis;
+use erhu::engine::technique::{SlideKind, Technique, VibratoKind};
+use erhu::figures::measure::{band_envelope, hann_power, modulation, pitch, strongest_line};
+use erhu::modal::asset::{Medium, ModalAsset};
+use erhu::modal::preset::DampingPreset;
+use erhu::model::StringId;
+
+const FS: f64 = 48_000.0;
+
+fn cents(f: f64, f0: f64) -> f64 {
+    1200.0 * (f / f0).log2()
+}
+
+fn controls() -> Controls {
+    Controls {
+        output: Output::SkinVelocity,
+        ..Controls::default()
+    }
+}
+
+fn on(key: u8, velocity: f64) -> Event {
+    Event::NoteOn {
+        key,
+        hz: equal_tempered_hz(key),
+        velocity,
+    }
+}
+
+/// Plays `events` (at seconds) for `seconds` on the plugin's player; the left channel.
+fn play(c: &Controls, events: &[(f64, Event)], seconds: f64) -> Vec<f64> {
+    play_with_peg(c, events, seconds).0
+}
+
+/// As [`play`], with the pegs' corrections (cents) the ear made, by string index.
+fn play_with_peg(c: &Controls, events: &[(f64, Event)], seconds: f64) -> (Vec<f64>, [f64; 2]) {
+    let asset = ModalAsset::embedded();
+    let inst = Instrument::new(&asset, FS, PLAYED_BODY_MAX_HZ, Medium::Air).unwrap();
+    let mut player = Player::new(inst, FS);
+    let mut next = events.iter().peekable();
+    let x = (0..(seconds * FS) as usize)
+        .map(|i| {
+            while let Some((_, e)) = next.next_if(|(t, _)| (t * FS).round() as usize <= i) {
+                player.event(*e, c);
+            }
+            f64::from(player.sample(c, 1.0)[0])
+        })
+        .collect();
+    let peg = StringId::BOTH.map(|st| player.instrument().peg_cents(st));
+    (x, peg)
+}
+
+fn span(x: &[f64], t0: f64, t1: f64) -> &[f64] {
+    &x[(t0 * FS) as usize..(t1 * FS) as usize]
+}
+
+/// The strongest envelope modulation of the component near `f` over `x`, 3-40 Hz.
+fn envelope_rate(x: &[f64], f: f64) -> f64 {
+    let hop = 120; // 2.5 ms
+    let env = band_envelope(x, FS, f, (0.02 * FS) as usize, hop);
+    modulation(&env, FS / hop as f64, 3.0, 40.0).freq_hz
+}
+
+/// A held pressure raises a stopped string's pitch as its tension does: `f ∝ √T`, so a
+/// tension `2^(2c/1200)` times higher is `c` cents sharp. The finger stays where it was (the
+/// ear off, so nothing corrects it). Bound: 1.5 cents at 60 cents of pressure. The string's
+/// stiffness makes its modes slightly less than `√T`-proportional (the inharmonicity
+/// `B ∝ 1/T` falls with the tension: at B ~1e-4 that is under 0.1 cent), and the bowed
+/// pitch's flattening depends on the bow's place in Schelleng's range, which a 3.5% higher
+/// wave impedance moves by as much; the pitch estimate over 0.6 s is good to 0.1 cent.
+#[test]
+fn pressing_raises_the_pitch_as_the_tension_does() {
+    let asset = ModalAsset::embedded();
+    let note = equal_tempered_hz(71); // B4, stopped on the outer string
+    let heard = |press_cents: f64| {
+        let mut inst = Instrument::new(&asset, FS, PLAYED_BODY_MAX_HZ, Medium::Air).unwrap();
+        inst.set_ear(false);
+        let g = Gesture {
+            string: StringId::Outer,
+            pitch_hz: note,
+            bow: BowInput {
+                speed: 0.4,
+                force: 0.5,
+                angle: 0.0,
+            },
+            bow_position: 0.03,
+            output: Output::SkinVelocity,
+            press_cents,
+            ..Gesture::paper(&asset)
+        };
+        let x: Vec<f64> = (0..(1.4 * FS) as usize).map(|_| inst.step(&g)[0]).collect();
+        pitch(span(&x, 0.8, 1.4), FS, note).0
+    };
+    let (free, pressed) = (heard(0.0), heard(60.0));
+    let rise = cents(pressed, free);
+    assert!(
+        (rise - 60.0).abs() < 1.5,
+        "60 cents of pressure raised it {rise:.2} cents"
+    );
+}
+
+/// Pressing vibrato only ever raises the pitch (the finger cannot lower the tension), up to
+/// the depth; rolling vibrato goes both ways by the same depth. Frames of 40 ms (18 periods
+/// of B4) follow a 5.5 Hz vibrato to within a fifth of its swing; bounds: the pressing
+/// swing's floor within 4 cents of the note, its top between 60% and 105% of the depth.
+#[test]
+fn pressing_vibrato_rises_from_the_note_and_rolling_goes_both_ways() {
+    let note = equal_tempered_hz(71);
+    let track = |kind: VibratoKind| {
+        let c = Controls {
+            vibrato_kind: kind,
+            vibrato_depth: 40.0,
+            ..controls()
+        };
+        let x = play(&c, &[(0.0, on(71, 0.7)), (0.6, Event::ModWheel(1.0))], 2.2);
+        let frame = (0.04 * FS) as usize;
+        let settled = span(&x, 0.6, 2.2);
+        let mut out = Vec::new();
+        let mut s = 0;
+        while s + frame <= settled.len() {
+            out.push(cents(pitch(&settled[s..s + frame], FS, note).0, note));
+            s += frame / 4;
+        }
+        // The mod wheel's smoothing and the first swing are past after 0.4 s.
+        out.split_off(out.len().min(40))
+    };
+    let range = |t: &[f64]| {
+        (
+            t.iter().copied().fold(f64::INFINITY, f64::min),
+            t.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
+    let (lo, hi) = range(&track(VibratoKind::Pressing));
+    assert!(lo > -4.0, "pressing dipped {lo:.1} cents below the note");
+    assert!(
+        hi > 0.6 * 40.0 && hi < 1.05 * 40.0 + 4.0,
+        "pressing rose {hi:.1} cents"
+    );
+    let (lo, hi) = range(&track(VibratoKind::Rolling));
+    assert!(
+        lo < -0.6 * 40.0 && hi > 0.6 * 40.0,
+        "rolling: {lo:.1} to {hi:.1}"
+    );
+}
+
+/// The coupled model's string-dominated modes within 3% of `near_hz`, the open strings at
+/// `tension` (N): (Hz, share of the mode's modal mass in the outer string's y_S sine modes).
+fn open_outer_modes(tension: [f64; 2], near_hz: f64) -> Vec<(f64, f64)> {
+    let asset = ModalAsset::embedded();
+    let lengths = [asset.strings[0].length, asset.strings[1].length];
+    let settings = CoupledSettings {
+        bowed: StringId::Outer,
+        bow_position: 0.05,
+        lengths,
+        damping: DampingPreset::Default,
+        sample_rate: FS,
+        body_max_hz: PLAYED_BODY_MAX_HZ,
+        medium: Medium::Air,
+    };
+    let mut model = Coupled::new(&asset, &settings, Default::default()).unwrap();
+    model.place(&Placement {
+        tension,
+        length: lengths,
+        bowed: StringId::Outer,
+        bow_position: 0.05,
+    });
+    let (m, k) = model.dense_system();
+    let (freqs, vectors) = common::dense_eigen(&m, &k);
+    let y = model.dense_range(StringId::Outer, Axis::Y);
+    freqs
+        .iter()
+        .zip(&vectors)
+        .filter(|(f, _)| (**f / near_hz - 1.0).abs() < 0.03)
+        .map(|(&f, x)| {
+            let mx: Vec<f64> = m
+                .iter()
+                .map(|row| row.iter().zip(x).map(|(a, b)| a * b).sum())
+                .collect();
+            (f, y.clone().map(|i| x[i] * mx[i]).sum::<f64>())
+        })
+        .filter(|(_, share)| *share > 0.2)
+        .collect()
+}
+
+/// A pluck of the open A4, the bow off, rings at the string's own linear modes and each
+/// decays as it does when the bow leaves the string: the finger's pull is gone once it lets
+/// go. The A4 is bowed first, so the player's ear has tuned its peg. The body splits the
+/// string's fundamental into two modes 1.8 Hz apart (0.26 and 0.73 of their modal mass in
+/// y_S); the bow locks to the first (see the intonation test), the pluck rings in both.
+/// Bounds: the pluck's strongest line over 1.1 s within 1 cent of a linear mode (the
+/// modes are 7 cents apart, the line's peak found to 0.02 Hz), and each mode's decay rate
+/// after the pluck within 10% of its rate after the bow, each measured from its line's power
+/// in two successive windows of 2/Δf (a Hann window has a zero there, so the other mode
+/// leaks nothing into it).
+#[test]
+fn a_pluck_rings_at_the_strings_own_modes_and_decays_as_the_free_string() {
+    let note = equal_tempered_hz(69);
+    let pizzicato = 41;
+    let (x, peg) = play_with_peg(
+        &controls(),
+        &[
+            (0.0, on(69, 0.8)),
+            (1.5, Event::NoteOff { key: 69 }),
+            (4.0, on(pizzicato, 1.0)),
+            (4.01, Event::NoteOff { key: pizzicato }),
+            (4.1, on(69, 0.8)),
+            (4.2, Event::NoteOff { key: 69 }),
+        ],
+        7.0,
+    );
+    let f = strongest_line(span(&x, 4.2, 5.3), FS, 0.97 * note, 1.03 * note, 0.02);
+    let asset = ModalAsset::embedded();
+    let tension = [0, 1].map(|i| asset.strings[i].section.tension * (peg[i] / 600.0).exp2());
+    let modes = open_outer_modes(tension, note);
+    assert_eq!(
+        modes.len(),
+        2,
+        "the body splits the fundamental in two: {modes:?}"
+    );
+    let nearest = modes
+        .iter()
+        .map(|m| cents(f, m.0))
+        .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+        .unwrap();
+    assert!(
+        nearest.abs() < 1.0,
+        "the pluck sounds {f:.2} Hz, {nearest:.2} cents from its nearest mode; modes {modes:?}"
+    );
+    let window = 2.0 / (modes[1].0 - modes[0].0).abs();
+    let decay = |t0: f64, hz: f64| {
+        let power = |t: f64| hann_power(span(&x, t, t + window), FS, &[hz])[0];
+        10.0 * (power(t0 + window) / power(t0)).log10() / window
+    };
+    for (hz, _) in &modes {
+        let (bowed, plucked) = (decay(1.6, *hz), decay(4.2, *hz));
+        assert!(
+            plucked < -1.0,
+            "the pluck's {hz:.2} Hz decays ({plucked:.1} dB/s)"
+        );
+        assert!(
+            (plucked / bowed - 1.0).abs() < 0.1,
+            "{hz:.2} Hz: pluck {plucked:.2} dB/s, bowed release {bowed:.2} dB/s"
+        );
+    }
+}
+
+/// The bow's direction as the output shows it: the bow drags the string with a mean force
+/// `μ f_B` along its motion, which the string carries to the bridge, so the bridge force
+/// averaged over 10 ms (4.4 periods of A4: the oscillation cancels, the drag stays) takes
+/// the sign of the bow's direction. Returns the reversals a second over `x`: changes of that
+/// sign, each counted once the mean drag has passed a fifth of its largest on the other side
+/// (a lifted spiccato bow leaves it near zero between strokes).
+fn reversals_per_second(bridge: &[f64]) -> f64 {
+    let frame = (0.01 * FS) as usize;
+    let drag: Vec<f64> = bridge
+        .chunks_exact(frame)
+        .map(|c| c.iter().sum::<f64>() / frame as f64)
+        .collect();
+    let threshold = 0.2 * drag.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (mut sign, mut changes) = (0.0, 0);
+    for d in drag {
+        if d.abs() > threshold && d.signum() != sign {
+            if sign != 0.0 {
+                changes += 1;
+            }
+            sign = d.signum();
+        }
+    }
+    changes as f64 / (bridge.len() as f64 / FS)
+}
+
+/// Tremolo's and spiccato's reversals, measured from the bridge force output: one a stroke.
+/// Bound 8%: over 1.25 s one reversal more or less is 7% at 12 strokes a second, so the
+/// count must be exact or one off.
+#[test]
+fn tremolo_and_spiccato_strokes_come_at_their_rates() {
+    for (technique, rate) in [(Technique::Tremolo, 12.0), (Technique::Spiccato, 6.0)] {
+        let c = Controls {
+            technique,
+            tremolo_rate: rate,
+            spiccato_rate: rate,
+            output: Output::BridgeForce,
+            ..controls()
+        };
+        let x = play(&c, &[(0.0, on(69, 0.8))], 1.6);
+        let measured = reversals_per_second(span(&x, 0.3, 1.55));
+        assert!(
+            (measured / rate - 1.0).abs() < 0.08,
+            "{technique:?} at {rate} strokes/s measured {measured:.2}"
+        );
+    }
+}
+
+/// The trill's upper note (a tone above B4) sounds every other note: its fundamental's
+/// envelope is modulated at half the trill rate. Bound 4%, as the strokes'.
+#[test]
+fn the_trill_alternates_at_its_rate() {
+    let upper = equal_tempered_hz(73);
+    let c = Controls {
+        technique: Technique::Trill,
+        trill_rate: 10.0,
+        trill_interval: 2.0,
+        ..controls()
+    };
+    let x = play(&c, &[(0.0, on(71, 0.8))], 1.6);
+    let measured = envelope_rate(span(&x, 0.3, 1.6), upper);
+    assert!(
+        (measured / 5.0 - 1.0).abs() < 0.04,
+        "the trill measured {measured:.2} Hz"
+    );
+}
+
+/// The slides' shapes: at a quarter of the slide's time the slow start has covered less of
+/// the interval than the even slide, the fast start more (the performer's pitch, before the
+/// instrument).
+#[test]
+fn the_slides_keep_their_shapes() {
+    let asset = ModalAsset::embedded();
+    let inst = Instrument::new(&asset, FS, PLAYED_BODY_MAX_HZ, Medium::Vacuum).unwrap();
+    let covered = |kind: SlideKind| {
+        let c = Controls {
+            slide_kind: kind,
+            portamento: 0.2,
+            vibrato_depth: 0.0,
+            ..controls()
+        };
+        let mut p = Performer::new(FS);
+        p.event(on(69, 0.8), &c, &inst);
+        (0..1000).for_each(|_| {
+            p.next(&c);
+        });
+        p.event(on(74, 0.8), &c, &inst);
+        let mut at_quarter = 0.0;
+        for i in 0..(0.2 * FS) as usize {
+            let g = p.next(&c);
+            if i + 1 == (0.05 * FS) as usize {
+                at_quarter = g.pitch_hz;
+            }
+        }
+        cents(at_quarter, equal_tempered_hz(69)) / 500.0
+    };
+    let (even, slow, fast) = (
+        covered(SlideKind::Even),
+        covered(SlideKind::SlowStart),
+        covered(SlideKind::FastStart),
+    );
+    assert!((even - 0.25).abs() < 0.01, "even {even:.3}");
+    assert!((slow - 0.0625).abs() < 0.01, "slow start {slow:.3}");
+    assert!((fast - 0.4375).abs() < 0.01, "fast start {fast:.3}");
+}
+
+/// Keyswitches (below the erhu's range) choose the next note's technique and sound nothing
+/// themselves; a phrase that switches technique at every note has no click: within 20 ms
+/// of each switched note's start, no step from one sample to the next exceeds the largest
+/// step of the same technique's note played from silence with the parameter choosing it
+/// (its own attack and playing; measured, the switched onsets reach 0.46-0.96 of it).
+#[test]
+fn keyswitches_switch_technique_without_a_click() {
+    let c = controls();
+    let silent = play(
+        &c,
+        &[(0.0, on(37, 1.0)), (0.2, Event::NoteOff { key: 37 })],
+        0.5,
+    );
+    assert!(
+        silent.iter().all(|&v| v == 0.0),
+        "a keyswitch sounds nothing"
+    );
+    let mut events = vec![(0.0, on(69, 0.7)), (1.0, Event::NoteOff { key: 69 })];
+    let switches = [
+        (37u8, Technique::Tremolo),
+        (40, Technique::Spiccato),
+        (38, Technique::Trill),
+        (41, Technique::Pizzicato),
+        (36, Technique::Arco),
+    ];
+    for (i, (ks, _)) in switches.iter().enumerate() {
+        let t = 1.0 + i as f64;
+        events.push((t, on(*ks, 1.0)));
+        events.push((t + 0.01, Event::NoteOff { key: *ks }));
+        events.push((t + 0.02, on(69, 0.7)));
+        events.push((t + 0.98, Event::NoteOff { key: 69 }));
+    }
+    let x = play(&c, &events, 6.0);
+    let largest_step = |s: &[f64]| s.windows(2).fold(0.0f64, |m, w| m.max((w[1] - w[0]).abs()));
+    for (i, (ks, technique)) in switches.iter().enumerate() {
+        let alone = play(
+            &Controls {
+                technique: *technique,
+                ..c
+            },
+            &[(0.0, on(69, 0.7)), (0.96, Event::NoteOff { key: 69 })],
+            0.96,
+        );
+        let own = largest_step(&alone);
+        let t = 1.02 + i as f64;
+        let onset = largest_step(span(&x, t - 0.02, t + 0.02));
+        assert!(
+            onset <= own,
+            "switch {ks}: step {onset:.3e} against its own {own:.3e} ({:.2})",
+            onset / own
+        );
+    }
+}
