@@ -261,9 +261,10 @@ fn a_pluck_rings_at_the_strings_own_modes_and_decays_as_the_free_string() {
 /// The bow's direction as the output shows it: the bow drags the string with a mean force
 /// `μ f_B` along its motion, which the string carries to the bridge, so the bridge force
 /// averaged over 10 ms (4.4 periods of A4: the oscillation cancels, the drag stays) takes
-/// the sign of the bow's direction. Returns the reversals a second over `x`: changes of that
-/// sign, each counted once the mean drag has passed a fifth of its largest on the other side
-/// (a lifted spiccato bow leaves it near zero between strokes).
+/// the sign of the bow's direction. Returns the reversals a second over `bridge`: changes of
+/// that sign, each counted once the mean drag has passed a fifth of its largest on the other
+/// side (a lifted spiccato bow leaves it near zero between strokes), between the first and
+/// the last change over the time between them, whatever the window's edges cut.
 fn reversals_per_second(bridge: &[f64]) -> f64 {
     let frame = (0.01 * FS) as usize;
     let drag: Vec<f64> = bridge
@@ -271,21 +272,23 @@ fn reversals_per_second(bridge: &[f64]) -> f64 {
         .map(|c| c.iter().sum::<f64>() / frame as f64)
         .collect();
     let threshold = 0.2 * drag.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let (mut sign, mut changes) = (0.0, 0);
-    for d in drag {
+    let (mut sign, mut changes) = (0.0, Vec::new());
+    for (i, d) in drag.iter().enumerate() {
         if d.abs() > threshold && d.signum() != sign {
             if sign != 0.0 {
-                changes += 1;
+                changes.push((i * frame) as f64 / FS);
             }
             sign = d.signum();
         }
     }
-    changes as f64 / (bridge.len() as f64 / FS)
+    match (changes.first(), changes.last()) {
+        (Some(a), Some(b)) if b > a => (changes.len() - 1) as f64 / (b - a),
+        _ => 0.0,
+    }
 }
 
 /// Tremolo's and spiccato's reversals, measured from the bridge force output: one a stroke.
-/// Bound 8%: over 1.25 s one reversal more or less is 7% at 12 strokes a second, so the
-/// count must be exact or one off.
+/// Bound 5%: the reversals' times are found to a 10 ms frame, over a second or more.
 #[test]
 fn tremolo_and_spiccato_strokes_come_at_their_rates() {
     for (technique, rate) in [(Technique::Tremolo, 12.0), (Technique::Spiccato, 6.0)] {
@@ -299,7 +302,7 @@ fn tremolo_and_spiccato_strokes_come_at_their_rates() {
         let x = play(&c, &[(0.0, on(69, 0.8))], 1.6);
         let measured = reversals_per_second(span(&x, 0.3, 1.55));
         assert!(
-            (measured / rate - 1.0).abs() < 0.08,
+            (measured / rate - 1.0).abs() < 0.05,
             "{technique:?} at {rate} strokes/s measured {measured:.2}"
         );
     }

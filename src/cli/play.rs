@@ -114,9 +114,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                         break;
                     };
                     match render_one(&asset, input, out, a.channel, &play_settings, &bars) {
-                        Ok(report) => {
-                            let _ = bars.println(report);
-                        }
+                        Ok(report) => bars.suspend(|| println!("{report}")),
                         Err(e) => failures
                             .lock()
                             .expect("no worker panics holding it")

@@ -5,6 +5,7 @@
 use midly::{Format, MetaMessage, MidiMessage, Smf, Timing, TrackEventKind};
 
 use crate::engine::performer::{Event, equal_tempered_hz};
+use crate::engine::technique::keyswitch;
 
 /// A performance's longest length: a longer file is refused rather than rendered for hours.
 pub const MAX_SECONDS: f64 = 3600.0;
@@ -32,7 +33,7 @@ pub struct Timeline {
     /// The sample of the last event of any kind (an end-of-track after the last note too).
     pub end: u64,
     pub tracks: usize,
-    /// How many note-ons it plays.
+    /// How many notes it plays (keyswitches are not notes).
     pub notes: usize,
 }
 
@@ -110,7 +111,9 @@ pub fn read(bytes: &[u8], sample_rate: f64, channel: Option<u8>) -> Result<Timel
                     continue;
                 }
                 let bytes = encode(u8::from(c), message);
-                if matches!(decode(bytes), Some(Event::NoteOn { .. })) {
+                if let Some(Event::NoteOn { key, .. }) = decode(bytes)
+                    && keyswitch(key).is_none()
+                {
                     timeline.notes += 1;
                 }
                 timeline.messages.push(Timed { sample, bytes });

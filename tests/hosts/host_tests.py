@@ -254,6 +254,87 @@ def test_dawdreamer(vst3):
     return x
 
 
+# A phrase of techniques chosen by keyswitches (C2-B2, below the erhu's range): (key,
+# start, end) in seconds, keyswitch notes 10 ms long just before the note they choose.
+TECHNIQUES = [
+    (37, 0.00, 0.01), (69, 0.02, 1.30),  # tremolo A4, 12 strokes/s
+    (40, 1.50, 1.51), (69, 1.52, 2.80),  # spiccato A4, 6 strokes/s
+    (38, 3.00, 3.01), (71, 3.02, 4.30),  # trill B4 to C#5 (a tone), 12 notes/s
+    (41, 4.50, 4.51), (69, 4.52, 4.60),  # pizzicato A4
+    (36, 6.00, 6.01), (69, 6.02, 7.00),  # back to arco
+]
+TECHNIQUES_DURATION = 7.5
+
+
+def technique_messages():
+    out = []
+    for key, start, end in TECHNIQUES:
+        out.append((bytes([0x90, key, 100]), start))
+        out.append((bytes([0x80, key, 0]), end))
+    return sorted(out, key=lambda m: m[1])
+
+
+def reversals_per_second(bridge, fs=FS):
+    """The bow's reversals a second from the bridge force: its mean over 10 ms is the bow's
+    drag on the string, along the bow's motion; a change of its sign is counted once the drag
+    has passed a fifth of its largest on the other side. The rate is the changes between the
+    first and the last over the time between them, whatever the window's edges cut."""
+    frame = int(0.01 * fs)
+    n = len(bridge) // frame
+    drag = bridge[: n * frame].reshape(n, frame).mean(axis=1)
+    threshold = 0.2 * np.max(np.abs(drag))
+    sign, changes = 0.0, []
+    for i, d in enumerate(drag):
+        if abs(d) > threshold and np.sign(d) != sign:
+            if sign != 0.0:
+                changes.append(i * frame / fs)
+            sign = np.sign(d)
+    if len(changes) < 2:
+        return 0.0
+    return (len(changes) - 1) / (changes[-1] - changes[0])
+
+
+def check_techniques(bridge, host):
+    """Each technique heard as the Rust tests measure it: tremolo's and spiccato's reversals
+    at their rates (within 5%: the reversals' times are found to 10 ms), the trill's upper note as
+    loud as the held one (within 10 dB), the pluck sounding after the bow is off and dying
+    away, and every sample finite and bounded."""
+    check(bool(np.all(np.isfinite(bridge))), f"{host}: techniques finite")
+    check(float(np.max(np.abs(bridge))) < 8.0, f"{host}: techniques bounded ({np.max(np.abs(bridge)):.3f})")
+    for (start, end), rate, name in [((0.3, 1.3), 12.0, "tremolo"), ((1.8, 2.8), 6.0, "spiccato")]:
+        measured = reversals_per_second(span(bridge, start, end))
+        check(abs(measured / rate - 1.0) < 0.05, f"{host}: {name} reverses {measured:.1f} times a second (set {rate})")
+    trill = span(bridge, 3.3, 4.3)
+    levels = harmonic_levels(trill, key_hz(71), top=1.5 * key_hz(71))
+    upper = harmonic_levels(trill, key_hz(73), top=1.5 * key_hz(73))
+    ratio_db = 20 * np.log10(upper[0] / levels[0])
+    check(abs(ratio_db) < 10.0, f"{host}: the trill's upper note {ratio_db:+.1f} dB against the held one")
+    early, late = rms(span(bridge, 4.65, 4.95)), rms(span(bridge, 5.5, 5.8))
+    check(early > 1e-4 and late < early, f"{host}: the pluck sounds and dies away (rms {early:.2e}, then {late:.2e})")
+
+
+def test_techniques(vst3):
+    """The keyswitched phrase in pedalboard and dawdreamer, the bridge force heard."""
+    import dawdreamer as daw
+    import pedalboard
+
+    plugin = pedalboard.load_plugin(vst3)
+    plugin.parameters["output"].raw_value = 1.0
+    plugin([], duration=0.1, sample_rate=FS, num_channels=2)
+    audio = plugin(
+        technique_messages(), duration=TECHNIQUES_DURATION, sample_rate=FS, num_channels=2, buffer_size=512, reset=True
+    )
+    check_techniques(np.asarray(audio)[0].astype(np.float64), "pedalboard")
+    engine = daw.RenderEngine(FS, 512)
+    synth = engine.make_plugin_processor("erhu", vst3)
+    synth.set_parameter(param_index(synth, "Output"), 1.0)
+    for key, start, end in TECHNIQUES:
+        synth.add_midi_note(key, 100, start, end - start)
+    engine.load_graph([(synth, [])])
+    engine.render(TECHNIQUES_DURATION)
+    check_techniques(engine.get_audio()[0].astype(np.float64), "dawdreamer")
+
+
 def param_index(synth, name):
     for p in synth.get_parameters_description():
         if p["name"] == name:
@@ -282,6 +363,7 @@ def main():
     test_stereo_and_outputs(vst3)
     test_rates_and_blocks(vst3)
     x_dd = test_dawdreamer(vst3)
+    test_techniques(vst3)
     # pedalboard and dawdreamer place MIDI events on slightly different samples, so their
     # renders differ in detail (measured 2.6e-4); both pass the musical checks above.
     print(f"info pedalboard vs dawdreamer max diff {np.max(np.abs(x_pb - x_dd)):.2e}")
