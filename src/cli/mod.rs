@@ -105,13 +105,18 @@ pub fn progress_bar(len: u64, unit: &str) -> indicatif::ProgressBar {
     bar
 }
 
-/// Parses a positive, finite frequency.
+/// Highest frequency any flag takes (Hz): twice the 20 kHz the reduction keeps.
+pub const MAX_HZ: f64 = 40_000.0;
+
+/// Parses a positive frequency up to [`MAX_HZ`].
 pub fn positive_hz(s: &str) -> Result<f64, String> {
     let v: f64 = s.parse().map_err(|_| format!("`{s}` is not a number"))?;
-    if v.is_finite() && v > 0.0 {
+    if v.is_finite() && v > 0.0 && v <= MAX_HZ {
         Ok(v)
     } else {
-        Err(format!("`{s}` must be a positive frequency in Hz"))
+        Err(format!(
+            "`{s}` must be a frequency above 0 and at most {MAX_HZ} Hz"
+        ))
     }
 }
 

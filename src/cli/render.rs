@@ -190,9 +190,16 @@ pub fn note_to_hz(s: &str) -> anyhow::Result<f64> {
     Ok(440.0 * 2f64.powf((midi as f64 - 69.0) / 12.0))
 }
 
+/// `path` with `suffix` after its whole name: `out.wav` to `out.wav.partial`.
+fn beside(path: &Path, suffix: &str) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(suffix);
+    PathBuf::from(name)
+}
+
 /// Writes via a temporary file renamed into place; on failure nothing is left behind.
 fn write_atomic(path: &Path, f: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<()> {
-    let tmp = path.with_extension("partial");
+    let tmp = beside(path, ".partial");
     if let Err(e) = f(&tmp) {
         let _ = fs::remove_file(&tmp);
         return Err(e);
@@ -277,33 +284,105 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             depth_cents,
         }),
     };
-    let mut rows: Vec<ProbeRow> =
-        Vec::with_capacity((a.duration.max(0.0) * a.sample_rate.max(0.0)).min(1e9) as usize);
-    render(&asset, &settings, |r| rows.push(*r))?;
-
     // Interleaved channels: one per microphone, or the one structural output.
     let channels = if output == OutputArg::Mic {
         mics.len()
     } else {
         1
     };
-    let audio: Vec<f64> = rows
-        .iter()
-        .flat_map(|r| {
-            (0..channels).map(move |c| match output {
-                OutputArg::Mic => r.pressure[c],
-                OutputArg::Receiver => r.receiver_vel,
-                OutputArg::Bridge => r.bridge_force[0],
-            })
-        })
-        .collect();
-    let peak = audio.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let sample = |r: &ProbeRow, c: usize| match output {
+        OutputArg::Mic => r.pressure[c],
+        OutputArg::Receiver => r.receiver_vel,
+        OutputArg::Bridge => r.bridge_force[0],
+    };
+    // Streamed, never held: the samples go to a raw file (the peak, which the WAV is
+    // normalised to, is known only at the end) and the probe rows straight to their CSV.
+    let raw_path = beside(&a.out, ".raw.partial");
+    let probe_tmp = a.probe.as_ref().map(|p| beside(p, ".partial"));
+    let cleanup = || {
+        let _ = fs::remove_file(&raw_path);
+        if let Some(t) = &probe_tmp {
+            let _ = fs::remove_file(t);
+        }
+    };
+    let streamed = (|| -> anyhow::Result<f64> {
+        let mut raw = BufWriter::new(
+            fs::File::create(&raw_path)
+                .with_context(|| format!("cannot create {}", raw_path.display()))?,
+        );
+        let mut probe = match (&probe_tmp, &a.probe) {
+            (Some(tmp), Some(p)) => {
+                let mut w = BufWriter::new(
+                    fs::File::create(tmp)
+                        .with_context(|| format!("cannot create {}", p.display()))?,
+                );
+                let pressures: String = (0..mics.len()).map(|m| format!(",pressure_{m}")).collect();
+                writeln!(
+                    w,
+                    "t,disp_y,disp_z,vel_y,vel_z,vel_bow,friction,bridge_force_y,bridge_force_z,receiver_vel{pressures}"
+                )?;
+                Some(w)
+            }
+            _ => None,
+        };
+        let mut peak = 0.0f64;
+        let mut failed: Option<std::io::Error> = None;
+        render(&asset, &settings, |r| {
+            if failed.is_some() {
+                return;
+            }
+            let mut io = || -> std::io::Result<()> {
+                for c in 0..channels {
+                    let x = sample(r, c);
+                    peak = peak.max(x.abs());
+                    raw.write_all(&x.to_le_bytes())?;
+                }
+                if let Some(w) = &mut probe {
+                    write!(
+                        w,
+                        "{:.9},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+                        r.t,
+                        r.disp[0],
+                        r.disp[1],
+                        r.vel[0],
+                        r.vel[1],
+                        r.vel_bow,
+                        r.friction,
+                        r.bridge_force[0],
+                        r.bridge_force[1],
+                        r.receiver_vel
+                    )?;
+                    for p in &r.pressure[..mics.len()] {
+                        write!(w, ",{p:e}")?;
+                    }
+                    writeln!(w)?;
+                }
+                Ok(())
+            };
+            failed = io().err();
+        })?;
+        if let Some(e) = failed {
+            return Err(e.into());
+        }
+        raw.flush()?;
+        if let Some(w) = &mut probe {
+            w.flush()?;
+        }
+        Ok(peak)
+    })();
+    let peak = match streamed {
+        Ok(peak) => peak,
+        Err(e) => {
+            cleanup();
+            return Err(e);
+        }
+    };
     let gain = if peak > 0.0 {
         10f64.powf(-1.0 / 20.0) / peak
     } else {
         1.0
     };
-    write_atomic(&a.out, |tmp| {
+    let written = write_atomic(&a.out, |tmp| {
         let spec = hound::WavSpec {
             channels: channels as u16,
             sample_rate: a.sample_rate as u32,
@@ -312,33 +391,26 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         };
         let mut w = hound::WavWriter::create(tmp, spec)
             .with_context(|| format!("cannot create {}", a.out.display()))?;
-        for x in &audio {
-            w.write_sample((x * gain) as f32)?;
+        let mut raw = std::io::BufReader::new(fs::File::open(&raw_path)?);
+        let mut bytes = [0u8; 8];
+        loop {
+            match std::io::Read::read_exact(&mut raw, &mut bytes) {
+                Ok(()) => w.write_sample((f64::from_le_bytes(bytes) * gain) as f32)?,
+                Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => break,
+                Err(e) => return Err(e.into()),
+            }
         }
         w.finalize()?;
         Ok(())
     })
-    .with_context(|| format!("writing {}", a.out.display()))?;
-    if let Some(p) = &a.probe {
-        write_atomic(p, |tmp| {
-            let mut w = BufWriter::new(fs::File::create(tmp).with_context(|| format!("cannot create {}", p.display()))?);
-            let pressures: String = (0..mics.len()).map(|m| format!(",pressure_{m}")).collect();
-            writeln!(w, "t,disp_y,disp_z,vel_y,vel_z,vel_bow,friction,bridge_force_y,bridge_force_z,receiver_vel{pressures}")?;
-            for r in &rows {
-                write!(
-                    w,
-                    "{:.9},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
-                    r.t, r.disp[0], r.disp[1], r.vel[0], r.vel[1], r.vel_bow, r.friction, r.bridge_force[0], r.bridge_force[1], r.receiver_vel
-                )?;
-                for p in &r.pressure[..mics.len()] {
-                    write!(w, ",{p:e}")?;
-                }
-                writeln!(w)?;
-            }
-            w.flush()?;
-            Ok(())
-        })
-        .with_context(|| format!("writing {}", p.display()))?;
+    .with_context(|| format!("writing {}", a.out.display()));
+    let _ = fs::remove_file(&raw_path);
+    if let Err(e) = written {
+        cleanup();
+        return Err(e);
+    }
+    if let (Some(tmp), Some(p)) = (&probe_tmp, &a.probe) {
+        fs::rename(tmp, p).with_context(|| format!("writing {}", p.display()))?;
     }
     let unit = match output {
         OutputArg::Mic => "Pa",

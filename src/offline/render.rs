@@ -120,6 +120,17 @@ pub struct ProbeRow {
     pub pressure: [f64; MICROPHONES],
 }
 
+/// The ranges a render's bow and friction take: the plugin's, widened where the paper's run
+/// or a study needs more (the angle to either side of the string's plane, a standing bow).
+pub const MAX_BOW_SPEED: f64 = 1.5;
+pub const MAX_BOW_FORCE: f64 = 4.0;
+pub const MAX_BOW_ANGLE_DEG: f64 = 90.0;
+pub const MAX_MU: f64 = 2.0;
+pub const MAX_V0: f64 = 1.0;
+pub const MAX_DURATION: f64 = 600.0;
+/// Longest slide (s).
+pub const MAX_SLIDE_TIME: f64 = 10.0;
+
 /// Why a render cannot start.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum RenderError {
@@ -127,6 +138,14 @@ pub enum RenderError {
     SampleRate(f64),
     #[error("duration {0} s must be positive and at most 600 s")]
     Duration(f64),
+    #[error("{name} {value} is outside {lo} to {hi} {unit}")]
+    Range {
+        name: &'static str,
+        value: f64,
+        lo: f64,
+        hi: f64,
+        unit: &'static str,
+    },
     #[error("{name} must be finite{extra}, got {value}")]
     Value {
         name: &'static str,
@@ -145,7 +164,9 @@ pub enum RenderError {
         "at {freq:.2} Hz the stopped string is {stopped:.4} m long, too short for a bow {bow:.4} m from the bridge"
     )]
     TooHigh { freq: f64, stopped: f64, bow: f64 },
-    #[error("mu_d ({mu_d}) must be below mu_s ({mu_s}) and v0 positive ({v0})")]
+    #[error(
+        "mu_d ({mu_d}) must be below mu_s ({mu_s}), both within 0 to 2, and v0 ({v0}) within 0 to 1 m/s"
+    )]
     Friction { mu_s: f64, mu_d: f64, v0: f64 },
     #[error("slide or vibrato out of range: {0}")]
     Finger(String),
@@ -182,9 +203,37 @@ impl RenderSettings {
         if !SAMPLE_RATES.contains(&self.sample_rate) {
             return Err(RenderError::SampleRate(self.sample_rate));
         }
-        if !(self.duration > 0.0 && self.duration <= 600.0) {
+        if !(self.duration > 0.0 && self.duration <= MAX_DURATION) {
             return Err(RenderError::Duration(self.duration));
         }
+        let within = |name, value: f64, lo: f64, hi: f64, unit| {
+            if (lo..=hi).contains(&value) {
+                Ok(())
+            } else {
+                Err(RenderError::Range {
+                    name,
+                    value,
+                    lo,
+                    hi,
+                    unit,
+                })
+            }
+        };
+        within(
+            "bow speed",
+            self.bow_speed,
+            -MAX_BOW_SPEED,
+            MAX_BOW_SPEED,
+            "m/s",
+        )?;
+        within("bow force", self.bow_force, 0.0, MAX_BOW_FORCE, "N")?;
+        within(
+            "bow angle",
+            self.bow_angle.to_degrees(),
+            -MAX_BOW_ANGLE_DEG,
+            MAX_BOW_ANGLE_DEG,
+            "degrees",
+        )?;
         let finite = |name, value: f64, extra| {
             if value.is_finite() {
                 Ok(())
@@ -206,11 +255,12 @@ impl RenderSettings {
             && !(sl.to_hz.is_finite()
                 && sl.to_hz > 0.0
                 && sl.start >= 0.0
+                && sl.start <= self.duration
                 && sl.time > 0.0
-                && sl.time.is_finite())
+                && sl.time <= MAX_SLIDE_TIME)
         {
             return Err(RenderError::Finger(format!(
-                "slide to {} Hz at {} s over {} s",
+                "slide to {} Hz at {} s over {} s (it starts within the note and takes at most {MAX_SLIDE_TIME} s)",
                 sl.to_hz, sl.start, sl.time
             )));
         }
@@ -232,7 +282,9 @@ impl RenderSettings {
             && l.v0.is_finite()
             && l.mu_d >= 0.0
             && l.mu_d < l.mu_s
-            && l.v0 > 0.0)
+            && l.mu_s <= MAX_MU
+            && l.v0 > 0.0
+            && l.v0 <= MAX_V0)
         {
             return Err(RenderError::Friction {
                 mu_s: l.mu_s,
