@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, criterion_group, criterion_main};
 use erhu::engine::performer::Controls;
 use erhu::modal::asset::{ModalAsset, ValidAsset};
-use erhu::offline::midi::{self, Timeline, Timed};
+use erhu::offline::midi::{self, Timed, Timeline};
 use erhu::offline::play::{PlaySettings, play};
 
 const FS: f64 = 48_000.0;

@@ -52,8 +52,14 @@ fn modes_json_has_the_documented_keys() {
 fn bad_flags_and_values_fail_clearly() {
     for (args, needle) in [
         (vec!["modes", "--bogus"], "--bogus"),
-        (vec!["modes", "--max-freq", "-3"], "above 0 and at most 40000 Hz"),
-        (vec!["modes", "--max-freq", "1e9"], "above 0 and at most 40000 Hz"),
+        (
+            vec!["modes", "--max-freq", "-3"],
+            "above 0 and at most 40000 Hz",
+        ),
+        (
+            vec!["modes", "--max-freq", "1e9"],
+            "above 0 and at most 40000 Hz",
+        ),
         (vec!["modes", "--max-freq", "abc"], "not a number"),
         (vec!["modes", "--tol", "0"], "between 0 and 1"),
         (vec!["modes", "--mesh", "tiny"], "coarse"),

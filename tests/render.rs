@@ -266,3 +266,47 @@ fn render_command_refuses_bad_input_and_leaves_no_file() {
         assert!(!wav.exists() && !wav.with_extension("partial").exists());
     }
 }
+
+/// A note rendered as the plugin plays it (`Finger::Ear`: the ear places the finger and
+/// tunes an open string's peg; the plugin's default bow, kept within a fifth of the
+/// sounding length and lightened with it) sounds its equal-tempered pitch within 3 cents
+/// across both strings' range, as the plugin's own range test asks; the formula's finger
+/// on the same open A4 is 7.5 cents flat (the bow's flattening, which the ear tunes away).
+#[test]
+fn notes_rendered_by_ear_are_in_tune_across_both_strings() {
+    use erhu::engine::performer::Controls;
+    use erhu::offline::render::Finger;
+    let asset = ModalAsset::embedded();
+    let c = Controls::default();
+    let by_ear = |string: StringId, key: u8, finger: Finger| {
+        let hz = 440.0 * ((f64::from(key) - 69.0) / 12.0).exp2();
+        let settings = RenderSettings {
+            string,
+            freq_hz: Some(hz),
+            bow_force: c.bow_force,
+            bow_speed: c.bow_speed,
+            bow_angle: c.bow_angle.to_radians(),
+            bow_position: Some(c.bow_position),
+            duration: 1.5,
+            finger,
+            ..RenderSettings::paper(Model::Coupled)
+        };
+        let x: Vec<f64> = rows(&settings).iter().map(|r| r.vel_bow).collect();
+        let f = pitch(&x[(0.9 * 48_000.0) as usize..], 48_000.0, hz);
+        1200.0 * (f / hz).log2()
+    };
+    for (string, keys) in [
+        (StringId::Inner, &[62u8, 67, 72, 76][..]),
+        (StringId::Outer, &[69, 74, 81, 88, 93][..]),
+    ] {
+        for &key in keys {
+            let cents = by_ear(string, key, Finger::Ear);
+            assert!(cents.abs() < 3.0, "{string:?} key {key}: {cents:+.2} cents");
+        }
+    }
+    let formula = by_ear(StringId::Outer, 69, Finger::Formula);
+    assert!(
+        formula < -3.0,
+        "the formula's open A4 is {formula:+.2} cents"
+    );
+}

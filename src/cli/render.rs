@@ -3,11 +3,14 @@
 use super::DampingArg;
 use anyhow::{Context, bail};
 use erhu::engine::friction::FrictionLaw;
+use erhu::engine::instrument::{BowAsGiven, MAX_BETA};
+use erhu::engine::performer::Controls;
 use erhu::engine::voice::Model;
+use erhu::modal::asset::ValidAsset;
 use erhu::modal::asset::{Medium, ModalAsset};
 use erhu::model::StringId;
 use erhu::offline::render::{
-    MicPositions, ProbeRow, RenderSettings, Slide, Tuning, Vibrato, render,
+    Finger, MicPositions, ProbeRow, RenderSettings, Slide, Tuning, Vibrato, render,
 };
 use std::fs;
 use std::io::{BufWriter, Write};
@@ -29,6 +32,12 @@ pub enum TuningArg {
     Notes,
     /// Table 1's tensions, as the plugin starts before its ear tunes the pegs.
     Table,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FingerArg {
+    Ear,
+    Formula,
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -61,18 +70,29 @@ pub struct Args {
     /// Pitch in Hz; default the open string.
     #[arg(long, allow_hyphen_values = true)]
     freq: Option<f64>,
-    /// Bow force f_B (N).
-    #[arg(long, default_value = "1.46", allow_hyphen_values = true)]
-    bow_force: f64,
-    /// Bow speed v_B (m/s); negative for an up-bow.
-    #[arg(long, default_value = "0.70", allow_hyphen_values = true)]
-    bow_speed: f64,
-    /// Bow angle θ (degrees) of eq. 14.
-    #[arg(long, default_value = "45", allow_hyphen_values = true)]
-    bow_angle: f64,
-    /// Bowing point, distance from the bridge (m); default the paper's (fig. 9).
+    /// Bow force f_B (N, 0-4). Default: the paper's 1.46 on an open string; on a stopped
+    /// one with `--finger ear`, the plugin's 0.5, which the player lightens with the
+    /// sounding length. Given, it is taken as it is.
+    #[arg(long, allow_hyphen_values = true)]
+    bow_force: Option<f64>,
+    /// Bow speed v_B (m/s, ±1.5); negative for an up-bow. Default: the paper's 0.70, or the
+    /// plugin's 0.4 on a stopped string with `--finger ear`.
+    #[arg(long, allow_hyphen_values = true)]
+    bow_speed: Option<f64>,
+    /// Bow angle θ (degrees, ±90) of eq. 14. Default: the paper's 45, or the plugin's 0 on
+    /// a stopped string with `--finger ear`.
+    #[arg(long, allow_hyphen_values = true)]
+    bow_angle: Option<f64>,
+    /// Bowing point, distance from the bridge (m). Default: the paper's (fig. 9), or the
+    /// plugin's 5 cm on a stopped string with `--finger ear`, which the player brings within
+    /// a fifth of the sounding length. Given, it is taken as it is.
     #[arg(long, allow_hyphen_values = true)]
     bow_pos: Option<f64>,
+    /// Who places the finger: the player's ear, as the plugin plays (it moves the finger,
+    /// or an open string's peg, until the bowed pitch is the note), or the ideal string's
+    /// formula, open-loop, for physics studies (with `--tuning`).
+    #[arg(long, value_enum, default_value = "ear")]
+    finger: FingerArg,
     #[arg(long, value_enum, default_value = "default")]
     damping: DampingArg,
     /// Static friction coefficient μ_s.
@@ -190,6 +210,58 @@ pub fn note_to_hz(s: &str) -> anyhow::Result<f64> {
     Ok(440.0 * 2f64.powf((midi as f64 - 69.0) / 12.0))
 }
 
+/// The paper's bow (section 4.3): force (N), speed (m/s), angle (degrees).
+const PAPER_BOW_FORCE: f64 = 1.46;
+const PAPER_BOW_SPEED: f64 = 0.70;
+const PAPER_BOW_ANGLE_DEG: f64 = 45.0;
+/// A pitch within this ratio (0.9 cents) of the open string's is the open string.
+const OPEN_TOLERANCE: f64 = 1.0005;
+
+/// The bow a render takes where a flag does not say.
+struct DefaultBow {
+    force: f64,
+    speed: f64,
+    angle: f64,
+    /// `None`: the paper's bowing point.
+    position: Option<f64>,
+}
+
+/// A warning when the bow force, as it will be played, is above Schelleng's maximum for the
+/// bow's place on the sounding length, `2 Z v_B / ((μ_s - μ_d) β)` with `Z = sqrt(T μ)`:
+/// there the string is pressed past Helmholtz motion (it flattens, then goes raucous).
+fn schelleng_warning(asset: &ValidAsset, s: &RenderSettings) -> Option<String> {
+    let ps = &asset.strings[s.string.index()];
+    let open = s.string.nominal_hz();
+    let freq = s.freq_hz.unwrap_or(open);
+    if !(freq.is_finite() && freq >= open * (1.0 - 1e-9)) {
+        return None;
+    }
+    let length = ps.length * open / freq;
+    let (mut position, mut force) = (s.bow_position.unwrap_or(ps.paper_bow_distance), s.bow_force);
+    if s.finger == Finger::Ear {
+        if !s.as_given.position {
+            position = position.min(MAX_BETA * length);
+        }
+        if !s.as_given.force {
+            force *= (length / ps.length).min(1.0);
+        }
+    }
+    let beta = position / length;
+    let z = (ps.section.tension * ps.section.linear_density()).sqrt();
+    let dmu = s.law.mu_s - s.law.mu_d;
+    let most = 2.0 * z * s.bow_speed.abs() / (dmu * beta);
+    (dmu > 0.0 && beta > 0.0 && force > most).then(|| {
+        format!(
+            "a bow force of {force:.2} N is above Schelleng's maximum ({most:.2} N) at β = {beta:.3} \
+             ({:.1} mm from the bridge on {:.1} mm of string, {:.2} m/s): the note will sound flat \
+             or raucous",
+            position * 1e3,
+            length * 1e3,
+            s.bow_speed.abs()
+        )
+    })
+}
+
 /// `path` with `suffix` after its whole name: `out.wav` to `out.wav.partial`.
 fn beside(path: &Path, suffix: &str) -> PathBuf {
     let mut name = path.as_os_str().to_owned();
@@ -242,21 +314,41 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         Some(p) => ModalAsset::load(p).with_context(|| format!("loading {}", p.display()))?,
         None => ModalAsset::embedded(),
     };
+    let string = match a.string {
+        StringArg::Inner => StringId::Inner,
+        StringArg::Outer => StringId::Outer,
+    };
     let freq_hz = match (&a.note, a.freq) {
         (Some(n), _) => Some(note_to_hz(n)?),
         (None, f) => f,
     };
+    // A stopped note played by ear is bowed as the plugin bows it; the open string, and the
+    // formula's finger, keep the paper's run.
+    let stopped = freq_hz.is_some_and(|f| f > string.nominal_hz() * OPEN_TOLERANCE);
+    let bow = if a.finger == FingerArg::Ear && stopped {
+        let c = Controls::default();
+        DefaultBow {
+            force: c.bow_force,
+            speed: c.bow_speed,
+            angle: c.bow_angle,
+            position: Some(c.bow_position),
+        }
+    } else {
+        DefaultBow {
+            force: PAPER_BOW_FORCE,
+            speed: PAPER_BOW_SPEED,
+            angle: PAPER_BOW_ANGLE_DEG,
+            position: None,
+        }
+    };
     let settings = RenderSettings {
         model,
-        string: match a.string {
-            StringArg::Inner => StringId::Inner,
-            StringArg::Outer => StringId::Outer,
-        },
+        string,
         freq_hz,
-        bow_speed: a.bow_speed,
-        bow_force: a.bow_force,
-        bow_angle: a.bow_angle.to_radians(),
-        bow_position: a.bow_pos,
+        bow_speed: a.bow_speed.unwrap_or(bow.speed),
+        bow_force: a.bow_force.unwrap_or(bow.force),
+        bow_angle: a.bow_angle.unwrap_or(bow.angle).to_radians(),
+        bow_position: a.bow_pos.or(bow.position),
         damping: a.damping.into(),
         law: FrictionLaw {
             mu_s: a.mu_s,
@@ -283,7 +375,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             rate_hz: a.vibrato_rate,
             depth_cents,
         }),
+        finger: match a.finger {
+            FingerArg::Ear => Finger::Ear,
+            FingerArg::Formula => Finger::Formula,
+        },
+        as_given: BowAsGiven {
+            position: a.bow_pos.is_some(),
+            force: a.bow_force.is_some(),
+        },
     };
+    if let Some(warning) = schelleng_warning(&asset, &settings) {
+        eprintln!("warning: {warning}");
+    }
     // Interleaved channels: one per microphone, or the one structural output.
     let channels = if output == OutputArg::Mic {
         mics.len()

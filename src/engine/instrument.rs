@@ -9,11 +9,12 @@
 //! has died away is not stepped at all.
 
 use super::bow::BowInput;
+use super::coupled::Coupled;
 use super::coupled::{CoupledError, CoupledSettings, Placement};
 use super::friction::FrictionLaw;
 use super::intonation::Ear;
 use super::output::{MicPair, Output, heard};
-use super::voice::{Model, Voice};
+use super::voice::{Model, Voice, VoiceSample};
 use crate::modal::asset::{Medium, ValidAsset};
 use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
@@ -169,6 +170,22 @@ pub struct Instrument {
     quiet: usize,
     idle_after: usize,
     idle: bool,
+    /// The bow's position and force used as the gesture gives them (not kept within
+    /// [`MAX_BETA`] of the sounding length, not lightened with it): for studies.
+    bow_as_given: BowAsGiven,
+    /// Microphones placed by [`Instrument::set_microphones`], which the gesture's pair does
+    /// not move.
+    fixed_mics: bool,
+    /// The sounding voice's last sample, for offline drivers that probe it.
+    last: VoiceSample,
+}
+
+/// Which of the bow's settings the instrument takes as the gesture gives them, instead of
+/// as a player would adjust them to the sounding length.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BowAsGiven {
+    pub position: bool,
+    pub force: bool,
 }
 
 fn slot(model: Model, damping: DampingPreset) -> usize {
@@ -242,6 +259,9 @@ impl Instrument {
             quiet: 0,
             idle_after: (IDLE_SECONDS * sample_rate).round() as usize,
             idle: true,
+            bow_as_given: BowAsGiven::default(),
+            fixed_mics: false,
+            last: VoiceSample::default(),
         })
     }
 
@@ -320,10 +340,12 @@ impl Instrument {
             Some(hz) => self.finger_length(g.string, hz),
             None => self.open_length[g.string.index()],
         };
-        let bow_position = g
-            .bow_position
-            .min(MAX_BETA * length)
-            .clamp(1e-3, (length - FINGER_CLEARANCE).max(1e-3));
+        let beta_limited = if self.bow_as_given.position {
+            g.bow_position
+        } else {
+            g.bow_position.min(MAX_BETA * length)
+        };
+        let bow_position = beta_limited.clamp(1e-3, (length - FINGER_CLEARANCE).max(1e-3));
         // The finger has left the other string: it sounds open.
         let mut lengths = self.open_length;
         lengths[g.string.index()] = length;
@@ -335,12 +357,52 @@ impl Instrument {
             bow_position,
         });
         strings.set_law(g.law);
-        self.force_scale = bow_force_scale(length, self.open_length[g.string.index()]);
+        self.force_scale = if self.bow_as_given.force {
+            1.0
+        } else {
+            bow_force_scale(length, self.open_length[g.string.index()])
+        };
+    }
+
+    /// Takes the bow's position or force as the gestures give them, from the next
+    /// placement on (see [`BowAsGiven`]).
+    pub fn set_bow_as_given(&mut self, as_given: BowAsGiven) {
+        self.bow_as_given = as_given;
+        self.unplaced = true;
+    }
+
+    /// Places microphones at `positions` (at most eight) on every voice that hears the air,
+    /// where the gestures' pair no longer moves them. Allocates nothing; an error if a
+    /// position is inside the body's sphere or too far.
+    pub fn set_microphones(&mut self, positions: &[[f64; 3]]) -> Result<(), CoupledError> {
+        for voice in &mut self.voices {
+            let strings = voice.strings_mut();
+            if !strings.hears_air() {
+                continue;
+            }
+            strings.set_microphone_advance(0.0);
+            for (i, &at) in positions.iter().enumerate() {
+                strings.set_microphone(i, at)?;
+            }
+        }
+        self.fixed_mics = true;
+        Ok(())
+    }
+
+    /// The sounding voice's last sample: the bow point, the contact, the bridge force, the
+    /// receiver and the microphones' pressures.
+    pub fn last_sample(&self) -> &VoiceSample {
+        &self.last
+    }
+
+    /// The sounding voice's strings, read-only.
+    pub fn strings(&self) -> &Coupled {
+        self.voices[self.active].strings()
     }
 
     /// Places every voice's microphones where `mics` stands them, when it moves.
     fn place_mics(&mut self, mics: MicPair) {
-        if self.set_mics == Some(mics) {
+        if self.fixed_mics || self.set_mics == Some(mics) {
             return;
         }
         self.set_mics = Some(mics);
@@ -478,6 +540,9 @@ impl Instrument {
         let voice = &mut self.voices[v];
         voice.strings_mut().set_pluck(pluck);
         let sample = voice.step(bow);
+        if v == self.active {
+            self.last = sample;
+        }
         let hears = voice.strings().hears_air();
         let axes = voice.axes();
         let now = heard(self.output, &sample, axes, hears);

@@ -3,9 +3,12 @@
 use crate::engine::bow::{BowInput, directions};
 use crate::engine::coupled::{Coupled, CoupledError, CoupledSettings, SAMPLE_RATES};
 use crate::engine::friction::FrictionLaw;
-use crate::engine::instrument::{CONTROL_INTERVAL, FINGER_CLEARANCE};
+use crate::engine::instrument::{
+    BowAsGiven, CONTROL_INTERVAL, FINGER_CLEARANCE, Gesture, Instrument, InstrumentError,
+};
 use crate::engine::microphone::MICROPHONES;
-use crate::engine::voice::{Model, Voice};
+use crate::engine::output::{MicPair, Output};
+use crate::engine::voice::{Model, Voice, VoiceSample};
 use crate::modal::asset::{Medium, ValidAsset};
 use crate::modal::preset::DampingPreset;
 use crate::model::StringId;
@@ -37,6 +40,24 @@ pub struct RenderSettings {
     pub medium: Medium,
     /// Where microphones hear the body in air (the coupled model's only).
     pub microphones: MicPositions,
+    /// Who places the finger and tunes the pegs.
+    pub finger: Finger,
+    /// With [`Finger::Ear`], the bow's settings taken as given rather than as a player
+    /// adjusts them to the sounding length (the formula's finger takes them as given).
+    pub as_given: BowAsGiven,
+}
+
+/// Who places the finger.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Finger {
+    /// The ideal string's formula, open-loop, the pegs as [`Tuning`] says: for physics
+    /// studies, where the pitch error is the subject.
+    Formula,
+    /// The player, as the plugin plays: the ear moves the finger (and on an open string the
+    /// peg) until the stick-slip cycles match the note; the bow kept within
+    /// `instrument::MAX_BETA` of the sounding length and lightened with it, unless
+    /// [`RenderSettings::as_given`] says otherwise.
+    Ear,
 }
 
 /// Up to [`MICROPHONES`] microphone positions (m, the instrument's axes: z out of the skin),
@@ -174,6 +195,8 @@ pub enum RenderError {
     Microphones(String),
     #[error(transparent)]
     Model(#[from] CoupledError),
+    #[error(transparent)]
+    Instrument(#[from] InstrumentError),
 }
 
 impl RenderSettings {
@@ -196,6 +219,8 @@ impl RenderSettings {
             tuning: Tuning::Notes,
             medium: Medium::Vacuum,
             microphones: MicPositions::default(),
+            finger: Finger::Formula,
+            as_given: BowAsGiven::default(),
         }
     }
 
@@ -355,7 +380,8 @@ pub fn render_with(
             extra: " and positive",
         });
     }
-    if bow_pos + FINGER_CLEARANCE > stopped {
+    let bow_fixed = s.finger == Finger::Formula || s.as_given.position;
+    if bow_fixed && bow_pos + FINGER_CLEARANCE > stopped {
         return Err(RenderError::TooHigh {
             freq,
             stopped,
@@ -372,7 +398,7 @@ pub fn render_with(
             });
         }
         let target = ps.length * open / sl.to_hz;
-        if bow_pos + FINGER_CLEARANCE > target {
+        if bow_fixed && bow_pos + FINGER_CLEARANCE > target {
             return Err(RenderError::TooHigh {
                 freq: sl.to_hz,
                 stopped: target,
@@ -396,6 +422,9 @@ pub fn render_with(
             "microphones hear the coupled model's body in air only (the coupled model with the air medium)".into(),
         ));
     }
+    if s.finger == Finger::Ear {
+        return render_by_ear(asset, s, freq, bow_pos, lift, sink);
+    }
     let mut voice = Voice::new(asset, s.model, &settings, s.law)?;
     for (i, &at) in s.microphones.as_slice().iter().enumerate() {
         voice.strings_mut().set_microphone(i, at)?;
@@ -414,33 +443,82 @@ pub fn render_with(
     for i in 0..n {
         let t = i as f64 / s.sample_rate;
         if moving && i % CONTROL_INTERVAL == 0 {
-            let mut pitch = freq;
-            if let Some(sl) = s.slide {
-                let x = ((t - sl.start) / sl.time).clamp(0.0, 1.0);
-                pitch *= (sl.to_hz / freq).powf(x);
-            }
-            if let Some(v) = s.vibrato {
-                pitch *= 2f64
-                    .powf(v.depth_cents / 1200.0 * (std::f64::consts::TAU * v.rate_hz * t).sin());
-            }
             voice
                 .strings_mut()
-                .set_length(s.string, length_times_freq / pitch);
+                .set_length(s.string, length_times_freq / pitch_at(s, freq, t));
         }
         let o = voice.step(bow_at(s, i, lift));
-        let st = o.strings;
-        let row = ProbeRow {
-            t,
-            disp: st.displacement,
-            vel: st.velocity,
-            vel_bow: along[0] * st.velocity[0] + along[1] * st.velocity[1],
-            friction: st.friction,
-            bridge_force: st.bridge_force,
-            receiver_vel: o.receiver_velocity.unwrap_or(f64::NAN),
-            pressure: st.pressure,
-        };
         let observed = (s.model == Model::Coupled).then(|| voice.strings());
-        sink(&row, observed);
+        sink(&probe_row(t, &o, along), observed);
+    }
+    Ok(())
+}
+
+/// The wanted pitch at `t` (Hz): the note, slid and rocked by vibrato.
+fn pitch_at(s: &RenderSettings, freq: f64, t: f64) -> f64 {
+    let mut pitch = freq;
+    if let Some(sl) = s.slide {
+        let x = ((t - sl.start) / sl.time).clamp(0.0, 1.0);
+        pitch *= (sl.to_hz / freq).powf(x);
+    }
+    if let Some(v) = s.vibrato {
+        pitch *= 2f64.powf(v.depth_cents / 1200.0 * (std::f64::consts::TAU * v.rate_hz * t).sin());
+    }
+    pitch
+}
+
+fn probe_row(t: f64, o: &VoiceSample, along: [f64; 2]) -> ProbeRow {
+    let st = o.strings;
+    ProbeRow {
+        t,
+        disp: st.displacement,
+        vel: st.velocity,
+        vel_bow: along[0] * st.velocity[0] + along[1] * st.velocity[1],
+        friction: st.friction,
+        bridge_force: st.bridge_force,
+        receiver_vel: o.receiver_velocity.unwrap_or(f64::NAN),
+        pressure: st.pressure,
+    }
+}
+
+/// The note as the plugin's instrument plays it: the ear places the finger (and tunes the
+/// open string's peg), the bow as the player adjusts it unless taken as given. Every body
+/// mode is stepped, as the formula's render does.
+fn render_by_ear(
+    asset: &ValidAsset,
+    s: &RenderSettings,
+    freq: f64,
+    bow_position: f64,
+    lift: usize,
+    mut sink: impl FnMut(&ProbeRow, Option<&Coupled>),
+) -> Result<(), RenderError> {
+    let mut inst = Instrument::new(asset, s.sample_rate, f64::INFINITY, s.medium)?;
+    inst.set_bow_as_given(s.as_given);
+    if !s.microphones.is_empty() {
+        inst.set_microphones(s.microphones.as_slice())?;
+    }
+    let mut g = Gesture {
+        string: s.string,
+        pitch_hz: freq,
+        bow: bow_at(s, 0, lift),
+        bow_position,
+        law: s.law,
+        model: s.model,
+        damping: s.damping,
+        output: Output::SkinVelocity,
+        mics: MicPair::default(),
+        press_cents: 0.0,
+        pluck: 0.0,
+    };
+    let (along, _) = directions(s.bow_angle);
+    let n = (s.duration * s.sample_rate).round() as usize;
+    for i in 0..n {
+        let t = i as f64 / s.sample_rate;
+        g.pitch_hz = pitch_at(s, freq, t);
+        g.bow = bow_at(s, i, lift);
+        inst.step(&g);
+        let observed = (s.model == Model::Coupled).then(|| inst.strings());
+        sink(&probe_row(t, inst.last_sample(), along), observed);
     }
     Ok(())
 }
