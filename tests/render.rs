@@ -276,7 +276,6 @@ fn render_command_refuses_bad_input_and_leaves_no_file() {
 fn notes_rendered_by_ear_are_in_tune_across_both_strings() {
     use erhu::engine::performer::Controls;
     use erhu::offline::render::Finger;
-    let asset = ModalAsset::embedded();
     let c = Controls::default();
     let by_ear = |string: StringId, key: u8, finger: Finger| {
         let hz = 440.0 * ((f64::from(key) - 69.0) / 12.0).exp2();
