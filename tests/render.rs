@@ -125,13 +125,32 @@ fn impossible_notes_and_values_are_refused() {
         }),
         RenderError::Duration(_)
     ));
-    assert!(matches!(
-        err(RenderSettings {
+    for bad in [
+        RenderSettings {
             bow_force: -1.0,
             ..base
-        }),
-        RenderError::Value { .. }
-    ));
+        },
+        RenderSettings {
+            bow_force: 1e6,
+            ..base
+        },
+        RenderSettings {
+            bow_speed: 1e6,
+            ..base
+        },
+        RenderSettings {
+            bow_angle: 400f64.to_radians(),
+            ..base
+        },
+    ] {
+        assert!(
+            matches!(
+                err(bad),
+                RenderError::Range { .. } | RenderError::Value { .. }
+            ),
+            "{bad:?}"
+        );
+    }
     assert!(matches!(
         err(RenderSettings {
             bow_speed: f64::NAN,

@@ -70,7 +70,7 @@ pub struct Args {
     /// Pitch in Hz; default the open string.
     #[arg(long, allow_hyphen_values = true)]
     freq: Option<f64>,
-    /// Bow force f_B (N, 0-4). Default: the paper's 1.46 on an open string; on a stopped
+    /// Bow force f_B (N, 0-100). Default: the paper's 1.46 on an open string; on a stopped
     /// one with `--finger ear`, the plugin's 0.5, which the player lightens with the
     /// sounding length. Given, it is taken as it is.
     #[arg(long, allow_hyphen_values = true)]

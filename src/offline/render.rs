@@ -142,9 +142,10 @@ pub struct ProbeRow {
 }
 
 /// The ranges a render's bow and friction take: the plugin's, widened where the paper's run
-/// or a study needs more (the angle to either side of the string's plane, a standing bow).
+/// or a study needs more (the angle to either side of the string's plane, a standing bow,
+/// forces far past Schelleng's maximum for his diagram).
 pub const MAX_BOW_SPEED: f64 = 1.5;
-pub const MAX_BOW_FORCE: f64 = 4.0;
+pub const MAX_BOW_FORCE: f64 = 100.0;
 pub const MAX_BOW_ANGLE_DEG: f64 = 90.0;
 pub const MAX_MU: f64 = 2.0;
 pub const MAX_V0: f64 = 1.0;
@@ -231,6 +232,23 @@ impl RenderSettings {
         if !(self.duration > 0.0 && self.duration <= MAX_DURATION) {
             return Err(RenderError::Duration(self.duration));
         }
+        let finite = |name, value: f64, extra| {
+            if value.is_finite() {
+                Ok(())
+            } else {
+                Err(RenderError::Value { name, value, extra })
+            }
+        };
+        finite("bow speed", self.bow_speed, "")?;
+        finite("bow angle", self.bow_angle, "")?;
+        finite("bow force", self.bow_force, " and non-negative")?;
+        if self.bow_force < 0.0 {
+            return Err(RenderError::Value {
+                name: "bow force",
+                value: self.bow_force,
+                extra: " and non-negative",
+            });
+        }
         let within = |name, value: f64, lo: f64, hi: f64, unit| {
             if (lo..=hi).contains(&value) {
                 Ok(())
@@ -259,23 +277,6 @@ impl RenderSettings {
             MAX_BOW_ANGLE_DEG,
             "degrees",
         )?;
-        let finite = |name, value: f64, extra| {
-            if value.is_finite() {
-                Ok(())
-            } else {
-                Err(RenderError::Value { name, value, extra })
-            }
-        };
-        finite("bow speed", self.bow_speed, "")?;
-        finite("bow angle", self.bow_angle, "")?;
-        finite("bow force", self.bow_force, " and non-negative")?;
-        if self.bow_force < 0.0 {
-            return Err(RenderError::Value {
-                name: "bow force",
-                value: self.bow_force,
-                extra: " and non-negative",
-            });
-        }
         if let Some(sl) = self.slide
             && !(sl.to_hz.is_finite()
                 && sl.to_hz > 0.0
