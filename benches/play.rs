@@ -25,10 +25,9 @@ fn piece() -> Timeline {
     let once = midi::read(&bytes, FS, None).expect("it reads");
     let gap = once.end + FS as u64;
     let mut t = Timeline {
-        messages: Vec::new(),
-        end: 0,
         tracks: once.tracks,
-        notes: 0,
+        tempi: once.tempi.clone(),
+        ..Timeline::default()
     };
     for r in 0..REPEATS {
         t.messages.extend(once.messages.iter().map(|m| Timed {

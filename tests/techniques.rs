@@ -14,7 +14,7 @@ use erhu::engine::performer::{
     Controls, Event, PLAYED_BODY_MAX_HZ, Performer, Player, equal_tempered_hz,
 };
 use erhu::engine::segment::Axis;
-use erhu::engine::technique::{SlideKind, Technique, VibratoKind};
+use erhu::engine::technique::{SlideKind, Technique, TremoloSync, VibratoKind};
 use erhu::figures::measure::{band_envelope, hann_power, modulation, pitch, strongest_line};
 use erhu::modal::asset::{Medium, ModalAsset};
 use erhu::modal::preset::DampingPreset;
@@ -306,6 +306,26 @@ fn tremolo_and_spiccato_strokes_come_at_their_rates() {
             "{technique:?} at {rate} strokes/s measured {measured:.2}"
         );
     }
+}
+
+/// A tremolo synced to the tempo strokes at its note value: sixteenths at 90 quarter notes
+/// a minute are 6 strokes a second, whatever the free rate says. Bound 5%, as above.
+#[test]
+fn a_synced_tremolo_follows_the_tempo() {
+    let c = Controls {
+        technique: Technique::Tremolo,
+        tremolo_rate: 20.0,
+        tremolo_sync: TremoloSync::Sixteenths,
+        tempo_bpm: 90.0,
+        output: Output::BridgeForce,
+        ..controls()
+    };
+    let x = play(&c, &[(0.0, on(69, 0.8))], 1.6);
+    let measured = reversals_per_second(span(&x, 0.3, 1.55));
+    assert!(
+        (measured / 6.0 - 1.0).abs() < 0.05,
+        "measured {measured:.2} strokes/s"
+    );
 }
 
 /// The trill's upper note (a tone above B4) sounds every other note: its fundamental's

@@ -389,6 +389,15 @@ impl Instrument {
         Ok(())
     }
 
+    /// A resting voice's sample: everything still (the receiver too, where there is a body).
+    fn silence(&self) -> VoiceSample {
+        let has_body = self.voices[self.active].model() != Model::Kishi;
+        VoiceSample {
+            receiver_velocity: has_body.then_some(0.0),
+            ..VoiceSample::default()
+        }
+    }
+
     /// The sounding voice's last sample: the bow point, the contact, the bridge force, the
     /// receiver and the microphones' pressures.
     pub fn last_sample(&self) -> &VoiceSample {
@@ -448,6 +457,7 @@ impl Instrument {
         }
         if self.idle {
             if !touched {
+                self.last = self.silence();
                 return [0.0; 2];
             }
             self.idle = false;

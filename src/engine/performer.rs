@@ -12,8 +12,8 @@ use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::{Gesture, Instrument};
 use crate::engine::output::{MicPair, Output};
 use crate::engine::technique::{
-    Keyswitch, SlideKind, Technique, VibratoKind, keyswitch, pluck_force, pressing_cents,
-    spiccato_force, tremolo_speed,
+    Keyswitch, SlideKind, Technique, TremoloSync, VibratoKind, keyswitch, pluck_force,
+    pressing_cents, spiccato_force, tremolo_speed,
 };
 use crate::engine::voice::Model;
 use crate::modal::preset::DampingPreset;
@@ -83,8 +83,12 @@ pub struct Controls {
     pub technique: Technique,
     pub vibrato_kind: VibratoKind,
     pub slide_kind: SlideKind,
-    /// Tremolo bow strokes a second.
+    /// Tremolo bow strokes a second, when not synced.
     pub tremolo_rate: f64,
+    /// Tremolo strokes locked to the tempo as note values, or free.
+    pub tremolo_sync: TremoloSync,
+    /// The host's (or the MIDI file's) tempo, quarter notes a minute.
+    pub tempo_bpm: f64,
     /// Trill notes a second (each change of finger is one).
     pub trill_rate: f64,
     /// The trill's upper note above the held one (semitones).
@@ -240,9 +244,12 @@ pub struct Performer {
     technique: Latched<Technique>,
     vibrato_kind: Latched<VibratoKind>,
     slide_kind: Latched<SlideKind>,
-    /// The technique of the note sounding, and seconds since its note-on.
+    /// The technique of the note sounding, seconds since its note-on, and the strokes a
+    /// tremolo or spiccato has made since (counted sample by sample, so a change of rate or
+    /// tempo never jumps the stroke's phase).
     playing: Technique,
     note_t: f64,
+    strokes: f64,
     /// The slide's shape, fixed when it starts.
     glide_kind: SlideKind,
     /// A pluck under way: seconds into it and its largest pull (N).
@@ -278,6 +285,7 @@ impl Performer {
             slide_kind: Latched::new(SlideKind::Even),
             playing: Technique::Arco,
             note_t: 0.0,
+            strokes: 0.0,
             glide_kind: SlideKind::Even,
             pluck: None,
         }
@@ -344,6 +352,7 @@ impl Performer {
                 self.glide_time = 0.0;
                 self.playing = technique;
                 self.note_t = 0.0;
+                self.strokes = 0.0;
                 let velocity = finite_clamp(velocity, 0.0, 1.0, 0.0);
                 if technique == Technique::Pizzicato {
                     // The bow leaves the string; the finger pulls it, harder with velocity.
@@ -486,11 +495,15 @@ impl Performer {
         let set_force = c.bow_force * dynamics * (1.0 + pressure);
         let set_speed = c.bow_speed * (0.5 + 0.5 * dynamics);
         // Tremolo and spiccato count their strokes from the note-on; each reverses the bow.
-        let strokes = match self.playing {
-            Technique::Tremolo => note_t * c.tremolo_rate.max(0.0),
-            Technique::Spiccato => note_t * c.spiccato_rate.max(0.0),
+        let rate = match self.playing {
+            Technique::Tremolo => c.tremolo_sync.rate(c.tremolo_rate, c.tempo_bpm),
+            Technique::Spiccato => c.spiccato_rate,
             _ => 0.0,
         };
+        let strokes = self.strokes;
+        if rate.is_finite() {
+            self.strokes += rate.max(0.0) * h;
+        }
         let (stroke, x) = (strokes.floor(), strokes.fract());
         let sign = if stroke as u64 % 2 == 1 { -1.0 } else { 1.0 };
         let (shape_force, shape_speed, direction) = match self.playing {

@@ -52,6 +52,47 @@ impl SlideKind {
     }
 }
 
+/// A tremolo's strokes locked to the tempo, as note values, or free at its own rate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TremoloSync {
+    Free,
+    Eighths,
+    EighthTriplets,
+    Sixteenths,
+    SixteenthTriplets,
+    ThirtySeconds,
+}
+
+impl TremoloSync {
+    /// Strokes a beat (a quarter note), or `None` when free.
+    pub fn strokes_per_beat(self) -> Option<f64> {
+        match self {
+            Self::Free => None,
+            Self::Eighths => Some(2.0),
+            Self::EighthTriplets => Some(3.0),
+            Self::Sixteenths => Some(4.0),
+            Self::SixteenthTriplets => Some(6.0),
+            Self::ThirtySeconds => Some(8.0),
+        }
+    }
+
+    /// Strokes a second at `tempo_bpm` (quarter notes a minute), or `free_rate` when free.
+    pub fn rate(self, free_rate: f64, tempo_bpm: f64) -> f64 {
+        match self.strokes_per_beat() {
+            Some(per_beat) if tempo_bpm.is_finite() && tempo_bpm > 0.0 => {
+                per_beat * tempo_bpm.min(MAX_TEMPO_BPM) / 60.0
+            }
+            _ => free_rate,
+        }
+    }
+}
+
+/// Fastest tempo a synced tremolo follows (quarter notes a minute): 32nds at 300 bpm are 40
+/// strokes a second, already past a player's arm.
+pub const MAX_TEMPO_BPM: f64 = 300.0;
+/// The tempo a synced tremolo assumes when the host says none (MIDI's default).
+pub const DEFAULT_TEMPO_BPM: f64 = 120.0;
+
 /// What a keyswitch chooses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Keyswitch {
@@ -147,6 +188,9 @@ mod tests {
         assert_eq!(pluck_force(0.0, 2.0), Some(0.0));
         assert!((pluck_force(PLUCK_PULL, 2.0).unwrap() - 2.0).abs() < 1e-12);
         assert_eq!(pluck_force(PLUCK_PULL + PLUCK_RELEASE, 2.0), None);
+        assert_eq!(TremoloSync::Free.rate(12.0, 90.0), 12.0);
+        assert_eq!(TremoloSync::Sixteenths.rate(12.0, 90.0), 6.0);
+        assert_eq!(TremoloSync::ThirtySeconds.rate(12.0, f64::NAN), 12.0);
         assert_eq!(pressing_cents(30.0, 0.0), 0.0);
         assert!((pressing_cents(30.0, 0.5) - 30.0).abs() < 1e-12);
         // Every keyswitch is below the erhu's range, and no key is two.

@@ -35,6 +35,8 @@ pub struct Timeline {
     pub tracks: usize,
     /// How many notes it plays (keyswitches are not notes).
     pub notes: usize,
+    /// The tempo map: from each sample on, quarter notes a minute (120 before the first).
+    pub tempi: Vec<(u64, f64)>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -101,7 +103,9 @@ pub fn read(bytes: &[u8], sample_rate: f64, channel: Option<u8>) -> Result<Timel
         match kind {
             // A tempo change holds from its own tick on (SMPTE timing ignores it).
             TrackEventKind::Meta(MetaMessage::Tempo(t)) => {
-                per_tick = seconds_per_tick(f64::from(u32::from(t)));
+                let microseconds_per_beat = f64::from(u32::from(t)).max(1.0);
+                per_tick = seconds_per_tick(microseconds_per_beat);
+                timeline.tempi.push((sample, 60e6 / microseconds_per_beat));
             }
             TrackEventKind::Midi {
                 channel: c,

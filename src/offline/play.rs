@@ -76,15 +76,21 @@ pub fn play(
     let medium = medium_of(asset);
     let instrument = Instrument::new(asset, fs, PLAYED_BODY_MAX_HZ, medium)?;
     let mut player = Player::new(instrument, fs);
-    let c = &settings.controls;
+    let mut controls = settings.controls;
+    let c = &mut controls;
     let most = timeline.end + (settings.tail * fs).round() as u64;
     let mut next = timeline.messages.iter().peekable();
+    let mut tempi = timeline.tempi.iter().peekable();
     let mut played = Played {
         samples: 0,
         peak: 0.0,
         in_vacuo: medium == Medium::Vacuum,
     };
     for i in 0..most {
+        // The file's tempo, for a tremolo synced to it.
+        while let Some(&(_, bpm)) = tempi.next_if(|t| t.0 <= i) {
+            c.tempo_bpm = bpm;
+        }
         while let Some(m) = next.next_if(|m| m.sample <= i) {
             if let Some(e) = m.event() {
                 player.event(e, c);

@@ -16,13 +16,13 @@ use crate::engine::output::{MicPair, Output};
 use crate::engine::performer::{
     Controls, Event, PLAYED_BODY_MAX_HZ, Player, StringChoice as StringRule, equal_tempered_hz,
 };
-use crate::engine::technique::{SlideKind, Technique, VibratoKind};
+use crate::engine::technique::{DEFAULT_TEMPO_BPM, SlideKind, Technique, TremoloSync, VibratoKind};
 use crate::engine::voice::Model;
 use crate::modal::asset::{Medium, ModalAsset, ValidAsset};
 use crate::modal::preset::DampingPreset;
 use params::{
     DampingChoice, ErhuParams, ModelChoice, OutputChoice, SlideChoice, StringChoice,
-    TechniqueChoice, VibratoChoice,
+    TechniqueChoice, TremoloSyncChoice, VibratoChoice,
 };
 
 /// Environment variable naming an external asset file to play instead of the embedded one.
@@ -170,6 +170,16 @@ pub fn controls_of(p: &ErhuParams, read: &impl ParamReader) -> Controls {
             SlideChoice::FastStart => SlideKind::FastStart,
         },
         tremolo_rate: f(&p.tremolo_rate),
+        tremolo_sync: match read.choice(&p.tremolo_sync) {
+            TremoloSyncChoice::Free => TremoloSync::Free,
+            TremoloSyncChoice::Eighths => TremoloSync::Eighths,
+            TremoloSyncChoice::EighthTriplets => TremoloSync::EighthTriplets,
+            TremoloSyncChoice::Sixteenths => TremoloSync::Sixteenths,
+            TremoloSyncChoice::SixteenthTriplets => TremoloSync::SixteenthTriplets,
+            TremoloSyncChoice::ThirtySeconds => TremoloSync::ThirtySeconds,
+        },
+        // The host's tempo is not a parameter: `process` sets it from the transport.
+        tempo_bpm: DEFAULT_TEMPO_BPM,
         trill_rate: f(&p.trill_rate),
         trill_interval: f(&p.trill_interval),
         spiccato_rate: f(&p.spiccato_rate),
@@ -283,9 +293,13 @@ impl Plugin for ErhuPlugin {
         let Some(mut player) = self.player.take() else {
             return ProcessStatus::Error("not activated");
         };
+        let tempo = context.transport().tempo.unwrap_or(DEFAULT_TEMPO_BPM);
         let mut next_event = context.next_event();
         for (i, mut frame) in buffer.iter_samples().enumerate() {
-            let controls = self.controls();
+            let controls = Controls {
+                tempo_bpm: tempo,
+                ..self.controls()
+            };
             // Events land on their own sample: the host's timing is kept exactly.
             while let Some(event) = next_event {
                 if event.timing() > i as u32 {

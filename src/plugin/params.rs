@@ -85,6 +85,28 @@ pub enum VibratoChoice {
     Pressing,
 }
 
+/// A tremolo's strokes locked to the host's tempo, or free at the tremolo rate.
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TremoloSyncChoice {
+    #[id = "free"]
+    Free,
+    #[id = "8"]
+    #[name = "1/8"]
+    Eighths,
+    #[id = "8t"]
+    #[name = "1/8 triplets"]
+    EighthTriplets,
+    #[id = "16"]
+    #[name = "1/16"]
+    Sixteenths,
+    #[id = "16t"]
+    #[name = "1/16 triplets"]
+    SixteenthTriplets,
+    #[id = "32"]
+    #[name = "1/32"]
+    ThirtySeconds,
+}
+
 /// How a legato slide moves (keyswitches A2-B2).
 #[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SlideChoice {
@@ -152,6 +174,8 @@ pub struct ErhuParams {
     pub slide_kind: EnumParam<SlideChoice>,
     #[id = "tremolo_rate"]
     pub tremolo_rate: FloatParam,
+    #[id = "tremolo_sync"]
+    pub tremolo_sync: EnumParam<TremoloSyncChoice>,
     #[id = "trill_rate"]
     pub trill_rate: FloatParam,
     #[id = "trill_interval"]
@@ -345,6 +369,7 @@ impl Default for ErhuParams {
             vibrato_kind: EnumParam::new("Vibrato kind", VibratoChoice::Rolling),
             slide_kind: EnumParam::new("Slide kind", SlideChoice::Even),
             tremolo_rate: rate("Tremolo rate", 12.0, 2.0, 30.0, " strokes/s"),
+            tremolo_sync: EnumParam::new("Tremolo sync", TremoloSyncChoice::Free),
             trill_rate: rate("Trill rate", 12.0, 2.0, 24.0, " notes/s"),
             trill_interval: FloatParam::new(
                 "Trill interval",

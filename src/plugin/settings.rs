@@ -50,6 +50,7 @@ fn fields(p: &ErhuParams) -> [(&'static str, Field<'_>); FIELDS] {
         ("vib_kind", Choice(&p.vibrato_kind)),
         ("slide_kind", Choice(&p.slide_kind)),
         ("tremolo_rate", Float(&p.tremolo_rate)),
+        ("tremolo_sync", Choice(&p.tremolo_sync)),
         ("trill_rate", Float(&p.trill_rate)),
         ("trill_interval", Float(&p.trill_interval)),
         ("spiccato_rate", Float(&p.spiccato_rate)),
@@ -58,7 +59,7 @@ fn fields(p: &ErhuParams) -> [(&'static str, Field<'_>); FIELDS] {
 }
 
 /// How many parameters the plugin has.
-const FIELDS: usize = 28;
+const FIELDS: usize = 29;
 
 /// A choice parameter without its type: its choices by id and name.
 trait Choice {
