@@ -74,50 +74,39 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("play");
     g.sample_size(10);
     g.measurement_time(Duration::from_secs(30));
-    let report = |name: &str, pieces: f64, elapsed: Duration, runs: u64| {
-        let per = elapsed.as_secs_f64() / runs as f64;
-        println!(
-            "{name}: {per:.2} s for {pieces} x {seconds:.1} s of music, {:.1}x real time",
-            pieces * seconds / per
-        );
+    let one = || {
+        play_once(&asset, &t);
     };
-    g.bench_function("one piece, one core", |b| {
-        b.iter_custom(|runs| {
-            let start = Instant::now();
-            for _ in 0..runs {
-                play_once(&asset, &t);
-            }
-            let e = start.elapsed();
-            report("one piece, one core", 1.0, e, runs);
-            e
-        })
-    });
-    g.bench_function("two pieces, one after the other", |b| {
-        b.iter_custom(|runs| {
-            let start = Instant::now();
-            for _ in 0..runs {
-                play_once(&asset, &t);
-                play_once(&asset, &t);
-            }
-            let e = start.elapsed();
-            report("two pieces, one after the other", 2.0, e, runs);
-            e
-        })
-    });
-    g.bench_function("two pieces, two threads", |b| {
-        b.iter_custom(|runs| {
-            let start = Instant::now();
-            for _ in 0..runs {
-                std::thread::scope(|s| {
-                    s.spawn(|| play_once(&asset, &t));
-                    s.spawn(|| play_once(&asset, &t));
-                });
-            }
-            let e = start.elapsed();
-            report("two pieces, two threads", 2.0, e, runs);
-            e
-        })
-    });
+    let cases: [(&str, f64, &dyn Fn()); 3] = [
+        ("one piece, one core", 1.0, &one),
+        ("two pieces, one after the other", 2.0, &|| {
+            one();
+            one();
+        }),
+        ("two pieces, two threads", 2.0, &|| {
+            std::thread::scope(|s| {
+                s.spawn(one);
+                s.spawn(one);
+            })
+        }),
+    ];
+    for (name, pieces, run) in cases {
+        g.bench_function(name, |b| {
+            b.iter_custom(|runs| {
+                let start = Instant::now();
+                for _ in 0..runs {
+                    run();
+                }
+                let e = start.elapsed();
+                let per = e.as_secs_f64() / runs as f64;
+                println!(
+                    "{name}: {per:.2} s for {pieces} x {seconds:.1} s of music, {:.1}x real time",
+                    pieces * seconds / per
+                );
+                e
+            })
+        });
+    }
     g.finish();
 }
 

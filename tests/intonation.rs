@@ -32,7 +32,6 @@ use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::instrument::Instrument;
 use erhu::engine::performer::StringChoice;
 use erhu::engine::performer::{Controls, Event, Performer};
-use erhu::engine::segment::Axis;
 use erhu::figures::measure::pitch;
 use erhu::modal::asset::{Medium, ModalAsset, ValidAsset};
 use erhu::model::StringId;
@@ -65,22 +64,8 @@ fn linear_modes(
         medium: Medium::Air,
     };
     let model = Coupled::new(asset, &settings, Default::default()).expect("coupled model");
-    let (m, k) = model.dense_system();
-    let (freqs, vectors) = common::dense_eigen(&m, &k);
-    let planes = [Axis::Y, Axis::Z].map(|a| model.dense_range(string, a));
-    freqs
-        .iter()
-        .zip(&vectors)
-        .filter(|(f, _)| (**f / near_hz - 1.0).abs() < 0.03)
-        .map(|(&f, x)| {
-            // Mass-weighted share: xᵀ M x is 1; the sine modes have unit modal mass.
-            let mx: Vec<f64> = m
-                .iter()
-                .map(|row| row.iter().zip(x).map(|(a, b)| a * b).sum())
-                .collect();
-            let share = planes.clone().map(|r| r.map(|i| x[i] * mx[i]).sum::<f64>());
-            (f, share)
-        })
+    common::string_modes(&model, string, near_hz)
+        .into_iter()
         .filter(|(_, s)| s[0] + s[1] > 0.3)
         .collect()
 }

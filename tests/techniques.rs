@@ -13,7 +13,6 @@ use erhu::engine::output::Output;
 use erhu::engine::performer::{
     Controls, Event, PLAYED_BODY_MAX_HZ, Performer, Player, equal_tempered_hz,
 };
-use erhu::engine::segment::Axis;
 use erhu::engine::technique::{SlideKind, Technique, TremoloSync, VibratoKind};
 use erhu::figures::measure::{band_envelope, hann_power, modulation, pitch, strongest_line};
 use erhu::modal::asset::{Medium, ModalAsset};
@@ -178,21 +177,10 @@ fn open_outer_modes(tension: [f64; 2], near_hz: f64) -> Vec<(f64, f64)> {
         bowed: StringId::Outer,
         bow_position: 0.05,
     });
-    let (m, k) = model.dense_system();
-    let (freqs, vectors) = common::dense_eigen(&m, &k);
-    let y = model.dense_range(StringId::Outer, Axis::Y);
-    freqs
-        .iter()
-        .zip(&vectors)
-        .filter(|(f, _)| (**f / near_hz - 1.0).abs() < 0.03)
-        .map(|(&f, x)| {
-            let mx: Vec<f64> = m
-                .iter()
-                .map(|row| row.iter().zip(x).map(|(a, b)| a * b).sum())
-                .collect();
-            (f, y.clone().map(|i| x[i] * mx[i]).sum::<f64>())
-        })
-        .filter(|(_, share)| *share > 0.2)
+    common::string_modes(&model, StringId::Outer, near_hz)
+        .into_iter()
+        .map(|(f, share)| (f, share[0]))
+        .filter(|(_, y)| *y > 0.2)
         .collect()
 }
 

@@ -9,6 +9,7 @@ mod reduce;
 mod render;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -103,6 +104,28 @@ pub fn progress_bar(len: u64, unit: &str) -> indicatif::ProgressBar {
         .progress_chars("=> "),
     );
     bar
+}
+
+/// `path` with `suffix` after its whole name: `out.wav` to `out.wav.partial`.
+pub fn beside(path: &Path, suffix: &str) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(suffix);
+    PathBuf::from(name)
+}
+
+/// Writes via a temporary file renamed into place; on failure nothing is left behind.
+pub fn write_atomic<T>(
+    path: &Path,
+    f: impl FnOnce(&Path) -> anyhow::Result<T>,
+) -> anyhow::Result<T> {
+    let tmp = beside(path, ".partial");
+    let written = f(&tmp).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })?;
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })?;
+    Ok(written)
 }
 
 /// Highest frequency any flag takes (Hz): twice the 20 kHz the reduction keeps.

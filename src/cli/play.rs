@@ -1,10 +1,11 @@
 //! `erhu play`: Standard MIDI Files rendered headless through the plugin's own player, to
 //! stereo WAV streamed to disk; several files in parallel, one per core.
 
+use super::write_atomic;
 use anyhow::{Context, bail};
 use erhu::modal::asset::{ModalAsset, ValidAsset};
 use erhu::offline::midi;
-use erhu::offline::play::{MAX_TAIL, PlaySettings, Played, SAMPLE_RATES, play};
+use erhu::offline::play::{MAX_TAIL, PlaySettings, SAMPLE_RATES, play};
 use erhu::plugin::settings::Settings;
 use indicatif::MultiProgress;
 use std::path::{Path, PathBuf};
@@ -179,15 +180,14 @@ fn render_one(
 ) -> anyhow::Result<String> {
     let bytes = std::fs::read(input).context("reading it")?;
     let timeline = midi::read(&bytes, settings.sample_rate, channel)?;
-    let partial = out.with_extension("wav.partial");
     let spec = hound::WavSpec {
         channels: 2,
         sample_rate: settings.sample_rate as u32,
         bits_per_sample: 32,
         sample_format: hound::SampleFormat::Float,
     };
-    let result = (|| -> anyhow::Result<Played> {
-        let mut wav = hound::WavWriter::create(&partial, spec)
+    let played = write_atomic(out, |partial| {
+        let mut wav = hound::WavWriter::create(partial, spec)
             .with_context(|| format!("creating {}", partial.display()))?;
         let bar = bars.add(super::progress_bar(1, "samples"));
         bar.set_message(
@@ -215,15 +215,8 @@ fn render_one(
         wav.finalize()
             .with_context(|| format!("writing {}", partial.display()))?;
         Ok(played)
-    })();
-    let played = match result {
-        Ok(p) => p,
-        Err(e) => {
-            let _ = std::fs::remove_file(&partial);
-            return Err(e);
-        }
-    };
-    std::fs::rename(&partial, out).with_context(|| format!("writing {}", out.display()))?;
+    })
+    .with_context(|| format!("writing {}", out.display()))?;
     let seconds = played.samples as f64 / settings.sample_rate;
     let peak_db = 20.0 * f64::from(played.peak).max(1e-12).log10();
     let mut report = format!(

@@ -1,9 +1,10 @@
 //! `erhu render`: one bowed note, headless, to WAV and an optional probe CSV.
 
-use super::DampingArg;
+use super::{DampingArg, beside, write_atomic};
 use anyhow::{Context, bail};
 use erhu::engine::friction::FrictionLaw;
-use erhu::engine::instrument::{BowAsGiven, MAX_BETA};
+use erhu::engine::friction::schelleng_max_force;
+use erhu::engine::instrument::{BowAsGiven, OPEN_TOLERANCE, played_bow};
 use erhu::engine::performer::Controls;
 use erhu::engine::voice::Model;
 use erhu::modal::asset::ValidAsset;
@@ -14,7 +15,7 @@ use erhu::offline::render::{
 };
 use std::fs;
 use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub enum ModelArg {
@@ -210,25 +211,18 @@ pub fn note_to_hz(s: &str) -> anyhow::Result<f64> {
     Ok(440.0 * 2f64.powf((midi as f64 - 69.0) / 12.0))
 }
 
-/// The paper's bow (section 4.3): force (N), speed (m/s), angle (degrees).
-const PAPER_BOW_FORCE: f64 = 1.46;
-const PAPER_BOW_SPEED: f64 = 0.70;
-const PAPER_BOW_ANGLE_DEG: f64 = 45.0;
-/// A pitch within this ratio (0.9 cents) of the open string's is the open string.
-const OPEN_TOLERANCE: f64 = 1.0005;
-
 /// The bow a render takes where a flag does not say.
 struct DefaultBow {
     force: f64,
     speed: f64,
+    /// Radians.
     angle: f64,
     /// `None`: the paper's bowing point.
     position: Option<f64>,
 }
 
 /// A warning when the bow force, as it will be played, is above Schelleng's maximum for the
-/// bow's place on the sounding length, `2 Z v_B / ((μ_s - μ_d) β)` with `Z = sqrt(T μ)`:
-/// there the string is pressed past Helmholtz motion (it flattens, then goes raucous).
+/// bow's place on the sounding length: there the string is pressed past Helmholtz motion.
 fn schelleng_warning(asset: &ValidAsset, s: &RenderSettings) -> Option<String> {
     let ps = &asset.strings[s.string.index()];
     let open = s.string.nominal_hz();
@@ -237,19 +231,21 @@ fn schelleng_warning(asset: &ValidAsset, s: &RenderSettings) -> Option<String> {
         return None;
     }
     let length = ps.length * open / freq;
-    let (mut position, mut force) = (s.bow_position.unwrap_or(ps.paper_bow_distance), s.bow_force);
-    if s.finger == Finger::Ear {
-        if !s.as_given.position {
-            position = position.min(MAX_BETA * length);
-        }
-        if !s.as_given.force {
-            force *= (length / ps.length).min(1.0);
-        }
-    }
+    let set = s.bow_position.unwrap_or(ps.paper_bow_distance);
+    // The formula's finger takes the bow as it is given; the player adjusts it.
+    let as_given = match s.finger {
+        Finger::Formula => BowAsGiven {
+            position: true,
+            force: true,
+        },
+        Finger::Ear => s.as_given,
+    };
+    let (position, force_scale) = played_bow(set, length, ps.length, as_given);
+    let force = s.bow_force * force_scale;
     let beta = position / length;
     let z = (ps.section.tension * ps.section.linear_density()).sqrt();
     let dmu = s.law.mu_s - s.law.mu_d;
-    let most = 2.0 * z * s.bow_speed.abs() / (dmu * beta);
+    let most = schelleng_max_force(z, s.bow_speed.abs(), dmu, beta);
     (dmu > 0.0 && beta > 0.0 && force > most).then(|| {
         format!(
             "a bow force of {force:.2} N is above Schelleng's maximum ({most:.2} N) at β = {beta:.3} \
@@ -260,26 +256,6 @@ fn schelleng_warning(asset: &ValidAsset, s: &RenderSettings) -> Option<String> {
             s.bow_speed.abs()
         )
     })
-}
-
-/// `path` with `suffix` after its whole name: `out.wav` to `out.wav.partial`.
-fn beside(path: &Path, suffix: &str) -> PathBuf {
-    let mut name = path.as_os_str().to_owned();
-    name.push(suffix);
-    PathBuf::from(name)
-}
-
-/// Writes via a temporary file renamed into place; on failure nothing is left behind.
-fn write_atomic(path: &Path, f: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<()> {
-    let tmp = beside(path, ".partial");
-    if let Err(e) = f(&tmp) {
-        let _ = fs::remove_file(&tmp);
-        return Err(e);
-    }
-    fs::rename(&tmp, path).inspect_err(|_| {
-        let _ = fs::remove_file(&tmp);
-    })?;
-    Ok(())
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -330,15 +306,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         DefaultBow {
             force: c.bow_force,
             speed: c.bow_speed,
-            angle: c.bow_angle,
+            angle: c.bow_angle.to_radians(),
             position: Some(c.bow_position),
         }
     } else {
+        let paper = RenderSettings::paper(model);
         DefaultBow {
-            force: PAPER_BOW_FORCE,
-            speed: PAPER_BOW_SPEED,
-            angle: PAPER_BOW_ANGLE_DEG,
-            position: None,
+            force: paper.bow_force,
+            speed: paper.bow_speed,
+            angle: paper.bow_angle,
+            position: paper.bow_position,
         }
     };
     let settings = RenderSettings {
@@ -347,7 +324,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         freq_hz,
         bow_speed: a.bow_speed.unwrap_or(bow.speed),
         bow_force: a.bow_force.unwrap_or(bow.force),
-        bow_angle: a.bow_angle.unwrap_or(bow.angle).to_radians(),
+        bow_angle: a.bow_angle.map_or(bow.angle, f64::to_radians),
         bow_position: a.bow_pos.or(bow.position),
         damping: a.damping.into(),
         law: FrictionLaw {

@@ -150,6 +150,15 @@ impl FrictionLaw {
     }
 }
 
+/// Schelleng's (1973) largest bow force for Helmholtz motion, in the form Woodhouse and
+/// Galluzzo (2004) give it: `2 Z v_B / ((μ_s - μ_d) β)`, with `Z = sqrt(T μ)` the string's
+/// wave impedance (kg/s), `v_B` the bow's speed, `β` its distance from the bridge over the
+/// sounding length. Above it the string is pressed past Helmholtz motion (it flattens, then
+/// goes raucous).
+pub fn schelleng_max_force(impedance: f64, bow_speed: f64, dmu: f64, beta: f64) -> f64 {
+    2.0 * impedance * bow_speed / (dmu * beta)
+}
+
 /// Weight θ of the new friction force in the contact's impulse over a sample,
 /// `h (θ f_new + (1 - θ) f_old)` (see [`ThetaContact`]). ½ is the
 /// trapezoidal rule, whose stick alternates undamped; 1 is backward Euler, which damps it at

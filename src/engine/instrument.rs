@@ -31,7 +31,7 @@ const IDLE_SECONDS: f64 = 0.1;
 /// The bow needs string between it and the finger (m), about a finger's width.
 pub const FINGER_CLEARANCE: f64 = 5e-3;
 /// A wanted pitch within this ratio (0.9 cents) of the open string is the open string.
-const OPEN_TOLERANCE: f64 = 1.0005;
+pub const OPEN_TOLERANCE: f64 = 1.0005;
 /// On a short stopped string the bow stays within this fraction of the sounding length from
 /// the bridge, as a player's does: Helmholtz motion needs a small β (Schelleng), and a bow
 /// fixed 5 cm from the bridge would be half-way along the string at A6.
@@ -42,6 +42,15 @@ pub const MAX_PRESS_CENTS: f64 = 200.0;
 /// Largest pull a finger gives a string (N): at the bow point of the open string it
 /// displaces it by a few millimetres.
 pub const MAX_PLUCK: f64 = 10.0;
+
+/// The finger's pressure as placed: within its range, none on an open string, and stepped in
+/// tenths of a cent so a held pressure does not refresh the interface at every tick.
+fn pressed_cents(cents: f64, open: bool) -> f64 {
+    if open || !cents.is_finite() {
+        return 0.0;
+    }
+    (cents.clamp(0.0, MAX_PRESS_CENTS) * 10.0).round() / 10.0
+}
 
 /// The bow lightens as the finger climbs, in proportion to the sounding length, so the force
 /// keeps its place in Schelleng's playable range: the bow stays at a distance `d` from the
@@ -55,17 +64,34 @@ pub const MAX_PLUCK: f64 = 10.0;
 /// the note sounds with it (D6 18 cents flat, C#6 15 cents, G#5 5 cents; at 0.8 N the high
 /// notes go raucous), while 0.15-0.2 N plays every note from C6 to A6 within 2 cents
 /// (`examples/range_pitch.rs`).
-/// The finger's pressure as placed: within its range, none on an open string, and stepped in
-/// tenths of a cent so a held pressure does not refresh the interface at every tick.
-fn pressed_cents(cents: f64, open: bool) -> f64 {
-    if open || !cents.is_finite() {
-        return 0.0;
-    }
-    (cents.clamp(0.0, MAX_PRESS_CENTS) * 10.0).round() / 10.0
-}
-
 fn bow_force_scale(length: f64, open_length: f64) -> f64 {
     (length / open_length).clamp(0.0, 1.0)
+}
+
+/// The bow as the player plays it on a sounding `length` of a string `open_length` long, set
+/// at `position` from the bridge: (the position, kept within [`MAX_BETA`] of the length and
+/// [`FINGER_CLEARANCE`] from the finger, and the share of the set force,
+/// [`bow_force_scale`]), each as given where `as_given` says.
+pub fn played_bow(
+    position: f64,
+    length: f64,
+    open_length: f64,
+    as_given: BowAsGiven,
+) -> (f64, f64) {
+    let beta_limited = if as_given.position {
+        position
+    } else {
+        position.min(MAX_BETA * length)
+    };
+    let force_scale = if as_given.force {
+        1.0
+    } else {
+        bow_force_scale(length, open_length)
+    };
+    (
+        beta_limited.clamp(1e-3, (length - FINGER_CLEARANCE).max(1e-3)),
+        force_scale,
+    )
 }
 
 /// What the player does at one sample.
@@ -176,7 +202,8 @@ pub struct Instrument {
     /// Microphones placed by [`Instrument::set_microphones`], which the gesture's pair does
     /// not move.
     fixed_mics: bool,
-    /// The sounding voice's last sample, for offline drivers that probe it.
+    /// The sounding voice's last sample, for offline drivers that probe it; while resting,
+    /// a still sample.
     last: VoiceSample,
 }
 
@@ -261,7 +288,10 @@ impl Instrument {
             idle: true,
             bow_as_given: BowAsGiven::default(),
             fixed_mics: false,
-            last: VoiceSample::default(),
+            last: VoiceSample {
+                receiver_velocity: Some(0.0),
+                ..VoiceSample::default()
+            },
         })
     }
 
@@ -340,12 +370,12 @@ impl Instrument {
             Some(hz) => self.finger_length(g.string, hz),
             None => self.open_length[g.string.index()],
         };
-        let beta_limited = if self.bow_as_given.position {
-            g.bow_position
-        } else {
-            g.bow_position.min(MAX_BETA * length)
-        };
-        let bow_position = beta_limited.clamp(1e-3, (length - FINGER_CLEARANCE).max(1e-3));
+        let (bow_position, force_scale) = played_bow(
+            g.bow_position,
+            length,
+            self.open_length[g.string.index()],
+            self.bow_as_given,
+        );
         // The finger has left the other string: it sounds open.
         let mut lengths = self.open_length;
         lengths[g.string.index()] = length;
@@ -357,11 +387,7 @@ impl Instrument {
             bow_position,
         });
         strings.set_law(g.law);
-        self.force_scale = if self.bow_as_given.force {
-            1.0
-        } else {
-            bow_force_scale(length, self.open_length[g.string.index()])
-        };
+        self.force_scale = force_scale;
     }
 
     /// Takes the bow's position or force as the gestures give them, from the next
@@ -452,12 +478,12 @@ impl Instrument {
             self.fading = Some((self.active, self.fade_len));
             self.active = wanted;
             self.voices[wanted].reset();
+            self.last = self.silence();
             self.unplaced = true;
             self.counter = 0;
         }
         if self.idle {
             if !touched {
-                self.last = self.silence();
                 return [0.0; 2];
             }
             self.idle = false;
@@ -577,6 +603,7 @@ impl Instrument {
             // Died away: stop computing, and clear states that would otherwise decay into
             // denormals.
             self.voices[self.active].reset();
+            self.last = self.silence();
             self.idle = true;
         }
     }
@@ -589,6 +616,7 @@ impl Instrument {
         self.output_fading = None;
         self.unplaced = false;
         self.idle = true;
+        self.last = self.silence();
         self.ear.reset();
         self.counter = 0;
         self.set_finger_hz = None;

@@ -215,6 +215,12 @@ impl<T: Copy + PartialEq> Latched<T> {
         }
         self.switched.unwrap_or(parameter)
     }
+
+    /// A keyswitch to `value`, holding over `parameter` until it next moves.
+    fn switch(&mut self, parameter: T, value: T) {
+        self.current(parameter);
+        self.switched = Some(value);
+    }
 }
 
 /// The player's state between samples; fixed-size, so it never allocates.
@@ -244,9 +250,9 @@ pub struct Performer {
     technique: Latched<Technique>,
     vibrato_kind: Latched<VibratoKind>,
     slide_kind: Latched<SlideKind>,
-    /// The technique of the note sounding, seconds since its note-on, and the strokes a
-    /// tremolo or spiccato has made since (counted sample by sample, so a change of rate or
-    /// tempo never jumps the stroke's phase).
+    /// The technique of the note sounding, seconds since its note-on (the trill's clock), and
+    /// the tremolo or spiccato strokes made since (counted sample by sample at the rate, so a
+    /// change of rate or tempo never jumps the stroke's phase).
     playing: Technique,
     note_t: f64,
     strokes: f64,
@@ -417,18 +423,9 @@ impl Performer {
     /// kind applies at once.
     fn switch(&mut self, switch: Keyswitch, c: &Controls) {
         match switch {
-            Keyswitch::Technique(t) => {
-                self.technique.current(c.technique);
-                self.technique.switched = Some(t);
-            }
-            Keyswitch::Vibrato(v) => {
-                self.vibrato_kind.current(c.vibrato_kind);
-                self.vibrato_kind.switched = Some(v);
-            }
-            Keyswitch::Slide(k) => {
-                self.slide_kind.current(c.slide_kind);
-                self.slide_kind.switched = Some(k);
-            }
+            Keyswitch::Technique(t) => self.technique.switch(c.technique, t),
+            Keyswitch::Vibrato(v) => self.vibrato_kind.switch(c.vibrato_kind, v),
+            Keyswitch::Slide(k) => self.slide_kind.switch(c.slide_kind, k),
         }
     }
 
@@ -507,10 +504,7 @@ impl Performer {
         let (stroke, x) = (strokes.floor(), strokes.fract());
         let sign = if stroke as u64 % 2 == 1 { -1.0 } else { 1.0 };
         let (shape_force, shape_speed, direction) = match self.playing {
-            Technique::Tremolo => {
-                let speed = tremolo_speed(x);
-                (1.0, speed, sign * self.direction)
-            }
+            Technique::Tremolo => (1.0, tremolo_speed(x), sign * self.direction),
             Technique::Spiccato => (spiccato_force(x), 1.0, sign * self.direction),
             _ => (1.0, 1.0, self.direction),
         };

@@ -271,9 +271,10 @@ pub fn efficiency_figure(air: &AirBody) -> Result<(Vec<u8>, Figure), FigureError
                 .label(part.clone())
                 .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
         }
+        // The band below the first mode in air is empty: the legend hides no mode there.
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperLeft)
             .label_font((FONT, 13))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)

@@ -15,6 +15,7 @@
 use super::measure::{Classified, Regime, classify, pitch};
 use super::plot::{FONT, PALETTE, png};
 use super::{Figure, FigureError, FigureOptions, Number, Progress};
+use crate::engine::friction::schelleng_max_force;
 use crate::engine::voice::Model;
 use crate::modal::asset::ValidAsset;
 use crate::model::StringId;
@@ -97,7 +98,7 @@ pub fn measure_termination(
 
 /// Schelleng's limits at relative position β.
 fn f_max(t: &Termination, v_b: f64, dmu: f64, beta: f64) -> f64 {
-    2.0 * t.z0 * v_b / (dmu * beta)
+    schelleng_max_force(t.z0, v_b, dmu, beta)
 }
 
 fn f_min(t: &Termination, v_b: f64, dmu: f64, beta: f64) -> f64 {

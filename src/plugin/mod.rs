@@ -74,11 +74,16 @@ pub fn asset_or_embedded(path: Option<&std::ffi::OsStr>) -> (ValidAsset, Option<
 }
 
 /// How the controls read the parameters: each continuous one by `float` (its smoothed next
-/// value on the audio thread, its plain value elsewhere), each choice by `choice`.
+/// value on the audio thread, its plain value elsewhere); choices and flags by their present
+/// values unless a reader says otherwise.
 pub trait ParamReader {
     fn float(&self, param: &FloatParam) -> f32;
-    fn choice<T: Enum + PartialEq + 'static>(&self, param: &EnumParam<T>) -> T;
-    fn flag(&self, param: &BoolParam) -> bool;
+    fn choice<T: Enum + PartialEq + 'static>(&self, param: &EnumParam<T>) -> T {
+        param.value()
+    }
+    fn flag(&self, param: &BoolParam) -> bool {
+        param.value()
+    }
 }
 
 /// The host's values as the audio thread reads them: each continuous one smoothed.
@@ -88,12 +93,6 @@ impl ParamReader for Smoothed {
     fn float(&self, param: &FloatParam) -> f32 {
         param.smoothed.next()
     }
-    fn choice<T: Enum + PartialEq + 'static>(&self, param: &EnumParam<T>) -> T {
-        param.value()
-    }
-    fn flag(&self, param: &BoolParam) -> bool {
-        param.value()
-    }
 }
 
 /// Each parameter's present (plain) value.
@@ -101,12 +100,6 @@ struct Present;
 
 impl ParamReader for Present {
     fn float(&self, param: &FloatParam) -> f32 {
-        param.value()
-    }
-    fn choice<T: Enum + PartialEq + 'static>(&self, param: &EnumParam<T>) -> T {
-        param.value()
-    }
-    fn flag(&self, param: &BoolParam) -> bool {
         param.value()
     }
 }
@@ -202,11 +195,10 @@ impl ErhuPlugin {
 
 /// Decodes a host event into the performer's terms; `None` for events it does not play.
 pub fn decode(event: &NoteEvent<()>) -> Option<Event> {
-    let hz = equal_tempered_hz;
     Some(match *event {
         NoteEvent::NoteOn { key, velocity, .. } => Event::NoteOn {
             key: key.number()?,
-            hz: hz(key.number()?),
+            hz: equal_tempered_hz(key.number()?),
             velocity: f64::from(velocity),
         },
         NoteEvent::NoteOff { key, .. } | NoteEvent::Choke { key, .. } => match key.number() {

@@ -102,3 +102,31 @@ pub fn golden_max(g: &dyn Fn(f64) -> f64, mut lo: f64, mut hi: f64, width: f64) 
     }
     0.5 * (lo + hi)
 }
+
+/// `model`'s linear modes within 3% of `near_hz` (its run-time eigenproblem, the residual
+/// flexibility aside): (Hz, share of each mode's modal mass in `string`'s y_S and z_S sine
+/// modes).
+pub fn string_modes(
+    model: &erhu::engine::coupled::Coupled,
+    string: erhu::model::StringId,
+    near_hz: f64,
+) -> Vec<(f64, [f64; 2])> {
+    use erhu::engine::segment::Axis;
+    let (m, k) = model.dense_system();
+    let (freqs, vectors) = dense_eigen(&m, &k);
+    let planes = [Axis::Y, Axis::Z].map(|a| model.dense_range(string, a));
+    freqs
+        .iter()
+        .zip(&vectors)
+        .filter(|(f, _)| (**f / near_hz - 1.0).abs() < 0.03)
+        .map(|(&f, x)| {
+            // Mass-weighted share: xᵀ M x is 1; the sine modes have unit modal mass.
+            let mx: Vec<f64> = m
+                .iter()
+                .map(|row| row.iter().zip(x).map(|(a, b)| a * b).sum())
+                .collect();
+            let share = planes.clone().map(|r| r.map(|i| x[i] * mx[i]).sum::<f64>());
+            (f, share)
+        })
+        .collect()
+}
