@@ -2,7 +2,8 @@
 //! opening phrases of "Mo Li Hua" (Jasmine Flower), a Chinese folk song of the 18th century
 //! (public domain), in D for the erhu (its 1 is the inner string's open D4), with what an
 //! erhu player brings to it: legato slides between neighbouring notes, pressing vibrato
-//! swelling on the long notes, a trill, and a pizzicato close.
+//! swelling on the long notes, a trill, and a close on the 1 an octave up: a natural harmonic
+//! (the inner string touched at its middle), then plucked.
 //!
 //! `cargo run --example jasmine` rewrites the file.
 
@@ -101,7 +102,7 @@ fn main() -> std::io::Result<()> {
     play(&mut events, &mut t, &phrase_a);
     play(&mut events, &mut t, &phrase_b);
     play(&mut events, &mut t, &cadence);
-    // A trill on the 2 before the last 1, then the 1 held, then a plucked D5.
+    // A trill on the 2 before the last 1, then the 1 held, then D5 as a harmonic and plucked.
     keyswitch(&mut events, t, 38);
     events.push((t, on(key(2), 90)));
     events.push((t + Q - 30, off(key(2))));
@@ -111,6 +112,10 @@ fn main() -> std::io::Result<()> {
     events.push((t + Q / 2, cc(1, 60)));
     events.push((t + 2 * Q - 60, off(key(1))));
     events.push((t + 2 * Q - 60, cc(1, 0)));
+    t += 2 * Q;
+    keyswitch(&mut events, t, 39);
+    events.push((t, on(key(8), 90)));
+    events.push((t + 2 * Q - 60, off(key(8))));
     t += 2 * Q;
     keyswitch(&mut events, t, 41);
     events.push((t, on(key(8), 110)));

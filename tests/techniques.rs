@@ -7,11 +7,11 @@
 mod common;
 
 use erhu::engine::bow::BowInput;
-use erhu::engine::coupled::{Coupled, CoupledSettings, Placement};
+use erhu::engine::coupled::{Body, Coupled, CoupledSettings, Placement};
 use erhu::engine::instrument::{Gesture, Instrument};
 use erhu::engine::output::Output;
 use erhu::engine::performer::{
-    Controls, Event, PLAYED_BODY_MAX_HZ, Performer, Player, equal_tempered_hz,
+    Controls, Event, PLAYED_BODY_MAX_HZ, Performer, Player, StringChoice, equal_tempered_hz,
 };
 use erhu::engine::technique::{SlideKind, Technique, TremoloSync, VibratoKind};
 use erhu::figures::measure::{band_envelope, hann_power, modulation, pitch, strongest_line};
@@ -176,6 +176,7 @@ fn open_outer_modes(tension: [f64; 2], near_hz: f64) -> Vec<(f64, f64)> {
         length: lengths,
         bowed: StringId::Outer,
         bow_position: 0.05,
+        touch: None,
     });
     common::string_modes(&model, StringId::Outer, near_hz)
         .into_iter()
@@ -378,7 +379,7 @@ fn the_slides_keep_their_shapes() {
 /// themselves; a phrase that switches technique at every note has no click: within 20 ms
 /// of each switched note's start, no step from one sample to the next exceeds the largest
 /// step of the same technique's note played from silence with the parameter choosing it
-/// (its own attack and playing; measured, the switched onsets reach 0.46-0.96 of it).
+/// (its own attack and playing; measured, the switched onsets reach 0.46-0.94 of it).
 #[test]
 fn keyswitches_switch_technique_without_a_click() {
     let c = controls();
@@ -392,38 +393,158 @@ fn keyswitches_switch_technique_without_a_click() {
         "a keyswitch sounds nothing"
     );
     let mut events = vec![(0.0, on(69, 0.7)), (1.0, Event::NoteOff { key: 69 })];
+    // The harmonic plays A5, the outer string's second; a light finger lands on it and
+    // leaves it for the arco A4 after.
     let switches = [
-        (37u8, Technique::Tremolo),
-        (40, Technique::Spiccato),
-        (38, Technique::Trill),
-        (41, Technique::Pizzicato),
-        (36, Technique::Arco),
+        (37u8, Technique::Tremolo, 69u8),
+        (40, Technique::Spiccato, 69),
+        (38, Technique::Trill, 69),
+        (41, Technique::Pizzicato, 69),
+        (39, Technique::Harmonic, 81),
+        (36, Technique::Arco, 69),
     ];
-    for (i, (ks, _)) in switches.iter().enumerate() {
+    for (i, (ks, _, key)) in switches.iter().enumerate() {
         let t = 1.0 + i as f64;
         events.push((t, on(*ks, 1.0)));
         events.push((t + 0.01, Event::NoteOff { key: *ks }));
-        events.push((t + 0.02, on(69, 0.7)));
-        events.push((t + 0.98, Event::NoteOff { key: 69 }));
+        events.push((t + 0.02, on(*key, 0.7)));
+        events.push((t + 0.98, Event::NoteOff { key: *key }));
     }
-    let x = play(&c, &events, 6.0);
+    let x = play(&c, &events, 7.0);
     let largest_step = |s: &[f64]| s.windows(2).fold(0.0f64, |m, w| m.max((w[1] - w[0]).abs()));
-    for (i, (ks, technique)) in switches.iter().enumerate() {
+    for (i, (ks, technique, key)) in switches.iter().enumerate() {
         let alone = play(
             &Controls {
                 technique: *technique,
                 ..c
             },
-            &[(0.0, on(69, 0.7)), (0.96, Event::NoteOff { key: 69 })],
+            &[(0.0, on(*key, 0.7)), (0.96, Event::NoteOff { key: *key })],
             0.96,
         );
         let own = largest_step(&alone);
         let t = 1.02 + i as f64;
         let onset = largest_step(span(&x, t - 0.02, t + 0.02));
+        eprintln!("switch {ks}: {:.2} of its own largest step", onset / own);
         assert!(
             onset <= own,
             "switch {ks}: step {onset:.3e} against its own {own:.3e} ({:.2})",
             onset / own
+        );
+    }
+}
+
+/// Natural harmonics: a light finger at 1/n of the open string from the nut (a point
+/// damper of twice the string's wave impedance) leaves the partials with a node there and
+/// drains the rest, so the string sounds its n-th partial. Each string's open note is bowed
+/// first, so the ear tunes its peg as a player tunes before playing (the ear does not touch
+/// the harmonic itself: no finger can correct it); then the 2nd to 4th harmonics, each from
+/// a keyswitch. Bounds: pitch within 5 cents of the equal-tempered note (the 3rd harmonic
+/// is the just fifth, +2 cents of it), and the open string's fundamental at least 20 dB
+/// below the harmonic at the microphone.
+#[test]
+fn natural_harmonics_sound_their_partials() {
+    let c = Controls::default();
+    for (string, open_key) in [(StringChoice::Inner, 62u8), (StringChoice::Outer, 69u8)] {
+        for (n, semitones) in [(2u8, 12u8), (3, 19), (4, 24)] {
+            let key = open_key + semitones;
+            let c = Controls { string, ..c };
+            let x = play(
+                &c,
+                &[
+                    (0.0, on(open_key, 0.7)),
+                    (1.5, Event::NoteOff { key: open_key }),
+                    (1.6, on(39, 1.0)),
+                    (1.61, Event::NoteOff { key: 39 }),
+                    (1.62, on(key, 0.7)),
+                    (3.2, Event::NoteOff { key }),
+                ],
+                3.2,
+            );
+            let tail = span(&x, 2.4, 3.2);
+            let f_open = equal_tempered_hz(open_key);
+            let (f, _) = pitch(tail, FS, f64::from(n) * f_open);
+            let p = hann_power(tail, FS, &[f_open, f]);
+            let below = 10.0 * (p[1] / p[0]).log10();
+            let off = cents(f, equal_tempered_hz(key));
+            eprintln!(
+                "{string:?} harmonic {n}: {f:.2} Hz, {off:+.2} cents; fundamental {below:.1} dB below"
+            );
+            assert!(
+                off.abs() <= 5.0,
+                "{string:?} harmonic {n}: {f:.2} Hz, {off:+.2} cents"
+            );
+            assert!(
+                below >= 20.0,
+                "{string:?} harmonic {n}: the fundamental only {below:.1} dB below"
+            );
+        }
+    }
+}
+
+/// The light finger's damping, against the analytic result. On Kishi's ideal string (fixed
+/// ends, no stiffness, exact harmonic modes), a point damper `c` at `x` adds to partial k's
+/// amplitude decay rate `c φ_k(x)²/2 = c sin²(kπx/L)/(μL)` (first order in `c`, exact as
+/// `c` falls against the partials' spacing; at `c = Z₀/50` the next order is ~1e-4 of it).
+/// Plucked at the bow point, with and without the finger at `0.3 L`: each of the first three
+/// partials' added decay within 1% of the formula (measured from the line's power in two
+/// successive 0.1 s windows, exact for an exponential but for the other partials' leakage;
+/// the third partial's sin² is 0.1, so its bound is 1% of the first partial's). Measured:
+/// 0.1%, 0.3% and 0.8% of each one's own.
+#[test]
+fn a_light_finger_damps_each_partial_as_the_point_damper_formula() {
+    let asset = ModalAsset::embedded();
+    let lengths = [asset.strings[0].length, asset.strings[1].length];
+    let length = lengths[StringId::Outer.index()];
+    let settings = CoupledSettings {
+        bowed: StringId::Outer,
+        bow_position: 0.05,
+        lengths,
+        damping: DampingPreset::Default,
+        sample_rate: FS,
+        body_max_hz: PLAYED_BODY_MAX_HZ,
+        medium: Medium::Vacuum,
+    };
+    let plucked = |touch: bool| {
+        let mut model =
+            Coupled::with_body(&asset, &settings, Default::default(), Body::RigidIdeal).unwrap();
+        let z0 = model.bowed_impedance();
+        model.place(&Placement {
+            touch: touch.then_some(0.3 * length),
+            ..model.placement()
+        });
+        model.set_touch_damping(0.02 * z0);
+        let still = BowInput {
+            speed: 0.0,
+            force: 0.0,
+            angle: 0.0,
+        };
+        (0..(1.0 * FS) as usize)
+            .map(|i| {
+                model.set_pluck(if i < 240 { 0.5 } else { 0.0 });
+                model.step(still).bridge_force[0]
+            })
+            .collect::<Vec<f64>>()
+    };
+    let (free, touched) = (plucked(false), plucked(true));
+    let sec = &asset.strings[StringId::Outer.index()].section;
+    let (tension, mu) = (sec.tension, sec.linear_density());
+    let c = 0.02 * (tension * mu).sqrt();
+    let f0 = (tension / mu).sqrt() / (2.0 * length);
+    let window = 0.1;
+    // Amplitude decay rate (1/s) of the line at `hz` from 0.1 s on.
+    let rate = |x: &[f64], hz: f64| {
+        let power = |t: f64| hann_power(span(x, t, t + window), FS, &[hz])[0];
+        -0.5 * (power(0.1 + window) / power(0.1)).ln() / window
+    };
+    let first = c / (mu * length) * (0.3 * std::f64::consts::PI).sin().powi(2);
+    for k in 1..=3 {
+        let hz = f64::from(k) * f0;
+        let added = rate(&touched, hz) - rate(&free, hz);
+        let want = c / (mu * length) * (f64::from(k) * 0.3 * std::f64::consts::PI).sin().powi(2);
+        eprintln!("partial {k}: added decay {added:.3}/s, formula {want:.3}/s");
+        assert!(
+            (added - want).abs() <= 0.01 * want.max(first),
+            "partial {k}: added decay {added:.3}/s, formula {want:.3}/s"
         );
     }
 }

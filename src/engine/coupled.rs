@@ -20,7 +20,9 @@ use super::body::{INTERFACE_ROWS, InterfaceBody};
 use super::bow::{BowInput, directions};
 use super::friction::{ContactForce, FrictionLaw, ThetaContact};
 use super::microphone::{MICROPHONES, MicrophoneError, Microphones};
-use super::segment::{Axis, AxisSpec, BowCommit, BowLoad, ModeDamping, Predicted, Segment};
+use super::segment::{
+    Axis, AxisSpec, BowCommit, BowLoad, ModeDamping, PointShape, Predicted, Segment,
+};
 use super::simd::{Isa, Simd, WithSimd};
 use super::trapezoid::{self, Trapezoid};
 use crate::modal::asset::{Medium, ValidAsset};
@@ -97,6 +99,14 @@ pub struct Coupled {
     /// A finger's pull on the bowed string at the bow point, along the bowing direction (N):
     /// held until set again; its release plucks the string.
     pluck: f64,
+    /// A light finger on the bowed string: where it touches (m from the bridge) and its
+    /// damping on each transverse plane (N s/m; zero when no finger touches).
+    touch_position: Option<f64>,
+    touch_damping: f64,
+    /// The touched point's shape and end projection on each bowed plane, as the bow's.
+    touch_shape: [Vec<f64>; 2],
+    touch_response: [Vec<f64>; 2],
+    touch_p: [[f64; 2]; 2],
     /// Instruction set of the string segments' passes (the body keeps its own).
     isa: Isa,
     h: f64,
@@ -116,14 +126,32 @@ pub struct Coupled {
 }
 
 /// Per bowed plane b (y_S, z_S), with a unit bowing direction along it: `c[b]` maps λ to the
-/// bow velocity, `w[b] = G⁻¹ e_b` is λ's response to a unit friction force, `q = cᵀ w`, and
-/// `y_bb[b]` the segment's own bow-point admittance.
+/// bow velocity, `w[b] = G⁻¹ e_b` is λ's response to a unit friction force, and `y[b][b']`
+/// the bow point's velocity on plane b per newton on plane b' (its own admittance less what
+/// the interface takes back, and less what a touching finger takes).
+///
+/// A light finger's damping force on each plane, `F_t = -c v_t`, is linear in the velocity
+/// it meets, so it is solved with the step and eliminated: with `v_t = v_t,free + Y_tb f +
+/// Y_tt F_t`, `F_t = -K (v_t,free + Y_tb f)`, `K = c (I + c Y_tt)⁻¹`, and the bow meets
+/// `v_b,free - Y_bt K v_t,free` and the admittance `Y_bb - Y_bt K Y_tb`. Taken explicitly
+/// instead, the damper's loop gain `c Y_tt` is about 1 at `c = 2 Z₀` and the step
+/// diverges.
 #[derive(Clone, Debug, Default)]
 struct BowCoupling {
     c: [[f64; MAX_ROWS]; 2],
     w: [[f64; MAX_ROWS]; 2],
-    q: [[f64; 2]; 2],
-    y_bb: [f64; 2],
+    y: [[f64; 2]; 2],
+    /// The bow's admittance without the finger, `Y_bb`.
+    y_free: [[f64; 2]; 2],
+    /// The touched point's `c` and `w`, and its admittances `Y_tt`, `Y_bt`, `Y_tb`.
+    touch_c: [[f64; MAX_ROWS]; 2],
+    touch_w: [[f64; MAX_ROWS]; 2],
+    y_tt: [[f64; 2]; 2],
+    y_bt: [[f64; 2]; 2],
+    touch_from_bow: [[f64; 2]; 2],
+    /// `K` and `Y_bt K` at the finger's present damping.
+    touch_gain: [[f64; 2]; 2],
+    bow_from_touch_gain: [[f64; 2]; 2],
 }
 
 /// Where the pegs, the fingers and the bow are: what [`Coupled::place`] sets.
@@ -136,6 +164,9 @@ pub struct Placement {
     pub bowed: StringId,
     /// Bowing point, from the bridge (m).
     pub bow_position: f64,
+    /// Where a light finger touches the bowed string, from the bridge (m): a point damper
+    /// of [`Coupled::set_touch_damping`]'s strength. `None`: no finger touches.
+    pub touch: Option<f64>,
 }
 
 /// What one sample produced.
@@ -185,6 +216,10 @@ pub struct CoupledSettings {
 /// Sample rates the engine runs at (Hz): below, the body's audible modes would not all be
 /// representable; above, nothing a host offers.
 pub const SAMPLE_RATES: std::ops::RangeInclusive<f64> = 44_100.0..=192_000.0;
+
+/// Strongest damping a touching finger gives (N s/m): some fifty times a string's wave
+/// impedance, where the touch has become a stop.
+pub const MAX_TOUCH_DAMPING: f64 = 10.0;
 
 impl CoupledSettings {
     fn check(&self) -> Result<(), CoupledError> {
@@ -483,6 +518,8 @@ impl Coupled {
         let bow_shape = [vec![0.0; widest], vec![0.0; widest]];
         let bow_response = bow_shape.clone();
         let bow_inertial = bow_shape.clone();
+        let touch_shape = bow_shape.clone();
+        let touch_response = bow_shape.clone();
         let mut model = Self {
             segments,
             end_response,
@@ -508,6 +545,11 @@ impl Coupled {
             bow_directions: directions(0.0),
             law: law.sanitized(),
             pluck: 0.0,
+            touch_position: None,
+            touch_damping: 0.0,
+            touch_shape,
+            touch_response,
+            touch_p: [[0.0; 2]; 2],
             isa: Isa::detect(),
             h,
             seg_free,
@@ -579,6 +621,7 @@ impl Coupled {
             length: StringId::BOTH.map(|st| self.length(st)),
             bowed: self.bowed(),
             bow_position: self.bow_position,
+            touch: self.touch_position,
         }
     }
 
@@ -588,7 +631,8 @@ impl Coupled {
     /// each mode's action (E/ω). At the open length the nut couples to the body; shorter,
     /// the far end is held by the finger. A tension that is not finite and positive keeps
     /// the string's; a length that is not finite is the open length, and any length is kept
-    /// within 2% to 100% of it; the bow stays between 1 mm from the bridge and the nut.
+    /// within 2% to 100% of it; the bow stays between 1 mm from the bridge and the nut, and
+    /// a touching finger 1 mm inside the sounding length.
     pub fn place(&mut self, p: &Placement) {
         self.shift_friction(-1.0);
         for st in StringId::BOTH {
@@ -626,6 +670,7 @@ impl Coupled {
                 .bow_position
                 .clamp(1e-3, self.open_length[p.bowed.index()]);
         }
+        self.touch_position = p.touch.filter(|x| x.is_finite());
         self.refresh_interface();
         self.shift_friction(1.0);
     }
@@ -739,7 +784,45 @@ impl Coupled {
             self.bow_inertial[b].iter_mut().for_each(|x| *x = 0.0);
             self.bow_inertial[b][..n].copy_from_slice(&self.bow_shape[b][..n]);
             self.bow_inertial_reaction[b] = seg.mass_solve(&mut self.bow_inertial[b][..n], held);
+            self.touch_shape[b].iter_mut().for_each(|x| *x = 0.0);
+            self.touch_response[b].iter_mut().for_each(|x| *x = 0.0);
+            self.touch_p[b] = [0.0; 2];
+            if let Some(x) = self.touch_position {
+                let l = seg.spec.length;
+                let x = x.clamp(1e-3, (l - 1e-3).max(1e-3));
+                seg.point_shape_into(x, &mut self.touch_shape[b][..n]);
+                self.touch_response[b][..n].copy_from_slice(&self.touch_shape[b][..n]);
+                seg.solve(&mut self.touch_response[b][..n]);
+                self.touch_p[b] = seg.end_projection(&self.touch_shape[b][..n]);
+            }
         }
+    }
+
+    /// Sets the touching finger's damping on each transverse plane (N s/m; kept within
+    /// zero and [`MAX_TOUCH_DAMPING`]), from the next sample on. Per control tick, no
+    /// allocation: only the 2 × 2 gains of the finger's elimination change.
+    pub fn set_touch_damping(&mut self, damping: f64) {
+        let c = if damping.is_finite() {
+            damping.clamp(0.0, MAX_TOUCH_DAMPING)
+        } else {
+            0.0
+        };
+        if c != self.touch_damping {
+            self.touch_damping = c;
+            self.refresh_touch_gain();
+        }
+    }
+
+    /// Whether a finger touches the bowed string (placed, with some damping).
+    pub fn touching(&self) -> bool {
+        self.touch_position.is_some() && self.touch_damping > 0.0
+    }
+
+    /// The bowed string's wave impedance `√(T μ)` (kg/s): a touching finger's damping is
+    /// measured against it.
+    pub fn bowed_impedance(&self) -> f64 {
+        let spec = &self.segments[self.bow_segments[0]].spec;
+        (spec.stiffness * spec.linear_density).sqrt()
     }
 
     /// Moves the bow to `string`, `position` from the bridge (m): a [`place`](Self::place)
@@ -791,27 +874,79 @@ impl Coupled {
         let (h, nr) = (self.h, self.rows.len());
         let mut bc = BowCoupling::default();
         let mut e = [[0.0f64; MAX_ROWS]; 2];
+        let mut e_touch = [[0.0f64; MAX_ROWS]; 2];
         for (i, row) in self.rows.iter().enumerate() {
             for b in 0..2 {
                 if row.segment == self.bow_segments[b] {
                     let n = self.segments[row.segment].modes();
                     e[b][i] = 0.25 * h * h * self.bow_response[b][n + row.end];
                     bc.c[b][i] = 0.5 * h * Segment::dot(&self.bow_shape[b], &self.end_response[i]);
+                    e_touch[b][i] = 0.25 * h * h * self.touch_response[b][n + row.end];
+                    bc.touch_c[b][i] =
+                        0.5 * h * Segment::dot(&self.touch_shape[b], &self.end_response[i]);
                 }
             }
         }
         for b in 0..2 {
             for i in 0..nr {
                 bc.w[b][i] = (0..nr).map(|j| self.g_inv[i * nr + j] * e[b][j]).sum();
+                bc.touch_w[b][i] = (0..nr)
+                    .map(|j| self.g_inv[i * nr + j] * e_touch[b][j])
+                    .sum();
             }
-            bc.y_bb[b] = 0.5 * h * Segment::dot(&self.bow_shape[b], &self.bow_response[b]);
         }
+        let dot = |a: &[f64; MAX_ROWS], w: &[f64; MAX_ROWS]| -> f64 {
+            (0..nr).map(|i| a[i] * w[i]).sum()
+        };
         for b in 0..2 {
+            let (g, g_t) = (&self.bow_shape[b], &self.touch_shape[b]);
+            let (resp, resp_t) = (&self.bow_response[b], &self.touch_response[b]);
+            let own = [
+                0.5 * h * Segment::dot(g, resp),
+                0.5 * h * Segment::dot(g_t, resp_t),
+                0.5 * h * Segment::dot(g, resp_t),
+                0.5 * h * Segment::dot(g_t, resp),
+            ];
             for b2 in 0..2 {
-                bc.q[b][b2] = (0..nr).map(|i| bc.c[b][i] * bc.w[b2][i]).sum();
+                let same = |k: usize| if b == b2 { own[k] } else { 0.0 };
+                bc.y_free[b][b2] = same(0) - dot(&bc.c[b], &bc.w[b2]);
+                bc.y_tt[b][b2] = same(1) - dot(&bc.touch_c[b], &bc.touch_w[b2]);
+                bc.y_bt[b][b2] = same(2) - dot(&bc.c[b], &bc.touch_w[b2]);
+                bc.touch_from_bow[b][b2] = same(3) - dot(&bc.touch_c[b], &bc.w[b2]);
             }
         }
         self.bow_coupling = bc;
+        self.refresh_touch_gain();
+    }
+
+    /// The touching finger's elimination (see [`BowCoupling`]) at its present damping: `K`,
+    /// `Y_bt K`, and the bow's admittance with the finger on.
+    fn refresh_touch_gain(&mut self) {
+        let c = if self.touch_position.is_some() {
+            self.touch_damping
+        } else {
+            0.0
+        };
+        let bc = &mut self.bow_coupling;
+        let y_tt = bc.y_tt;
+        // K = c (I + c Y_tt)⁻¹.
+        let m = [
+            [1.0 + c * y_tt[0][0], c * y_tt[0][1]],
+            [c * y_tt[1][0], 1.0 + c * y_tt[1][1]],
+        ];
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let k = [
+            [c * m[1][1] / det, -c * m[0][1] / det],
+            [-c * m[1][0] / det, c * m[0][0] / det],
+        ];
+        let mul = |a: [[f64; 2]; 2], b: [[f64; 2]; 2]| {
+            [0, 1].map(|i| [0, 1].map(|j| a[i][0] * b[0][j] + a[i][1] * b[1][j]))
+        };
+        let bt_k = mul(bc.y_bt, k);
+        let through = mul(bt_k, bc.touch_from_bow);
+        bc.touch_gain = k;
+        bc.bow_from_touch_gain = bt_k;
+        bc.y = [0, 1].map(|i| [0, 1].map(|j| bc.y_free[i][j] - through[i][j]));
     }
 
     /// Replaces the friction constants (clamped to a physical range).
@@ -855,6 +990,7 @@ impl Coupled {
         let plane = |s: usize, bs: &[usize; 2]| (0..2).find(|&b| bs[b] == s);
         // Free accelerations of every subsystem; the pressing force and a finger's pull are
         // known, so they are part of the bowed segments' free response.
+        let touching = self.touching();
         let mut pred = [Predicted::default(); MAX_ROWS / 2];
         for (s, (sg, t)) in self
             .segments
@@ -862,12 +998,17 @@ impl Coupled {
             .zip(self.seg_free.iter_mut())
             .enumerate()
         {
-            let load = plane(s, &self.bow_segments).map(|b| BowLoad {
+            let b = plane(s, &self.bow_segments);
+            let load = b.map(|b| BowLoad {
                 shape: &self.bow_shape[b],
                 force: normal[b] * f_b + along[b] * self.pluck,
                 p: self.bow_p[b],
             });
-            pred[s] = sg.predict(load, t, self.isa);
+            let touch = b.filter(|_| touching).map(|b| PointShape {
+                shape: &self.touch_shape[b],
+                p: self.touch_p[b],
+            });
+            pred[s] = sg.predict(load, touch, t, self.isa);
         }
         // Free constraint violation d = u_free - w_free, and the bow's coupling e.
         let nr = self.rows.len();
@@ -898,14 +1039,26 @@ impl Coupled {
         let c_lam_d: f64 = (0..2)
             .map(|b| along[b] * (0..nr).map(|i| bc.c[b][i] * lam_d[i]).sum::<f64>())
             .sum();
-        let v_free = v0 + c_lam_d;
+        let mut v_free = v0 + c_lam_d;
+        // The touched point's free velocity on each plane, and what the finger's damping of
+        // it takes from the bow's.
+        let mut touch_free = [0.0f64; 2];
+        if touching {
+            for (b, v) in touch_free.iter_mut().enumerate() {
+                let from_lambda: f64 = (0..nr).map(|i| bc.touch_c[b][i] * lam_d[i]).sum();
+                *v = pred[self.bow_segments[b]].touch_velocity + from_lambda;
+            }
+            for b in 0..2 {
+                let gk = bc.bow_from_touch_gain[b];
+                v_free -= along[b] * (gk[0] * touch_free[0] + gk[1] * touch_free[1]);
+            }
+        }
         // Bow-point velocity along ŷ per newton on each plane: the segment's own
-        // admittance less what the interface takes back.
+        // admittance less what the interface and a touching finger take back.
         let mut y_along = [0.0; 2];
         for b in 0..2 {
             for b2 in 0..2 {
-                let own = if b == b2 { bc.y_bb[b] } else { 0.0 };
-                y_along[b2] += along[b] * (own - bc.q[b][b2]);
+                y_along[b2] += along[b] * bc.y[b][b2];
             }
         }
         let ContactForce {
@@ -915,9 +1068,22 @@ impl Coupled {
         } = self
             .contact
             .solve(&self.law, v_free, y_along, along, speed, f_b);
+        // The finger's force on each plane, F_t = -K (v_t,free + Y_tb f).
+        let mut touch_force = [0.0f64; 2];
+        if touching {
+            let (k, y_tb) = (bc.touch_gain, bc.touch_from_bow);
+            let v_t =
+                [0, 1].map(|t| touch_free[t] + y_tb[t][0] * applied[0] + y_tb[t][1] * applied[1]);
+            touch_force = [0, 1].map(|t| -(k[t][0] * v_t[0] + k[t][1] * v_t[1]));
+        }
         let mut lambda = [0.0f64; MAX_ROWS];
         for i in 0..nr {
             lambda[i] = lam_d[i] - bc.w[0][i] * applied[0] - bc.w[1][i] * applied[1];
+        }
+        if touching {
+            for i in 0..nr {
+                lambda[i] -= bc.touch_w[0][i] * touch_force[0] + bc.touch_w[1][i] * touch_force[1];
+            }
         }
         // The accelerations will hold `applied`, not the force f_N: the excess moves only
         // them, by M⁻¹ b, and the rigid rows' reactions. Taking it out leaves the state that
@@ -938,7 +1104,14 @@ impl Coupled {
                 inertial: &self.bow_inertial[b],
                 excess: excess[b],
             });
-            let out = sg.advance(&pred[s], t, ends[s], commit, self.isa);
+            let touch = b.filter(|_| touching).map(|b| {
+                let shape = PointShape {
+                    shape: &self.touch_shape[b],
+                    p: self.touch_p[b],
+                };
+                (shape, touch_force[b])
+            });
+            let out = sg.advance(&pred[s], t, ends[s], commit, touch, self.isa);
             if let Some(b) = b {
                 at_bow[b] = out;
             }

@@ -42,6 +42,20 @@ pub const MAX_PRESS_CENTS: f64 = 200.0;
 /// Largest pull a finger gives a string (N): at the bow point of the open string it
 /// displaces it by a few millimetres.
 pub const MAX_PLUCK: f64 = 10.0;
+/// The natural harmonics a light finger plays: partial n, touched at 1/n of the open string
+/// from the nut.
+pub const HARMONICS: std::ops::RangeInclusive<u8> = 2..=6;
+/// A light finger's damping on each transverse plane, in the string's wave impedances
+/// `Z₀ = √(T μ)`: a point damper of `2 Z₀` absorbs the largest share of a wave passing it
+/// (half; `4 c Z₀/(c + 2 Z₀)²`), so the partials with no node there die fastest.
+pub const TOUCH_IMPEDANCES: f64 = 2.0;
+/// Most a harmonic's bow stands from the bridge, as a share of the loop's length.
+pub const HARMONIC_BETA: f64 = 0.18;
+/// Share of the set bow force a harmonic is played with.
+pub const HARMONIC_FORCE_SHARE: f64 = 0.5;
+/// A light finger lands on (or leaves) the string over this long (s): its damping ramps, so
+/// a ringing string meets no step of force.
+const TOUCH_SECONDS: f64 = 0.005;
 
 /// The finger's pressure as placed: within its range, none on an open string, and stepped in
 /// tenths of a cent so a held pressure does not refresh the interface at every tick.
@@ -94,6 +108,31 @@ pub fn played_bow(
     )
 }
 
+/// The bow on a natural harmonic whose loops are `loop_length` long (the open length over
+/// the partial's number), set at `position` from the bridge: (the position, kept within
+/// [`HARMONIC_BETA`] of the loop, and the share of the set force, [`HARMONIC_FORCE_SHARE`]),
+/// each as given where `as_given` says. The harmonic's Helmholtz motion lives in the loop at
+/// the bridge, so Schelleng's β is the bow's distance over the loop's length; and the finger
+/// that selects it also drains the partials with no node under it, which raises the least
+/// force that keeps one slip a period above a stopped string's of the loop's length (at a
+/// quarter of the open force, the inner string's fourth harmonic does not speak).
+pub fn harmonic_bow(position: f64, loop_length: f64, as_given: BowAsGiven) -> (f64, f64) {
+    let placed = if as_given.position {
+        position
+    } else {
+        position.min(HARMONIC_BETA * loop_length)
+    };
+    let force_scale = if as_given.force {
+        1.0
+    } else {
+        HARMONIC_FORCE_SHARE
+    };
+    (
+        placed.clamp(1e-3, (loop_length - FINGER_CLEARANCE).max(1e-3)),
+        force_scale,
+    )
+}
+
 /// What the player does at one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gesture {
@@ -119,6 +158,10 @@ pub struct Gesture {
     /// A finger's pull on the bowed string at the bow point along the bowing direction
     /// (N); its release plucks the string. Zero when bowing.
     pub pluck: f64,
+    /// A natural harmonic: a light finger touches the bowed string, open, at 1/n of its
+    /// length from the nut (n in [`HARMONICS`]; `pitch_hz` is then not used), and the bow
+    /// plays the loop nearest the bridge ([`harmonic_bow`]). `None`: no light finger.
+    pub harmonic: Option<u8>,
 }
 
 impl Gesture {
@@ -140,6 +183,7 @@ impl Gesture {
             mics: MicPair::default(),
             press_cents: 0.0,
             pluck: 0.0,
+            harmonic: None,
         }
     }
 }
@@ -187,6 +231,12 @@ pub struct Instrument {
     set_finger_hz: Option<Option<f64>>,
     /// The finger's pressure last placed (cents; zero on an open string).
     set_press: f64,
+    /// The natural harmonic a light finger touches, as last placed (it stays placed while
+    /// its damping fades out), and that damping now as a share of its full strength.
+    set_harmonic: Option<u8>,
+    touch_share: f64,
+    /// Control ticks a light finger takes to land or leave.
+    touch_ticks: usize,
     law: FrictionLaw,
     /// Share of the gesture's bow force the player uses at the current sounding length
     /// ([`bow_force_scale`]).
@@ -280,6 +330,10 @@ impl Instrument {
             set_position: g.bow_position,
             set_finger_hz: None,
             set_press: 0.0,
+            set_harmonic: None,
+            touch_share: 0.0,
+            touch_ticks: ((TOUCH_SECONDS * sample_rate / CONTROL_INTERVAL as f64).ceil() as usize)
+                .max(1),
             law: g.law,
             force_scale: 1.0,
             counter: 0,
@@ -356,9 +410,16 @@ impl Instrument {
         (peg * self.length_times_hz[string.index()] / hz).min(open)
     }
 
-    /// Applies the pegs, the finger and the bow of `g` to one voice, with one refresh of
-    /// its interface solve.
-    fn place(&mut self, voice: usize, g: &Gesture, finger_hz: Option<f64>, press: f64) {
+    /// Applies the pegs, the finger (stopping, or touching for `harmonic`) and the bow of
+    /// `g` to one voice, with one refresh of its interface solve.
+    fn place(
+        &mut self,
+        voice: usize,
+        g: &Gesture,
+        finger_hz: Option<f64>,
+        press: f64,
+        harmonic: Option<u8>,
+    ) {
         let mut tension = [0, 1].map(|i| {
             let ratio = (self.set_peg[i] / 1200.0).exp2();
             self.nominal_tension[i] * ratio * ratio
@@ -370,12 +431,16 @@ impl Instrument {
             Some(hz) => self.finger_length(g.string, hz),
             None => self.open_length[g.string.index()],
         };
-        let (bow_position, force_scale) = played_bow(
-            g.bow_position,
-            length,
-            self.open_length[g.string.index()],
-            self.bow_as_given,
-        );
+        let (bow_position, force_scale) = match harmonic {
+            Some(n) => harmonic_bow(g.bow_position, length / f64::from(n), self.bow_as_given),
+            None => played_bow(
+                g.bow_position,
+                length,
+                self.open_length[g.string.index()],
+                self.bow_as_given,
+            ),
+        };
+        let touch = harmonic.map(|n| length * (1.0 - 1.0 / f64::from(n)));
         // The finger has left the other string: it sounds open.
         let mut lengths = self.open_length;
         lengths[g.string.index()] = length;
@@ -385,6 +450,7 @@ impl Instrument {
             length: lengths,
             bowed: g.string,
             bow_position,
+            touch,
         });
         strings.set_law(g.law);
         self.force_scale = force_scale;
@@ -491,15 +557,24 @@ impl Instrument {
             self.ear.restart();
             self.counter = 0;
         }
+        // A light finger leaves the string open.
+        let harmonic = g.harmonic.filter(|n| HARMONICS.contains(n));
         // An open string is tuned by its peg: the ear's correction goes to its tension.
-        let open = g.pitch_hz <= self.open_limit_hz[g.string.index()];
+        let open = harmonic.is_some() || g.pitch_hz <= self.open_limit_hz[g.string.index()];
         if self.counter == 0 {
             self.ear
                 .move_hand(g.string, g.pitch_hz, open, CONTROL_INTERVAL);
             let finger_hz = (!open).then(|| self.ear.finger_hz(g.string, g.pitch_hz));
             let press = pressed_cents(g.press_cents, open);
             let pegs = StringId::BOTH.map(|st| self.ear.peg_cents(st));
-            let changed = g.string != self.set_string
+            // A light finger lifting stays where it was until its damping has faded, unless
+            // a finger now stops the string.
+            if !open {
+                self.touch_share = 0.0;
+            }
+            let touched = harmonic.or(self.set_harmonic.filter(|_| self.touch_share > 0.0));
+            let changed = touched != self.set_harmonic
+                || g.string != self.set_string
                 || g.bow_position != self.set_position
                 || self.set_finger_hz != Some(finger_hz)
                 || press != self.set_press
@@ -512,17 +587,19 @@ impl Instrument {
                 }
                 // One refresh a voice: the voice switched to is placed once, the one fading
                 // out only when the player moves, not at every tick of the fade.
-                self.place(self.active, g, finger_hz, press);
+                self.place(self.active, g, finger_hz, press, touched);
                 if let Some((old, _)) = self.fading.filter(|_| changed) {
-                    self.place(old, g, finger_hz, press);
+                    self.place(old, g, finger_hz, press, touched);
                 }
                 self.unplaced = false;
                 self.set_string = g.string;
                 self.set_position = g.bow_position;
                 self.set_finger_hz = Some(finger_hz);
                 self.set_press = press;
+                self.set_harmonic = touched;
                 self.law = g.law;
             }
+            self.ramp_touch(harmonic.is_some());
         }
         self.counter = (self.counter + 1) % CONTROL_INTERVAL;
         // A voice fading in starts at rest: its bow comes in with the fade, as a stroke's
@@ -544,14 +621,17 @@ impl Instrument {
             None => played,
         };
         let mut out = self.sound(self.active, bow, pluck);
-        // The ear expects the pitch the pressure raises; it corrects only the finger.
-        self.ear.listen(
-            g.string,
-            g.pitch_hz * (self.set_press / 1200.0).exp2(),
-            force > 0.0 && self.voices[self.active].strings().slipping(),
-            open,
-            force,
-        );
+        // The ear expects the pitch the pressure raises; it corrects only the finger. A
+        // harmonic's pitch is the open string's partial, which no finger corrects.
+        if self.set_harmonic.is_none() {
+            self.ear.listen(
+                g.string,
+                g.pitch_hz * (self.set_press / 1200.0).exp2(),
+                force > 0.0 && self.voices[self.active].strings().slipping(),
+                open,
+                force,
+            );
+        }
         if let Some((old, left)) = self.fading {
             let w = left as f64 / self.fade_len.max(1) as f64;
             let faded = self.sound(old, played, pluck);
@@ -568,6 +648,24 @@ impl Instrument {
         }
         self.watch_silence(out, touched);
         out
+    }
+
+    /// Moves a light finger's damping one control tick towards full (`on`) or none, on the
+    /// sounding voice and the one fading out.
+    fn ramp_touch(&mut self, on: bool) {
+        let step = 1.0 / self.touch_ticks as f64;
+        self.touch_share = if on {
+            (self.touch_share + step).min(1.0)
+        } else {
+            (self.touch_share - step).max(0.0)
+        };
+        let share = self.touch_share;
+        let voices = [Some(self.active), self.fading.map(|(old, _)| old)];
+        for v in voices.into_iter().flatten() {
+            let strings = self.voices[v].strings_mut();
+            let full = TOUCH_IMPEDANCES * strings.bowed_impedance();
+            strings.set_touch_damping(share * full);
+        }
     }
 
     /// One sample of voice `v` as the instrument outputs it (left, right), at the outputs'
@@ -621,6 +719,11 @@ impl Instrument {
         self.counter = 0;
         self.set_finger_hz = None;
         self.set_press = 0.0;
+        self.set_harmonic = None;
+        self.touch_share = 0.0;
+        self.voices
+            .iter_mut()
+            .for_each(|v| v.strings_mut().set_touch_damping(0.0));
         self.set_peg = [0.0; 2];
         self.force_scale = 1.0;
     }

@@ -9,7 +9,7 @@
 
 use crate::engine::bow::BowInput;
 use crate::engine::friction::FrictionLaw;
-use crate::engine::instrument::{Gesture, Instrument};
+use crate::engine::instrument::{Gesture, HARMONICS, Instrument};
 use crate::engine::output::{MicPair, Output};
 use crate::engine::technique::{
     Keyswitch, SlideKind, Technique, TremoloSync, VibratoKind, keyswitch, pluck_force,
@@ -260,6 +260,9 @@ pub struct Performer {
     glide_kind: SlideKind,
     /// A pluck under way: seconds into it and its largest pull (N).
     pluck: Option<(f64, f64)>,
+    /// The natural harmonic the light finger touches, if one does: it stays on the string
+    /// after the note's release, as the harmonic rings, until the next note.
+    harmonic: Option<u8>,
 }
 
 impl Performer {
@@ -294,6 +297,7 @@ impl Performer {
             strokes: 0.0,
             glide_kind: SlideKind::Even,
             pluck: None,
+            harmonic: None,
         }
     }
 
@@ -322,6 +326,23 @@ impl Performer {
         }
     }
 
+    /// The natural harmonic sounding `hz`: the string (of those `c.string` allows) and the
+    /// partial whose pitch, `n` times the open string's, is within half a semitone of it,
+    /// the lowest partial first (it speaks most easily).
+    fn pick_harmonic(hz: f64, c: &Controls, inst: &Instrument) -> Option<(StringId, u8)> {
+        let strings: &[StringId] = match c.string {
+            StringChoice::Inner => &[StringId::Inner],
+            StringChoice::Outer => &[StringId::Outer],
+            StringChoice::Auto => &StringId::BOTH,
+        };
+        HARMONICS
+            .flat_map(|n| strings.iter().map(move |&st| (st, n)))
+            .find(|&(st, n)| {
+                let partial = f64::from(n) * inst.open_hz(st);
+                hz <= partial * HALF_SEMITONE && hz * HALF_SEMITONE >= partial
+            })
+    }
+
     fn tuned(&self, key: u8, hz: f64) -> f64 {
         hz * (self.tuning[key as usize & 127] / 12.0).exp2()
     }
@@ -344,7 +365,15 @@ impl Performer {
                     && technique != Technique::Pizzicato;
                 self.push(key, hz);
                 let hz = self.tuned(key, hz);
-                let string = self.pick_string(hz, c, inst, legato);
+                let harmonic = match technique {
+                    Technique::Harmonic => Self::pick_harmonic(hz, c, inst),
+                    _ => None,
+                };
+                self.harmonic = harmonic.map(|(_, n)| n);
+                let string = match harmonic {
+                    Some((st, _)) => st,
+                    None => self.pick_string(hz, c, inst, legato),
+                };
                 let changes_string = string != self.string;
                 self.string = string;
                 if legato && !changes_string {
@@ -385,6 +414,12 @@ impl Performer {
                 } else if was_top && self.playing != Technique::Pizzicato {
                     let (k, hz) = self.held[self.held_len - 1];
                     let hz = self.tuned(k, hz);
+                    if self.playing == Technique::Harmonic
+                        && let Some((st, n)) = Self::pick_harmonic(hz, c, inst)
+                        && st == self.string
+                    {
+                        self.harmonic = Some(n);
+                    }
                     self.glide_to(hz, c.portamento, c);
                 }
             }
@@ -560,6 +595,7 @@ impl Performer {
             mics: c.mics,
             press_cents,
             pluck,
+            harmonic: self.harmonic,
         }
     }
 
@@ -569,6 +605,7 @@ impl Performer {
         self.stroke = Stroke::Off;
         self.glide_time = 0.0;
         self.pluck = None;
+        self.harmonic = None;
     }
 }
 

@@ -133,17 +133,28 @@ pub struct BowCommit<'a> {
     pub excess: f64,
 }
 
+/// A point of a segment where a force will act whose size is found in the step (a light
+/// finger's damping): its generalised shape `g` and `Segment::end_projection(g)`.
+#[derive(Clone, Copy, Debug)]
+pub struct PointShape<'a> {
+    pub shape: &'a [f64],
+    pub p: [f64; 2],
+}
+
 /// What [`Segment::predict`] leaves for [`Segment::advance`]: the end coordinates' reduced
-/// right-hand side and their free accelerations, and the bow point's free velocity.
+/// right-hand side and their free accelerations, and the free velocities of the bow point
+/// and of the touched point.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Predicted {
     rc: [f64; 2],
     pub ac: [f64; 2],
     pub bow_velocity: f64,
+    pub touch_velocity: f64,
 }
 
 /// The sine-mode loop of [`Segment::predict`]: writes `t = S_nn⁻¹ r` and returns
-/// `[Σ m_end₀ t, Σ m_end₁ t, Σ g (v + h/2 (a + t))]` (the last only with a bow).
+/// `[Σ m_end₀ t, Σ m_end₁ t, Σ g (v + h/2 (a + t)), Σ g_t (v + h/2 (a + t))]` (the third
+/// only with a bow, the last only with a touched point of shape `g_t`).
 struct PredictPass<'a> {
     h: f64,
     x: &'a [f64],
@@ -156,6 +167,7 @@ struct PredictPass<'a> {
     m1: &'a [f64],
     g: Option<&'a [f64]>,
     force: f64,
+    touch: Option<&'a [f64]>,
     t: &'a mut [f64],
 }
 
@@ -163,7 +175,7 @@ impl PredictPass<'_> {
     /// Mode `j`'s share, in plain scalar arithmetic (the reference, and the vector
     /// kernels' remainder).
     #[inline(always)]
-    fn scalar_mode(&mut self, j: usize, sums: &mut [f64; 3]) {
+    fn scalar_mode(&mut self, j: usize, sums: &mut [f64; 4]) {
         let (h2, hh) = (0.5 * self.h, 0.25 * self.h * self.h);
         let (x, v, a) = (self.x[j], self.v[j], self.a[j]);
         let vp = v + h2 * a;
@@ -179,14 +191,17 @@ impl PredictPass<'_> {
         if let Some(g) = self.g {
             sums[2] += g[j] * (v + h2 * (a + tj));
         }
+        if let Some(g) = self.touch {
+            sums[3] += g[j] * (v + h2 * (a + tj));
+        }
     }
 
     /// The plain scalar loop: the reference and the baseline-x86-64 path.
-    fn scalar(mut self) -> [f64; 3] {
+    fn scalar(mut self) -> [f64; 4] {
         // Two partial sums each: one chain of additions is latency-bound. Two named arrays,
         // not one indexed by `j & 1`, which would live in memory and chain every mode
         // through a store and a load.
-        let (mut even, mut odd) = ([0.0f64; 3], [0.0f64; 3]);
+        let (mut even, mut odd) = ([0.0f64; 4], [0.0f64; 4]);
         let n = self.x.len();
         for j in (0..n - n % 2).step_by(2) {
             self.scalar_mode(j, &mut even);
@@ -195,15 +210,20 @@ impl PredictPass<'_> {
         if n % 2 == 1 {
             self.scalar_mode(n - 1, &mut even);
         }
-        [even[0] + odd[0], even[1] + odd[1], even[2] + odd[2]]
+        [
+            even[0] + odd[0],
+            even[1] + odd[1],
+            even[2] + odd[2],
+            even[3] + odd[3],
+        ]
     }
 }
 
 impl WithSimd for PredictPass<'_> {
-    type Output = [f64; 3];
+    type Output = [f64; 4];
 
     #[inline(always)]
-    fn with_simd<S: Simd>(mut self, simd: S) -> [f64; 3] {
+    fn with_simd<S: Simd>(mut self, simd: S) -> [f64; 4] {
         let h = self.h;
         let (sh, sh2, shh) = (
             simd.splat_f64s(h),
@@ -229,12 +249,13 @@ impl WithSimd for PredictPass<'_> {
             &m1[..nv],
         );
         let zero = simd.splat_f64s(0.0);
-        let (mut r0, mut r1, mut vel) = (zero, zero, zero);
+        let (mut r0, mut r1, mut vel, mut touch_vel) = (zero, zero, zero, zero);
         let force = simd.splat_f64s(self.force);
         {
             let (t, _) = S::as_mut_simd_f64s(self.t);
             let t = &mut t[..nv];
             let g = self.g.map(|g| &S::as_simd_f64s(g).0[..nv]);
+            let touch = self.touch.map(|g| &S::as_simd_f64s(g).0[..nv]);
             for j in 0..nv {
                 let vp = simd.mul_add_e_f64s(sh2, a[j], v[j]);
                 let xp = simd.mul_add_e_f64s(shh, a[j], simd.mul_add_e_f64s(sh, v[j], x[j]));
@@ -251,12 +272,17 @@ impl WithSimd for PredictPass<'_> {
                     let w = simd.mul_add_e_f64s(sh2, simd.add_f64s(a[j], tj), v[j]);
                     vel = simd.mul_add_e_f64s(g[j], w, vel);
                 }
+                if let Some(g) = touch {
+                    let w = simd.mul_add_e_f64s(sh2, simd.add_f64s(a[j], tj), v[j]);
+                    touch_vel = simd.mul_add_e_f64s(g[j], w, touch_vel);
+                }
             }
         }
         let mut sums = [
             simd.reduce_sum_f64s(r0),
             simd.reduce_sum_f64s(r1),
             simd.reduce_sum_f64s(vel),
+            simd.reduce_sum_f64s(touch_vel),
         ];
         let done = nv * (std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>());
         for j in done..self.x.len() {
@@ -267,8 +293,9 @@ impl WithSimd for PredictPass<'_> {
 }
 
 /// The sine-mode loop of [`Segment::advance`]: finishes the accelerations with the end
-/// accelerations `acc` and the bow's further force, advances the state, takes the excess
-/// out, and returns `[Σ g x, Σ g v]` at the new sample (with a bow).
+/// accelerations `acc`, the bow's further force and a touched point's force, advances the
+/// state, takes the excess out, and returns `[Σ g x, Σ g v]` at the new sample (with a
+/// bow).
 struct AdvancePass<'a> {
     h: f64,
     acc: [f64; 2],
@@ -278,6 +305,8 @@ struct AdvancePass<'a> {
     t: &'a [f64],
     /// Bow shape, its inertial response, the further force and the excess.
     bow: Option<(&'a [f64], &'a [f64], f64, f64)>,
+    /// A touched point's shape and force.
+    touch: Option<(&'a [f64], f64)>,
     x: &'a mut [f64],
     v: &'a mut [f64],
     a: &'a mut [f64],
@@ -287,7 +316,10 @@ impl AdvancePass<'_> {
     #[inline(always)]
     fn scalar_mode(&mut self, j: usize, sums: &mut [f64; 2]) {
         let (h, h2, hh) = (self.h, 0.5 * self.h, 0.25 * self.h * self.h);
-        let coupling = self.m0[j] * self.acc[0] + self.m1[j] * self.acc[1];
+        let mut coupling = self.m0[j] * self.acc[0] + self.m1[j] * self.acc[1];
+        if let Some((g, f)) = self.touch {
+            coupling -= f * g[j];
+        }
         let a_new = match self.bow {
             Some((g, _, f, _)) => self.t[j] + self.s_inv[j] * (f * g[j] - coupling),
             None => self.t[j] - self.s_inv[j] * coupling,
@@ -355,6 +387,9 @@ impl WithSimd for AdvancePass<'_> {
                 &mut v[..nv],
                 &mut a[..nv],
             );
+            let touch = self
+                .touch
+                .map(|(g, f)| (&S::as_simd_f64s(g).0[..nv], simd.splat_f64s(f)));
             let bow = self.bow.map(|(g, bi, f, ex)| {
                 (
                     &S::as_simd_f64s(g).0[..nv],
@@ -364,7 +399,10 @@ impl WithSimd for AdvancePass<'_> {
                 )
             });
             for j in 0..nv {
-                let coupling = simd.mul_add_e_f64s(m0[j], acc0, simd.mul_f64s(m1[j], acc1));
+                let mut coupling = simd.mul_add_e_f64s(m0[j], acc0, simd.mul_f64s(m1[j], acc1));
+                if let Some((g, f)) = touch {
+                    coupling = simd.sub_f64s(coupling, simd.mul_f64s(f, g[j]));
+                }
                 let a_new = match bow {
                     Some((g, _, f, _)) => simd.mul_add_e_f64s(
                         s_inv[j],
@@ -728,10 +766,17 @@ impl Segment {
     /// First pass of the fused step: the free (force-free but for `bow`'s known force)
     /// accelerations, written into `t` as `S_nn⁻¹ r` on the sine modes (the second pass
     /// finishes them), and the end coordinates' reduced right-hand side and free
-    /// accelerations. With a bow, also its point's free velocity at the new sample.
+    /// accelerations. With a bow, also its point's free velocity at the new sample, and
+    /// with a touched point, that point's.
     /// One pass over the modes; [`free_rhs`](Self::free_rhs) then [`solve`](Self::solve)
     /// give the same accelerations in three.
-    pub fn predict(&self, bow: Option<BowLoad>, t: &mut [f64], isa: Isa) -> Predicted {
+    pub fn predict(
+        &self,
+        bow: Option<BowLoad>,
+        touch: Option<PointShape>,
+        t: &mut [f64],
+        isa: Isa,
+    ) -> Predicted {
         let (n, h) = (self.modes(), self.h);
         let m = self.stepped;
         let (h2, hh) = (0.5 * h, 0.25 * h * h);
@@ -751,9 +796,11 @@ impl Segment {
             m1: &self.m_end_by[1][..m],
             g: g.map(|g| &g[..m]),
             force,
+            touch: touch.map(|p| &p.shape[..m]),
             t: &mut t[..m],
         };
-        let [sum0, sum1, vel_sum] = Self::short_scalar(isa, n).dispatch(pass, PredictPass::scalar);
+        let [sum0, sum1, vel_sum, touch_sum] =
+            Self::short_scalar(isa, n).dispatch(pass, PredictPass::scalar);
         let xp = |j: usize| self.x[n + j] + h * self.v[n + j] + hh * self.a[n + j];
         let vp = |j: usize| self.v[n + j] + h2 * self.a[n + j];
         let (x0, x1, v0, v1) = (xp(0), xp(1), vp(0), vp(1));
@@ -771,21 +818,21 @@ impl Segment {
         let ac = self.head_solve(rc);
         t[n] = ac[0];
         t[n + 1] = ac[1];
-        let bow_velocity = match bow {
-            Some(b) => {
-                let g = &b.shape[..n + 2];
-                let mut vel = vel_sum - h2 * (b.p[0] * ac[0] + b.p[1] * ac[1]);
-                for e in 0..2 {
-                    vel += g[n + e] * (self.v[n + e] + h2 * (self.a[n + e] + ac[e]));
-                }
-                vel
+        // The sine modes' share less what the end accelerations take back through them,
+        // plus the ends' own motion.
+        let point_velocity = |shape: &[f64], p: [f64; 2], sum: f64| {
+            let g = &shape[..n + 2];
+            let mut vel = sum - h2 * (p[0] * ac[0] + p[1] * ac[1]);
+            for e in 0..2 {
+                vel += g[n + e] * (self.v[n + e] + h2 * (self.a[n + e] + ac[e]));
             }
-            None => 0.0,
+            vel
         };
         Predicted {
             rc,
             ac,
-            bow_velocity,
+            bow_velocity: bow.map_or(0.0, |b| point_velocity(b.shape, b.p, vel_sum)),
+            touch_velocity: touch.map_or(0.0, |p| point_velocity(p.shape, p.p, touch_sum)),
         }
     }
 
@@ -825,8 +872,9 @@ impl Segment {
     }
 
     /// Second pass of the fused step: finishes the accelerations of [`predict`]
-    /// (`pred`, `t`) under the end forces `ends` (the constraint rows' λ) and `bow`'s further
-    /// force, advances the state as [`commit`](Self::commit) does, and takes `bow.excess`
+    /// (`pred`, `t`) under the end forces `ends` (the constraint rows' λ), `bow`'s further
+    /// force and the force on the touched point (its shape and size, N), advances the state
+    /// as [`commit`](Self::commit) does, and takes `bow.excess`
     /// times `bow.inertial` out of the stored accelerations. Returns the bow point's
     /// displacement and velocity at the new sample (zero without a bow).
     ///
@@ -837,6 +885,7 @@ impl Segment {
         t: &[f64],
         ends: [f64; 2],
         bow: Option<BowCommit>,
+        touch: Option<(PointShape, f64)>,
         isa: Isa,
     ) -> [f64; 2] {
         let (n, h) = (self.modes(), self.h);
@@ -847,6 +896,11 @@ impl Segment {
             let g = &b.shape[..n + 2];
             rc[0] += b.force * (g[n] - b.p[0]);
             rc[1] += b.force * (g[n + 1] - b.p[1]);
+        }
+        if let Some((p, f)) = &touch {
+            let g = &p.shape[..n + 2];
+            rc[0] += f * (g[n] - p.p[0]);
+            rc[1] += f * (g[n + 1] - p.p[1]);
         }
         let acc = self.head_solve(rc);
         let (x, x_ends) = self.x.split_at_mut(n);
@@ -861,6 +915,7 @@ impl Segment {
             m1: &self.m_end_by[1][..m],
             t: &t[..m],
             bow: bow.map(|b| (&b.shape[..m], &b.inertial[..m], b.force, b.excess)),
+            touch: touch.map(|(p, f)| (&p.shape[..m], f)),
             x,
             v,
             a,
@@ -1080,10 +1135,11 @@ mod tests {
 
     /// The fused two-pass step ([`Segment::predict`], [`Segment::advance`]) is the
     /// multi-pass one (free right-hand side, arrowhead solve, responses to the end and bow
-    /// forces added, commit, excess taken out) to rounding, with and without a bow.
+    /// forces added, commit, excess taken out) to rounding, with and without a bow and a
+    /// touched point.
     #[test]
     fn the_fused_step_equals_the_multi_pass_step() {
-        for bowed in [false, true] {
+        for (bowed, touched) in [(false, false), (true, false), (false, true), (true, true)] {
             let mut s = Segment::new(
                 paper_like_spec(),
                 0.387,
@@ -1106,6 +1162,10 @@ mod tests {
             let g = s.point_shape(0.04);
             let mut g_resp = g.clone();
             s.solve(&mut g_resp);
+            let g_touch = s.point_shape(0.2);
+            let mut touch_resp = g_touch.clone();
+            s.solve(&mut touch_resp);
+            let f_touch = -0.6;
             // M⁻¹ g: zero on the inert modes, as the bow's shape is.
             let inertial: Vec<f64> = (0..d)
                 .map(|i| {
@@ -1131,7 +1191,20 @@ mod tests {
             } else {
                 0.0
             };
+            let f_known = if bowed { f_pre } else { 0.0 };
+            let touch_ref: f64 = (0..d)
+                .map(|j| {
+                    g_touch[j]
+                        * (reference.v[j]
+                            + 0.5 * reference.h * (reference.a[j] + free[j] + f_known * g_resp[j]))
+                })
+                .sum();
             let mut acc = free.clone();
+            if touched {
+                for j in 0..d {
+                    acc[j] += f_touch * touch_resp[j];
+                }
+            }
             for e in 0..2 {
                 let mut r = vec![0.0; d];
                 r[d - 2 + e] = 1.0;
@@ -1159,7 +1232,12 @@ mod tests {
                 force: f_pre,
                 p,
             });
-            let pred = s.predict(load, &mut t, Isa::Scalar);
+            let p_touch = s.end_projection(&g_touch);
+            let touch = touched.then_some(PointShape {
+                shape: &g_touch,
+                p: p_touch,
+            });
+            let pred = s.predict(load, touch, &mut t, Isa::Scalar);
             let commit = bowed.then(|| BowCommit {
                 shape: &g,
                 force: f_more,
@@ -1167,10 +1245,21 @@ mod tests {
                 inertial: &inertial,
                 excess,
             });
-            let out = s.advance(&pred, &t, ends, commit, Isa::Scalar);
+            let out = s.advance(
+                &pred,
+                &t,
+                ends,
+                commit,
+                touch.map(|p| (p, f_touch)),
+                Isa::Scalar,
+            );
             let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-12 * scale;
             let scale = |v: &[f64]| v.iter().fold(1e-300f64, |m, x| m.max(x.abs()));
             assert!(close(pred.bow_velocity, v_ref, v_ref.abs().max(1e-300)));
+            if touched {
+                let v = pred.touch_velocity;
+                assert!(close(v, touch_ref, touch_ref.abs()), "{v} vs {touch_ref}");
+            }
             for (name, got, want) in [
                 ("x", &s.x, &reference.x),
                 ("v", &s.v, &reference.v),
@@ -1210,6 +1299,11 @@ mod tests {
         let mut reference = fast.clone();
         let g = fast.point_shape(0.05);
         let p = fast.end_projection(&g);
+        let g_touch = fast.point_shape(0.165);
+        let touch = PointShape {
+            p: fast.end_projection(&g_touch),
+            shape: &g_touch,
+        };
         let inertial: Vec<f64> = (0..d).map(|i| 0.1 * (i as f64).cos()).collect();
         let (mut t_fast, mut t_ref) = (vec![0.0; d], vec![0.0; d]);
         let mut peak = [1e-300f64; 3];
@@ -1225,7 +1319,7 @@ mod tests {
                     force: kick,
                     p,
                 };
-                let pred = seg.predict(Some(load), t, isa);
+                let pred = seg.predict(Some(load), Some(touch), t, isa);
                 // Ends held softly by springs on their own displacement.
                 let n = seg.modes();
                 let ends = [-1e3 * seg.x[n], -2e3 * seg.x[n + 1]];
@@ -1236,7 +1330,9 @@ mod tests {
                     inertial: &inertial,
                     excess: 1e-3 * pred.bow_velocity,
                 };
-                let out = seg.advance(&pred, t, ends, Some(commit), isa);
+                // A light damper on the touched point, explicit: weak enough to stay stable.
+                let touched = Some((touch, -0.01 * pred.touch_velocity));
+                let out = seg.advance(&pred, t, ends, Some(commit), touched, isa);
                 outs.push((pred.bow_velocity, out));
             }
             let ((vf, of), (vr, or)) = (outs[0], outs[1]);

@@ -16,6 +16,10 @@ pub enum Technique {
     Spiccato,
     /// The finger plucks the string; the bow is off.
     Pizzicato,
+    /// A natural harmonic: a light finger touches the open string at a node of the partial
+    /// that sounds the note (see [`crate::engine::instrument::HARMONICS`]); a note no
+    /// partial of either open string reaches plays arco.
+    Harmonic,
 }
 
 /// What the vibrato moves.
@@ -103,10 +107,11 @@ pub enum Keyswitch {
 
 /// The keyswitches, by MIDI key: C2 to B2, more than an octave below the inner string's
 /// open D4, so no played note is one.
-pub const KEYSWITCHES: [(u8, Keyswitch); 10] = [
+pub const KEYSWITCHES: [(u8, Keyswitch); 11] = [
     (36, Keyswitch::Technique(Technique::Arco)),
     (37, Keyswitch::Technique(Technique::Tremolo)),
     (38, Keyswitch::Technique(Technique::Trill)),
+    (39, Keyswitch::Technique(Technique::Harmonic)),
     (40, Keyswitch::Technique(Technique::Spiccato)),
     (41, Keyswitch::Technique(Technique::Pizzicato)),
     (43, Keyswitch::Vibrato(VibratoKind::Rolling)),

@@ -509,6 +509,7 @@ fn render_by_ear(
         output: Output::SkinVelocity,
         mics: MicPair::default(),
         press_cents: 0.0,
+        harmonic: None,
         pluck: 0.0,
     };
     let (along, _) = directions(s.bow_angle);

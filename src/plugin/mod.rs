@@ -152,6 +152,7 @@ pub fn controls_of(p: &ErhuParams, read: &impl ParamReader) -> Controls {
             TechniqueChoice::Trill => Technique::Trill,
             TechniqueChoice::Spiccato => Technique::Spiccato,
             TechniqueChoice::Pizzicato => Technique::Pizzicato,
+            TechniqueChoice::Harmonic => Technique::Harmonic,
         },
         vibrato_kind: match read.choice(&p.vibrato_kind) {
             VibratoChoice::Rolling => VibratoKind::Rolling,

@@ -72,6 +72,8 @@ pub enum TechniqueChoice {
     Spiccato,
     #[id = "pizzicato"]
     Pizzicato,
+    #[id = "harmonic"]
+    Harmonic,
 }
 
 /// What the vibrato moves (keyswitches G2, G#2).
