@@ -261,9 +261,10 @@ TECHNIQUES = [
     (40, 1.50, 1.51), (69, 1.52, 2.80),  # spiccato A4, 6 strokes/s
     (38, 3.00, 3.01), (71, 3.02, 4.30),  # trill B4 to C#5 (a tone), 12 notes/s
     (41, 4.50, 4.51), (69, 4.52, 4.60),  # pizzicato A4
-    (36, 6.00, 6.01), (69, 6.02, 7.00),  # back to arco
+    (39, 6.00, 6.01), (81, 6.02, 7.30),  # harmonic A5: the outer string touched at its middle
+    (36, 7.50, 7.51), (69, 7.52, 8.50),  # back to arco
 ]
-TECHNIQUES_DURATION = 7.5
+TECHNIQUES_DURATION = 9.0
 
 
 def technique_messages():
@@ -298,7 +299,8 @@ def check_techniques(bridge, host):
     """Each technique heard as the Rust tests measure it: tremolo's and spiccato's reversals
     at their rates (within 5%: the reversals' times are found to 10 ms), the trill's upper note as
     loud as the held one (within 10 dB), the pluck sounding after the bow is off and dying
-    away, and every sample finite and bounded."""
+    away, the harmonic at its pitch (within 5 cents) with the open string's fundamental 20 dB
+    below it, and every sample finite and bounded."""
     check(bool(np.all(np.isfinite(bridge))), f"{host}: techniques finite")
     check(float(np.max(np.abs(bridge))) < 8.0, f"{host}: techniques bounded ({np.max(np.abs(bridge)):.3f})")
     for (start, end), rate, name in [((0.3, 1.3), 12.0, "tremolo"), ((1.8, 2.8), 6.0, "spiccato")]:
@@ -311,6 +313,13 @@ def check_techniques(bridge, host):
     check(abs(ratio_db) < 10.0, f"{host}: the trill's upper note {ratio_db:+.1f} dB against the held one")
     early, late = rms(span(bridge, 4.65, 4.95)), rms(span(bridge, 5.5, 5.8))
     check(early > 1e-4 and late < early, f"{host}: the pluck sounds and dies away (rms {early:.2e}, then {late:.2e})")
+    harmonic = span(bridge, 6.5, 7.3)
+    f = pitch(harmonic, key_hz(81))
+    cents = 1200 * np.log2(f / key_hz(81))
+    lines = harmonic_levels(harmonic, key_hz(69), top=1.5 * key_hz(81))
+    below = 20 * np.log10(lines[1] / max(lines[0], 1e-300))
+    check(abs(cents) < 5.0, f"{host}: the harmonic sounds A5 ({f:.2} Hz, {cents:+.2f} cents)")
+    check(below > 20.0, f"{host}: the harmonic's open A4 is {below:.1f} dB below its A5")
 
 
 def test_techniques(vst3):
