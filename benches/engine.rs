@@ -10,7 +10,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use erhu::engine::bow::BowInput;
-use erhu::engine::coupled::{Coupled, CoupledSettings};
+use erhu::engine::coupled::{Coupled, CoupledSettings, Placement};
 use erhu::engine::friction::FrictionLaw;
 use erhu::engine::simd::{Isa, Simd, WithSimd};
 use erhu::modal::asset::{Medium, ModalAsset, ValidAsset};
@@ -63,15 +63,24 @@ fn coupled(c: &mut Criterion) {
     // are: its nut rows leave the body pass (12 rows of 16).
     let open = [asset.strings[0].length, asset.strings[1].length];
     let stopped = [open[0], open[1] * 2f64.powf(-2.0 / 12.0)];
-    // An octave up: the stopped string steps half its modes.
+    // An octave up: the stopped string steps half its modes. Last, the harmonic A5: the open
+    // string with a light finger at its middle (the touched point's extra sums).
     let octave = [open[0], open[1] * 0.5];
     for (body_max_hz, lengths, note) in [
         (f64::INFINITY, open, "open A4"),
         (10_000.0, open, "open A4"),
         (f64::INFINITY, stopped, "stopped B4"),
         (f64::INFINITY, octave, "stopped A5"),
+        (f64::INFINITY, open, "harmonic A5"),
     ] {
         let mut model = bowed(&asset, lengths, body_max_hz, Medium::Vacuum, &[]);
+        if note.starts_with("harmonic") {
+            model.place(&Placement {
+                touch: Some(0.5 * open[1]),
+                ..model.placement()
+            });
+            model.set_touch_damping(2.0 * model.bowed_impedance());
+        }
         for isa in [Isa::Scalar, Isa::detect()] {
             model.set_isa(isa);
             g.bench_function(
