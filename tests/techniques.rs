@@ -379,7 +379,8 @@ fn the_slides_keep_their_shapes() {
 /// themselves; a phrase that switches technique at every note has no click: within 20 ms
 /// of each switched note's start, no step from one sample to the next exceeds the largest
 /// step of the same technique's note played from silence with the parameter choosing it
-/// (its own attack and playing; measured, the switched onsets reach 0.46-0.94 of it).
+/// (its own attack and playing; measured, the switched onsets reach 0.32-0.997 of it: a pluck's
+/// largest step is its release, in both).
 #[test]
 fn keyswitches_switch_technique_without_a_click() {
     let c = controls();
@@ -424,7 +425,7 @@ fn keyswitches_switch_technique_without_a_click() {
         let own = largest_step(&alone);
         let t = 1.02 + i as f64;
         let onset = largest_step(span(&x, t - 0.02, t + 0.02));
-        eprintln!("switch {ks}: {:.2} of its own largest step", onset / own);
+        eprintln!("switch {ks}: {:.4} of its own largest step", onset / own);
         assert!(
             onset <= own,
             "switch {ks}: step {onset:.3e} against its own {own:.3e} ({:.2})",
@@ -438,9 +439,10 @@ fn keyswitches_switch_technique_without_a_click() {
 /// drains the rest, so the string sounds its n-th partial. Each string's open note is bowed
 /// first, so the ear tunes its peg as a player tunes before playing (the ear does not touch
 /// the harmonic itself: no finger can correct it); then the 2nd to 4th harmonics, each from
-/// a keyswitch. Bounds: pitch within 5 cents of the equal-tempered note (the 3rd harmonic
-/// is the just fifth, +2 cents of it), and the open string's fundamental at least 20 dB
-/// below the harmonic at the microphone.
+/// a keyswitch. Bounds: pitch within 5 cents of the partial's own, `n` times the open
+/// string's equal-tempered pitch (what a natural harmonic is: the 3rd is a just fifth, 2
+/// cents above the equal-tempered note, and no finger can move it), and the open string's
+/// fundamental at least 20 dB below the harmonic at the microphone.
 #[test]
 fn natural_harmonics_sound_their_partials() {
     let c = Controls::default();
@@ -465,9 +467,11 @@ fn natural_harmonics_sound_their_partials() {
             let (f, _) = pitch(tail, FS, f64::from(n) * f_open);
             let p = hann_power(tail, FS, &[f_open, f]);
             let below = 10.0 * (p[1] / p[0]).log10();
-            let off = cents(f, equal_tempered_hz(key));
+            let off = cents(f, f64::from(n) * f_open);
+            let tempered = cents(f, equal_tempered_hz(key));
             eprintln!(
-                "{string:?} harmonic {n}: {f:.2} Hz, {off:+.2} cents; fundamental {below:.1} dB below"
+                "{string:?} harmonic {n}: {f:.2} Hz, {off:+.2} cents ({tempered:+.2} from the \
+                 equal-tempered note); fundamental {below:.1} dB below"
             );
             assert!(
                 off.abs() <= 5.0,

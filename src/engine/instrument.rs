@@ -630,6 +630,7 @@ impl Instrument {
                 force > 0.0 && self.voices[self.active].strings().slipping(),
                 open,
                 force,
+                g.bow.speed,
             );
         }
         if let Some((old, left)) = self.fading {

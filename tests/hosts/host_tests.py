@@ -318,7 +318,7 @@ def check_techniques(bridge, host):
     cents = 1200 * np.log2(f / key_hz(81))
     lines = harmonic_levels(harmonic, key_hz(69), top=1.5 * key_hz(81))
     below = 20 * np.log10(lines[1] / max(lines[0], 1e-300))
-    check(abs(cents) < 5.0, f"{host}: the harmonic sounds A5 ({f:.2} Hz, {cents:+.2f} cents)")
+    check(abs(cents) < 5.0, f"{host}: the harmonic sounds A5 ({f:.2f} Hz, {cents:+.2f} cents)")
     check(below > 20.0, f"{host}: the harmonic's open A4 is {below:.1f} dB below its A5")
 
 
