@@ -379,8 +379,10 @@ fn the_slides_keep_their_shapes() {
 /// themselves; a phrase that switches technique at every note has no click: within 20 ms
 /// of each switched note's start, no step from one sample to the next exceeds the largest
 /// step of the same technique's note played from silence with the parameter choosing it
-/// (its own attack and playing; measured, the switched onsets reach 0.32-0.997 of it: a pluck's
-/// largest step is its release, in both).
+/// (its own attack and playing) plus the largest step of the string still ringing from the
+/// note before, over the 20 ms before the switch: the new note's motion adds to the ringing
+/// (a trill's first hammer and a pluck's release are their notes' largest steps, and land
+/// on it). Measured, the onsets reach 0.28-0.97 of that bound.
 #[test]
 fn keyswitches_switch_technique_without_a_click() {
     let c = controls();
@@ -422,14 +424,14 @@ fn keyswitches_switch_technique_without_a_click() {
             &[(0.0, on(*key, 0.7)), (0.96, Event::NoteOff { key: *key })],
             0.96,
         );
-        let own = largest_step(&alone);
         let t = 1.02 + i as f64;
+        let bound = largest_step(&alone) + largest_step(span(&x, t - 0.04, t - 0.02));
         let onset = largest_step(span(&x, t - 0.02, t + 0.02));
-        eprintln!("switch {ks}: {:.4} of its own largest step", onset / own);
+        eprintln!("switch {ks}: {:.3} of its bound", onset / bound);
         assert!(
-            onset <= own,
-            "switch {ks}: step {onset:.3e} against its own {own:.3e} ({:.2})",
-            onset / own
+            onset <= bound,
+            "switch {ks}: step {onset:.3e} against its own and the ringing's {bound:.3e} ({:.2})",
+            onset / bound
         );
     }
 }

@@ -162,6 +162,10 @@ pub struct Gesture {
     /// length from the nut (n in [`HARMONICS`]; `pitch_hz` is then not used), and the bow
     /// plays the loop nearest the bridge ([`harmonic_bow`]). `None`: no light finger.
     pub harmonic: Option<u8>,
+    /// Whether the player's ear corrects the finger and the pegs by what it hears: not
+    /// through short strokes (a tremolo's, a spiccato's), whose pitch is still settling from
+    /// each reversal (a tremolo heard as the open A4's pitch tunes its peg 13-15 cents sharp).
+    pub by_ear: bool,
 }
 
 impl Gesture {
@@ -184,6 +188,7 @@ impl Gesture {
             press_cents: 0.0,
             pluck: 0.0,
             harmonic: None,
+            by_ear: true,
         }
     }
 }
@@ -235,8 +240,8 @@ pub struct Instrument {
     /// its damping fades out), and that damping now as a share of its full strength.
     set_harmonic: Option<u8>,
     touch_share: f64,
-    /// Control ticks a light finger takes to land or leave.
-    touch_ticks: usize,
+    /// Samples a light finger takes to land or leave.
+    touch_samples: f64,
     law: FrictionLaw,
     /// Share of the gesture's bow force the player uses at the current sounding length
     /// ([`bow_force_scale`]).
@@ -332,8 +337,7 @@ impl Instrument {
             set_press: 0.0,
             set_harmonic: None,
             touch_share: 0.0,
-            touch_ticks: ((TOUCH_SECONDS * sample_rate / CONTROL_INTERVAL as f64).ceil() as usize)
-                .max(1),
+            touch_samples: (TOUCH_SECONDS * sample_rate).max(1.0),
             law: g.law,
             force_scale: 1.0,
             counter: 0,
@@ -599,8 +603,9 @@ impl Instrument {
                 self.set_harmonic = touched;
                 self.law = g.law;
             }
-            self.ramp_touch(harmonic.is_some());
         }
+        // The finger lands once it is placed, and leaves before it is lifted off.
+        self.ramp_touch(harmonic.is_some() && self.set_harmonic.is_some());
         self.counter = (self.counter + 1) % CONTROL_INTERVAL;
         // A voice fading in starts at rest: its bow comes in with the fade, as a stroke's
         // attack, not at full speed and force at once (an abrupt start's first slips would
@@ -623,14 +628,13 @@ impl Instrument {
         let mut out = self.sound(self.active, bow, pluck);
         // The ear expects the pitch the pressure raises; it corrects only the finger. A
         // harmonic's pitch is the open string's partial, which no finger corrects.
-        if self.set_harmonic.is_none() {
+        if self.set_harmonic.is_none() && g.by_ear {
             self.ear.listen(
                 g.string,
                 g.pitch_hz * (self.set_press / 1200.0).exp2(),
                 force > 0.0 && self.voices[self.active].strings().slipping(),
                 open,
                 force,
-                g.bow.speed,
             );
         }
         if let Some((old, left)) = self.fading {
@@ -651,10 +655,11 @@ impl Instrument {
         out
     }
 
-    /// Moves a light finger's damping one control tick towards full (`on`) or none, on the
-    /// sounding voice and the one fading out.
+    /// Moves a light finger's damping one sample towards full (`on`) or none, on the
+    /// sounding voice and the one fading out: sample by sample, since a ringing string's
+    /// velocity under the finger turns each step of damping into a step of force.
     fn ramp_touch(&mut self, on: bool) {
-        let step = 1.0 / self.touch_ticks as f64;
+        let step = 1.0 / self.touch_samples;
         self.touch_share = if on {
             (self.touch_share + step).min(1.0)
         } else {

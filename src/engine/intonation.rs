@@ -26,15 +26,11 @@ const MAX_CORRECTION_CENTS: f64 = 60.0;
 /// An interval between slip onsets counts as one period if within this fraction of the
 /// wanted period.
 const PERIOD_WINDOW: f64 = 0.1;
-/// Largest change of the bow force (or speed) over a window that is still heard as pitch,
-/// relative to its largest: the bowed pitch flattens with force by a few cents per newton,
-/// and a tremolo's bow, reversing a dozen times a second, sounds 13 cents flat on the open
-/// A4 (a peg tuned by it plays the next harmonic 9 cents sharp).
+/// Largest change of the bow force over a window that is still heard as pitch, relative
+/// to its largest force: the bowed pitch flattens with force by a few cents per newton.
 const STEADY_FORCE: f64 = 0.1;
 /// Shortest listening window (s).
 const MIN_WINDOW_SECONDS: f64 = 1024.0 / 48_000.0;
-/// Shortest window that tunes a peg (s).
-const PEG_WINDOW_SECONDS: f64 = 0.1;
 /// Share of a window's measured error corrected at once: converges within a few windows
 /// without overshoot (the plant is a pure gain: cents of finger give cents of pitch).
 const GAIN: f64 = 0.5;
@@ -69,8 +65,6 @@ pub struct Ear {
     wanted_samples: u64,
     /// Smallest and largest bow force over the window.
     force_range: (f64, f64),
-    /// Smallest and largest bow speed (absolute) over the window.
-    speed_range: (f64, f64),
     /// Whether the ear listens: off, it corrects nothing, and the finger and the pegs stay
     /// where the string's formula puts them (for measuring the model's own intonation).
     hearing: bool,
@@ -95,7 +89,6 @@ impl Ear {
             wanted_sum: 0.0,
             wanted_samples: 0,
             force_range: (f64::INFINITY, 0.0),
-            speed_range: (f64::INFINITY, 0.0),
             hearing: true,
             largest_applied: 0.0,
         }
@@ -154,7 +147,6 @@ impl Ear {
         self.wanted_sum = 0.0;
         self.wanted_samples = 0;
         self.force_range = (f64::INFINITY, 0.0);
-        self.speed_range = (f64::INFINITY, 0.0);
         self.was_slipping = false;
     }
 
@@ -194,9 +186,8 @@ impl Ear {
 
     /// Listens to one sample: whether the bow slips, the pitch wanted now, whether the
     /// string is open (heard errors go to its peg) or stopped (to the finger), and the bow
-    /// force and speed: a window over which either changed by more than [`STEADY_FORCE`]
-    /// of its largest (the attack's accent, the lift, a tremolo's reversals) is not heard
-    /// as the note's pitch, which moves with the bow.
+    /// force: a window over which it changed by more than [`STEADY_FORCE`] (the attack's
+    /// accent, the lift) is not heard as the note's pitch, which moves with the force.
     pub fn listen(
         &mut self,
         string: StringId,
@@ -204,7 +195,6 @@ impl Ear {
         slipping: bool,
         open: bool,
         bow_force: f64,
-        bow_speed: f64,
     ) {
         if !self.hearing {
             return;
@@ -217,9 +207,6 @@ impl Ear {
             self.wanted_samples += 1;
             let (lo, hi) = self.force_range;
             self.force_range = (lo.min(bow_force), hi.max(bow_force));
-            let (lo, hi) = self.speed_range;
-            let speed = bow_speed.abs();
-            self.speed_range = (lo.min(speed), hi.max(speed));
         }
         if !onset {
             return;
@@ -238,7 +225,6 @@ impl Ear {
             self.wanted_sum = 0.0;
             self.wanted_samples = 0;
             self.force_range = (f64::INFINITY, 0.0);
-            self.speed_range = (f64::INFINITY, 0.0);
             return;
         }
         self.periods += 1;
@@ -247,27 +233,16 @@ impl Ear {
         // keeps the quantisation of its mean period under 2 cents at A6 and under 0.2 cents
         // at D4. In time, not samples: at 192 kHz 1,024 samples are 5 ms, and corrections
         // that quick chase the finger's own transients (the ear hunts by ±25 cents there).
-        let steady = [self.force_range, self.speed_range]
-            .iter()
-            .all(|&(lo, hi)| hi - lo <= STEADY_FORCE * hi);
-        // A peg is tuned on a held note, as a player tunes: a tremolo's strokes hold the
-        // bow steady for a few tens of milliseconds, while Helmholtz motion still settles
-        // from the reversal.
-        let window = if open {
-            PEG_WINDOW_SECONDS
-        } else {
-            MIN_WINDOW_SECONDS
-        };
-        let min_window = window * self.sample_rate;
-        if span >= min_window && self.periods >= 4 && !steady {
+        let (lo, hi) = self.force_range;
+        let steady = hi - lo <= STEADY_FORCE * hi;
+        if span >= MIN_WINDOW_SECONDS * self.sample_rate && self.periods >= 4 && !steady {
             // The force moved: listen afresh.
             self.window_start = now;
             self.periods = 0;
             self.wanted_sum = 0.0;
             self.wanted_samples = 0;
             self.force_range = (f64::INFINITY, 0.0);
-            self.speed_range = (f64::INFINITY, 0.0);
-        } else if span >= min_window && self.periods >= 4 {
+        } else if span >= MIN_WINDOW_SECONDS * self.sample_rate && self.periods >= 4 {
             let heard_hz = self.sample_rate * f64::from(self.periods) / span;
             let mean_wanted = self.wanted_sum / self.wanted_samples.max(1) as f64;
             let error = 1200.0 * (mean_wanted / heard_hz).log2();
@@ -291,7 +266,6 @@ impl Ear {
             self.wanted_sum = 0.0;
             self.wanted_samples = 0;
             self.force_range = (f64::INFINITY, 0.0);
-            self.speed_range = (f64::INFINITY, 0.0);
         }
     }
 }
@@ -313,7 +287,7 @@ mod tests {
             let heard = ear.finger_hz(StringId::Outer, wanted) * (10.0f64 / 1200.0).exp2();
             phase += heard / fs;
             let slipping = phase.fract() < 0.2;
-            ear.listen(StringId::Outer, wanted, slipping, false, 1.0, 1.0);
+            ear.listen(StringId::Outer, wanted, slipping, false, 1.0);
             ear.move_hand(StringId::Outer, wanted, false, 1);
         }
         let c = ear.correction_cents(StringId::Outer, wanted);
@@ -336,7 +310,7 @@ mod tests {
         for _ in 0..48_000 {
             let peg = (ear.peg_cents(StringId::Inner) / 1200.0).exp2();
             phase += open * peg * (-4.0f64 / 1200.0).exp2() / fs;
-            ear.listen(StringId::Inner, open, phase.fract() < 0.1, true, 1.0, 1.0);
+            ear.listen(StringId::Inner, open, phase.fract() < 0.1, true, 1.0);
             ear.move_hand(StringId::Inner, open, true, 1);
         }
         let c = ear.peg_cents(StringId::Inner);
@@ -353,14 +327,7 @@ mod tests {
         for i in 0..4_800 {
             phase += 440.0 * (10.0f64 / 1200.0).exp2() / fs;
             let force = 0.5 * (1.0 - i as f64 / 4_800.0);
-            ear.listen(
-                StringId::Outer,
-                440.0,
-                phase.fract() < 0.2,
-                false,
-                force,
-                1.0,
-            );
+            ear.listen(StringId::Outer, 440.0, phase.fract() < 0.2, false, force);
         }
         assert_eq!(ear.correction_cents(StringId::Outer, 440.0), 0.0);
     }
@@ -379,7 +346,6 @@ mod tests {
                 440.0,
                 f < 0.1 || (0.5..0.6).contains(&f),
                 false,
-                1.0,
                 1.0,
             );
         }

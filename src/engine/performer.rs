@@ -596,6 +596,7 @@ impl Performer {
             press_cents,
             pluck,
             harmonic: self.harmonic,
+            by_ear: !matches!(self.playing, Technique::Tremolo | Technique::Spiccato),
         }
     }
 

@@ -510,6 +510,7 @@ fn render_by_ear(
         mics: MicPair::default(),
         press_cents: 0.0,
         harmonic: None,
+        by_ear: true,
         pluck: 0.0,
     };
     let (along, _) = directions(s.bow_angle);
