@@ -2,7 +2,7 @@
 //! the string's y_S axis, pressing with `f_B` normal to that direction.
 
 /// What the player does with the bow, per sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BowInput {
     /// Bow speed v_B (m/s); its sign is the stroke direction.
     pub speed: f64,

@@ -159,6 +159,52 @@ pub fn schelleng_max_force(impedance: f64, bow_speed: f64, dmu: f64, beta: f64) 
     2.0 * impedance * bow_speed / (dmu * beta)
 }
 
+/// Schelleng's least bow force for Helmholtz motion, as Woodhouse and Galluzzo give it:
+/// `Z² v_B / (2 R (μ_s - μ_d) β²)`, with `R` the resistance terminating the string into
+/// which all its losses are lumped (kg/s). Below it the bow cannot hold the string through
+/// the stick (two or more slips a period).
+pub fn schelleng_min_force(
+    impedance: f64,
+    bow_speed: f64,
+    dmu: f64,
+    beta: f64,
+    resistance: f64,
+) -> f64 {
+    impedance * impedance * bow_speed / (2.0 * resistance * dmu * beta * beta)
+}
+
+/// A string's resistance `R` from the free decay of its fundamental: a string of wave
+/// impedance `Z` reflected at `R ≫ Z` loses `2 Z / R` of its wave amplitude a round trip,
+/// so a decay rate `σ` (1/s) at `f0` means `R = 2 Z f0 / σ`.
+pub fn termination_resistance(impedance: f64, f0: f64, sigma: f64) -> f64 {
+    2.0 * impedance * f0 / sigma
+}
+
+/// Schelleng's limits for one string and bow speed, as functions of β.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SchellengLimits {
+    pub impedance: f64,
+    pub bow_speed: f64,
+    pub dmu: f64,
+    pub resistance: f64,
+}
+
+impl SchellengLimits {
+    pub fn max_force(&self, beta: f64) -> f64 {
+        schelleng_max_force(self.impedance, self.bow_speed, self.dmu, beta)
+    }
+
+    pub fn min_force(&self, beta: f64) -> f64 {
+        schelleng_min_force(
+            self.impedance,
+            self.bow_speed,
+            self.dmu,
+            beta,
+            self.resistance,
+        )
+    }
+}
+
 /// Weight θ of the new friction force in the contact's impulse over a sample,
 /// `h (θ f_new + (1 - θ) f_old)` (see [`ThetaContact`]). ½ is the
 /// trapezoidal rule, whose stick alternates undamped; 1 is backward Euler, which damps it at

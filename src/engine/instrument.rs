@@ -12,8 +12,11 @@ use super::bow::BowInput;
 use super::coupled::Coupled;
 use super::coupled::{CoupledError, CoupledSettings, Placement};
 use super::friction::FrictionLaw;
+use super::friction::termination_resistance;
 use super::intonation::Ear;
+use super::monitor::BowView;
 use super::output::{MicPair, Output, heard};
+use super::segment::Axis;
 use super::voice::{Model, Voice, VoiceSample};
 use crate::modal::asset::{Medium, ValidAsset};
 use crate::modal::preset::DampingPreset;
@@ -260,6 +263,9 @@ pub struct Instrument {
     /// The sounding voice's last sample, for offline drivers that probe it; while resting,
     /// a still sample.
     last: VoiceSample,
+    /// The bow as last played (its force lightened with the length), and the pitch wanted.
+    played: BowInput,
+    wanted_hz: f64,
 }
 
 /// Which of the bow's settings the instrument takes as the gesture gives them, instead of
@@ -350,6 +356,8 @@ impl Instrument {
                 receiver_velocity: Some(0.0),
                 ..VoiceSample::default()
             },
+            played: BowInput::default(),
+            wanted_hz: 0.0,
         })
     }
 
@@ -500,6 +508,43 @@ impl Instrument {
         &self.last
     }
 
+    /// The bow as the sounding voice plays it, for the editor's Schelleng diagram: the
+    /// bowed string, its sounding length (on a harmonic the loop at the bridge, whose
+    /// fundamental is the harmonic), the bow's place, force and speed as played, and the
+    /// string's impedance, the friction's `μ_s - μ_d` and Schelleng's resistance from the
+    /// decay of the sounding mode on the string alone (the body's losses, which the
+    /// diagram's renders measure, are left out: the minimum force shown is the string's own).
+    /// Nothing is bowing (`string: None`) while the instrument rests.
+    pub fn bow_view(&self) -> BowView {
+        let strings = self.strings();
+        let st = strings.bowed();
+        let open_length = self.open_length[st.index()];
+        let partial = self.set_harmonic.map_or(1, usize::from);
+        let length = strings.length(st) / partial as f64;
+        let segment = strings.segment(st, Axis::Y);
+        let impedance = strings.bowed_impedance();
+        let sigma = segment.decay_rate(partial - 1);
+        let f0 = segment.omega.get(partial - 1).copied().unwrap_or(0.0) / std::f64::consts::TAU;
+        BowView {
+            string: (!self.idle).then_some(st),
+            wanted_hz: self.wanted_hz,
+            length,
+            open_length,
+            bow_position: strings.placement().bow_position,
+            bow_force: self.played.force,
+            bow_speed: self.played.speed,
+            impedance,
+            dmu: self.law.mu_s - self.law.mu_d,
+            resistance: termination_resistance(impedance, f0, sigma),
+            ..BowView::default()
+        }
+    }
+
+    /// The bow's speed as last played (m/s, signed).
+    pub fn played_speed(&self) -> f64 {
+        self.played.speed
+    }
+
     /// The sounding voice's strings, read-only.
     pub fn strings(&self) -> &Coupled {
         self.voices[self.active].strings()
@@ -624,6 +669,11 @@ impl Instrument {
                 }
             }
             None => played,
+        };
+        self.played = bow;
+        self.wanted_hz = match self.set_harmonic {
+            Some(n) => f64::from(n) * self.open_hz(g.string),
+            None => g.pitch_hz,
         };
         let mut out = self.sound(self.active, bow, pluck);
         // The ear expects the pitch the pressure raises; it corrects only the finger. A

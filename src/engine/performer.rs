@@ -10,7 +10,9 @@
 use crate::engine::bow::BowInput;
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::{Gesture, HARMONICS, Instrument};
+use crate::engine::monitor::{BowView, Monitor};
 use crate::engine::output::{MicPair, Output};
+use crate::engine::regime::RegimeMeter;
 use crate::engine::technique::{
     Keyswitch, SlideKind, Technique, TremoloSync, VibratoKind, keyswitch, pluck_force,
     pressing_cents, spiccato_force, tremolo_speed,
@@ -615,6 +617,8 @@ impl Performer {
 pub struct Player {
     performer: Performer,
     instrument: Instrument,
+    /// The regime heard from the contact's slips, for the editor.
+    meter: RegimeMeter,
 }
 
 impl Player {
@@ -623,6 +627,7 @@ impl Player {
         Self {
             performer: Performer::new(sample_rate),
             instrument,
+            meter: RegimeMeter::new(sample_rate),
         }
     }
 
@@ -634,9 +639,43 @@ impl Player {
     /// The next stereo sample at output `level` (a gain), clamped to [`OUTPUT_LIMIT`].
     pub fn sample(&mut self, c: &Controls, level: f32) -> [f32; 2] {
         let gesture = self.performer.next(c);
-        self.instrument
-            .step(&gesture)
-            .map(|y| (y as f32 * level).clamp(-OUTPUT_LIMIT, OUTPUT_LIMIT))
+        let out = self.instrument.step(&gesture);
+        let bow_on = gesture.bow.force > 0.0 && !self.instrument.is_idle();
+        self.meter.listen(
+            bow_on,
+            bow_on && self.instrument.slipping(),
+            gesture.pitch_hz,
+        );
+        out.map(|y| (y as f32 * level).clamp(-OUTPUT_LIMIT, OUTPUT_LIMIT))
+    }
+
+    /// The bowed string as the editor shows it: [`Instrument::bow_view`], with the regime
+    /// heard and the pitch it measured.
+    pub fn view(&self) -> BowView {
+        BowView {
+            regime: self.meter.regime(),
+            heard_hz: self.meter.heard_hz(),
+            ..self.instrument.bow_view()
+        }
+    }
+
+    /// Publishes the last sample to `monitor`'s scope (the bow point's velocity along the
+    /// bow and its displacement), and every `publish` samples the whole view with the
+    /// output's `level` and the `cpu` share (audio thread: atomic stores only).
+    pub fn monitor(&self, monitor: &Monitor, publish: bool, level: f64, cpu: f64) {
+        let s = &self.instrument.last_sample().strings;
+        monitor.push_scope(
+            s.relative_velocity + self.instrument.played_speed(),
+            s.displacement[0],
+            s.displacement[1],
+        );
+        if publish {
+            monitor.publish(&BowView {
+                level,
+                cpu,
+                ..self.view()
+            });
+        }
     }
 
     /// Whether nothing sounds or will sound until the next note.
@@ -652,6 +691,7 @@ impl Player {
     pub fn reset(&mut self) {
         self.instrument.reset();
         self.performer.reset();
+        self.meter.reset();
     }
 }
 

@@ -596,6 +596,13 @@ impl Segment {
         ];
     }
 
+    /// Amplitude decay rate `ζ ω` (1/s) of sine mode `index` (0 the fundamental) on its own,
+    /// at the current length.
+    pub fn decay_rate(&self, index: usize) -> f64 {
+        let w = self.omega.get(index).copied().unwrap_or(0.0);
+        self.damping.ratio(w) * w
+    }
+
     /// Sine modes active at the current length.
     pub fn active_modes(&self) -> usize {
         self.active

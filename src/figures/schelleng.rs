@@ -15,7 +15,7 @@
 use super::measure::{Classified, Regime, classify, pitch};
 use super::plot::{FONT, PALETTE, png};
 use super::{Figure, FigureError, FigureOptions, Number, Progress};
-use crate::engine::friction::schelleng_max_force;
+use crate::engine::friction::{schelleng_max_force, schelleng_min_force, termination_resistance};
 use crate::engine::voice::Model;
 use crate::modal::asset::ValidAsset;
 use crate::model::StringId;
@@ -92,7 +92,7 @@ pub fn measure_termination(
         f0,
         sigma,
         zeta: sigma / (std::f64::consts::TAU * f0),
-        r: 2.0 * z0 * f0 / sigma,
+        r: termination_resistance(z0, f0, sigma),
     })
 }
 
@@ -102,7 +102,7 @@ fn f_max(t: &Termination, v_b: f64, dmu: f64, beta: f64) -> f64 {
 }
 
 fn f_min(t: &Termination, v_b: f64, dmu: f64, beta: f64) -> f64 {
-    t.z0 * t.z0 * v_b / (2.0 * t.r * dmu * beta * beta)
+    schelleng_min_force(t.z0, v_b, dmu, beta, t.r)
 }
 
 /// Log-spaced values from `a` to `b`.

@@ -2,16 +2,19 @@
 //! [`Instrument`] played by the [`Player`], stereo sound out (a microphone pair, or one
 //! structural output on both channels).
 
+pub mod editor;
 pub mod params;
 pub mod settings;
 
 use std::num::NonZeroU32;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU8, Ordering};
 
 use nice_plug::prelude::*;
 
 use crate::engine::friction::FrictionLaw;
-use crate::engine::instrument::Instrument;
+use crate::engine::instrument::{CONTROL_INTERVAL, Instrument};
+use crate::engine::monitor::Monitor;
 use crate::engine::output::{MicPair, Output};
 use crate::engine::performer::{
     Controls, Event, PLAYED_BODY_MAX_HZ, Player, StringChoice as StringRule, equal_tempered_hz,
@@ -34,6 +37,15 @@ pub struct ErhuPlugin {
     asset: Arc<ValidAsset>,
     /// Built in `activate` for the host's sample rate.
     player: Option<Player>,
+    /// What the audio thread shows the editor, and the note the editor holds (0: none) with
+    /// the one the player was last given.
+    monitor: Arc<Monitor>,
+    audition: Arc<AtomicU8>,
+    auditioned: u8,
+    sample_rate: f64,
+    /// Samples into the monitor's control tick, and the last block's share of real time.
+    ticks: usize,
+    cpu: f64,
 }
 
 impl Default for ErhuPlugin {
@@ -42,8 +54,27 @@ impl Default for ErhuPlugin {
             params: ErhuParams::new(),
             asset: Arc::new(load_asset()),
             player: None,
+            monitor: Arc::new(Monitor::new()),
+            audition: Arc::new(AtomicU8::new(audition_from_env())),
+            auditioned: 0,
+            sample_rate: 48_000.0,
+            ticks: 0,
+            cpu: 0.0,
         }
     }
+}
+
+/// Environment variable naming a MIDI key the editor's audition holds from the start (for the
+/// standalone program without a MIDI device, and the editor's screenshot test).
+pub const AUDITION_ENV: &str = "ERHU_AUDITION";
+
+/// The key `ERHU_AUDITION` names, if it is a played note (36-127), else none (0).
+fn audition_from_env() -> u8 {
+    std::env::var(AUDITION_ENV)
+        .ok()
+        .and_then(|v| v.trim().parse::<u8>().ok())
+        .filter(|k| (36..=127).contains(k))
+        .unwrap_or(0)
 }
 
 /// The asset named by `ERHU_ASSET`, or the embedded one (with a log line saying why).
@@ -235,12 +266,20 @@ impl Plugin for ErhuPlugin {
     const MIDI_INPUT: MidiConfig = MidiConfig::MidiCCs;
     const SAMPLE_ACCURATE_AUTOMATION: bool = true;
 
-    type Editor = ();
+    type Editor = nice_plug_egui::EguiEditor<editor::App>;
     type SysExMessage = ();
     type BackgroundTask = ();
 
     fn params(&self) -> Arc<dyn Params> {
         self.params.clone()
+    }
+
+    fn editor(&mut self, _executor: AsyncExecutor<Self>) -> Option<Self::Editor> {
+        editor::create(
+            self.params.clone(),
+            self.monitor.clone(),
+            self.audition.clone(),
+        )
     }
 
     fn activate(
@@ -250,6 +289,7 @@ impl Plugin for ErhuPlugin {
         _context: &mut impl ActivateContext<Self>,
     ) -> bool {
         let fs = f64::from(config.sample_rate);
+        self.sample_rate = fs;
         // The body in air when the asset has it; an older asset plays in vacuo, its
         // microphone output the skin's velocity.
         let medium = match self.asset.air() {
@@ -286,8 +326,38 @@ impl Plugin for ErhuPlugin {
         let Some(mut player) = self.player.take() else {
             return ProcessStatus::Error("not activated");
         };
+        let started = std::time::Instant::now();
         let tempo = context.transport().tempo.unwrap_or(DEFAULT_TEMPO_BPM);
+        let samples = buffer.samples();
+        // The last block's share of real time: the CPU meter's.
+        let cpu = self.cpu;
+        let mut peak = 0.0f32;
         let mut next_event = context.next_event();
+        // The editor's held note, as a note off and a note on at the block's start.
+        let held = self.audition.load(Ordering::Relaxed);
+        if held != self.auditioned {
+            let c = self.controls();
+            if self.auditioned != 0 {
+                player.event(
+                    Event::NoteOff {
+                        key: self.auditioned,
+                    },
+                    &c,
+                );
+            }
+            if held != 0 {
+                let hz = equal_tempered_hz(held);
+                player.event(
+                    Event::NoteOn {
+                        key: held,
+                        hz,
+                        velocity: 0.7,
+                    },
+                    &c,
+                );
+            }
+            self.auditioned = held;
+        }
         for (i, mut frame) in buffer.iter_samples().enumerate() {
             let controls = Controls {
                 tempo_bpm: tempo,
@@ -306,8 +376,16 @@ impl Plugin for ErhuPlugin {
             let level = self.params.level.smoothed.next();
             for (sample, y) in frame.iter_mut().zip(player.sample(&controls, level)) {
                 *sample = y;
+                peak = peak.max(y.abs());
+            }
+            self.ticks = (self.ticks + 1) % CONTROL_INTERVAL;
+            player.monitor(&self.monitor, self.ticks == 0, f64::from(peak), cpu);
+            if self.ticks == 0 {
+                peak = 0.0;
             }
         }
+        let real = samples as f64 / self.sample_rate;
+        self.cpu = started.elapsed().as_secs_f64() / real.max(1e-9);
         let silent = player.is_silent();
         self.player = Some(player);
         if silent {

@@ -186,6 +186,10 @@ pub struct ErhuParams {
     pub spiccato_rate: FloatParam,
     #[id = "pluck_force"]
     pub pluck_force: FloatParam,
+    /// The editor's size (logical pixels), saved with the state so a project reopens it as
+    /// it was left.
+    #[persist = "editor_size"]
+    pub editor_size: Arc<std::sync::Mutex<(u32, u32)>>,
 }
 
 /// Smoothing of the microphones' placement: a 90° turn of the pair at 1 m within 20 ms
@@ -205,6 +209,7 @@ fn float(name: &str, default: f32, range: FloatRange, unit: &'static str) -> Flo
 impl Default for ErhuParams {
     fn default() -> Self {
         Self {
+            editor_size: Arc::new(std::sync::Mutex::new(super::editor::DEFAULT_SIZE)),
             bow_force: float(
                 "Bow force",
                 0.5,

@@ -1,0 +1,409 @@
+//! The player's editor (nice-plug-egui): Schelleng's diagram for the string being played
+//! with the bow's live operating point, the bow point's scope and trajectory, the pitch,
+//! every parameter in groups, and the output and CPU meters. It draws what the audio thread
+//! publishes through [`Monitor`] (atomics, no locks); the force limits and the regime come
+//! from the engine ([`SchellengLimits`], [`Regime`]), so nothing here is physics.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU8, Ordering};
+
+use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Stroke, StrokeKind, pos2, vec2};
+use nice_plug::context::gui::GuiContext;
+use nice_plug::editor::dpi::LogicalSize;
+use nice_plug::prelude::*;
+use nice_plug_egui::widgets::ParamSlider;
+use nice_plug_egui::{EguiEditor, EguiEditorState, EguiNiceSettings, NiceEguiApp, RepaintNotifier};
+
+use super::params::ErhuParams;
+use crate::engine::monitor::{BowView, Monitor};
+use crate::engine::regime::Regime;
+
+/// The editor's size when first opened (logical pixels), and the smallest it shrinks to.
+pub const DEFAULT_SIZE: (u32, u32) = (1000, 740);
+pub const MIN_SIZE: (u32, u32) = (760, 600);
+
+/// The diagram's axes: β and the bow force (N), both logarithmic.
+const BETA_RANGE: (f64, f64) = (0.01, 0.5);
+const FORCE_RANGE: (f64, f64) = (0.01, 20.0);
+
+/// The colour of each regime's operating point.
+pub fn regime_colour(r: Regime) -> Color32 {
+    match r {
+        Regime::Silent => Color32::from_rgb(150, 150, 150),
+        Regime::Helmholtz => Color32::from_rgb(40, 200, 90),
+        Regime::MultipleSlip => Color32::from_rgb(70, 130, 240),
+        Regime::Raucous => Color32::from_rgb(235, 70, 50),
+    }
+}
+
+/// Where `(beta, force)` falls in `rect` on the diagram's log axes (clamped to its edges).
+pub fn diagram_point(rect: Rect, beta: f64, force: f64) -> Pos2 {
+    let t = |v: f64, (lo, hi): (f64, f64)| {
+        ((v.max(1e-12).ln() - lo.ln()) / (hi.ln() - lo.ln())).clamp(0.0, 1.0) as f32
+    };
+    pos2(
+        rect.left() + t(beta, BETA_RANGE) * rect.width(),
+        rect.bottom() - t(force, FORCE_RANGE) * rect.height(),
+    )
+}
+
+/// The notes the editor's buttons hold, by MIDI key: each open string, an octave up on
+/// each, and the outer string's second harmonic is one keyswitch away.
+pub const AUDITION_KEYS: [(u8, &str); 4] = [(62, "D4"), (69, "A4"), (74, "D5"), (81, "A5")];
+
+/// The editor's state between frames (GUI thread only).
+pub struct App {
+    params: Arc<ErhuParams>,
+    monitor: Arc<Monitor>,
+    /// The key the editor holds (0: none), which the audio thread plays as a note.
+    audition: Arc<AtomicU8>,
+    /// The host's side of the parameters, from the editor's opening.
+    gui: Option<GuiContext>,
+    scope: Vec<[f32; 3]>,
+}
+
+/// The editor for `params`, drawing `monitor` and holding notes through `audition`, opened
+/// at the size the state saved.
+pub fn create(
+    params: Arc<ErhuParams>,
+    monitor: Arc<Monitor>,
+    audition: Arc<AtomicU8>,
+) -> Option<EguiEditor<App>> {
+    let (w, h) = params
+        .editor_size
+        .lock()
+        .map(|size| *size)
+        .unwrap_or(DEFAULT_SIZE);
+    let size = LogicalSize::new(f64::from(w.max(MIN_SIZE.0)), f64::from(h.max(MIN_SIZE.1)));
+    let state = EguiEditorState::from_size(size, 1.0);
+    let min = LogicalSize::new(MIN_SIZE.0 as f32, MIN_SIZE.1 as f32);
+    let settings = EguiNiceSettings::new()
+        .with_tile("Erhu")
+        .with_resize_hint(ResizeHint::resizable().with_min_logical_size(min));
+    let app = App {
+        params,
+        monitor,
+        audition,
+        gui: None,
+        scope: Vec::with_capacity(crate::engine::monitor::SCOPE_LEN),
+    };
+    nice_plug_egui::create_egui_editor(state, RepaintNotifier::new(), settings, app)
+}
+
+impl NiceEguiApp for App {
+    fn build(
+        &mut self,
+        _egui: egui::Context,
+        gui: GuiContext,
+        _frame: &mut nice_plug_egui::Frame,
+    ) -> Result<(), nice_plug_egui::baseview::HandlerError> {
+        self.gui = Some(gui);
+        Ok(())
+    }
+
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut nice_plug_egui::Frame) {
+        // Redrawn continuously: the monitor changes with every block.
+        ui.ctx().request_repaint();
+        let view = self.monitor.view();
+        self.monitor.scope_into(&mut self.scope);
+        header(ui, &view);
+        audition(ui, &self.audition);
+        ui.separator();
+        let width = ui.available_width();
+        ui.horizontal(|ui| {
+            let side = ((width - 24.0) / 2.0).max(200.0);
+            schelleng_panel(ui, &view, side);
+            ui.vertical(|ui| scope_panel(ui, &self.scope, &view, side));
+        });
+        ui.separator();
+        if let Some(gui) = &self.gui {
+            controls(ui, &self.params, &gui.param_setter());
+        }
+    }
+
+    fn resized(&mut self, size: nice_plug_egui::baseview::WindowSize) {
+        if let Ok(mut saved) = self.params.editor_size.lock() {
+            *saved = (
+                size.logical.width.round() as u32,
+                size.logical.height.round() as u32,
+            );
+        }
+    }
+
+    fn editor_closed(&mut self) {
+        self.gui = None;
+    }
+}
+
+/// The note, its deviation, where the finger is, and the meters.
+fn header(ui: &mut egui::Ui, v: &BowView) {
+    ui.horizontal(|ui| {
+        ui.heading("Erhu");
+        ui.separator();
+        match v.string {
+            Some(st) if v.wanted_hz > 0.0 => {
+                let cents = if v.heard_hz > 0.0 {
+                    format!("{:+.1} cents", 1200.0 * (v.heard_hz / v.wanted_hz).log2())
+                } else {
+                    "—".to_string()
+                };
+                ui.label(format!(
+                    "{} string, {:.1} Hz heard against {:.1} wanted: {cents}",
+                    match st {
+                        crate::model::StringId::Inner => "inner",
+                        crate::model::StringId::Outer => "outer",
+                    },
+                    v.heard_hz,
+                    v.wanted_hz
+                ));
+                ui.separator();
+                ui.label(format!(
+                    "finger {:.1} cm from the nut, bow {:.1} cm from the bridge (β {:.3})",
+                    100.0 * (v.open_length - v.length).max(0.0),
+                    100.0 * v.bow_position,
+                    v.beta()
+                ));
+            }
+            _ => {
+                ui.label("not playing");
+            }
+        }
+    });
+    ui.horizontal(|ui| {
+        meter(ui, "output", v.level, 1.0);
+        meter(ui, "CPU", v.cpu, 1.0);
+        let (dot, _) = ui.allocate_exact_size(vec2(14.0, 14.0), Sense::hover());
+        ui.painter()
+            .circle_filled(dot.center(), 6.0, regime_colour(v.regime));
+        ui.label(egui::RichText::new(v.regime.name()).color(regime_colour(v.regime)));
+    });
+}
+
+/// Buttons that hold a note, so the bow can be watched without a keyboard: one held at a
+/// time, a second click releases it.
+fn audition(ui: &mut egui::Ui, held: &AtomicU8) {
+    ui.horizontal(|ui| {
+        ui.label("hold a note:");
+        let now = held.load(Ordering::Relaxed);
+        for (key, name) in AUDITION_KEYS {
+            if ui.selectable_label(now == key, name).clicked() {
+                held.store(if now == key { 0 } else { key }, Ordering::Relaxed);
+            }
+        }
+    });
+}
+
+fn meter(ui: &mut egui::Ui, name: &str, value: f64, full: f64) {
+    ui.label(name);
+    let (rect, _) = ui.allocate_exact_size(vec2(160.0, 12.0), Sense::hover());
+    let p = ui.painter();
+    p.rect_filled(rect, 2.0, Color32::from_gray(40));
+    let share = (value / full).clamp(0.0, 1.0) as f32;
+    let fill = Rect::from_min_size(rect.min, vec2(share * rect.width(), rect.height()));
+    let colour = if share > 0.9 {
+        Color32::from_rgb(230, 70, 50)
+    } else {
+        Color32::from_rgb(90, 180, 220)
+    };
+    p.rect_filled(fill, 2.0, colour);
+    ui.label(format!("{:.0}%", 100.0 * value / full));
+}
+
+/// Schelleng's diagram: bow force against β, the string's limits and the bow.
+fn schelleng_panel(ui: &mut egui::Ui, v: &BowView, side: f32) {
+    let (response, p) = ui.allocate_painter(vec2(side, side * 0.8), Sense::hover());
+    let outer = response.rect;
+    let plot = Rect::from_min_max(outer.min + vec2(48.0, 8.0), outer.max - vec2(8.0, 36.0));
+    p.rect_filled(outer, 4.0, Color32::from_gray(24));
+    p.rect_stroke(
+        plot,
+        0.0,
+        Stroke::new(1.0, Color32::from_gray(90)),
+        StrokeKind::Inside,
+    );
+    let grid = Stroke::new(0.5, Color32::from_gray(55));
+    let small = FontId::proportional(11.0);
+    for beta in [0.01, 0.02, 0.05, 0.1, 0.2, 0.5] {
+        let a = diagram_point(plot, beta, FORCE_RANGE.0);
+        p.line_segment([a, pos2(a.x, plot.top())], grid);
+        p.text(
+            a + vec2(0.0, 4.0),
+            Align2::CENTER_TOP,
+            beta,
+            small.clone(),
+            Color32::GRAY,
+        );
+    }
+    for force in [0.01, 0.1, 1.0, 10.0] {
+        let a = diagram_point(plot, BETA_RANGE.0, force);
+        p.line_segment([a, pos2(plot.right(), a.y)], grid);
+        p.text(
+            a - vec2(4.0, 0.0),
+            Align2::RIGHT_CENTER,
+            format!("{force} N"),
+            small.clone(),
+            Color32::GRAY,
+        );
+    }
+    p.text(
+        pos2(plot.center().x, outer.bottom() - 4.0),
+        Align2::CENTER_BOTTOM,
+        "β, the bow's distance from the bridge over the sounding length",
+        small.clone(),
+        Color32::LIGHT_GRAY,
+    );
+    let Some(limits) = v.limits() else {
+        p.text(
+            plot.center(),
+            Align2::CENTER_CENTER,
+            "bow a note",
+            FontId::proportional(16.0),
+            Color32::GRAY,
+        );
+        return;
+    };
+    let betas: Vec<f64> = (0..=64)
+        .map(|i| BETA_RANGE.0 * (BETA_RANGE.1 / BETA_RANGE.0).powf(i as f64 / 64.0))
+        .collect();
+    let line = |f: &dyn Fn(f64) -> f64| -> Vec<Pos2> {
+        betas
+            .iter()
+            .map(|&b| diagram_point(plot, b, f(b)))
+            .collect()
+    };
+    p.line(
+        line(&|b| limits.max_force(b)),
+        Stroke::new(2.0, Color32::from_rgb(235, 140, 60)),
+    );
+    p.line(
+        line(&|b| limits.min_force(b)),
+        Stroke::new(2.0, Color32::from_rgb(120, 170, 255)),
+    );
+    p.text(
+        plot.left_top() + vec2(6.0, 4.0),
+        Align2::LEFT_TOP,
+        "maximum force",
+        small.clone(),
+        Color32::from_rgb(235, 140, 60),
+    );
+    p.text(
+        plot.left_top() + vec2(6.0, 18.0),
+        Align2::LEFT_TOP,
+        "minimum force",
+        small,
+        Color32::from_rgb(120, 170, 255),
+    );
+    if v.bow_force > 0.0 {
+        let at = diagram_point(plot, v.beta(), v.bow_force);
+        p.circle_filled(at, 7.0, regime_colour(v.regime));
+        p.circle_stroke(at, 7.0, Stroke::new(1.5, Color32::WHITE));
+    }
+}
+
+/// The bow point's velocity over the scope's span and its y-z trajectory (fig. 14).
+fn scope_panel(ui: &mut egui::Ui, scope: &[[f32; 3]], v: &BowView, side: f32) {
+    let (response, p) = ui.allocate_painter(vec2(side, side * 0.38), Sense::hover());
+    let rect = response.rect;
+    p.rect_filled(rect, 4.0, Color32::from_gray(24));
+    let peak = scope.iter().fold(1e-9f32, |m, s| m.max(s[0].abs()));
+    let n = scope.len().max(2) as f32;
+    let trace: Vec<Pos2> = scope
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            pos2(
+                rect.left() + rect.width() * i as f32 / (n - 1.0),
+                rect.center().y - 0.45 * rect.height() * s[0] / peak,
+            )
+        })
+        .collect();
+    p.line(trace, Stroke::new(1.2, regime_colour(v.regime)));
+    p.text(
+        rect.left_top() + vec2(6.0, 4.0),
+        Align2::LEFT_TOP,
+        format!("bow-point velocity, ±{peak:.2} m/s"),
+        FontId::proportional(11.0),
+        Color32::LIGHT_GRAY,
+    );
+    let (response, p) = ui.allocate_painter(vec2(side, side * 0.4), Sense::hover());
+    let rect = response.rect;
+    p.rect_filled(rect, 4.0, Color32::from_gray(24));
+    let reach = scope
+        .iter()
+        .fold(1e-12f32, |m, s| m.max(s[1].abs()).max(s[2].abs()));
+    let scale = 0.45 * rect.height().min(rect.width()) / reach;
+    let path: Vec<Pos2> = scope
+        .iter()
+        .map(|s| rect.center() + vec2(s[1] * scale, -s[2] * scale))
+        .collect();
+    p.line(path, Stroke::new(1.0, Color32::from_rgb(220, 200, 90)));
+    p.text(
+        rect.left_top() + vec2(6.0, 4.0),
+        Align2::LEFT_TOP,
+        format!("bow point y-z, ±{:.2} mm", 1e3 * reach),
+        FontId::proportional(11.0),
+        Color32::LIGHT_GRAY,
+    );
+}
+
+/// Every parameter, in groups: drag a slider (shift for fine), double-click to reset; the
+/// sliders tell the host where a gesture begins and ends, so automation records it.
+fn controls(ui: &mut egui::Ui, p: &ErhuParams, setter: &ParamSetter) {
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        ui.columns(4, |cols| {
+            group(&mut cols[0], "Bow", |ui| {
+                slider(ui, &p.bow_force, setter);
+                slider(ui, &p.bow_speed, setter);
+                slider(ui, &p.bow_position, setter);
+                slider(ui, &p.bow_angle, setter);
+                slider(ui, &p.string, setter);
+            });
+            group(&mut cols[1], "Friction and model", |ui| {
+                slider(ui, &p.mu_s, setter);
+                slider(ui, &p.mu_d, setter);
+                slider(ui, &p.v0, setter);
+                slider(ui, &p.model, setter);
+                slider(ui, &p.damping, setter);
+            });
+            group(&mut cols[2], "Finger and expression", |ui| {
+                slider(ui, &p.technique, setter);
+                slider(ui, &p.vibrato_kind, setter);
+                slider(ui, &p.vibrato_rate, setter);
+                slider(ui, &p.vibrato_depth, setter);
+                slider(ui, &p.slide_kind, setter);
+                slider(ui, &p.portamento, setter);
+                slider(ui, &p.bend_range, setter);
+                slider(ui, &p.tremolo_rate, setter);
+                slider(ui, &p.tremolo_sync, setter);
+                slider(ui, &p.trill_rate, setter);
+                slider(ui, &p.trill_interval, setter);
+                slider(ui, &p.spiccato_rate, setter);
+                slider(ui, &p.pluck_force, setter);
+            });
+            group(&mut cols[3], "Output", |ui| {
+                slider(ui, &p.output, setter);
+                slider(ui, &p.level, setter);
+                slider(ui, &p.mic_distance, setter);
+                slider(ui, &p.mic_angle, setter);
+                slider(ui, &p.mic_spread, setter);
+                slider(ui, &p.mic_compensated, setter);
+            });
+        });
+    });
+}
+
+fn group(ui: &mut egui::Ui, title: &str, add: impl FnOnce(&mut egui::Ui)) {
+    ui.vertical(|ui| {
+        ui.strong(title);
+        add(ui);
+    });
+}
+
+/// Room a slider leaves beside it for its value's text.
+const VALUE_WIDTH: f32 = 100.0;
+
+fn slider<P: Param>(ui: &mut egui::Ui, param: &P, setter: &ParamSetter) {
+    ui.label(param.name());
+    let width = (ui.available_width() - VALUE_WIDTH).max(40.0);
+    ui.add(ParamSlider::for_param(param, setter).with_width(width));
+}

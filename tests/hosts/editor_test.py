@@ -1,0 +1,110 @@
+"""The editor in a real window: the standalone program under Xvfb with Mesa's software
+OpenGL, holding A4 from the start (ERHU_AUDITION), built with assert_process_allocs so an
+allocation in process() while the editor draws aborts it. Once the window is up and the
+note has sounded, a screenshot of the root window is checked: not blank, Schelleng's two
+limit lines and the operating point in Helmholtz motion's colour inside the diagram, a
+scope trace, and the program still running. The PNG is written where the caller says.
+
+usage: editor_test.py STANDALONE OUT.png"""
+
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+DISPLAY = ":97"
+SCREEN = (1280, 900)
+# The editor's colours (src/plugin/editor.rs).
+HELMHOLTZ = (40, 200, 90)
+MAX_LINE = (235, 140, 60)
+MIN_LINE = (120, 170, 255)
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what)
+    if not ok:
+        failures.append(what)
+
+
+def window_up(env):
+    tree = subprocess.run(["xwininfo", "-root", "-tree"], env=env, capture_output=True, text=True).stdout
+    return '"Erhu"' in tree
+
+
+def screenshot(env, path):
+    subprocess.run(["/usr/bin/import", "-window", "root", path], env=env, check=True)
+    ppm = subprocess.run(["/usr/bin/convert", path, "ppm:-"], capture_output=True, check=True).stdout
+    # P6 header: magic, width, height, maxval, each followed by whitespace.
+    fields, at = [], 0
+    while len(fields) < 4:
+        while ppm[at : at + 1].isspace():
+            at += 1
+        end = at
+        while not ppm[end : end + 1].isspace():
+            end += 1
+        fields.append(ppm[at:end])
+        at = end
+    at += 1
+    w, h = int(fields[1]), int(fields[2])
+    return np.frombuffer(ppm[at : at + 3 * w * h], dtype=np.uint8).reshape(h, w, 3).astype(int)
+
+
+def near(img, colour, tol=14):
+    return np.all(np.abs(img - np.array(colour)) <= tol, axis=2)
+
+
+def main():
+    standalone, out = sys.argv[1], sys.argv[2]
+    env = dict(os.environ, DISPLAY=DISPLAY, LIBGL_ALWAYS_SOFTWARE="1", ERHU_AUDITION="69")
+    xvfb = subprocess.Popen(["Xvfb", DISPLAY, "-screen", "0", f"{SCREEN[0]}x{SCREEN[1]}x24"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    prog = None
+    try:
+        time.sleep(2)
+        prog = subprocess.Popen([standalone, "--backend", "dummy"], env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        # Without a reachable X server the standalone blocks forever: look for the window.
+        deadline = time.time() + 120
+        while time.time() < deadline and not window_up(env) and prog.poll() is None:
+            time.sleep(1)
+        check(window_up(env), "the editor's window opens")
+        time.sleep(8)  # the held A4 settles into Helmholtz motion, the editor redraws
+        img = screenshot(env, out)
+        alive = prog.poll() is None
+        check(alive, "the standalone still runs with the editor open and a note held "
+                     "(no allocation in process)")
+        window = img[:740, :1000]
+        check(len(np.unique(window.reshape(-1, 3), axis=0)) > 50, "the window is not blank")
+        # The diagram: the window's left half below the header rows.
+        diagram = window[75:470, :490]
+        for name, colour, least in [("maximum-force line", MAX_LINE, 100), ("minimum-force line", MIN_LINE, 100),
+                                    ("operating point in Helmholtz motion", HELMHOLTZ, 60)]:
+            n = int(near(diagram, colour).sum())
+            check(n >= least, f"the diagram shows the {name} ({n} pixels)")
+        scope = window[75:270, 495:990]
+        n = int(near(scope, HELMHOLTZ).sum())
+        check(n >= 200, f"the scope shows the bow point's velocity ({n} pixels)")
+        print(f"info screenshot written to {out}")
+    finally:
+        if prog is not None and prog.poll() is None:
+            prog.terminate()
+            try:
+                prog.wait(10)
+            except subprocess.TimeoutExpired:
+                prog.kill()
+        if prog is not None and prog.stdout is not None:
+            log = prog.stdout.read().decode(errors="replace")
+            if failures:
+                print(log[-3000:])
+        xvfb.terminate()
+    if failures:
+        print(f"{len(failures)} editor checks failed")
+        sys.exit(1)
+    print("all editor checks passed")
+
+
+if __name__ == "__main__":
+    main()
