@@ -263,8 +263,12 @@ TECHNIQUES = [
     (41, 4.50, 4.51), (69, 4.52, 4.60),  # pizzicato A4
     (39, 6.00, 6.01), (81, 6.02, 7.30),  # harmonic A5: the outer string touched at its middle
     (36, 7.50, 7.51), (69, 7.52, 8.50),  # back to arco
+    (44, 8.70, 8.71), (71, 8.72, 10.20),  # pressing vibrato on B4, the mod wheel up at 9.2 s
+    (69, 10.40, 11.50), (73, 11.40, 12.40),  # a legato slide A4 to C#5 (they overlap)
 ]
-TECHNIQUES_DURATION = 9.0
+# Controllers: (number, value, time).
+TECHNIQUE_CCS = [(1, 0, 0.0), (1, 127, 9.2), (1, 0, 10.2)]
+TECHNIQUES_DURATION = 12.6
 
 
 def technique_messages():
@@ -272,7 +276,37 @@ def technique_messages():
     for key, start, end in TECHNIQUES:
         out.append((bytes([0x90, key, 100]), start))
         out.append((bytes([0x80, key, 0]), end))
+    for number, value, at in TECHNIQUE_CCS:
+        out.append((bytes([0xB0, number, value]), at))
     return sorted(out, key=lambda m: m[1])
+
+
+def write_smf(messages, path, ticks_per_second=960):
+    """A format-0 Standard MIDI File of timed (bytes, seconds) messages at 120 bpm (480
+    ticks a beat, so 960 a second), for dawdreamer, which takes controllers from a file."""
+    def vlq(n):
+        out = [n & 0x7F]
+        n >>= 7
+        while n:
+            out.append(0x80 | (n & 0x7F))
+            n >>= 7
+        return bytes(reversed(out))
+
+    track, last = b"", 0
+    for data, at in messages:
+        tick = int(round(at * ticks_per_second))
+        track += vlq(tick - last) + data
+        last = tick
+    track += vlq(0) + bytes([0xFF, 0x2F, 0x00])
+    header = b"MThd" + (6).to_bytes(4, "big") + (0).to_bytes(2, "big") + (1).to_bytes(2, "big") + (480).to_bytes(2, "big")
+    with open(path, "wb") as f:
+        f.write(header + b"MTrk" + len(track).to_bytes(4, "big") + track)
+
+
+def pitch_track(x, near_hz, window=0.05, hop=0.025, fs=FS):
+    """Cents from `near_hz` over successive windows."""
+    n, h = int(window * fs), int(hop * fs)
+    return np.array([1200 * np.log2(pitch(x[i : i + n], near_hz) / near_hz) for i in range(0, len(x) - n, h)])
 
 
 def reversals_per_second(bridge, fs=FS):
@@ -320,6 +354,17 @@ def check_techniques(bridge, host):
     below = 20 * np.log10(lines[1] / max(lines[0], 1e-300))
     check(abs(cents) < 5.0, f"{host}: the harmonic sounds A5 ({f:.2f} Hz, {cents:+.2f} cents)")
     check(below > 20.0, f"{host}: the harmonic's open A4 is {below:.1f} dB below its A5")
+    # Pressing vibrato at full mod wheel, 30 cents deep: the pitch rises from the note and
+    # comes back, never below it (the finger's pressure only raises the tension).
+    steady = pitch_track(span(bridge, 8.95, 9.2), key_hz(71))
+    pressed = pitch_track(span(bridge, 9.5, 10.2), key_hz(71))
+    low, high = float(np.min(pressed - np.median(steady))), float(np.max(pressed - np.median(steady)))
+    check(low > -4.0 and high > 15.0, f"{host}: pressing vibrato rises from B4 ({low:+.1f} to {high:+.1f} cents)")
+    # The slide passes through the pitches between A4 and C#5 (a 120 ms glide): some window
+    # of it at least a semitone from both.
+    glide = pitch_track(span(bridge, 11.40, 11.60), key_hz(71), window=0.02, hop=0.01)
+    between = [c for c in glide if -100.0 <= c <= 100.0]
+    check(len(between) >= 2, f"{host}: the slide passes between A4 and C#5 ({len(between)} windows within a semitone of B4)")
 
 
 def test_techniques(vst3):
@@ -337,8 +382,9 @@ def test_techniques(vst3):
     engine = daw.RenderEngine(FS, 512)
     synth = engine.make_plugin_processor("erhu", vst3)
     synth.set_parameter(param_index(synth, "Output"), 1.0)
-    for key, start, end in TECHNIQUES:
-        synth.add_midi_note(key, 100, start, end - start)
+    smf = os.path.join(os.path.dirname(vst3), "techniques.mid")
+    write_smf(technique_messages(), smf)
+    synth.load_midi(smf, clear_previous=True, beats=False, all_events=True)
     engine.load_graph([(synth, [])])
     engine.render(TECHNIQUES_DURATION)
     check_techniques(engine.get_audio()[0].astype(np.float64), "dawdreamer")
