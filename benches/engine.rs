@@ -79,7 +79,7 @@ fn coupled(c: &mut Criterion) {
                 touch: Some(0.5 * open[1]),
                 ..model.placement()
             });
-            model.set_touch_damping(2.0 * model.bowed_impedance());
+            model.set_touch_damping(2.0);
         }
         for isa in [Isa::Scalar, Isa::detect()] {
             model.set_isa(isa);

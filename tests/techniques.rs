@@ -15,7 +15,7 @@ use erhu::engine::performer::{
 };
 use erhu::engine::technique::{SlideKind, Technique, TremoloSync, VibratoKind};
 use erhu::figures::measure::{band_envelope, hann_power, modulation, pitch, strongest_line};
-use erhu::modal::asset::{Medium, ModalAsset};
+use erhu::modal::asset::{Medium, ModalAsset, ValidAsset};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
 
@@ -156,20 +156,25 @@ fn pressing_vibrato_rises_from_the_note_and_rolling_goes_both_ways() {
     );
 }
 
+/// Both strings open, the outer bowed 5 cm from the bridge, the body in `medium` as played.
+fn open_strings(asset: &ValidAsset, medium: Medium) -> CoupledSettings {
+    CoupledSettings {
+        bowed: StringId::Outer,
+        bow_position: 0.05,
+        lengths: [asset.strings[0].length, asset.strings[1].length],
+        damping: DampingPreset::Default,
+        sample_rate: FS,
+        body_max_hz: PLAYED_BODY_MAX_HZ,
+        medium,
+    }
+}
+
 /// The coupled model's string-dominated modes within 3% of `near_hz`, the open strings at
 /// `tension` (N): (Hz, share of the mode's modal mass in the outer string's y_S sine modes).
 fn open_outer_modes(tension: [f64; 2], near_hz: f64) -> Vec<(f64, f64)> {
     let asset = ModalAsset::embedded();
-    let lengths = [asset.strings[0].length, asset.strings[1].length];
-    let settings = CoupledSettings {
-        bowed: StringId::Outer,
-        bow_position: 0.05,
-        lengths,
-        damping: DampingPreset::Default,
-        sample_rate: FS,
-        body_max_hz: PLAYED_BODY_MAX_HZ,
-        medium: Medium::Air,
-    };
+    let settings = open_strings(&asset, Medium::Air);
+    let lengths = settings.lengths;
     let mut model = Coupled::new(&asset, &settings, Default::default()).unwrap();
     model.place(&Placement {
         tension,
@@ -499,26 +504,16 @@ fn natural_harmonics_sound_their_partials() {
 #[test]
 fn a_light_finger_damps_each_partial_as_the_point_damper_formula() {
     let asset = ModalAsset::embedded();
-    let lengths = [asset.strings[0].length, asset.strings[1].length];
-    let length = lengths[StringId::Outer.index()];
-    let settings = CoupledSettings {
-        bowed: StringId::Outer,
-        bow_position: 0.05,
-        lengths,
-        damping: DampingPreset::Default,
-        sample_rate: FS,
-        body_max_hz: PLAYED_BODY_MAX_HZ,
-        medium: Medium::Vacuum,
-    };
+    let settings = open_strings(&asset, Medium::Vacuum);
+    let length = settings.lengths[StringId::Outer.index()];
     let plucked = |touch: bool| {
         let mut model =
             Coupled::with_body(&asset, &settings, Default::default(), Body::RigidIdeal).unwrap();
-        let z0 = model.bowed_impedance();
         model.place(&Placement {
             touch: touch.then_some(0.3 * length),
             ..model.placement()
         });
-        model.set_touch_damping(0.02 * z0);
+        model.set_touch_damping(0.02);
         let still = BowInput {
             speed: 0.0,
             force: 0.0,

@@ -100,7 +100,8 @@ pub struct Coupled {
     /// held until set again; its release plucks the string.
     pluck: f64,
     /// A light finger on the bowed string: where it touches (m from the bridge) and its
-    /// damping on each transverse plane (N s/m; zero when no finger touches).
+    /// damping on each transverse plane in the string's wave impedances (zero when no
+    /// finger touches); the damping in N s/m follows the tension at each refresh.
     touch_position: Option<f64>,
     touch_damping: f64,
     /// The touched point's shape and end projection on each bowed plane, as the bow's.
@@ -217,9 +218,9 @@ pub struct CoupledSettings {
 /// representable; above, nothing a host offers.
 pub const SAMPLE_RATES: std::ops::RangeInclusive<f64> = 44_100.0..=192_000.0;
 
-/// Strongest damping a touching finger gives (N s/m): some fifty times a string's wave
-/// impedance, where the touch has become a stop.
-pub const MAX_TOUCH_DAMPING: f64 = 10.0;
+/// Strongest damping a touching finger gives, in the string's wave impedances: there the
+/// touch has become a stop.
+pub const MAX_TOUCH_DAMPING: f64 = 50.0;
 
 impl CoupledSettings {
     fn check(&self) -> Result<(), CoupledError> {
@@ -798,12 +799,13 @@ impl Coupled {
         }
     }
 
-    /// Sets the touching finger's damping on each transverse plane (N s/m; kept within
-    /// zero and [`MAX_TOUCH_DAMPING`]), from the next sample on. Per control tick, no
-    /// allocation: only the 2 × 2 gains of the finger's elimination change.
-    pub fn set_touch_damping(&mut self, damping: f64) {
-        let c = if damping.is_finite() {
-            damping.clamp(0.0, MAX_TOUCH_DAMPING)
+    /// Sets the touching finger's damping on each transverse plane, in the bowed string's
+    /// wave impedances `√(T μ)` (kept within zero and [`MAX_TOUCH_DAMPING`]), from the next
+    /// sample on. Per sample if need be, no allocation: an unchanged value costs a compare,
+    /// a new one only the 2 × 2 gains of the finger's elimination.
+    pub fn set_touch_damping(&mut self, impedances: f64) {
+        let c = if impedances.is_finite() {
+            impedances.clamp(0.0, MAX_TOUCH_DAMPING)
         } else {
             0.0
         };
@@ -819,7 +821,7 @@ impl Coupled {
     }
 
     /// The bowed string's wave impedance `√(T μ)` (kg/s): a touching finger's damping is
-    /// measured against it.
+    /// given in it.
     pub fn bowed_impedance(&self) -> f64 {
         let spec = &self.segments[self.bow_segments[0]].spec;
         (spec.stiffness * spec.linear_density).sqrt()
@@ -923,7 +925,7 @@ impl Coupled {
     /// `Y_bt K`, and the bow's admittance with the finger on.
     fn refresh_touch_gain(&mut self) {
         let c = if self.touch_position.is_some() {
-            self.touch_damping
+            self.touch_damping * self.bowed_impedance()
         } else {
             0.0
         };

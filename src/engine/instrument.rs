@@ -95,19 +95,12 @@ pub fn played_bow(
     open_length: f64,
     as_given: BowAsGiven,
 ) -> (f64, f64) {
-    let beta_limited = if as_given.position {
-        position
-    } else {
-        position.min(MAX_BETA * length)
-    };
-    let force_scale = if as_given.force {
-        1.0
-    } else {
-        bow_force_scale(length, open_length)
-    };
-    (
-        beta_limited.clamp(1e-3, (length - FINGER_CLEARANCE).max(1e-3)),
-        force_scale,
+    bow_within(
+        position,
+        length,
+        MAX_BETA,
+        bow_force_scale(length, open_length),
+        as_given,
     )
 }
 
@@ -120,18 +113,33 @@ pub fn played_bow(
 /// force that keeps one slip a period above a stopped string's of the loop's length (at a
 /// quarter of the open force, the inner string's fourth harmonic does not speak).
 pub fn harmonic_bow(position: f64, loop_length: f64, as_given: BowAsGiven) -> (f64, f64) {
+    bow_within(
+        position,
+        loop_length,
+        HARMONIC_BETA,
+        HARMONIC_FORCE_SHARE,
+        as_given,
+    )
+}
+
+/// The bow at `position` on a vibrating `length` (a sounding string or a harmonic's loop):
+/// (the position, kept within `max_beta` of the length and [`FINGER_CLEARANCE`] from its
+/// far end, and `force_share` of the set force), each as given where `as_given` says.
+fn bow_within(
+    position: f64,
+    length: f64,
+    max_beta: f64,
+    force_share: f64,
+    as_given: BowAsGiven,
+) -> (f64, f64) {
     let placed = if as_given.position {
         position
     } else {
-        position.min(HARMONIC_BETA * loop_length)
+        position.min(max_beta * length)
     };
-    let force_scale = if as_given.force {
-        1.0
-    } else {
-        HARMONIC_FORCE_SHARE
-    };
+    let force_scale = if as_given.force { 1.0 } else { force_share };
     (
-        placed.clamp(1e-3, (loop_length - FINGER_CLEARANCE).max(1e-3)),
+        placed.clamp(1e-3, (length - FINGER_CLEARANCE).max(1e-3)),
         force_scale,
     )
 }
@@ -719,8 +727,7 @@ impl Instrument {
         let voices = [Some(self.active), self.fading.map(|(old, _)| old)];
         for v in voices.into_iter().flatten() {
             let strings = self.voices[v].strings_mut();
-            let full = TOUCH_IMPEDANCES * strings.bowed_impedance();
-            strings.set_touch_damping(share * full);
+            strings.set_touch_damping(share * TOUCH_IMPEDANCES);
         }
     }
 

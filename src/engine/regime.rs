@@ -188,13 +188,12 @@ mod tests {
     /// share of the period), each slipping for `width` samples.
     fn feed(meter: &mut RegimeMeter, period: usize, phases: &[f64], width: usize, periods: usize) {
         let hz = meter.sample_rate / period as f64;
-        for p in 0..periods {
+        for _ in 0..periods {
             for i in 0..period {
                 let slipping = phases.iter().any(|ph| {
                     let start = (ph * period as f64) as usize;
                     (start..start + width).contains(&i)
                 });
-                let _ = p;
                 meter.listen(true, slipping, hz);
             }
         }

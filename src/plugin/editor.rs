@@ -26,6 +26,10 @@ pub const MIN_SIZE: (u32, u32) = (760, 600);
 const BETA_RANGE: (f64, f64) = (0.01, 0.5);
 const FORCE_RANGE: (f64, f64) = (0.01, 20.0);
 
+/// The colours of Schelleng's maximum and minimum force lines.
+pub const MAX_FORCE_COLOUR: Color32 = Color32::from_rgb(235, 140, 60);
+pub const MIN_FORCE_COLOUR: Color32 = Color32::from_rgb(120, 170, 255);
+
 /// The colour of each regime's operating point.
 pub fn regime_colour(r: Regime) -> Color32 {
     match r {
@@ -265,33 +269,37 @@ fn schelleng_panel(ui: &mut egui::Ui, v: &BowView, side: f32) {
     let betas: Vec<f64> = (0..=64)
         .map(|i| BETA_RANGE.0 * (BETA_RANGE.1 / BETA_RANGE.0).powf(i as f64 / 64.0))
         .collect();
+    // Only where the line is on the force axis: clamped to its edges, a limit would seem
+    // to level off.
     let line = |f: &dyn Fn(f64) -> f64| -> Vec<Pos2> {
         betas
             .iter()
-            .map(|&b| diagram_point(plot, b, f(b)))
+            .map(|&b| (b, f(b)))
+            .filter(|&(_, force)| (FORCE_RANGE.0..=FORCE_RANGE.1).contains(&force))
+            .map(|(b, force)| diagram_point(plot, b, force))
             .collect()
     };
     p.line(
         line(&|b| limits.max_force(b)),
-        Stroke::new(2.0, Color32::from_rgb(235, 140, 60)),
+        Stroke::new(2.0, MAX_FORCE_COLOUR),
     );
     p.line(
         line(&|b| limits.min_force(b)),
-        Stroke::new(2.0, Color32::from_rgb(120, 170, 255)),
+        Stroke::new(2.0, MIN_FORCE_COLOUR),
     );
     p.text(
         plot.left_top() + vec2(6.0, 4.0),
         Align2::LEFT_TOP,
         "maximum force",
         small.clone(),
-        Color32::from_rgb(235, 140, 60),
+        MAX_FORCE_COLOUR,
     );
     p.text(
         plot.left_top() + vec2(6.0, 18.0),
         Align2::LEFT_TOP,
         "minimum force",
         small,
-        Color32::from_rgb(120, 170, 255),
+        MIN_FORCE_COLOUR,
     );
     if v.bow_force > 0.0 {
         let at = diagram_point(plot, v.beta(), v.bow_force);

@@ -14,19 +14,14 @@ import time
 
 import numpy as np
 
+from host_tests import check, failures
+
 DISPLAY = ":97"
 SCREEN = (1280, 900)
 # The editor's colours (src/plugin/editor.rs).
 HELMHOLTZ = (40, 200, 90)
 MAX_LINE = (235, 140, 60)
 MIN_LINE = (120, 170, 255)
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what)
-    if not ok:
-        failures.append(what)
 
 
 def window_up(env):
