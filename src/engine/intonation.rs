@@ -5,11 +5,14 @@
 //! round trip), and flattens with bow force; the ideal-string formula alone misses by
 //! -13 to +10 cents across the range (`examples/coupled_pitch.rs`).
 //!
-//! The ear times the stick-to-slip transitions, one per period in Helmholtz motion, and
-//! nudges the finger so their mean rate matches the wanted pitch; it remembers the
-//! correction per semitone and string, as a player's hand learns its positions. Intervals
-//! that are not near the wanted period (multiple slipping, raucous bowing, transients) are
-//! not heard as pitch and leave the finger where it is.
+//! The ear times the stick-to-slip transitions and hears the period they repeat at: one
+//! slip per period in Helmholtz motion, two or three in a multiple-slip regime, each slip
+//! then repeating one period later (the string's round trip sets the pitch whichever
+//! pattern it carries). It nudges the finger so the repetition rate matches the wanted
+//! pitch, and remembers the correction per semitone and string, as a player's hand learns
+//! its positions. A slip with no slip one wanted period before it (raucous bowing,
+//! transients, a wrong note) breaks the window: that is not heard as pitch and leaves the
+//! finger where it is.
 //!
 //! An open string has no finger to move: what the ear hears there it corrects with the
 //! string's peg (its tension), as a player tunes before playing. Body loading and bowing
@@ -26,6 +29,9 @@ const MAX_CORRECTION_CENTS: f64 = 60.0;
 /// An interval between slip onsets counts as one period if within this fraction of the
 /// wanted period.
 const PERIOD_WINDOW: f64 = 0.1;
+/// Slip onsets remembered: more than one period's worth in any multiple-slip regime
+/// (two or three slips a period); more slips than this in one period is noise.
+const ONSETS: usize = 8;
 /// Largest change of the bow force over a window that is still heard as pitch, relative
 /// to its largest force: the bowed pitch flattens with force by a few cents per newton.
 const STEADY_FORCE: f64 = 0.1;
@@ -56,10 +62,15 @@ pub struct Ear {
     /// Samples heard since the last reset of the clock.
     clock: u64,
     was_slipping: bool,
-    /// The last slip onset, the first onset of the current window, and the periods counted.
-    last_onset: Option<u64>,
+    /// The latest slip onsets (a ring, `onset_count` of them valid, newest at `onset_next - 1`).
+    onsets: [u64; ONSETS],
+    onset_count: usize,
+    onset_next: usize,
+    /// The first onset of the current window, the periods heard in it (onsets with an onset
+    /// one period before them) and the sum of those periods (samples).
     window_start: u64,
     periods: u32,
+    period_sum: u64,
     /// Σ wanted pitch over the window's samples, to compare like with like under vibrato.
     wanted_sum: f64,
     wanted_samples: u64,
@@ -83,9 +94,12 @@ impl Ear {
             peg_applied: [0.0; 2],
             clock: 0,
             was_slipping: false,
-            last_onset: None,
+            onsets: [0; ONSETS],
+            onset_count: 0,
+            onset_next: 0,
             window_start: 0,
             periods: 0,
+            period_sum: 0,
             wanted_sum: 0.0,
             wanted_samples: 0,
             force_range: (f64::INFINITY, 0.0),
@@ -142,8 +156,8 @@ impl Ear {
 
     /// Forgets the current listening window (a new stroke or string); keeps what was learned.
     pub fn restart(&mut self) {
-        self.last_onset = None;
-        self.periods = 0;
+        self.onset_count = 0;
+        self.forget_window(0);
         self.wanted_sum = 0.0;
         self.wanted_samples = 0;
         self.force_range = (f64::INFINITY, 0.0);
@@ -202,7 +216,7 @@ impl Ear {
         self.clock += 1;
         let onset = slipping && !self.was_slipping;
         self.was_slipping = slipping;
-        if self.last_onset.is_some() {
+        if self.onset_count > 0 {
             self.wanted_sum += wanted_hz;
             self.wanted_samples += 1;
             let (lo, hi) = self.force_range;
@@ -212,38 +226,38 @@ impl Ear {
             return;
         }
         let now = self.clock;
-        let Some(last) = self.last_onset.replace(now) else {
-            self.window_start = now;
-            return;
-        };
         let wanted_period = self.sample_rate / wanted_hz;
-        let interval = (now - last) as f64;
-        if (interval / wanted_period - 1.0).abs() > PERIOD_WINDOW {
-            // Not one period of Helmholtz motion: start listening afresh from here.
-            self.window_start = now;
-            self.periods = 0;
-            self.wanted_sum = 0.0;
-            self.wanted_samples = 0;
-            self.force_range = (f64::INFINITY, 0.0);
-            return;
-        }
+        let heard = self.period_before(now, wanted_period);
+        self.remember_onset(now);
+        let period = match heard {
+            Period::Heard(p) => p,
+            Period::NotYet => {
+                if self.onset_count == 1 {
+                    self.forget_window(now);
+                }
+                return;
+            }
+            Period::Broken => {
+                // Not periodic near the wanted pitch: start listening afresh from here.
+                self.forget_window(now);
+                return;
+            }
+        };
         self.periods += 1;
+        self.period_sum += period;
         let span = (now - self.window_start) as f64;
         // Onsets fall on whole samples: a window of 21 ms or more (1,024 samples at 48 kHz)
         // keeps the quantisation of its mean period under 2 cents at A6 and under 0.2 cents
-        // at D4. In time, not samples: at 192 kHz 1,024 samples are 5 ms, and corrections
+        // at D4 (the periods of one slip's chain telescope to its first and last onsets).
+        // In time, not samples: at 192 kHz 1,024 samples are 5 ms, and corrections
         // that quick chase the finger's own transients (the ear hunts by ±25 cents there).
         let (lo, hi) = self.force_range;
         let steady = hi - lo <= STEADY_FORCE * hi;
         if span >= MIN_WINDOW_SECONDS * self.sample_rate && self.periods >= 4 && !steady {
             // The force moved: listen afresh.
-            self.window_start = now;
-            self.periods = 0;
-            self.wanted_sum = 0.0;
-            self.wanted_samples = 0;
-            self.force_range = (f64::INFINITY, 0.0);
+            self.forget_window(now);
         } else if span >= MIN_WINDOW_SECONDS * self.sample_rate && self.periods >= 4 {
-            let heard_hz = self.sample_rate * f64::from(self.periods) / span;
+            let heard_hz = self.sample_rate * f64::from(self.periods) / self.period_sum as f64;
             let mean_wanted = self.wanted_sum / self.wanted_samples.max(1) as f64;
             let error = 1200.0 * (mean_wanted / heard_hz).log2();
             // From where the hand is, not where it was going: what was heard is its doing.
@@ -261,13 +275,66 @@ impl Ear {
                     l[hi] = limit(a[hi] + GAIN * error * w);
                 }
             }
-            self.window_start = now;
-            self.periods = 0;
-            self.wanted_sum = 0.0;
-            self.wanted_samples = 0;
-            self.force_range = (f64::INFINITY, 0.0);
+            self.forget_window(now);
         }
     }
+
+    /// Starts a new listening window at `now` (the onsets remembered stay: the next slip
+    /// may still find its period among them).
+    fn forget_window(&mut self, now: u64) {
+        self.window_start = now;
+        self.periods = 0;
+        self.period_sum = 0;
+        self.wanted_sum = 0.0;
+        self.wanted_samples = 0;
+        self.force_range = (f64::INFINITY, 0.0);
+    }
+
+    fn remember_onset(&mut self, now: u64) {
+        self.onsets[self.onset_next] = now;
+        self.onset_next = (self.onset_next + 1) % ONSETS;
+        self.onset_count = (self.onset_count + 1).min(ONSETS);
+    }
+
+    /// The remembered onset nearest one wanted period before `now`, within
+    /// [`PERIOD_WINDOW`]; or whether the slips so far are too recent to tell.
+    fn period_before(&self, now: u64, wanted_period: f64) -> Period {
+        let (lo, hi) = (
+            (1.0 - PERIOD_WINDOW) * wanted_period,
+            (1.0 + PERIOD_WINDOW) * wanted_period,
+        );
+        let mut best: Option<u64> = None;
+        let mut oldest = now;
+        for k in 0..self.onset_count {
+            let t = self.onsets[(self.onset_next + ONSETS - 1 - k) % ONSETS];
+            oldest = oldest.min(t);
+            let gap = (now - t) as f64;
+            if (lo..=hi).contains(&gap)
+                && best.is_none_or(|b| {
+                    (gap - wanted_period).abs() < ((b as f64) - wanted_period).abs()
+                })
+            {
+                best = Some(now - t);
+            }
+        }
+        match best {
+            Some(p) => Period::Heard(p),
+            // Every slip remembered is within the last period: with the ring full, this is
+            // more slips a period than any bowed regime makes.
+            None if ((now - oldest) as f64) < lo && self.onset_count < ONSETS => Period::NotYet,
+            None => Period::Broken,
+        }
+    }
+}
+
+/// What the ear hears at a slip onset.
+enum Period {
+    /// A slip one period (samples) before this one.
+    Heard(u64),
+    /// The slips remembered all fall within the last period: too soon to tell.
+    NotYet,
+    /// No slip one period before, though the ear has heard longer: not periodic.
+    Broken,
 }
 
 #[cfg(test)]
@@ -332,23 +399,49 @@ mod tests {
         assert_eq!(ear.correction_cents(StringId::Outer, 440.0), 0.0);
     }
 
-    /// Two slips per period (a multiple-slip regime) are not heard as pitch.
+    /// Two slips per period (a multiple-slip regime) still repeat once a period: a note
+    /// 10 cents sharp is corrected as in Helmholtz motion.
     #[test]
-    fn multiple_slipping_is_not_heard_as_pitch() {
+    fn multiple_slipping_is_heard_at_its_period() {
         let fs = 48_000.0;
+        let wanted = 440.0;
         let mut ear = Ear::new(fs);
         let mut phase = 0.0;
         for _ in 0..48_000 {
-            phase += 440.0 / fs;
+            let heard = ear.finger_hz(StringId::Outer, wanted) * (10.0f64 / 1200.0).exp2();
+            phase += heard / fs;
             let f = phase.fract();
-            ear.listen(
-                StringId::Outer,
-                440.0,
-                f < 0.1 || (0.5..0.6).contains(&f),
-                false,
-                1.0,
-            );
+            let slipping = f < 0.1 || (0.37..0.45).contains(&f);
+            ear.listen(StringId::Outer, wanted, slipping, false, 1.0);
+            ear.move_hand(StringId::Outer, wanted, false, 1);
         }
-        assert_eq!(ear.correction_cents(StringId::Outer, 440.0), 0.0);
+        let c = ear.correction_cents(StringId::Outer, wanted);
+        assert!((c + 10.0).abs() < 1.0, "correction {c} cents");
+    }
+
+    /// Slips at random times (raucous bowing), about three a period, teach nothing.
+    #[test]
+    fn aperiodic_slipping_is_not_heard_as_pitch() {
+        let fs = 48_000.0;
+        let period = fs / 440.0;
+        let mut ear = Ear::new(fs);
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next_onset = 0.0;
+        let mut slip_until = 0.0;
+        for n in 0..96_000 {
+            let t = f64::from(n);
+            if t >= next_onset {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                slip_until = t + 5.0;
+                next_onset = t + 8.0 + u * 2.0 * period / 3.0;
+            }
+            ear.listen(StringId::Outer, 440.0, t < slip_until, false, 1.0);
+            ear.move_hand(StringId::Outer, 440.0, false, 1);
+        }
+        let c = ear.correction_cents(StringId::Outer, 440.0);
+        assert_eq!(c, 0.0, "correction {c} cents");
     }
 }
