@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use erhu::engine::performer::Controls;
+use erhu::engine::tuning::Tuning;
 use erhu::modal::asset::{ModalAsset, ValidAsset};
 use erhu::offline::midi::{self, Timed, Timeline};
 use erhu::offline::play::{PlaySettings, play};
@@ -46,6 +47,7 @@ fn settings() -> PlaySettings {
         controls: Controls::default(),
         level: 0.5,
         tail: 1.0,
+        tuning: Tuning::equal(440.0),
     }
 }
 

@@ -31,7 +31,7 @@ const RENDER_FLAGS: [(&str, &[&str]); 14] = [
     ("--vibrato-depth", &[]),
     ("--vibrato-rate", &["--vibrato-depth", "10"]),
 ];
-const PLAY_FLAGS: [&str; 3] = ["--tail", "--sample-rate", "--channel"];
+const PLAY_FLAGS: [&str; 4] = ["--tail", "--sample-rate", "--channel", "--a4"];
 
 fn run(args: &[std::ffi::OsString]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_erhu"))

@@ -8,6 +8,7 @@
 mod host;
 
 use erhu::engine::performer::{Controls, Event};
+use erhu::engine::tuning::Tuning;
 use erhu::modal::asset::ModalAsset;
 use erhu::offline::midi::{self, MidiError, Timeline};
 use erhu::offline::play::{PlaySettings, play};
@@ -222,6 +223,7 @@ fn a_file_with_no_notes_plays_silence() {
         controls: Controls::default(),
         level: 0.5,
         tail: 0.5,
+        tuning: Tuning::equal(440.0),
     };
     let mut peak = 0.0f32;
     let played = play(
@@ -310,6 +312,7 @@ fn a_file_plays_the_samples_the_plugin_plays_through_clap() {
         controls: Controls::default(),
         level: erhu::plugin::settings::Settings::new().level(),
         tail: 0.2,
+        tuning: Tuning::equal(440.0),
     };
     let mut left = Vec::new();
     let played = play(
@@ -450,6 +453,20 @@ fn erhu_play_refuses_bad_input_clearly_and_writes_nothing() {
     std::fs::write(&cut, &bytes[..bytes.len() - 4]).unwrap();
     let bad_preset = dir.path().join("bad.json");
     std::fs::write(&bad_preset, r#"{"params": {"bow_force": "a lot"}}"#).unwrap();
+    let bad_scale = dir.path().join("bad.scl");
+    std::fs::write(&bad_scale, "two notes\n2\n100.0\n0/1\n").unwrap();
+    let short_scale = dir.path().join("short.scl");
+    std::fs::write(&short_scale, "three notes\n3\n100.0\n").unwrap();
+    let good_scale = dir.path().join("good.scl");
+    std::fs::write(&good_scale, "one note\n1\n2/1\n").unwrap();
+    let bad_map = dir.path().join("bad.kbm");
+    std::fs::write(&bad_map, "1\n0\n127\n60\n69\n-440\n1\n0\n").unwrap();
+    let (bs, ss, gs, bm) = (
+        bad_scale.to_str().unwrap(),
+        short_scale.to_str().unwrap(),
+        good_scale.to_str().unwrap(),
+        bad_map.to_str().unwrap(),
+    );
     let out = dir.path().join("out.wav");
     let g = good.to_str().unwrap();
     let p = bad_preset.to_str().unwrap();
@@ -478,6 +495,16 @@ fn erhu_play_refuses_bad_input_clearly_and_writes_nothing() {
         (vec![g, "--out", o, "--tail", "NaN"], "--tail"),
         (vec![g, "--out", o, "--channel", "17"], "channel"),
         (vec![g, "--out", o, "--preset", p], "a lot"),
+        (vec![g, "--out", o, "--a4", "500"], "--a4"),
+        (vec![g, "--out", o, "--scale", bs], "line 4"),
+        (vec![g, "--out", o, "--scale", ss], "1 pitches, 3 announced"),
+        (vec![g, "--out", o, "--scale", "missing.scl"], "missing.scl"),
+        (vec![g, "--out", o, "--keymap", bm], "--scale"),
+        (
+            vec![g, "--out", o, "--scale", ss, "--keymap", bm],
+            "short.scl",
+        ),
+        (vec![g, "--out", o, "--scale", gs, "--keymap", bm], "line 6"),
         (vec![g, g, "--out", o], "--out-dir"),
         (vec![g], "--out"),
         (vec!["missing.mid", "--out", o], "missing.mid"),
@@ -494,5 +521,67 @@ fn erhu_play_refuses_bad_input_clearly_and_writes_nothing() {
             !dir.path().join("out.wav.partial").exists(),
             "{args:?} left a partial file"
         );
+    }
+}
+
+/// Microtuning and the A4 reference through `erhu play`'s player: keys under 31-tone equal
+/// temperament (each key a 31st of an octave, A4 the reference at 440 Hz), and keys in equal
+/// temperament at A4 = 415 Hz. Each note sounds within 3 cents of its tuned pitch over its
+/// last 0.4 s: the ear places the finger for any pitch (between semitones it interpolates
+/// what it learned for the neighbours), and the note's own pitch is what it listens for.
+#[test]
+fn notes_sound_the_tunings_pitches() {
+    let mut scl = String::from("! 31 equal\n31-tone equal temperament\n31\n");
+    for i in 1..=31 {
+        scl.push_str(&format!("{:.5}\n", 1200.0 * f64::from(i) / 31.0));
+    }
+    let scale = erhu::engine::tuning::Scale::parse(&scl).unwrap();
+    let tet31 = Tuning::scala(&scale, None, 440.0).unwrap();
+    for (tuning, keys, name) in [
+        (tet31, vec![69u8, 71, 74, 77, 80, 62, 65], "31-tone"),
+        (Tuning::equal(415.0), vec![72u8, 76, 79, 66], "A4 = 415 Hz"),
+    ] {
+        let beat = 480;
+        let mut events = vec![(0, tempo(500_000))];
+        for (i, &k) in keys.iter().enumerate() {
+            let start = i as u32 * 3 * beat;
+            events.push((start, on(0, k, 90)));
+            events.push((start + 2 * beat + beat / 2, off(0, k)));
+        }
+        events.sort_by_key(|e| e.0);
+        let bytes = smf(Format::SingleTrack, metrical(480), vec![events]);
+        let t = midi::read(&bytes, FS, None).unwrap();
+        let settings = PlaySettings {
+            sample_rate: FS,
+            controls: Controls::default(),
+            level: 1.0,
+            tail: 0.2,
+            tuning,
+        };
+        let mut left = Vec::new();
+        play(
+            &ModalAsset::embedded(),
+            &t,
+            &settings,
+            |y| {
+                left.push(f64::from(y[0]));
+                Ok(())
+            },
+            |_, _| {},
+        )
+        .unwrap();
+        for (i, &k) in keys.iter().enumerate() {
+            // Each note is 1.25 s of a 1.5 s slot (120 bpm, 480 ticks a beat).
+            let start = i as f64 * 1.5;
+            let span = &left[((start + 0.85) * FS) as usize..((start + 1.25) * FS) as usize];
+            let want = tuning.hz(k).unwrap();
+            let (f, _) = erhu::figures::measure::pitch(span, FS, want);
+            let cents = 1200.0 * (f / want).log2();
+            eprintln!("{name}: key {k} at {want:.2} Hz sounds {f:.2} Hz ({cents:+.2} cents)");
+            assert!(
+                cents.abs() < 3.0,
+                "{name}: key {k} at {want:.2} Hz sounds {f:.2} Hz"
+            );
+        }
     }
 }

@@ -3,6 +3,7 @@
 
 use super::write_atomic;
 use anyhow::{Context, bail};
+use erhu::engine::tuning::{A4_RANGE, Keymap, Scale, Tuning};
 use erhu::modal::asset::{ModalAsset, ValidAsset};
 use erhu::offline::midi;
 use erhu::offline::play::{MAX_TAIL, PlaySettings, SAMPLE_RATES, play};
@@ -57,6 +58,46 @@ pub struct Args {
     /// A modal asset to play instead of the embedded one.
     #[arg(long, value_name = "FILE")]
     asset: Option<PathBuf>,
+    /// The pitch of A4 (Hz, 415-466) for equal temperament, or for a scale without a
+    /// keyboard map.
+    #[arg(long, default_value = "440", allow_hyphen_values = true)]
+    a4: f64,
+    /// A Scala scale (`.scl`): each key plays its degrees, from middle C, with A4 at `--a4`
+    /// unless a keyboard map says otherwise.
+    #[arg(long, value_name = "FILE.scl")]
+    scale: Option<PathBuf>,
+    /// A Scala keyboard map (`.kbm`) for `--scale`: which key plays which degree, and the
+    /// reference key's frequency.
+    #[arg(long, value_name = "FILE.kbm", requires = "scale")]
+    keymap: Option<PathBuf>,
+}
+
+/// The tuning the flags ask for.
+fn tuning(a: &Args) -> anyhow::Result<Tuning> {
+    if !(a.a4.is_finite() && A4_RANGE.contains(&a.a4)) {
+        bail!(
+            "--a4 {} is outside {} to {} Hz",
+            a.a4,
+            A4_RANGE.start(),
+            A4_RANGE.end()
+        );
+    }
+    let Some(scl) = &a.scale else {
+        return Ok(Tuning::equal(a.a4));
+    };
+    let read = |path: &Path| {
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))
+    };
+    let scale =
+        Scale::parse(&read(scl)?).with_context(|| format!("the scale {}", scl.display()))?;
+    let keymap = match &a.keymap {
+        Some(kbm) => Some(
+            Keymap::parse(&read(kbm)?)
+                .with_context(|| format!("the keyboard map {}", kbm.display()))?,
+        ),
+        None => None,
+    };
+    Ok(Tuning::scala(&scale, keymap.as_ref(), a.a4)?)
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -87,6 +128,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         };
         settings.set("output", id)?;
     }
+    let tuning = tuning(&a)?;
     let jobs = outputs(&a)?;
     let asset = match &a.asset {
         Some(path) => ModalAsset::load(path)
@@ -98,6 +140,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         controls: settings.controls(),
         level: settings.level(),
         tail: a.tail,
+        tuning,
     };
 
     let bars = MultiProgress::new();

@@ -22,4 +22,5 @@ pub mod segment;
 pub mod simd;
 pub mod technique;
 pub mod trapezoid;
+pub mod tuning;
 pub mod voice;

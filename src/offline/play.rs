@@ -3,7 +3,8 @@
 //! is streamed, never held).
 
 use crate::engine::instrument::{Instrument, InstrumentError};
-use crate::engine::performer::{Controls, PLAYED_BODY_MAX_HZ, Player};
+use crate::engine::performer::{Controls, Event, PLAYED_BODY_MAX_HZ, Player};
+use crate::engine::tuning::Tuning;
 use crate::modal::asset::{Medium, ValidAsset};
 
 use super::midi::Timeline;
@@ -23,6 +24,9 @@ pub struct PlaySettings {
     pub level: f32,
     /// After the last event, the sound rings until it dies away, at most this long (s).
     pub tail: f64,
+    /// The pitch each key sounds: equal temperament at A4 = 440 Hz as the plugin plays by
+    /// default, another A4, or a Scala scale. A key the tuning leaves silent plays nothing.
+    pub tuning: Tuning,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -92,8 +96,14 @@ pub fn play(
             c.tempo_bpm = bpm;
         }
         while let Some(m) = next.next_if(|m| m.sample <= i) {
-            if let Some(e) = m.event() {
-                player.event(e, c);
+            match m.event() {
+                Some(Event::NoteOn { key, velocity, .. }) => {
+                    if let Some(hz) = settings.tuning.hz(key) {
+                        player.event(Event::NoteOn { key, hz, velocity }, c);
+                    }
+                }
+                Some(e) => player.event(e, c),
+                None => {}
             }
         }
         if i > timeline.end && player.is_silent() {
