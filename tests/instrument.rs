@@ -239,7 +239,8 @@ fn max_step(x: &[f64]) -> f64 {
 /// 20 ms) or the microphones (over 200 ms) moved, as the plugin's smoothers do. A click is
 /// a step larger than any the bowed string makes on its own: from the change to 10 ms
 /// after its ramp, no sample-to-sample step on either channel exceeds the largest one of
-/// the steady motion before (0.3 s) or after (0.3-1.0 s later) it. (Stick-slip has sharp corners of its own,
+/// the steady motion before (0.3 s) or after (0.3-1.0 s later) it, or of the same bowing
+/// left unchanged over the same samples. (Stick-slip has sharp corners of its own,
 /// and a change of timbre may bring larger steady steps: the after-window allows for them.
 /// It is long because in air the motion at μ_s = 1.2 wanders: its largest step in each
 /// 50 ms goes from 0.065 to 0.099 over the second after the change, whether μ_s is ramped
@@ -304,6 +305,16 @@ fn switching_models_presets_outputs_and_friction_does_not_click() {
         let mut g = base;
         g.mics.compensated = to.mics.compensated;
         let before: Vec<[f64; 2]> = (0..(0.6 * FS) as usize).map(|_| inst.step(&g)).collect();
+        // The same bowing left unchanged over the change's samples: the motion still
+        // settles at 0.6 s (the ear tuning the peg), and its own corners there may pass
+        // every one of the 0.3 s before.
+        let unchanged: Vec<[f64; 2]> = {
+            let mut twin = Instrument::new(&asset, FS, 10_000.0, Medium::Air).unwrap();
+            let n = before.len() + (0.25 * FS) as usize;
+            let run: Vec<[f64; 2]> = (0..n).map(|_| twin.step(&g)).collect();
+            assert_eq!(run[..before.len()], before[..], "the twin bows alike");
+            run[before.len() - 1..].to_vec()
+        };
         g.model = to.model;
         g.damping = to.damping;
         g.output = to.output;
@@ -367,6 +378,7 @@ fn switching_models_presets_outputs_and_friction_does_not_click() {
             let (before, after) = (channel(&before), channel(&after));
             let steady = max_step(&before[(0.3 * FS) as usize..])
                 .max(max_step(&after[(0.3 * FS) as usize..]))
+                .max(max_step(&channel(&unchanged)[..change + 1]))
                 .max(along[0][c]);
             let mut around = vec![*before.last().unwrap()];
             around.extend_from_slice(&after[..change]);

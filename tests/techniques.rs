@@ -47,8 +47,15 @@ fn play(c: &Controls, events: &[(f64, Event)], seconds: f64) -> Vec<f64> {
 
 /// As [`play`], with the pegs' corrections (cents) the ear made, by string index.
 fn play_with_peg(c: &Controls, events: &[(f64, Event)], seconds: f64) -> (Vec<f64>, [f64; 2]) {
+    play_by(c, events, seconds, true)
+}
+
+/// As [`play_with_peg`], with the player's ear on or off (off, the strings keep table 1's
+/// tuning whatever was played before).
+fn play_by(c: &Controls, events: &[(f64, Event)], seconds: f64, ear: bool) -> (Vec<f64>, [f64; 2]) {
     let asset = ModalAsset::embedded();
-    let inst = Instrument::new(&asset, FS, PLAYED_BODY_MAX_HZ, Medium::Air).unwrap();
+    let mut inst = Instrument::new(&asset, FS, PLAYED_BODY_MAX_HZ, Medium::Air).unwrap();
+    inst.set_ear(ear);
     let mut player = Player::new(inst, FS);
     let mut next = events.iter().peekable();
     let x = (0..(seconds * FS) as usize)
@@ -387,7 +394,7 @@ fn the_slides_keep_their_shapes() {
 /// (its own attack and playing) plus the largest step of the string still ringing from the
 /// note before, over the 20 ms before the switch: the new note's motion adds to the ringing
 /// (a trill's first hammer and a pluck's release are their notes' largest steps, and land
-/// on it). Measured, the onsets reach 0.28-0.97 of that bound.
+/// on it). Measured, the onsets reach 0.24-0.98 of that bound.
 #[test]
 fn keyswitches_switch_technique_without_a_click() {
     let c = controls();
@@ -418,17 +425,22 @@ fn keyswitches_switch_technique_without_a_click() {
         events.push((t + 0.02, on(*key, 0.7)));
         events.push((t + 0.98, Event::NoteOff { key: *key }));
     }
-    let x = play(&c, &events, 7.0);
+    // The ear off: it tunes the pegs by what the phrase played before, and the same note
+    // alone would be bowed on a string tuned otherwise (with the ear on, the harmonic after
+    // the phrase, its peg 6 cents up, reached 1.15 of the bound its fresh string gives).
+    let x = play_by(&c, &events, 7.0, false).0;
     let largest_step = |s: &[f64]| s.windows(2).fold(0.0f64, |m, w| m.max((w[1] - w[0]).abs()));
     for (i, (ks, technique, key)) in switches.iter().enumerate() {
-        let alone = play(
+        let alone = play_by(
             &Controls {
                 technique: *technique,
                 ..c
             },
             &[(0.0, on(*key, 0.7)), (0.96, Event::NoteOff { key: *key })],
             0.96,
-        );
+            false,
+        )
+        .0;
         let t = 1.02 + i as f64;
         let bound = largest_step(&alone) + largest_step(span(&x, t - 0.04, t - 0.02));
         let onset = largest_step(span(&x, t - 0.02, t + 0.02));
