@@ -611,3 +611,47 @@ fn an_output_chosen_at_rest_sounds_from_the_first_sample() {
     assert!(out.iter().any(|y| y[0] != 0.0), "silent");
     assert!(out.iter().all(|y| y[0] == y[1]), "the channels differ");
 }
+
+/// An A4 reference of 415 Hz tunes the open strings down a semitone (the outer to 415 Hz,
+/// the inner a fifth below): a bowed 415 Hz is the open outer string, no finger on it, and
+/// sounds within 3 cents of 415 Hz (the ear's peg corrects the body's 2-6 cents, as at
+/// 440). Moved while the string sounds, the pegs turn at 250 cents a second.
+#[test]
+fn the_strings_tune_to_the_a4_reference() {
+    use erhu::engine::instrument::Gesture;
+    use erhu::model::StringId;
+    let asset = ModalAsset::embedded();
+    let mut inst = Instrument::new(&asset, FS, 10_000.0, Medium::Air).unwrap();
+    let open_length = inst.sounding_length(StringId::Outer);
+    let at_440 = StringId::BOTH.map(|s| inst.open_hz(s));
+    inst.tune_strings(415.0);
+    let cents = |a: f64, b: f64| 1200.0 * (a / b).log2();
+    for s in StringId::BOTH {
+        let moved = cents(inst.open_hz(s), at_440[s.index()]) - cents(415.0, 440.0);
+        assert!(moved.abs() < 1e-9, "{s:?} open {:.3} Hz", inst.open_hz(s));
+    }
+    let mut g = Gesture::paper(&asset);
+    g.pitch_hz = 415.0;
+    g.bow.force = 0.5;
+    g.bow.speed = 0.4;
+    g.bow.angle = 0.0;
+    g.bow_position = 0.05;
+    let x: Vec<f64> = (0..(2.0 * FS) as usize).map(|_| inst.step(&g)[0]).collect();
+    assert_eq!(
+        inst.sounding_length(StringId::Outer),
+        open_length,
+        "415 Hz plays the open string"
+    );
+    let (f, _) = erhu::figures::measure::pitch(&x[(1.5 * FS) as usize..], FS, 415.0);
+    assert!(cents(f, 415.0).abs() < 3.0, "sounds {f:.2} Hz");
+    // Back to 440 while bowing: 0.1 s later the pegs have turned 25 cents.
+    inst.tune_strings(440.0);
+    for _ in 0..(0.1 * FS) as usize {
+        inst.step(&g);
+    }
+    let turned = cents(inst.strings_a4_hz(), 415.0);
+    assert!(
+        (turned - 25.0).abs() < 0.2,
+        "turned {turned:.2} cents in 0.1 s"
+    );
+}

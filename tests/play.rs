@@ -539,7 +539,11 @@ fn notes_sound_the_tunings_pitches() {
     let tet31 = Tuning::scala(&scale, None, 440.0).unwrap();
     for (tuning, keys, name) in [
         (tet31, vec![69u8, 71, 74, 77, 80, 62, 65], "31-tone"),
-        (Tuning::equal(415.0), vec![72u8, 76, 79, 66], "A4 = 415 Hz"),
+        (
+            Tuning::equal(415.0),
+            vec![72u8, 76, 79, 66, 69, 62],
+            "A4 = 415 Hz",
+        ),
     ] {
         let beat = 480;
         let mut events = vec![(0, tempo(500_000))];

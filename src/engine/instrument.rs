@@ -17,6 +17,7 @@ use super::intonation::Ear;
 use super::monitor::BowView;
 use super::output::{MicPair, Output, heard};
 use super::segment::Axis;
+use super::tuning::A4_RANGE;
 use super::voice::{Model, Voice, VoiceSample};
 use crate::modal::asset::{Medium, ValidAsset};
 use crate::modal::preset::DampingPreset;
@@ -59,6 +60,9 @@ pub const HARMONIC_FORCE_SHARE: f64 = 0.5;
 /// A light finger lands on (or leaves) the string over this long (s): its damping ramps, so
 /// a ringing string meets no step of force.
 const TOUCH_SECONDS: f64 = 0.005;
+/// Fastest the pegs turn to a new A4 reference (cents per second): a half-tone retuning
+/// takes 0.4 s, heard as a glide, never a jump in tension under the bow.
+const RETUNE_CENTS_PER_SECOND: f64 = 250.0;
 
 /// The finger's pressure as placed: within its range, none on an open string, and stepped in
 /// tenths of a cent so a held pressure does not refresh the interface at every tick.
@@ -234,8 +238,14 @@ pub struct Instrument {
     length_times_hz: [f64; 2],
     /// Table 1's tension of each string (N), before the peg.
     nominal_tension: [f64; 2],
-    /// The pegs' corrections (cents) last applied.
+    /// The pegs' corrections (cents) last applied: the ear's and the reference's.
     set_peg: [f64; 2],
+    /// The strings' tuning from table 1's (cents): where the A4 reference wants them, and
+    /// where the pegs have turned them so far.
+    reference_cents: f64,
+    reference_applied: f64,
+    /// The largest turn of the pegs in one control tick (cents).
+    retune_step: f64,
     /// Each string's open pitch, below which (within [`OPEN_TOLERANCE`]) it sounds open.
     open_limit_hz: [f64; 2],
     /// What the strings were last set to, so unchanged controls cost nothing.
@@ -333,6 +343,9 @@ impl Instrument {
         Ok(Self {
             nominal_tension,
             set_peg: [0.0; 2],
+            reference_cents: 0.0,
+            reference_applied: 0.0,
+            retune_step: RETUNE_CENTS_PER_SECOND * CONTROL_INTERVAL as f64 / sample_rate,
             voices,
             open_limit_hz,
             active: slot(g.model, g.damping),
@@ -369,14 +382,42 @@ impl Instrument {
         })
     }
 
-    /// The open pitch of `string` (Hz) on this model: the string's own, from its tension.
+    /// The open pitch of `string` (Hz) on this model: the string's own, from its tension,
+    /// tuned to the A4 reference.
     pub fn open_hz(&self, string: StringId) -> f64 {
-        self.length_times_hz[string.index()] / self.open_length[string.index()]
+        self.reference_ratio() * self.length_times_hz[string.index()]
+            / self.open_length[string.index()]
     }
 
     /// Highest pitch `string` plays with the bow at `bow_position` (Hz).
     pub fn highest_hz(&self, string: StringId, bow_position: f64) -> f64 {
-        self.length_times_hz[string.index()] / (bow_position + FINGER_CLEARANCE).max(1e-3)
+        self.reference_ratio() * self.length_times_hz[string.index()]
+            / (bow_position + FINGER_CLEARANCE).max(1e-3)
+    }
+
+    /// Tunes the open strings to an A4 reference (Hz, within [`A4_RANGE`]): the outer
+    /// string to it, the inner a tempered fifth below, as table 1 tunes them to 440 Hz. The
+    /// pegs turn there at [`RETUNE_CENTS_PER_SECOND`].
+    pub fn tune_strings(&mut self, a4_hz: f64) {
+        let a4 = if a4_hz.is_finite() {
+            a4_hz.clamp(*A4_RANGE.start(), *A4_RANGE.end())
+        } else {
+            StringId::Outer.nominal_hz()
+        };
+        self.reference_cents = 1200.0 * (a4 / StringId::Outer.nominal_hz()).log2();
+        if self.idle {
+            // Nothing sounds: tuned before the next note, as a player tunes between pieces.
+            self.reference_applied = self.reference_cents;
+        }
+    }
+
+    /// The A4 the strings are tuned to now (Hz): where the pegs have turned them.
+    pub fn strings_a4_hz(&self) -> f64 {
+        StringId::Outer.nominal_hz() * self.reference_ratio()
+    }
+
+    fn reference_ratio(&self) -> f64 {
+        (self.reference_applied / 1200.0).exp2()
     }
 
     /// The finger correction the ear has learned for `pitch_hz` on `string` (cents).
@@ -617,13 +658,19 @@ impl Instrument {
         // A light finger leaves the string open.
         let harmonic = g.harmonic.filter(|n| HARMONICS.contains(n));
         // An open string is tuned by its peg: the ear's correction goes to its tension.
-        let open = harmonic.is_some() || g.pitch_hz <= self.open_limit_hz[g.string.index()];
+        if self.counter == 0 {
+            let step = self.retune_step;
+            self.reference_applied +=
+                (self.reference_cents - self.reference_applied).clamp(-step, step);
+        }
+        let open = harmonic.is_some()
+            || g.pitch_hz <= self.reference_ratio() * self.open_limit_hz[g.string.index()];
         if self.counter == 0 {
             self.ear
                 .move_hand(g.string, g.pitch_hz, open, CONTROL_INTERVAL);
             let finger_hz = (!open).then(|| self.ear.finger_hz(g.string, g.pitch_hz));
             let press = pressed_cents(g.press_cents, open);
-            let pegs = StringId::BOTH.map(|st| self.ear.peg_cents(st));
+            let pegs = StringId::BOTH.map(|st| self.ear.peg_cents(st) + self.reference_applied);
             // A light finger lifting stays where it was until its damping has faded, unless
             // a finger now stops the string.
             if !open {
@@ -788,6 +835,7 @@ impl Instrument {
             .iter_mut()
             .for_each(|v| v.strings_mut().set_touch_damping(0.0));
         self.set_peg = [0.0; 2];
+        self.reference_applied = self.reference_cents;
         self.force_scale = 1.0;
     }
 }

@@ -687,6 +687,11 @@ impl Player {
         &self.instrument
     }
 
+    /// Tunes the open strings to an A4 reference (Hz): [`Instrument::tune_strings`].
+    pub fn tune_strings(&mut self, a4_hz: f64) {
+        self.instrument.tune_strings(a4_hz);
+    }
+
     /// Forgets notes and silences the instrument at once.
     pub fn reset(&mut self) {
         self.instrument.reset();

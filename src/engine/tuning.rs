@@ -251,10 +251,15 @@ impl Keymap {
 }
 
 /// The pitch of every MIDI key: equal temperament at an A4 reference, or a Scala scale
-/// through its keyboard map.
+/// through its keyboard map; and the A4 the open strings are tuned to (outer string A4,
+/// inner a fifth below, as table 1 tunes them at 440 Hz).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tuning {
     hz: [Option<f64>; 128],
+    a4_hz: f64,
+    /// Whether the keys move with the A4 reference: equal temperament and a scale on the
+    /// linear map do; a keyboard map names its own reference frequency.
+    keys_follow_a4: bool,
 }
 
 /// The A4 references a player sets (Hz): baroque pitch to the highest modern orchestras.
@@ -265,11 +270,14 @@ impl Tuning {
     pub fn equal(a4_hz: f64) -> Self {
         Self {
             hz: std::array::from_fn(|k| Some(a4_hz * ((k as f64 - 69.0) / 12.0).exp2())),
+            a4_hz,
+            keys_follow_a4: true,
         }
     }
 
-    /// `scale` through `keymap` (or the linear map with A4 at `a4_hz`). An error if the map
-    /// names a degree the scale lacks or its reference key is silent.
+    /// `scale` through `keymap` (or the linear map with A4 at `a4_hz`), the strings tuned to
+    /// `a4_hz`. An error if the map names a degree the scale lacks or its reference key is
+    /// silent.
     pub fn scala(scale: &Scale, keymap: Option<&Keymap>, a4_hz: f64) -> Result<Self, ScalaError> {
         let linear = Keymap::linear(scale.cents.len(), a4_hz);
         let map = keymap.unwrap_or(&linear);
@@ -290,12 +298,42 @@ impl Tuning {
             map.degree(k as u8)
                 .map(|d| map.reference_hz * ((scale.degree_cents(d) - base) / 1200.0).exp2())
         });
-        Ok(Self { hz })
+        Ok(Self {
+            hz,
+            a4_hz,
+            keys_follow_a4: keymap.is_none(),
+        })
     }
 
     /// The frequency `key` sounds (Hz), or `None` if the map leaves it silent.
     pub fn hz(&self, key: u8) -> Option<f64> {
         self.hz[usize::from(key & 127)]
+    }
+
+    /// The A4 the open strings are tuned to (Hz).
+    pub fn a4_hz(&self) -> f64 {
+        self.a4_hz
+    }
+
+    /// Whether the keys' pitches move with [`Tuning::with_a4`] (not under a keyboard map,
+    /// which names its own reference frequency).
+    pub fn keys_follow_a4(&self) -> bool {
+        self.keys_follow_a4
+    }
+
+    /// The same tuning at another A4 reference: the strings retuned, and the keys too
+    /// unless a keyboard map fixes them. No allocation: the audio thread calls it when the
+    /// reference is moved.
+    pub fn with_a4(&self, a4_hz: f64) -> Self {
+        let ratio = a4_hz / self.a4_hz;
+        let mut t = *self;
+        t.a4_hz = a4_hz;
+        if self.keys_follow_a4 {
+            for hz in t.hz.iter_mut().flatten() {
+                *hz *= ratio;
+            }
+        }
+        t
     }
 }
 
@@ -380,5 +418,21 @@ mod tests {
         assert!(Tuning::scala(&scale, Some(&map), 440.0).is_err());
         let map = Keymap::parse("1\n0\n127\n60\n69\n440\n1\nx\n").unwrap();
         assert!(Tuning::scala(&scale, Some(&map), 440.0).is_err());
+    }
+
+    #[test]
+    fn the_reference_moves_the_keys_unless_a_keyboard_map_fixes_them() {
+        let scale = Scale::parse(&tet31()).unwrap();
+        let linear = Tuning::scala(&scale, None, 440.0).unwrap().with_a4(415.0);
+        assert_eq!(linear.a4_hz(), 415.0);
+        assert!((linear.hz(69).unwrap() - 415.0).abs() < 1e-9);
+        let kbm = "0\n0\n127\n60\n69\n432.0\n31\n";
+        let map = Keymap::parse(kbm).unwrap();
+        let mapped = Tuning::scala(&scale, Some(&map), 440.0).unwrap();
+        let moved = mapped.with_a4(415.0);
+        assert_eq!(moved.a4_hz(), 415.0, "the strings follow the reference");
+        assert_eq!(moved.hz(69), Some(432.0), "the map's reference stays");
+        let et = Tuning::equal(440.0).with_a4(466.0);
+        assert!((et.hz(57).unwrap() - 233.0).abs() < 1e-9);
     }
 }

@@ -80,6 +80,7 @@ pub fn play(
     let medium = medium_of(asset);
     let instrument = Instrument::new(asset, fs, PLAYED_BODY_MAX_HZ, medium)?;
     let mut player = Player::new(instrument, fs);
+    player.tune_strings(settings.tuning.a4_hz());
     let mut controls = settings.controls;
     let c = &mut controls;
     let most = timeline.end + (settings.tail * fs).round() as u64;
