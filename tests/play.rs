@@ -250,9 +250,9 @@ fn messages_decode_as_the_plugin_decodes_them() {
             for a in 0..128u8 {
                 for b in 0..128u8 {
                     let bytes = [status | channel, a, b];
-                    let host = NoteEvent::<()>::from_midi(0, &bytes)
-                        .ok()
-                        .and_then(|e| erhu::plugin::decode(&e));
+                    let host = NoteEvent::<()>::from_midi(0, &bytes).ok().and_then(|e| {
+                        erhu::plugin::decode(&e, &erhu::engine::tuning::Tuning::equal(440.0))
+                    });
                     assert_eq!(midi::decode(bytes), host, "{bytes:02x?}");
                 }
             }

@@ -256,3 +256,57 @@ fn a_bad_external_asset_falls_back_to_the_embedded_one() {
     }
     assert!(asset_or_embedded(None).1.is_none());
 }
+
+/// The CLAP state keeps what the editor sets: a Scala scale loaded into it (31-tone equal
+/// temperament, here through the state as a project would restore it), the A4 reference
+/// and the editor's size survive a save into a second instance, which plays key 70 a 31st
+/// of an octave above A4 = 415 Hz, within 3 cents.
+#[test]
+fn the_state_keeps_the_tuning_and_the_editor_size() {
+    let fs = 48_000.0;
+    // nice-plug frames the CLAP state: a little-endian u64 length, then the JSON.
+    let json =
+        |framed: &[u8]| -> serde_json::Value { serde_json::from_slice(&framed[8..]).unwrap() };
+    let frame = |v: &serde_json::Value| {
+        let body = serde_json::to_vec(v).unwrap();
+        let mut b = (body.len() as u64).to_le_bytes().to_vec();
+        b.extend_from_slice(&body);
+        b
+    };
+    let first = instance(fs, 512);
+    let mut state = json(&first.save_state().expect("a state"));
+    let mut scl = String::from("! 31-tet.scl\n31-tone equal temperament\n31\n");
+    for i in 1..=31 {
+        scl.push_str(&format!("{:.5}\n", 1200.0 * f64::from(i) / 31.0));
+    }
+    let tuning = serde_json::json!({"scale": {"name": "31-tet.scl", "text": scl}, "keymap": null});
+    state["fields"]["tuning"] = tuning.to_string().into();
+    state["fields"]["editor_size"] = "[1111,777]".into();
+    state["params"]["a4"] = serde_json::json!({"f32": 415.0});
+    assert!(first.load_state(&frame(&state)));
+    let saved = first.save_state().unwrap();
+    let second = instance(fs, 512);
+    assert!(second.load_state(&saved));
+    let again = json(&second.save_state().unwrap());
+    // Each field is JSON in a string.
+    let field = |v: &serde_json::Value, f: &str| -> serde_json::Value {
+        serde_json::from_str(v["fields"][f].as_str().unwrap()).unwrap()
+    };
+    for f in ["tuning", "editor_size"] {
+        assert_eq!(field(&again, f), field(&state, f), "{f}");
+    }
+    assert_eq!(again["params"]["a4"], state["params"]["a4"]);
+    let mut second = second;
+    let on = Note::On {
+        key: 70,
+        velocity: 0.8,
+    };
+    let x = second.render(&[(0, on)], (1.5 * fs) as usize, 512);
+    let want = 415.0 * (1.0f64 / 31.0).exp2();
+    let (f, _) = pitch(&span(&x, fs, 1.0, 1.48), fs, want);
+    assert!(
+        cents(f, want).abs() < 3.0,
+        "key 70 at {f:.2} Hz, want {want:.2} ({:+.2} cents)",
+        cents(f, want)
+    );
+}

@@ -64,6 +64,72 @@ pub struct App {
     /// The host's side of the parameters, from the editor's opening.
     gui: Option<GuiContext>,
     scope: Vec<[f32; 3]>,
+    /// The file browser open for a Scala file, and which kind it picks.
+    browser: Option<(egui_file::FileDialog, ScalaKind)>,
+    /// Why the last file loaded was refused (the tuning unchanged), if it was.
+    tuning_error: Option<String>,
+    page: Page,
+}
+
+/// The editor's pages: the bow and the sound, the left hand's techniques, the tuning.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Page {
+    Play,
+    Techniques,
+    Tuning,
+}
+
+impl Page {
+    pub const ALL: [Page; 3] = [Page::Play, Page::Techniques, Page::Tuning];
+
+    pub fn title(self) -> &'static str {
+        match self {
+            Page::Play => "Bow and sound",
+            Page::Techniques => "Techniques",
+            Page::Tuning => "Tuning",
+        }
+    }
+}
+
+/// The two Scala files a tuning takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ScalaKind {
+    Scale,
+    Keymap,
+}
+
+impl ScalaKind {
+    fn extension(self) -> &'static str {
+        match self {
+            ScalaKind::Scale => "scl",
+            ScalaKind::Keymap => "kbm",
+        }
+    }
+}
+
+/// The tuning with the Scala file at `path` (its kind by `kind`) loaded into `store`, or why
+/// it was refused: unreadable, not a Scala file, or a keyboard map the scale cannot play.
+/// Refused, the tuning is unchanged.
+pub fn load_scala_file(
+    store: &super::tuning::TuningStore,
+    kind: ScalaKind,
+    path: &std::path::Path,
+) -> Result<(), String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let file = super::tuning::ScalaFile {
+        name: path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        text,
+    };
+    let mut files = store.files();
+    match kind {
+        ScalaKind::Scale => files.scale = Some(file),
+        ScalaKind::Keymap => files.keymap = Some(file),
+    }
+    store.load(files)
 }
 
 /// The editor for `params`, drawing `monitor` and holding notes through `audition`, opened
@@ -90,6 +156,9 @@ pub fn create(
         audition,
         gui: None,
         scope: Vec::with_capacity(crate::engine::monitor::SCOPE_LEN),
+        browser: None,
+        tuning_error: None,
+        page: Page::Play,
     };
     nice_plug_egui::create_egui_editor(state, RepaintNotifier::new(), settings, app)
 }
@@ -112,17 +181,35 @@ impl NiceEguiApp for App {
         self.monitor.scope_into(&mut self.scope);
         header(ui, &view);
         audition(ui, &self.audition);
-        ui.separator();
-        let width = ui.available_width();
         ui.horizontal(|ui| {
-            let side = ((width - 24.0) / 2.0).max(200.0);
-            schelleng_panel(ui, &view, side);
-            ui.vertical(|ui| scope_panel(ui, &self.scope, &view, side));
+            for page in Page::ALL {
+                ui.selectable_value(&mut self.page, page, page.title());
+            }
         });
         ui.separator();
-        if let Some(gui) = &self.gui {
-            controls(ui, &self.params, &gui.param_setter());
+        let Some(gui) = &self.gui else {
+            return;
+        };
+        let setter = gui.param_setter();
+        let p = &self.params;
+        match self.page {
+            Page::Play => {
+                let width = ui.available_width();
+                // The panels leave room below for the controls' six rows.
+                let below = 6.0 * ROW_HEIGHT + 40.0;
+                let w = ((width - 24.0) / 2.0).max(200.0);
+                let size = vec2(w, (0.8 * w).min(ui.available_height() - below).max(160.0));
+                ui.horizontal(|ui| {
+                    schelleng_panel(ui, &view, size);
+                    ui.vertical(|ui| scope_panel(ui, &self.scope, &view, size));
+                });
+                ui.separator();
+                play_controls(ui, p, &setter);
+            }
+            Page::Techniques => technique_controls(ui, p, &setter),
+            Page::Tuning => tuning_page(ui, p, &setter, &mut self.browser, &mut self.tuning_error),
         }
+        self.browse(ui.ctx());
     }
 
     fn resized(&mut self, size: nice_plug_egui::baseview::WindowSize) {
@@ -137,6 +224,120 @@ impl NiceEguiApp for App {
     fn editor_closed(&mut self) {
         self.gui = None;
     }
+}
+
+impl App {
+    /// Shows the file browser while it is open, and loads the file picked in it.
+    fn browse(&mut self, ctx: &egui::Context) {
+        let Some((dialog, kind)) = &mut self.browser else {
+            return;
+        };
+        if dialog.show(ctx).selected() {
+            if let Some(path) = dialog.path() {
+                self.tuning_error = load_scala_file(&self.params.tuning, *kind, path).err();
+            }
+            self.browser = None;
+        } else if !dialog.visible() {
+            self.browser = None;
+        }
+    }
+}
+
+/// The A4 reference, the Scala files loaded, buttons to load others or go back to equal
+/// temperament, why a file was refused, and the pitches the keys play.
+fn tuning_page(
+    ui: &mut egui::Ui,
+    p: &ErhuParams,
+    setter: &ParamSetter,
+    browser: &mut Option<(egui_file::FileDialog, ScalaKind)>,
+    error: &mut Option<String>,
+) {
+    ui.strong("Tuning");
+    slider(ui, &p.a4, setter);
+    let files = p.tuning.files();
+    ui.label(files.describe());
+    if files.keymap.is_some() {
+        ui.weak("keys from the map's reference; A4 tunes the strings");
+    }
+    ui.horizontal_wrapped(|ui| {
+        for (kind, label) in [
+            (ScalaKind::Scale, "Scale..."),
+            (ScalaKind::Keymap, "Key map..."),
+        ] {
+            let enabled = kind == ScalaKind::Scale || files.scale.is_some();
+            if ui.add_enabled(enabled, egui::Button::new(label)).clicked() {
+                let ext = kind.extension();
+                let filter: egui_file::Filter<std::path::PathBuf> =
+                    Box::new(move |path: &std::path::Path| {
+                        path.extension()
+                            .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+                    });
+                let mut dialog = egui_file::FileDialog::open_file()
+                    .title(match kind {
+                        ScalaKind::Scale => "A Scala scale (.scl)",
+                        ScalaKind::Keymap => "A Scala keyboard map (.kbm)",
+                    })
+                    .show_files_filter(filter)
+                    .show_new_folder(false)
+                    .show_rename(false);
+                dialog.open();
+                *browser = Some((dialog, kind));
+            }
+        }
+        if ui
+            .add_enabled(files.scale.is_some(), egui::Button::new("Equal"))
+            .clicked()
+        {
+            // No files is equal temperament: it cannot be refused.
+            *error = p.tuning.load(super::tuning::TuningFiles::default()).err();
+        }
+    });
+    if let Some(e) = error.as_ref().or(p.tuning.problem().as_ref()) {
+        ui.colored_label(Color32::from_rgb(230, 90, 70), format!("refused: {e}"));
+    }
+    ui.add_space(8.0);
+    key_table(ui, &files, f64::from(p.a4.value()));
+}
+
+/// A MIDI key's name, middle C (60) as C4.
+pub fn key_name(key: u8) -> String {
+    const NAMES: [&str; 12] = [
+        "C", "C#", "D", "D#", "E", "F", "F#", "G", "G#", "A", "A#", "B",
+    ];
+    format!(
+        "{}{}",
+        NAMES[usize::from(key % 12)],
+        i32::from(key / 12) - 1
+    )
+}
+
+/// The pitch of each key over the erhu's range (D4 to A6), and its distance from 12-tone
+/// equal temperament at 440 Hz: what the player will hear the keys play.
+fn key_table(ui: &mut egui::Ui, files: &super::tuning::TuningFiles, a4: f64) {
+    let Ok(table) = files.tuning() else {
+        return;
+    };
+    let tuning = table.with_a4(a4);
+    ui.strong("The keys");
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        egui::Grid::new("keys").striped(true).show(ui, |ui| {
+            for key in 62u8..=93 {
+                ui.label(key_name(key));
+                match tuning.hz(key) {
+                    Some(hz) => {
+                        let et = 440.0 * ((f64::from(key) - 69.0) / 12.0).exp2();
+                        ui.label(format!("{hz:.2} Hz"));
+                        ui.label(format!("{:+.1} cents", 1200.0 * (hz / et).log2()));
+                    }
+                    None => {
+                        ui.weak("silent");
+                        ui.label("");
+                    }
+                }
+                ui.end_row();
+            }
+        });
+    });
 }
 
 /// The note, its deviation, where the finger is, and the meters.
@@ -214,8 +415,8 @@ fn meter(ui: &mut egui::Ui, name: &str, value: f64, full: f64) {
 }
 
 /// Schelleng's diagram: bow force against β, the string's limits and the bow.
-fn schelleng_panel(ui: &mut egui::Ui, v: &BowView, side: f32) {
-    let (response, p) = ui.allocate_painter(vec2(side, side * 0.8), Sense::hover());
+fn schelleng_panel(ui: &mut egui::Ui, v: &BowView, size: egui::Vec2) {
+    let (response, p) = ui.allocate_painter(size, Sense::hover());
     let outer = response.rect;
     let plot = Rect::from_min_max(outer.min + vec2(48.0, 8.0), outer.max - vec2(8.0, 36.0));
     p.rect_filled(outer, 4.0, Color32::from_gray(24));
@@ -309,8 +510,8 @@ fn schelleng_panel(ui: &mut egui::Ui, v: &BowView, side: f32) {
 }
 
 /// The bow point's velocity over the scope's span and its y-z trajectory (fig. 14).
-fn scope_panel(ui: &mut egui::Ui, scope: &[[f32; 3]], v: &BowView, side: f32) {
-    let (response, p) = ui.allocate_painter(vec2(side, side * 0.38), Sense::hover());
+fn scope_panel(ui: &mut egui::Ui, scope: &[[f32; 3]], v: &BowView, size: egui::Vec2) {
+    let (response, p) = ui.allocate_painter(vec2(size.x, size.y * 0.475), Sense::hover());
     let rect = response.rect;
     p.rect_filled(rect, 4.0, Color32::from_gray(24));
     let peak = scope.iter().fold(1e-9f32, |m, s| m.max(s[0].abs()));
@@ -333,7 +534,7 @@ fn scope_panel(ui: &mut egui::Ui, scope: &[[f32; 3]], v: &BowView, side: f32) {
         FontId::proportional(11.0),
         Color32::LIGHT_GRAY,
     );
-    let (response, p) = ui.allocate_painter(vec2(side, side * 0.4), Sense::hover());
+    let (response, p) = ui.allocate_painter(vec2(size.x, size.y * 0.5), Sense::hover());
     let rect = response.rect;
     p.rect_filled(rect, 4.0, Color32::from_gray(24));
     let reach = scope
@@ -354,11 +555,15 @@ fn scope_panel(ui: &mut egui::Ui, scope: &[[f32; 3]], v: &BowView, side: f32) {
     );
 }
 
-/// Every parameter, in groups: drag a slider (shift for fine), double-click to reset; the
-/// sliders tell the host where a gesture begins and ends, so automation records it.
-fn controls(ui: &mut egui::Ui, p: &ErhuParams, setter: &ParamSetter) {
+/// Height of one labelled slider (logical pixels).
+const ROW_HEIGHT: f32 = 43.0;
+
+/// The bow, the friction and the output, in groups: drag a slider (shift for fine),
+/// double-click to reset; the sliders tell the host where a gesture begins and ends, so
+/// automation records it.
+fn play_controls(ui: &mut egui::Ui, p: &ErhuParams, setter: &ParamSetter) {
     egui::ScrollArea::vertical().show(ui, |ui| {
-        ui.columns(4, |cols| {
+        ui.columns(3, |cols| {
             group(&mut cols[0], "Bow", |ui| {
                 slider(ui, &p.bow_force, setter);
                 slider(ui, &p.bow_speed, setter);
@@ -373,28 +578,39 @@ fn controls(ui: &mut egui::Ui, p: &ErhuParams, setter: &ParamSetter) {
                 slider(ui, &p.model, setter);
                 slider(ui, &p.damping, setter);
             });
-            group(&mut cols[2], "Finger and expression", |ui| {
-                slider(ui, &p.technique, setter);
-                slider(ui, &p.vibrato_kind, setter);
-                slider(ui, &p.vibrato_rate, setter);
-                slider(ui, &p.vibrato_depth, setter);
-                slider(ui, &p.slide_kind, setter);
-                slider(ui, &p.portamento, setter);
-                slider(ui, &p.bend_range, setter);
-                slider(ui, &p.tremolo_rate, setter);
-                slider(ui, &p.tremolo_sync, setter);
-                slider(ui, &p.trill_rate, setter);
-                slider(ui, &p.trill_interval, setter);
-                slider(ui, &p.spiccato_rate, setter);
-                slider(ui, &p.pluck_force, setter);
-            });
-            group(&mut cols[3], "Output", |ui| {
+            group(&mut cols[2], "Output", |ui| {
                 slider(ui, &p.output, setter);
                 slider(ui, &p.level, setter);
                 slider(ui, &p.mic_distance, setter);
                 slider(ui, &p.mic_angle, setter);
                 slider(ui, &p.mic_spread, setter);
                 slider(ui, &p.mic_compensated, setter);
+            });
+        });
+    });
+}
+
+/// The left hand and the bow's techniques: vibrato and slides, and the technique played
+/// with its rates.
+fn technique_controls(ui: &mut egui::Ui, p: &ErhuParams, setter: &ParamSetter) {
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        ui.columns(2, |cols| {
+            group(&mut cols[0], "Vibrato and slides", |ui| {
+                slider(ui, &p.vibrato_kind, setter);
+                slider(ui, &p.vibrato_rate, setter);
+                slider(ui, &p.vibrato_depth, setter);
+                slider(ui, &p.slide_kind, setter);
+                slider(ui, &p.portamento, setter);
+                slider(ui, &p.bend_range, setter);
+            });
+            group(&mut cols[1], "Technique", |ui| {
+                slider(ui, &p.technique, setter);
+                slider(ui, &p.tremolo_rate, setter);
+                slider(ui, &p.tremolo_sync, setter);
+                slider(ui, &p.trill_rate, setter);
+                slider(ui, &p.trill_interval, setter);
+                slider(ui, &p.spiccato_rate, setter);
+                slider(ui, &p.pluck_force, setter);
             });
         });
     });

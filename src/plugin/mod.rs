@@ -5,6 +5,7 @@
 pub mod editor;
 pub mod params;
 pub mod settings;
+pub mod tuning;
 
 use std::num::NonZeroU32;
 use std::sync::Arc;
@@ -17,9 +18,10 @@ use crate::engine::instrument::{CONTROL_INTERVAL, Instrument};
 use crate::engine::monitor::Monitor;
 use crate::engine::output::{MicPair, Output};
 use crate::engine::performer::{
-    Controls, Event, PLAYED_BODY_MAX_HZ, Player, StringChoice as StringRule, equal_tempered_hz,
+    Controls, Event, PLAYED_BODY_MAX_HZ, Player, StringChoice as StringRule,
 };
 use crate::engine::technique::{DEFAULT_TEMPO_BPM, SlideKind, Technique, TremoloSync, VibratoKind};
+use crate::engine::tuning::Tuning;
 use crate::engine::voice::Model;
 use crate::modal::asset::{Medium, ModalAsset, ValidAsset};
 use crate::modal::preset::DampingPreset;
@@ -46,6 +48,9 @@ pub struct ErhuPlugin {
     /// Samples into the monitor's control tick, and the last block's share of real time.
     ticks: usize,
     cpu: f64,
+    /// The loaded key table (at A4 = 440 Hz) and the tuning played: it at the A4 parameter.
+    table: Tuning,
+    tuning: Tuning,
 }
 
 impl Default for ErhuPlugin {
@@ -60,6 +65,8 @@ impl Default for ErhuPlugin {
             sample_rate: 48_000.0,
             ticks: 0,
             cpu: 0.0,
+            table: Tuning::equal(440.0),
+            tuning: Tuning::equal(440.0),
         }
     }
 }
@@ -223,14 +230,30 @@ impl ErhuPlugin {
     fn controls(&self) -> Controls {
         controls_of(&self.params, &Smoothed)
     }
+
+    /// Takes a newly loaded key table and the A4 reference, and tunes the strings to it
+    /// (audio thread: a lock-free pop and 128 multiplications at most).
+    fn retune(&mut self, player: &mut Player) {
+        let mut fresh = false;
+        while let Some(table) = self.params.tuning.take_latest() {
+            self.table = table;
+            fresh = true;
+        }
+        let a4 = f64::from(self.params.a4.value());
+        if fresh || a4 != self.tuning.a4_hz() {
+            self.tuning = self.table.with_a4(a4);
+            player.tune_strings(a4);
+        }
+    }
 }
 
-/// Decodes a host event into the performer's terms; `None` for events it does not play.
-pub fn decode(event: &NoteEvent<()>) -> Option<Event> {
+/// Decodes a host event into the performer's terms, its key's pitch from `tuning`; `None`
+/// for events it does not play (a key the tuning leaves silent among them).
+pub fn decode(event: &NoteEvent<()>, tuning: &Tuning) -> Option<Event> {
     Some(match *event {
         NoteEvent::NoteOn { key, velocity, .. } => Event::NoteOn {
             key: key.number()?,
-            hz: equal_tempered_hz(key.number()?),
+            hz: tuning.hz(key.number()?)?,
             velocity: f64::from(velocity),
         },
         NoteEvent::NoteOff { key, .. } | NoteEvent::Choke { key, .. } => match key.number() {
@@ -301,7 +324,11 @@ impl Plugin for ErhuPlugin {
         };
         match Instrument::new(&self.asset, fs, PLAYED_BODY_MAX_HZ, medium) {
             Ok(inst) => {
-                self.player = Some(Player::new(inst, fs));
+                let mut player = Player::new(inst, fs);
+                self.retune(&mut player);
+                // A new player's strings are at 440 Hz whatever was played before.
+                player.tune_strings(self.tuning.a4_hz());
+                self.player = Some(player);
                 true
             }
             Err(e) => {
@@ -334,6 +361,7 @@ impl Plugin for ErhuPlugin {
         let mut peak = 0.0f32;
         let mut next_event = context.next_event();
         // The editor's held note, as a note off and a note on at the block's start.
+        self.retune(&mut player);
         let held = self.audition.load(Ordering::Relaxed);
         if held != self.auditioned {
             let c = self.controls();
@@ -345,8 +373,7 @@ impl Plugin for ErhuPlugin {
                     &c,
                 );
             }
-            if held != 0 {
-                let hz = equal_tempered_hz(held);
+            if let Some(hz) = self.tuning.hz(held).filter(|_| held != 0) {
                 player.event(
                     Event::NoteOn {
                         key: held,
@@ -368,7 +395,7 @@ impl Plugin for ErhuPlugin {
                 if event.timing() > i as u32 {
                     break;
                 }
-                if let Some(e) = decode(&event) {
+                if let Some(e) = decode(&event, &self.tuning) {
                     player.event(e, &controls);
                 }
                 next_event = context.next_event();

@@ -6,6 +6,7 @@ use nice_plug::prelude::*;
 
 use crate::engine::instrument::MAX_PLUCK;
 use crate::engine::output::{MAX_MIC_DISTANCE, MAX_MIC_SPREAD, MIN_MIC_DISTANCE};
+use crate::engine::tuning::A4_RANGE;
 
 /// Which string the bow plays.
 #[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -186,6 +187,13 @@ pub struct ErhuParams {
     pub spiccato_rate: FloatParam,
     #[id = "pluck_force"]
     pub pluck_force: FloatParam,
+    /// The pitch the open strings are tuned to, and the keys unless a keyboard map names
+    /// its own reference (Hz).
+    #[id = "a4"]
+    pub a4: FloatParam,
+    /// The Scala scale and keyboard map loaded, kept as text in the state.
+    #[persist = "tuning"]
+    pub tuning: super::tuning::TuningStore,
     /// The editor's size (logical pixels), saved with the state so a project reopens it as
     /// it was left.
     #[persist = "editor_size"]
@@ -210,6 +218,18 @@ impl Default for ErhuParams {
     fn default() -> Self {
         Self {
             editor_size: Arc::new(std::sync::Mutex::new(super::editor::DEFAULT_SIZE)),
+            tuning: super::tuning::TuningStore::default(),
+            a4: FloatParam::new(
+                "A4",
+                440.0,
+                FloatRange::Linear {
+                    min: *A4_RANGE.start() as f32,
+                    max: *A4_RANGE.end() as f32,
+                },
+            )
+            .with_unit(" Hz")
+            .with_step_size(0.1)
+            .with_value_to_string(formatters::v2s_f32_rounded(1)),
             bow_force: float(
                 "Bow force",
                 0.5,

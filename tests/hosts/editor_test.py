@@ -22,6 +22,9 @@ SCREEN = (1280, 900)
 HELMHOLTZ = (40, 200, 90)
 MAX_LINE = (235, 140, 60)
 MIN_LINE = (120, 170, 255)
+# The Tuning tab's place in the window at its default size.
+TUNING_TAB = (229, 80)
+SCALE_BUTTON = (27, 191)
 
 
 def window_up(env):
@@ -83,6 +86,29 @@ def main():
         n = int(near(scope, HELMHOLTZ).sum())
         check(n >= 200, f"the scope shows the bow point's velocity ({n} pixels)")
         print(f"info screenshot written to {out}")
+        # The Tuning page, by a click on its tab: the diagram gives way to the key table.
+        subprocess.run(["xdotool", "mousemove", str(TUNING_TAB[0]), str(TUNING_TAB[1]), "click", "1"],
+                       env=env, check=True)
+        time.sleep(2)
+        tuning_png = out.replace(".png", "-tuning.png")
+        page = screenshot(env, tuning_png)[:740, :1000]
+        n = int(near(page[75:470, :490], MAX_LINE).sum())
+        check(n < 20, f"a click on the Tuning tab leaves the bow page ({n} pixels of its lines)")
+        rows = int(np.sum(np.abs(np.diff(page[120:700, 20:300].mean(axis=(1, 2)))) > 2.0))
+        check(rows >= 20, f"the Tuning page lists the keys in striped rows ({rows} edges)")
+        check(prog.poll() is None, "the standalone still runs on the Tuning page")
+        print(f"info screenshot written to {tuning_png}")
+        # "Scale..." opens the file browser inside the window (a plugin's window has no
+        # native dialog it can count on).
+        subprocess.run(["xdotool", "mousemove", str(SCALE_BUTTON[0]), str(SCALE_BUTTON[1]), "click", "1"],
+                       env=env, check=True)
+        time.sleep(2)
+        browser_png = out.replace(".png", "-browser.png")
+        browser = screenshot(env, browser_png)[:740, :1000]
+        changed = int(np.any(browser != page, axis=2).sum())
+        check(changed > 40_000, f"the Scale button opens the file browser ({changed} pixels changed)")
+        check(prog.poll() is None, "the standalone still runs with the file browser open")
+        print(f"info screenshot written to {browser_png}")
     finally:
         if prog is not None and prog.poll() is None:
             prog.terminate()

@@ -390,6 +390,74 @@ def test_techniques(vst3):
     check_techniques(engine.get_audio()[0].astype(np.float64), "dawdreamer")
 
 
+def preset_json(preset):
+    """The plugin's own state (JSON) inside a .vstpreset, and the bytes around it."""
+    if preset[:4] != b"VST3":
+        raise ValueError("not a .vstpreset")
+    end = int.from_bytes(preset[40:48], "little")
+    return json.loads(preset[48:end])
+
+
+def preset_with(preset, state):
+    """A .vstpreset with the component state `state` (JSON) and an empty controller state,
+    as VST3 lays it out: header, the chunks, then the chunk list."""
+    comp = json.dumps(state).encode()
+    chunks = b"List" + (2).to_bytes(4, "little")
+    chunks += b"Comp" + (48).to_bytes(8, "little") + len(comp).to_bytes(8, "little")
+    chunks += b"Cont" + (48 + len(comp)).to_bytes(8, "little") + (0).to_bytes(8, "little")
+    return preset[:40] + (48 + len(comp)).to_bytes(8, "little") + comp + chunks
+
+
+def tet31_scl():
+    lines = ["! 31-tet.scl", "31-tone equal temperament", "31"]
+    lines += [f"{1200.0 * i / 31:.5f}" for i in range(1, 32)]
+    return "\n".join(lines) + "\n"
+
+
+def tuned_notes(plugin, keys, want_hz, host):
+    """Plays `keys` one after another (1.25 s each, 1.5 s apart) and checks each sounds
+    within 3 cents of `want_hz(key)` over its last 0.4 s (the ear settles within 0.5 s)."""
+    msgs = []
+    for i, k in enumerate(keys):
+        msgs.append((bytes([0x90, k, 90]), 1.5 * i))
+        msgs.append((bytes([0x80, k, 0]), 1.5 * i + 1.25))
+    audio = plugin(msgs, duration=1.5 * len(keys), sample_rate=FS, num_channels=2,
+                   buffer_size=512, reset=True)
+    x = np.asarray(audio)[0].astype(np.float64)
+    for i, k in enumerate(keys):
+        want = want_hz(k)
+        f = pitch(span(x, 1.5 * i + 0.85, 1.5 * i + 1.25), want)
+        c = 1200.0 * np.log2(f / want)
+        check(abs(c) < 3.0, f"{host}: key {k} at {want:.2f} Hz sounds {f:.2f} Hz ({c:+.2f} cents)")
+
+
+def test_tuning(vst3):
+    """A 31-tone Scala scale set through the state, and A4 = 415 Hz through its parameter;
+    the state keeps the scale and the editor's size through a save and reload."""
+    import pedalboard
+
+    plugin = pedalboard.load_plugin(vst3)
+    state = preset_json(bytes(plugin.preset_data))
+    check({"tuning", "editor_size"} <= set(state["fields"]), f"pedalboard: state fields {sorted(state['fields'])}")
+    scale = {"scale": {"name": "31-tet.scl", "text": tet31_scl()}, "keymap": None}
+    state["fields"]["tuning"] = json.dumps(scale)
+    state["fields"]["editor_size"] = json.dumps([1111, 777])
+    plugin.preset_data = preset_with(bytes(plugin.preset_data), state)
+    tuned_notes(plugin, [69, 71, 74, 77, 80, 62, 65], lambda k: 440.0 * 2.0 ** ((k - 69) / 31.0),
+                "pedalboard, 31-tone")
+    other = pedalboard.load_plugin(vst3)
+    other.preset_data = plugin.preset_data
+    again = preset_json(bytes(other.preset_data))["fields"]
+    check(json.loads(again["tuning"]) == scale, "pedalboard: the scale survives a save and reload")
+    check(json.loads(again["editor_size"]) == [1111, 777],
+          f"pedalboard: the editor's size survives a save and reload ({again['editor_size']})")
+    equal = pedalboard.load_plugin(vst3)
+    equal.parameters["a4_hz"].raw_value = 0.0
+    check(abs(equal.a4_hz - 415.0) < 1e-3, f"pedalboard: A4 set to {equal.a4_hz}")
+    tuned_notes(equal, [72, 76, 79, 66, 69, 62], lambda k: 415.0 * 2.0 ** ((k - 69) / 12.0),
+                "pedalboard, A4 = 415 Hz")
+
+
 def param_index(synth, name):
     for p in synth.get_parameters_description():
         if p["name"] == name:
@@ -419,6 +487,7 @@ def main():
     test_rates_and_blocks(vst3)
     x_dd = test_dawdreamer(vst3)
     test_techniques(vst3)
+    test_tuning(vst3)
     # pedalboard and dawdreamer place MIDI events on slightly different samples, so their
     # renders differ in detail (measured 2.6e-4); both pass the musical checks above.
     print(f"info pedalboard vs dawdreamer max diff {np.max(np.abs(x_pb - x_dd)):.2e}")
