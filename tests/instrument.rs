@@ -655,3 +655,35 @@ fn the_strings_tune_to_the_a4_reference() {
         "turned {turned:.2} cents in 0.1 s"
     );
 }
+
+/// What a rate holds, as the plugin logs it: nothing to say at 44.1 kHz and up; at 3 kHz
+/// the top notes (fundamentals above 1350 Hz) are lost and the skin's modes with them; at
+/// 1 kHz none of the skin's response is left.
+#[test]
+fn low_rates_say_what_they_cannot_hold() {
+    let asset = ModalAsset::embedded();
+    let limits = |fs| {
+        Instrument::new(&asset, fs, 10_000.0, Medium::Air)
+            .unwrap()
+            .rate_limits()
+    };
+    for fs in [44_100.0, 48_000.0, 768_000.0] {
+        let l = limits(fs);
+        assert!(l.warnings().is_empty(), "{fs} Hz: {:?}", l.warnings());
+        assert_eq!(
+            l.receiver_share, 1.0,
+            "{fs} Hz keeps every body mode asked for"
+        );
+    }
+    let at3k = limits(3_000.0);
+    assert_eq!(at3k.highest_mode_hz, 1350.0);
+    let w = at3k.warnings();
+    assert!(w.len() == 2 && w[0].contains("above MIDI key 88"), "{w:?}");
+    let at1k = limits(1_000.0);
+    assert!(at1k.receiver_share < 1e-6, "{}", at1k.receiver_share);
+    assert!(
+        at1k.warnings()[1].contains("0.0% of the skin"),
+        "{:?}",
+        at1k.warnings()
+    );
+}

@@ -310,3 +310,49 @@ fn the_state_keeps_the_tuning_and_the_editor_size() {
         cents(f, want)
     );
 }
+
+/// A host may choose any rate, as clap-validator's varying-rate test does: from 1 kHz to
+/// 768 kHz, fractional ones included, the plugin activates and plays a note, its output
+/// (the microphones, and the bridge force) finite, within the output limit and free of
+/// subnormals. Down to 8 kHz the strings' motion (the bridge force: at low rates the body
+/// keeps few of its modes, and the microphones' fundamental is weak) is A4 within 5 cents.
+#[test]
+fn any_host_rate_activates_and_plays() {
+    for fs in [
+        1_000.0, 8_000.0, 11_025.0, 22_050.0, 44_099.5, 352_800.0, 768_000.0,
+    ] {
+        let on = Note::On {
+            key: 69,
+            velocity: 0.8,
+        };
+        let bridge = Note::Param {
+            id: "output",
+            value: 2.0,
+        };
+        let n = (0.8 * fs) as usize;
+        let mic = instance(fs, 512).render(&[(0, on)], n, 512);
+        let force = instance(fs, 512).render(&[(0, bridge), (0, on)], n, 512);
+        for (x, what) in [(&mic, "microphones"), (&force, "bridge force")] {
+            assert!(
+                x.iter().all(|v| v.is_finite()),
+                "{fs} Hz {what}: non-finite"
+            );
+            let peak = x.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+            assert!(
+                peak <= erhu::engine::performer::OUTPUT_LIMIT,
+                "{fs} Hz {what}: peak {peak}"
+            );
+            let subnormal = x.iter().filter(|v| v.is_subnormal()).count();
+            assert_eq!(subnormal, 0, "{fs} Hz {what}: subnormal samples");
+            eprintln!("{fs} Hz {what}: peak {peak:.3}");
+        }
+        if fs >= 8_000.0 {
+            let (f, _) = pitch(&span(&force, fs, 0.5, 0.78), fs, 440.0);
+            eprintln!("{fs} Hz: A4's bridge force at {f:.2} Hz");
+            assert!(
+                cents(f, 440.0).abs() < PITCH_CENTS,
+                "{fs} Hz: A4 at {f:.2} Hz"
+            );
+        }
+    }
+}

@@ -59,6 +59,9 @@ pub struct Coupled {
     end_response: Vec<Vec<f64>>,
     /// The stepped body modes' terms in the trapezoidal rule.
     body_modes: Vec<Trapezoid>,
+    /// Share of the receiver's modal participation in the modes stepped (1 when the rate
+    /// keeps every body mode wanted).
+    receiver_share: f64,
     /// The body's modes, their state and their per-sample pass (the vectorised kernel).
     body: InterfaceBody,
     g_inv: Vec<f64>,
@@ -214,9 +217,11 @@ pub struct CoupledSettings {
     pub medium: Medium,
 }
 
-/// Sample rates the engine runs at (Hz): below, the body's audible modes would not all be
-/// representable; above, nothing a host offers.
-pub const SAMPLE_RATES: std::ops::RangeInclusive<f64> = 44_100.0..=192_000.0;
+/// Sample rates the engine runs at (Hz): any a host may choose, fractional ones included.
+/// Modes above [`trapezoid::MAX_FREQ_FRACTION`] of the rate are not stepped, so below
+/// about 4 kHz the top notes and below about 3 kHz the whole body fall silent
+/// (`Instrument::rate_limits` says what a rate holds).
+pub const SAMPLE_RATES: std::ops::RangeInclusive<f64> = 1_000.0..=768_000.0;
 
 /// Strongest damping a touching finger gives, in the string's wave impedances: there the
 /// touch has become a stop.
@@ -451,6 +456,18 @@ impl Coupled {
             .iter()
             .map(|&k| modal_body.points[receiver_point].shapes[k][2])
             .collect();
+        // The receiver's participation Σφ² in the modes this rate steps, against every mode
+        // up to `body_max_hz`: how much of the skin's response the rate holds.
+        let participation = |k: usize| modal_body.points[receiver_point].shapes[k][2].powi(2);
+        let wanted: f64 = (0..modal_body.omega.len())
+            .filter(|&k| body_moves && modal_body.omega[k] <= std::f64::consts::TAU * s.body_max_hz)
+            .map(participation)
+            .sum();
+        let receiver_share = if wanted > 0.0 {
+            kept.iter().map(|&k| participation(k)).sum::<f64>() / wanted
+        } else {
+            1.0
+        };
         let dpts = 6 * modal_body.points.len();
         let mut g_body = vec![0.0; nr * nr];
         for i in 0..nr {
@@ -526,6 +543,7 @@ impl Coupled {
             end_response,
             rows,
             body_modes,
+            receiver_share,
             body: body_kernel,
             g_inv: vec![0.0; nr * nr],
             g_inv_cols: [[0.0; MAX_ROWS]; MAX_ROWS],
@@ -966,6 +984,13 @@ impl Coupled {
     /// Body modes kept at this sample rate.
     pub fn body_modes(&self) -> usize {
         self.body_modes.len()
+    }
+
+    /// Share of the skin receiver's modal participation (Σφ² over the modes) that this
+    /// rate steps, of all the body modes asked for: below about 4 kHz the skin's own modes
+    /// fall above what the rate holds.
+    pub fn receiver_share(&self) -> f64 {
+        self.receiver_share
     }
 
     /// The playing segment of `string` along `axis`, read-only: its modal state gives the

@@ -208,6 +208,51 @@ impl Gesture {
     }
 }
 
+/// What a sample rate holds of the instrument: modes above `highest_mode_hz` are not
+/// stepped (a string's fundamental above it cannot sound), and the share of the skin's
+/// modal response the body modes kept carry ([`Coupled::receiver_share`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RateLimits {
+    pub sample_rate: f64,
+    pub highest_mode_hz: f64,
+    pub receiver_share: f64,
+}
+
+/// Least share of the skin's modal response a rate keeps without the log saying so: at
+/// 16 kHz 0.69, at 8 kHz 0.38.
+const FAINT_RECEIVER_SHARE: f64 = 0.5;
+
+/// The erhu's highest note a player reaches (A6, Hz): a rate that holds its fundamental
+/// holds every note.
+pub const HIGHEST_NOTE_HZ: f64 = 1760.0;
+
+impl RateLimits {
+    /// What a player would miss at this rate, one sentence each; none at the usual rates.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        let fs = self.sample_rate;
+        if self.highest_mode_hz < HIGHEST_NOTE_HZ {
+            let key = 69.0 + 12.0 * (self.highest_mode_hz / 440.0).log2();
+            w.push(format!(
+                "at {fs} Hz no mode above {:.0} Hz is stepped: a note whose fundamental is \
+                 higher (above MIDI key {}) is silent",
+                self.highest_mode_hz,
+                key.floor().max(0.0)
+            ));
+        }
+        if self.receiver_share < FAINT_RECEIVER_SHARE {
+            w.push(format!(
+                "at {fs} Hz the body modes below {:.0} Hz carry {:.1}% of the skin's modal \
+                 response: the body does not sound as it does at 44.1 kHz and up (the \
+                 bridge force output is the strings' own)",
+                self.highest_mode_hz,
+                100.0 * self.receiver_share
+            ));
+        }
+        w
+    }
+}
+
 /// Why an instrument cannot be built.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum InstrumentError {
@@ -246,6 +291,7 @@ pub struct Instrument {
     reference_applied: f64,
     /// The largest turn of the pegs in one control tick (cents).
     retune_step: f64,
+    sample_rate: f64,
     /// Each string's open pitch, below which (within [`OPEN_TOLERANCE`]) it sounds open.
     open_limit_hz: [f64; 2],
     /// What the strings were last set to, so unchanged controls cost nothing.
@@ -346,6 +392,7 @@ impl Instrument {
             reference_cents: 0.0,
             reference_applied: 0.0,
             retune_step: RETUNE_CENTS_PER_SECOND * CONTROL_INTERVAL as f64 / sample_rate,
+            sample_rate,
             voices,
             open_limit_hz,
             active: slot(g.model, g.damping),
@@ -592,6 +639,20 @@ impl Instrument {
     /// The bow's speed as last played (m/s, signed).
     pub fn played_speed(&self) -> f64 {
         self.played.speed
+    }
+
+    /// What this sample rate can hold: the highest mode it steps and the body modes kept.
+    pub fn rate_limits(&self) -> RateLimits {
+        RateLimits {
+            sample_rate: self.sample_rate,
+            highest_mode_hz: super::trapezoid::MAX_FREQ_FRACTION * self.sample_rate,
+            // The models with a moving body: the rigid ones keep all they have.
+            receiver_share: self
+                .voices
+                .iter()
+                .map(|v| v.strings().receiver_share())
+                .fold(1.0, f64::min),
+        }
     }
 
     /// The sounding voice's strings, read-only.

@@ -324,6 +324,9 @@ impl Plugin for ErhuPlugin {
         };
         match Instrument::new(&self.asset, fs, PLAYED_BODY_MAX_HZ, medium) {
             Ok(inst) => {
+                for warning in inst.rate_limits().warnings() {
+                    nice_warn!("erhu: {warning}");
+                }
                 let mut player = Player::new(inst, fs);
                 self.retune(&mut player);
                 // A new player's strings are at 440 Hz whatever was played before.
