@@ -7,6 +7,7 @@ use erhu::engine::tuning::{A4_RANGE, Keymap, Scale, Tuning};
 use erhu::modal::asset::{ModalAsset, ValidAsset};
 use erhu::offline::midi;
 use erhu::offline::play::{MAX_TAIL, PlaySettings, SAMPLE_RATES, play};
+use erhu::plugin::presets::FactoryPreset;
 use erhu::plugin::settings::Settings;
 use indicatif::MultiProgress;
 use std::path::{Path, PathBuf};
@@ -38,9 +39,10 @@ pub struct Args {
     /// Sample rate (Hz), 22050 to 384000.
     #[arg(long, default_value = "48000", allow_hyphen_values = true)]
     sample_rate: u32,
-    /// A preset file (JSON: `{"params": {"bow_pos": 0.03, "output": "mic"}}`), applied
-    /// before any `--param`.
-    #[arg(long, value_name = "FILE")]
+    /// A preset file (JSON: `{"params": {"bow_pos": 0.03, "output": "mic"}}`), or a
+    /// factory preset's id (`paper-run`, `sweet-far`, `bright-near`, `slow-legato`,
+    /// `paper-damping`) when no such file exists; applied before any `--param`.
+    #[arg(long, value_name = "FILE|ID")]
     preset: Option<PathBuf>,
     /// A plugin parameter by its id, in its own unit (`bow_force=0.8`, `level=-6` dB,
     /// `output=skin`); repeat for several. An unknown name lists them all.
@@ -115,7 +117,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let mut settings = Settings::new();
     if let Some(preset) = &a.preset {
-        settings.load_preset(preset)?;
+        let factory = preset.to_str().and_then(FactoryPreset::find);
+        match factory {
+            Some(f) if !preset.exists() => settings.apply_preset(f.id, f.text)?,
+            _ => settings.load_preset(preset)?,
+        }
     }
     for p in &a.params {
         settings.set_assignment(p).context("--param")?;

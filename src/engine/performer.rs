@@ -646,7 +646,7 @@ impl Player {
             bow_on && self.instrument.slipping(),
             gesture.pitch_hz,
         );
-        out.map(|y| (y as f32 * level).clamp(-OUTPUT_LIMIT, OUTPUT_LIMIT))
+        out.map(|y| flush_subnormal((y as f32 * level).clamp(-OUTPUT_LIMIT, OUTPUT_LIMIT)))
     }
 
     /// The bowed string as the editor shows it: [`Instrument::bow_view`], with the regime
@@ -698,6 +698,13 @@ impl Player {
         self.performer.reset();
         self.meter.reset();
     }
+}
+
+/// Zero for a sample too small for a normal `f32` (below -758 dBFS: a tail dying away, or
+/// a note under a level near zero): a host's next stage must not meet subnormals, which are
+/// slow on many CPUs, and a normal `f64` can convert to one.
+fn flush_subnormal(y: f32) -> f32 {
+    if y.abs() < f32::MIN_POSITIVE { 0.0 } else { y }
 }
 
 fn finite_clamp(v: f64, lo: f64, hi: f64, fallback: f64) -> f64 {

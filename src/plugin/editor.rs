@@ -15,6 +15,7 @@ use nice_plug_egui::widgets::ParamSlider;
 use nice_plug_egui::{EguiEditor, EguiEditorState, EguiNiceSettings, NiceEguiApp, RepaintNotifier};
 
 use super::params::ErhuParams;
+use super::presets::{FACTORY, FactoryPreset};
 use crate::engine::monitor::{BowView, Monitor};
 use crate::engine::regime::Regime;
 
@@ -180,7 +181,13 @@ impl NiceEguiApp for App {
         let view = self.monitor.view();
         self.monitor.scope_into(&mut self.scope);
         header(ui, &view);
-        audition(ui, &self.audition);
+        ui.horizontal(|ui| {
+            audition(ui, &self.audition);
+            ui.separator();
+            if let Some(gui) = &self.gui {
+                presets(ui, &self.params, gui);
+            }
+        });
         ui.horizontal(|ui| {
             for page in Page::ALL {
                 ui.selectable_value(&mut self.page, page, page.title());
@@ -387,15 +394,41 @@ fn header(ui: &mut egui::Ui, v: &BowView) {
 /// Buttons that hold a note, so the bow can be watched without a keyboard: one held at a
 /// time, a second click releases it.
 fn audition(ui: &mut egui::Ui, held: &AtomicU8) {
-    ui.horizontal(|ui| {
-        ui.label("hold a note:");
-        let now = held.load(Ordering::Relaxed);
-        for (key, name) in AUDITION_KEYS {
-            if ui.selectable_label(now == key, name).clicked() {
-                held.store(if now == key { 0 } else { key }, Ordering::Relaxed);
-            }
+    ui.label("hold a note:");
+    let now = held.load(Ordering::Relaxed);
+    for (key, name) in AUDITION_KEYS {
+        if ui.selectable_label(now == key, name).clicked() {
+            held.store(if now == key { 0 } else { key }, Ordering::Relaxed);
         }
-    });
+    }
+}
+
+/// The factory presets: choosing one loads its patch through the host's state, so the
+/// host hears of every parameter it changes (the tuning and the editor's size are kept).
+fn presets(ui: &mut egui::Ui, p: &ErhuParams, gui: &GuiContext) {
+    let loaded = p.preset.lock().map(|s| s.clone()).unwrap_or_default();
+    let shown = FactoryPreset::find(&loaded)
+        .map(|f| f.info().name)
+        .unwrap_or_else(|| "(none)".into());
+    ui.label("preset:");
+    egui::ComboBox::from_id_salt("preset")
+        .selected_text(shown)
+        .width(260.0)
+        .show_ui(ui, |ui| {
+            for preset in FACTORY {
+                let info = preset.info();
+                let chosen = ui
+                    .selectable_label(preset.id == loaded, &info.name)
+                    .on_hover_text(&info.description)
+                    .clicked();
+                if chosen {
+                    let mut state = gui.get_state();
+                    if preset.apply_to(&mut state).is_ok() {
+                        gui.set_state(state);
+                    }
+                }
+            }
+        });
 }
 
 fn meter(ui: &mut egui::Ui, name: &str, value: f64, full: f64) {

@@ -4,6 +4,7 @@
 
 pub mod editor;
 pub mod params;
+pub mod presets;
 pub mod settings;
 pub mod tuning;
 

@@ -194,6 +194,9 @@ pub struct ErhuParams {
     /// The Scala scale and keyboard map loaded, kept as text in the state.
     #[persist = "tuning"]
     pub tuning: super::tuning::TuningStore,
+    /// The factory preset last loaded (its id; empty for none).
+    #[persist = "preset"]
+    pub preset: Arc<std::sync::Mutex<String>>,
     /// The editor's size (logical pixels), saved with the state so a project reopens it as
     /// it was left.
     #[persist = "editor_size"]
@@ -219,6 +222,7 @@ impl Default for ErhuParams {
         Self {
             editor_size: Arc::new(std::sync::Mutex::new(super::editor::DEFAULT_SIZE)),
             tuning: super::tuning::TuningStore::default(),
+            preset: Arc::new(std::sync::Mutex::new(String::new())),
             a4: FloatParam::new(
                 "A4",
                 440.0,

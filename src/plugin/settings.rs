@@ -6,6 +6,7 @@
 
 use std::path::Path;
 
+use nice_plug::plugin::ParamValue;
 use nice_plug::prelude::*;
 
 use super::params::ErhuParams;
@@ -55,11 +56,15 @@ fn fields(p: &ErhuParams) -> [(&'static str, Field<'_>); FIELDS] {
         ("trill_interval", Float(&p.trill_interval)),
         ("spiccato_rate", Float(&p.spiccato_rate)),
         ("pluck_force", Float(&p.pluck_force)),
+        ("a4", Float(&p.a4)),
     ]
 }
 
 /// How many parameters the plugin has.
-const FIELDS: usize = 29;
+const FIELDS: usize = 30;
+
+/// Parameters a preset leaves as they are: the tuning is the player's, not the patch's.
+const NOT_IN_PRESETS: [&str; 1] = ["a4"];
 
 /// A choice parameter without its type: its choices by id and name.
 trait Choice {
@@ -67,15 +72,27 @@ trait Choice {
     fn index_of(&self, text: &str) -> Option<usize>;
     /// "id (Name), ..." for an error message.
     fn listing(&self) -> String;
+    /// The id a state stores for choice `index`.
+    fn id_of(&self, index: usize) -> String;
+    /// The choice's present index.
+    fn index_now(&self) -> usize;
 }
 
-impl<T: Enum + PartialEq> Choice for EnumParam<T> {
+impl<T: Enum + PartialEq + 'static> Choice for EnumParam<T> {
     fn index_of(&self, text: &str) -> Option<usize> {
         let text = text.trim();
         let ids = T::ids().unwrap_or(T::variants());
         (0..T::variants().len()).find(|&i| {
             ids[i].eq_ignore_ascii_case(text) || T::variants()[i].eq_ignore_ascii_case(text)
         })
+    }
+
+    fn id_of(&self, index: usize) -> String {
+        T::ids().unwrap_or(T::variants())[index].to_owned()
+    }
+
+    fn index_now(&self) -> usize {
+        self.value().to_index()
     }
 
     fn listing(&self) -> String {
@@ -197,12 +214,20 @@ impl Settings {
     /// as booleans), and optionally a `name` and a `description`:
     /// `{"name": "Near the bridge", "params": {"bow_pos": 0.02, "output": "mic"}}`.
     pub fn load_preset(&mut self, path: &Path) -> Result<(), SettingError> {
-        let fail = |why: String| SettingError::Preset {
+        let text = std::fs::read_to_string(path).map_err(|e| SettingError::Preset {
             path: path.display().to_string(),
+            why: e.to_string(),
+        })?;
+        self.apply_preset(&path.display().to_string(), &text)
+    }
+
+    /// Sets every parameter the preset text `text` names (`source` names it in errors).
+    pub fn apply_preset(&mut self, source: &str, text: &str) -> Result<(), SettingError> {
+        let fail = |why: String| SettingError::Preset {
+            path: source.to_owned(),
             why,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-        let preset: Preset = serde_json::from_str(&text).map_err(|e| fail(e.to_string()))?;
+        let preset: Preset = serde_json::from_str(text).map_err(|e| fail(e.to_string()))?;
         for (id, value) in &preset.params {
             let text = match value {
                 serde_json::Value::String(s) => s.clone(),
@@ -213,6 +238,31 @@ impl Settings {
             self.set(id, &text).map_err(|e| fail(e.to_string()))?;
         }
         Ok(())
+    }
+
+    /// Every parameter a preset sets, as the plugin's state stores it: the value set, or the
+    /// default (a preset is a whole patch), all but the tuning.
+    pub fn state_values(&self) -> Vec<(&'static str, ParamValue)> {
+        fields(&self.params)
+            .iter()
+            .zip(&self.set)
+            .filter(|((id, _), _)| !NOT_IN_PRESETS.contains(id))
+            .map(|((id, field), set)| {
+                let value = match (field, set) {
+                    (Field::Float(_) | Field::Gain(_), Some(Value::Float(v))) => {
+                        ParamValue::F32(*v)
+                    }
+                    (Field::Float(p) | Field::Gain(p), _) => {
+                        ParamValue::F32(p.default_plain_value())
+                    }
+                    (Field::Choice(c), Some(Value::Index(i))) => ParamValue::String(c.id_of(*i)),
+                    (Field::Choice(c), _) => ParamValue::String(c.id_of(c.index_now())),
+                    (Field::Flag(_), Some(Value::Flag(b))) => ParamValue::Bool(*b),
+                    (Field::Flag(p), _) => ParamValue::Bool(p.default_plain_value()),
+                };
+                (*id, value)
+            })
+            .collect()
     }
 
     /// The performer's controls at these settings.
