@@ -171,3 +171,36 @@ fn the_presets_sound_as_they_say() {
         of("sweet-far")
     );
 }
+
+/// CLAP's preset discovery, as a host's preset browser indexes the plugin: one provider
+/// declares one location inside the plugin and lists every factory preset by name, with
+/// its id as the load key, for this plugin, flagged factory content; the `preset-load`
+/// extension loads each by its key (the state then names it and holds its patch), and
+/// refuses a key it does not know.
+#[test]
+fn hosts_find_and_load_the_factory_presets_through_clap() {
+    let entry = &erhu::plugin::clap_entry;
+    let inst = unsafe { host::Instance::new(entry, c"erhu (linked)", FS, 512) }.unwrap();
+    let (locations, listed) = unsafe { host::crawl_presets(entry) }.unwrap();
+    assert_eq!(locations, vec![(1, true)], "one location inside the plugin");
+    assert_eq!(listed.len(), FACTORY.len());
+    for (l, f) in listed.iter().zip(FACTORY) {
+        assert_eq!(l.name, f.info().name);
+        assert_eq!(l.load_key, f.id);
+        assert_eq!(l.plugin_ids, vec!["clap:org.erhu-project.erhu".to_string()]);
+        assert_eq!(l.flags, 1, "factory content");
+    }
+    let read = |bytes: Vec<u8>| -> PluginState { serde_json::from_slice(&bytes[8..]).unwrap() };
+    for f in FACTORY {
+        assert!(inst.load_preset(f.id), "{} loads", f.id);
+        let state = read(inst.save_state().unwrap());
+        assert_eq!(state.fields[PRESET_FIELD], format!("\"{}\"", f.id));
+        for (id, value) in f.settings().unwrap().state_values() {
+            // ParamValue has no PartialEq: compare as the state writes them.
+            let got = serde_json::to_value(state.params.get(id)).unwrap();
+            let want = serde_json::to_value(Some(&value)).unwrap();
+            assert_eq!(got, want, "{}: {id}", f.id);
+        }
+    }
+    assert!(!inst.load_preset("no-such-preset"));
+}

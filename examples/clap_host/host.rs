@@ -15,12 +15,20 @@ use clap_sys::events::{
     clap_event_midi, clap_event_note, clap_event_note_expression, clap_event_param_value,
     clap_input_events, clap_output_events,
 };
+use clap_sys::ext::preset_load::{CLAP_EXT_PRESET_LOAD, clap_plugin_preset_load};
 use clap_sys::ext::state::{CLAP_EXT_STATE, clap_plugin_state};
 use clap_sys::factory::plugin_factory::{CLAP_PLUGIN_FACTORY_ID, clap_plugin_factory};
+use clap_sys::factory::preset_discovery::{
+    CLAP_PRESET_DISCOVERY_FACTORY_ID, CLAP_PRESET_DISCOVERY_LOCATION_PLUGIN,
+    clap_preset_discovery_factory, clap_preset_discovery_filetype, clap_preset_discovery_indexer,
+    clap_preset_discovery_location, clap_preset_discovery_metadata_receiver,
+    clap_preset_discovery_soundpack,
+};
 use clap_sys::host::clap_host;
 use clap_sys::plugin::clap_plugin;
 use clap_sys::process::clap_process;
 use clap_sys::stream::{clap_istream, clap_ostream};
+use clap_sys::universal_plugin_id::clap_universal_plugin_id;
 use clap_sys::version::CLAP_VERSION;
 
 /// A note event at a sample offset within its block.
@@ -394,6 +402,231 @@ impl Instance {
         }
         accepted
     }
+}
+
+impl Instance {
+    /// Loads the preset `load_key` kept inside the plugin (CLAP's `preset-load` extension,
+    /// as a host's preset browser does), then lets the plugin run its main-thread tasks;
+    /// whether the plugin loaded it.
+    pub fn load_preset(&self, load_key: &str) -> bool {
+        let Ok(key) = CString::new(load_key) else {
+            return false;
+        };
+        // SAFETY: the plugin is alive; a non-null extension outlives it; main thread.
+        unsafe {
+            let Some(get) = (*self.plugin).get_extension else {
+                return false;
+            };
+            let ext =
+                get(self.plugin, CLAP_EXT_PRESET_LOAD.as_ptr()) as *const clap_plugin_preset_load;
+            let Some(load) = ext.as_ref().and_then(|e| e.from_location) else {
+                return false;
+            };
+            let loaded = load(
+                self.plugin,
+                CLAP_PRESET_DISCOVERY_LOCATION_PLUGIN,
+                ptr::null(),
+                key.as_ptr(),
+            );
+            if let Some(on_main_thread) = (*self.plugin).on_main_thread {
+                on_main_thread(self.plugin);
+            }
+            loaded
+        }
+    }
+}
+
+/// A preset a provider listed: its name, load key, the plugin ids it is for, its flags.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ListedPreset {
+    pub name: String,
+    pub load_key: String,
+    pub plugin_ids: Vec<String>,
+    pub flags: u32,
+}
+
+/// What a crawl collects: the locations declared and the presets listed.
+#[derive(Default)]
+struct Crawl {
+    locations: Vec<(u32, bool)>,
+    presets: Vec<ListedPreset>,
+}
+
+unsafe fn crawl_of<'a>(data: *mut c_void) -> &'a mut Crawl {
+    unsafe { &mut *(data as *mut Crawl) }
+}
+
+unsafe extern "C" fn declare_filetype(
+    _: *const clap_preset_discovery_indexer,
+    _: *const clap_preset_discovery_filetype,
+) -> bool {
+    true
+}
+
+unsafe extern "C" fn declare_location(
+    indexer: *const clap_preset_discovery_indexer,
+    location: *const clap_preset_discovery_location,
+) -> bool {
+    unsafe {
+        let l = &*location;
+        crawl_of((*indexer).indexer_data)
+            .locations
+            .push((l.kind, l.location.is_null()));
+    }
+    true
+}
+
+unsafe extern "C" fn declare_soundpack(
+    _: *const clap_preset_discovery_indexer,
+    _: *const clap_preset_discovery_soundpack,
+) -> bool {
+    true
+}
+
+unsafe extern "C" fn indexer_extension(
+    _: *const clap_preset_discovery_indexer,
+    _: *const c_char,
+) -> *const c_void {
+    ptr::null()
+}
+
+fn text(p: *const c_char) -> String {
+    if p.is_null() {
+        String::new()
+    } else {
+        // SAFETY: a nul-terminated string from the provider.
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    }
+}
+
+unsafe extern "C" fn begin_preset(
+    r: *const clap_preset_discovery_metadata_receiver,
+    name: *const c_char,
+    load_key: *const c_char,
+) -> bool {
+    unsafe {
+        crawl_of((*r).receiver_data).presets.push(ListedPreset {
+            name: text(name),
+            load_key: text(load_key),
+            ..ListedPreset::default()
+        });
+    }
+    true
+}
+
+unsafe extern "C" fn add_plugin_id(
+    r: *const clap_preset_discovery_metadata_receiver,
+    id: *const clap_universal_plugin_id,
+) {
+    unsafe {
+        if let Some(p) = crawl_of((*r).receiver_data).presets.last_mut() {
+            p.plugin_ids
+                .push(format!("{}:{}", text((*id).abi), text((*id).id)));
+        }
+    }
+}
+
+unsafe extern "C" fn set_flags(r: *const clap_preset_discovery_metadata_receiver, flags: u32) {
+    unsafe {
+        if let Some(p) = crawl_of((*r).receiver_data).presets.last_mut() {
+            p.flags = flags;
+        }
+    }
+}
+
+unsafe extern "C" fn ignore_text(
+    _: *const clap_preset_discovery_metadata_receiver,
+    _: *const c_char,
+) {
+}
+
+unsafe extern "C" fn ignore_error(
+    _: *const clap_preset_discovery_metadata_receiver,
+    _: i32,
+    _: *const c_char,
+) {
+}
+
+/// Crawls every preset provider of `entry`'s preset-discovery factory, as a host's preset
+/// browser indexes a plugin: each provider's declared locations (kind, whether the location
+/// pointer is null), and every preset found in the plugin-internal ones.
+///
+/// # Safety
+/// `entry` must be a valid, initialised CLAP entry.
+pub unsafe fn crawl_presets(
+    entry: *const clap_plugin_entry,
+) -> Result<(Vec<(u32, bool)>, Vec<ListedPreset>)> {
+    let mut crawl = Crawl::default();
+    unsafe {
+        let e = &*entry;
+        let factory = (e.get_factory.ok_or(anyhow!("no get_factory"))?)(
+            CLAP_PRESET_DISCOVERY_FACTORY_ID.as_ptr(),
+        ) as *const clap_preset_discovery_factory;
+        let f = factory
+            .as_ref()
+            .ok_or(anyhow!("no preset-discovery factory"))?;
+        let name = c"erhu clap_host";
+        let indexer = clap_preset_discovery_indexer {
+            clap_version: CLAP_VERSION,
+            name: name.as_ptr(),
+            vendor: name.as_ptr(),
+            url: name.as_ptr(),
+            version: name.as_ptr(),
+            indexer_data: &mut crawl as *mut Crawl as *mut c_void,
+            declare_filetype: Some(declare_filetype),
+            declare_location: Some(declare_location),
+            declare_soundpack: Some(declare_soundpack),
+            get_extension: Some(indexer_extension),
+        };
+        for i in 0..(f.count.ok_or(anyhow!("no count"))?)(factory) {
+            let desc = (f.get_descriptor.ok_or(anyhow!("no get_descriptor"))?)(factory, i);
+            let desc = desc.as_ref().ok_or(anyhow!("no descriptor {i}"))?;
+            let provider = (f.create.ok_or(anyhow!("no create"))?)(factory, &indexer, desc.id);
+            let p = provider
+                .as_ref()
+                .ok_or(anyhow!("create failed for provider {i}"))?;
+            if !(p.init.ok_or(anyhow!("no provider init"))?)(provider) {
+                bail!("provider {i} init failed");
+            }
+            if p.desc.is_null() || CStr::from_ptr((*p.desc).id) != CStr::from_ptr(desc.id) {
+                bail!("provider {i}'s descriptor differs from the factory's");
+            }
+            let receiver = clap_preset_discovery_metadata_receiver {
+                receiver_data: indexer.indexer_data,
+                on_error: Some(ignore_error),
+                begin_preset: Some(begin_preset),
+                add_plugin_id: Some(add_plugin_id),
+                set_soundpack_id: Some(ignore_text),
+                set_flags: Some(set_flags),
+                add_creator: Some(ignore_text),
+                set_description: Some(ignore_text),
+                set_timestamps: None,
+                add_feature: Some(ignore_text),
+                add_extra_info: None,
+            };
+            let internal: Vec<(u32, bool)> = crawl_of(indexer.indexer_data)
+                .locations
+                .iter()
+                .copied()
+                .filter(|&(kind, _)| kind == CLAP_PRESET_DISCOVERY_LOCATION_PLUGIN)
+                .collect();
+            for _ in internal {
+                let get = p.get_metadata.ok_or(anyhow!("no get_metadata"))?;
+                if !get(
+                    provider,
+                    CLAP_PRESET_DISCOVERY_LOCATION_PLUGIN,
+                    ptr::null(),
+                    &receiver,
+                ) {
+                    bail!("get_metadata failed for provider {i}");
+                }
+            }
+            if let Some(destroy) = p.destroy {
+                destroy(provider);
+            }
+        }
+    }
+    Ok((crawl.locations, crawl.presets))
 }
 
 impl Drop for Instance {

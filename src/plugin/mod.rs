@@ -2,6 +2,7 @@
 //! [`Instrument`] played by the [`Player`], stereo sound out (a microphone pair, or one
 //! structural output on both channels).
 
+pub mod clap_entry;
 pub mod editor;
 pub mod params;
 pub mod presets;
@@ -26,6 +27,7 @@ use crate::engine::tuning::Tuning;
 use crate::engine::voice::Model;
 use crate::modal::asset::{Medium, ModalAsset, ValidAsset};
 use crate::modal::preset::DampingPreset;
+pub use clap_entry::clap_entry;
 use params::{
     DampingChoice, ErhuParams, ModelChoice, OutputChoice, SlideChoice, StringChoice,
     TechniqueChoice, TremoloSyncChoice, VibratoChoice,
@@ -446,5 +448,4 @@ impl Vst3Plugin for ErhuPlugin {
         &[Vst3SubCategory::Instrument, Vst3SubCategory::Synth];
 }
 
-nice_export_clap!(ErhuPlugin);
 nice_export_vst3!(ErhuPlugin);
