@@ -181,7 +181,10 @@ fn the_presets_sound_as_they_say() {
 fn hosts_find_and_load_the_factory_presets_through_clap() {
     let entry = &erhu::plugin::clap_entry;
     let inst = unsafe { host::Instance::new(entry, c"erhu (linked)", FS, 512) }.unwrap();
-    let (locations, listed) = unsafe { host::crawl_presets(entry) }.unwrap();
+    let host::Crawl {
+        locations,
+        presets: listed,
+    } = unsafe { host::crawl_presets(entry) }.unwrap();
     assert_eq!(locations, vec![(1, true)], "one location inside the plugin");
     assert_eq!(listed.len(), FACTORY.len());
     for (l, f) in listed.iter().zip(FACTORY) {

@@ -445,11 +445,12 @@ pub struct ListedPreset {
     pub flags: u32,
 }
 
-/// What a crawl collects: the locations declared and the presets listed.
+/// What a crawl collects: the locations declared (their kind, and whether the location
+/// pointer is null) and the presets listed.
 #[derive(Default)]
-struct Crawl {
-    locations: Vec<(u32, bool)>,
-    presets: Vec<ListedPreset>,
+pub struct Crawl {
+    pub locations: Vec<(u32, bool)>,
+    pub presets: Vec<ListedPreset>,
 }
 
 unsafe fn crawl_of<'a>(data: *mut c_void) -> &'a mut Crawl {
@@ -553,9 +554,7 @@ unsafe extern "C" fn ignore_error(
 ///
 /// # Safety
 /// `entry` must be a valid, initialised CLAP entry.
-pub unsafe fn crawl_presets(
-    entry: *const clap_plugin_entry,
-) -> Result<(Vec<(u32, bool)>, Vec<ListedPreset>)> {
+pub unsafe fn crawl_presets(entry: *const clap_plugin_entry) -> Result<Crawl> {
     let mut crawl = Crawl::default();
     unsafe {
         let e = &*entry;
@@ -626,7 +625,7 @@ pub unsafe fn crawl_presets(
             }
         }
     }
-    Ok((crawl.locations, crawl.presets))
+    Ok(crawl)
 }
 
 impl Drop for Instance {
