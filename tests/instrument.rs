@@ -124,7 +124,7 @@ fn silence_is_idle_and_reset_reproduces() {
 #[test]
 fn bad_sample_rates_are_refused() {
     let asset = ModalAsset::embedded();
-    for fs in [8_000.0, 400_000.0, f64::NAN] {
+    for fs in [999.0, 800_000.0, 0.0, -48_000.0, f64::INFINITY, f64::NAN] {
         let e = Instrument::new(&asset, fs, 10_000.0, Medium::Air)
             .err()
             .expect("refused");

@@ -1,7 +1,7 @@
 //! Offline rendering of one bowed note: the driver `erhu render` and the tests share.
 
 use crate::engine::bow::{BowInput, directions};
-use crate::engine::coupled::{Coupled, CoupledError, CoupledSettings, SAMPLE_RATES};
+use crate::engine::coupled::{Coupled, CoupledError, CoupledSettings};
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::{
     BowAsGiven, CONTROL_INTERVAL, FINGER_CLEARANCE, Gesture, Instrument, InstrumentError,
@@ -152,6 +152,11 @@ pub const MAX_V0: f64 = 1.0;
 pub const MAX_DURATION: f64 = 600.0;
 /// Longest slide (s).
 pub const MAX_SLIDE_TIME: f64 = 10.0;
+
+/// Sample rates a study render runs at (Hz): those that step the strings' and the body's
+/// modes to about 20 kHz (the engine and the plugin take any rate from 1 kHz, stepping what
+/// each holds).
+pub const SAMPLE_RATES: std::ops::RangeInclusive<f64> = 44_100.0..=192_000.0;
 
 /// Why a render cannot start.
 #[derive(Debug, thiserror::Error, PartialEq)]

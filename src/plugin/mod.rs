@@ -366,8 +366,8 @@ impl Plugin for ErhuPlugin {
         let cpu = self.cpu;
         let mut peak = 0.0f32;
         let mut next_event = context.next_event();
-        // The editor's held note, as a note off and a note on at the block's start.
         self.retune(&mut player);
+        // The editor's held note, as a note off and a note on at the block's start.
         let held = self.audition.load(Ordering::Relaxed);
         if held != self.auditioned {
             let c = self.controls();
