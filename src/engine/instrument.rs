@@ -289,6 +289,8 @@ pub struct Instrument {
     /// where the pegs have turned them so far.
     reference_cents: f64,
     reference_applied: f64,
+    /// `reference_applied` as a ratio of frequencies, kept with it (read every sample).
+    reference_ratio: f64,
     /// The largest turn of the pegs in one control tick (cents).
     retune_step: f64,
     sample_rate: f64,
@@ -391,6 +393,7 @@ impl Instrument {
             set_peg: [0.0; 2],
             reference_cents: 0.0,
             reference_applied: 0.0,
+            reference_ratio: 1.0,
             retune_step: RETUNE_CENTS_PER_SECOND * CONTROL_INTERVAL as f64 / sample_rate,
             sample_rate,
             voices,
@@ -454,7 +457,7 @@ impl Instrument {
         self.reference_cents = 1200.0 * (a4 / StringId::Outer.nominal_hz()).log2();
         if self.idle {
             // Nothing sounds: tuned before the next note, as a player tunes between pieces.
-            self.reference_applied = self.reference_cents;
+            self.apply_reference(self.reference_cents);
         }
     }
 
@@ -464,7 +467,13 @@ impl Instrument {
     }
 
     fn reference_ratio(&self) -> f64 {
-        (self.reference_applied / 1200.0).exp2()
+        self.reference_ratio
+    }
+
+    /// Turns the pegs' reference to `cents` from table 1's tuning.
+    fn apply_reference(&mut self, cents: f64) {
+        self.reference_applied = cents;
+        self.reference_ratio = (cents / 1200.0).exp2();
     }
 
     /// The finger correction the ear has learned for `pitch_hz` on `string` (cents).
@@ -721,8 +730,10 @@ impl Instrument {
         // An open string is tuned by its peg: the ear's correction goes to its tension.
         if self.counter == 0 {
             let step = self.retune_step;
-            self.reference_applied +=
-                (self.reference_cents - self.reference_applied).clamp(-step, step);
+            let moved = (self.reference_cents - self.reference_applied).clamp(-step, step);
+            if moved != 0.0 {
+                self.apply_reference(self.reference_applied + moved);
+            }
         }
         let open = harmonic.is_some()
             || g.pitch_hz <= self.reference_ratio() * self.open_limit_hz[g.string.index()];
@@ -896,7 +907,7 @@ impl Instrument {
             .iter_mut()
             .for_each(|v| v.strings_mut().set_touch_damping(0.0));
         self.set_peg = [0.0; 2];
-        self.reference_applied = self.reference_cents;
+        self.apply_reference(self.reference_cents);
         self.force_scale = 1.0;
     }
 }
