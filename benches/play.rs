@@ -48,6 +48,7 @@ fn settings() -> PlaySettings {
         level: 0.5,
         tail: 1.0,
         tuning: Tuning::equal(440.0),
+        mapping: erhu::engine::mapping::Mapping::default(),
     }
 }
 

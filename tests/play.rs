@@ -224,6 +224,7 @@ fn a_file_with_no_notes_plays_silence() {
         level: 0.5,
         tail: 0.5,
         tuning: Tuning::equal(440.0),
+        mapping: erhu::engine::mapping::Mapping::default(),
     };
     let mut peak = 0.0f32;
     let played = play(
@@ -313,6 +314,7 @@ fn a_file_plays_the_samples_the_plugin_plays_through_clap() {
         level: erhu::plugin::settings::Settings::new().level(),
         tail: 0.2,
         tuning: Tuning::equal(440.0),
+        mapping: erhu::engine::mapping::Mapping::default(),
     };
     let mut left = Vec::new();
     let played = play(
@@ -561,6 +563,7 @@ fn notes_sound_the_tunings_pitches() {
             level: 1.0,
             tail: 0.2,
             tuning,
+            mapping: erhu::engine::mapping::Mapping::default(),
         };
         let mut left = Vec::new();
         play(

@@ -132,7 +132,20 @@ fn pressing_vibrato_rises_from_the_note_and_rolling_goes_both_ways() {
             vibrato_depth: 40.0,
             ..controls()
         };
-        let x = play(&c, &[(0.0, on(71, 0.7)), (0.6, Event::ModWheel(1.0))], 2.2);
+        let x = play(
+            &c,
+            &[
+                (0.0, on(71, 0.7)),
+                (
+                    0.6,
+                    Event::Controller {
+                        number: 1,
+                        value: 1.0,
+                    },
+                ),
+            ],
+            2.2,
+        );
         let frame = (0.04 * FS) as usize;
         let settled = span(&x, 0.6, 2.2);
         let mut out = Vec::new();

@@ -3,6 +3,7 @@
 
 use super::write_atomic;
 use anyhow::{Context, bail};
+use erhu::engine::mapping::{Mapping, Profile};
 use erhu::engine::tuning::{A4_RANGE, Keymap, Scale, Tuning};
 use erhu::modal::asset::{ModalAsset, ValidAsset};
 use erhu::offline::midi;
@@ -72,6 +73,29 @@ pub struct Args {
     /// reference key's frequency.
     #[arg(long, value_name = "FILE.kbm", requires = "scale")]
     keymap: Option<PathBuf>,
+    /// How the file's controllers drive the bow and the finger: a shipped profile
+    /// (`keyboard`, the default; `breath`; `mpe`) or a mapping file (JSON, as the plugin's
+    /// state keeps it: `{"bow_position": [{"source": {"cc": 21}, "curve": {"lo": 0.5,
+    /// "hi": 2}}]}`).
+    #[arg(long, value_name = "PROFILE|FILE", default_value = "keyboard")]
+    mapping: String,
+}
+
+/// The controller mapping `--mapping` names: a shipped profile, or a file.
+fn mapping(a: &Args) -> anyhow::Result<Mapping> {
+    if let Some(profile) = Profile::find(&a.mapping) {
+        return Ok(profile.mapping());
+    }
+    let path = Path::new(&a.mapping);
+    if !path.exists() {
+        bail!(
+            "--mapping {}: no such file, and not a profile (keyboard, breath, mpe)",
+            a.mapping
+        );
+    }
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("the mapping {}", path.display()))
 }
 
 /// The tuning the flags ask for.
@@ -135,6 +159,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         settings.set("output", id)?;
     }
     let tuning = tuning(&a)?;
+    let mapping = mapping(&a)?;
     let jobs = outputs(&a)?;
     let asset = match &a.asset {
         Some(path) => ModalAsset::load(path)
@@ -147,6 +172,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         level: settings.level(),
         tail: a.tail,
         tuning,
+        mapping,
     };
 
     let bars = MultiProgress::new();

@@ -13,6 +13,7 @@ pub mod coupled;
 pub mod friction;
 pub mod instrument;
 pub mod intonation;
+pub mod mapping;
 pub mod microphone;
 pub mod monitor;
 pub mod output;

@@ -70,6 +70,10 @@ pub struct Monitor {
     regime: AtomicU32,
     scope: [[AtomicF32; SCOPE_LEN]; 3],
     head: AtomicUsize,
+    /// The last MIDI controller heard, for the editor's learning: its number in the low
+    /// byte, above it a count of controller events (so the same controller moved again is
+    /// news).
+    controller: AtomicU32,
 }
 
 impl Default for Monitor {
@@ -86,6 +90,7 @@ impl Monitor {
             regime: AtomicU32::new(Regime::Silent.code()),
             scope: std::array::from_fn(|_| std::array::from_fn(|_| AtomicF32::new(0.0))),
             head: AtomicUsize::new(0),
+            controller: AtomicU32::new(0),
         }
     }
 
@@ -121,6 +126,20 @@ impl Monitor {
             ring[at].store(x as f32, Relaxed);
         }
         self.head.store((at + 1) % SCOPE_LEN, Relaxed);
+    }
+
+    /// Notes a MIDI controller `number` moved (audio thread: one load and one store).
+    pub fn heard_controller(&self, number: u8) {
+        let count = (self.controller.load(Relaxed) >> 8).wrapping_add(1);
+        self.controller
+            .store((count << 8) | u32::from(number), Relaxed);
+    }
+
+    /// The last controller heard, as (count of controller events, number); (0, _) before
+    /// any.
+    pub fn last_controller(&self) -> (u32, u8) {
+        let v = self.controller.load(Relaxed);
+        (v >> 8, (v & 0xff) as u8)
     }
 
     /// The state last published.

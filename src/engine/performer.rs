@@ -10,6 +10,7 @@
 use crate::engine::bow::BowInput;
 use crate::engine::friction::FrictionLaw;
 use crate::engine::instrument::{Gesture, HARMONICS, Instrument};
+use crate::engine::mapping::{Mapping, Source, Sources, TARGETS};
 use crate::engine::monitor::{BowView, Monitor};
 use crate::engine::output::{MicPair, Output};
 use crate::engine::regime::RegimeMeter;
@@ -33,10 +34,13 @@ const ACCENT_SECONDS: f64 = 0.08;
 /// full velocity (s): a harder attack is a faster bow acceleration.
 const ATTACK_SLOW: f64 = 0.12;
 const ATTACK_FAST: f64 = 0.02;
-/// Smoothing of pitch bend and the expression controllers (s): MIDI sends them in steps.
+/// Smoothing of pitch bend and the mapped controls (s): MIDI sends them in steps.
 const CONTROLLER_SECONDS: f64 = 0.005;
 /// Half a semitone: a note this far below a string's open pitch still counts as on it.
 const HALF_SEMITONE: f64 = 1.029_302_236_643_492;
+/// The bow's largest inclination, its parameter's and a mapped angle's sum (degrees): the
+/// parameter's own range.
+const ANGLE_LIMIT: f64 = 60.0;
 /// Largest sample a player emits: far above any physical output at the default level, so
 /// it only ever catches a runaway.
 pub const OUTPUT_LIMIT: f32 = 8.0;
@@ -115,13 +119,17 @@ pub enum Event {
     },
     /// -1 to 1.
     PitchBend(f64),
-    /// 0 to 1 each.
-    ModWheel(f64),
-    Breath(f64),
-    Expression(f64),
+    /// A MIDI control change 0-119 at 0 to 1: a source the mapping may route.
+    Controller {
+        number: u8,
+        value: f64,
+    },
+    /// Channel or per-note pressure, 0 to 1.
     Pressure(f64),
-    /// CC74 or per-note brightness: the bow's distance from the bridge.
+    /// Per-note brightness (CLAP, MPE's Y), 0 to 1; CC74 is the same source.
     Timbre(f64),
+    /// MIDI's "reset all controllers": every source back to its resting value.
+    ResetControllers,
     /// Per-note tuning in semitones (CLAP/MPE) of `key`, or of every key (a wildcard).
     Tuning {
         key: Option<u8>,
@@ -130,27 +138,26 @@ pub enum Event {
     AllNotesOff,
 }
 
-/// The MIDI controllers the performer plays, by controller number.
+/// MIDI controller numbers the performer knows by name.
 pub mod cc {
     pub const MOD_WHEEL: u8 = 1;
     pub const BREATH: u8 = 2;
     pub const EXPRESSION: u8 = 11;
-    /// Sound controller 5, "brightness": the bow's distance from the bridge.
+    /// Sound controller 5, "brightness": MPE's timbre.
     pub const TIMBRE: u8 = 74;
     pub const ALL_SOUND_OFF: u8 = 120;
+    pub const RESET_CONTROLLERS: u8 = 121;
     pub const ALL_NOTES_OFF: u8 = 123;
 }
 
 impl Event {
     /// The event a MIDI controller `number` at `value` (0 to 1) makes; `None` for a
-    /// controller the performer does not play.
+    /// channel mode message the performer does not take (local control, omni, mono, poly).
     pub fn controller(number: u8, value: f64) -> Option<Self> {
         Some(match number {
-            cc::MOD_WHEEL => Self::ModWheel(value),
-            cc::BREATH => Self::Breath(value),
-            cc::EXPRESSION => Self::Expression(value),
-            cc::TIMBRE => Self::Timbre(value),
+            0..=119 => Self::Controller { number, value },
             cc::ALL_SOUND_OFF | cc::ALL_NOTES_OFF => Self::AllNotesOff,
+            cc::RESET_CONTROLLERS => Self::ResetControllers,
             _ => return None,
         })
     }
@@ -241,11 +248,11 @@ pub struct Performer {
     glide_t: f64,
     glide_time: f64,
     bend: Smoothed,
-    mod_wheel: Smoothed,
-    breath: Smoothed,
-    expression: Smoothed,
-    pressure: Smoothed,
-    timbre: Smoothed,
+    /// The controllers as last sent, the mapping that routes them, and each mapped
+    /// control's value on its way to the mapping's (in `Target::ALL`'s order).
+    sources: Sources,
+    mapping: Mapping,
+    mapped: [Smoothed; TARGETS],
     /// Per-note tuning offsets (semitones), by key.
     tuning: [f64; 128],
     vibrato_phase: f64,
@@ -284,11 +291,9 @@ impl Performer {
             glide_t: 0.0,
             glide_time: 0.0,
             bend: s(0.0),
-            mod_wheel: s(0.0),
-            breath: s(1.0),
-            expression: s(1.0),
-            pressure: s(0.0),
-            timbre: s(0.5),
+            sources: Sources::default(),
+            mapping: Mapping::default(),
+            mapped: Mapping::default().values(&Sources::default()).map(s),
             tuning: [0.0; 128],
             vibrato_phase: 0.0,
             technique: Latched::new(Technique::Arco),
@@ -301,6 +306,30 @@ impl Performer {
             pluck: None,
             harmonic: None,
         }
+    }
+
+    /// Plays through `mapping` from now on (its controls glide to their new values).
+    pub fn set_mapping(&mut self, mapping: Mapping) {
+        self.mapping = mapping;
+        self.remap();
+    }
+
+    pub fn mapping(&self) -> &Mapping {
+        &self.mapping
+    }
+
+    /// Sets each mapped control's target from the sources (on a change only: the curves'
+    /// powers are not worth taking every sample).
+    fn remap(&mut self) {
+        let values = self.mapping.values(&self.sources);
+        for (m, v) in self.mapped.iter_mut().zip(values) {
+            m.target = v;
+        }
+    }
+
+    fn source(&mut self, source: Source, value: f64) {
+        self.sources.set(source, value);
+        self.remap();
     }
 
     /// Whether the bow or a finger's pluck is on the string.
@@ -360,6 +389,8 @@ impl Performer {
                     self.switch(switch, c);
                     return;
                 }
+                let velocity = finite_clamp(velocity, 0.0, 1.0, 0.0);
+                self.source(Source::Velocity, velocity);
                 let technique = self.technique.current(c.technique);
                 // A note in a new technique starts afresh; a pluck is always a new note.
                 let legato = self.held_len > 0
@@ -390,7 +421,6 @@ impl Performer {
                 self.playing = technique;
                 self.note_t = 0.0;
                 self.strokes = 0.0;
-                let velocity = finite_clamp(velocity, 0.0, 1.0, 0.0);
                 if technique == Technique::Pizzicato {
                     // The bow leaves the string; the finger pulls it, harder with velocity.
                     if matches!(self.stroke, Stroke::Bowing { .. }) {
@@ -425,12 +455,25 @@ impl Performer {
                     self.glide_to(hz, c.portamento, c);
                 }
             }
-            Event::PitchBend(v) => self.bend.target = finite_clamp(v, -1.0, 1.0, 0.0),
-            Event::ModWheel(v) => self.mod_wheel.target = finite_clamp(v, 0.0, 1.0, 0.0),
-            Event::Breath(v) => self.breath.target = finite_clamp(v, 0.0, 1.0, 1.0),
-            Event::Expression(v) => self.expression.target = finite_clamp(v, 0.0, 1.0, 1.0),
-            Event::Pressure(v) => self.pressure.target = finite_clamp(v, 0.0, 1.0, 0.0),
-            Event::Timbre(v) => self.timbre.target = finite_clamp(v, 0.0, 1.0, 0.5),
+            Event::PitchBend(v) => {
+                self.bend.target = finite_clamp(v, -1.0, 1.0, 0.0);
+                self.source(Source::Bend, self.bend.target.abs());
+            }
+            Event::Controller { number, value } => {
+                let n = number & 127;
+                self.sources.set(Source::Cc(n), value);
+                if n == cc::TIMBRE {
+                    self.sources.set(Source::Timbre, value);
+                }
+                self.remap();
+            }
+            Event::Pressure(v) => self.source(Source::Pressure, v),
+            Event::Timbre(v) => self.source(Source::Timbre, v),
+            Event::ResetControllers => {
+                self.sources = Sources::default();
+                self.bend.target = 0.0;
+                self.remap();
+            }
             Event::Tuning { key, semitones } => {
                 let semitones = finite_clamp(semitones, -48.0, 48.0, 0.0);
                 match key {
@@ -512,22 +555,30 @@ impl Performer {
             1.0
         };
         let bend = self.bend.next() * c.bend_range;
-        let depth = self.mod_wheel.next() * c.vibrato_depth;
+        let [
+            force_factor,
+            speed_factor,
+            position_factor,
+            angle_added,
+            rolling,
+            pressing,
+        ] = self.mapped.each_mut().map(Smoothed::next);
         self.vibrato_phase = (self.vibrato_phase + c.vibrato_rate.max(0.0) * h).fract();
         let (vibrato, press_cents) = match self.vibrato_kind.current(c.vibrato_kind) {
             VibratoKind::Rolling => (
-                depth * (std::f64::consts::TAU * self.vibrato_phase).sin(),
+                rolling * c.vibrato_depth * (std::f64::consts::TAU * self.vibrato_phase).sin(),
                 0.0,
             ),
-            VibratoKind::Pressing => (0.0, pressing_cents(depth, self.vibrato_phase)),
+            VibratoKind::Pressing => (
+                0.0,
+                pressing_cents(pressing * c.vibrato_depth, self.vibrato_phase),
+            ),
         };
         let pitch = self.pitch_hz * trill * ((bend * 100.0 + vibrato) / 1200.0).exp2();
-        // The bow: expression scales force and speed; pressure adds force; velocity accents.
-        let dynamics = self.breath.next() * self.expression.next();
-        let pressure = self.pressure.next();
-        let timbre = self.timbre.next();
-        let set_force = c.bow_force * dynamics * (1.0 + pressure);
-        let set_speed = c.bow_speed * (0.5 + 0.5 * dynamics);
+        // The bow: the mapped controls scale the set force, speed and distance and add to
+        // the angle; velocity accents.
+        let set_force = c.bow_force * force_factor;
+        let set_speed = c.bow_speed * speed_factor;
         // Tremolo and spiccato count their strokes from the note-on; each reverses the bow.
         let rate = match self.playing {
             Technique::Tremolo => c.tremolo_sync.rate(c.tremolo_rate, c.tempo_bpm),
@@ -587,9 +638,11 @@ impl Performer {
             bow: BowInput {
                 speed: direction * speed,
                 force,
-                angle: c.bow_angle.to_radians(),
+                angle: (c.bow_angle + angle_added)
+                    .clamp(-ANGLE_LIMIT, ANGLE_LIMIT)
+                    .to_radians(),
             },
-            bow_position: c.bow_position * (2.0 * (0.5 - timbre)).exp2(),
+            bow_position: c.bow_position * position_factor,
             law: c.law,
             model: c.model,
             damping: c.damping,
@@ -634,6 +687,11 @@ impl Player {
     /// Takes one event on the coming sample.
     pub fn event(&mut self, e: Event, c: &Controls) {
         self.performer.event(e, c, &self.instrument);
+    }
+
+    /// Plays the controllers through `mapping` from the coming sample.
+    pub fn set_mapping(&mut self, mapping: Mapping) {
+        self.performer.set_mapping(mapping);
     }
 
     /// The next stereo sample at output `level` (a gain), clamped to [`OUTPUT_LIMIT`].

@@ -3,6 +3,7 @@
 //! is streamed, never held).
 
 use crate::engine::instrument::{Instrument, InstrumentError};
+use crate::engine::mapping::Mapping;
 use crate::engine::performer::{Controls, Event, PLAYED_BODY_MAX_HZ, Player};
 use crate::engine::tuning::Tuning;
 use crate::modal::asset::{Medium, ValidAsset};
@@ -27,6 +28,9 @@ pub struct PlaySettings {
     /// The pitch each key sounds: equal temperament at A4 = 440 Hz as the plugin plays by
     /// default, another A4, or a Scala scale. A key the tuning leaves silent plays nothing.
     pub tuning: Tuning,
+    /// How the file's controllers drive the bow and the finger (the plugin's default: the
+    /// keyboard profile).
+    pub mapping: Mapping,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -81,6 +85,7 @@ pub fn play(
     let instrument = Instrument::new(asset, fs, PLAYED_BODY_MAX_HZ, medium)?;
     let mut player = Player::new(instrument, fs);
     player.tune_strings(settings.tuning.a4_hz());
+    player.set_mapping(settings.mapping);
     let mut controls = settings.controls;
     let c = &mut controls;
     let most = timeline.end + (settings.tail * fs).round() as u64;

@@ -4,6 +4,7 @@
 
 pub mod clap_entry;
 pub mod editor;
+pub mod mapping;
 pub mod params;
 pub mod presets;
 pub mod settings;
@@ -54,6 +55,8 @@ pub struct ErhuPlugin {
     /// The loaded key table (at A4 = 440 Hz) and the tuning played: it at the A4 parameter.
     table: Tuning,
     tuning: Tuning,
+    /// The controller mapping played (the audio thread's copy, for a new player).
+    mapping: crate::engine::mapping::Mapping,
 }
 
 impl Default for ErhuPlugin {
@@ -70,6 +73,7 @@ impl Default for ErhuPlugin {
             cpu: 0.0,
             table: Tuning::equal(440.0),
             tuning: Tuning::equal(440.0),
+            mapping: crate::engine::mapping::Mapping::default(),
         }
     }
 }
@@ -248,6 +252,14 @@ impl ErhuPlugin {
             player.tune_strings(a4);
         }
     }
+
+    /// Takes a newly loaded controller mapping (audio thread: a lock-free pop).
+    fn remap(&mut self, player: &mut Player) {
+        while let Some(mapping) = self.params.mapping.take_latest() {
+            self.mapping = mapping;
+            player.set_mapping(mapping);
+        }
+    }
 }
 
 /// Decodes a host event into the performer's terms, its key's pitch from `tuning`; `None`
@@ -332,6 +344,8 @@ impl Plugin for ErhuPlugin {
                 }
                 let mut player = Player::new(inst, fs);
                 self.retune(&mut player);
+                self.remap(&mut player);
+                player.set_mapping(self.mapping);
                 // A new player's strings are at 440 Hz whatever was played before.
                 player.tune_strings(self.tuning.a4_hz());
                 self.player = Some(player);
@@ -367,6 +381,7 @@ impl Plugin for ErhuPlugin {
         let mut peak = 0.0f32;
         let mut next_event = context.next_event();
         self.retune(&mut player);
+        self.remap(&mut player);
         // The editor's held note, as a note off and a note on at the block's start.
         let held = self.audition.load(Ordering::Relaxed);
         if held != self.auditioned {
@@ -402,6 +417,9 @@ impl Plugin for ErhuPlugin {
                     break;
                 }
                 if let Some(e) = decode(&event, &self.tuning) {
+                    if let Event::Controller { number, .. } = e {
+                        self.monitor.heard_controller(number);
+                    }
                     player.event(e, &controls);
                 }
                 next_event = context.next_event();

@@ -194,6 +194,9 @@ pub struct ErhuParams {
     /// The Scala scale and keyboard map loaded, kept as text in the state.
     #[persist = "tuning"]
     pub tuning: super::tuning::TuningStore,
+    /// The controllers' mapping to the bow and the finger, kept as JSON in the state.
+    #[persist = "mapping"]
+    pub mapping: super::mapping::MappingStore,
     /// The factory preset last loaded (its id; empty for none).
     #[persist = "preset"]
     pub preset: Arc<std::sync::Mutex<String>>,
@@ -222,6 +225,7 @@ impl Default for ErhuParams {
         Self {
             editor_size: Arc::new(std::sync::Mutex::new(super::editor::DEFAULT_SIZE)),
             tuning: super::tuning::TuningStore::default(),
+            mapping: super::mapping::MappingStore::default(),
             preset: Arc::new(std::sync::Mutex::new(String::new())),
             a4: FloatParam::new(
                 "A4",
