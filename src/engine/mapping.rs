@@ -448,27 +448,30 @@ impl Mapping {
         m
     }
 
-    /// A breath controller (CC2) bows: the force from nothing, the speed from a third, the
-    /// breath's response eased (shape 1.5, as wind players' controllers are set), silent
-    /// until the player blows; the mod wheel and CC74 as on the keyboard.
+    /// A breath controller (CC2) bows: it scales the force and the speed together, from
+    /// nothing, silent until the player blows. Schelleng's limits on the force both grow
+    /// with the bow speed, so the bow keeps its place between them and the tone only grows
+    /// louder (its amplitude is the speed's, Raman's law). The response is eased (shape 1.5,
+    /// as wind controllers are set); pressure adds force, the mod wheel and CC74 as on the
+    /// keyboard.
     pub fn breath() -> Self {
         let mut m = Self::keyboard();
         m.name = Profile::Breath;
-        let breath = |lo, shape| Route {
+        let breath = Route {
             source: Source::Cc(2),
             curve: Curve {
-                lo,
+                lo: 0.0,
                 hi: 1.0,
-                shape,
+                shape: 1.5,
                 geometric: false,
             },
             rest: 0.0,
         };
         m.set(
             Target::BowForce,
-            [Some(breath(0.0, 1.5)), Some(pressure_adds()), None],
+            [Some(breath), Some(pressure_adds()), None],
         );
-        m.set(Target::BowSpeed, [Some(breath(1.0 / 3.0, 1.0)), None, None]);
+        m.set(Target::BowSpeed, [Some(breath), None, None]);
         m
     }
 

@@ -320,10 +320,16 @@ impl Performer {
 
     /// Sets each mapped control's target from the sources (on a change only: the curves'
     /// powers are not worth taking every sample).
+    /// With the bow and the finger off the string nothing is heard to glide, so the
+    /// controls jump: a note must not begin on the last of an old mapping's value.
     fn remap(&mut self) {
         let values = self.mapping.values(&self.sources);
+        let jump = !self.touching();
         for (m, v) in self.mapped.iter_mut().zip(values) {
             m.target = v;
+            if jump {
+                m.value = v;
+            }
         }
     }
 
