@@ -9,7 +9,7 @@
 mod host;
 
 use erhu::engine::instrument::Instrument;
-use erhu::engine::mapping::{Curve, Mapping, Profile, ROUTES, Route, Source, Target};
+use erhu::engine::mapping::{Curve, Mapping, Profile, Route, Source, Target};
 use erhu::engine::output::Output;
 use erhu::engine::performer::{
     Controls, Event, PLAYED_BODY_MAX_HZ, Performer, Player, equal_tempered_hz,
@@ -222,7 +222,7 @@ fn the_breath_profile_bows_only_while_the_player_blows() {
     let held = run(&mut player, 0.5);
     // The player breathes in over 0.1 s, as a wind player attacks, a controller step each
     // 5 ms.
-    let mut breathe = |player: &mut Player, from: f64, to: f64| {
+    let breathe = |player: &mut Player, from: f64, to: f64| {
         let mut x = Vec::new();
         for k in 1..=20 {
             player.event(cc(2, from + (to - from) * f64::from(k) / 20.0), &c);
@@ -285,7 +285,6 @@ fn reset_returns_the_controllers_to_rest_and_a_new_mapping_glides_in() {
         "moved {step:.4} of the way at once"
     );
     assert!((settle(&mut p) - 0.5).abs() < 1e-9);
-    assert!(ROUTES >= 3);
 }
 
 /// The store a plugin keeps: a mapping it loads reaches the audio thread and the state; a
