@@ -69,25 +69,34 @@ pub struct App {
     browser: Option<(egui_file::FileDialog, ScalaKind)>,
     /// Why the last file loaded was refused (the tuning unchanged), if it was.
     tuning_error: Option<String>,
+    controllers: super::controllers_page::ControllersPage,
     page: Page,
 }
 
-/// The editor's pages: the bow and the sound, the left hand's techniques, the tuning.
+/// The editor's pages: the bow and the sound, the left hand's techniques, the tuning, the
+/// controllers' mapping.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Page {
     Play,
     Techniques,
     Tuning,
+    Controllers,
 }
 
 impl Page {
-    pub const ALL: [Page; 3] = [Page::Play, Page::Techniques, Page::Tuning];
+    pub const ALL: [Page; 4] = [
+        Page::Play,
+        Page::Techniques,
+        Page::Tuning,
+        Page::Controllers,
+    ];
 
     pub fn title(self) -> &'static str {
         match self {
             Page::Play => "Bow and sound",
             Page::Techniques => "Techniques",
             Page::Tuning => "Tuning",
+            Page::Controllers => "Controllers",
         }
     }
 }
@@ -159,6 +168,7 @@ pub fn create(
         scope: Vec::with_capacity(crate::engine::monitor::SCOPE_LEN),
         browser: None,
         tuning_error: None,
+        controllers: Default::default(),
         page: Page::Play,
     };
     nice_plug_egui::create_egui_editor(state, RepaintNotifier::new(), settings, app)
@@ -215,6 +225,7 @@ impl NiceEguiApp for App {
             }
             Page::Techniques => technique_controls(ui, p, &setter),
             Page::Tuning => tuning_page(ui, p, &setter, &mut self.browser, &mut self.tuning_error),
+            Page::Controllers => self.controllers.ui(ui, &p.mapping, &self.monitor),
         }
         self.browse(ui.ctx());
     }

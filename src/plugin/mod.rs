@@ -3,6 +3,7 @@
 //! structural output on both channels).
 
 pub mod clap_entry;
+pub mod controllers_page;
 pub mod editor;
 pub mod mapping;
 pub mod params;
