@@ -253,7 +253,8 @@ fn the_breath_profile_bows_only_while_the_player_blows() {
 
 /// MIDI's "reset all controllers" (CC121) returns every source to its resting value, so
 /// each control to what its routes give at rest; a mapping changed while a note sounds
-/// reaches its new value by the controls' smoothing, never in a step.
+/// reaches its new value by the controls' smoothing, never in a step, and a force gliding
+/// to zero reaches it.
 #[test]
 fn reset_returns_the_controllers_to_rest_and_a_new_mapping_glides_in() {
     let inst = instrument();
@@ -285,6 +286,10 @@ fn reset_returns_the_controllers_to_rest_and_a_new_mapping_glides_in() {
         "moved {step:.4} of the way at once"
     );
     assert!((settle(&mut p) - 0.5).abs() < 1e-9);
+    // A force gliding to nothing arrives there: the bow lifts.
+    p.set_mapping(one_route(Target::BowForce, Source::Cc(21), 0.0, 1.0));
+    p.event(cc(21, 0.0), &c, &inst);
+    assert_eq!(settle(&mut p), 0.0);
 }
 
 /// The store a plugin keeps: a mapping it loads reaches the audio thread and the state; a

@@ -44,6 +44,17 @@ impl Source {
         Source::Bend,
     ];
 
+    /// The source's short name, for summaries.
+    pub fn short(self) -> String {
+        match self {
+            Source::Cc(n) => format!("CC{n}"),
+            Source::Pressure => "pressure".into(),
+            Source::Velocity => "velocity".into(),
+            Source::Timbre => "timbre".into(),
+            Source::Bend => "bend".into(),
+        }
+    }
+
     /// The source's name as a player reads it.
     pub fn label(self) -> String {
         match self {
@@ -406,13 +417,13 @@ impl Mapping {
         Ok(())
     }
 
-    /// A summary of a control's sources for the editor, e.g. "CC2 breath x CC11 expression".
+    /// A summary of a control's sources for the editor, e.g. "CC2 x CC11 x pressure".
     pub fn describe(&self, target: Target) -> String {
         let names: Vec<String> = self
             .routes(target)
             .iter()
             .flatten()
-            .map(|r| r.source.label())
+            .map(|r| r.source.short())
             .collect();
         if names.is_empty() {
             "none".into()

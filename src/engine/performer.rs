@@ -163,6 +163,9 @@ impl Event {
     }
 }
 
+/// A smoothed control this close to its target (relative, or absolute below 1) is there.
+const ARRIVED: f64 = 1e-9;
+
 /// One-pole smoothing towards a target.
 #[derive(Clone, Copy, Debug)]
 struct Smoothed {
@@ -180,8 +183,15 @@ impl Smoothed {
         }
     }
 
+    /// Arrives exactly: a force gliding to zero must reach it (lifting the bow), not
+    /// approach it for ever.
     fn next(&mut self) -> f64 {
-        self.value += self.coefficient * (self.target - self.value);
+        let gap = self.target - self.value;
+        if gap.abs() <= ARRIVED * self.target.abs().max(1.0) {
+            self.value = self.target;
+        } else {
+            self.value += self.coefficient * gap;
+        }
         self.value
     }
 }

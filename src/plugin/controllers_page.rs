@@ -257,9 +257,10 @@ fn default_route(target: Target) -> Route {
     }
 }
 
-/// The curve's value over the source's travel, the control's neutral value dashed.
+/// The curve's value over the source's travel (0 to 1 across), on a scale from the least
+/// to the most of its ends and the control's neutral value (dashed), both labelled.
 fn curve_plot(ui: &mut egui::Ui, target: Target, curve: &Curve) {
-    let (response, painter) = ui.allocate_painter(vec2(150.0, 90.0), Sense::hover());
+    let (response, painter) = ui.allocate_painter(vec2(170.0, 90.0), Sense::hover());
     let rect = response.rect;
     painter.rect_stroke(
         rect,
@@ -267,12 +268,19 @@ fn curve_plot(ui: &mut egui::Ui, target: Target, curve: &Curve) {
         Stroke::new(1.0, Color32::from_gray(90)),
         egui::StrokeKind::Inside,
     );
-    let range = target.range();
-    let (lo, hi) = (*range.start(), *range.end());
+    let neutral = target.neutral();
+    let lo = curve.lo.min(curve.hi).min(neutral);
+    let hi = curve.lo.max(curve.hi).max(neutral);
+    let (lo, hi) = if hi - lo < 1e-9 {
+        (lo - 0.5, hi + 0.5)
+    } else {
+        let pad = 0.08 * (hi - lo);
+        (lo - pad, hi + pad)
+    };
     let y = |v: f64| rect.bottom() - ((v - lo) / (hi - lo)).clamp(0.0, 1.0) as f32 * rect.height();
-    let neutral = y(target.neutral());
+    let level = y(neutral);
     painter.add(egui::Shape::dashed_line(
-        &[pos2(rect.left(), neutral), pos2(rect.right(), neutral)],
+        &[pos2(rect.left(), level), pos2(rect.right(), level)],
         Stroke::new(1.0, Color32::from_gray(120)),
         4.0,
         4.0,
@@ -284,4 +292,20 @@ fn curve_plot(ui: &mut egui::Ui, target: Target, curve: &Curve) {
         })
         .collect();
     painter.add(egui::Shape::line(points, Stroke::new(2.0, CURVE_COLOUR)));
+    let font = egui::FontId::proportional(11.0);
+    let grey = Color32::from_gray(160);
+    for (v, anchor) in [
+        (curve.lo, egui::Align2::LEFT_TOP),
+        (curve.hi, egui::Align2::RIGHT_TOP),
+    ] {
+        let at = pos2(
+            if anchor == egui::Align2::LEFT_TOP {
+                rect.left() + 3.0
+            } else {
+                rect.right() - 3.0
+            },
+            (y(v) + 2.0).min(rect.bottom() - 13.0),
+        );
+        painter.text(at, anchor, format!("{v:.2}"), font.clone(), grey);
+    }
 }

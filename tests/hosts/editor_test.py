@@ -3,7 +3,9 @@ OpenGL, holding A4 from the start (ERHU_AUDITION), built with assert_process_all
 allocation in process() while the editor draws aborts it. Once the window is up and the
 note has sounded, a screenshot of the root window is checked: not blank, Schelleng's two
 limit lines and the operating point in Helmholtz motion's colour inside the diagram, a
-scope trace, and the program still running. The PNG is written where the caller says.
+scope trace, and the program still running. Then clicks open the Controllers page (the
+routes' curves drawn; the breath profile chosen), the Tuning page (the key table) and its
+file browser, each screenshot checked. The PNGs are written where the caller says.
 
 usage: editor_test.py STANDALONE OUT.png"""
 
@@ -25,6 +27,10 @@ MIN_LINE = (120, 170, 255)
 # The Tuning tab's place in the window at its default size.
 TUNING_TAB = (229, 80)
 SCALE_BUTTON = (27, 191)
+# The Controllers tab, and its breath controller profile.
+CONTROLLERS_TAB = (306, 80)
+BREATH_PROFILE = (273, 112)
+CURVE = (230, 200, 70)
 
 
 def window_up(env):
@@ -48,6 +54,11 @@ def screenshot(env, path):
     at += 1
     w, h = int(fields[1]), int(fields[2])
     return np.frombuffer(ppm[at : at + 3 * w * h], dtype=np.uint8).reshape(h, w, 3).astype(int)
+
+
+def click(env, at):
+    subprocess.run(["xdotool", "mousemove", str(at[0]), str(at[1]), "click", "1"], env=env, check=True)
+    time.sleep(2)
 
 
 def near(img, colour, tol=14):
@@ -86,10 +97,26 @@ def main():
         n = int(near(scope, HELMHOLTZ).sum())
         check(n >= 200, f"the scope shows the bow point's velocity ({n} pixels)")
         print(f"info screenshot written to {out}")
+        # The Controllers page: each of the bow force's sources with its curve drawn.
+        click(env, CONTROLLERS_TAB)
+        controllers_png = out.replace(".png", "-controllers.png")
+        page = screenshot(env, controllers_png)[:740, :1000]
+        n = int(near(page[75:470, :490], MAX_LINE).sum())
+        check(n < 20, f"a click on the Controllers tab leaves the bow page ({n} pixels of its lines)")
+        curves = int(near(page[120:740, 240:1000], CURVE).sum())
+        check(curves >= 300, f"the Controllers page draws the routes' curves ({curves} pixels)")
+        print(f"info screenshot written to {controllers_png}")
+        # The breath profile replaces the keyboard's: the force's second source (expression)
+        # gives way to pressure, and its first curve bends (shape 1.5).
+        click(env, BREATH_PROFILE)
+        breath_png = out.replace(".png", "-breath.png")
+        breath = screenshot(env, breath_png)[:740, :1000]
+        changed = int(np.any(breath != page, axis=2).sum())
+        check(changed > 2_000, f"the breath profile changes the page ({changed} pixels)")
+        check(prog.poll() is None, "the standalone still runs after a profile is chosen")
+        print(f"info screenshot written to {breath_png}")
         # The Tuning page, by a click on its tab: the diagram gives way to the key table.
-        subprocess.run(["xdotool", "mousemove", str(TUNING_TAB[0]), str(TUNING_TAB[1]), "click", "1"],
-                       env=env, check=True)
-        time.sleep(2)
+        click(env, TUNING_TAB)
         tuning_png = out.replace(".png", "-tuning.png")
         page = screenshot(env, tuning_png)[:740, :1000]
         n = int(near(page[75:470, :490], MAX_LINE).sum())
@@ -100,9 +127,7 @@ def main():
         print(f"info screenshot written to {tuning_png}")
         # "Scale..." opens the file browser inside the window (a plugin's window has no
         # native dialog it can count on).
-        subprocess.run(["xdotool", "mousemove", str(SCALE_BUTTON[0]), str(SCALE_BUTTON[1]), "click", "1"],
-                       env=env, check=True)
-        time.sleep(2)
+        click(env, SCALE_BUTTON)
         browser_png = out.replace(".png", "-browser.png")
         browser = screenshot(env, browser_png)[:740, :1000]
         changed = int(np.any(browser != page, axis=2).sum())
