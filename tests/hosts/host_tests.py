@@ -458,6 +458,72 @@ def test_tuning(vst3):
                 "pedalboard, A4 = 415 Hz")
 
 
+def fundamental_amplitude(x, near_hz, fs=FS):
+    """The largest amplitude (Hann-windowed) within 3% of `near_hz`, in 0.25 Hz steps: the
+    fundamental's, wherever the ear has put it (an autocorrelation's pitch can land a few
+    Hz off when the fundamental is weak beside its harmonics, and the window's main lobe
+    is only 3 Hz wide)."""
+    n = len(x)
+    w = np.hanning(n) * x
+    t = np.arange(n) / fs
+    freqs = np.arange(0.97 * near_hz, 1.03 * near_hz, 0.25)
+    return max(2.0 * abs(np.sum(w * np.exp(-2j * np.pi * f * t))) for f in freqs) / np.sum(np.hanning(n))
+
+
+def test_mapping(vst3):
+    """A controller mapping set through the state, as a project reopens: CC21 is the bow
+    force (nothing until it sends) and CC22 the bow's distance (half to twice the set one,
+    by equal ratios). A note alone is silent; CC21 brings it in; CC22 moving the bow from
+    0.71 to 1.41 of its distance (beta 0.09 to 0.18) halves the fundamental, as Raman's law
+    of Helmholtz motion says (amplitude over beta) for the force on the bridge, within 10%
+    (the law is the ideal string's; the model's corners are rounded). The mapping survives
+    a save and reload."""
+    import pedalboard
+
+    plugin = pedalboard.load_plugin(vst3)
+    state = preset_json(bytes(plugin.preset_data))
+    check("mapping" in state["fields"], f"pedalboard: state fields {sorted(state['fields'])}")
+    check(json.loads(state["fields"]["mapping"])["name"] == "keyboard", "pedalboard: the keyboard profile by default")
+    mapping = {
+        "name": "custom",
+        "bow_force": [{"source": {"cc": 21}, "curve": {"lo": 0.0, "hi": 1.0}, "rest": 0.0}],
+        "bow_position": [{"source": {"cc": 22}, "curve": {"lo": 0.5, "hi": 2.0, "geometric": True}, "rest": 0.5}],
+    }
+    state["fields"]["mapping"] = json.dumps(mapping)
+    plugin.preset_data = preset_with(bytes(plugin.preset_data), state)
+    # The strings' force on the bridge: Raman's law is the string's (the microphones add
+    # the body's response, which the ear's small moves of the pitch shift).
+    plugin.parameters["output"].raw_value = 1.0
+    plugin([], duration=0.1, sample_rate=FS, num_channels=2)
+    msgs = [
+        (bytes([0x90, 69, 90]), 0.0),
+        (bytes([0xB0, 22, 32]), 1.0),
+        (bytes([0xB0, 21, 127]), 1.0),
+        (bytes([0xB0, 22, 95]), 2.5),
+        (bytes([0x80, 69, 0]), 4.0),
+    ]
+    x = np.asarray(plugin(msgs, duration=4.0, sample_rate=FS, num_channels=2, buffer_size=512, reset=True))[0]
+    x = x.astype(np.float64)
+    silent = rms(span(x, 0.1, 0.95))
+    check(silent == 0.0, f"pedalboard: a note without CC21 is silent (rms {silent:.2e})")
+    near, far = span(x, 1.8, 2.45), span(x, 3.3, 3.95)
+    f0 = pitch(near, 440.0)
+    check(abs(1200 * np.log2(f0 / 440.0)) < 5.0, f"pedalboard: CC21 brings the note in ({f0:.2f} Hz)")
+    ratio = fundamental_amplitude(far, 440.0) / fundamental_amplitude(near, 440.0)
+    check(abs(ratio / 0.5 - 1.0) < 0.1,
+          f"pedalboard: CC22 doubling the bow's distance scales the fundamental by {ratio:.3f} (Raman: 0.5)")
+    other = pedalboard.load_plugin(vst3)
+    other.preset_data = plugin.preset_data
+    again = json.loads(preset_json(bytes(other.preset_data))["fields"]["mapping"])
+    def routes(m, control):
+        # The plugin writes every field of a curve; the file above leaves the defaults out.
+        return [(r["source"], r["curve"]["lo"], r["curve"]["hi"], r["curve"].get("shape", 1.0),
+                 r["curve"].get("geometric", False), r["rest"]) for r in m.get(control, [])]
+
+    kept = all(routes(again, c) == routes(mapping, c) for c in ("bow_force", "bow_position", "bow_speed"))
+    check(kept and again["name"] == "custom", f"pedalboard: the mapping survives a save and reload ({again})")
+
+
 def param_index(synth, name):
     for p in synth.get_parameters_description():
         if p["name"] == name:
@@ -488,6 +554,7 @@ def main():
     x_dd = test_dawdreamer(vst3)
     test_techniques(vst3)
     test_tuning(vst3)
+    test_mapping(vst3)
     # pedalboard and dawdreamer place MIDI events on slightly different samples, so their
     # renders differ in detail (measured 2.6e-4); both pass the musical checks above.
     print(f"info pedalboard vs dawdreamer max diff {np.max(np.abs(x_pb - x_dd)):.2e}")
