@@ -420,6 +420,22 @@ fn erhu_play_writes_the_plugins_stereo_with_its_parameters_and_presets() {
     .unwrap();
     let (_, from_preset) = run(&["--preset", preset.to_str().unwrap()], "preset.wav");
     assert_eq!(from_preset, quiet);
+    // The breath profile: the file sends no breath, so the bow never bows.
+    let (_, breathless) = run(&["--mapping", "breath"], "breath.wav");
+    assert_eq!(peak(&breathless), 0.0, "no breath, no sound");
+    // A mapping file: the mod wheel (never sent here) would take the bow's distance from
+    // twice the set one; at rest (0) it plays there, so not as the default does.
+    let mapping = dir.path().join("far.json");
+    std::fs::write(
+        &mapping,
+        r#"{"bow_position": [{"source": {"cc": 1}, "curve": {"lo": 2.0, "hi": 1.0}}]}"#,
+    )
+    .unwrap();
+    let (_, far) = run(&["--mapping", mapping.to_str().unwrap()], "far.wav");
+    assert!(
+        peak(&far) > 0.0 && far != mic,
+        "the mapping file plays its bow"
+    );
 }
 
 #[test]
@@ -463,6 +479,14 @@ fn erhu_play_refuses_bad_input_clearly_and_writes_nothing() {
     std::fs::write(&good_scale, "one note\n1\n2/1\n").unwrap();
     let bad_map = dir.path().join("bad.kbm");
     std::fs::write(&bad_map, "1\n0\n127\n60\n69\n-440\n1\n0\n").unwrap();
+    let wild_mapping = dir.path().join("wild.json");
+    std::fs::write(
+        &wild_mapping,
+        r#"{"bow_angle": [{"source": "bend", "curve": {"lo": 0, "hi": 90}}]}"#,
+    )
+    .unwrap();
+    let typo_mapping = dir.path().join("typo.json");
+    std::fs::write(&typo_mapping, r#"{"bow_forse": []}"#).unwrap();
     let (bs, ss, gs, bm) = (
         bad_scale.to_str().unwrap(),
         short_scale.to_str().unwrap(),
@@ -507,6 +531,15 @@ fn erhu_play_refuses_bad_input_clearly_and_writes_nothing() {
             "short.scl",
         ),
         (vec![g, "--out", o, "--scale", gs, "--keymap", bm], "line 6"),
+        (
+            vec![g, "--out", o, "--mapping", wild_mapping.to_str().unwrap()],
+            "Bow angle: the curve's high end 90 is outside -60..60",
+        ),
+        (
+            vec![g, "--out", o, "--mapping", typo_mapping.to_str().unwrap()],
+            "bow_forse",
+        ),
+        (vec![g, "--out", o, "--mapping", "violin"], "not a profile"),
         (vec![g, g, "--out", o], "--out-dir"),
         (vec![g], "--out"),
         (vec!["missing.mid", "--out", o], "missing.mid"),
