@@ -309,3 +309,33 @@ fn curve_plot(ui: &mut egui::Ui, target: Target, curve: &Curve) {
         painter.text(at, anchor, format!("{v:.2}"), font.clone(), grey);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Learning takes the next controller moved, not one heard before it began, and not a
+    /// channel mode message; it fills an empty slot with a new route.
+    #[test]
+    fn learning_takes_the_next_controller_moved() {
+        let monitor = Monitor::new();
+        monitor.heard_controller(7);
+        let mut page = ControllersPage {
+            learning: Some((Target::BowAngle, 1, monitor.last_controller().0)),
+            ..Default::default()
+        };
+        let mut mapping = Mapping::keyboard();
+        page.learn(&mut mapping, &monitor);
+        assert_eq!(mapping, Mapping::keyboard(), "CC7 was before learning began");
+        monitor.heard_controller(123);
+        page.learn(&mut mapping, &monitor);
+        assert_eq!(mapping, Mapping::keyboard(), "all notes off is not a controller");
+        monitor.heard_controller(33);
+        page.learn(&mut mapping, &monitor);
+        let route = mapping.routes(Target::BowAngle)[1].expect("a new route");
+        assert_eq!(route.source, Source::Cc(33));
+        assert_eq!(route.curve, Curve::linear(0.0, 30.0));
+        assert!(page.learning.is_none(), "learnt once");
+        mapping.validate().unwrap();
+    }
+}
