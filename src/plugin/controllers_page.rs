@@ -326,10 +326,18 @@ mod tests {
         };
         let mut mapping = Mapping::keyboard();
         page.learn(&mut mapping, &monitor);
-        assert_eq!(mapping, Mapping::keyboard(), "CC7 was before learning began");
+        assert_eq!(
+            mapping,
+            Mapping::keyboard(),
+            "CC7 was before learning began"
+        );
         monitor.heard_controller(123);
         page.learn(&mut mapping, &monitor);
-        assert_eq!(mapping, Mapping::keyboard(), "all notes off is not a controller");
+        assert_eq!(
+            mapping,
+            Mapping::keyboard(),
+            "all notes off is not a controller"
+        );
         monitor.heard_controller(33);
         page.learn(&mut mapping, &monitor);
         let route = mapping.routes(Target::BowAngle)[1].expect("a new route");
