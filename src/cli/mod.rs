@@ -57,6 +57,45 @@ impl From<MeshArg> for erhu::model::MeshSize {
     }
 }
 
+/// The instrument a command works on: the design in `path` over the paper's erhu, or the
+/// paper's erhu itself, meshed at `mesh`.
+pub fn design_model(
+    path: Option<&std::path::Path>,
+    mesh: erhu::model::MeshSize,
+) -> anyhow::Result<erhu::model::ErhuModel> {
+    let Some(path) = path else {
+        return Ok(erhu::model::ErhuModel::paper(mesh));
+    };
+    let design = erhu::model::design::Design::load(path).map_err(anyhow::Error::msg)?;
+    design
+        .model(mesh)
+        .map_err(|e| anyhow::anyhow!("the design {}: {e}", path.display()))
+}
+
+/// Reduces `model` to a modal asset with the air (as `erhu reduce` does by default), its
+/// stages on a progress bar.
+pub fn reduce_with_progress(
+    model: &erhu::model::ErhuModel,
+    opts: &erhu::modal::reduce::ReduceOptions,
+) -> anyhow::Result<erhu::modal::asset::ValidAsset> {
+    use erhu::modal::reduce::Stage;
+    let bar = progress_bar(0, "modes");
+    let asset = erhu::modal::reduce::reduce(model, opts, &mut |stage, found, total| {
+        bar.set_message(match stage {
+            Stage::BodyModes => "body modes",
+            Stage::FullModes => "full modes",
+            Stage::AirSweep => "air's load",
+            Stage::AirFields => "radiated fields",
+        });
+        if let Some(t) = total {
+            bar.set_length(t as u64);
+        }
+        bar.set_position(found as u64);
+    })?;
+    bar.finish_and_clear();
+    Ok(asset)
+}
+
 /// Coupling flag.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum CouplingArg {

@@ -14,6 +14,9 @@ pub struct Args {
     /// Mesh density.
     #[arg(long, value_enum, default_value = "paper")]
     mesh: MeshArg,
+    /// A design (JSON) over the paper's erhu: its dimensions and materials.
+    #[arg(long, value_name = "FILE.json")]
+    design: Option<std::path::PathBuf>,
     /// Highest frequency to report (Hz).
     #[arg(long, default_value = "2000", value_parser = positive_hz, allow_hyphen_values = true)]
     max_freq: f64,
@@ -53,7 +56,7 @@ fn tolerance(s: &str) -> Result<f64, String> {
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let model = ErhuModel::paper(a.mesh.into());
+    let model = super::design_model(a.design.as_deref(), a.mesh.into())?;
     let start = std::time::Instant::now();
     let opts = EigenOptions {
         tolerance: a.tol,

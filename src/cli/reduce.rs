@@ -3,8 +3,7 @@
 use super::{MeshArg, positive_hz};
 use anyhow::Context;
 use erhu::modal::air_body::AirOptions;
-use erhu::modal::reduce::{ReduceOptions, Stage, reduce};
-use erhu::model::ErhuModel;
+use erhu::modal::reduce::ReduceOptions;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -21,36 +20,25 @@ pub struct Args {
     /// Leave the air out (an asset for the in-vacuo body only, built in a fraction of the time).
     #[arg(long)]
     no_air: bool,
+    /// A design (JSON) over the paper's erhu: its dimensions and materials.
+    #[arg(long, value_name = "FILE.json")]
+    design: Option<PathBuf>,
     /// Where to write the asset.
     #[arg(long)]
     out: PathBuf,
 }
 
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let model = ErhuModel::paper(a.mesh.into());
-    let bar = super::progress_bar(0, "modes");
+    let model = super::design_model(a.design.as_deref(), a.mesh.into())?;
     let start = std::time::Instant::now();
-    let asset = reduce(
+    let asset = super::reduce_with_progress(
         &model,
         &ReduceOptions {
             max_freq_hz: a.max_freq,
             validation_freq_hz: a.validation_freq,
             air: (!a.no_air).then(AirOptions::default),
         },
-        &mut |stage, found, total| {
-            bar.set_message(match stage {
-                Stage::BodyModes => "body modes",
-                Stage::FullModes => "full modes",
-                Stage::AirSweep => "air's load",
-                Stage::AirFields => "radiated fields",
-            });
-            if let Some(t) = total {
-                bar.set_length(t as u64);
-            }
-            bar.set_position(found as u64);
-        },
     )?;
-    bar.finish_and_clear();
     asset
         .save(&a.out)
         .with_context(|| format!("writing {}", a.out.display()))?;

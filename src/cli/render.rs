@@ -149,8 +149,15 @@ pub struct Args {
     #[arg(long, value_enum)]
     medium: Option<MediumArg>,
     /// Modal asset to use instead of the built-in paper-mesh one.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "design")]
     asset: Option<PathBuf>,
+    /// A design (JSON) over the paper's erhu, reduced on the fly (progress on stderr; the
+    /// air included unless `--medium vacuum`).
+    #[arg(long, value_name = "FILE.json")]
+    design: Option<PathBuf>,
+    /// The mesh `--design` is reduced on.
+    #[arg(long, value_enum, default_value = "paper", requires = "design")]
+    design_mesh: super::MeshArg,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -286,9 +293,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if !mics.is_empty() && model != Model::Coupled {
         bail!("microphones hear the coupled model only: drop --model or the microphones");
     }
-    let asset = match &a.asset {
-        Some(p) => ModalAsset::load(p).with_context(|| format!("loading {}", p.display()))?,
-        None => ModalAsset::embedded(),
+    let asset = match (&a.asset, &a.design) {
+        (Some(p), _) => ModalAsset::load(p).with_context(|| format!("loading {}", p.display()))?,
+        (None, Some(design)) => {
+            // Reduced as `erhu reduce` does, the air left out in vacuo.
+            let model = super::design_model(Some(design), a.design_mesh.into())?;
+            let opts = erhu::modal::reduce::ReduceOptions {
+                air: (medium == Medium::Air).then(erhu::modal::air_body::AirOptions::default),
+                ..Default::default()
+            };
+            super::reduce_with_progress(&model, &opts)?
+        }
+        (None, None) => ModalAsset::embedded(),
     };
     let string = match a.string {
         StringArg::Inner => StringId::Inner,

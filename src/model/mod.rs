@@ -2,6 +2,7 @@
 //! Knows the instrument's shape; knows nothing of audio.
 
 pub mod air_surface;
+pub mod design;
 pub mod dimensions;
 pub mod erhu;
 pub mod materials;
