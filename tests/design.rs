@@ -1,0 +1,207 @@
+//! Designs changed as a luthier changes an instrument, against the physics of each change.
+
+use erhu::fem::Coupling;
+use erhu::modal::analysis::Modes;
+use erhu::modal::report::solve_full;
+use erhu::model::design::Design;
+use erhu::model::{MeshSize, Part};
+
+fn modes_of(design: &Design, max_hz: f64) -> Modes {
+    let model = design.model(MeshSize::Coarse).unwrap();
+    solve_full(&model, Coupling::Eliminated, max_hz, &mut |_, _| {})
+        .unwrap()
+        .1
+}
+
+fn with_skin_tension(t: f64) -> Design {
+    Design::parse(&format!(
+        r#"{{"materials": {{"skin": {{"tension": {t}}}}}}}"#
+    ))
+    .unwrap()
+}
+
+fn hz(m: &Modes, i: usize) -> f64 {
+    m.eigenvalues[i].sqrt() / std::f64::consts::TAU
+}
+
+/// The mode of `other` most like mode `i` of `m` (the same mesh, so the same unknowns), and
+/// their modal assurance criterion.
+fn track(m: &Modes, i: usize, other: &Modes) -> (usize, f64) {
+    let a = m.shapes.col(i);
+    let mac = |j: usize| {
+        let b = other.shapes.col(j);
+        let ab: f64 = a.iter().zip(b.iter()).map(|(x, y)| x * y).sum();
+        let aa: f64 = a.iter().map(|x| x * x).sum();
+        let bb: f64 = b.iter().map(|x| x * x).sum();
+        ab * ab / (aa * bb)
+    };
+    (0..other.len())
+        .map(|j| (j, mac(j)))
+        .max_by(|x, y| x.1.total_cmp(&y.1))
+        .unwrap()
+}
+
+/// The skin's modes move with its tension as a tensioned plate's: f^2 = f_D^2 + f_T^2, the
+/// bending term fixed and the tension term in proportion to the tension. Each mode the skin
+/// dominates (90% of its strain energy or more, below 3.5 kHz), tracked by its shape
+/// (modal assurance 0.95 or more) through half, once and twice table 2's tension, rises in
+/// f^2 twice as much from 1x to 2x as from 0.5x to 1x, within 5% (the law is exact for a
+/// shape that does not change; a changing one makes f^2 concave in the tension, below the
+/// law). The two terms are of the same size (within a factor of 5), so a membrane's law
+/// (f proportional to the square root of the tension: 1.414 for twice the tension) is
+/// wrong: doubling the tension raises these modes by less than 1.3.
+#[test]
+fn the_skin_modes_follow_the_tensioned_plate_law() {
+    let t0 = erhu::model::Materials::paper().skin.tension;
+    let skin = Part::ALL.iter().position(|p| *p == Part::Skin).unwrap();
+    let ms: Vec<Modes> = [0.5, 1.0, 2.0]
+        .iter()
+        .map(|k| modes_of(&with_skin_tension(k * t0), 5000.0))
+        .collect();
+    let mut seen = 0;
+    for i in 0..ms[1].len() {
+        if ms[1].strain[i][skin] < 0.9 || hz(&ms[1], i) > 3500.0 {
+            continue;
+        }
+        let (lo, mac_lo) = track(&ms[1], i, &ms[0]);
+        let (hi, mac_hi) = track(&ms[1], i, &ms[2]);
+        let f = [hz(&ms[0], lo), hz(&ms[1], i), hz(&ms[2], hi)];
+        let f2 = f.map(|f| f * f);
+        let ratio = (f2[2] - f2[1]) / (f2[1] - f2[0]);
+        let per_tension = (f2[2] - f2[0]) / (1.5 * t0);
+        let bending_over_tension = (f2[1] - per_tension * t0) / (per_tension * t0);
+        eprintln!(
+            "{:.0} Hz: MAC {mac_lo:.3}, {mac_hi:.3}; f {:.0}, {:.0}, {:.0} Hz; \
+             rise ratio {ratio:.3} (law 2); f_D^2/f_T^2 {bending_over_tension:.2}",
+            f[1], f[0], f[1], f[2]
+        );
+        assert!(mac_lo >= 0.95 && mac_hi >= 0.95, "tracked");
+        assert!((ratio / 2.0 - 1.0).abs() < 0.05, "{ratio}");
+        assert!((0.2..5.0).contains(&bending_over_tension));
+        assert!(f[2] / f[1] < 1.3, "not a membrane's");
+        seen += 1;
+    }
+    assert!(seen >= 2, "{seen} skin modes tracked");
+}
+
+/// The strings' modes follow the stiff string, f1 = (1/2L) sqrt(T/mu) sqrt(1 + B) with
+/// B = pi^2 E I / (T L^2) (here 6e-5: the stiffness is a 0.003% correction): the outer
+/// string's fundamental, in the coupled instrument, against the formula's ratio when the
+/// design changes its tension, its gauge and the vibrating length (the qianjin's place).
+/// Within 0.3%: the body's loading at the bridge moves the coupled fundamental from the
+/// string's own by up to 0.4% (tests/erhu_modes.rs), and mostly cancels in a ratio.
+#[test]
+fn the_string_modes_follow_the_stiff_string_formula() {
+    let formula = |d: &Design| {
+        let s = d.materials.outer_string;
+        let l = d.dimensions.vibrating_length;
+        let b = std::f64::consts::PI.powi(2) * s.youngs_modulus * s.i_y / (s.tension * l * l);
+        (s.tension / s.linear_density()).sqrt() / (2.0 * l) * (1.0 + b).sqrt()
+    };
+    let outer = Part::ALL
+        .iter()
+        .position(|p| *p == Part::OuterString)
+        .unwrap();
+    // The outer string's fundamental: the highest of the two planes' string-dominated modes
+    // within 10% of the formula (the plane the body loads least).
+    let measured = |d: &Design| {
+        let want = formula(d);
+        let m = modes_of(d, 1.2 * want);
+        (0..m.len())
+            .filter(|&i| m.strain[i][outer] > 0.9 && (hz(&m, i) / want - 1.0).abs() < 0.1)
+            .map(|i| hz(&m, i))
+            .fold(f64::NAN, f64::max)
+    };
+    let paper = Design::default();
+    let (f0, w0) = (measured(&paper), formula(&paper));
+    for text in [
+        r#"{"materials": {"outer_string": {"tension": 60.0}}}"#,
+        r#"{"strings": {"outer": {"diameter": 0.30e-3}}}"#,
+        r#"{"dimensions": {"vibrating_length": 0.42}}"#,
+    ] {
+        let d = Design::parse(text).unwrap();
+        let (got, want) = (measured(&d) / f0, formula(&d) / w0);
+        eprintln!("{text}: x{got:.5}, the formula x{want:.5}");
+        assert!(
+            (got / want - 1.0).abs() < 3e-3,
+            "{text}: x{got} against x{want}"
+        );
+    }
+}
+
+fn erhu(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_erhu"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+/// Through the CLI: a design changes what `erhu modes` lists; a bad one is refused by every
+/// command that takes it, with the key named, and `erhu reduce` writes no asset.
+#[test]
+fn the_cli_takes_a_design_and_refuses_a_bad_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let tight = dir.path().join("tight.json");
+    std::fs::write(
+        &tight,
+        r#"{"name": "tight", "materials": {"skin": {"tension": 2352}}}"#,
+    )
+    .unwrap();
+    let modes = |design: Option<&std::path::Path>| -> Vec<serde_json::Value> {
+        let mut args: Vec<&std::ffi::OsStr> = ["modes", "--mesh", "coarse", "--json"]
+            .iter()
+            .map(std::ffi::OsStr::new)
+            .collect();
+        if let Some(d) = design {
+            args.extend([std::ffi::OsStr::new("--design"), d.as_os_str()]);
+        }
+        let o = erhu(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let skin = |rows: &[serde_json::Value]| -> Vec<f64> {
+        rows.iter()
+            .filter(|r| r["dominant"] == "skin")
+            .map(|r| r["freq_hz"].as_f64().unwrap())
+            .collect()
+    };
+    let (paper, tightened) = (skin(&modes(None)), skin(&modes(Some(&tight))));
+    assert!(
+        !paper.is_empty() && paper != tightened,
+        "{paper:?} {tightened:?}"
+    );
+
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, r#"{"materials": {"skin": {"thicknes": 1e-3}}}"#).unwrap();
+    let asset = dir.path().join("bad.asset");
+    let wav = dir.path().join("bad.wav");
+    for args in [
+        vec!["modes", "--mesh", "coarse"],
+        vec![
+            "reduce",
+            "--mesh",
+            "coarse",
+            "--out",
+            asset.to_str().unwrap(),
+        ],
+        vec![
+            "render",
+            "--duration",
+            "0.1",
+            "--out",
+            wav.to_str().unwrap(),
+        ],
+    ] {
+        let mut all: Vec<&std::ffi::OsStr> = args.iter().map(std::ffi::OsStr::new).collect();
+        all.extend([std::ffi::OsStr::new("--design"), bad.as_os_str()]);
+        let o = erhu(&all);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?}");
+        assert!(
+            stderr.contains("materials.skin.thicknes"),
+            "{args:?}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+    assert!(!asset.exists() && !wav.exists(), "nothing written");
+}
