@@ -181,3 +181,73 @@ fn cantilever_bending_matches_euler_bernoulli() {
         }
     }
 }
+
+/// A pad (the noise suppressor's element) from the string at 0.3 of its length to a
+/// clamped point, against first-order perturbation theory: a spring k and a mass m at a
+/// point x of a mode φ (mass-normalised: φ(x)² = 2 sin²(nπx/L) / (μL)) change ω² by
+/// (k - ω² m) φ(x)². Its spring acts along z only, so the y plane's modes do not move (its
+/// mass moves both planes alike). The
+/// spring and the mass are chosen to move ω² by about 1%, where the theory's neglected
+/// second-order term is about 1% of the shift: within 3% of the predicted shift.
+#[test]
+fn a_pad_on_a_string_moves_its_modes_by_perturbation_theory() {
+    let s = outer_string();
+    let mu = s.linear_density();
+    let at = 0.3;
+    let elements = 120;
+    for (k, mass) in [(5.0, 0.0), (0.0, 1e-6)] {
+        let mut mesh = string_mesh(elements, s);
+        let part = mesh.part("pad");
+        let node = (at * elements as f64).round() as usize;
+        let ground = mesh.add_node(Vector3::new(at * LENGTH, 0.0, -0.005));
+        mesh.supports.push(Support::clamped(ground));
+        mesh.pads.push(erhu::fem::PadElement {
+            nodes: [node, ground],
+            stiffness: [0.0, 0.0, k],
+            // Half on each node: twice the mass wanted at the string.
+            mass: 2.0 * mass,
+            part,
+        });
+        let (system, m) = modes(&mesh, Coupling::Eliminated, 2500.0);
+        let (_, bare) = modes(&string_mesh(elements, s), Coupling::Eliminated, 2500.0);
+        let transverse = |sys: &erhu::fem::System, m: &erhu::modal::analysis::Modes| {
+            (0..m.len())
+                .filter(|&i| kind(sys, m, i) == "transverse")
+                .map(|i| m.frequency_hz(i))
+                .collect::<Vec<f64>>()
+        };
+        let padded = transverse(&system, &m);
+        let bare_system =
+            erhu::fem::assemble(&string_mesh(elements, s), Coupling::Eliminated).unwrap();
+        let plain = transverse(&bare_system, &bare);
+        for n in 1..=4 {
+            let f0 = plain[2 * (n - 1)];
+            let w0 = std::f64::consts::TAU * f0;
+            let phi2 = 2.0 * (n as f64 * PI * at).sin().powi(2) / (mu * LENGTH);
+            let want = (w0 * w0 + (k - w0 * w0 * mass) * phi2).sqrt() / std::f64::consts::TAU;
+            // The spring moves the z plane and leaves the y plane; the mass moves both.
+            let pair = [padded[2 * (n - 1)], padded[2 * (n - 1) + 1]];
+            let (still, moved) = if (pair[0] - f0).abs() < (pair[1] - f0).abs() {
+                (pair[0], pair[1])
+            } else {
+                (pair[1], pair[0])
+            };
+            eprintln!("k {k}, m {mass}: harmonic {n} {f0:.3} -> {moved:.3} Hz (theory {want:.3})");
+            let close = |f: f64| ((f - f0) / (want - f0) - 1.0).abs() < 0.03;
+            if mass == 0.0 {
+                assert!(rel(still, f0) < 1e-9, "the y plane moved: {still} vs {f0}");
+            } else {
+                assert!(
+                    close(still),
+                    "harmonic {n}, y plane: {still} Hz, theory {want} Hz"
+                );
+            }
+            assert!(
+                close(moved),
+                "harmonic {n}: shift {} Hz, theory {} Hz",
+                moved - f0,
+                want - f0
+            );
+        }
+    }
+}

@@ -91,6 +91,29 @@ fn sparse_error(e: impl std::fmt::Debug) -> AssemblyError {
     AssemblyError::Sparse(format!("{e:?}"))
 }
 
+/// A pad's stiffness and mass over its two nodes' six DOFs each: a spring per axis between
+/// the translations, half the mass on each.
+fn pad_matrices(
+    pad: &super::PadElement,
+) -> (
+    nalgebra::SMatrix<f64, 12, 12>,
+    nalgebra::SMatrix<f64, 12, 12>,
+) {
+    let mut k = nalgebra::SMatrix::<f64, 12, 12>::zeros();
+    let mut m = nalgebra::SMatrix::<f64, 12, 12>::zeros();
+    for axis in 0..3 {
+        let (a, b) = (axis, 6 + axis);
+        let s = pad.stiffness[axis];
+        k[(a, a)] = s;
+        k[(b, b)] = s;
+        k[(a, b)] = -s;
+        k[(b, a)] = -s;
+        m[(a, a)] = 0.5 * pad.mass;
+        m[(b, b)] = 0.5 * pad.mass;
+    }
+    (k, m)
+}
+
 /// Assembles `K` and `M` for `mesh` with the given coupling of its ties.
 pub fn assemble(mesh: &Mesh, coupling: Coupling) -> Result<System, AssemblyError> {
     let dofs = DofMap::new(mesh, coupling);
@@ -134,6 +157,20 @@ pub fn assemble(mesh: &Mesh, coupling: Coupling) -> Result<System, AssemblyError
             },
         )?;
         let mut eqs = [None; 24];
+        for (a, &n) in el.nodes.iter().enumerate() {
+            eqs[6 * a..6 * a + 6].copy_from_slice(&dofs.node_equations(n));
+        }
+        e.add_element(&eqs, &k, &m, el.part);
+    }
+
+    for (index, el) in mesh.pads.iter().enumerate() {
+        check_nodes(mesh, "pad", index, &el.nodes)?;
+        let bad = |v: f64| !(v.is_finite() && v >= 0.0);
+        if el.stiffness.iter().any(|&k| bad(k)) || bad(el.mass) || el.nodes[0] == el.nodes[1] {
+            return Err(AssemblyError::Degenerate { kind: "pad", index });
+        }
+        let (k, m) = pad_matrices(el);
+        let mut eqs = [None; 12];
         for (a, &n) in el.nodes.iter().enumerate() {
             eqs[6 * a..6 * a + 6].copy_from_slice(&dofs.node_equations(n));
         }

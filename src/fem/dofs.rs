@@ -69,6 +69,9 @@ impl DofMap {
         for e in &mesh.shells {
             e.nodes.iter().for_each(|&i| used[i] = true);
         }
+        for e in &mesh.pads {
+            e.nodes.iter().for_each(|&i| used[i] = true);
+        }
         let mut group_used = vec![false; n];
         for (node, _) in used.iter().enumerate().filter(|(_, u)| **u) {
             let r = find(&mut owner, node);

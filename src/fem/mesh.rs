@@ -33,6 +33,17 @@ pub struct ShellElement {
     pub part: usize,
 }
 
+/// A resilient pad joining two nodes' translations: a spring along each global axis
+/// (N/m) and the pad's mass (kg), half lumped at each node. It carries no moment.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PadElement {
+    pub nodes: [NodeId; 2],
+    pub stiffness: [f64; 3],
+    pub mass: f64,
+    /// Index into [`Mesh::parts`].
+    pub part: usize,
+}
+
 /// DOFs of one node held at zero, in global axes (`u, v, w, θx, θy, θz`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Support {
@@ -78,6 +89,9 @@ pub struct Mesh {
     pub shell_sections: Vec<ShellSection>,
     pub beams: Vec<BeamElement>,
     pub shells: Vec<ShellElement>,
+    /// Pads between nodes (the noise suppressor between the strings and the skin).
+    #[serde(default)]
+    pub pads: Vec<PadElement>,
     /// Supports: DOFs held at zero.
     pub supports: Vec<Support>,
     /// Pairs of distinct nodes at one place whose six DOFs are equal: where a beam mesh meets

@@ -14,5 +14,5 @@ pub use assembly::{AssemblyError, Sparse, System, assemble};
 pub use beam::BeamSection;
 pub use damping::Damping;
 pub use dofs::{Coupling, DofMap};
-pub use mesh::{BeamElement, Mesh, NodeId, ShellElement, Support};
+pub use mesh::{BeamElement, Mesh, NodeId, PadElement, ShellElement, Support};
 pub use shell::ShellSection;

@@ -20,6 +20,7 @@ fn part_color(p: Part) -> RGBColor {
         Part::Skin => RGBColor(222, 196, 140),
         Part::Soundbox => RGBColor(170, 110, 70),
         Part::Bridge => RGBColor(80, 60, 40),
+        Part::Suppressor => RGBColor(60, 60, 200),
     }
 }
 

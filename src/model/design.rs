@@ -15,6 +15,10 @@
 //! }
 //! ```
 //!
+//! The noise suppressor is `"materials": {"suppressor": {"on": true, "stiffness": 3000.0}}`
+//! (its place below the bridge, its mass and its stiffness:
+//! [`Suppressor`](super::materials::Suppressor)).
+//!
 //! `dimensions` and `materials` take the names of [`Dimensions`] and [`Materials`] (their
 //! sections' fields by name: `youngs_modulus`, `density`, `tension`, ...); `strings` sets a
 //! round string's area and moments from its diameter. A key the model does not have is
@@ -290,6 +294,32 @@ impl Design {
                 "wood carries no membrane tension",
             )?;
         }
+        let pad = &m.suppressor;
+        let key = |f: &str| format!("materials.suppressor.{f}");
+        within(
+            &key("distance_below_bridge"),
+            pad.distance_below_bridge,
+            0.003,
+            0.05,
+            "m",
+            "a pad just below the bridge, on the strings' way down",
+        )?;
+        within(
+            &key("mass"),
+            pad.mass,
+            1e-5,
+            0.02,
+            "kg",
+            "a sponge's to a felt block's",
+        )?;
+        within(
+            &key("stiffness"),
+            pad.stiffness,
+            10.0,
+            1e5,
+            "N/m",
+            "a soft sponge's to a hard felt's",
+        )?;
         d.validate().map_err(DesignError::Unbuildable)
     }
 
@@ -407,6 +437,14 @@ fn lay(base: &mut Value, patch: &Value, at: &str) -> Result<(), DesignError> {
             *b = patch.clone();
             Ok(())
         }
+        (b @ Value::Bool(_), Value::Bool(_)) => {
+            *b = patch.clone();
+            Ok(())
+        }
+        (Value::Bool(_), _) => Err(DesignError::Type {
+            key: at.into(),
+            want: "true or false",
+        }),
         (Value::Number(_), _) => Err(DesignError::Type {
             key: at.into(),
             want: "a number (SI units)",

@@ -19,10 +19,13 @@ pub enum Part {
     Skin,
     Soundbox,
     Bridge,
+    /// The noise suppressor: a felt or sponge pad between the strings and the skin below
+    /// the bridge.
+    Suppressor,
 }
 
 impl Part {
-    pub const ALL: [Part; 8] = [
+    pub const ALL: [Part; 9] = [
         Part::InnerString,
         Part::OuterString,
         Part::Nut,
@@ -31,6 +34,7 @@ impl Part {
         Part::Skin,
         Part::Soundbox,
         Part::Bridge,
+        Part::Suppressor,
     ];
 
     /// The name used in files and on the command line.
@@ -44,6 +48,7 @@ impl Part {
             Part::Skin => "skin",
             Part::Soundbox => "soundbox",
             Part::Bridge => "bridge",
+            Part::Suppressor => "suppressor",
         }
     }
 
@@ -384,8 +389,13 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
         );
     }
 
-    // Strings: anchor at the neck's foot → bridge → bowing point → nut → peg.
+    // Strings: anchor at the neck's foot → (the suppressor's pad) → bridge → bowing point →
+    // nut → peg.
     let anchor = neck_at(dims.neck_bottom());
+    let pad_at = |b: Vector3<f64>| {
+        let d = mats.suppressor.distance_below_bridge;
+        b + (anchor - b) * (d / (anchor - b).norm())
+    };
     let mut strings: Vec<StringPoints> = Vec::new();
     for s in StringId::BOTH {
         let (b, n) = (string_bridge[s.index()], string_nut[s.index()]);
@@ -395,15 +405,12 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
         let sec = sec_strings[s.index()];
         // Local y_S along the skin normal (global z), so z_S = x_S × y_S points along +x.
         let up = Vector3::z();
-        beam_path(
-            &mut mesh,
-            &mut beams,
-            &[anchor, b],
-            res.string_rest,
-            sec,
-            up,
-            p,
-        );
+        let below: Vec<Vector3<f64>> = if mats.suppressor.on {
+            vec![anchor, pad_at(b), b]
+        } else {
+            vec![anchor, b]
+        };
+        beam_path(&mut mesh, &mut beams, &below, res.string_rest, sec, up, p);
         let playing_first = mesh.beams.len();
         let playing = beam_path(&mut mesh, &mut beams, &[b, bow, n], res.playing, sec, up, p);
         let playing_last = mesh.beams.len() - 1;
@@ -489,6 +496,27 @@ pub fn build(dims: &Dimensions, mats: &Materials, size: MeshSize) -> Result<Erhu
     for e in mesh.shells.iter().filter(|e| e.part == skin_part) {
         for &n in &e.nodes {
             on_skin[n] = true;
+        }
+    }
+    // The suppressor: a pad from each string, below the bridge, to the skin under it.
+    if mats.suppressor.on {
+        let pad_part = mesh.part(Part::Suppressor.name());
+        for s in StringId::BOTH {
+            let on_string = pad_at(string_bridge[s.index()]);
+            let string_node = beams.find(on_string).ok_or("the pad's string node")?;
+            let under = Vector3::new(on_string.x, on_string.y, 0.0);
+            let skin_node = mesh
+                .nearest_node(under, |n| on_skin[n])
+                .ok_or("no skin node under the suppressor")?;
+            let k = mats.suppressor.stiffness;
+            mesh.pads.push(crate::fem::PadElement {
+                nodes: [string_node, skin_node],
+                // Normal to the skin the pad is pressed; across, it shears, a foam's shear
+                // modulus about 0.4 of its Young's.
+                stiffness: [0.4 * k, 0.4 * k, k],
+                mass: 0.5 * mats.suppressor.mass,
+                part: pad_part,
+            });
         }
     }
     let [rx, ry] = dims.receiving_point;

@@ -14,6 +14,39 @@ pub struct Materials {
     pub soundbox: ShellSection,
     pub bridge: ShellSection,
     pub skin: ShellSection,
+    /// The noise suppressor; the paper's model has none.
+    #[serde(default)]
+    pub suppressor: Suppressor,
+}
+
+/// The noise suppressor (a felt or sponge pad wedged between the strings and the skin just
+/// below the bridge, which players fit against the wolf). Its loss factor is the part's,
+/// in [`LossFactors`].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Suppressor {
+    pub on: bool,
+    /// Where it presses, along the strings from the bridge toward their anchor (m).
+    pub distance_below_bridge: f64,
+    /// The whole pad's mass (kg), shared by the two strings' contacts.
+    pub mass: f64,
+    /// Its stiffness under each string, pressed normal to the skin (N/m).
+    pub stiffness: f64,
+}
+
+impl Default for Suppressor {
+    /// Off; when on, a sponge block of about 2 x 1 x 1 cm (polyurethane foam, 30-50 kg/m3,
+    /// Young's modulus about 0.1 MPa, compressed to 5 mm under each string over 1 cm2: k =
+    /// E A / h = 2,000 N/m) 1.5 cm below the bridge. Estimates: no measured erhu
+    /// suppressor was found.
+    fn default() -> Self {
+        Self {
+            on: false,
+            distance_below_bridge: 0.015,
+            mass: 0.3e-3,
+            stiffness: 2_000.0,
+        }
+    }
 }
 
 /// Area of an ellipse with semi-axes `a`, `b`.
@@ -96,6 +129,7 @@ impl Materials {
                 thickness: 0.8e-3,
                 tension: 1176.0,
             },
+            suppressor: Suppressor::default(),
         }
     }
 }
@@ -156,13 +190,21 @@ mod tests {
 /// - python skin: a collagen membrane; leather and drum skins show η of a few percent, and
 ///   the erhu's skin is known as strongly damped, so η = 0.04 (an estimate: no published
 ///   measurement of erhu skin damping was found);
-/// - nut (qianjin): a cord wound many times round neck and strings, η = 0.05 (estimate).
+/// - nut (qianjin): a cord wound many times round neck and strings, η = 0.05 (estimate);
+/// - noise suppressor: foam or felt, η = 0.3 (foams 0.1-0.5; an estimate).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LossFactors {
     pub strings: f64,
     pub wood: f64,
     pub skin: f64,
     pub nut: f64,
+    #[serde(default = "foam_loss_factor")]
+    pub suppressor: f64,
+}
+
+/// Polyurethane foam and felt: loss factors of 0.1-0.5 (a felt's about 0.2-0.3).
+fn foam_loss_factor() -> f64 {
+    0.3
 }
 
 impl Default for LossFactors {
@@ -172,6 +214,7 @@ impl Default for LossFactors {
             wood: 0.01,
             skin: 0.04,
             nut: 0.05,
+            suppressor: foam_loss_factor(),
         }
     }
 }
@@ -187,6 +230,7 @@ impl LossFactors {
                 Part::Nut => self.nut,
                 Part::Skin => self.skin,
                 Part::Neck | Part::Pegs | Part::Soundbox | Part::Bridge => self.wood,
+                Part::Suppressor => self.suppressor,
             })
             .collect()
     }
