@@ -205,3 +205,103 @@ fn the_cli_takes_a_design_and_refuses_a_bad_one() {
     }
     assert!(!asset.exists() && !wav.exists(), "nothing written");
 }
+
+/// The noise suppressor, on: a part of its own in the modes' energy (none in the paper's
+/// model), and the open strings' fundamentals still ring: each keeps its frequency within
+/// 0.1% and its damping within 1.5x of the paper's (the pad presses below the bridge, where
+/// a playing string's fundamental moves the afterlength little). Measured: see the message.
+#[test]
+fn the_suppressor_is_a_part_and_leaves_the_open_strings_ringing() {
+    let suppressor = Part::ALL
+        .iter()
+        .position(|p| *p == Part::Suppressor)
+        .unwrap();
+    let paper = modes_of(&Design::default(), 1000.0);
+    assert!(paper.strain.iter().all(|s| s[suppressor] == 0.0));
+    let on = Design::parse(r#"{"materials": {"suppressor": {"on": true}}}"#).unwrap();
+    let padded = modes_of(&on, 1000.0);
+    assert!(padded.strain.iter().any(|s| s[suppressor] > 1e-4));
+    let damping = erhu::modal::preset::DampingPreset::Default.damping();
+    let zeta = |m: &Modes, i: usize| damping.ratio(m.eigenvalues[i].sqrt(), &m.strain[i]);
+    for (part, near) in [(Part::InnerString, 293.66), (Part::OuterString, 440.0)] {
+        let p = part.index();
+        // Both planes of the fundamental: the string's modes within 2% of the open note.
+        let fundamentals = |m: &Modes| -> Vec<usize> {
+            (0..m.len())
+                .filter(|&i| m.strain[i][p] > 0.5 && (hz(m, i) / near - 1.0).abs() < 0.02)
+                .collect()
+        };
+        let (a, b) = (fundamentals(&paper), fundamentals(&padded));
+        assert_eq!(a.len(), 2, "{part:?}: two planes");
+        assert_eq!(b.len(), 2, "{part:?}: two planes with the pad");
+        for (&i, &j) in a.iter().zip(&b) {
+            let (f0, f1) = (hz(&paper, i), hz(&padded, j));
+            let (z0, z1) = (zeta(&paper, i), zeta(&padded, j));
+            eprintln!("{part:?}: {f0:.3} -> {f1:.3} Hz, damping {z0:.2e} -> {z1:.2e}");
+            assert!((f1 / f0 - 1.0).abs() < 1e-3);
+            assert!(z1 >= z0 && z1 < 1.5 * z0, "{z0} -> {z1}");
+        }
+    }
+}
+
+/// `erhu render --design` reduces the design on the fly and plays it: a shorter string
+/// (the qianjin 3 cm lower), tuned to its note by tension as every render is, bows the same
+/// A4 as the paper's string does, bowed alike (the plugin's bow, at the same beta 0.12, so
+/// the bow's flattening is the same), within 2 cents: the formula's tuning makes both ideal
+/// strings exact, the stiff string's sharpening (B = 6e-5) differs by 0.05 cents, and the
+/// body loads both at the same bridge. The finger by the formula, open loop: the design's
+/// own tuning, not the ear's correction of it, is what is checked. On the bridge force,
+/// the string's own motion.
+#[test]
+fn render_reduces_a_design_on_the_fly_and_plays_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let a4 = |name: &str, design: &str, length: f64| {
+        let path = dir.path().join(format!("{name}.json"));
+        std::fs::write(&path, design).unwrap();
+        let wav = dir.path().join(format!("{name}.wav"));
+        let args = [
+            "render",
+            "--design",
+            path.to_str().unwrap(),
+            "--design-mesh",
+            "coarse",
+            "--medium",
+            "vacuum",
+            "--finger",
+            "formula",
+            "--output",
+            "bridge",
+            "--bow-force",
+            "0.5",
+            "--bow-speed",
+            "0.4",
+            "--bow-angle",
+            "0",
+            "--bow-pos",
+            &format!("{}", 0.12 * length),
+            "--duration",
+            "1.0",
+            "--out",
+            wav.to_str().unwrap(),
+        ];
+        let o = erhu(&args.map(|a| std::ffi::OsStr::new(a)));
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut r = hound::WavReader::open(&wav).unwrap();
+        let x: Vec<f64> = r.samples::<f32>().map(|v| f64::from(v.unwrap())).collect();
+        assert!(x.iter().all(|v| v.is_finite()));
+        erhu::figures::measure::pitch(&x[24_000..], 48_000.0, 440.0).0
+    };
+    let (paper, short) = (
+        a4("paper", "{}", 0.387),
+        a4(
+            "short",
+            r#"{"dimensions": {"vibrating_length": 0.357}}"#,
+            0.357,
+        ),
+    );
+    let cents = 1200.0 * (short / paper).log2();
+    eprintln!(
+        "A4: the paper's string {paper:.2} Hz, the shorter {short:.2} Hz ({cents:+.2} cents)"
+    );
+    assert!(cents.abs() < 2.0);
+}
