@@ -284,7 +284,7 @@ fn render_reduces_a_design_on_the_fly_and_plays_it() {
             "--out",
             wav.to_str().unwrap(),
         ];
-        let o = erhu(&args.map(|a| std::ffi::OsStr::new(a)));
+        let o = erhu(&args.map(std::ffi::OsStr::new));
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let mut r = hound::WavReader::open(&wav).unwrap();
         let x: Vec<f64> = r.samples::<f32>().map(|v| f64::from(v.unwrap())).collect();
