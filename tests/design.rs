@@ -305,3 +305,56 @@ fn render_reduces_a_design_on_the_fly_and_plays_it() {
     );
     assert!(cents.abs() < 2.0);
 }
+
+/// The plugin's instrument plays a design's asset in tune: the shorter string's table
+/// tension leaves its open A 82 cents sharp, beyond what the ear's pegs correct (60), so
+/// the instrument tunes it at the bench, by tension, when built (and again after a reset).
+/// Through the plugin's player, with its bow, the open A4 and a stopped E5 sound within 3
+/// cents of their notes, and the ear's largest correction stays within the 22 cents the
+/// range test allows the paper's instrument.
+#[test]
+fn the_instrument_tunes_a_design_at_the_bench() {
+    use erhu::engine::instrument::Instrument;
+    use erhu::engine::output::Output;
+    use erhu::engine::performer::{Controls, Event, Player, equal_tempered_hz};
+    let design = Design::parse(r#"{"dimensions": {"vibrating_length": 0.357}}"#).unwrap();
+    let model = design.model(MeshSize::Coarse).unwrap();
+    let opts = erhu::modal::reduce::ReduceOptions {
+        air: None,
+        ..Default::default()
+    };
+    let asset = erhu::modal::reduce::reduce(&model, &opts, &mut |_, _, _| {}).unwrap();
+    let fs = 48_000.0;
+    let c = Controls {
+        output: Output::BridgeForce,
+        ..Controls::default()
+    };
+    let inst = Instrument::new(&asset, fs, 10_000.0, erhu::modal::asset::Medium::Vacuum).unwrap();
+    let mut player = Player::new(inst, fs);
+    for round in 0..2 {
+        for key in [69u8, 76] {
+            let hz = equal_tempered_hz(key);
+            player.event(
+                Event::NoteOn {
+                    key,
+                    hz,
+                    velocity: 0.7,
+                },
+                &c,
+            );
+            let x: Vec<f64> = (0..(1.5 * fs) as usize)
+                .map(|_| f64::from(player.sample(&c, 1.0)[0]))
+                .collect();
+            player.event(Event::NoteOff { key }, &c);
+            let (f, _) = erhu::figures::measure::pitch(&x[(1.0 * fs) as usize..], fs, hz);
+            let cents = 1200.0 * (f / hz).log2();
+            let largest = player.instrument().largest_correction_cents();
+            eprintln!(
+                "round {round}, key {key}: {f:.2} Hz ({cents:+.2} cents), ear's largest {largest:.1}"
+            );
+            assert!(cents.abs() < 3.0, "key {key}: {cents:+.2} cents");
+            assert!(largest.abs() < 22.0, "the ear corrected {largest:.1} cents");
+        }
+        player.reset();
+    }
+}

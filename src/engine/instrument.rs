@@ -60,6 +60,11 @@ pub const HARMONIC_FORCE_SHARE: f64 = 0.5;
 /// A light finger lands on (or leaves) the string over this long (s): its damping ramps, so
 /// a ringing string meets no step of force.
 const TOUCH_SECONDS: f64 = 0.005;
+/// A string whose table tension leaves its open pitch further than this from its note
+/// (cents) is tuned at the bench, by tension, when the instrument is built: the ear's
+/// pegs correct at most 60 cents. The paper's strings (0.04 and 0.23 cents off at table 1's
+/// tensions) keep theirs.
+const BENCH_TUNING_CENTS: f64 = 5.0;
 /// Fastest the pegs turn to a new A4 reference (cents per second): a half-tone retuning
 /// takes 0.4 s, heard as a glide, never a jump in tension under the bow.
 const RETUNE_CENTS_PER_SECOND: f64 = 250.0;
@@ -275,6 +280,9 @@ pub struct Instrument {
     /// Whether the voice switched to still waits for its first placement (at the next
     /// control tick).
     unplaced: bool,
+    /// Whether the strings were tuned at the bench (a new or reset instrument places them
+    /// before its first sample).
+    bench_tuned: bool,
     fade_len: usize,
     ear: Ear,
     open_length: [f64; 2],
@@ -382,12 +390,24 @@ impl Instrument {
                 voices.push(Voice::new(asset, model, &settings, g.law)?);
             }
         }
-        let length_times_hz = StringId::BOTH.map(|st| {
+        let mut length_times_hz = StringId::BOTH.map(|st| {
             let sec = &asset.strings[st.index()].section;
             (sec.tension / sec.linear_density()).sqrt() / 2.0
         });
+        let mut nominal_tension = [0, 1].map(|i| asset.strings[i].section.tension);
+        // A string its table tension leaves far from its note (another design's length or
+        // gauge) is tuned at the bench, by tension, before it is played.
+        let mut bench_tuned = false;
+        for st in StringId::BOTH {
+            let i = st.index();
+            let ratio = st.nominal_hz() * open_length[i] / length_times_hz[i];
+            if (1200.0 * ratio.log2()).abs() > BENCH_TUNING_CENTS {
+                nominal_tension[i] *= ratio * ratio;
+                length_times_hz[i] *= ratio;
+                bench_tuned = true;
+            }
+        }
         let open_limit_hz = [0, 1].map(|i| OPEN_TOLERANCE * length_times_hz[i] / open_length[i]);
-        let nominal_tension = [0, 1].map(|i| asset.strings[i].section.tension);
         Ok(Self {
             nominal_tension,
             set_peg: [0.0; 2],
@@ -403,7 +423,9 @@ impl Instrument {
             output: g.output,
             output_fading: None,
             set_mics: None,
-            unplaced: false,
+            // A bench tuning is the first placement's to apply.
+            unplaced: bench_tuned,
+            bench_tuned,
             fade_len: (SWITCH_SECONDS * sample_rate).round() as usize,
             ear: Ear::new(sample_rate),
             open_length,
@@ -894,7 +916,7 @@ impl Instrument {
         self.voices.iter_mut().for_each(Voice::reset);
         self.fading = None;
         self.output_fading = None;
-        self.unplaced = false;
+        self.unplaced = self.bench_tuned;
         self.idle = true;
         self.last = self.silence();
         self.ear.reset();
