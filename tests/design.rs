@@ -358,3 +358,20 @@ fn the_instrument_tunes_a_design_at_the_bench() {
         player.reset();
     }
 }
+
+/// Every design shipped in `assets/designs/` reads, checks and builds.
+#[test]
+fn the_shipped_designs_build() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/designs");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "json") {
+            let d = Design::load(&path).unwrap();
+            assert!(!d.sources.is_empty(), "{}: its sources", path.display());
+            d.model(MeshSize::Coarse).unwrap();
+            seen += 1;
+        }
+    }
+    assert!(seen >= 1);
+}
