@@ -221,8 +221,19 @@ fn the_suppressor_is_a_part_and_leaves_the_open_strings_ringing() {
     let on = Design::parse(r#"{"materials": {"suppressor": {"on": true}}}"#).unwrap();
     let padded = modes_of(&on, 1000.0);
     assert!(padded.strain.iter().any(|s| s[suppressor] > 1e-4));
-    let damping = erhu::modal::preset::DampingPreset::Default.damping();
+    let damping = erhu::modal::preset::DampingPreset::Default.damping_of(&on.materials);
     let zeta = |m: &Modes, i: usize| damping.ratio(m.eigenvalues[i].sqrt(), &m.strain[i]);
+    // The design's loss factor is the one its damping takes: raised from 0.3 to 0.6, each
+    // mode's damping ratio rises by half the rise times the pad's share of its strain.
+    let doubled =
+        Design::parse(r#"{"materials": {"suppressor": {"on": true, "loss_factor": 0.6}}}"#)
+            .unwrap();
+    let twice = erhu::modal::preset::DampingPreset::Default.damping_of(&doubled.materials);
+    for i in 0..padded.len() {
+        let (w, strain) = (padded.eigenvalues[i].sqrt(), &padded.strain[i]);
+        let rise = twice.ratio(w, strain) - damping.ratio(w, strain);
+        assert!((rise - 0.5 * 0.3 * strain[suppressor]).abs() < 1e-12);
+    }
     for (part, near) in [(Part::InnerString, 293.66), (Part::OuterString, 440.0)] {
         let p = part.index();
         // Both planes of the fundamental: the string's modes within 2% of the open note.

@@ -85,7 +85,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let report: Vec<ModeReport> = if a.air {
         in_air(&model, &system, &modes, damping, a.max_freq, a.air_size)?
     } else {
-        tabulate(&modes, &damping.damping())
+        tabulate(&modes, &damping.damping_of(&model.materials))
     };
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -132,7 +132,7 @@ fn in_air(
     air_size: Option<f64>,
 ) -> anyhow::Result<Vec<ModeReport>> {
     let grid = super::radiate::air_grid(air_size);
-    let d = damping.damping();
+    let d = damping.damping_of(&model.materials);
     let body = BodyInAir::from_modes(model, system, modes, &d, Air::default(), grid)?;
     let lowest = modes.frequencies_hz().first().copied().unwrap_or(max_freq);
     let lo = (0.8 * lowest).clamp(20.0, 0.5 * max_freq);

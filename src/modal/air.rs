@@ -95,7 +95,14 @@ impl BodyInAir {
             ..Default::default()
         };
         let modes = modes_below(&system, max_mode_hz, &eig, &mut |_, _| {})?;
-        Self::from_modes(model, &system, &modes, &damping.damping(), air, surface)
+        Self::from_modes(
+            model,
+            &system,
+            &modes,
+            &damping.damping_of(&model.materials),
+            air,
+            surface,
+        )
     }
 
     /// Given modes of any system of the model's mesh (the body, or the whole instrument with

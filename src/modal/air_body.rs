@@ -108,7 +108,7 @@ pub fn air_body(
         .filter(|&&l| l.max(0.0).sqrt() <= std::f64::consts::TAU * hi * BASIS_FACTOR)
         .count();
     let basis = first_modes(modes, basis_len);
-    let default_damping = DampingPreset::Default.damping();
+    let default_damping = DampingPreset::Default.damping_of(&model.materials);
     let in_air =
         BodyInAir::from_modes(model, system, &basis, &default_damping, opts.air, opts.grid)?;
     let sweep = AirSweep::new(&in_air, lo, hi, opts.samples, &mut |d, t| {

@@ -2,7 +2,7 @@
 //! keeps the body's damping ratios under each, so the engine switches without the FEM.
 
 use crate::fem::Damping;
-use crate::model::LossFactors;
+use crate::model::{LossFactors, Materials};
 
 /// The paper's damping `C = β K`: β (s). It gives a 440 Hz mode ζ ≈ 0.14 (Q ≈ 3.6), far more
 /// than a real string's, which is why it is a preset for study and not the default.
@@ -21,7 +21,22 @@ pub enum DampingPreset {
 impl DampingPreset {
     pub const ALL: [DampingPreset; 2] = [DampingPreset::Default, DampingPreset::Paper];
 
-    /// The FEM damping this preset stands for.
+    /// The FEM damping this preset stands for on an instrument of `materials`: the default
+    /// preset takes its noise suppressor's own loss factor.
+    pub fn damping_of(self, materials: &Materials) -> Damping {
+        match self {
+            DampingPreset::Default => Damping::LossFactors(
+                LossFactors {
+                    suppressor: materials.suppressor.loss_factor,
+                    ..LossFactors::default()
+                }
+                .per_part(),
+            ),
+            DampingPreset::Paper => self.damping(),
+        }
+    }
+
+    /// The FEM damping this preset stands for (the paper's materials).
     pub fn damping(self) -> Damping {
         match self {
             DampingPreset::Default => Damping::LossFactors(LossFactors::default().per_part()),

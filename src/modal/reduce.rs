@@ -204,7 +204,7 @@ pub fn reduce(
     let residual_flexibility = residual_flexibility(&system, &modes, &nodes)?;
 
     let ratios = |preset: DampingPreset| {
-        let d = preset.damping();
+        let d = preset.damping_of(&model.materials);
         (0..modes.len())
             .map(|i| d.ratio(modes.eigenvalues[i].sqrt(), &modes.strain[i]))
             .collect::<Vec<f64>>()

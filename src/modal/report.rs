@@ -91,7 +91,7 @@ pub fn full_modes(
     progress: Progress<'_>,
 ) -> Result<Vec<ModeReport>, AnalysisError> {
     let (_, modes) = solve_full(model, coupling, max_freq_hz, progress)?;
-    Ok(tabulate(&modes, &damping.damping()))
+    Ok(tabulate(&modes, &damping.damping_of(&model.materials)))
 }
 
 /// Rows of the mode table for the modes in air up to `max_freq_hz`: the modes below the

@@ -313,6 +313,14 @@ impl Design {
             "a sponge's to a felt block's",
         )?;
         within(
+            &key("loss_factor"),
+            pad.loss_factor,
+            0.0,
+            2.0,
+            "",
+            "none to a strongly damping foam's",
+        )?;
+        within(
             &key("stiffness"),
             pad.stiffness,
             10.0,

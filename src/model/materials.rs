@@ -20,8 +20,8 @@ pub struct Materials {
 }
 
 /// The noise suppressor (a felt or sponge pad wedged between the strings and the skin just
-/// below the bridge, which players fit against the wolf). Its loss factor is the part's,
-/// in [`LossFactors`].
+/// below the bridge, which players fit against the wolf). The default damping takes its
+/// loss factor for the part `suppressor`.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Suppressor {
@@ -32,19 +32,22 @@ pub struct Suppressor {
     pub mass: f64,
     /// Its stiffness under each string, pressed normal to the skin (N/m).
     pub stiffness: f64,
+    /// Its loss factor η: the share of its strain energy it turns to heat each radian.
+    pub loss_factor: f64,
 }
 
 impl Default for Suppressor {
     /// Off; when on, a sponge block of about 2 x 1 x 1 cm (polyurethane foam, 30-50 kg/m3,
     /// Young's modulus about 0.1 MPa, compressed to 5 mm under each string over 1 cm2: k =
-    /// E A / h = 2,000 N/m) 1.5 cm below the bridge. Estimates: no measured erhu
-    /// suppressor was found.
+    /// E A / h = 2,000 N/m) 1.5 cm below the bridge, with foam's loss factor 0.3 (foams and
+    /// felts 0.1-0.5). Estimates: no measured erhu suppressor was found.
     fn default() -> Self {
         Self {
             on: false,
             distance_below_bridge: 0.015,
             mass: 0.3e-3,
             stiffness: 2_000.0,
+            loss_factor: 0.3,
         }
     }
 }
