@@ -30,6 +30,7 @@ fn modes_json_has_the_documented_keys() {
         "skin",
         "soundbox",
         "bridge",
+        "suppressor",
     ];
     for (i, r) in rows.iter().enumerate() {
         assert_eq!(r["index"].as_u64().unwrap() as usize, i);
