@@ -279,12 +279,7 @@ impl Design {
             "N/m",
             "a skin's stress below its tearing strength",
         )?;
-        for name in ["soundbox", "bridge"] {
-            let s = if name == "soundbox" {
-                &m.soundbox
-            } else {
-                &m.bridge
-            };
+        for (name, s) in [("soundbox", &m.soundbox), ("bridge", &m.bridge)] {
             within(
                 &format!("materials.{name}.tension"),
                 s.tension,

@@ -6,6 +6,7 @@ use crossbeam::queue::ArrayQueue;
 use nice_plug::params::persist::PersistentField;
 use std::sync::Mutex;
 
+use super::tuning::lock;
 use crate::engine::mapping::Mapping;
 
 /// The mapping as the plugin keeps it: the state's JSON and the mapping it makes (GUI and
@@ -61,11 +62,6 @@ impl MappingStore {
     pub fn take_latest(&self) -> Option<Mapping> {
         self.latest.pop()
     }
-}
-
-/// A poisoned lock still holds the mapping: a panic elsewhere must not lose it.
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 impl<'a> PersistentField<'a, serde_json::Value> for MappingStore {

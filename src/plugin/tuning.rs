@@ -101,8 +101,9 @@ impl TuningStore {
     }
 }
 
-/// A poisoned lock still holds the files: a panic elsewhere must not lose them.
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+/// A poisoned lock still holds what the user made (the tuning files, the mapping): a panic
+/// elsewhere must not lose it.
+pub(super) fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
