@@ -19,7 +19,8 @@
 //! - [`offline`]: rendering a note to probe rows, for the CLI, the figures and the tests.
 //! - [`validation`]: the full-FEM reference solver the engine is checked against.
 //! - [`figures`]: the paper's figures as PNG, from renders and mode analyses.
-//! - [`plugin`]: the VST3/CLAP glue around [`engine::instrument`]; the CLI is `src/main.rs`.
+//! - [`plugin`]: the VST3/CLAP glue around [`engine::instrument`], and the thread that
+//!   reduces a re-designed instrument while the old one plays; the CLI is `src/main.rs`.
 
 pub mod acoustics;
 pub mod engine;

@@ -20,6 +20,13 @@ const NEAR: f64 = 2.0;
 /// Pairs closer than this (and not near) get degree-4 rules on both; farther, degree-2.
 const MIDDLE: f64 = 6.0;
 
+/// Points of the largest rule the far pairs use (degree 4's six), with room to spare.
+const MAX_FAR_POINTS: usize = 8;
+const _: () = assert!(
+    TriangleRule::DEGREE_4.points.len() <= MAX_FAR_POINTS
+        && TriangleRule::DEGREE_2.points.len() <= MAX_FAR_POINTS
+);
+
 /// A wavenumber: real (a frequency) or complex (a resonance).
 trait Wavenumber: Copy + Send + Sync {
     fn green(self, r: f64) -> c64;
@@ -95,7 +102,11 @@ fn pair_block<K: Wavenumber>(a: &Triangle, b: &Triangle, k: K) -> [[c64; 3]; 3] 
         } else {
             TriangleRule::DEGREE_2
         };
-        let ys: Vec<_> = rule.points.iter().map(|l| b.point(l)).collect();
+        // The trial points once per pair, on the stack: this loop runs for every pair.
+        let mut ys = [nalgebra::Vector3::zeros(); MAX_FAR_POINTS];
+        for (y, l) in ys.iter_mut().zip(rule.points) {
+            *y = b.point(l);
+        }
         for (lx, wx) in rule.points.iter().zip(rule.weights) {
             let x = a.point(lx);
             let mut inner = [c64::new(0.0, 0.0); 3];

@@ -161,11 +161,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let tuning = tuning(&a)?;
     let mapping = mapping(&a)?;
     let jobs = outputs(&a)?;
-    let asset = match &a.asset {
-        Some(path) => ModalAsset::load(path)
-            .with_context(|| format!("reading the asset {}", path.display()))?,
-        None => ModalAsset::embedded(),
-    };
+    let asset = instrument(&a, &settings)?;
     let play_settings = PlaySettings {
         sample_rate: fs,
         controls: settings.controls(),
@@ -307,4 +303,31 @@ fn render_one(
         report.push_str(" (the asset has no air: the microphones hear the skin's velocity)");
     }
     Ok(report)
+}
+
+/// The instrument played: the `--asset`, or the one the "Instrument" parameters describe,
+/// reduced as the plugin reduces it (the embedded asset when they are at their defaults).
+fn instrument(a: &Args, settings: &Settings) -> anyhow::Result<ValidAsset> {
+    use erhu::plugin::redesign::{is_of, options};
+    let asked = settings.adjustments();
+    let defaults = Settings::new().adjustments();
+    if let Some(path) = &a.asset {
+        if asked != defaults {
+            bail!(
+                "the instrument's parameters (family, skin_tension, skin_thickness, \
+                 string_tension, box_depth, qianjin, suppressor, suppressor_pressure) re-design \
+                 the instrument, and cannot change the --asset's; give one or the other"
+            );
+        }
+        return ModalAsset::load(path)
+            .with_context(|| format!("reading the asset {}", path.display()));
+    }
+    let design = asked.design().context("the instrument's parameters")?;
+    let embedded = ModalAsset::embedded();
+    if is_of(&embedded, &design) {
+        return Ok(embedded);
+    }
+    eprintln!("reducing {}", design.summary());
+    let model = design.model(erhu::model::MeshSize::Coarse)?;
+    super::reduce_with_progress(&model, &options())
 }

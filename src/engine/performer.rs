@@ -352,6 +352,17 @@ impl Performer {
     }
 
     fn pick_string(&self, hz: f64, c: &Controls, inst: &Instrument, legato: bool) -> StringId {
+        Self::string_for(self.string, hz, c, inst, legato)
+    }
+
+    /// The string to play `hz` on `inst`, `current` the one under the bow.
+    fn string_for(
+        current: StringId,
+        hz: f64,
+        c: &Controls,
+        inst: &Instrument,
+        legato: bool,
+    ) -> StringId {
         match c.string {
             StringChoice::Inner => StringId::Inner,
             StringChoice::Outer => StringId::Outer,
@@ -360,8 +371,8 @@ impl Performer {
                     hz * HALF_SEMITONE >= inst.open_hz(st)
                         && hz <= inst.highest_hz(st, c.bow_position)
                 };
-                if legato && reaches(self.string) {
-                    self.string
+                if legato && reaches(current) {
+                    current
                 } else if hz * HALF_SEMITONE < inst.open_hz(StringId::Outer) {
                     StringId::Inner
                 } else {
@@ -386,6 +397,30 @@ impl Performer {
                 let partial = f64::from(n) * inst.open_hz(st);
                 hz <= partial * HALF_SEMITONE && hz * HALF_SEMITONE >= partial
             })
+    }
+
+    /// Where the note sounding is played on another instrument `inst` (one taking over),
+    /// `current` the string it already bows there: the string that reaches the note
+    /// (kept while it does, as through a legato), and the natural harmonic if one sounds.
+    pub fn fitted(
+        &self,
+        current: StringId,
+        c: &Controls,
+        inst: &Instrument,
+    ) -> (StringId, Option<u8>) {
+        let hz = self.target_hz;
+        if self.harmonic.is_some()
+            && let Some((st, n)) = Self::pick_harmonic(hz, c, inst)
+        {
+            return (st, Some(n));
+        }
+        (Self::string_for(current, hz, c, inst, true), None)
+    }
+
+    /// Plays on from now with `string` and `harmonic` (the instrument has changed).
+    pub fn take_fit(&mut self, (string, harmonic): (StringId, Option<u8>)) {
+        self.string = string;
+        self.harmonic = harmonic;
     }
 
     fn tuned(&self, key: u8, hz: f64) -> f64 {
@@ -686,6 +721,42 @@ pub struct Player {
     instrument: Instrument,
     /// The regime heard from the contact's slips, for the editor.
     meter: RegimeMeter,
+    /// A new instrument taking over, and the old one once it has (for the caller to drop
+    /// off the audio thread).
+    handover: Handover,
+}
+
+/// Samples a new instrument is played unheard before it is faded in: 0.25 s, long enough for
+/// the bow to settle into Helmholtz motion on it, so the fade joins two steady notes.
+const PRE_ROLL_SECONDS: f64 = 0.25;
+/// The fade from the old instrument to the new one: 0.1 s, far longer than a click and short
+/// enough to hear as one change. Linear: two notes at one pitch are alike, and weights that
+/// sum to one never step the sum more than the larger of the two.
+const FADE_SECONDS: f64 = 0.1;
+
+/// A hand-over from one instrument to another.
+struct Handover {
+    incoming: Option<Box<Instrument>>,
+    /// Samples the incoming instrument has been played.
+    played: usize,
+    pre_roll: usize,
+    fade: usize,
+    retired: [Option<Box<Instrument>>; 2],
+    /// The string and harmonic the note has on the incoming instrument.
+    fit: (StringId, Option<u8>),
+}
+
+impl Default for Handover {
+    fn default() -> Self {
+        Self {
+            incoming: None,
+            played: 0,
+            pre_roll: 0,
+            fade: 1,
+            retired: [None, None],
+            fit: (StringId::Outer, None),
+        }
+    }
 }
 
 impl Player {
@@ -695,7 +766,92 @@ impl Player {
             performer: Performer::new(sample_rate),
             instrument,
             meter: RegimeMeter::new(sample_rate),
+            handover: Handover {
+                pre_roll: (PRE_ROLL_SECONDS * sample_rate).round() as usize,
+                fade: (FADE_SECONDS * sample_rate).round().max(1.0) as usize,
+                ..Handover::default()
+            },
         }
+    }
+
+    /// Starts handing the playing over to `next` (built for this sample rate, its strings
+    /// tuned): unheard while a note sounds until the bow has settled on it, then faded in
+    /// over the old one. With nothing sounding it takes over at once. It replaces any
+    /// hand-over under way, whose instrument is retired. No allocation: the box moves. While
+    /// retired instruments wait to be collected ([`Player::take_retired`]) it may be refused
+    /// and `next` given back, since an instrument with no place to wait could only be dropped
+    /// here.
+    pub fn hand_over(&mut self, next: Box<Instrument>) -> Result<(), Box<Instrument>> {
+        let h = &mut self.handover;
+        // Places this hand-over may fill: the one it replaces, and the instrument it ends.
+        let needed = 1 + usize::from(h.incoming.is_some());
+        if h.retired.iter().filter(|r| r.is_none()).count() < needed {
+            return Err(next);
+        }
+        if let Some(unfinished) = h.incoming.replace(next) {
+            self.retire(unfinished);
+        }
+        self.handover.played = 0;
+        self.handover.fit = (self.performer.string, self.performer.harmonic);
+        Ok(())
+    }
+
+    /// Whether a hand-over is under way.
+    pub fn handing_over(&self) -> bool {
+        self.handover.incoming.is_some()
+    }
+
+    /// An instrument a hand-over replaced, for the caller to drop where dropping is allowed
+    /// (not on the audio thread); call until `None`.
+    pub fn take_retired(&mut self) -> Option<Box<Instrument>> {
+        self.handover.retired.iter_mut().find_map(Option::take)
+    }
+
+    /// Keeps `old` for [`Player::take_retired`]. There is always a free place: a hand-over
+    /// is refused unless there is one for each instrument it will retire.
+    fn retire(&mut self, old: Box<Instrument>) {
+        if let Some(free) = self.handover.retired.iter_mut().find(|r| r.is_none()) {
+            *free = Some(old);
+        } else {
+            debug_assert!(false, "no place for a retired instrument");
+            // Unreachable by the invariant; leaking beats freeing on the audio thread.
+            std::mem::forget(old);
+        }
+    }
+
+    /// The sample of the hand-over under way: both instruments played by the same gesture,
+    /// the new one's weight rising from 0 to 1 over the fade, the old one's falling.
+    fn step_handover(&mut self, c: &Controls, gesture: &Gesture) -> [f64; 2] {
+        let old = self.instrument.step(gesture);
+        let h = &mut self.handover;
+        let Some(next) = h.incoming.as_mut() else {
+            return old;
+        };
+        // The note as the new instrument plays it: its strings may be tuned elsewhere.
+        h.fit = self.performer.fitted(h.fit.0, c, next);
+        let new = next.step(&Gesture {
+            string: h.fit.0,
+            harmonic: h.fit.1,
+            ..*gesture
+        });
+        h.played += 1;
+        // Nothing sounding: no fade to hear, the new instrument takes over now.
+        let settled = if self.performer.touching() || !self.instrument.is_idle() {
+            h.played.saturating_sub(h.pre_roll)
+        } else {
+            h.fade
+        };
+        let w_new = (settled as f64 / h.fade as f64).min(1.0);
+        let w_old = 1.0 - w_new;
+        let out = std::array::from_fn(|c| w_old * old[c] + w_new * new[c]);
+        if settled >= h.fade {
+            let mut done = h.incoming.take().expect("the incoming instrument");
+            std::mem::swap(&mut self.instrument, &mut *done);
+            self.performer.take_fit(h.fit);
+            self.meter.reset();
+            self.retire(done);
+        }
+        out
     }
 
     /// Takes one event on the coming sample.
@@ -711,7 +867,11 @@ impl Player {
     /// The next stereo sample at output `level` (a gain), clamped to [`OUTPUT_LIMIT`].
     pub fn sample(&mut self, c: &Controls, level: f32) -> [f32; 2] {
         let gesture = self.performer.next(c);
-        let out = self.instrument.step(&gesture);
+        let out = if self.handover.incoming.is_some() {
+            self.step_handover(c, &gesture)
+        } else {
+            self.instrument.step(&gesture)
+        };
         let bow_on = gesture.bow.force > 0.0 && !self.instrument.is_idle();
         self.meter.listen(
             bow_on,

@@ -23,6 +23,7 @@ use crate::model::{ErhuModel, Part, StringId};
 use faer::linalg::solvers::Solve;
 use faer::{Mat, Side, c64};
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 /// Why the body in air could not be built or solved.
 #[derive(Debug, thiserror::Error)]
@@ -43,6 +44,8 @@ pub enum AirError {
     Field(String),
     #[error("the air-loaded eigenproblem at {0:.1} Hz did not decompose")]
     Decomposition(f64),
+    #[error("cancelled")]
+    Cancelled,
 }
 
 /// Which mesh the air is solved on.
@@ -232,6 +235,8 @@ pub struct AirSweep {
     pub frequencies: Vec<f64>,
     /// `Z` at each (N·s/m per unit modal velocity), symmetrised.
     pub impedance: Vec<Mat<c64>>,
+    /// Its imaginary part, `Im Z`, apart: the root search reads nothing else.
+    reactance: Vec<Mat<f64>>,
 }
 
 impl AirSweep {
@@ -243,6 +248,19 @@ impl AirSweep {
         count: usize,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Self, AirError> {
+        Self::new_unless(body, lo, hi, count, progress, &|| false)
+    }
+
+    /// [`AirSweep::new`], given up ([`AirError::Cancelled`]) before any sample once
+    /// `cancelled()` says so.
+    pub fn new_unless(
+        body: &BodyInAir,
+        lo: f64,
+        hi: f64,
+        count: usize,
+        progress: &mut dyn FnMut(usize, usize),
+        cancelled: &dyn Fn() -> bool,
+    ) -> Result<Self, AirError> {
         if !(lo > 0.0 && hi > lo && hi.is_finite()) || count < 4 {
             return Err(AirError::Sweep(format!(
                 "{count} samples over {lo}:{hi} Hz (need a positive ascending band and 4 or more)"
@@ -251,52 +269,71 @@ impl AirSweep {
         let frequencies = log_spaced(lo, hi, count);
         let mut impedance = Vec::with_capacity(count);
         for (i, &f) in frequencies.iter().enumerate() {
+            if cancelled() {
+                return Err(AirError::Cancelled);
+            }
             let z = body.load(f, &[])?.impedance;
             let n = z.nrows();
             impedance.push(Mat::from_fn(n, n, |a, b| (z[(a, b)] + z[(b, a)]) * 0.5));
             progress(i + 1, count);
         }
+        let reactance = impedance
+            .iter()
+            .map(|z| Mat::from_fn(z.nrows(), z.ncols(), |r, c| z[(r, c)].im))
+            .collect();
         Ok(Self {
             frequencies,
             impedance,
+            reactance,
         })
     }
 
     /// `Z(f)` by cubic Hermite interpolation in log frequency (slopes by finite differences),
     /// clamped to the band's ends.
     pub fn at(&self, f: f64) -> Mat<c64> {
-        let fs = &self.frequencies;
+        Self::interpolated(&self.frequencies, &self.impedance, f)
+    }
+
+    /// `Im Z(f)`, interpolated as [`AirSweep::at`] does: all the added mass needs.
+    pub fn reactance_at(&self, f: f64) -> Mat<f64> {
+        Self::interpolated(&self.frequencies, &self.reactance, f)
+    }
+
+    /// `samples` at `f`, element by element, in one pass over the four samples about `f`.
+    fn interpolated<T>(fs: &[f64], samples: &[Mat<T>], f: f64) -> Mat<T>
+    where
+        T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>,
+        T: std::ops::Sub<Output = T>,
+    {
         let last = fs.len() - 1;
+        let (rows, cols) = (samples[0].nrows(), samples[0].ncols());
+        let clamped = |i: usize| Mat::from_fn(rows, cols, |r, c| samples[i][(r, c)]);
         if f <= fs[0] {
-            return self.impedance[0].clone();
+            return clamped(0);
         }
         if f >= fs[last] {
-            return self.impedance[last].clone();
+            return clamped(last);
         }
         let k = fs.partition_point(|&x| x <= f) - 1;
         let x = |i: usize| fs[i].ln();
         let h = x(k + 1) - x(k);
         let t = (f.ln() - x(k)) / h;
-        let slope = |i: usize| -> Mat<c64> {
-            let (a, b) = (i.saturating_sub(1), (i + 1).min(last));
-            let scale = 1.0 / (x(b) - x(a));
-            Mat::from_fn(
-                self.impedance[i].nrows(),
-                self.impedance[i].ncols(),
-                |r, c| (self.impedance[b][(r, c)] - self.impedance[a][(r, c)]) * scale,
-            )
-        };
-        let (m0, m1) = (slope(k), slope(k + 1));
+        // The slope at sample i by the central (one-sided at the ends) difference.
+        let ends = |i: usize| (i.saturating_sub(1), (i + 1).min(last));
+        let ((a0, b0), (a1, b1)) = (ends(k), ends(k + 1));
+        let (s0, s1) = (1.0 / (x(b0) - x(a0)), 1.0 / (x(b1) - x(a1)));
         let (t2, t3) = (t * t, t * t * t);
         let (h00, h10, h01, h11) = (
             2.0 * t3 - 3.0 * t2 + 1.0,
-            t3 - 2.0 * t2 + t,
+            (t3 - 2.0 * t2 + t) * h,
             -2.0 * t3 + 3.0 * t2,
-            t3 - t2,
+            (t3 - t2) * h,
         );
-        let (z0, z1) = (&self.impedance[k], &self.impedance[k + 1]);
-        Mat::from_fn(z0.nrows(), z0.ncols(), |r, c| {
-            z0[(r, c)] * h00 + m0[(r, c)] * (h10 * h) + z1[(r, c)] * h01 + m1[(r, c)] * (h11 * h)
+        Mat::from_fn(rows, cols, |r, c| {
+            let at = |i: usize| samples[i][(r, c)];
+            let m0 = (at(b0) - at(a0)) * s0;
+            let m1 = (at(b1) - at(a1)) * s1;
+            at(k) * h00 + m0 * h10 + at(k + 1) * h01 + m1 * h11
         })
     }
 }
@@ -346,14 +383,14 @@ pub struct AirModes {
 
 /// `Ω² − ω²(I + Im Z/ω)` and `(I + Im Z/ω)` at `f`, the load interpolated from the sweep.
 fn loaded(body: &BodyInAir, sweep: &AirSweep, f: f64) -> (Mat<f64>, Mat<f64>) {
-    loaded_by(body, &sweep.at(f), f)
+    loaded_by(body, &sweep.reactance_at(f), f)
 }
 
-/// [`loaded`] for the load `z` at `f`.
-fn loaded_by(body: &BodyInAir, z: &Mat<c64>, f: f64) -> (Mat<f64>, Mat<f64>) {
+/// [`loaded`] for the reactance `x = Im Z` at `f`.
+fn loaded_by(body: &BodyInAir, x: &Mat<f64>, f: f64) -> (Mat<f64>, Mat<f64>) {
     let w = std::f64::consts::TAU * f;
     let n = body.len();
-    let mass = Mat::from_fn(n, n, |a, b| f64::from(a == b) + z[(a, b)].im / w);
+    let mass = Mat::from_fn(n, n, |a, b| f64::from(a == b) + x[(a, b)] / w);
     let d = Mat::from_fn(n, n, |a, b| {
         let k = if a == b {
             body.omega[a] * body.omega[a]
@@ -363,6 +400,20 @@ fn loaded_by(body: &BodyInAir, z: &Mat<c64>, f: f64) -> (Mat<f64>, Mat<f64>) {
         k - w * w * mass[(a, b)]
     });
     (d, mass)
+}
+
+/// `D(ω) = Ω² − ω² (I + Im Z/ω)` at `f`, the load interpolated from the sweep.
+fn dynamic_matrix(body: &BodyInAir, sweep: &AirSweep, f: f64) -> Mat<f64> {
+    let w = std::f64::consts::TAU * f;
+    let x = sweep.reactance_at(f);
+    Mat::from_fn(body.len(), body.len(), |a, b| {
+        let diagonal = if a == b {
+            body.omega[a] * body.omega[a] - w * w
+        } else {
+            0.0
+        };
+        diagonal - w * x[(a, b)]
+    })
 }
 
 fn eigenvalues(m: &Mat<f64>, f: f64) -> Result<Vec<f64>, AirError> {
@@ -385,38 +436,106 @@ pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirErro
         }
     }
     grid.push(fs[fs.len() - 1]);
-    let mut values = Vec::with_capacity(grid.len());
-    for &f in &grid {
-        values.push(eigenvalues(&loaded(body, sweep, f).0, f)?);
-    }
+    let values = grid
+        .par_iter()
+        .map(|&f| eigenvalues(&dynamic_matrix(body, sweep, f), f))
+        .collect::<Result<Vec<_>, _>>()?;
     let negatives = |v: &[f64]| v.iter().filter(|&&x| x < 0.0).count();
-    let mut modes = Vec::new();
-    for i in 0..grid.len() - 1 {
-        for (j, (&v0, &v1)) in values[i].iter().zip(&values[i + 1]).enumerate() {
-            if (v0 >= 0.0) == (v1 >= 0.0) {
-                continue;
-            }
-            let (mut lo, mut hi) = (grid[i], grid[i + 1]);
-            for _ in 0..40 {
-                let mid = (lo * hi).sqrt();
-                let v = eigenvalues(&loaded(body, sweep, mid).0, mid)?[j];
-                if (v >= 0.0) == (v0 >= 0.0) {
-                    lo = mid
-                } else {
-                    hi = mid
-                }
-            }
-            if let Some(mode) = mode_at(body, sweep, (lo * hi).sqrt(), j)? {
-                modes.push(mode);
-            }
-        }
-    }
+    // Each sign change of a sorted eigenvalue between grid points brackets one root.
+    let brackets: Vec<(usize, usize)> = (0..grid.len() - 1)
+        .flat_map(|i| {
+            let (now, next) = (&values[i], &values[i + 1]);
+            (0..now.len())
+                .filter(move |&j| (now[j] >= 0.0) != (next[j] >= 0.0))
+                .map(move |j| (i, j))
+        })
+        .collect();
+    let found = brackets
+        .par_iter()
+        .map(|&(i, j)| {
+            let branch = |f: f64| -> Result<f64, AirError> {
+                Ok(eigenvalues(&dynamic_matrix(body, sweep, f), f)?[j])
+            };
+            let root = bracketed_root(
+                branch,
+                (grid[i], values[i][j]),
+                (grid[i + 1], values[i + 1][j]),
+            )?;
+            mode_at(body, sweep, root, j)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut modes: Vec<AirMode> = found.into_iter().flatten().collect();
     modes.sort_by(|a, b| a.omega.total_cmp(&b.omega));
     Ok(AirModes {
         below: negatives(&values[0]),
         modes,
         above: negatives(&values[values.len() - 1]),
     })
+}
+
+/// Relative width of log frequency the root search stops at: far below any tuning that
+/// matters (1e-10 of a frequency is 2e-7 cents), far above the eigen-solver's rounding.
+const ROOT_TOLERANCE: f64 = 1e-10;
+
+/// The zero of `branch` between `(a, fa)` and `(b, fb)`, whose values differ in sign, in
+/// log frequency, by Brent's method: inverse quadratic or secant steps where the branch is
+/// smooth (a sorted eigenvalue is, between crossings: a handful of evaluations where
+/// bisection takes forty), bisection wherever they would not shrink the bracket fast enough
+/// (at a crossing's kink). It stops when the bracket or an interpolated step is narrower
+/// than the tolerance.
+fn bracketed_root(
+    branch: impl Fn(f64) -> Result<f64, AirError>,
+    (a, fa): (f64, f64),
+    (b, fb): (f64, f64),
+) -> Result<f64, AirError> {
+    let (mut a, mut fa, mut b, mut fb) = (a.ln(), fa, b.ln(), fb);
+    if fa.abs() < fb.abs() {
+        std::mem::swap(&mut a, &mut b);
+        std::mem::swap(&mut fa, &mut fb);
+    }
+    let (mut c, mut fc) = (a, fa);
+    let mut d = b - a;
+    let mut bisected = true;
+    for _ in 0..200 {
+        if fb == 0.0 || (b - a).abs() <= ROOT_TOLERANCE {
+            break;
+        }
+        let mut s = if fa != fc && fb != fc {
+            a * fb * fc / ((fa - fb) * (fa - fc))
+                + b * fa * fc / ((fb - fa) * (fb - fc))
+                + c * fa * fb / ((fc - fa) * (fc - fb))
+        } else {
+            b - fb * (b - a) / (fb - fa)
+        };
+        let lo = (3.0 * a + b) / 4.0;
+        let outside = !(s > lo.min(b) && s < lo.max(b));
+        let slow = if bisected {
+            (s - b).abs() >= 0.5 * (b - c).abs() || (b - c).abs() < ROOT_TOLERANCE
+        } else {
+            (s - b).abs() >= 0.5 * (c - d).abs() || (c - d).abs() < ROOT_TOLERANCE
+        };
+        bisected = outside || slow || !s.is_finite();
+        if bisected {
+            s = 0.5 * (a + b);
+        }
+        let fs = branch(s.exp())?;
+        // A step this small is converged: superlinear steps land far closer than they move.
+        if !bisected && (s - b).abs() <= ROOT_TOLERANCE {
+            return Ok(s.exp());
+        }
+        d = c;
+        (c, fc) = (b, fb);
+        if (fa < 0.0) == (fs < 0.0) {
+            (a, fa) = (s, fs);
+        } else {
+            (b, fb) = (s, fs);
+        }
+        if fa.abs() < fb.abs() {
+            std::mem::swap(&mut a, &mut b);
+            std::mem::swap(&mut fa, &mut fb);
+        }
+    }
+    Ok(b.exp())
 }
 
 /// The mode whose eigenvalue of `D` is the `j`-th smallest (and zero) at `f`.
@@ -427,7 +546,11 @@ fn mode_at(
     j: usize,
 ) -> Result<Option<AirMode>, AirError> {
     let z = sweep.at(f);
-    let (d, mass) = loaded_by(body, &z, f);
+    let (d, mass) = loaded_by(
+        body,
+        &Mat::from_fn(z.nrows(), z.ncols(), |r, c| z[(r, c)].im),
+        f,
+    );
     let evd = d
         .self_adjoint_eigen(Side::Lower)
         .map_err(|_| AirError::Decomposition(f))?;

@@ -92,7 +92,8 @@ enum Source {
 }
 
 /// The body in air from the in-vacuo `modes` of `system` (the body without the strings'
-/// playing lengths) and the asset's in-vacuo `body` built from them.
+/// playing lengths) and the asset's in-vacuo `body` built from them; given up
+/// ([`AirError::Cancelled`]) between solves once `cancelled()` says so.
 pub fn air_body(
     model: &ErhuModel,
     system: &System,
@@ -100,6 +101,7 @@ pub fn air_body(
     body: &BodyModes,
     opts: &AirOptions,
     progress: &mut dyn FnMut(AirStage, usize, usize),
+    cancelled: &dyn Fn() -> bool,
 ) -> Result<AirBody, AirError> {
     let [lo, hi] = opts.band_hz;
     let basis_len = modes
@@ -111,9 +113,14 @@ pub fn air_body(
     let default_damping = DampingPreset::Default.damping_of(&model.materials);
     let in_air =
         BodyInAir::from_modes(model, system, &basis, &default_damping, opts.air, opts.grid)?;
-    let sweep = AirSweep::new(&in_air, lo, hi, opts.samples, &mut |d, t| {
-        progress(AirStage::Sweep, d, t)
-    })?;
+    let sweep = AirSweep::new_unless(
+        &in_air,
+        lo,
+        hi,
+        opts.samples,
+        &mut |d, t| progress(AirStage::Sweep, d, t),
+        cancelled,
+    )?;
     let roots = air_modes(&in_air, &sweep)?;
 
     let grid = in_air.space.grid();
@@ -205,6 +212,9 @@ pub fn air_body(
         };
         if still(k) {
             continue;
+        }
+        if cancelled() {
+            return Err(AirError::Cancelled);
         }
         let fit = field_of(&in_air, velocity, w, (centre, extent), opts)?;
         // Unit modal mass: ζ = R/(2ω); the added mass m_a = Im Z/ω.

@@ -66,6 +66,8 @@ pub enum ReduceError {
     Air(#[from] AirError),
     #[error("the reduction produced an invalid asset: {0}")]
     Invalid(AssetError),
+    #[error("the reduction was cancelled")]
+    Cancelled,
 }
 
 /// The instrument without the strings' playing segments.
@@ -140,6 +142,25 @@ pub fn reduce(
     opts: &ReduceOptions,
     progress: &mut dyn FnMut(Stage, usize, Option<usize>),
 ) -> Result<ValidAsset, ReduceError> {
+    reduce_unless(model, opts, progress, &|| false)
+}
+
+/// [`reduce`], given up with [`ReduceError::Cancelled`] as soon as `cancelled()` says so:
+/// it is asked between stages and between the air's solves (each well under a second on
+/// the coarse mesh), so a newer request need not wait for an old reduction to finish.
+pub fn reduce_unless(
+    model: &ErhuModel,
+    opts: &ReduceOptions,
+    progress: &mut dyn FnMut(Stage, usize, Option<usize>),
+    cancelled: &dyn Fn() -> bool,
+) -> Result<ValidAsset, ReduceError> {
+    let check = || {
+        if cancelled() {
+            Err(ReduceError::Cancelled)
+        } else {
+            Ok(())
+        }
+    };
     for (name, f) in [
         ("max_freq_hz", opts.max_freq_hz),
         ("validation_freq_hz", opts.validation_freq_hz),
@@ -159,6 +180,7 @@ pub fn reduce(
     let modes = modes_below(&system, opts.max_freq_hz, &eig, &mut |k, t| {
         progress(Stage::BodyModes, k, t)
     })?;
+    check()?;
 
     let mut nodes = Vec::new();
     let mut points = Vec::new();
@@ -221,29 +243,37 @@ pub fn reduce(
     };
 
     let air = match &opts.air {
-        Some(air_opts) => Some(air_body(
-            model,
-            &system,
-            &modes,
-            &body,
-            // The air's band ends where the kept modes do.
-            &AirOptions {
-                band_hz: [
-                    air_opts.band_hz[0],
-                    air_opts.band_hz[1].min(opts.max_freq_hz),
-                ],
-                ..*air_opts
-            },
-            &mut |stage, done, total| {
-                let stage = match stage {
-                    AirStage::Sweep => Stage::AirSweep,
-                    AirStage::Fields => Stage::AirFields,
-                };
-                progress(stage, done, Some(total))
-            },
-        )?),
+        Some(air_opts) => Some(
+            air_body(
+                model,
+                &system,
+                &modes,
+                &body,
+                // The air's band ends where the kept modes do.
+                &AirOptions {
+                    band_hz: [
+                        air_opts.band_hz[0],
+                        air_opts.band_hz[1].min(opts.max_freq_hz),
+                    ],
+                    ..*air_opts
+                },
+                &mut |stage, done, total| {
+                    let stage = match stage {
+                        AirStage::Sweep => Stage::AirSweep,
+                        AirStage::Fields => Stage::AirFields,
+                    };
+                    progress(stage, done, Some(total))
+                },
+                cancelled,
+            )
+            .map_err(|e| match e {
+                AirError::Cancelled => ReduceError::Cancelled,
+                e => e.into(),
+            })?,
+        ),
         None => None,
     };
+    check()?;
 
     let (_, full) = solve_full(
         model,

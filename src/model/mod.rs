@@ -5,6 +5,7 @@ pub mod air_surface;
 pub mod design;
 pub mod dimensions;
 pub mod erhu;
+pub mod family;
 pub mod materials;
 pub mod tuning;
 

@@ -16,6 +16,7 @@ use nice_plug_egui::{EguiEditor, EguiEditorState, EguiNiceSettings, NiceEguiApp,
 
 use super::params::ErhuParams;
 use super::presets::{FACTORY, FactoryPreset};
+use super::redesign::{Progress, Status};
 use crate::engine::monitor::{BowView, Monitor};
 use crate::engine::regime::Regime;
 
@@ -71,6 +72,8 @@ pub struct App {
     tuning_error: Option<String>,
     controllers: super::controllers_page::ControllersPage,
     page: Page,
+    /// What the background re-reduction is doing.
+    redesign: Arc<Progress>,
 }
 
 /// The editor's pages: the bow and the sound, the left hand's techniques, the tuning, the
@@ -81,14 +84,16 @@ pub enum Page {
     Techniques,
     Tuning,
     Controllers,
+    Instrument,
 }
 
 impl Page {
-    pub const ALL: [Page; 4] = [
+    pub const ALL: [Page; 5] = [
         Page::Play,
         Page::Techniques,
         Page::Tuning,
         Page::Controllers,
+        Page::Instrument,
     ];
 
     pub fn title(self) -> &'static str {
@@ -97,6 +102,7 @@ impl Page {
             Page::Techniques => "Techniques",
             Page::Tuning => "Tuning",
             Page::Controllers => "Controllers",
+            Page::Instrument => "Instrument",
         }
     }
 }
@@ -148,6 +154,7 @@ pub fn create(
     params: Arc<ErhuParams>,
     monitor: Arc<Monitor>,
     audition: Arc<AtomicU8>,
+    redesign: Arc<Progress>,
 ) -> Option<EguiEditor<App>> {
     let (w, h) = params
         .editor_size
@@ -170,6 +177,7 @@ pub fn create(
         tuning_error: None,
         controllers: Default::default(),
         page: Page::Play,
+        redesign,
     };
     nice_plug_egui::create_egui_editor(state, RepaintNotifier::new(), settings, app)
 }
@@ -226,6 +234,7 @@ impl NiceEguiApp for App {
             Page::Techniques => technique_controls(ui, p, &setter),
             Page::Tuning => tuning_page(ui, p, &setter, &mut self.browser, &mut self.tuning_error),
             Page::Controllers => self.controllers.ui(ui, &p.mapping, &self.monitor),
+            Page::Instrument => instrument_page(ui, p, &setter, &self.redesign),
         }
         self.browse(ui.ctx());
     }
@@ -657,6 +666,46 @@ fn technique_controls(ui: &mut egui::Ui, p: &ErhuParams, setter: &ParamSetter) {
                 slider(ui, &p.pluck_force, setter);
             });
         });
+    });
+}
+
+/// The luthier's controls, and what the background reduction is doing.
+fn instrument_page(ui: &mut egui::Ui, p: &ErhuParams, setter: &ParamSetter, redesign: &Progress) {
+    let i = &p.instrument;
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        ui.columns(2, |cols| {
+            group(&mut cols[0], "The instrument", |ui| {
+                slider(ui, &i.family, setter);
+                slider(ui, &i.skin_tension, setter);
+                slider(ui, &i.skin_thickness, setter);
+                slider(ui, &i.box_depth, setter);
+            });
+            group(&mut cols[1], "Strings and suppressor", |ui| {
+                slider(ui, &i.string_tension, setter);
+                slider(ui, &i.qianjin, setter);
+                slider(ui, &i.suppressor, setter);
+                slider(ui, &i.suppressor_pressure, setter);
+            });
+        });
+        ui.separator();
+        let (text, colour) = match redesign.status() {
+            Status::Playing => ("playing", Color32::from_rgb(90, 190, 110)),
+            Status::Settling => ("waiting for the controls to rest", Color32::GRAY),
+            Status::Reducing => ("reducing the new design", Color32::from_rgb(230, 180, 60)),
+            Status::Refused => ("refused", Color32::from_rgb(230, 90, 70)),
+        };
+        ui.horizontal(|ui| {
+            ui.colored_label(colour, text);
+            if redesign.status() == Status::Reducing {
+                ui.add(egui::ProgressBar::new(redesign.done()).show_percentage());
+            }
+        });
+        ui.label(redesign.message());
+        ui.weak(
+            "Each control is a ratio to the family member's own value. A change is reduced on \
+             a background thread (the coarse mesh with the air, some 15 s) while the old \
+             instrument plays on, then faded in; the last four designs are kept.",
+        );
     });
 }
 

@@ -8,6 +8,7 @@ pub mod editor;
 pub mod mapping;
 pub mod params;
 pub mod presets;
+pub mod redesign;
 pub mod settings;
 pub mod tuning;
 
@@ -58,6 +59,10 @@ pub struct ErhuPlugin {
     tuning: Tuning,
     /// The controller mapping played (the audio thread's copy, for a new player).
     mapping: crate::engine::mapping::Mapping,
+    /// The background re-reduction of the "Instrument" controls, started on activation,
+    /// and what it is doing, for the editor.
+    redesign: Option<redesign::Redesigner>,
+    redesign_progress: Arc<redesign::Progress>,
 }
 
 impl Default for ErhuPlugin {
@@ -75,6 +80,8 @@ impl Default for ErhuPlugin {
             table: Tuning::equal(440.0),
             tuning: Tuning::equal(440.0),
             mapping: crate::engine::mapping::Mapping::default(),
+            redesign: None,
+            redesign_progress: Arc::default(),
         }
     }
 }
@@ -254,6 +261,28 @@ impl ErhuPlugin {
         }
     }
 
+    /// Starts the hand-over to a newly reduced instrument, if one has arrived (audio thread:
+    /// a lock-free try, the tuning's few multiplications).
+    fn take_redesign(&mut self, player: &mut Player) {
+        let Some(r) = &mut self.redesign else {
+            return;
+        };
+        // The retired first: with their places free a hand-over is never refused.
+        while let Some(old) = player.take_retired() {
+            r.retire(old);
+        }
+        if let Some(mut next) = r.delivery(self.sample_rate) {
+            next.tune_strings(self.tuning.a4_hz());
+            match player.hand_over(next) {
+                Ok(()) => redesign::HANDOVERS.fetch_add(1, Ordering::Relaxed),
+                Err(back) => {
+                    r.retire(back);
+                    0
+                }
+            };
+        }
+    }
+
     /// Takes a newly loaded controller mapping (audio thread: a lock-free pop).
     fn remap(&mut self, player: &mut Player) {
         while let Some(mapping) = self.params.mapping.take_latest() {
@@ -318,6 +347,7 @@ impl Plugin for ErhuPlugin {
             self.params.clone(),
             self.monitor.clone(),
             self.audition.clone(),
+            self.redesign_progress.clone(),
         )
     }
 
@@ -329,16 +359,35 @@ impl Plugin for ErhuPlugin {
     ) -> bool {
         let fs = f64::from(config.sample_rate);
         self.sample_rate = fs;
+        // The instrument the "Instrument" controls last gave (the base asset until they
+        // change), built for this rate.
+        let asset = match &self.redesign {
+            Some(r) => {
+                r.set_sample_rate(fs);
+                r.current()
+            }
+            None => {
+                let r = redesign::Redesigner::spawn(
+                    self.params.clone(),
+                    self.asset.clone(),
+                    fs,
+                    self.redesign_progress.clone(),
+                );
+                let asset = r.current();
+                self.redesign = Some(r);
+                asset
+            }
+        };
         // The body in air when the asset has it; an older asset plays in vacuo, its
         // microphone output the skin's velocity.
-        let medium = match self.asset.air() {
+        let medium = match asset.air() {
             Ok(_) => Medium::Air,
             Err(e) => {
                 nice_warn!("erhu: {e}; the microphone output plays the skin's velocity");
                 Medium::Vacuum
             }
         };
-        match Instrument::new(&self.asset, fs, PLAYED_BODY_MAX_HZ, medium) {
+        match Instrument::new(&asset, fs, PLAYED_BODY_MAX_HZ, medium) {
             Ok(inst) => {
                 for warning in inst.rate_limits().warnings() {
                     nice_warn!("erhu: {warning}");
@@ -434,6 +483,12 @@ impl Plugin for ErhuPlugin {
             player.monitor(&self.monitor, self.ticks == 0, f64::from(peak), cpu);
             if self.ticks == 0 {
                 peak = 0.0;
+                self.take_redesign(&mut player);
+            }
+        }
+        if let Some(r) = &mut self.redesign {
+            while let Some(old) = player.take_retired() {
+                r.retire(old);
             }
         }
         let real = samples as f64 / self.sample_rate;

@@ -123,6 +123,81 @@ pub enum SlideChoice {
     FastStart,
 }
 
+/// The member of the huqin family played.
+#[derive(Enum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FamilyChoice {
+    #[id = "erhu"]
+    #[name = "Erhu (D4-A4)"]
+    Erhu,
+    #[id = "zhonghu"]
+    #[name = "Zhonghu (G3-D4)"]
+    Zhonghu,
+    #[id = "gaohu"]
+    #[name = "Gaohu (G4-D5)"]
+    Gaohu,
+}
+
+/// The luthier's controls: the instrument itself. A change is reduced to a new instrument
+/// on a background thread and faded in when it is ready; they are not smoothed (each value
+/// is a design) and not meant for fast automation.
+#[derive(Params)]
+pub struct InstrumentParams {
+    #[id = "family"]
+    pub family: EnumParam<FamilyChoice>,
+    /// Each a ratio to the family member's own value (%).
+    #[id = "skin_tension"]
+    pub skin_tension: FloatParam,
+    #[id = "skin_thickness"]
+    pub skin_thickness: FloatParam,
+    /// At the same open notes: a heavier gauge above 100%.
+    #[id = "string_tension"]
+    pub string_tension: FloatParam,
+    #[id = "box_depth"]
+    pub box_depth: FloatParam,
+    /// The sounding length the qianjin leaves.
+    #[id = "qianjin"]
+    pub qianjin: FloatParam,
+    #[id = "suppressor"]
+    pub suppressor: BoolParam,
+    #[id = "suppressor_pressure"]
+    pub suppressor_pressure: FloatParam,
+}
+
+/// A ratio to a design's value, shown in percent.
+fn percent(name: &str, min: f32, max: f32) -> FloatParam {
+    FloatParam::new(name, 100.0, FloatRange::Linear { min, max })
+        .with_unit(" %")
+        .with_step_size(0.5)
+        .with_value_to_string(formatters::v2s_f32_rounded(1))
+}
+
+impl Default for InstrumentParams {
+    fn default() -> Self {
+        Self {
+            family: EnumParam::new("Family", FamilyChoice::Erhu),
+            skin_tension: percent("Skin tension", 50.0, 150.0),
+            skin_thickness: percent("Skin thickness", 50.0, 200.0),
+            string_tension: percent("String tension", 70.0, 150.0),
+            box_depth: percent("Box depth", 70.0, 140.0),
+            qianjin: percent("Qianjin (sounding length)", 85.0, 110.0),
+            // Off, as the embedded asset (the paper's erhu) is: on, the first note waits for
+            // nothing, but the suppressed erhu is a reduction away.
+            suppressor: BoolParam::new("Suppressor", false),
+            suppressor_pressure: FloatParam::new(
+                "Suppressor pressure",
+                100.0,
+                FloatRange::Skewed {
+                    min: 25.0,
+                    max: 400.0,
+                    factor: FloatRange::skew_factor(-1.0),
+                },
+            )
+            .with_unit(" %")
+            .with_value_to_string(formatters::v2s_f32_rounded(0)),
+        }
+    }
+}
+
 /// Smoothing of the continuous bow controls: 20 ms, short of audible lag, long enough that
 /// a jump in automation is not a click.
 const SMOOTH_MS: f32 = 20.0;
@@ -191,6 +266,8 @@ pub struct ErhuParams {
     /// its own reference (Hz).
     #[id = "a4"]
     pub a4: FloatParam,
+    #[nested(group = "Instrument")]
+    pub instrument: InstrumentParams,
     /// The Scala scale and keyboard map loaded, kept as text in the state.
     #[persist = "tuning"]
     pub tuning: super::tuning::TuningStore,
@@ -227,6 +304,7 @@ impl Default for ErhuParams {
             tuning: super::tuning::TuningStore::default(),
             mapping: super::mapping::MappingStore::default(),
             preset: Arc::new(std::sync::Mutex::new(String::new())),
+            instrument: InstrumentParams::default(),
             a4: FloatParam::new(
                 "A4",
                 440.0,

@@ -57,14 +57,36 @@ fn fields(p: &ErhuParams) -> [(&'static str, Field<'_>); FIELDS] {
         ("spiccato_rate", Float(&p.spiccato_rate)),
         ("pluck_force", Float(&p.pluck_force)),
         ("a4", Float(&p.a4)),
+        ("family", Choice(&p.instrument.family)),
+        ("skin_tension", Float(&p.instrument.skin_tension)),
+        ("skin_thickness", Float(&p.instrument.skin_thickness)),
+        ("string_tension", Float(&p.instrument.string_tension)),
+        ("box_depth", Float(&p.instrument.box_depth)),
+        ("qianjin", Float(&p.instrument.qianjin)),
+        ("suppressor", Flag(&p.instrument.suppressor)),
+        (
+            "suppressor_pressure",
+            Float(&p.instrument.suppressor_pressure),
+        ),
     ]
 }
 
 /// How many parameters the plugin has.
-const FIELDS: usize = 30;
+const FIELDS: usize = 38;
 
-/// Parameters a preset leaves as they are: the tuning is the player's, not the patch's.
-const NOT_IN_PRESETS: [&str; 1] = ["a4"];
+/// Parameters a preset leaves as they are: the tuning and the instrument are the player's,
+/// not the patch's (a preset must not undo a luthier's work).
+const NOT_IN_PRESETS: [&str; 9] = [
+    "a4",
+    "family",
+    "skin_tension",
+    "skin_thickness",
+    "string_tension",
+    "box_depth",
+    "qianjin",
+    "suppressor",
+    "suppressor_pressure",
+];
 
 /// A choice parameter without its type: its choices by id and name.
 trait Choice {
@@ -271,6 +293,11 @@ impl Settings {
     }
 
     /// The output level (a gain).
+    /// The instrument the "Instrument" parameters describe.
+    pub fn adjustments(&self) -> crate::model::family::Adjustments {
+        super::redesign::adjustments_of(&self.params.instrument)
+    }
+
     pub fn level(&self) -> f32 {
         self.float(&self.params.level)
     }
