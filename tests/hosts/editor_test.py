@@ -4,8 +4,9 @@ allocation in process() while the editor draws aborts it. Once the window is up 
 note has sounded, a screenshot of the root window is checked: not blank, Schelleng's two
 limit lines and the operating point in Helmholtz motion's colour inside the diagram, a
 scope trace, and the program still running. Then clicks open the Controllers page (the
-routes' curves drawn; the breath profile chosen), the Tuning page (the key table) and its
-file browser, each screenshot checked. The PNGs are written where the caller says.
+routes' curves drawn; the breath profile chosen), the Instrument page (its sliders, the
+erhu playing), the Tuning page (the key table) and its file browser, each screenshot
+checked. The PNGs are written where the caller says.
 
 usage: editor_test.py STANDALONE OUT.png"""
 
@@ -27,6 +28,10 @@ MIN_LINE = (120, 170, 255)
 # The Tuning tab's place in the window at its default size.
 TUNING_TAB = (229, 80)
 SCALE_BUTTON = (27, 191)
+# The Instrument tab, its sliders' fill and its "playing" status.
+INSTRUMENT_TAB = (390, 80)
+SLIDER_FILL = (0, 92, 128)
+PLAYING = (90, 190, 110)
 # The Controllers tab, and its breath controller profile.
 CONTROLLERS_TAB = (306, 80)
 BREATH_PROFILE = (273, 112)
@@ -115,6 +120,18 @@ def main():
         check(changed > 2_000, f"the breath profile changes the page ({changed} pixels)")
         check(prog.poll() is None, "the standalone still runs after a profile is chosen")
         print(f"info screenshot written to {breath_png}")
+        # The Instrument page: eight controls, and the built-in erhu playing.
+        click(env, INSTRUMENT_TAB)
+        instrument_png = out.replace(".png", "-instrument.png")
+        page = screenshot(env, instrument_png)[:740, :1000]
+        n = int(near(page[75:470, :490], MAX_LINE).sum())
+        check(n < 20, f"a click on the Instrument tab leaves the bow page ({n} pixels of its lines)")
+        fill = int(near(page[100:300, :1000], SLIDER_FILL).sum())
+        check(fill >= 3_000, f"the Instrument page draws its sliders ({fill} pixels of their fill)")
+        status = int(near(page[300:325, :200], PLAYING).sum())
+        check(status >= 5, f"the Instrument page says the instrument is playing ({status} pixels)")
+        check(prog.poll() is None, "the standalone still runs on the Instrument page")
+        print(f"info screenshot written to {instrument_png}")
         # The Tuning page, by a click on its tab: the diagram gives way to the key table.
         click(env, TUNING_TAB)
         tuning_png = out.replace(".png", "-tuning.png")
