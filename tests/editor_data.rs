@@ -113,6 +113,7 @@ fn the_monitor_round_trips() {
         regime: Regime::Raucous,
         level: 0.25,
         cpu: 0.05,
+        open_hz: [196.0, 293.66],
     };
     monitor.publish(&v);
     let back = monitor.view();
@@ -123,6 +124,8 @@ fn the_monitor_round_trips() {
         (back.bow_speed, v.bow_speed),
         (back.resistance, v.resistance),
         (back.cpu, v.cpu),
+        (back.open_hz[0], v.open_hz[0]),
+        (back.open_hz[1], v.open_hz[1]),
     ] {
         assert!((a - b).abs() <= 1e-6 * b.abs(), "{a} vs {b}");
     }
@@ -172,4 +175,18 @@ fn the_player_shows_the_bowed_note() {
         limits.min_force(beta),
         limits.max_force(beta)
     );
+}
+
+/// "Hold a note" offers each open string and its octave of the instrument playing: the
+/// erhu's D4, A4, D5 and A5, the gaohu's G4, D5, G5 and D6; the erhu's until the audio
+/// thread has published anything.
+#[test]
+fn the_held_notes_follow_the_open_strings() {
+    use erhu::plugin::editor::audition_keys;
+    let hz = |key: f64| 440.0 * ((key - 69.0) / 12.0).exp2();
+    assert_eq!(audition_keys([hz(62.0), hz(69.0)]), [62, 69, 74, 81]);
+    assert_eq!(audition_keys([hz(67.0), hz(74.0)]), [67, 74, 79, 86]);
+    assert_eq!(audition_keys([hz(55.0), hz(62.0)]), [55, 62, 67, 74]);
+    assert_eq!(audition_keys([0.0, 0.0]), [62, 69, 74, 81]);
+    assert_eq!(audition_keys([f64::NAN, f64::INFINITY]), [62, 69, 74, 81]);
 }

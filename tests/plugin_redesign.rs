@@ -18,7 +18,7 @@ const FS: f64 = 48_000.0;
 const BLOCK: usize = 256;
 /// The hand-over's pre-roll and fade (0.25 + 0.1 s) and a margin.
 const HANDOVER_SECONDS: f64 = 0.4;
-/// A reduction on the coarse mesh takes some 15 s in release here; a test build and a busy
+/// A reduction on the coarse mesh takes some 18 s in release here; a test build and a busy
 /// machine may take several times that.
 const PATIENCE: Duration = Duration::from_secs(900);
 /// The gaohu: the family choice's third variant.

@@ -702,6 +702,7 @@ impl Instrument {
             impedance,
             dmu: self.law.mu_s - self.law.mu_d,
             resistance: termination_resistance(impedance, f0, sigma),
+            open_hz: StringId::BOTH.map(|s| self.open_hz(s) / self.reference_ratio()),
             ..BowView::default()
         }
     }

@@ -35,6 +35,9 @@ pub struct BowView {
     /// Peak output over the last tick, and the share of real time the last block took.
     pub level: f64,
     pub cpu: f64,
+    /// The open strings' notes (Hz, at A4 = 440 Hz whatever the reference), inner and
+    /// outer: the instrument's compass, as its keys name it.
+    pub open_hz: [f64; 2],
 }
 
 impl BowView {
@@ -66,7 +69,7 @@ impl BowView {
 /// The published state: written by the audio thread, read by the editor.
 pub struct Monitor {
     string: AtomicU32,
-    fields: [AtomicF32; 12],
+    fields: [AtomicF32; 14],
     regime: AtomicU32,
     scope: [[AtomicF32; SCOPE_LEN]; 3],
     head: AtomicUsize,
@@ -111,6 +114,8 @@ impl Monitor {
             v.resistance,
             v.level,
             v.cpu,
+            v.open_hz[0],
+            v.open_hz[1],
         ];
         for (f, x) in self.fields.iter().zip(values) {
             f.store(x as f32, Relaxed);
@@ -165,6 +170,7 @@ impl Monitor {
             regime: Regime::from_code(self.regime.load(Relaxed)),
             level: f(10),
             cpu: f(11),
+            open_hz: [f(12), f(13)],
         }
     }
 

@@ -55,7 +55,20 @@ pub fn diagram_point(rect: Rect, beta: f64, force: f64) -> Pos2 {
 
 /// The notes the editor's buttons hold, by MIDI key: each open string, an octave up on
 /// each, and the outer string's second harmonic is one keyswitch away.
-pub const AUDITION_KEYS: [(u8, &str); 4] = [(62, "D4"), (69, "A4"), (74, "D5"), (81, "A5")];
+/// The keys the editor holds: each open string and its octave (on the erhu D4, A4, D5 and
+/// A5), from the open strings' pitches the audio thread publishes (the erhu's until it has).
+pub fn audition_keys(open_hz: [f64; 2]) -> [u8; 4] {
+    let key = |hz: f64, fallback: i32| {
+        let k = if hz.is_finite() && hz > 0.0 {
+            crate::model::nearest_key(hz)
+        } else {
+            fallback
+        };
+        k.clamp(0, 115) as u8
+    };
+    let (inner, outer) = (key(open_hz[0], 62), key(open_hz[1], 69));
+    [inner, outer, inner + 12, outer + 12]
+}
 
 /// The editor's state between frames (GUI thread only).
 pub struct App {
@@ -200,7 +213,7 @@ impl NiceEguiApp for App {
         self.monitor.scope_into(&mut self.scope);
         header(ui, &view);
         ui.horizontal(|ui| {
-            audition(ui, &self.audition);
+            audition(ui, &self.audition, view.open_hz);
             ui.separator();
             if let Some(gui) = &self.gui {
                 presets(ui, &self.params, gui);
@@ -413,11 +426,11 @@ fn header(ui: &mut egui::Ui, v: &BowView) {
 
 /// Buttons that hold a note, so the bow can be watched without a keyboard: one held at a
 /// time, a second click releases it.
-fn audition(ui: &mut egui::Ui, held: &AtomicU8) {
+fn audition(ui: &mut egui::Ui, held: &AtomicU8, open_hz: [f64; 2]) {
     ui.label("hold a note:");
     let now = held.load(Ordering::Relaxed);
-    for (key, name) in AUDITION_KEYS {
-        if ui.selectable_label(now == key, name).clicked() {
+    for key in audition_keys(open_hz) {
+        if ui.selectable_label(now == key, key_name(key)).clicked() {
             held.store(if now == key { 0 } else { key }, Ordering::Relaxed);
         }
     }
@@ -703,7 +716,7 @@ fn instrument_page(ui: &mut egui::Ui, p: &ErhuParams, setter: &ParamSetter, rede
         ui.label(redesign.message());
         ui.weak(
             "Each control is a ratio to the family member's own value. A change is reduced on \
-             a background thread (the coarse mesh with the air, some 15 s) while the old \
+             a background thread (the coarse mesh with the air, some 20 s) while the old \
              instrument plays on, then faded in; the last four designs are kept.",
         );
     });
