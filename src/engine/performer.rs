@@ -922,11 +922,17 @@ impl Player {
     /// Tunes the open strings to an A4 reference (Hz): [`Instrument::tune_strings`].
     pub fn tune_strings(&mut self, a4_hz: f64) {
         self.instrument.tune_strings(a4_hz);
+        if let Some(next) = &mut self.handover.incoming {
+            next.tune_strings(a4_hz);
+        }
     }
 
-    /// Forgets notes and silences the instrument at once.
+    /// Forgets notes and silences the instrument at once (and one taking over).
     pub fn reset(&mut self) {
         self.instrument.reset();
+        if let Some(next) = &mut self.handover.incoming {
+            next.reset();
+        }
         self.performer.reset();
         self.meter.reset();
     }

@@ -229,16 +229,19 @@ impl Redesigner {
         super::tuning::lock(&self.shared.current).clone()
     }
 
-    /// A new instrument built for `sample_rate`, if one has arrived (audio thread: a
-    /// lock-free try). One built for another rate is sent back.
+    /// The newest instrument built for `sample_rate`, if one has arrived (audio thread:
+    /// lock-free tries). Older ones (several arrive while a host leaves the plugin
+    /// unprocessed) and any built for another rate are sent back.
     pub fn delivery(&mut self, sample_rate: f64) -> Option<Box<Instrument>> {
+        let mut newest = None;
         while let Ok((instrument, rate)) = self.deliveries.try_recv() {
-            if rate == sample_rate {
-                return Some(instrument);
+            if rate != sample_rate {
+                self.retire(instrument);
+            } else if let Some(older) = newest.replace(instrument) {
+                self.retire(older);
             }
-            self.retire(instrument);
         }
-        None
+        newest
     }
 
     /// Sends `old` to be dropped off the audio thread (a lock-free try; if the channel is
@@ -364,8 +367,22 @@ fn work(
         let sample_rate = shared.sample_rate.load(Ordering::Relaxed);
         match instrument_of(&asset, sample_rate) {
             Ok(instrument) => {
-                if deliver.send((Box::new(instrument), sample_rate)).is_err() {
-                    return;
+                // Never blocking: a host that stops calling the plugin must not leave this
+                // thread waiting when the plugin is dropped.
+                let mut parcel = (Box::new(instrument), sample_rate);
+                loop {
+                    match deliver.try_send(parcel) {
+                        Ok(()) => break,
+                        Err(TrySendError::Full(back)) => {
+                            if shared.stop.load(Ordering::Relaxed) {
+                                return;
+                            }
+                            parcel = back;
+                            while collect.try_recv().is_ok() {}
+                            std::thread::sleep(POLL);
+                        }
+                        Err(TrySendError::Disconnected(_)) => return,
+                    }
                 }
                 progress.delivered.fetch_add(1, Ordering::Relaxed);
                 let line = format!("playing {}", design.summary());
