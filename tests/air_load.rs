@@ -424,3 +424,61 @@ fn the_soundbox_s_air_resonates_as_an_open_hexagonal_tube() {
         "Q = {q} against {estimate}"
     );
 }
+
+/// The BEM's factorisations kept from one design to the next give the same load as fresh
+/// ones, to the last bit (the same matrices, factorised once): a tighter skin on the same
+/// box sweeps the air with the first design's factorisations, and a deeper box does not
+/// take them.
+#[test]
+fn a_sweep_cache_is_reused_on_the_same_box_and_only_there() {
+    use erhu::modal::air::SweepCache;
+    use erhu::model::family::{Adjustments, Family};
+    let body_of = |adj: Adjustments| {
+        let model = adj.design().unwrap().model(MeshSize::Coarse).unwrap();
+        BodyInAir::new(
+            &model,
+            3000.0,
+            DampingPreset::Default,
+            Air::default(),
+            AirGrid::Structural,
+        )
+        .unwrap()
+    };
+    let erhu = Adjustments::none(Family::Erhu, false);
+    let tight = body_of(Adjustments {
+        skin_tension: 1.2,
+        ..erhu
+    });
+    let sweep = |body: &BodyInAir, cache: &mut SweepCache| {
+        AirSweep::new_unless(body, 200.0, 2000.0, 4, &mut |_, _| {}, &|| false, cache).unwrap()
+    };
+    let mut cache = SweepCache::default();
+    sweep(&body_of(erhu), &mut cache);
+    assert_eq!(cache.len(), 4, "the first design's factorisations are kept");
+    let reused = sweep(&tight, &mut cache);
+    assert_eq!(cache.len(), 4, "the same box needed new factorisations");
+    let fresh = sweep(&tight, &mut SweepCache::default());
+    for (a, b) in reused.impedance.iter().zip(&fresh.impedance) {
+        assert!(
+            (0..a.nrows()).all(|r| (0..a.ncols()).all(|c| a[(r, c)] == b[(r, c)])),
+            "the kept factorisations give another load"
+        );
+    }
+    let deep = body_of(Adjustments {
+        box_depth: 1.2,
+        ..erhu
+    });
+    let deeper = sweep(&deep, &mut cache);
+    let own = sweep(&deep, &mut SweepCache::default());
+    assert_eq!(
+        cache.len(),
+        4,
+        "the deeper box's factorisations replace the first box's"
+    );
+    let same = deeper
+        .impedance
+        .iter()
+        .zip(&own.impedance)
+        .all(|(a, b)| (0..a.nrows()).all(|r| (0..a.ncols()).all(|c| a[(r, c)] == b[(r, c)])));
+    assert!(same, "a deeper box was swept with the first box's matrices");
+}

@@ -11,9 +11,10 @@ use super::double_layer;
 use super::hypersingular;
 use super::quadrature::TriangleRule;
 use super::space::LinearSpace;
-use faer::linalg::solvers::{PartialPivLu, Solve};
+use faer::linalg::solvers::{PartialPivLu, ShapeCore, Solve};
 use faer::{Mat, c64};
 use nalgebra::Vector3;
+use std::sync::Arc;
 
 /// Why a radiation problem cannot be posed or evaluated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -32,6 +33,8 @@ pub enum RadiationError {
     VelocityCount { got: usize, nodes: usize },
     #[error("the BEM solution is not finite at {0} Hz (a singular system)")]
     Singular(f64),
+    #[error("a factorisation of {got} unknowns given for a surface of {want}")]
+    FactorSize { got: usize, want: usize },
 }
 
 /// The jump of the potential, one coefficient per free node.
@@ -44,7 +47,7 @@ pub struct Radiation<'a> {
     air: Air,
     frequency: f64,
     k: f64,
-    lu: PartialPivLu<c64>,
+    lu: Arc<PartialPivLu<c64>>,
 }
 
 impl<'a> Radiation<'a> {
@@ -57,7 +60,7 @@ impl<'a> Radiation<'a> {
             return Err(RadiationError::NoUnknowns);
         }
         let k = air.wavenumber(frequency);
-        let lu = hypersingular::assemble(space, k).partial_piv_lu();
+        let lu = Arc::new(hypersingular::assemble(space, k).partial_piv_lu());
         Ok(Self {
             space,
             air,
@@ -65,6 +68,38 @@ impl<'a> Radiation<'a> {
             k,
             lu,
         })
+    }
+
+    /// The problem at `frequency` on `space` from a factorisation of its `W(k)` made before
+    /// ([`Radiation::factor`]): the matrix depends on the surface, the air and the
+    /// frequency alone, so a new structure on the same surface needs no assembly.
+    pub fn with_factor(
+        space: &'a LinearSpace,
+        air: Air,
+        frequency: f64,
+        lu: Arc<PartialPivLu<c64>>,
+    ) -> Result<Self, RadiationError> {
+        if !(frequency.is_finite() && frequency > 0.0) {
+            return Err(RadiationError::Frequency(frequency));
+        }
+        if lu.nrows() != space.dofs() {
+            return Err(RadiationError::FactorSize {
+                got: lu.nrows(),
+                want: space.dofs(),
+            });
+        }
+        Ok(Self {
+            space,
+            air,
+            frequency,
+            k: air.wavenumber(frequency),
+            lu,
+        })
+    }
+
+    /// The factorised `W(k)`, to be shared.
+    pub fn factor(&self) -> Arc<PartialPivLu<c64>> {
+        self.lu.clone()
     }
 
     pub fn wavenumber(&self) -> f64 {

@@ -20,10 +20,12 @@ use crate::acoustics::{
 };
 use crate::fem::{AssemblyError, Coupling, Damping, System, assemble};
 use crate::model::{ErhuModel, Part, StringId};
-use faer::linalg::solvers::Solve;
+use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::{Mat, Side, c64};
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::hash::{DefaultHasher, Hash, Hasher};
+use std::sync::Arc;
 
 /// Why the body in air could not be built or solved.
 #[derive(Debug, thiserror::Error)]
@@ -189,6 +191,25 @@ impl BodyInAir {
         Ok(ModalLoad::new(&bem, &self.shapes, mics, self.air.density)?)
     }
 
+    /// [`BodyInAir::load`] without microphones, the BEM's factorisation taken from `cache`
+    /// when it holds this surface's at `frequency` (and kept there when it does not).
+    fn load_cached(&self, frequency: f64, cache: &mut SweepCache) -> Result<ModalLoad, AirError> {
+        let key = SweepCache::key(&self.space, self.air);
+        if cache.key != Some(key) {
+            cache.key = Some(key);
+            cache.factors.clear();
+        }
+        let bem = match cache.factors.iter().find(|(f, _)| *f == frequency) {
+            Some((_, lu)) => Radiation::with_factor(&self.space, self.air, frequency, lu.clone())?,
+            None => {
+                let bem = Radiation::new(&self.space, self.air, frequency)?;
+                cache.factors.push((frequency, bem.factor()));
+                bem
+            }
+        };
+        Ok(ModalLoad::new(&bem, &self.shapes, &[], self.air.density)?)
+    }
+
     /// The skin-normal velocity at the receiving point for modal velocities `u`.
     pub fn at_receiver(&self, u: &[c64]) -> c64 {
         u.iter().zip(&self.receiver).map(|(u, r)| u * r).sum()
@@ -223,6 +244,45 @@ impl BodyInAir {
     }
 }
 
+/// The BEM's factorised matrices of one surface at a sweep's frequencies, kept from one
+/// design to the next: `W(k)` depends on the surface's shape, the air and the frequency,
+/// not on the structure's modes, so a design that changes the skin's tension, a string or
+/// the suppressor (anything but the box's shape) sweeps the air with no assembly. Holds one
+/// surface at a time (about 1.6 MB a frequency on the coarse mesh).
+#[derive(Default)]
+pub struct SweepCache {
+    key: Option<u64>,
+    factors: Vec<(f64, Arc<PartialPivLu<c64>>)>,
+}
+
+impl SweepCache {
+    /// The surface and the air, hashed: every node's position and every triangle exactly.
+    fn key(space: &LinearSpace, air: Air) -> u64 {
+        let mut h = DefaultHasher::new();
+        let grid = space.grid();
+        for n in 0..grid.node_count() {
+            let p = grid.position(n);
+            [p.x, p.y, p.z].map(f64::to_bits).hash(&mut h);
+        }
+        for t in grid.triangles() {
+            t.nodes.hash(&mut h);
+        }
+        [air.density, air.sound_speed]
+            .map(f64::to_bits)
+            .hash(&mut h);
+        h.finish()
+    }
+
+    /// Frequencies whose factorisations are held.
+    pub fn len(&self) -> usize {
+        self.factors.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.factors.is_empty()
+    }
+}
+
 /// `count` (≥ 2) frequencies from `lo` to `hi`, evenly spaced in their logarithm.
 pub fn log_spaced(lo: f64, hi: f64, count: usize) -> Vec<f64> {
     let ratio = (hi / lo).ln() / (count - 1) as f64;
@@ -248,11 +308,19 @@ impl AirSweep {
         count: usize,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Self, AirError> {
-        Self::new_unless(body, lo, hi, count, progress, &|| false)
+        Self::new_unless(
+            body,
+            lo,
+            hi,
+            count,
+            progress,
+            &|| false,
+            &mut SweepCache::default(),
+        )
     }
 
     /// [`AirSweep::new`], given up ([`AirError::Cancelled`]) before any sample once
-    /// `cancelled()` says so.
+    /// `cancelled()` says so, the BEM's factorisations taken from and kept in `cache`.
     pub fn new_unless(
         body: &BodyInAir,
         lo: f64,
@@ -260,6 +328,7 @@ impl AirSweep {
         count: usize,
         progress: &mut dyn FnMut(usize, usize),
         cancelled: &dyn Fn() -> bool,
+        cache: &mut SweepCache,
     ) -> Result<Self, AirError> {
         if !(lo > 0.0 && hi > lo && hi.is_finite()) || count < 4 {
             return Err(AirError::Sweep(format!(
@@ -272,7 +341,7 @@ impl AirSweep {
             if cancelled() {
                 return Err(AirError::Cancelled);
             }
-            let z = body.load(f, &[])?.impedance;
+            let z = body.load_cached(f, cache)?.impedance;
             let n = z.nrows();
             impedance.push(Mat::from_fn(n, n, |a, b| (z[(a, b)] + z[(b, a)]) * 0.5));
             progress(i + 1, count);

@@ -18,7 +18,7 @@
 //! Modes that do not move the surface (the neck's, the pegs', the strings' remnants) have no
 //! field and cost no BEM solve.
 
-use super::air::{AirError, AirGrid, AirSweep, BodyInAir, air_modes, air_surface};
+use super::air::{AirError, AirGrid, AirSweep, BodyInAir, SweepCache, air_modes, air_surface};
 use super::analysis::{Modes, kinetic_shares};
 use super::asset::{AirBody, BodyModes, BodyPoint};
 use super::compact::{CompactSources, volume_velocities};
@@ -91,17 +91,24 @@ enum Source {
     Above(usize),
 }
 
+/// How a build of the body in air runs: where it reports progress, when it gives up
+/// ([`AirError::Cancelled`], asked between solves), and the BEM factorisations it may reuse
+/// for the load (those `cache` holds for this surface).
+pub struct Run<'a> {
+    pub progress: &'a mut dyn FnMut(AirStage, usize, usize),
+    pub cancelled: &'a dyn Fn() -> bool,
+    pub cache: &'a mut SweepCache,
+}
+
 /// The body in air from the in-vacuo `modes` of `system` (the body without the strings'
-/// playing lengths) and the asset's in-vacuo `body` built from them; given up
-/// ([`AirError::Cancelled`]) between solves once `cancelled()` says so.
+/// playing lengths) and the asset's in-vacuo `body` built from them.
 pub fn air_body(
     model: &ErhuModel,
     system: &System,
     modes: &Modes,
     body: &BodyModes,
     opts: &AirOptions,
-    progress: &mut dyn FnMut(AirStage, usize, usize),
-    cancelled: &dyn Fn() -> bool,
+    run: Run<'_>,
 ) -> Result<AirBody, AirError> {
     let [lo, hi] = opts.band_hz;
     let basis_len = modes
@@ -118,8 +125,9 @@ pub fn air_body(
         lo,
         hi,
         opts.samples,
-        &mut |d, t| progress(AirStage::Sweep, d, t),
-        cancelled,
+        &mut |d, t| (run.progress)(AirStage::Sweep, d, t),
+        run.cancelled,
+        run.cache,
     )?;
     let roots = air_modes(&in_air, &sweep)?;
 
@@ -213,7 +221,7 @@ pub fn air_body(
         if still(k) {
             continue;
         }
-        if cancelled() {
+        if (run.cancelled)() {
             return Err(AirError::Cancelled);
         }
         let fit = field_of(&in_air, velocity, w, (centre, extent), opts)?;
@@ -234,7 +242,7 @@ pub fn air_body(
         fields[k] = fit.field;
         fit_error[k] = fit.error;
         done += 1;
-        progress(AirStage::Fields, done, fielded);
+        (run.progress)(AirStage::Fields, done, fielded);
     }
     // Above the band, each mode radiates with the efficiency the band's top measured (it
     // only rises toward the skin's coincidence, so this errs low), from both faces; a

@@ -2,8 +2,8 @@
 //! the strings' playing segments) to a truncated modal basis at its interface and output
 //! points, plus the full coupled instrument's open-string modes for validation.
 
-use super::air::AirError;
-use super::air_body::{AirOptions, AirStage, air_body};
+use super::air::{AirError, SweepCache};
+use super::air_body::{AirOptions, AirStage, Run, air_body};
 use super::analysis::{Modes, modes_below};
 use super::asset::{
     AssetError, BodyModes, BodyPoint, FORMAT_VERSION, FullMode, ModalAsset, PlayingString,
@@ -142,17 +142,20 @@ pub fn reduce(
     opts: &ReduceOptions,
     progress: &mut dyn FnMut(Stage, usize, Option<usize>),
 ) -> Result<ValidAsset, ReduceError> {
-    reduce_unless(model, opts, progress, &|| false)
+    reduce_unless(model, opts, progress, &|| false, &mut SweepCache::default())
 }
 
 /// [`reduce`], given up with [`ReduceError::Cancelled`] as soon as `cancelled()` says so:
 /// it is asked between stages and between the air's solves (each well under a second on
-/// the coarse mesh), so a newer request need not wait for an old reduction to finish.
+/// the coarse mesh), so a newer request need not wait for an old reduction to finish. The
+/// air's load reuses the BEM factorisations `cache` holds for the same surface (a design
+/// that keeps the box's shape), and leaves this surface's there.
 pub fn reduce_unless(
     model: &ErhuModel,
     opts: &ReduceOptions,
     progress: &mut dyn FnMut(Stage, usize, Option<usize>),
     cancelled: &dyn Fn() -> bool,
+    cache: &mut SweepCache,
 ) -> Result<ValidAsset, ReduceError> {
     let check = || {
         if cancelled() {
@@ -257,14 +260,17 @@ pub fn reduce_unless(
                     ],
                     ..*air_opts
                 },
-                &mut |stage, done, total| {
-                    let stage = match stage {
-                        AirStage::Sweep => Stage::AirSweep,
-                        AirStage::Fields => Stage::AirFields,
-                    };
-                    progress(stage, done, Some(total))
+                Run {
+                    progress: &mut |stage, done, total| {
+                        let stage = match stage {
+                            AirStage::Sweep => Stage::AirSweep,
+                            AirStage::Fields => Stage::AirFields,
+                        };
+                        progress(stage, done, Some(total))
+                    },
+                    cancelled,
+                    cache,
                 },
-                cancelled,
             )
             .map_err(|e| match e {
                 AirError::Cancelled => ReduceError::Cancelled,

@@ -21,6 +21,7 @@ use nice_plug::prelude::*;
 use super::params::{ErhuParams, FamilyChoice, InstrumentParams};
 use crate::engine::instrument::Instrument;
 use crate::engine::performer::PLAYED_BODY_MAX_HZ;
+use crate::modal::air::SweepCache;
 use crate::modal::air_body::AirOptions;
 use crate::modal::asset::{Medium, ModalAsset, ValidAsset};
 use crate::modal::reduce::{ReduceError, ReduceOptions, Stage, reduce_unless};
@@ -291,6 +292,8 @@ fn work(
     let defaults = adjustments_of(&InstrumentParams::default());
     let mut served = defaults;
     let mut cache: Vec<(Adjustments, Arc<ValidAsset>)> = Vec::new();
+    // The BEM's matrices of the last box reduced: a design of the same box needs none.
+    let mut bem = SweepCache::default();
     let mut moved: Option<(Adjustments, Instant)> = None;
     while !shared.stop.load(Ordering::Relaxed) {
         // Dropping here is what the channel is for.
@@ -331,7 +334,7 @@ fn work(
         } else if let Some((_, a)) = cache.iter().find(|(adj, _)| *adj == now) {
             a.clone()
         } else {
-            match reduce_design(shared, &design, &now, &wanted) {
+            match reduce_design(shared, &design, &now, &wanted, &mut bem) {
                 Ok(a) => {
                     let a = Arc::new(a);
                     if cache.len() == CACHED {
@@ -405,6 +408,7 @@ fn reduce_design(
     design: &Design,
     asked: &Adjustments,
     wanted: &dyn Fn() -> Adjustments,
+    bem: &mut SweepCache,
 ) -> Result<ValidAsset, ReduceError> {
     let progress = &shared.progress;
     let started = Instant::now();
@@ -437,6 +441,7 @@ fn reduce_design(
             }
         },
         &|| shared.stop.load(Ordering::Relaxed) || wanted() != *asked,
+        bem,
     )?;
     progress.done.store(1.0, Ordering::Relaxed);
     nice_log!(
