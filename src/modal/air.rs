@@ -256,12 +256,16 @@ pub struct SweepCache {
 }
 
 impl SweepCache {
-    /// The surface and the air, hashed: every node's position and every triangle exactly.
+    /// The surface and the air, hashed exactly: every triangle's nodes by number (the
+    /// unknowns' order) and the position of every node a triangle uses (the rest of the
+    /// mesh, the strings', does not enter `W`).
     fn key(space: &LinearSpace, air: Air) -> u64 {
         let mut h = DefaultHasher::new();
         let grid = space.grid();
-        for n in 0..grid.node_count() {
+        let used = grid.used_nodes();
+        for n in (0..grid.node_count()).filter(|&n| used[n]) {
             let p = grid.position(n);
+            n.hash(&mut h);
             [p.x, p.y, p.z].map(f64::to_bits).hash(&mut h);
         }
         for t in grid.triangles() {

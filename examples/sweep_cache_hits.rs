@@ -1,0 +1,91 @@
+//! Which of the plugin's controls keep the air's surface, so a kept BEM serves them:
+//! `cargo run --release --example sweep_cache_hits`
+use erhu::acoustics::Air;
+use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache};
+use erhu::modal::preset::DampingPreset;
+use erhu::model::MeshSize;
+use erhu::model::family::{Adjustments, Family};
+
+fn main() {
+    let erhu = Adjustments::none(Family::Erhu, false);
+    let body = |adj: Adjustments| {
+        let model = adj.design().unwrap().model(MeshSize::Coarse).unwrap();
+        BodyInAir::new(
+            &model,
+            2000.0,
+            DampingPreset::Default,
+            Air::default(),
+            AirGrid::Structural,
+        )
+        .unwrap()
+    };
+    let cases = [
+        (
+            "skin tension",
+            Adjustments {
+                skin_tension: 1.2,
+                ..erhu
+            },
+        ),
+        (
+            "skin thickness",
+            Adjustments {
+                skin_thickness: 1.2,
+                ..erhu
+            },
+        ),
+        (
+            "string tension",
+            Adjustments {
+                string_tension: 1.2,
+                ..erhu
+            },
+        ),
+        (
+            "qianjin",
+            Adjustments {
+                qianjin: 0.95,
+                ..erhu
+            },
+        ),
+        (
+            "suppressor on",
+            Adjustments {
+                suppressor: true,
+                ..erhu
+            },
+        ),
+        (
+            "box depth",
+            Adjustments {
+                box_depth: 1.1,
+                ..erhu
+            },
+        ),
+    ];
+    for (name, adj) in cases {
+        let mut cache = SweepCache::default();
+        AirSweep::new_unless(
+            &body(erhu),
+            300.0,
+            600.0,
+            4,
+            &mut |_, _| {},
+            &|| false,
+            &mut cache,
+        )
+        .unwrap();
+        let t = std::time::Instant::now();
+        AirSweep::new_unless(
+            &body(adj),
+            300.0,
+            600.0,
+            4,
+            &mut |_, _| {},
+            &|| false,
+            &mut cache,
+        )
+        .unwrap();
+        println!("{name}: second sweep {:.2} s", t.elapsed().as_secs_f64());
+    }
+}
