@@ -63,29 +63,16 @@ fn main() {
             },
         ),
     ];
+    let sweep = |body: &BodyInAir, cache: &mut SweepCache| {
+        AirSweep::new_unless(body, 300.0, 600.0, 4, &mut |_, _| {}, &|| false, cache).unwrap();
+    };
     for (name, adj) in cases {
         let mut cache = SweepCache::default();
-        AirSweep::new_unless(
-            &body(erhu),
-            300.0,
-            600.0,
-            4,
-            &mut |_, _| {},
-            &|| false,
-            &mut cache,
-        )
-        .unwrap();
-        let t = std::time::Instant::now();
-        AirSweep::new_unless(
-            &body(adj),
-            300.0,
-            600.0,
-            4,
-            &mut |_, _| {},
-            &|| false,
-            &mut cache,
-        )
-        .unwrap();
-        println!("{name}: second sweep {:.2} s", t.elapsed().as_secs_f64());
+        sweep(&body(erhu), &mut cache);
+        sweep(&body(adj), &mut cache);
+        println!(
+            "{name}: {} of the erhu's 4 factorisations reused",
+            cache.hits()
+        );
     }
 }

@@ -457,6 +457,11 @@ fn a_sweep_cache_is_reused_on_the_same_box_and_only_there() {
     assert_eq!(cache.len(), 4, "the first design's factorisations are kept");
     let reused = sweep(&tight, &mut cache);
     assert_eq!(cache.len(), 4, "the same box needed new factorisations");
+    assert_eq!(
+        cache.hits(),
+        4,
+        "the same box's sweep did not take every kept one"
+    );
     let fresh = sweep(&tight, &mut SweepCache::default());
     for (a, b) in reused.impedance.iter().zip(&fresh.impedance) {
         assert!(
@@ -475,6 +480,7 @@ fn a_sweep_cache_is_reused_on_the_same_box_and_only_there() {
         4,
         "the deeper box's factorisations replace the first box's"
     );
+    assert_eq!(cache.hits(), 4, "the deeper box took a kept factorisation");
     let same = deeper
         .impedance
         .iter()

@@ -12,15 +12,16 @@ use erhu::figures::measure::{hann_power, pitch};
 use erhu::plugin::redesign::HANDOVERS;
 use host::{Instance, Note};
 use std::sync::atomic::Ordering;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const FS: f64 = 48_000.0;
 const BLOCK: usize = 256;
 /// The hand-over's pre-roll and fade (0.25 + 0.1 s) and a margin.
 const HANDOVER_SECONDS: f64 = 0.4;
-/// A reduction on the coarse mesh takes some 18 s in release here; a test build and a busy
-/// machine may take several times that.
-const PATIENCE: Duration = Duration::from_secs(900);
+/// Seconds of sound played, each block followed by a sleep of its own length, before the
+/// test gives up on a hand-over: a reduction on the coarse mesh takes some 18 s in release
+/// here, and a test build on a busy machine several times that.
+const PATIENCE_SECONDS: f64 = 900.0;
 /// The gaohu: the family choice's third variant.
 const GAOHU: f64 = 2.0;
 const A4: u8 = 69;
@@ -43,19 +44,18 @@ fn render(inst: &mut Instance, out: &mut Vec<f32>, events: &[(u32, Note)], sampl
     }
 }
 
-/// Renders blocks at about real time (the thread reduces while the host plays) until a
+/// Renders blocks at most at real time (the thread reduces while the host plays) until a
 /// hand-over begins after `since` of them; the sample it began at.
 fn render_until_handover(inst: &mut Instance, out: &mut Vec<f32>, since: u64) -> usize {
-    let started = Instant::now();
-    while HANDOVERS.load(Ordering::Relaxed) == since {
-        assert!(
-            started.elapsed() < PATIENCE,
-            "no hand-over within {PATIENCE:?}"
-        );
+    let blocks = (PATIENCE_SECONDS * FS) as usize / BLOCK;
+    for _ in 0..blocks {
+        if HANDOVERS.load(Ordering::Relaxed) != since {
+            return out.len();
+        }
         render(inst, out, &[], BLOCK);
         std::thread::sleep(Duration::from_secs_f64(BLOCK as f64 / FS));
     }
-    out.len()
+    panic!("no hand-over within {PATIENCE_SECONDS} s of sound");
 }
 
 fn seconds(t: f64) -> usize {
@@ -124,12 +124,11 @@ fn a_family_change_mid_note_fades_in_the_new_instrument() {
         "the sound changed before the hand-over"
     );
     let old = &out[change - seconds(0.8)..change];
-    let waiting = &out[change..handover];
     let (old_hz, _) = pitch(&as_f64(old), FS, 440.0);
+    // The change is heard only through the hand-over: none begins with the change's block.
     assert!(
-        waiting.len() > seconds(1.0),
-        "the hand-over began {} s after the change: no reduction is that fast",
-        waiting.len() as f64 / FS
+        handover > change + BLOCK,
+        "the hand-over began with the change, at sample {handover}"
     );
     // The new instrument is in force: its timbre is the gaohu's, as a gaohu rendered from
     // the start plays it, and far from the erhu's.

@@ -72,7 +72,8 @@ fn redesign(plugin: &str, out_path: &str) -> Result<()> {
     use host::Note;
     const FS: f64 = 48_000.0;
     const BLOCK: usize = 256;
-    // A reduction takes some 15-30 s here; the limit leaves room for a busy machine.
+    // Sound played (each block followed by a sleep of its own length) before giving up: a
+    // reduction takes some 15-30 s here, and the limit leaves room for a busy machine.
     const LIMIT_SECONDS: f64 = 300.0;
     const CHANGE_SECONDS: f64 = 1.0;
     // After the delivery: the next control tick, the pre-roll and the fade, and a steady
@@ -93,12 +94,11 @@ fn redesign(plugin: &str, out_path: &str) -> Result<()> {
     let mut out = Vec::new();
     let mut block = vec![0.0f32; BLOCK];
     let at = |t: f64| (t * FS) as usize;
-    let started = std::time::Instant::now();
     let mut until = None;
     let mut change;
     while until.is_none_or(|end| out.len() < end) {
-        if started.elapsed().as_secs_f64() > LIMIT_SECONDS {
-            bail!("no re-designed instrument was delivered within {LIMIT_SECONDS} s");
+        if until.is_none() && out.len() > at(LIMIT_SECONDS) {
+            bail!("no re-designed instrument was delivered within {LIMIT_SECONDS} s of sound");
         }
         let n = out.len();
         let events: &[(u32, Note)] = if n == 0 {
@@ -123,7 +123,7 @@ fn redesign(plugin: &str, out_path: &str) -> Result<()> {
         };
         inst.process(events, &mut block);
         out.extend_from_slice(&block);
-        // About real time, so the plugin's thread reduces while the host plays.
+        // At most real time, so the plugin's thread reduces while the host plays.
         std::thread::sleep(std::time::Duration::from_secs_f64(BLOCK as f64 / FS));
         if until.is_none() && n > at(CHANGE_SECONDS) && n % at(0.1) < BLOCK && delivered() {
             until = Some(out.len() + at(AFTER_SECONDS));

@@ -746,19 +746,6 @@ struct Handover {
     fit: (StringId, Option<u8>),
 }
 
-impl Default for Handover {
-    fn default() -> Self {
-        Self {
-            incoming: None,
-            played: 0,
-            pre_roll: 0,
-            fade: 1,
-            retired: [None, None],
-            fit: (StringId::Outer, None),
-        }
-    }
-}
-
 impl Player {
     /// `instrument` must be built for `sample_rate`.
     pub fn new(instrument: Instrument, sample_rate: f64) -> Self {
@@ -767,9 +754,13 @@ impl Player {
             instrument,
             meter: RegimeMeter::new(sample_rate),
             handover: Handover {
+                incoming: None,
+                played: 0,
                 pre_roll: (PRE_ROLL_SECONDS * sample_rate).round() as usize,
                 fade: (FADE_SECONDS * sample_rate).round().max(1.0) as usize,
-                ..Handover::default()
+                retired: [None, None],
+                // Set by each hand-over.
+                fit: (StringId::Outer, None),
             },
         }
     }

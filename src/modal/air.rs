@@ -200,7 +200,10 @@ impl BodyInAir {
             cache.factors.clear();
         }
         let bem = match cache.factors.iter().find(|(f, _)| *f == frequency) {
-            Some((_, lu)) => Radiation::with_factor(&self.space, self.air, frequency, lu.clone())?,
+            Some((_, lu)) => {
+                cache.hits += 1;
+                Radiation::with_factor(&self.space, self.air, frequency, lu.clone())?
+            }
             None => {
                 let bem = Radiation::new(&self.space, self.air, frequency)?;
                 cache.factors.push((frequency, bem.factor()));
@@ -253,6 +256,8 @@ impl BodyInAir {
 pub struct SweepCache {
     key: Option<u64>,
     factors: Vec<(f64, Arc<PartialPivLu<c64>>)>,
+    /// Factorisations served from the cache so far.
+    hits: usize,
 }
 
 impl SweepCache {
@@ -275,6 +280,11 @@ impl SweepCache {
             .map(f64::to_bits)
             .hash(&mut h);
         h.finish()
+    }
+
+    /// Factorisations served from the cache so far (each a BEM assembly saved).
+    pub fn hits(&self) -> usize {
+        self.hits
     }
 
     /// Frequencies whose factorisations are held.
@@ -454,31 +464,23 @@ pub struct AirModes {
     pub above: usize,
 }
 
-/// `Ω² − ω²(I + Im Z/ω)` and `(I + Im Z/ω)` at `f`, the load interpolated from the sweep.
+/// `D(ω)` and `I + Im Z/ω` at `f`, the load interpolated from the sweep.
 fn loaded(body: &BodyInAir, sweep: &AirSweep, f: f64) -> (Mat<f64>, Mat<f64>) {
-    loaded_by(body, &sweep.reactance_at(f), f)
-}
-
-/// [`loaded`] for the reactance `x = Im Z` at `f`.
-fn loaded_by(body: &BodyInAir, x: &Mat<f64>, f: f64) -> (Mat<f64>, Mat<f64>) {
+    let x = sweep.reactance_at(f);
     let w = std::f64::consts::TAU * f;
     let n = body.len();
     let mass = Mat::from_fn(n, n, |a, b| f64::from(a == b) + x[(a, b)] / w);
-    let d = Mat::from_fn(n, n, |a, b| {
-        let k = if a == b {
-            body.omega[a] * body.omega[a]
-        } else {
-            0.0
-        };
-        k - w * w * mass[(a, b)]
-    });
-    (d, mass)
+    (dynamic_of(body, &x, f), mass)
 }
 
 /// `D(ω) = Ω² − ω² (I + Im Z/ω)` at `f`, the load interpolated from the sweep.
 fn dynamic_matrix(body: &BodyInAir, sweep: &AirSweep, f: f64) -> Mat<f64> {
+    dynamic_of(body, &sweep.reactance_at(f), f)
+}
+
+/// `D(ω) = Ω² − ω² − ω x` for the reactance `x = Im Z` at `f`.
+fn dynamic_of(body: &BodyInAir, x: &Mat<f64>, f: f64) -> Mat<f64> {
     let w = std::f64::consts::TAU * f;
-    let x = sweep.reactance_at(f);
     Mat::from_fn(body.len(), body.len(), |a, b| {
         let diagonal = if a == b {
             body.omega[a] * body.omega[a] - w * w
@@ -619,11 +621,7 @@ fn mode_at(
     j: usize,
 ) -> Result<Option<AirMode>, AirError> {
     let z = sweep.at(f);
-    let (d, mass) = loaded_by(
-        body,
-        &Mat::from_fn(z.nrows(), z.ncols(), |r, c| z[(r, c)].im),
-        f,
-    );
+    let (d, mass) = loaded(body, sweep, f);
     let evd = d
         .self_adjoint_eigen(Side::Lower)
         .map_err(|_| AirError::Decomposition(f))?;

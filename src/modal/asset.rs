@@ -443,6 +443,15 @@ impl ModalAsset {
         }
     }
 
+    /// The medium the engine plays this asset in: air when the asset has it.
+    pub fn medium(&self) -> Medium {
+        if self.air().is_ok() {
+            Medium::Air
+        } else {
+            Medium::Vacuum
+        }
+    }
+
     /// The body in air, or why there is none.
     pub fn air(&self) -> Result<&AirBody, AssetError> {
         self.air

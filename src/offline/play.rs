@@ -56,15 +56,6 @@ pub struct Played {
     pub in_vacuo: bool,
 }
 
-/// The medium the plugin plays `asset` in: air when the asset has it.
-pub fn medium_of(asset: &ValidAsset) -> Medium {
-    if asset.air().is_ok() {
-        Medium::Air
-    } else {
-        Medium::Vacuum
-    }
-}
-
 /// Plays `timeline` on `asset`: every stereo sample goes to `sink`, and `progress` hears
 /// (samples done, samples at most) now and then.
 pub fn play(
@@ -81,7 +72,7 @@ pub fn play(
     if !(settings.tail.is_finite() && (0.0..=MAX_TAIL).contains(&settings.tail)) {
         return Err(PlayError::Tail(settings.tail));
     }
-    let medium = medium_of(asset);
+    let medium = asset.medium();
     let instrument = Instrument::new(asset, fs, PLAYED_BODY_MAX_HZ, medium)?;
     let mut player = Player::new(instrument, fs);
     player.tune_strings(settings.tuning.a4_hz());

@@ -19,16 +19,14 @@ use std::sync::atomic::{AtomicU8, Ordering};
 use nice_plug::prelude::*;
 
 use crate::engine::friction::FrictionLaw;
-use crate::engine::instrument::{CONTROL_INTERVAL, Instrument};
+use crate::engine::instrument::CONTROL_INTERVAL;
 use crate::engine::monitor::Monitor;
 use crate::engine::output::{MicPair, Output};
-use crate::engine::performer::{
-    Controls, Event, PLAYED_BODY_MAX_HZ, Player, StringChoice as StringRule,
-};
+use crate::engine::performer::{Controls, Event, Player, StringChoice as StringRule};
 use crate::engine::technique::{DEFAULT_TEMPO_BPM, SlideKind, Technique, TremoloSync, VibratoKind};
 use crate::engine::tuning::Tuning;
 use crate::engine::voice::Model;
-use crate::modal::asset::{Medium, ModalAsset, ValidAsset};
+use crate::modal::asset::{ModalAsset, ValidAsset};
 use crate::modal::preset::DampingPreset;
 pub use clap_entry::clap_entry;
 use params::{
@@ -261,8 +259,9 @@ impl ErhuPlugin {
         }
     }
 
-    /// Starts the hand-over to a newly reduced instrument, if one has arrived (audio thread:
-    /// a lock-free try, the tuning's few multiplications).
+    /// At a control tick: sends the instruments a hand-over retired to be dropped, and starts
+    /// the hand-over to a newly reduced instrument if one has arrived (audio thread: lock-free
+    /// tries, the tuning's few multiplications).
     fn take_redesign(&mut self, player: &mut Player) {
         let Some(r) = &mut self.redesign else {
             return;
@@ -274,12 +273,11 @@ impl ErhuPlugin {
         if let Some(mut next) = r.delivery(self.sample_rate) {
             next.tune_strings(self.tuning.a4_hz());
             match player.hand_over(next) {
-                Ok(()) => redesign::HANDOVERS.fetch_add(1, Ordering::Relaxed),
-                Err(back) => {
-                    r.retire(back);
-                    0
+                Ok(()) => {
+                    redesign::HANDOVERS.fetch_add(1, Ordering::Relaxed);
                 }
-            };
+                Err(back) => r.retire(back),
+            }
         }
     }
 
@@ -361,33 +359,22 @@ impl Plugin for ErhuPlugin {
         self.sample_rate = fs;
         // The instrument the "Instrument" controls last gave (the base asset until they
         // change), built for this rate.
-        let asset = match &self.redesign {
-            Some(r) => {
-                r.set_sample_rate(fs);
-                r.current()
-            }
-            None => {
-                let r = redesign::Redesigner::spawn(
-                    self.params.clone(),
-                    self.asset.clone(),
-                    fs,
-                    self.redesign_progress.clone(),
-                );
-                let asset = r.current();
-                self.redesign = Some(r);
-                asset
-            }
-        };
-        // The body in air when the asset has it; an older asset plays in vacuo, its
-        // microphone output the skin's velocity.
-        let medium = match asset.air() {
-            Ok(_) => Medium::Air,
-            Err(e) => {
-                nice_warn!("erhu: {e}; the microphone output plays the skin's velocity");
-                Medium::Vacuum
-            }
-        };
-        match Instrument::new(&asset, fs, PLAYED_BODY_MAX_HZ, medium) {
+        let redesign = self.redesign.get_or_insert_with(|| {
+            redesign::Redesigner::spawn(
+                self.params.clone(),
+                self.asset.clone(),
+                fs,
+                self.redesign_progress.clone(),
+            )
+        });
+        redesign.set_sample_rate(fs);
+        let asset = redesign.current();
+        // An older asset has no air: it plays in vacuo, its microphone output the skin's
+        // velocity.
+        if let Err(e) = asset.air() {
+            nice_warn!("erhu: {e}; the microphone output plays the skin's velocity");
+        }
+        match redesign::instrument_of(&asset, fs) {
             Ok(inst) => {
                 for warning in inst.rate_limits().warnings() {
                     nice_warn!("erhu: {warning}");
@@ -484,11 +471,6 @@ impl Plugin for ErhuPlugin {
             if self.ticks == 0 {
                 peak = 0.0;
                 self.take_redesign(&mut player);
-            }
-        }
-        if let Some(r) = &mut self.redesign {
-            while let Some(old) = player.take_retired() {
-                r.retire(old);
             }
         }
         let real = samples as f64 / self.sample_rate;

@@ -23,7 +23,7 @@ use crate::engine::instrument::Instrument;
 use crate::engine::performer::PLAYED_BODY_MAX_HZ;
 use crate::modal::air::SweepCache;
 use crate::modal::air_body::AirOptions;
-use crate::modal::asset::{Medium, ModalAsset, ValidAsset};
+use crate::modal::asset::{ModalAsset, ValidAsset};
 use crate::modal::reduce::{ReduceError, ReduceOptions, Stage, reduce_unless};
 use crate::model::MeshSize;
 use crate::model::design::Design;
@@ -73,8 +73,6 @@ pub struct Progress {
     status: AtomicU8,
     /// Share of the reduction done, 0 to 1.
     done: AtomicF32,
-    /// Instruments delivered to the audio thread since the plugin started.
-    delivered: AtomicU64,
     /// The last message (the design played or why one was refused), for the editor.
     message: Mutex<String>,
 }
@@ -84,7 +82,6 @@ impl Default for Progress {
         Self {
             status: AtomicU8::new(Status::Playing as u8),
             done: AtomicF32::new(1.0),
-            delivered: AtomicU64::new(0),
             message: Mutex::new(String::new()),
         }
     }
@@ -97,10 +94,6 @@ impl Progress {
 
     pub fn done(&self) -> f32 {
         self.done.load(Ordering::Relaxed)
-    }
-
-    pub fn delivered(&self) -> u64 {
-        self.delivered.load(Ordering::Relaxed)
     }
 
     /// Not for the audio thread: a lock.
@@ -154,12 +147,8 @@ pub fn options() -> ReduceOptions {
 
 /// The instrument for `asset` at `sample_rate`, in air where the asset has it.
 pub fn instrument_of(asset: &ValidAsset, sample_rate: f64) -> Result<Instrument, String> {
-    let medium = if asset.air().is_ok() {
-        Medium::Air
-    } else {
-        Medium::Vacuum
-    };
-    Instrument::new(asset, sample_rate, PLAYED_BODY_MAX_HZ, medium).map_err(|e| e.to_string())
+    Instrument::new(asset, sample_rate, PLAYED_BODY_MAX_HZ, asset.medium())
+        .map_err(|e| e.to_string())
 }
 
 /// State both sides hold.
@@ -387,7 +376,6 @@ fn work(
                         Err(TrySendError::Disconnected(_)) => return,
                     }
                 }
-                progress.delivered.fetch_add(1, Ordering::Relaxed);
                 let line = format!("playing {}", design.summary());
                 nice_log!("erhu: {line}");
                 progress.set(Status::Playing, Some(line));
