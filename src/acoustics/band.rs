@@ -204,20 +204,15 @@ impl BandOperator {
         let distance = Mat::from_fn(n, n, |a, b| {
             (grid.position(space.node(a)) - grid.position(space.node(b))).norm()
         });
-        let mut samples = Vec::with_capacity(count);
-        for (i, &k) in points.iter().enumerate() {
-            if cancelled() {
-                return Err(BandError::Cancelled);
-            }
-            let mut w = hypersingular::assemble(space, k);
+        let mut samples = hypersingular::assemble_many(space, &points, cancelled, progress)
+            .ok_or(BandError::Cancelled)?;
+        for (w, &k) in samples.iter_mut().zip(&points) {
             for b in 0..n {
                 for a in 0..n {
                     let (s, c) = (k * distance[(a, b)]).sin_cos();
                     w[(a, b)] *= c64::new(c, s);
                 }
             }
-            samples.push(w);
-            progress(i + 1, count);
         }
         Ok(Self {
             band,

@@ -7,7 +7,7 @@
 //! exactly (each pair of triangles once), which keeps the discrete transfer reciprocal.
 
 use super::grid::Triangle;
-use super::kernel::{green, green_complex, green_regular_part, green_regular_part_complex};
+use super::kernel::{green_regular_part, green_regular_part_complex};
 use super::potential_integrals::inverse_distance;
 use super::quadrature::TriangleRule;
 use super::space::LinearSpace;
@@ -20,23 +20,27 @@ const NEAR: f64 = 2.0;
 /// Pairs closer than this (and not near) get degree-4 rules on both; farther, degree-2.
 const MIDDLE: f64 = 6.0;
 
-/// Points of the largest rule the far pairs use (degree 4's six), with room to spare.
-const MAX_FAR_POINTS: usize = 8;
+/// Points of the largest rule a pair uses on each side (degree 5's seven, near).
+const MAX_POINTS: usize = 7;
 const _: () = assert!(
-    TriangleRule::DEGREE_4.points.len() <= MAX_FAR_POINTS
-        && TriangleRule::DEGREE_2.points.len() <= MAX_FAR_POINTS
+    TriangleRule::DEGREE_5.points.len() <= MAX_POINTS
+        && TriangleRule::DEGREE_4.points.len() <= MAX_POINTS
+        && TriangleRule::DEGREE_2.points.len() <= MAX_POINTS
 );
+/// Quadrature pairs (outer point, inner point) of one pair of triangles, at most.
+const MAX_PAIRS: usize = MAX_POINTS * MAX_POINTS;
 
 /// A wavenumber: real (a frequency) or complex (a resonance).
 trait Wavenumber: Copy + Send + Sync {
-    fn green(self, r: f64) -> c64;
+    /// `e^{−jkR}` at each distance.
+    fn phases(self, distances: &[f64], out: &mut [c64]);
     fn green_regular(self, r: f64) -> c64;
     fn squared(self) -> c64;
 }
 
 impl Wavenumber for f64 {
-    fn green(self, r: f64) -> c64 {
-        green(self, r)
+    fn phases(self, distances: &[f64], out: &mut [c64]) {
+        phases(self, distances, out);
     }
     fn green_regular(self, r: f64) -> c64 {
         green_regular_part(self, r)
@@ -47,8 +51,10 @@ impl Wavenumber for f64 {
 }
 
 impl Wavenumber for c64 {
-    fn green(self, r: f64) -> c64 {
-        green_complex(self, r)
+    fn phases(self, distances: &[f64], out: &mut [c64]) {
+        for (o, &r) in out.iter_mut().zip(distances) {
+            *o = (c64::new(0.0, -1.0) * self * r).exp();
+        }
     }
     fn green_regular(self, r: f64) -> c64 {
         green_regular_part_complex(self, r)
@@ -58,68 +64,189 @@ impl Wavenumber for c64 {
     }
 }
 
-/// The 3×3 block of one test triangle `a` against one trial triangle `b`.
-fn pair_block<K: Wavenumber>(a: &Triangle, b: &Triangle, k: K) -> [[c64; 3]; 3] {
-    let normals = a.normal.dot(&b.normal);
-    let curls: [[f64; 3]; 3] =
-        std::array::from_fn(|i| std::array::from_fn(|j| a.curls[i].dot(&b.curls[j])));
-    let k2 = k.squared();
-    let mut block = [[c64::new(0.0, 0.0); 3]; 3];
-    let size = 0.5 * (a.diameter + b.diameter);
-    let distance = (a.centroid - b.centroid).norm();
-    let mut add = |lam_x: &[f64; 3], weight_x: f64, inner: &[c64; 3]| {
-        let total: c64 = inner[0] + inner[1] + inner[2];
-        for i in 0..3 {
-            for j in 0..3 {
-                block[i][j] +=
-                    (total * curls[i][j] - inner[j] * (k2 * normals * lam_x[i])) * weight_x;
-            }
+/// `e^{−jkR}` at each distance, four sines and cosines at a time (within an ulp or two of
+/// the scalar ones).
+fn phases(k: f64, distances: &[f64], out: &mut [c64]) {
+    for (r, o) in distances.chunks(4).zip(out.chunks_mut(4)) {
+        let mut lanes = [0.0; 4];
+        lanes[..r.len()].copy_from_slice(r);
+        let (s, c) = (wide::f64x4::from(lanes) * k).sin_cos();
+        let (s, c) = (s.to_array(), c.to_array());
+        for (i, o) in o.iter_mut().enumerate() {
+            *o = c64::new(c[i], -s[i]);
         }
-    };
-    if distance < NEAR * size {
-        let outer = TriangleRule::DEGREE_5;
-        let inner_rule = TriangleRule::DEGREE_5;
-        for (lx, wx) in outer.points.iter().zip(outer.weights) {
-            let x = a.point(lx);
-            let singular = inverse_distance(x, &b.vertices, b.normal);
-            let mut inner: [c64; 3] = std::array::from_fn(|j| {
-                // λ_j is zero at the next vertex; extend it affinely to the foot.
-                let at_foot = b.gradients[j].dot(&(singular.foot - b.vertices[(j + 1) % 3]));
-                let value = at_foot * singular.scalar + b.gradients[j].dot(&singular.vector);
-                c64::new(value / (4.0 * PI), 0.0)
-            });
-            for (ly, wy) in inner_rule.points.iter().zip(inner_rule.weights) {
-                let g = k.green_regular((x - b.point(ly)).norm()) * (wy * b.area);
-                for j in 0..3 {
-                    inner[j] += g * ly[j];
-                }
-            }
-            add(lx, wx * a.area, &inner);
-        }
-    } else {
-        let rule = if distance < MIDDLE * size {
+    }
+}
+
+/// What one test triangle `a` and one trial triangle `b` contribute that does not depend on
+/// the wavenumber: the rules' points and weights, the distances between them, the curls'
+/// and normals' products and, for a near pair, the inner integral of `1/R` in closed form.
+struct PairGeometry {
+    near: bool,
+    /// Points of the rule on each side.
+    points: usize,
+    normals: f64,
+    curls: [[f64; 3]; 3],
+    /// Each outer point's weight times `a`'s area, and that times its hat functions.
+    outer: [f64; MAX_POINTS],
+    outer_hats: [[f64; 3]; MAX_POINTS],
+    /// Near pairs: each outer point's inner integral of `λ_j/(4πR)` over `b`, in closed form.
+    singular: [[f64; 3]; MAX_POINTS],
+    /// `|x − y|` for outer point `x` and inner point `y`, at `x · points + y`.
+    distance: [f64; MAX_PAIRS],
+    /// The inner weight times `b`'s area and the hat functions `λ_j(y)`; for a far pair also
+    /// over `4πR`, so that the kernel it takes is the phase `e^{−jkR}` alone.
+    inner: [[f64; 3]; MAX_PAIRS],
+}
+
+impl PairGeometry {
+    fn new(a: &Triangle, b: &Triangle) -> Self {
+        let size = 0.5 * (a.diameter + b.diameter);
+        let centres = (a.centroid - b.centroid).norm();
+        let near = centres < NEAR * size;
+        let rule = if near {
+            TriangleRule::DEGREE_5
+        } else if centres < MIDDLE * size {
             TriangleRule::DEGREE_4
         } else {
             TriangleRule::DEGREE_2
         };
-        // The trial points once per pair, on the stack: this loop runs for every pair.
-        let mut ys = [nalgebra::Vector3::zeros(); MAX_FAR_POINTS];
+        let points = rule.points.len();
+        let mut g = Self {
+            near,
+            points,
+            normals: a.normal.dot(&b.normal),
+            curls: std::array::from_fn(|i| std::array::from_fn(|j| a.curls[i].dot(&b.curls[j]))),
+            outer: [0.0; MAX_POINTS],
+            outer_hats: [[0.0; 3]; MAX_POINTS],
+            singular: [[0.0; 3]; MAX_POINTS],
+            distance: [0.0; MAX_PAIRS],
+            inner: [[0.0; 3]; MAX_PAIRS],
+        };
+        let mut ys = [nalgebra::Vector3::zeros(); MAX_POINTS];
         for (y, l) in ys.iter_mut().zip(rule.points) {
             *y = b.point(l);
         }
-        for (lx, wx) in rule.points.iter().zip(rule.weights) {
+        for (x_at, (lx, wx)) in rule.points.iter().zip(rule.weights).enumerate() {
             let x = a.point(lx);
-            let mut inner = [c64::new(0.0, 0.0); 3];
-            for ((ly, wy), y) in rule.points.iter().zip(rule.weights).zip(&ys) {
-                let g = k.green((x - y).norm()) * (wy * b.area);
-                for j in 0..3 {
-                    inner[j] += g * ly[j];
-                }
+            g.outer[x_at] = wx * a.area;
+            g.outer_hats[x_at] = lx.map(|l| l * wx * a.area);
+            if near {
+                let singular = inverse_distance(x, &b.vertices, b.normal);
+                g.singular[x_at] = std::array::from_fn(|j| {
+                    // λ_j is zero at the next vertex; extend it affinely to the foot.
+                    let at_foot = b.gradients[j].dot(&(singular.foot - b.vertices[(j + 1) % 3]));
+                    (at_foot * singular.scalar + b.gradients[j].dot(&singular.vector)) / (4.0 * PI)
+                });
             }
-            add(lx, wx * a.area, &inner);
+            for (y_at, ((ly, wy), y)) in rule.points.iter().zip(rule.weights).zip(&ys).enumerate() {
+                let q = x_at * points + y_at;
+                let r = (x - y).norm();
+                g.distance[q] = r;
+                let scale = if near {
+                    wy * b.area
+                } else {
+                    wy * b.area / (4.0 * PI * r)
+                };
+                g.inner[q] = ly.map(|l| l * scale);
+            }
+        }
+        g
+    }
+
+    /// A near pair's kernel from the phases `e^{−jkR}`: `(e^{−jkR} − 1)/(4πR)`, whose
+    /// difference loses nothing that matters (its rounding, `10⁻¹⁶/(4πR)`, is that of the
+    /// `1/(4πR)` integrated beside it; quadrature points of two triangles are a fraction of
+    /// their size apart or the same point, where the limit `−jk/(4π)` is taken). A far
+    /// pair's kernel is the phase itself.
+    fn regularise(&self, k: f64, kernel: &mut [c64]) {
+        if !self.near {
+            return;
+        }
+        for (g, &r) in kernel.iter_mut().zip(self.distances()) {
+            *g = if r > 0.0 {
+                (*g - 1.0) / (4.0 * PI * r)
+            } else {
+                green_regular_part(k, r)
+            };
         }
     }
-    block
+
+    /// Quadrature pairs.
+    fn pairs(&self) -> usize {
+        self.points * self.points
+    }
+
+    /// Distances of the quadrature pairs.
+    fn distances(&self) -> &[f64] {
+        &self.distance[..self.pairs()]
+    }
+
+    /// The 3×3 block at a wavenumber whose square is `k2`, given the kernel at each
+    /// quadrature pair: `G − 1/(4πR)` for a near pair, `e^{−jkR}` for a far one.
+    fn block(&self, kernel: &[c64], k2: c64) -> [[c64; 3]; 3] {
+        let n = self.points;
+        // Σ_x w_x Σ_j inner_j and Σ_x w_x λ_i(x) inner_j: the curls' term and the normals'.
+        let mut total = c64::new(0.0, 0.0);
+        let mut moments = [[c64::new(0.0, 0.0); 3]; 3];
+        for x in 0..n {
+            let mut inner = self.singular[x].map(|v| c64::new(v, 0.0));
+            for q in x * n..(x + 1) * n {
+                let (g, w) = (kernel[q], &self.inner[q]);
+                for j in 0..3 {
+                    inner[j] += g * w[j];
+                }
+            }
+            total += (inner[0] + inner[1] + inner[2]) * self.outer[x];
+            for (i, row) in moments.iter_mut().enumerate() {
+                for j in 0..3 {
+                    row[j] += inner[j] * self.outer_hats[x][i];
+                }
+            }
+        }
+        let normal_term = k2 * self.normals;
+        std::array::from_fn(|i| {
+            std::array::from_fn(|j| total * self.curls[i][j] - normal_term * moments[i][j])
+        })
+    }
+}
+
+/// The 3×3 block of one test triangle against one trial triangle at wavenumber `k`.
+fn pair_block<K: Wavenumber>(geometry: &PairGeometry, k: K) -> [[c64; 3]; 3] {
+    let mut kernel = [c64::new(0.0, 0.0); MAX_PAIRS];
+    let kernel = &mut kernel[..geometry.pairs()];
+    if geometry.near {
+        for (g, &r) in kernel.iter_mut().zip(geometry.distances()) {
+            *g = k.green_regular(r);
+        }
+    } else {
+        k.phases(geometry.distances(), kernel);
+    }
+    geometry.block(kernel, k.squared())
+}
+
+/// Adds a pair's block to `m` at its unknowns (rim nodes have none): both ways round for two
+/// triangles, its symmetric part for a triangle against itself (the singular rule is not
+/// symmetric in x and y; its mean is).
+fn scatter(
+    m: &mut Mat<c64>,
+    block: &[[c64; 3]; 3],
+    rows: &[Option<usize>; 3],
+    cols: &[Option<usize>; 3],
+    same: bool,
+) {
+    for (i, di) in rows.iter().enumerate() {
+        let Some(di) = *di else { continue };
+        for (j, dj) in cols.iter().enumerate() {
+            let Some(dj) = *dj else { continue };
+            if same {
+                m[(di, dj)] += (block[i][j] + block[j][i]) * 0.5;
+            } else {
+                m[(di, dj)] += block[i][j];
+                m[(dj, di)] += block[i][j];
+            }
+        }
+    }
 }
 
 /// The Galerkin matrix `W_ij = ⟨ψ_i, W ψ_j⟩` at wavenumber `k` (rad/m), on every core.
@@ -132,35 +259,33 @@ pub fn assemble_complex(space: &LinearSpace, k: c64) -> Mat<c64> {
     assemble_with(space, k)
 }
 
+fn cores(work: usize) -> usize {
+    std::thread::available_parallelism()
+        .map_or(1, |p| p.get())
+        .min(work)
+        .max(1)
+}
+
 fn assemble_with<K: Wavenumber>(space: &LinearSpace, k: K) -> Mat<c64> {
     let n = space.dofs();
     let triangles = space.grid().triangles();
     let dofs: Vec<[Option<usize>; 3]> = (0..triangles.len())
         .map(|t| space.triangle_dofs(t))
         .collect();
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |p| p.get())
-        .min(triangles.len());
+    let threads = cores(triangles.len());
     let part = |thread: usize| {
         let mut m = Mat::<c64>::zeros(n, n);
         // Interleaved rows balance the triangle of pairs a ≤ b between the threads.
         for a in (thread..triangles.len()).step_by(threads) {
             for b in a..triangles.len() {
-                let block = pair_block(&triangles[a], &triangles[b], k);
-                for (i, di) in dofs[a].iter().enumerate() {
-                    let Some(di) = *di else { continue };
-                    for (j, dj) in dofs[b].iter().enumerate() {
-                        let Some(dj) = *dj else { continue };
-                        if a == b {
-                            // The singular rule is not symmetric in x and y; its mean is.
-                            let sym = (block[i][j] + block[j][i]) * 0.5;
-                            m[(di, dj)] += sym;
-                        } else {
-                            m[(di, dj)] += block[i][j];
-                            m[(dj, di)] += block[i][j];
-                        }
-                    }
-                }
+                let geometry = PairGeometry::new(&triangles[a], &triangles[b]);
+                scatter(
+                    &mut m,
+                    &pair_block(&geometry, k),
+                    &dofs[a],
+                    &dofs[b],
+                    a == b,
+                );
             }
         }
         m
@@ -177,4 +302,216 @@ fn assemble_with<K: Wavenumber>(space: &LinearSpace, k: K) -> Mat<c64> {
         total += p;
     }
     total
+}
+
+/// Wavenumbers `centre ± offset` assembled together: `e^{−j(c ± δ)R} = e^{−jcR} e^{∓jδR}`,
+/// so the pair costs one phase a distance beyond the centre's.
+#[derive(Clone, Copy, Debug)]
+struct Twins {
+    offset: f64,
+    /// Indices into the asked wavenumbers of `centre + offset` and `centre − offset`.
+    plus: usize,
+    minus: Option<usize>,
+}
+
+/// Pairs up wavenumbers placed symmetrically about `centre` (Chebyshev points are).
+fn twins(ks: &[f64], centre: f64) -> Vec<Twins> {
+    let scale = ks.iter().fold(0.0f64, |m, k| m.max(k.abs()));
+    let mut taken = vec![false; ks.len()];
+    let mut out = Vec::new();
+    for i in 0..ks.len() {
+        if taken[i] {
+            continue;
+        }
+        taken[i] = true;
+        let offset = ks[i] - centre;
+        let minus = (i + 1..ks.len()).find(|&j| {
+            !taken[j] && offset != 0.0 && (ks[j] - centre + offset).abs() <= 1e-13 * scale
+        });
+        if let Some(j) = minus {
+            taken[j] = true;
+        }
+        out.push(Twins {
+            offset,
+            plus: i,
+            minus,
+        });
+    }
+    out
+}
+
+/// Rows of the triangle of pairs between a cancellation check and the next.
+const STEPS: usize = 16;
+
+/// [`assemble`] at each of `ks` (rad/m) in one pass over the pairs of triangles: each pair's
+/// geometry (its points, distances and singular integrals) is found once for all of them,
+/// and wavenumbers symmetric about the middle of `ks` share their phases. The wavenumbers
+/// are shared out between the cores (or, when there are fewer than cores, the rows).
+/// `cancelled()` is asked and `progress(done, total)` told between steps of the pass; `None`
+/// if cancelled.
+pub fn assemble_many(
+    space: &LinearSpace,
+    ks: &[f64],
+    cancelled: &dyn Fn() -> bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Option<Vec<Mat<c64>>> {
+    let n = space.dofs();
+    let triangles = space.grid().triangles();
+    let count = triangles.len();
+    let dofs: Vec<[Option<usize>; 3]> = (0..count).map(|t| space.triangle_dofs(t)).collect();
+    let lo = ks.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = ks.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let centre = 0.5 * (lo + hi);
+    let groups = twins(ks, centre);
+    let threads = cores(count.max(groups.len()));
+    // Worker w takes groups w, w + threads, … over every row, or, with fewer groups than
+    // cores, every group over rows w, w + threads, ….
+    let by_groups = groups.len() >= threads;
+    let mine = |w: usize| -> Vec<Twins> {
+        if by_groups {
+            groups.iter().copied().skip(w).step_by(threads).collect()
+        } else {
+            groups.clone()
+        }
+    };
+    let mut parts: Vec<(Vec<Twins>, Vec<Mat<c64>>)> = (0..threads)
+        .map(|w| {
+            let g = mine(w);
+            let mats = (0..g.len() * 2).map(|_| Mat::zeros(0, 0)).collect();
+            (g, mats)
+        })
+        .collect();
+    for (g, mats) in &mut parts {
+        for (t, pair) in g.iter().enumerate() {
+            mats[2 * t] = Mat::zeros(n, n);
+            if pair.minus.is_some() {
+                mats[2 * t + 1] = Mat::zeros(n, n);
+            }
+        }
+    }
+    // Steps of about equal numbers of pairs: row a holds count − a of them.
+    let total_pairs = count * (count + 1) / 2;
+    let mut bounds = vec![0];
+    let mut done = 0;
+    for a in 0..count {
+        done += count - a;
+        if done * STEPS >= total_pairs * bounds.len() && a + 1 < count {
+            bounds.push(a + 1);
+        }
+    }
+    bounds.push(count);
+    bounds.dedup();
+    let steps = bounds.len() - 1;
+    let work = |w: usize, rows: std::ops::Range<usize>, part: &mut (Vec<Twins>, Vec<Mat<c64>>)| {
+        let (mine, mats) = part;
+        let stride = if by_groups { 1 } else { threads };
+        let first = if by_groups {
+            rows.start
+        } else {
+            rows.start + (w + threads - rows.start % threads) % threads
+        };
+        let mut centred = [c64::new(0.0, 0.0); MAX_PAIRS];
+        let mut offset = [c64::new(0.0, 0.0); MAX_PAIRS];
+        let mut kernel = [c64::new(0.0, 0.0); MAX_PAIRS];
+        for a in (first..rows.end).step_by(stride) {
+            for b in a..count {
+                let geometry = PairGeometry::new(&triangles[a], &triangles[b]);
+                let q = geometry.pairs();
+                let put = |m: &mut Mat<c64>, block: [[c64; 3]; 3]| {
+                    scatter(m, &block, &dofs[a], &dofs[b], a == b)
+                };
+                phases(centre, geometry.distances(), &mut centred[..q]);
+                for (t, pair) in mine.iter().enumerate() {
+                    phases(pair.offset, geometry.distances(), &mut offset[..q]);
+                    let twins = [(Some(pair.plus), false), (pair.minus, true)];
+                    for (slot, (index, conjugate)) in twins.into_iter().enumerate() {
+                        let Some(index) = index else { continue };
+                        for i in 0..q {
+                            let o = if conjugate {
+                                offset[i].conj()
+                            } else {
+                                offset[i]
+                            };
+                            kernel[i] = centred[i] * o;
+                        }
+                        let k = ks[index];
+                        geometry.regularise(k, &mut kernel[..q]);
+                        let block = geometry.block(&kernel[..q], c64::new(k * k, 0.0));
+                        put(&mut mats[2 * t + slot], block);
+                    }
+                }
+            }
+        }
+    };
+    for step in 0..steps {
+        if cancelled() {
+            return None;
+        }
+        let rows = bounds[step]..bounds[step + 1];
+        std::thread::scope(|s| {
+            for (w, part) in parts.iter_mut().enumerate() {
+                let rows = rows.clone();
+                let work = &work;
+                s.spawn(move || work(w, rows, part));
+            }
+        });
+        progress(step + 1, steps);
+    }
+    let mut out: Vec<Option<Mat<c64>>> = (0..ks.len()).map(|_| None).collect();
+    for (mine, mats) in parts {
+        let mut mats = mats.into_iter();
+        for pair in mine {
+            let (plus, minus) = (mats.next(), mats.next());
+            for (index, m) in [(Some(pair.plus), plus), (pair.minus, minus)] {
+                let (Some(index), Some(m)) = (index, m) else {
+                    continue;
+                };
+                match &mut out[index] {
+                    Some(sum) => *sum += m,
+                    slot => *slot = Some(m),
+                }
+            }
+        }
+    }
+    Some(
+        out.into_iter()
+            .map(|m| m.unwrap_or_else(|| Mat::zeros(n, n)))
+            .collect(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::acoustics::shapes;
+
+    #[test]
+    fn four_phases_at_a_time_are_the_scalar_ones() {
+        let distances: Vec<f64> = (0..11).map(|i| 0.037 * i as f64 + 1e-4).collect();
+        let mut out = vec![c64::new(0.0, 0.0); distances.len()];
+        let k = 91.7;
+        phases(k, &distances, &mut out);
+        for (o, &r) in out.iter().zip(&distances) {
+            let (s, c) = (k * r).sin_cos();
+            // Arguments up to 31 rad: a few ulps of the argument's size.
+            assert!((o - c64::new(c, -s)).norm() < 1e-15, "R = {r}: {o}");
+        }
+    }
+
+    #[test]
+    fn many_wavenumbers_at_once_are_each_assembled_alone() {
+        let space = LinearSpace::new(shapes::disk(0.05, 2).unwrap());
+        // Twins about the middle (3 and 37, 12 and 28), the middle itself, and one alone.
+        for ks in [vec![3.0, 12.0, 20.0, 28.0, 37.0, 25.5], vec![15.0]] {
+            let many = assemble_many(&space, &ks, &|| false, &mut |_, _| {}).unwrap();
+            assert_eq!(many.len(), ks.len());
+            for (m, &k) in many.iter().zip(&ks) {
+                let alone = assemble(&space, k);
+                // The same quadrature; only the phases' product and the sums' order differ.
+                let relative = (m - &alone).norm_l2() / alone.norm_l2();
+                assert!(relative < 1e-14, "k = {k}: {relative:e}");
+            }
+        }
+        assert!(assemble_many(&space, &[1.0, 2.0], &|| true, &mut |_, _| {}).is_none());
+    }
 }
