@@ -26,7 +26,24 @@ fn main() {
     for (name, adj) in [("fresh box", erhu), ("same box, skin 20% tighter", tighter)] {
         let m = model(adj);
         let t0 = Instant::now();
-        reduce_unless(&m, &options(), &mut |_, _, _| {}, &|| false, &mut cache).expect("reduced");
-        println!("{name}: {:.2} s", t0.elapsed().as_secs_f64());
+        let mut stages = Vec::new();
+        reduce_unless(
+            &m,
+            &options(),
+            &mut |stage, _, _| {
+                if stages.last().map(|(s, _)| *s) != Some(stage) {
+                    stages.push((stage, t0.elapsed().as_secs_f64()));
+                }
+            },
+            &|| false,
+            &mut cache,
+        )
+        .expect("reduced");
+        let total = t0.elapsed().as_secs_f64();
+        let starts: Vec<String> = stages
+            .iter()
+            .map(|(stage, at)| format!("{stage:?} from {at:.2} s"))
+            .collect();
+        println!("{name}: {total:.2} s ({})", starts.join(", "));
     }
 }

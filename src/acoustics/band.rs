@@ -113,8 +113,9 @@ impl BandOperator {
     }
 
     /// Assembles `W` at the Chebyshev points of `band` (rad/m), as many as the bound
-    /// asks, and more while the samples' Chebyshev tail is above [`TAIL`]; `cancelled()` is
-    /// asked between assemblies, `progress(done, total)` told after each.
+    /// asks, and more while the samples' Chebyshev tail is above [`TAIL`], all of them in
+    /// one pass over the pairs of triangles; `cancelled()` is asked and `progress(done,
+    /// total)` told between the pass's steps.
     pub fn new(
         space: &LinearSpace,
         band: [f64; 2],

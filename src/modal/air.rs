@@ -12,6 +12,7 @@
 //! `acoustics::resonance`.
 
 use super::analysis::{Modes, modes_below};
+use super::dense::symmetric_eigen;
 use super::lanczos::{EigenError, EigenOptions};
 use super::preset::DampingPreset;
 use super::reduce::body_mesh;
@@ -293,7 +294,7 @@ impl SweepCache {
 
     /// Makes the operator of `space` in `air` from zero to `top_hz` unless it is held (the
     /// factorisations of another surface or band are dropped with it); `progress(done,
-    /// total)` over its assemblies. Whether it assembled.
+    /// total)` over the steps of its assembly. Whether it assembled.
     pub fn prepare(
         &mut self,
         space: &LinearSpace,
@@ -436,11 +437,12 @@ impl AirSweep {
                 "{count} samples over {lo}:{hi} Hz (need a positive ascending band and 4 or more)"
             )));
         }
-        // The operator's assemblies (unless held) and the samples, in one count.
-        let built = cache.prepare(&body.space, body.air, hi, cancelled, &mut |d, t| {
+        // The operator's steps (unless held) and the samples, in one count.
+        let mut done = 0;
+        cache.prepare(&body.space, body.air, hi, cancelled, &mut |d, t| {
+            done = t;
             progress(d, t + count)
         })?;
-        let done = if built { cache.assemblies() } else { 0 };
         let frequencies = log_spaced(lo, hi, count);
         let mut impedance = Vec::with_capacity(count);
         // A few frequencies at a time on every core, the new factorisations kept after each
@@ -602,6 +604,75 @@ fn eigenvalues(m: &Mat<f64>, f: f64) -> Result<Vec<f64>, AirError> {
         .map_err(|_| AirError::Decomposition(f))
 }
 
+/// Modes this far above the band's top (in frequency) are condensed out of the root search.
+const CONDENSED_ABOVE: f64 = 1.25;
+
+/// `D(ω)` with the modes well above the band condensed out: the Schur complement
+/// `D_AA − D_AB D_BB⁻¹ D_BA` on the first `kept` modes. Where `D_BB` is positive definite
+/// (its modes' stiffness outweighs their loaded mass), the complement has `D`'s negative
+/// eigenvalues (Haynsworth's inertia additivity) and is singular where `D` is (its
+/// determinant is `D`'s over `D_BB`'s), so the roots and the count of modes below a
+/// frequency are `D`'s, from a matrix of the modes about the band alone.
+struct Condensation {
+    kept: usize,
+}
+
+impl Condensation {
+    /// Keeps the modes up to [`CONDENSED_ABOVE`] times the top, and more where the rest's
+    /// block would not be positive definite at the top (where its loaded mass is largest).
+    fn new(body: &BodyInAir, sweep: &AirSweep) -> Self {
+        let n = body.len();
+        let top = sweep.frequencies[sweep.frequencies.len() - 1];
+        let sorted = body.omega.windows(2).all(|w| w[0] <= w[1]);
+        let limit = std::f64::consts::TAU * top * CONDENSED_ABOVE;
+        let mut kept = if sorted {
+            body.omega.iter().filter(|&&o| o <= limit).count()
+        } else {
+            n
+        };
+        while kept < n {
+            let d = dynamic_matrix(body, sweep, top);
+            let rest = d.submatrix(kept, kept, n - kept, n - kept);
+            if rest.llt(Side::Lower).is_ok() {
+                break;
+            }
+            kept = (kept + (n - kept).div_ceil(4)).min(n);
+        }
+        Self { kept }
+    }
+
+    /// The complement at `f`, and the map from its vectors to the whole basis' coordinates
+    /// (`−D_BB⁻¹ D_BA`), or `D` itself when nothing is condensed.
+    fn at(
+        &self,
+        body: &BodyInAir,
+        sweep: &AirSweep,
+        f: f64,
+    ) -> Result<(Mat<f64>, Option<Mat<f64>>), AirError> {
+        let d = dynamic_matrix(body, sweep, f);
+        let (n, k) = (d.nrows(), self.kept);
+        if k == n {
+            return Ok((d, None));
+        }
+        let llt = d
+            .submatrix(k, k, n - k, n - k)
+            .llt(Side::Lower)
+            .map_err(|_| AirError::Decomposition(f))?;
+        let lift = -llt.solve(d.submatrix(k, 0, n - k, k));
+        let complement = d.submatrix(0, 0, k, k) + d.submatrix(0, k, k, n - k) * &lift;
+        Ok((complement, Some(lift)))
+    }
+
+    fn eigenvalues(
+        &self,
+        body: &BodyInAir,
+        sweep: &AirSweep,
+        f: f64,
+    ) -> Result<Vec<f64>, AirError> {
+        eigenvalues(&self.at(body, sweep, f)?.0, f)
+    }
+}
+
 /// The modes of the body in air between the sweep's ends: every frequency where `D(ω)` is
 /// singular. Each sorted eigenvalue of `D` is followed over a grid four times finer than the
 /// samples and each change of sign bisected on the interpolated load. Where the air's
@@ -617,9 +688,10 @@ pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirErro
         }
     }
     grid.push(fs[fs.len() - 1]);
+    let condensed = Condensation::new(body, sweep);
     let values = grid
         .par_iter()
-        .map(|&f| eigenvalues(&dynamic_matrix(body, sweep, f), f))
+        .map(|&f| condensed.eigenvalues(body, sweep, f))
         .collect::<Result<Vec<_>, _>>()?;
     let negatives = |v: &[f64]| v.iter().filter(|&&x| x < 0.0).count();
     // Each sign change of a sorted eigenvalue between grid points brackets one root.
@@ -634,15 +706,14 @@ pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirErro
     let found = brackets
         .par_iter()
         .map(|&(i, j)| {
-            let branch = |f: f64| -> Result<f64, AirError> {
-                Ok(eigenvalues(&dynamic_matrix(body, sweep, f), f)?[j])
-            };
+            let branch =
+                |f: f64| -> Result<f64, AirError> { Ok(condensed.eigenvalues(body, sweep, f)?[j]) };
             let root = bracketed_root(
                 branch,
                 (grid[i], values[i][j]),
                 (grid[i + 1], values[i + 1][j]),
             )?;
-            mode_at(body, sweep, root, j)
+            mode_at(body, sweep, &condensed, root, j)
         })
         .collect::<Result<Vec<_>, _>>()?;
     let mut modes: Vec<AirMode> = found.into_iter().flatten().collect();
@@ -723,16 +794,27 @@ fn bracketed_root(
 fn mode_at(
     body: &BodyInAir,
     sweep: &AirSweep,
+    condensed: &Condensation,
     f: f64,
     j: usize,
 ) -> Result<Option<AirMode>, AirError> {
     let z = sweep.at(f);
-    let (d, mass) = loaded(body, sweep, f);
-    let evd = d
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|_| AirError::Decomposition(f))?;
+    let (_, mass) = loaded(body, sweep, f);
+    let (complement, lift) = condensed.at(body, sweep, f)?;
+    let (_, vectors) =
+        symmetric_eigen(complement.as_ref()).map_err(|_| AirError::Decomposition(f))?;
     let n = body.len();
-    let x: Vec<f64> = (0..n).map(|r| evd.U()[(r, j)]).collect();
+    let kept = complement.nrows();
+    // The complement's null vector, and the condensed modes' share of it.
+    let mut x: Vec<f64> = (0..kept).map(|r| vectors[(r, j)]).collect();
+    if let Some(lift) = lift {
+        let rest: Vec<f64> = (0..n - kept)
+            .map(|r| (0..kept).map(|c| lift[(r, c)] * x[c]).sum())
+            .collect();
+        x.extend(rest);
+    }
+    let length = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+    x.iter_mut().for_each(|v| *v /= length);
     let w = std::f64::consts::TAU * f;
     // The residue of a nonlinear eigenproblem T(λ) = K − λ M(λ) at its root is x xᵀ over
     // xᵀ (M + λ dM/dλ) x: the load's change with frequency enters the modal mass.

@@ -5,16 +5,46 @@
 use super::analysis::Modes;
 use super::shift_invert::{LdltShiftInvert, ShiftInvert};
 use crate::fem::System;
+use faer::diag::Diag;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{
+    ComputeEigenvectors, SelfAdjointEvdParams, self_adjoint_evd, self_adjoint_evd_scratch,
+};
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
-use faer::{Accum, Mat, Par, Side};
+use faer::{Accum, Mat, MatRef, Par, Side, Spec};
 
 /// Why the dense decomposition failed.
 #[derive(Debug, thiserror::Error)]
 #[error("dense eigen-decomposition failed: {0}")]
 pub struct DenseEigenError(String);
+
+/// The eigenvalues (ascending) and eigenvectors of the symmetric `m` (its lower triangle
+/// read), by the implicit QR algorithm at every size. faer's default divides and conquers
+/// from 128 rows, where its eigenvectors of a graded matrix (as `Ω² − ω² M` is, its diagonal
+/// over ten decades) leave residuals of 1e-8 to 1e-4 of the matrix's norm; QR's stay at
+/// rounding (`tests` below).
+pub fn symmetric_eigen(m: MatRef<'_, f64>) -> Result<(Vec<f64>, Mat<f64>), DenseEigenError> {
+    let n = m.nrows();
+    let mut params: Spec<SelfAdjointEvdParams, f64> = Default::default();
+    params.recursion_threshold = usize::MAX;
+    let mut s = Diag::<f64>::zeros(n);
+    let mut u = Mat::<f64>::zeros(n, n);
+    let par = Par::Seq;
+    let scratch = self_adjoint_evd_scratch::<f64>(n, ComputeEigenvectors::Yes, par, params);
+    self_adjoint_evd(
+        m,
+        s.as_mut(),
+        Some(u.as_mut()),
+        par,
+        MemStack::new(&mut MemBuffer::new(scratch)),
+        params,
+    )
+    .map_err(|e| DenseEigenError(format!("{e:?}")))?;
+    Ok(((0..n).map(|i| s[i]).collect(), u))
+}
 
 /// Steps of inverse iteration refining the dense eigenvectors.
 const INVERSE_ITERATION_STEPS: usize = 6;
@@ -196,4 +226,40 @@ fn rayleigh_ritz_inverse(
         &basis * &q,
         (0..m).map(|i| 1.0 / theta[m - 1 - i]).collect(),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn symmetric_eigenpairs_of_a_graded_matrix_are_exact_to_rounding() {
+        // A random symmetric part over a diagonal from 0 to 3.4e9: the root search's
+        // `Ω² − ω² M` in size and spread, past the 128 rows where faer divides and conquers.
+        let n = 185;
+        let mut seed = 12345u64;
+        let mut random = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let a = Mat::<f64>::from_fn(n, n, |_, _| random());
+        let m = Mat::<f64>::from_fn(n, n, |i, j| {
+            a[(i, j)] + a[(j, i)] + if i == j { 1e5 * (i * i) as f64 } else { 0.0 }
+        });
+        let (values, vectors) = symmetric_eigen(m.as_ref()).unwrap();
+        assert!(values.windows(2).all(|w| w[0] <= w[1]));
+        let norm = m.norm_l2();
+        let scaled = Mat::<f64>::from_fn(n, n, |i, j| vectors[(i, j)] * values[j]);
+        let residual = &m * &vectors - scaled;
+        let worst = (0..n)
+            .map(|j| residual.col(j).norm_l2())
+            .fold(0.0, f64::max);
+        // Backward stable: a residual of a few hundred roundings of the norm (measured 1e-15
+        // of it; the default's were 7e-8).
+        assert!(worst < 1e-12 * norm, "{worst:e} of {norm:e}");
+        let gram = vectors.transpose() * &vectors - Mat::<f64>::identity(n, n);
+        assert!(gram.norm_l2() < 1e-12, "{:e}", gram.norm_l2());
+    }
 }

@@ -131,14 +131,14 @@ pub fn radiate(
     let band = [0.0, opts.air.wavenumber(top)];
     let assemblies = BandOperator::points_for(&body.space, band);
     let interpolate = count > assemblies;
-    let done_before = if interpolate {
+    // The operator's steps, then the frequencies.
+    let mut done_before = 0;
+    if interpolate {
         cache.prepare(&body.space, opts.air, top, &|| false, &mut |d, t| {
+            done_before = t;
             progress(d, t + count)
         })?;
-        cache.assemblies()
-    } else {
-        0
-    };
+    }
     let mut rows = Vec::with_capacity(count);
     for (done, &f) in opts.frequencies.iter().enumerate() {
         let load = if interpolate {
