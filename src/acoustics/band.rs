@@ -15,6 +15,7 @@
 //! Chebyshev tail checks the count, and a band they do not resolve takes more.
 
 use super::hypersingular;
+use super::kernel::phases;
 use super::space::LinearSpace;
 use faer::{Mat, c64};
 
@@ -208,12 +209,7 @@ impl BandOperator {
         let mut samples = hypersingular::assemble_many(space, &points, cancelled, progress)
             .ok_or(BandError::Cancelled)?;
         for (w, &k) in samples.iter_mut().zip(&points) {
-            for b in 0..n {
-                for a in 0..n {
-                    let (s, c) = (k * distance[(a, b)]).sin_cos();
-                    w[(a, b)] *= c64::new(c, s);
-                }
-            }
+            modulate(w, &distance, k, true);
         }
         Ok(Self {
             band,
@@ -272,13 +268,24 @@ impl BandOperator {
                 out
             }
         };
-        for b in 0..n {
-            for a in 0..n {
-                let (s, c) = (k * self.distance[(a, b)]).sin_cos();
-                out[(a, b)] *= c64::new(c, -s);
-            }
-        }
+        modulate(&mut out, &self.distance, k, false);
         Ok(out)
+    }
+}
+
+/// Multiplies `w` entry by entry by `e^{−jkr}` (or, to take it out, `e^{+jkr}`).
+fn modulate(w: &mut Mat<c64>, distance: &Mat<f64>, k: f64, out: bool) {
+    let n = distance.nrows();
+    let mut phase = vec![c64::new(0.0, 0.0); n];
+    for b in 0..n {
+        let r = distance
+            .col(b)
+            .try_as_col_major()
+            .expect("an owned matrix is column-major");
+        phases(k, r.as_slice(), &mut phase);
+        for (a, p) in phase.iter().enumerate() {
+            w[(a, b)] *= if out { p.conj() } else { *p };
+        }
     }
 }
 

@@ -7,7 +7,7 @@
 //! exactly (each pair of triangles once), which keeps the discrete transfer reciprocal.
 
 use super::grid::Triangle;
-use super::kernel::{green_regular_part, green_regular_part_complex};
+use super::kernel::{green_regular_part, green_regular_part_complex, phases};
 use super::potential_integrals::inverse_distance;
 use super::quadrature::TriangleRule;
 use super::space::LinearSpace;
@@ -61,20 +61,6 @@ impl Wavenumber for c64 {
     }
     fn squared(self) -> c64 {
         self * self
-    }
-}
-
-/// `e^{−jkR}` at each distance, four sines and cosines at a time (within an ulp or two of
-/// the scalar ones).
-fn phases(k: f64, distances: &[f64], out: &mut [c64]) {
-    for (r, o) in distances.chunks(4).zip(out.chunks_mut(4)) {
-        let mut lanes = [0.0; 4];
-        lanes[..r.len()].copy_from_slice(r);
-        let (s, c) = (wide::f64x4::from(lanes) * k).sin_cos();
-        let (s, c) = (s.to_array(), c.to_array());
-        for (i, o) in o.iter_mut().enumerate() {
-            *o = c64::new(c[i], -s[i]);
-        }
     }
 }
 
@@ -484,19 +470,6 @@ pub fn assemble_many(
 mod tests {
     use super::*;
     use crate::acoustics::shapes;
-
-    #[test]
-    fn four_phases_at_a_time_are_the_scalar_ones() {
-        let distances: Vec<f64> = (0..11).map(|i| 0.037 * i as f64 + 1e-4).collect();
-        let mut out = vec![c64::new(0.0, 0.0); distances.len()];
-        let k = 91.7;
-        phases(k, &distances, &mut out);
-        for (o, &r) in out.iter().zip(&distances) {
-            let (s, c) = (k * r).sin_cos();
-            // Arguments up to 31 rad: a few ulps of the argument's size.
-            assert!((o - c64::new(c, -s)).norm() < 1e-15, "R = {r}: {o}");
-        }
-    }
 
     #[test]
     fn many_wavenumbers_at_once_are_each_assembled_alone() {

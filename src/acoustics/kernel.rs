@@ -4,6 +4,20 @@
 use faer::c64;
 use std::f64::consts::PI;
 
+/// `e^{−jkR}` at each distance, four sines and cosines at a time (within an ulp or two of
+/// the scalar ones).
+pub fn phases(k: f64, distances: &[f64], out: &mut [c64]) {
+    for (r, o) in distances.chunks(4).zip(out.chunks_mut(4)) {
+        let mut lanes = [0.0; 4];
+        lanes[..r.len()].copy_from_slice(r);
+        let (s, c) = (wide::f64x4::from(lanes) * k).sin_cos();
+        let (s, c) = (s.to_array(), c.to_array());
+        for (i, o) in o.iter_mut().enumerate() {
+            *o = c64::new(c[i], -s[i]);
+        }
+    }
+}
+
 /// `G(R) = e^{-jkR} / (4πR)`.
 pub fn green(k: f64, r: f64) -> c64 {
     let (s, c) = (k * r).sin_cos();
@@ -46,6 +60,19 @@ pub fn green_regular_part_complex(k: c64, r: f64) -> c64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn four_phases_at_a_time_are_the_scalar_ones() {
+        let distances: Vec<f64> = (0..11).map(|i| 0.037 * i as f64 + 1e-4).collect();
+        let mut out = vec![c64::new(0.0, 0.0); distances.len()];
+        let k = 91.7;
+        phases(k, &distances, &mut out);
+        for (o, &r) in out.iter().zip(&distances) {
+            let (s, c) = (k * r).sin_cos();
+            // Arguments up to 31 rad: a few ulps of the argument's size.
+            assert!((o - c64::new(c, -s)).norm() < 1e-15, "R = {r}: {o}");
+        }
+    }
 
     #[test]
     fn the_regular_part_is_continuous_through_its_small_argument_branch() {
