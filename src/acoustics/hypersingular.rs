@@ -211,11 +211,13 @@ fn pair_block<K: Wavenumber>(geometry: &PairGeometry, k: K) -> [[c64; 3]; 3] {
     geometry.block(kernel, k.squared())
 }
 
-/// Adds a pair's block to `m` at its unknowns (rim nodes have none): both ways round for two
-/// triangles, its symmetric part for a triangle against itself (the singular rule is not
-/// symmetric in x and y; its mean is).
+/// Adds a pair's block to `half` at its unknowns (rim nodes have none), such that the
+/// matrix is `half + halfᵀ` ([`symmetrise`]): so each pair writes only the columns of test
+/// triangle `a`'s unknowns, which stay in cache while `b` runs over the surface. Two
+/// triangles give the block both ways round; a triangle against itself its symmetric part
+/// (the singular rule is not symmetric in x and y; its mean is).
 fn scatter(
-    m: &mut Mat<c64>,
+    half: &mut Mat<c64>,
     block: &[[c64; 3]; 3],
     rows: &[Option<usize>; 3],
     cols: &[Option<usize>; 3],
@@ -225,12 +227,23 @@ fn scatter(
         let Some(di) = *di else { continue };
         for (j, dj) in cols.iter().enumerate() {
             let Some(dj) = *dj else { continue };
-            if same {
-                m[(di, dj)] += (block[i][j] + block[j][i]) * 0.5;
+            half[(dj, di)] += if same {
+                (block[i][j] + block[j][i]) * 0.25
             } else {
-                m[(di, dj)] += block[i][j];
-                m[(dj, di)] += block[i][j];
-            }
+                block[i][j]
+            };
+        }
+    }
+}
+
+/// `half + halfᵀ`, in place.
+fn symmetrise(half: &mut Mat<c64>) {
+    let n = half.nrows();
+    for b in 0..n {
+        for a in b..n {
+            let sum = half[(a, b)] + half[(b, a)];
+            half[(a, b)] = sum;
+            half[(b, a)] = sum;
         }
     }
 }
@@ -287,6 +300,7 @@ fn assemble_with<K: Wavenumber>(space: &LinearSpace, k: K) -> Mat<c64> {
     for p in parts {
         total += p;
     }
+    symmetrise(&mut total);
     total
 }
 
@@ -461,7 +475,11 @@ pub fn assemble_many(
     }
     Some(
         out.into_iter()
-            .map(|m| m.unwrap_or_else(|| Mat::zeros(n, n)))
+            .map(|m| {
+                let mut m = m.unwrap_or_else(|| Mat::zeros(n, n));
+                symmetrise(&mut m);
+                m
+            })
             .collect(),
     )
 }
