@@ -3,8 +3,10 @@
 //! in-vacuo basis mode, on the coarse body. Checks that the modes in air with their exact
 //! `h_k(ω)` give the coupled BEM's transfer (so what the microphone law misses is only the
 //! frequency dependence of `h_k`), what a law exact at each mode's own frequency, held
-//! there, makes of it, and the compact sources (the engine's law) with and without each
-//! face's first moments as dipoles.
+//! there, makes of it, the compact sources (the engine's law) with and without each
+//! face's first moments as dipoles, and the compact sources corrected mode by mode to each
+//! mode's exact field at its own frequency (the correction scaled as a power of `jω` away
+//! from it, for the modes above a frequency).
 //! `cargo run --release --example air_law_exact [X,Y,Z]` (cached in the temporary directory)
 
 use erhu::acoustics::{Air, Grid};
@@ -250,6 +252,72 @@ fn main() {
         "compact sources + dipoles:    |{}",
         per_band(&|fi| compact(fi, true))
     );
+    // The compact sources corrected, mode by mode, to each mode's exact field at its own
+    // frequency: the correction's propagation taken out at the microphone's distance and put
+    // back at each frequency, and its frequency dependence as a power of jω.
+    let r_mic = x.norm();
+    let deltas: Vec<c64> = (0..n)
+        .map(|k| {
+            let o = data.omega[k];
+            let d = owns[k] - sources.transfer(k, o, mic, air);
+            d * c64::new(
+                (o * r_mic / air.sound_speed).cos(),
+                (o * r_mic / air.sound_speed).sin(),
+            )
+        })
+        .collect();
+    for lowest in [0.0, 800.0, 1500.0] {
+        for power in [0i32, 1, 2] {
+            let label = format!("compact + own (jω)^{power}, above {lowest:.0}:");
+            println!(
+                "{label:>30}|{}",
+                per_band(&|fi| {
+                    let f = data.freqs[fi];
+                    let w = TAU * f;
+                    let k_air = w / air.sound_speed;
+                    let prop = c64::new((k_air * r_mic).cos(), -(k_air * r_mic).sin());
+                    compact(fi, false)
+                        + (0..n)
+                            .filter(|&k| {
+                                data.omega[k] >= TAU * lowest && data.omega[k] <= TAU * 6000.0
+                            })
+                            .map(|k| {
+                                let o = data.omega[k];
+                                // d = (jω)^p (C + jωD), C + jω_k D = Δ/(jω_k)^p.
+                                let jo = c64::new(0.0, o).powi(power);
+                                let target = deltas[k] / jo;
+                                let (cc, dd) = (target.re, target.im / o);
+                                c64::new(0.0, w).powi(power)
+                                    * c64::new(cc, w * dd)
+                                    * prop
+                                    * velocity(k, f)
+                            })
+                            .sum::<c64>()
+                })
+            );
+        }
+    }
+    // The flat correction through a second-order high-pass (Butterworth) at the lowest
+    // corrected mode's frequency, so that it does not leak below the modes it corrects.
+    for lowest in [800.0, 1000.0, 1300.0] {
+        let label = format!("compact + own, high-passed at {lowest:.0}:");
+        println!(
+            "{label:>30}|{}",
+            per_band(&|fi| {
+                let f = data.freqs[fi];
+                let w = TAU * f;
+                let k_air = w / air.sound_speed;
+                let prop = c64::new((k_air * r_mic).cos(), -(k_air * r_mic).sin());
+                let s = c64::new(0.0, f / lowest);
+                let high_pass = s * s / (s * s + s * std::f64::consts::SQRT_2 + 1.0);
+                let correction: c64 = (0..n)
+                    .filter(|&k| data.omega[k] >= TAU * lowest && data.omega[k] <= TAU * 6000.0)
+                    .map(|k| deltas[k] * prop * velocity(k, f))
+                    .sum();
+                compact(fi, false) + high_pass * correction
+            })
+        );
+    }
     let header: String = bands.iter().map(|c| format!(" {c:4.0}")).collect();
     println!("{:>30}|{header}", "band (Hz)");
 }
