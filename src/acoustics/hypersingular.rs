@@ -177,8 +177,8 @@ impl PairGeometry {
         let mut moments = [[c64::new(0.0, 0.0); 3]; 3];
         for x in 0..n {
             let mut inner = self.singular[x].map(|v| c64::new(v, 0.0));
-            for q in x * n..(x + 1) * n {
-                let (g, w) = (kernel[q], &self.inner[q]);
+            let row = x * n..(x + 1) * n;
+            for (g, w) in kernel[row.clone()].iter().zip(&self.inner[row]) {
                 for j in 0..3 {
                     inner[j] += g * w[j];
                 }
