@@ -524,3 +524,37 @@ fn the_band_operator_gives_the_load_a_direct_assembly_gives() {
     }
     assert!(body.load_from(&cache, 5100.0, &mics).is_err());
 }
+
+/// A reduction cancelled while the body's modes are found (the air's operator assembling
+/// beside them) stops with `Cancelled` and leaves the cache whole: the next reduction on it
+/// builds, and holds the operator of its box.
+#[test]
+fn a_reduction_cancelled_beside_its_operator_stops_and_leaves_the_cache_whole() {
+    use erhu::modal::air::SweepCache;
+    use erhu::modal::reduce::{ReduceError, ReduceOptions, reduce_unless};
+    use std::cell::Cell;
+    let model = ErhuModel::paper(MeshSize::Coarse);
+    let opts = ReduceOptions {
+        max_freq_hz: 6000.0,
+        validation_freq_hz: 1000.0,
+        ..Default::default()
+    };
+    let mut cache = SweepCache::default();
+    let asked = Cell::new(0);
+    let cancelled = || {
+        asked.set(asked.get() + 1);
+        asked.get() > 2
+    };
+    let result = reduce_unless(&model, &opts, &mut |_, _, _| {}, &cancelled, &mut cache);
+    assert!(
+        matches!(result, Err(ReduceError::Cancelled)),
+        "{:?}",
+        result.err()
+    );
+    // The operator's pass stops between its steps: none is held, or a whole one.
+    let held = cache.assemblies();
+    assert!(held == 0 || held >= 4, "{held} points held");
+    let asset = reduce_unless(&model, &opts, &mut |_, _, _| {}, &|| false, &mut cache).unwrap();
+    assert!(asset.air.is_some());
+    assert!(cache.assemblies() >= 4);
+}

@@ -68,6 +68,14 @@ pub fn air_surface(model: &ErhuModel) -> Result<Grid, GridError> {
     Grid::from_shells(&model.mesh, &[Part::Skin.index(), Part::Soundbox.index()])
 }
 
+/// The surface the air is solved on: the structure's shells, or a mesh of its own.
+pub fn air_grid(model: &ErhuModel, surface: AirGrid) -> Result<Grid, AirError> {
+    Ok(match surface {
+        AirGrid::Structural => air_surface(model)?,
+        AirGrid::Own { size } => crate::model::air_surface::air_surface(&model.dimensions, size)?,
+    })
+}
+
 /// The body's modes as the air sees them: built once, then asked at each frequency.
 pub struct BodyInAir {
     /// Undamped angular frequency of each body mode (rad/s).
@@ -135,6 +143,7 @@ impl BodyInAir {
             system.dofs.node_equations(node)[axis].map_or(0.0, |e| modes.shapes[(e, m)])
         };
         let structural = air_surface(model)?;
+        let grid = air_grid(model, surface)?;
         let used = structural.used_nodes();
         let on_structure = |m: usize| -> Vec<Vector3<f64>> {
             (0..structural.node_count())
@@ -147,19 +156,14 @@ impl BodyInAir {
                 })
                 .collect()
         };
-        let (grid, shapes) = match surface {
-            AirGrid::Structural => {
-                let shapes = (0..modes.len()).map(on_structure).collect();
-                (structural, shapes)
-            }
-            AirGrid::Own { size } => {
-                let own = crate::model::air_surface::air_surface(&model.dimensions, size)?;
+        let shapes = match surface {
+            AirGrid::Structural => (0..modes.len()).map(on_structure).collect(),
+            AirGrid::Own { .. } => {
                 // Both meshes lie on the same flat faces: a node off them is a bug of shape.
-                let map = NodeMap::new(&structural, &own, 1e-6)?;
-                let shapes = (0..modes.len())
+                let map = NodeMap::new(&structural, &grid, 1e-6)?;
+                (0..modes.len())
                     .map(|m| map.apply(&on_structure(m)))
-                    .collect();
-                (own, shapes)
+                    .collect()
             }
         };
         let bridge = model.string(StringId::Inner).bridge;

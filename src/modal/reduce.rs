@@ -2,7 +2,7 @@
 //! the strings' playing segments) to a truncated modal basis at its interface and output
 //! points, plus the full coupled instrument's open-string modes for validation.
 
-use super::air::{AirError, SweepCache};
+use super::air::{AirError, SweepCache, air_grid};
 use super::air_body::{AirOptions, AirStage, Run, air_body};
 use super::analysis::{Modes, modes_below};
 use super::asset::{
@@ -13,9 +13,11 @@ use super::lanczos::{EigenError, EigenOptions};
 use super::preset::DampingPreset;
 use super::report::{AnalysisError, solve_full};
 use super::shift_invert::{FactorError, LdltShiftInvert, ShiftInvert};
+use crate::acoustics::LinearSpace;
 use crate::fem::{AssemblyError, Coupling, Mesh, NodeId, System, assemble};
 use crate::model::{ErhuModel, Part, StringId};
 use faer::{Mat, Par};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What the reduction keeps.
 #[derive(Clone, Copy, Debug)]
@@ -182,8 +184,36 @@ pub fn reduce_unless(
         par: Par::rayon(0),
         ..Default::default()
     };
-    let modes = modes_below(&system, opts.max_freq_hz, &eig, &mut |k, t| {
-        progress(Stage::BodyModes, k, t)
+    // The air's operator depends only on the box's surface, and the body's modes take one
+    // core: it is assembled beside them (silently; a failure there is met again, and
+    // reported, where the air is built).
+    let stop = AtomicBool::new(false);
+    let modes = std::thread::scope(|s| {
+        let operator = opts.air.as_ref().map(|a| {
+            let top = a.band_hz[1].min(opts.max_freq_hz);
+            let grid = air_grid(model, a.grid);
+            let (stop, cache) = (&stop, &mut *cache);
+            s.spawn(move || {
+                if let Ok(grid) = grid {
+                    let space = LinearSpace::new(grid);
+                    let stopped = || stop.load(Ordering::Relaxed);
+                    let _ = cache.prepare(&space, a.air, top, &stopped, &mut |_, _| {});
+                }
+            })
+        });
+        let modes = modes_below(&system, opts.max_freq_hz, &eig, &mut |k, t| {
+            progress(Stage::BodyModes, k, t);
+            if cancelled() {
+                stop.store(true, Ordering::Relaxed);
+            }
+        });
+        if modes.is_err() || cancelled() {
+            stop.store(true, Ordering::Relaxed);
+        }
+        if let Some(Err(panic)) = operator.map(|h| h.join()) {
+            std::panic::resume_unwind(panic);
+        }
+        modes
     })?;
     check()?;
 

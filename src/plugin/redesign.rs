@@ -406,13 +406,14 @@ fn reduce_design(
     let model = design
         .model(MeshSize::Coarse)
         .map_err(|e| ReduceError::Options(e.to_string()))?;
-    // Each stage's share of the time on the coarse mesh.
+    // Each stage's share of the time on the coarse mesh (the air's operator is assembled
+    // beside the body's modes, and reported only if it has to be assembled again after).
     let span = |stage: Stage| match stage {
-        Stage::BodyModes => (0.0, 0.15),
-        Stage::AirOperator => (0.15, 0.55),
-        Stage::AirSweep => (0.55, 0.7),
-        Stage::AirFields => (0.7, 0.97),
-        Stage::FullModes => (0.97, 1.0),
+        Stage::BodyModes => (0.0, 0.35),
+        Stage::AirOperator => (0.35, 0.45),
+        Stage::AirSweep => (0.45, 0.8),
+        Stage::AirFields => (0.8, 0.99),
+        Stage::FullModes => (0.99, 1.0),
     };
     let mut last_stage = None;
     let asset = reduce_unless(
