@@ -501,13 +501,11 @@ impl AirSweep {
         T: std::ops::Sub<Output = T>,
     {
         let last = fs.len() - 1;
-        let (rows, cols) = (samples[0].nrows(), samples[0].ncols());
-        let clamped = |i: usize| Mat::from_fn(rows, cols, |r, c| samples[i][(r, c)]);
         if f <= fs[0] {
-            return clamped(0);
+            return samples[0].clone();
         }
         if f >= fs[last] {
-            return clamped(last);
+            return samples[last].clone();
         }
         let k = fs.partition_point(|&x| x <= f) - 1;
         let x = |i: usize| fs[i].ln();
@@ -524,13 +522,49 @@ impl AirSweep {
             -2.0 * t3 + 3.0 * t2,
             (t3 - t2) * h,
         );
-        Mat::from_fn(rows, cols, |r, c| {
-            let at = |i: usize| samples[i][(r, c)];
-            let m0 = (at(b0) - at(a0)) * s0;
-            let m1 = (at(b1) - at(a1)) * s1;
-            at(k) * h00 + m0 * h10 + at(k + 1) * h01 + m1 * h11
-        })
+        // The Hermite interpolant is a weighted sum of at most four samples.
+        let mut terms: Vec<(usize, f64)> = Vec::with_capacity(6);
+        for (i, w) in [
+            (k, h00),
+            (k + 1, h01),
+            (b0, h10 * s0),
+            (a0, -h10 * s0),
+            (b1, h11 * s1),
+            (a1, -h11 * s1),
+        ] {
+            match terms.iter_mut().find(|(j, _)| *j == i) {
+                Some(term) => term.1 += w,
+                None => terms.push((i, w)),
+            }
+        }
+        let mut out = samples[k].clone();
+        for c in 0..out.ncols() {
+            let sources: Vec<(&[T], f64)> = terms
+                .iter()
+                .map(|&(i, w)| (column(&samples[i], c), w))
+                .collect();
+            let to = out
+                .col_mut(c)
+                .try_as_col_major_mut()
+                .expect("an owned matrix is column-major")
+                .as_slice_mut();
+            for (r, value) in to.iter_mut().enumerate() {
+                let (first, w) = sources[0];
+                *value = sources[1..]
+                    .iter()
+                    .fold(first[r] * w, |sum, &(s, w)| sum + s[r] * w);
+            }
+        }
+        out
     }
+}
+
+/// Column `c` of an owned matrix, as a slice.
+fn column<T>(m: &Mat<T>, c: usize) -> &[T] {
+    m.col(c)
+        .try_as_col_major()
+        .expect("an owned matrix is column-major")
+        .as_slice()
 }
 
 /// One mode of the body in air.
@@ -593,14 +627,17 @@ fn dynamic_matrix(body: &BodyInAir, sweep: &AirSweep, f: f64) -> Mat<f64> {
 /// `D(ω) = Ω² − ω² − ω x` for the reactance `x = Im Z` at `f`.
 fn dynamic_of(body: &BodyInAir, x: &Mat<f64>, f: f64) -> Mat<f64> {
     let w = std::f64::consts::TAU * f;
-    Mat::from_fn(body.len(), body.len(), |a, b| {
-        let diagonal = if a == b {
-            body.omega[a] * body.omega[a] - w * w
-        } else {
-            0.0
-        };
-        diagonal - w * x[(a, b)]
-    })
+    let mut d = x.clone();
+    for c in 0..d.ncols() {
+        let to = d
+            .col_mut(c)
+            .try_as_col_major_mut()
+            .expect("an owned matrix is column-major")
+            .as_slice_mut();
+        to.iter_mut().for_each(|v| *v *= -w);
+        to[c] += body.omega[c] * body.omega[c] - w * w;
+    }
+    d
 }
 
 fn eigenvalues(m: &Mat<f64>, f: f64) -> Result<Vec<f64>, AirError> {
