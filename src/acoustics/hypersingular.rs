@@ -258,6 +258,7 @@ pub fn assemble_complex(space: &LinearSpace, k: c64) -> Mat<c64> {
     assemble_with(space, k)
 }
 
+/// Threads for `work` independent pieces: every core, at most one a piece.
 fn cores(work: usize) -> usize {
     std::thread::available_parallelism()
         .map_or(1, |p| p.get())
@@ -340,7 +341,8 @@ fn twins(ks: &[f64], centre: f64) -> Vec<Twins> {
     out
 }
 
-/// Rows of the triangle of pairs between a cancellation check and the next.
+/// Steps of the pass over the pairs (about equal in pairs), with a cancellation check and a
+/// progress report between each.
 const STEPS: usize = 16;
 
 /// [`assemble`] at each of `ks` (rad/m) in one pass over the pairs of triangles: each pair's
@@ -356,6 +358,9 @@ pub fn assemble_many(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Option<Vec<Mat<c64>>> {
     let n = space.dofs();
+    if ks.is_empty() {
+        return Some(Vec::new());
+    }
     let triangles = space.grid().triangles();
     let count = triangles.len();
     let dofs: Vec<[Option<usize>; 3]> = (0..count).map(|t| space.triangle_dofs(t)).collect();
@@ -504,5 +509,7 @@ mod tests {
             }
         }
         assert!(assemble_many(&space, &[1.0, 2.0], &|| true, &mut |_, _| {}).is_none());
+        let none = assemble_many(&space, &[], &|| false, &mut |_, _| {});
+        assert_eq!(none.map(|v| v.len()), Some(0));
     }
 }
