@@ -3,7 +3,7 @@
 //! `plugin::redesign::options`), and a second design on the same box with the first's BEM
 //! factorisations kept, as the plugin's thread keeps them. Seconds an iteration, so ten
 //! samples each:
-//! `cargo bench --bench reduce`. The paper mesh's stages, minutes with the air, are timed
+//! `cargo bench --bench reduce`. The paper mesh's stages, over a minute with the air, are timed
 //! once by `cargo run --release --example reduce_stages -- paper`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
