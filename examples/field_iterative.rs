@@ -1,18 +1,46 @@
 //! How well the sweep's factorisations would serve each mode's field solve: `W(k) μ = b` at
 //! the frequency midway (in log) between two of the sweep's 40, preconditioned by the LU of
-//! `W` at the nearer one. Preconditioned Richardson steps, `μ += LU⁻¹ (b − W μ)`, measure
-//! `I − W LU⁻¹`'s contraction: the steps to a relative residual of 1e-12 and the error
-//! against the direct LU, for every third interval, each with a mode that moves the surface.
-//! A Krylov method (GMRES) would take fewer steps and converge where Richardson does not.
+//! `W` at the nearer one, against the direct LU, for every third interval, each with a mode
+//! that moves the surface. Two solvers: preconditioned Richardson steps, `μ += LU⁻¹ (b − W
+//! μ)`, whose count measures `I − W LU⁻¹`'s contraction, and faer's BiCGSTAB with the LU as
+//! its right preconditioner; each to a relative residual of 1e-12.
 //! `cargo run --release --example field_iterative -- [coarse|paper]`
 
 use erhu::acoustics::{Air, BandOperator};
 use erhu::modal::air::{AirGrid, BodyInAir, log_spaced};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize};
-use faer::linalg::solvers::Solve;
-use faer::{Mat, c64};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::solvers::{PartialPivLu, ShapeCore, Solve};
+use faer::matrix_free::bicgstab::{BicgParams, bicgstab, bicgstab_scratch};
+use faer::matrix_free::{IdentityPrecond, InitialGuessStatus, LinOp, Precond};
+use faer::{Mat, MatMut, MatRef, Par, c64};
 use std::time::Instant;
+
+/// `W⁻¹` at the nearer sweep frequency, by its LU, as a preconditioner.
+#[derive(Debug)]
+struct Nearest(PartialPivLu<c64>);
+
+impl LinOp<c64> for Nearest {
+    fn apply_scratch(&self, _: usize, _: Par) -> StackReq {
+        StackReq::EMPTY
+    }
+    fn nrows(&self) -> usize {
+        self.0.nrows()
+    }
+    fn ncols(&self) -> usize {
+        self.0.ncols()
+    }
+    fn apply(&self, out: MatMut<'_, c64>, rhs: MatRef<'_, c64>, _: Par, _: &mut MemStack) {
+        { out }.copy_from(self.0.solve(rhs));
+    }
+    fn conj_apply(&self, out: MatMut<'_, c64>, rhs: MatRef<'_, c64>, _: Par, _: &mut MemStack) {
+        let conjugated = rhs.conjugate().to_owned();
+        { out }.copy_from(self.0.solve(&conjugated).conjugate());
+    }
+}
+
+impl Precond<c64> for Nearest {}
 
 fn main() {
     let size = match std::env::args().nth(1).as_deref() {
@@ -30,6 +58,7 @@ fn main() {
     )
     .expect("the body in air");
     let space = &body.space;
+    let n = space.dofs();
     let grid = space.grid();
     let op = BandOperator::new(
         space,
@@ -40,9 +69,9 @@ fn main() {
     .expect("the band's operator");
     // Each mode's normal-velocity load, as `ModalLoad` builds it.
     let load = |m: usize| {
-        let mut b = Mat::<c64>::zeros(space.dofs(), 1);
+        let mut b = Mat::<c64>::zeros(n, 1);
         for (t, tri) in grid.triangles().iter().enumerate() {
-            let vn = tri.nodes.map(|n| body.shapes[m][n].dot(&tri.normal));
+            let vn = tri.nodes.map(|node| body.shapes[m][node].dot(&tri.normal));
             for (i, d) in space.triangle_dofs(t).iter().enumerate() {
                 if let Some(d) = d {
                     b[(*d, 0)].re -= (vn[0] + vn[1] + vn[2] + vn[i]) * tri.area / 12.0;
@@ -56,40 +85,71 @@ fn main() {
     let moving: Vec<usize> = (0..body.len())
         .filter(|&m| loads[m].norm_l2() > 1e-3 * loudest)
         .collect();
-    println!(
-        "{} unknowns. f (Hz), the sweep's nearer f, Richardson steps, residual, error, s a step, s an LU",
-        space.dofs()
-    );
+    println!("{n} unknowns; the LU's time, then for each solver its steps, residual, error");
+    println!("f (Hz), nearer sweep f | LU (s) | Richardson | BiCGSTAB (s)");
     let sweep = log_spaced(80.0, 5000.0, 40);
     for (i, w) in sweep.windows(2).enumerate().step_by(3) {
         let f = (w[0] * w[1]).sqrt();
         let w_f = op.at(air.wavenumber(f)).expect("in the band");
         let t = Instant::now();
-        let direct_lu = w_f.partial_piv_lu();
+        let direct = w_f.partial_piv_lu();
         let lu_time = t.elapsed().as_secs_f64();
-        let nearest = op
-            .at(air.wavenumber(w[0]))
-            .expect("in the band")
-            .partial_piv_lu();
+        let nearest = Nearest(
+            op.at(air.wavenumber(w[0]))
+                .expect("in the band")
+                .partial_piv_lu(),
+        );
         let b = &loads[moving[(i * 7) % moving.len()]];
-        let direct = direct_lu.solve(b);
-        let mut mu = Mat::<c64>::zeros(space.dofs(), 1);
+        let exact = direct.solve(b);
+        let error = |x: &Mat<c64>| (x - &exact).norm_l2() / exact.norm_l2();
+        let mut mu = Mat::<c64>::zeros(n, 1);
         let (mut steps, mut residual) = (0, 1.0);
-        let t = Instant::now();
         while steps < 200 {
             let r = b - &w_f * &mu;
             residual = r.norm_l2() / b.norm_l2();
             if residual < 1e-12 || !residual.is_finite() || residual > 1e6 {
                 break;
             }
-            mu += nearest.solve(&r);
+            mu += nearest.0.solve(&r);
             steps += 1;
         }
-        let step_time = t.elapsed().as_secs_f64() / steps.max(1) as f64;
-        let error = (&mu - &direct).norm_l2() / direct.norm_l2();
+        // faer 0.24's `InitialGuessStatus::Zero` leaves the first residual uninitialised:
+        // start from an explicit zero instead.
+        let mut x = Mat::<c64>::zeros(n, 1);
+        let identity = IdentityPrecond { dim: n };
+        let params = BicgParams {
+            initial_guess: InitialGuessStatus::MaybeNonZero,
+            rel_tolerance: 1e-12,
+            max_iters: 200,
+            ..Default::default()
+        };
+        let scratch = bicgstab_scratch(&identity, &nearest, &w_f, 1, Par::Seq);
+        let t = Instant::now();
+        let info = bicgstab(
+            x.as_mut(),
+            &identity,
+            &nearest,
+            &w_f,
+            b.as_ref(),
+            params,
+            |_| {},
+            Par::Seq,
+            MemStack::new(&mut MemBuffer::new(scratch)),
+        );
+        let krylov_time = t.elapsed().as_secs_f64();
+        let krylov = match info {
+            Ok(info) => format!(
+                "{:3} {:.1e} {:.1e} ({krylov_time:.4})",
+                info.iter_count,
+                info.rel_residual,
+                error(&x)
+            ),
+            Err(e) => format!("failed: {e:?}"),
+        };
         println!(
-            "{f:8.1} {:8.1} {steps:4} {residual:8.1e} {error:8.1e} {step_time:.4} {lu_time:.4}",
-            w[0]
+            "{f:8.1} {:8.1} | {lu_time:.4} | {steps:3} {residual:.1e} {:.1e} | {krylov}",
+            w[0],
+            error(&mu)
         );
     }
 }
