@@ -6,7 +6,7 @@
 //! its right preconditioner; each to a relative residual of 1e-12.
 //! `cargo run --release --example field_iterative -- [coarse|paper]`
 
-use erhu::acoustics::{Air, BandOperator};
+use erhu::acoustics::{Air, BandOperator, velocity_loads};
 use erhu::modal::air::{AirGrid, BodyInAir, log_spaced};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize};
@@ -59,7 +59,6 @@ fn main() {
     .expect("the body in air");
     let space = &body.space;
     let n = space.dofs();
-    let grid = space.grid();
     let op = BandOperator::new(
         space,
         [0.0, air.wavenumber(5000.0)],
@@ -67,20 +66,10 @@ fn main() {
         &mut |_, _| {},
     )
     .expect("the band's operator");
-    // Each mode's normal-velocity load, as `ModalLoad` builds it.
-    let load = |m: usize| {
-        let mut b = Mat::<c64>::zeros(n, 1);
-        for (t, tri) in grid.triangles().iter().enumerate() {
-            let vn = tri.nodes.map(|node| body.shapes[m][node].dot(&tri.normal));
-            for (i, d) in space.triangle_dofs(t).iter().enumerate() {
-                if let Some(d) = d {
-                    b[(*d, 0)].re -= (vn[0] + vn[1] + vn[2] + vn[i]) * tri.area / 12.0;
-                }
-            }
-        }
-        b
-    };
-    let loads: Vec<Mat<c64>> = (0..body.len()).map(load).collect();
+    let all = velocity_loads(space, &body.shapes).expect("the modes' loads");
+    let loads: Vec<Mat<c64>> = (0..body.len())
+        .map(|m| all.subcols(m, 1).to_owned())
+        .collect();
     let loudest = loads.iter().map(|b| b.norm_l2()).fold(0.0, f64::max);
     let moving: Vec<usize> = (0..body.len())
         .filter(|&m| loads[m].norm_l2() > 1e-3 * loudest)

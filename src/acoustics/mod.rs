@@ -27,7 +27,7 @@ pub mod tube;
 pub use air::Air;
 pub use band::{BandError, BandOperator};
 pub use grid::{Grid, GridError, Triangle};
-pub use modal_load::{ModalLoad, NodalShapes};
+pub use modal_load::{ModalLoad, NodalShapes, velocity_loads};
 pub use node_map::{NodeMap, OffSurface};
 pub use radiation::{Jump, Radiation, RadiationError};
 pub use space::LinearSpace;

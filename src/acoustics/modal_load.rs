@@ -10,6 +10,7 @@
 
 use super::double_layer;
 use super::radiation::{Radiation, RadiationError};
+use super::space::LinearSpace;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, c64};
 use nalgebra::Vector3;
@@ -17,6 +18,34 @@ use nalgebra::Vector3;
 /// Modal velocity shapes on a grid: `shapes[m][node]`, the velocity of each grid node per
 /// unit modal velocity of mode `m` (m/s per m/s). Nodes off the structure are zero.
 pub type NodalShapes = [Vec<Vector3<f64>>];
+
+/// `B`: column `m` is mode `m`'s normal-velocity load `−(ψ_i, φ_m·n)` on the free nodes.
+pub fn velocity_loads(
+    space: &LinearSpace,
+    shapes: &NodalShapes,
+) -> Result<Mat<c64>, RadiationError> {
+    let grid = space.grid();
+    let mut b = Mat::<c64>::zeros(space.dofs(), shapes.len());
+    for (m, shape) in shapes.iter().enumerate() {
+        if shape.len() != grid.node_count() {
+            return Err(RadiationError::VelocityCount {
+                got: shape.len(),
+                nodes: grid.node_count(),
+            });
+        }
+        for (t, tri) in grid.triangles().iter().enumerate() {
+            let vn = tri.nodes.map(|n| shape[n].dot(&tri.normal));
+            for (i, d) in space.triangle_dofs(t).iter().enumerate() {
+                if let Some(d) = d {
+                    // ∫ λ_i λ_m = A (1 + δ_im) / 12.
+                    let sum = vn[0] + vn[1] + vn[2] + vn[i];
+                    b[(*d, m)].re -= sum * tri.area / 12.0;
+                }
+            }
+        }
+    }
+    Ok(b)
+}
 
 /// The air's load on the modes and their pressure at receivers, at one frequency.
 #[derive(Clone, Debug)]
@@ -47,27 +76,8 @@ impl ModalLoad {
         density: f64,
     ) -> Result<(Self, Mat<c64>), RadiationError> {
         let space = bem.space();
-        let grid = space.grid();
         let modes = shapes.len();
-        let mut b = Mat::<c64>::zeros(space.dofs(), modes);
-        for (m, shape) in shapes.iter().enumerate() {
-            if shape.len() != grid.node_count() {
-                return Err(RadiationError::VelocityCount {
-                    got: shape.len(),
-                    nodes: grid.node_count(),
-                });
-            }
-            for (t, tri) in grid.triangles().iter().enumerate() {
-                let vn = tri.nodes.map(|n| shape[n].dot(&tri.normal));
-                for (i, d) in space.triangle_dofs(t).iter().enumerate() {
-                    if let Some(d) = d {
-                        // ∫ λ_i λ_m = A (1 + δ_im) / 12.
-                        let sum = vn[0] + vn[1] + vn[2] + vn[i];
-                        b[(*d, m)].re -= sum * tri.area / 12.0;
-                    }
-                }
-            }
-        }
+        let b = velocity_loads(space, shapes)?;
         let x = bem.lu().solve(&b);
         if !x
             .col_iter()
