@@ -11,7 +11,6 @@
 use super::double_layer;
 use super::radiation::{Radiation, RadiationError};
 use super::space::LinearSpace;
-use faer::linalg::solvers::Solve;
 use faer::{Mat, c64};
 use nalgebra::Vector3;
 
@@ -78,7 +77,7 @@ impl ModalLoad {
         let space = bem.space();
         let modes = shapes.len();
         let b = velocity_loads(space, shapes)?;
-        let x = bem.lu().solve(&b);
+        let x = bem.solve_columns(&b);
         if !x
             .col_iter()
             .all(|c| c.iter().all(|v| v.re.is_finite() && v.im.is_finite()))

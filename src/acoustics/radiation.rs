@@ -12,8 +12,11 @@ use super::double_layer;
 use super::hypersingular;
 use super::quadrature::TriangleRule;
 use super::space::LinearSpace;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::solvers::{PartialPivLu, ShapeCore, Solve};
-use faer::{Mat, c64};
+use faer::matrix_free::bicgstab::{BicgParams, bicgstab, bicgstab_scratch};
+use faer::matrix_free::{IdentityPrecond, InitialGuessStatus, LinOp, Precond};
+use faer::{Mat, MatMut, MatRef, Par, c64};
 use nalgebra::Vector3;
 use std::sync::Arc;
 
@@ -44,13 +47,56 @@ pub enum RadiationError {
 #[derive(Clone, Debug)]
 pub struct Jump(pub Vec<c64>);
 
-/// One frequency's factorised BEM system.
+/// A shared factorisation of `W(k)`.
+pub type Factor = Arc<PartialPivLu<c64>>;
+
+/// How a frequency's BEM system is solved.
+enum Solver {
+    /// By the LU of its own `W(k)`.
+    Own(Factor),
+    /// By BiCGSTAB on `W(k)`, right-preconditioned by the LU of `W` at a nearby frequency
+    /// (a few steps where a factorisation costs hundreds: `examples/field_iterative.rs`).
+    Nearby { matrix: Mat<c64>, nearby: Factor },
+}
+
+/// Relative residual the iterative solve stops at: its error against the LU's is then a
+/// few times 1e-12 (measured), far below what any use of the jump resolves.
+const ITERATIVE_TOLERANCE: f64 = 1e-12;
+/// Steps after which it gives up for a factorisation of its own (it takes 2-11).
+const ITERATIVE_STEPS: usize = 100;
+
+/// `W⁻¹` at a nearby frequency, as the iterative solve's preconditioner.
+#[derive(Debug)]
+struct Preconditioner<'f>(&'f PartialPivLu<c64>);
+
+impl LinOp<c64> for Preconditioner<'_> {
+    fn apply_scratch(&self, _: usize, _: Par) -> StackReq {
+        StackReq::EMPTY
+    }
+    fn nrows(&self) -> usize {
+        self.0.nrows()
+    }
+    fn ncols(&self) -> usize {
+        self.0.ncols()
+    }
+    fn apply(&self, out: MatMut<'_, c64>, rhs: MatRef<'_, c64>, _: Par, _: &mut MemStack) {
+        { out }.copy_from(self.0.solve(rhs));
+    }
+    fn conj_apply(&self, out: MatMut<'_, c64>, rhs: MatRef<'_, c64>, _: Par, _: &mut MemStack) {
+        let conjugated = rhs.conjugate().to_owned();
+        { out }.copy_from(self.0.solve(&conjugated).conjugate());
+    }
+}
+
+impl Precond<c64> for Preconditioner<'_> {}
+
+/// One frequency's BEM system, ready to solve.
 pub struct Radiation<'a> {
     space: &'a LinearSpace,
     air: Air,
     frequency: f64,
     k: f64,
-    lu: Arc<PartialPivLu<c64>>,
+    solver: Solver,
 }
 
 impl<'a> Radiation<'a> {
@@ -69,7 +115,7 @@ impl<'a> Radiation<'a> {
             air,
             frequency,
             k,
-            lu,
+            solver: Solver::Own(lu),
         })
     }
 
@@ -112,13 +158,85 @@ impl<'a> Radiation<'a> {
             air,
             frequency,
             k: air.wavenumber(frequency),
-            lu,
+            solver: Solver::Own(lu),
         })
     }
 
-    /// The factorised `W(k)`, to be shared.
-    pub fn factor(&self) -> Arc<PartialPivLu<c64>> {
-        self.lu.clone()
+    /// The problem at `frequency` on `space` with `W(k)` interpolated from `operator` and
+    /// solved iteratively, preconditioned by `nearby`, the factorisation of `W` at a nearby
+    /// frequency (one a sweep kept): no factorisation of its own unless the iteration fails.
+    pub fn nearby(
+        space: &'a LinearSpace,
+        air: Air,
+        frequency: f64,
+        operator: &BandOperator,
+        nearby: Factor,
+    ) -> Result<Self, RadiationError> {
+        if !(frequency.is_finite() && frequency > 0.0) {
+            return Err(RadiationError::Frequency(frequency));
+        }
+        if nearby.nrows() != space.dofs() {
+            return Err(RadiationError::FactorSize {
+                got: nearby.nrows(),
+                want: space.dofs(),
+            });
+        }
+        let k = air.wavenumber(frequency);
+        let matrix = operator.at(k)?;
+        Ok(Self {
+            space,
+            air,
+            frequency,
+            k,
+            solver: Solver::Nearby { matrix, nearby },
+        })
+    }
+
+    /// The factorisation of `W(k)`, to be shared; none for a system solved iteratively.
+    pub fn factor(&self) -> Option<Factor> {
+        match &self.solver {
+            Solver::Own(lu) => Some(lu.clone()),
+            Solver::Nearby { .. } => None,
+        }
+    }
+
+    /// `W(k)⁻¹ rhs`, column by column.
+    pub fn solve_columns(&self, rhs: &Mat<c64>) -> Mat<c64> {
+        match &self.solver {
+            Solver::Own(lu) => lu.solve(rhs),
+            Solver::Nearby { matrix, nearby } => {
+                let n = matrix.nrows();
+                // faer 0.24 leaves the first residual uninitialised when told the initial
+                // guess is zero: it starts from an explicit zero instead.
+                let mut x = Mat::<c64>::zeros(n, rhs.ncols());
+                let preconditioner = Preconditioner(nearby);
+                let identity = IdentityPrecond { dim: n };
+                let params = BicgParams {
+                    initial_guess: InitialGuessStatus::MaybeNonZero,
+                    rel_tolerance: ITERATIVE_TOLERANCE,
+                    max_iters: ITERATIVE_STEPS,
+                    ..Default::default()
+                };
+                let scratch =
+                    bicgstab_scratch(&identity, &preconditioner, matrix, rhs.ncols(), Par::Seq);
+                let solved = bicgstab(
+                    x.as_mut(),
+                    &identity,
+                    &preconditioner,
+                    matrix,
+                    rhs.as_ref(),
+                    params,
+                    |_| {},
+                    Par::Seq,
+                    MemStack::new(&mut MemBuffer::new(scratch)),
+                );
+                match solved {
+                    Ok(_) => x,
+                    // Not reached in any band measured; a factorisation of its own then.
+                    Err(_) => matrix.partial_piv_lu().solve(rhs),
+                }
+            }
+        }
     }
 
     pub fn wavenumber(&self) -> f64 {
@@ -139,7 +257,7 @@ impl<'a> Radiation<'a> {
 
     /// Solves `W μ = −(ψ_i, v_n)` for each right-hand side column.
     fn solve(&self, rhs: Mat<c64>) -> Result<Vec<Jump>, RadiationError> {
-        let x = self.lu.solve(&rhs);
+        let x = self.solve_columns(&rhs);
         let mut out = Vec::with_capacity(x.ncols());
         for c in 0..x.ncols() {
             let col: Vec<c64> = (0..x.nrows()).map(|r| x[(r, c)]).collect();
@@ -184,11 +302,6 @@ impl<'a> Radiation<'a> {
         let e = double_layer::row(self.space, self.k, source);
         let rhs = Mat::<c64>::from_fn(e.len(), 1, |r, _| e[r]);
         Ok(self.solve(rhs)?.remove(0))
-    }
-
-    /// The factorised `W(k)`.
-    pub fn lu(&self) -> &PartialPivLu<c64> {
-        &self.lu
     }
 
     /// An error unless `x` is a finite point off the surface.
@@ -239,5 +352,48 @@ impl<'a> Radiation<'a> {
     pub fn force_along(&self, jump: &Jump, direction: Vector3<f64>) -> c64 {
         self.integrate(jump, |_, n| n.dot(&direction))
             * c64::new(0.0, self.omega() * self.air.density)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::acoustics::shapes;
+
+    #[test]
+    fn a_nearby_factorisation_preconditions_the_solve_to_the_direct_jump() {
+        let air = Air::default();
+        for grid in [
+            shapes::disk(0.08, 3).unwrap(),
+            shapes::sphere(0.07, 2).unwrap(),
+        ] {
+            let space = LinearSpace::new(grid);
+            let band = [0.0, air.wavenumber(3000.0)];
+            let op = BandOperator::new(&space, band, &|| false, &mut |_, _| {}).unwrap();
+            let velocity =
+                |x: Vector3<f64>, n: Vector3<f64>| c64::new(n.z * (1.0 + 3.0 * x.x), 0.0);
+            // A tenth apart, as the sweep's frequencies are at most.
+            for (kept, asked) in [(1000.0, 1100.0), (2600.0, 2470.0)] {
+                let nearby = Radiation::interpolated(&space, air, kept, &op).unwrap();
+                let direct = Radiation::interpolated(&space, air, asked, &op).unwrap();
+                let iterative =
+                    Radiation::nearby(&space, air, asked, &op, nearby.factor().unwrap()).unwrap();
+                assert!(iterative.factor().is_none());
+                let (a, b) = (
+                    direct.jump_for_normal_velocity(velocity).unwrap().0,
+                    iterative.jump_for_normal_velocity(velocity).unwrap().0,
+                );
+                let norm = a.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
+                let diff = a
+                    .iter()
+                    .zip(&b)
+                    .map(|(x, y)| (x - y).norm_sqr())
+                    .sum::<f64>()
+                    .sqrt();
+                // The iteration's tolerance, 1e-12 of the residual, times the system's
+                // condition (measured errors up to 4e-12 on the erhu's surface).
+                assert!(diff < 1e-9 * norm, "{asked} Hz: {:e}", diff / norm);
+            }
+        }
     }
 }

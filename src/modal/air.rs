@@ -219,7 +219,7 @@ impl BodyInAir {
     ) -> Result<(ModalLoad, Option<Factor>), AirError> {
         let (bem, kept) = cache.factorised(&self.space, self.air, frequency)?;
         let load = ModalLoad::new(&bem, &self.shapes, &[], self.air.density)?;
-        Ok((load, (!kept).then(|| bem.factor())))
+        Ok((load, if kept { None } else { bem.factor() }))
     }
 
     /// The skin-normal velocity at the receiving point for modal velocities `u`.
@@ -366,6 +366,32 @@ impl SweepCache {
             frequency,
             self.operator(air, frequency)?,
         )?)
+    }
+
+    /// The BEM at `frequency` (a mode's own), solved iteratively with the held
+    /// factorisation nearest in frequency as its preconditioner, or factorised for this once
+    /// when none is held.
+    pub fn nearby<'s>(
+        &self,
+        space: &'s LinearSpace,
+        air: Air,
+        frequency: f64,
+    ) -> Result<Radiation<'s>, AirError> {
+        let distance = |f: f64| (f / frequency).ln().abs();
+        let nearest = self
+            .factors
+            .iter()
+            .min_by(|a, b| distance(a.0).total_cmp(&distance(b.0)));
+        match nearest {
+            Some((_, lu)) => Ok(Radiation::nearby(
+                space,
+                air,
+                frequency,
+                self.operator(air, frequency)?,
+                lu.clone(),
+            )?),
+            None => self.once(space, air, frequency),
+        }
     }
 
     /// Factorisations served from the cache so far (each an interpolation and a

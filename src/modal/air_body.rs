@@ -489,7 +489,7 @@ fn field_of(
         .iter()
         .map(|p| centre + Vector3::from(*p))
         .collect();
-    let bem = cache.once(&in_air.space, opts.air, frequency)?;
+    let bem = cache.nearby(&in_air.space, opts.air, frequency)?;
     let (load, jumps) = ModalLoad::with_jumps(
         &bem,
         std::slice::from_ref(velocity),
