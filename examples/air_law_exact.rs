@@ -266,56 +266,51 @@ fn main() {
             )
         })
         .collect();
+    // The compact sources plus the corrections of the modes from `lowest` to 6 kHz, each
+    // `Δ_k` shaped in frequency by `shape(k, ω)`, the whole by `whole(f)`.
+    let corrected = |fi: usize,
+                     lowest: f64,
+                     shape: &dyn Fn(usize, f64) -> c64,
+                     whole: &dyn Fn(f64) -> c64|
+     -> c64 {
+        let f = data.freqs[fi];
+        let w = TAU * f;
+        let k_air = w / air.sound_speed;
+        let prop = c64::new((k_air * r_mic).cos(), -(k_air * r_mic).sin());
+        let correction: c64 = (0..n)
+            .filter(|&k| data.omega[k] >= TAU * lowest && data.omega[k] <= TAU * 6000.0)
+            .map(|k| shape(k, w) * prop * velocity(k, f))
+            .sum();
+        compact(fi, false) + whole(f) * correction
+    };
+    let flat = |_: f64| c64::new(1.0, 0.0);
     for lowest in [0.0, 800.0, 1500.0] {
         for power in [0i32, 1, 2] {
+            // d = (jω)^p (C + jωD), C + jω_k D = Δ/(jω_k)^p.
+            let shaped = |k: usize, w: f64| {
+                let o = data.omega[k];
+                let target = deltas[k] / c64::new(0.0, o).powi(power);
+                let (cc, dd) = (target.re, target.im / o);
+                c64::new(0.0, w).powi(power) * c64::new(cc, w * dd)
+            };
             let label = format!("compact + own (jω)^{power}, above {lowest:.0}:");
             println!(
                 "{label:>30}|{}",
-                per_band(&|fi| {
-                    let f = data.freqs[fi];
-                    let w = TAU * f;
-                    let k_air = w / air.sound_speed;
-                    let prop = c64::new((k_air * r_mic).cos(), -(k_air * r_mic).sin());
-                    compact(fi, false)
-                        + (0..n)
-                            .filter(|&k| {
-                                data.omega[k] >= TAU * lowest && data.omega[k] <= TAU * 6000.0
-                            })
-                            .map(|k| {
-                                let o = data.omega[k];
-                                // d = (jω)^p (C + jωD), C + jω_k D = Δ/(jω_k)^p.
-                                let jo = c64::new(0.0, o).powi(power);
-                                let target = deltas[k] / jo;
-                                let (cc, dd) = (target.re, target.im / o);
-                                c64::new(0.0, w).powi(power)
-                                    * c64::new(cc, w * dd)
-                                    * prop
-                                    * velocity(k, f)
-                            })
-                            .sum::<c64>()
-                })
+                per_band(&|fi| corrected(fi, lowest, &shaped, &flat))
             );
         }
     }
     // The flat correction through a second-order high-pass (Butterworth) at the lowest
     // corrected mode's frequency, so that it does not leak below the modes it corrects.
     for lowest in [800.0, 1000.0, 1300.0] {
+        let high_pass = |f: f64| {
+            let s = c64::new(0.0, f / lowest);
+            s * s / (s * s + s * std::f64::consts::SQRT_2 + 1.0)
+        };
         let label = format!("compact + own, high-passed at {lowest:.0}:");
         println!(
             "{label:>30}|{}",
-            per_band(&|fi| {
-                let f = data.freqs[fi];
-                let w = TAU * f;
-                let k_air = w / air.sound_speed;
-                let prop = c64::new((k_air * r_mic).cos(), -(k_air * r_mic).sin());
-                let s = c64::new(0.0, f / lowest);
-                let high_pass = s * s / (s * s + s * std::f64::consts::SQRT_2 + 1.0);
-                let correction: c64 = (0..n)
-                    .filter(|&k| data.omega[k] >= TAU * lowest && data.omega[k] <= TAU * 6000.0)
-                    .map(|k| deltas[k] * prop * velocity(k, f))
-                    .sum();
-                compact(fi, false) + high_pass * correction
-            })
+            per_band(&|fi| corrected(fi, lowest, &|k, _| deltas[k], &high_pass))
         );
     }
     let header: String = bands.iter().map(|c| format!(" {c:4.0}")).collect();

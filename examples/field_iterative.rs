@@ -6,41 +6,16 @@
 //! its right preconditioner; each to a relative residual of 1e-12.
 //! `cargo run --release --example field_iterative -- [coarse|paper]`
 
-use erhu::acoustics::{Air, BandOperator, velocity_loads};
+use erhu::acoustics::{Air, BandOperator, NearbyPreconditioner, velocity_loads};
 use erhu::modal::air::{AirGrid, BodyInAir, log_spaced};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize};
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::solvers::{PartialPivLu, ShapeCore, Solve};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::solvers::Solve;
 use faer::matrix_free::bicgstab::{BicgParams, bicgstab, bicgstab_scratch};
-use faer::matrix_free::{IdentityPrecond, InitialGuessStatus, LinOp, Precond};
-use faer::{Mat, MatMut, MatRef, Par, c64};
+use faer::matrix_free::{IdentityPrecond, InitialGuessStatus};
+use faer::{Mat, Par, c64};
 use std::time::Instant;
-
-/// `W⁻¹` at the nearer sweep frequency, by its LU, as a preconditioner.
-#[derive(Debug)]
-struct Nearest(PartialPivLu<c64>);
-
-impl LinOp<c64> for Nearest {
-    fn apply_scratch(&self, _: usize, _: Par) -> StackReq {
-        StackReq::EMPTY
-    }
-    fn nrows(&self) -> usize {
-        self.0.nrows()
-    }
-    fn ncols(&self) -> usize {
-        self.0.ncols()
-    }
-    fn apply(&self, out: MatMut<'_, c64>, rhs: MatRef<'_, c64>, _: Par, _: &mut MemStack) {
-        { out }.copy_from(self.0.solve(rhs));
-    }
-    fn conj_apply(&self, out: MatMut<'_, c64>, rhs: MatRef<'_, c64>, _: Par, _: &mut MemStack) {
-        let conjugated = rhs.conjugate().to_owned();
-        { out }.copy_from(self.0.solve(&conjugated).conjugate());
-    }
-}
-
-impl Precond<c64> for Nearest {}
 
 fn main() {
     let size = match std::env::args().nth(1).as_deref() {
@@ -83,11 +58,11 @@ fn main() {
         let t = Instant::now();
         let direct = w_f.partial_piv_lu();
         let lu_time = t.elapsed().as_secs_f64();
-        let nearest = Nearest(
-            op.at(air.wavenumber(w[0]))
-                .expect("in the band")
-                .partial_piv_lu(),
-        );
+        let nearest_lu = op
+            .at(air.wavenumber(w[0]))
+            .expect("in the band")
+            .partial_piv_lu();
+        let nearest = NearbyPreconditioner(&nearest_lu);
         let b = &loads[moving[(i * 7) % moving.len()]];
         let exact = direct.solve(b);
         let error = |x: &Mat<c64>| (x - &exact).norm_l2() / exact.norm_l2();
@@ -99,7 +74,7 @@ fn main() {
             if residual < 1e-12 || !residual.is_finite() || residual > 1e6 {
                 break;
             }
-            mu += nearest.0.solve(&r);
+            mu += nearest_lu.solve(&r);
             steps += 1;
         }
         // faer 0.24's `InitialGuessStatus::Zero` leaves the first residual uninitialised:

@@ -379,21 +379,20 @@ pub fn assemble_many(
             groups.clone()
         }
     };
+    // Two matrices a pair of twins (the second empty for a wavenumber without one).
     let mut parts: Vec<(Vec<Twins>, Vec<Mat<c64>>)> = (0..threads)
         .map(|w| {
             let g = mine(w);
-            let mats = (0..g.len() * 2).map(|_| Mat::zeros(0, 0)).collect();
+            let mats = g
+                .iter()
+                .flat_map(|pair| {
+                    let minus = if pair.minus.is_some() { n } else { 0 };
+                    [Mat::zeros(n, n), Mat::zeros(minus, minus)]
+                })
+                .collect();
             (g, mats)
         })
         .collect();
-    for (g, mats) in &mut parts {
-        for (t, pair) in g.iter().enumerate() {
-            mats[2 * t] = Mat::zeros(n, n);
-            if pair.minus.is_some() {
-                mats[2 * t + 1] = Mat::zeros(n, n);
-            }
-        }
-    }
     // Steps of about equal numbers of pairs: row a holds count − a of them.
     let total_pairs = count * (count + 1) / 2;
     let mut bounds = vec![0];

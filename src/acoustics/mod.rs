@@ -29,6 +29,6 @@ pub use band::{BandError, BandOperator};
 pub use grid::{Grid, GridError, Triangle};
 pub use modal_load::{ModalLoad, NodalShapes, velocity_loads};
 pub use node_map::{NodeMap, OffSurface};
-pub use radiation::{Jump, Radiation, RadiationError};
+pub use radiation::{Jump, NearbyPreconditioner, Radiation, RadiationError};
 pub use space::LinearSpace;
 pub use tube::{OpenTube, Resonance, Resonances};

@@ -65,11 +65,11 @@ const ITERATIVE_TOLERANCE: f64 = 1e-12;
 /// Steps after which it gives up for a factorisation of its own (it takes 2-11).
 const ITERATIVE_STEPS: usize = 100;
 
-/// `W⁻¹` at a nearby frequency, as the iterative solve's preconditioner.
+/// `W⁻¹` at a nearby frequency, by its LU: the iterative solve's preconditioner.
 #[derive(Debug)]
-struct Preconditioner<'f>(&'f PartialPivLu<c64>);
+pub struct NearbyPreconditioner<'f>(pub &'f PartialPivLu<c64>);
 
-impl LinOp<c64> for Preconditioner<'_> {
+impl LinOp<c64> for NearbyPreconditioner<'_> {
     fn apply_scratch(&self, _: usize, _: Par) -> StackReq {
         StackReq::EMPTY
     }
@@ -88,7 +88,25 @@ impl LinOp<c64> for Preconditioner<'_> {
     }
 }
 
-impl Precond<c64> for Preconditioner<'_> {}
+impl Precond<c64> for NearbyPreconditioner<'_> {}
+
+/// An error unless `frequency` is one and `factor` was made for `space`'s unknowns.
+fn check_factor(
+    space: &LinearSpace,
+    frequency: f64,
+    factor: &PartialPivLu<c64>,
+) -> Result<(), RadiationError> {
+    if !(frequency.is_finite() && frequency > 0.0) {
+        return Err(RadiationError::Frequency(frequency));
+    }
+    if factor.nrows() != space.dofs() {
+        return Err(RadiationError::FactorSize {
+            got: factor.nrows(),
+            want: space.dofs(),
+        });
+    }
+    Ok(())
+}
 
 /// One frequency's BEM system, ready to solve.
 pub struct Radiation<'a> {
@@ -144,15 +162,7 @@ impl<'a> Radiation<'a> {
         frequency: f64,
         lu: Arc<PartialPivLu<c64>>,
     ) -> Result<Self, RadiationError> {
-        if !(frequency.is_finite() && frequency > 0.0) {
-            return Err(RadiationError::Frequency(frequency));
-        }
-        if lu.nrows() != space.dofs() {
-            return Err(RadiationError::FactorSize {
-                got: lu.nrows(),
-                want: space.dofs(),
-            });
-        }
+        check_factor(space, frequency, &lu)?;
         Ok(Self {
             space,
             air,
@@ -172,15 +182,7 @@ impl<'a> Radiation<'a> {
         operator: &BandOperator,
         nearby: Factor,
     ) -> Result<Self, RadiationError> {
-        if !(frequency.is_finite() && frequency > 0.0) {
-            return Err(RadiationError::Frequency(frequency));
-        }
-        if nearby.nrows() != space.dofs() {
-            return Err(RadiationError::FactorSize {
-                got: nearby.nrows(),
-                want: space.dofs(),
-            });
-        }
+        check_factor(space, frequency, &nearby)?;
         let k = air.wavenumber(frequency);
         let matrix = operator.at(k)?;
         Ok(Self {
@@ -209,7 +211,7 @@ impl<'a> Radiation<'a> {
                 // faer 0.24 leaves the first residual uninitialised when told the initial
                 // guess is zero: it starts from an explicit zero instead.
                 let mut x = Mat::<c64>::zeros(n, rhs.ncols());
-                let preconditioner = Preconditioner(nearby);
+                let preconditioner = NearbyPreconditioner(nearby);
                 let identity = IdentityPrecond { dim: n };
                 let params = BicgParams {
                     initial_guess: InitialGuessStatus::MaybeNonZero,

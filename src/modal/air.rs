@@ -697,8 +697,8 @@ impl Condensation {
         } else {
             n
         };
+        let d = dynamic_matrix(body, sweep, top);
         while kept < n {
-            let d = dynamic_matrix(body, sweep, top);
             let rest = d.submatrix(kept, kept, n - kept, n - kept);
             if rest.llt(Side::Lower).is_ok() {
                 break;
@@ -716,7 +716,11 @@ impl Condensation {
         sweep: &AirSweep,
         f: f64,
     ) -> Result<(Mat<f64>, Option<Mat<f64>>), AirError> {
-        let d = dynamic_matrix(body, sweep, f);
+        self.of(dynamic_matrix(body, sweep, f), f)
+    }
+
+    /// [`Condensation::at`] from `D` at `f`.
+    fn of(&self, d: Mat<f64>, f: f64) -> Result<(Mat<f64>, Option<Mat<f64>>), AirError> {
         let (n, k) = (d.nrows(), self.kept);
         if k == n {
             return Ok((d, None));
@@ -866,8 +870,8 @@ fn mode_at(
     j: usize,
 ) -> Result<Option<AirMode>, AirError> {
     let z = sweep.at(f);
-    let (_, mass) = loaded(body, sweep, f);
-    let (complement, lift) = condensed.at(body, sweep, f)?;
+    let (d, mass) = loaded(body, sweep, f);
+    let (complement, lift) = condensed.of(d, f)?;
     let (_, vectors) =
         symmetric_eigen(complement.as_ref()).map_err(|_| AirError::Decomposition(f))?;
     let n = body.len();
