@@ -490,10 +490,10 @@ fn a_sweep_cache_is_reused_on_the_same_box_and_only_there() {
 }
 
 /// The band's operator gives the air's load a direct assembly gives, between its points and
-/// across the tube's resonance, with microphones: the interpolant is exact to the rounding
-/// of its sums (4e-16 on the matrix itself), and a solve near a resonance of the air
-/// multiplies that by the system's condition (measured: 3e-14 at the tube's 561 Hz, 1e-15
-/// elsewhere): 1e-11 is that rounding with room.
+/// across the tube's resonance, with microphones. Its samples' tail holds the interpolant to
+/// 1e-10 of `W` or less (measured 6e-12 at these frequencies), and a solve multiplies that
+/// by the system's condition, up to 1e3 near a resonance of the air: 1e-7 (measured 2.3e-9
+/// at the tube's 561 Hz, 7e-11 or less elsewhere), three decades under the BEM's own error.
 #[test]
 fn the_band_operator_gives_the_load_a_direct_assembly_gives() {
     use erhu::modal::air::SweepCache;
@@ -520,7 +520,7 @@ fn the_band_operator_gives_the_load_a_direct_assembly_gives() {
         let z = relative(&direct.impedance, &interpolated.impedance);
         let p = relative(&direct.pressure, &interpolated.pressure);
         println!("{f} Hz: load {z:.1e}, pressure {p:.1e}");
-        assert!(z < 1e-11 && p < 1e-11, "{f} Hz: load {z:e}, pressure {p:e}");
+        assert!(z < 1e-7 && p < 1e-7, "{f} Hz: load {z:e}, pressure {p:e}");
     }
     assert!(body.load_from(&cache, 5100.0, &mics).is_err());
 }

@@ -19,19 +19,25 @@ use super::kernel::phases;
 use super::space::LinearSpace;
 use faer::{Mat, c64};
 
-/// Relative size of the first Chebyshev coefficient left out: far below the solve's own
-/// rounding once the system's condition (up to 1e3 near the air's resonances) multiplies it.
-const TOLERANCE: f64 = 1e-13;
+/// Size the estimate [`points_needed`] asks of the first Chebyshev coefficient it leaves
+/// out. The estimate takes the patches' typical spread for every entry's, and lands at a
+/// count whose measured error is about 1e5 times smaller than this (on the erhu's coarse
+/// surface, 0-5 kHz: 12 points, 6e-12 against a direct assembly); the samples' tail
+/// ([`TAIL`]) is what checks the count.
+const TOLERANCE: f64 = 1e-6;
 
 /// How far past its ends (relative to the top) a wavenumber still counts as in the band: a
 /// frequency computed another way (a sweep's last point, `lo·(hi/lo)^1`) lands a few
 /// rounding errors off the end.
 const ENDS_SLACK: f64 = 1e-9;
 
-/// Largest relative size of the last two Chebyshev coefficients of the samples: the
-/// interpolant's error is about the first coefficient it leaves out, which falls a hundred
-/// times or more from one point to the next at this size.
-pub const TAIL: f64 = 1e-12;
+/// Largest relative size of the last two Chebyshev coefficients of the samples. The
+/// interpolant's error is about the first coefficient it leaves out, which at this size
+/// falls a hundred times or more from one point to the next: 1e-10 or less of `W`. The
+/// solves multiply it by the system's condition (up to 1e3 near the air's resonances), to
+/// 1e-7 of a load or a field, where the BEM's own discretisation error on these meshes is
+/// 1e-4 or more (second order in the element size: 0.09% on the pulsating shell).
+pub const TAIL: f64 = 1e-8;
 
 /// Points added when the tail is too large, and the most a band may take.
 const MORE_POINTS: usize = 4;
@@ -303,8 +309,8 @@ mod tests {
         assert!(narrow < wide, "{narrow} against {wide}");
         assert_eq!(points_needed(f64::INFINITY, 0.1), MAX_POINTS);
         assert_eq!(points_needed(1e6, 0.1), MAX_POINTS);
-        // hs/2 = 2: the tail falls below 1e-13 from the 22nd coefficient.
-        assert!((18..=26).contains(&points_needed(50.0, 0.08)));
+        // hs/2 = 2: 4·2ⁿ/n! falls below 1e-6 from the 14th coefficient on.
+        assert_eq!(points_needed(50.0, 0.08), 16);
     }
 
     #[test]
@@ -315,9 +321,14 @@ mod tests {
         for k in [3.7, 41.3, 88.9] {
             let direct = hypersingular::assemble(&space, k);
             let interpolated = op.at(k).unwrap();
-            // The tolerance times the Lebesgue constant and the sum's rounding.
+            // Under the samples' tail, which bounds the first coefficient left out, times
+            // the Lebesgue constant of Chebyshev points (under 3 at these counts), or the
+            // sums' rounding.
             let relative = (&direct - &interpolated).norm_l2() / direct.norm_l2();
-            assert!(relative < 1e-10, "k = {k}: {relative:e}");
+            assert!(
+                relative < 3.0 * op.tail().max(1e-14),
+                "k = {k}: {relative:e}"
+            );
         }
         assert!(matches!(op.at(91.0), Err(BandError::Outside { .. })));
         assert!(matches!(op.at(f64::NAN), Err(BandError::Outside { .. })));

@@ -666,9 +666,64 @@ fn dynamic_of(body: &BodyInAir, x: &Mat<f64>, f: f64) -> Mat<f64> {
     d
 }
 
-fn eigenvalues(m: &Mat<f64>, f: f64) -> Result<Vec<f64>, AirError> {
-    m.self_adjoint_eigenvalues(Side::Lower)
-        .map_err(|_| AirError::Decomposition(f))
+/// A symmetric matrix's count of negative eigenvalues, and its determinant's sign and
+/// `ln |det|`.
+#[derive(Clone, Copy, Debug)]
+struct Inertia {
+    negatives: usize,
+    sign: f64,
+    log_abs: f64,
+}
+
+impl Inertia {
+    /// From the `LBLᵀ` factorisation: `B`'s 1×1 and 2×2 blocks have the matrix's inertia
+    /// (Sylvester's law) and its determinant. A fifth of the cost of the eigenvalues.
+    fn of(m: &Mat<f64>, f: f64) -> Result<Self, AirError> {
+        let lblt = m.lblt(Side::Lower);
+        let (d, s) = (
+            lblt.B_diag().column_vector(),
+            lblt.B_subdiag().column_vector(),
+        );
+        let n = m.nrows();
+        let (mut negatives, mut sign, mut log_abs) = (0, 1.0, 0.0);
+        let mut i = 0;
+        while i < n {
+            let (det, negative) = if i + 1 < n && s[i] != 0.0 {
+                let (a, b, c) = (d[i], s[i], d[i + 1]);
+                let det = a * c - b * b;
+                i += 2;
+                // Eigenvalues of opposite signs, or both of the trace's sign.
+                let negative = if det < 0.0 {
+                    1
+                } else if a + c < 0.0 {
+                    2
+                } else {
+                    0
+                };
+                (det, negative)
+            } else {
+                i += 1;
+                (d[i - 1], usize::from(d[i - 1] < 0.0))
+            };
+            negatives += negative;
+            sign *= det.signum();
+            log_abs += det.abs().ln();
+        }
+        if log_abs.is_nan() || log_abs == f64::INFINITY {
+            return Err(AirError::Decomposition(f));
+        }
+        Ok(Self {
+            negatives,
+            sign,
+            log_abs,
+        })
+    }
+
+    /// The determinant over `reference`'s: a continuous function of frequency that keeps
+    /// the sizes of moderate, whose sign changes at each of `D`'s roots.
+    fn relative_to(&self, reference: &Self) -> f64 {
+        self.sign * (self.log_abs - reference.log_abs).exp()
+    }
 }
 
 /// Modes this far above the band's top (in frequency) are condensed out of the root search.
@@ -734,22 +789,22 @@ impl Condensation {
         Ok((complement, Some(lift)))
     }
 
-    fn eigenvalues(
-        &self,
-        body: &BodyInAir,
-        sweep: &AirSweep,
-        f: f64,
-    ) -> Result<Vec<f64>, AirError> {
-        eigenvalues(&self.at(body, sweep, f)?.0, f)
+    /// The complement's inertia at `f`: `D`'s count of negative eigenvalues, and a
+    /// determinant with `D`'s roots (`det D / det D_BB`, the latter positive).
+    fn inertia(&self, body: &BodyInAir, sweep: &AirSweep, f: f64) -> Result<Inertia, AirError> {
+        Inertia::of(&self.at(body, sweep, f)?.0, f)
     }
 }
 
 /// The modes of the body in air between the sweep's ends: every frequency where `D(ω)` is
-/// singular. Each sorted eigenvalue of `D` is followed over a grid four times finer than the
-/// samples and each change of sign bisected on the interpolated load. Where the air's
-/// reactance falls with frequency (across a lossy resonance of the tube, where a lossless one
-/// never does) a branch may cross back; such a root has a negative modal mass, is no
-/// oscillator, and is dropped, so that the modes kept rise by one at each resonance.
+/// singular. `D`'s count of negative eigenvalues is taken over a grid four times finer than
+/// the samples, and an interval where it changes by more than one is halved (in log
+/// frequency) until each piece holds one change, or is narrower than [`SEPARATED`] (a
+/// multiple root). Each simple root is where `D`'s determinant changes sign, found by false
+/// position on the interpolated load. Where the air's reactance falls with frequency (across a
+/// lossy resonance of the tube, where a lossless one never does) a branch may cross back;
+/// such a root has a negative modal mass, is no oscillator, and is dropped, so that the
+/// modes kept rise by one at each resonance.
 pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirError> {
     let fs = &sweep.frequencies;
     let mut grid = Vec::new();
@@ -760,105 +815,164 @@ pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirErro
     }
     grid.push(fs[fs.len() - 1]);
     let condensed = Condensation::new(body, sweep);
-    let values = grid
+    let inertia = |f: f64| condensed.inertia(body, sweep, f).map(|i| (f, i));
+    let samples = grid
         .par_iter()
-        .map(|&f| condensed.eigenvalues(body, sweep, f))
+        .map(|&f| inertia(f))
         .collect::<Result<Vec<_>, _>>()?;
-    let negatives = |v: &[f64]| v.iter().filter(|&&x| x < 0.0).count();
-    // Each sign change of a sorted eigenvalue between grid points brackets one root.
-    let brackets: Vec<(usize, usize)> = (0..grid.len() - 1)
-        .flat_map(|i| {
-            let (now, next) = (&values[i], &values[i + 1]);
-            (0..now.len())
-                .filter(move |&j| (now[j] >= 0.0) != (next[j] >= 0.0))
-                .map(move |j| (i, j))
-        })
-        .collect();
-    let found = brackets
-        .par_iter()
-        .map(|&(i, j)| {
-            let branch =
-                |f: f64| -> Result<f64, AirError> { Ok(condensed.eigenvalues(body, sweep, f)?[j]) };
-            let root = bracketed_root(
-                branch,
-                (grid[i], values[i][j]),
-                (grid[i + 1], values[i + 1][j]),
-            )?;
-            mode_at(body, sweep, &condensed, root, j)
+    let found = samples
+        .par_windows(2)
+        .filter(|w| w[0].1.negatives != w[1].1.negatives)
+        .map(|w| -> Result<Vec<Option<AirMode>>, AirError> {
+            let mut modes = Vec::new();
+            for (lo, hi) in isolated(w[0], w[1], &inertia)? {
+                let (a, b) = (lo.1.negatives, hi.1.negatives);
+                let root = if a.abs_diff(b) == 1 {
+                    let determinant = |f: f64| Ok(inertia(f)?.1.relative_to(&lo.1));
+                    bracketed_root(
+                        determinant,
+                        (lo.0, lo.1.sign),
+                        (hi.0, hi.1.relative_to(&lo.1)),
+                    )?
+                } else {
+                    (lo.0 * hi.0).sqrt()
+                };
+                // The j-th sorted eigenvalue changes sign for every j between the counts.
+                for j in a.min(b)..a.max(b) {
+                    modes.push(mode_at(
+                        body,
+                        sweep,
+                        &condensed,
+                        root,
+                        j,
+                        a.abs_diff(b) == 1,
+                    )?);
+                }
+            }
+            Ok(modes)
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let mut modes: Vec<AirMode> = found.into_iter().flatten().collect();
+    let mut modes: Vec<AirMode> = found.into_iter().flatten().flatten().collect();
     modes.sort_by(|a, b| a.omega.total_cmp(&b.omega));
     Ok(AirModes {
-        below: negatives(&values[0]),
+        below: samples[0].1.negatives,
         modes,
-        above: negatives(&values[values.len() - 1]),
+        above: samples[samples.len() - 1].1.negatives,
     })
 }
 
+/// A frequency (Hz) and `D`'s inertia there.
+type Sample = (f64, Inertia);
+
+/// Relative width of log frequency under which roots still not told apart by the count of
+/// negative eigenvalues are one multiple root: ten times the root search's tolerance.
+const SEPARATED: f64 = 10.0 * ROOT_TOLERANCE;
+
+/// Pieces of the interval from `lo` to `hi` (frequency and inertia) across which the count
+/// of negative eigenvalues changes by exactly one, or by more across less than
+/// [`SEPARATED`]: it is halved in log frequency where it changes by more.
+fn isolated(
+    lo: Sample,
+    hi: Sample,
+    inertia: &(dyn Fn(f64) -> Result<Sample, AirError> + Sync),
+) -> Result<Vec<(Sample, Sample)>, AirError> {
+    let change = lo.1.negatives.abs_diff(hi.1.negatives);
+    if change == 0 {
+        return Ok(Vec::new());
+    }
+    if change == 1 || (hi.0 / lo.0).ln() <= SEPARATED {
+        return Ok(vec![(lo, hi)]);
+    }
+    let middle = inertia((lo.0 * hi.0).sqrt())?;
+    let mut pieces = isolated(lo, middle, inertia)?;
+    pieces.extend(isolated(middle, hi, inertia)?);
+    Ok(pieces)
+}
+
 /// Relative width of log frequency the root search stops at: far below any tuning that
-/// matters (1e-10 of a frequency is 2e-7 cents), far above the eigen-solver's rounding.
+/// matters (1e-10 of a frequency is 2e-7 cents), far above the determinant's rounding.
 const ROOT_TOLERANCE: f64 = 1e-10;
 
-/// The zero of `branch` between `(a, fa)` and `(b, fb)`, whose values differ in sign, in
-/// log frequency, by Brent's method: inverse quadratic or secant steps where the branch is
-/// smooth (a sorted eigenvalue is, between crossings: a handful of evaluations where
-/// bisection takes forty), bisection wherever they would not shrink the bracket fast enough
-/// (at a crossing's kink). It stops when the bracket or an interpolated step is narrower
-/// than the tolerance.
+/// The zero of `g` between `(a, fa)` and `(b, fb)`, whose values differ in sign, in log
+/// frequency, by false position with the Anderson-Björck correction: where the new point
+/// falls on the same side as the last, the far end's value is scaled down, so that neither
+/// end sticks (superlinear, about 1.7, where plain false position is linear). A step that
+/// would land outside the bracket or shrink it by less than a quarter over two steps
+/// bisects instead. It stops when the bracket or a step is narrower than the tolerance.
+/// (Brent's method, tried first, took twice the evaluations here: its inverse quadratic
+/// steps kept falling back to bisection on these nearly linear determinants.)
 fn bracketed_root(
-    branch: impl Fn(f64) -> Result<f64, AirError>,
+    g: impl Fn(f64) -> Result<f64, AirError>,
     (a, fa): (f64, f64),
     (b, fb): (f64, f64),
 ) -> Result<f64, AirError> {
-    let (mut a, mut fa, mut b, mut fb) = (a.ln(), fa, b.ln(), fb);
-    if fa.abs() < fb.abs() {
-        std::mem::swap(&mut a, &mut b);
-        std::mem::swap(&mut fa, &mut fb);
-    }
-    let (mut c, mut fc) = (a, fa);
-    let mut d = b - a;
-    let mut bisected = true;
-    for _ in 0..200 {
-        if fb == 0.0 || (b - a).abs() <= ROOT_TOLERANCE {
+    let (mut x0, mut f0, mut x1, mut f1) = (a.ln(), fa, b.ln(), fb);
+    let mut width = (x1 - x0).abs();
+    for step in 0..200 {
+        if f1 == 0.0 {
             break;
         }
-        let mut s = if fa != fc && fb != fc {
-            a * fb * fc / ((fa - fb) * (fa - fc))
-                + b * fa * fc / ((fb - fa) * (fb - fc))
-                + c * fa * fb / ((fc - fa) * (fc - fb))
-        } else {
-            b - fb * (b - a) / (fb - fa)
-        };
-        let lo = (3.0 * a + b) / 4.0;
-        let outside = !(s > lo.min(b) && s < lo.max(b));
-        let slow = if bisected {
-            (s - b).abs() >= 0.5 * (b - c).abs() || (b - c).abs() < ROOT_TOLERANCE
-        } else {
-            (s - b).abs() >= 0.5 * (c - d).abs() || (c - d).abs() < ROOT_TOLERANCE
-        };
-        bisected = outside || slow || !s.is_finite();
-        if bisected {
-            s = 0.5 * (a + b);
+        if f0 == 0.0 {
+            return Ok(x0.exp());
         }
-        let fs = branch(s.exp())?;
+        let (lo, hi) = (x0.min(x1), x0.max(x1));
+        let mut x2 = x1 - f1 * (x1 - x0) / (f1 - f0);
+        if !(x2 > lo && x2 < hi) || (step % 2 == 1 && (hi - lo) > 0.75 * width) {
+            x2 = 0.5 * (lo + hi);
+        }
+        if step % 2 == 1 {
+            width = hi - lo;
+        }
         // A step this small is converged: superlinear steps land far closer than they move.
-        if !bisected && (s - b).abs() <= ROOT_TOLERANCE {
-            return Ok(s.exp());
+        let moved = (x2 - x1).abs();
+        if moved <= ROOT_TOLERANCE {
+            return Ok(x2.exp());
         }
-        d = c;
-        (c, fc) = (b, fb);
-        if (fa < 0.0) == (fs < 0.0) {
-            (a, fa) = (s, fs);
+        let f2 = g(x2.exp())?;
+        if (f2 < 0.0) != (f1 < 0.0) {
+            (x0, f0) = (x1, f1);
         } else {
-            (b, fb) = (s, fs);
+            let m = 1.0 - f2 / f1;
+            f0 *= if m > 0.0 { m } else { 0.5 };
         }
-        if fa.abs() < fb.abs() {
-            std::mem::swap(&mut a, &mut b);
-            std::mem::swap(&mut fa, &mut fb);
+        (x1, f1) = (x2, f2);
+        if (x1 - x0).abs() <= ROOT_TOLERANCE {
+            break;
         }
     }
-    Ok(b.exp())
+    Ok(x1.exp())
+}
+
+/// Largest residual `‖C x‖ / ‖C‖` (Frobenius) a null vector from inverse iteration is kept
+/// at. At a root found to [`ROOT_TOLERANCE`] the complement's eigenvalue there is of order
+/// 1e-12 of its norm, and the vector's error is the residual over the gap to the next
+/// eigenvalue; QR's vectors (the fallback) are at rounding.
+const NULL_RESIDUAL: f64 = 1e-11;
+
+/// The null vector of `c`, singular to the root search's tolerance at a simple root:
+/// inverse iteration on its LBLᵀ, each step shrinking every other eigenvector's share by
+/// the null eigenvalue over its own. `None` where the residual stays above
+/// [`NULL_RESIDUAL`]. (At a multiple root it would return some vector of the null space:
+/// QR's vectors tell them apart.)
+fn null_vector(c: &Mat<f64>) -> Option<Vec<f64>> {
+    let n = c.nrows();
+    let lblt = c.lblt(Side::Lower);
+    // A start with some of every eigenvector in it.
+    let mut x = Mat::from_fn(n, 1, |r, _| 1.0 + (0.618_034 * r as f64).fract());
+    let scale = c.norm_l2();
+    for _ in 0..3 {
+        x = lblt.solve(&x);
+        let length = x.norm_l2();
+        if !(length.is_finite() && length > 0.0) {
+            return None;
+        }
+        x /= length;
+        let residual = (c * &x).norm_l2();
+        if residual <= NULL_RESIDUAL * scale {
+            return Some(x.col(0).iter().copied().collect());
+        }
+    }
+    None
 }
 
 /// The mode whose eigenvalue of `D` is the `j`-th smallest (and zero) at `f`.
@@ -868,16 +982,22 @@ fn mode_at(
     condensed: &Condensation,
     f: f64,
     j: usize,
+    simple: bool,
 ) -> Result<Option<AirMode>, AirError> {
     let z = sweep.at(f);
     let (d, mass) = loaded(body, sweep, f);
     let (complement, lift) = condensed.of(d, f)?;
-    let (_, vectors) =
-        symmetric_eigen(complement.as_ref()).map_err(|_| AirError::Decomposition(f))?;
     let n = body.len();
     let kept = complement.nrows();
     // The complement's null vector, and the condensed modes' share of it.
-    let mut x: Vec<f64> = (0..kept).map(|r| vectors[(r, j)]).collect();
+    let mut x = match null_vector(&complement).filter(|_| simple) {
+        Some(x) => x,
+        None => {
+            let (_, vectors) =
+                symmetric_eigen(complement.as_ref()).map_err(|_| AirError::Decomposition(f))?;
+            (0..kept).map(|r| vectors[(r, j)]).collect()
+        }
+    };
     if let Some(lift) = lift {
         let rest: Vec<f64> = (0..n - kept)
             .map(|r| (0..kept).map(|c| lift[(r, c)] * x[c]).sum())
@@ -921,4 +1041,78 @@ fn mode_at(
         air_share: air / (air + structural_kinetic),
         coordinates,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A symmetric matrix with eigenvalues `values`, turned by a dense orthogonal basis.
+    fn with_eigenvalues(values: &[f64]) -> Mat<f64> {
+        let n = values.len();
+        let seed = Mat::from_fn(n, n, |i, j| ((i * 31 + j * 17) % 23) as f64 / 23.0 - 0.4);
+        let q = seed.qr().compute_Q();
+        let lambda = Mat::from_fn(n, n, |i, j| if i == j { values[i] } else { 0.0 });
+        let m = &q * &lambda * q.transpose();
+        Mat::from_fn(n, n, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]))
+    }
+
+    #[test]
+    fn the_inertia_counts_the_negative_eigenvalues_and_gives_the_determinant() {
+        for values in [
+            vec![3.0, -2.0, 0.5, -0.25, 7.0, -1e3, 1e-3],
+            vec![-1.0, -2.0, -3.0, -4.0],
+            // A spread of 1e6: the smallest is then known to 1e-10 of itself.
+            vec![1.0, 2.0, 1e3, 1e-3, 5.0],
+            (0..40).map(|i| (i as f64 - 13.5) * 1.7).collect(),
+        ] {
+            let m = with_eigenvalues(&values);
+            let inertia = Inertia::of(&m, 1.0).unwrap();
+            let negatives = values.iter().filter(|&&v| v < 0.0).count();
+            let log_abs: f64 = values.iter().map(|v| v.abs().ln()).sum();
+            assert_eq!(inertia.negatives, negatives, "{values:?}");
+            assert_eq!(inertia.sign, if negatives % 2 == 0 { 1.0 } else { -1.0 });
+            assert!((inertia.log_abs - log_abs).abs() < 1e-9, "{values:?}");
+        }
+    }
+
+    #[test]
+    fn false_position_finds_a_root_in_few_steps_and_stops_at_the_tolerance() {
+        use std::cell::Cell;
+        // A nearly linear branch (measured: 5 evaluations), one bent hard across the
+        // bracket and one flat near an end (13 and 14): bisection alone would take 30.
+        let cases: [(&dyn Fn(f64) -> f64, usize); 3] = [
+            (&|f: f64| (f / 440.0).ln() * (1.0 + 0.1 * f / 440.0), 6),
+            (
+                &|f: f64| (f / 440.0).ln().powi(3) + 1e-3 * (f / 440.0).ln(),
+                20,
+            ),
+            (&|f: f64| (f / 440.0).ln() * (f - 418.0).powi(4), 20),
+        ];
+        for (g, most) in cases {
+            let calls = Cell::new(0);
+            let counted = |f: f64| {
+                calls.set(calls.get() + 1);
+                Ok(g(f))
+            };
+            let (a, b) = (420.0, 470.0);
+            let root = bracketed_root(counted, (a, g(a)), (b, g(b))).unwrap();
+            assert!((root / 440.0).ln().abs() < 10.0 * ROOT_TOLERANCE, "{root}");
+            assert!(calls.get() <= most, "{} evaluations", calls.get());
+        }
+    }
+
+    #[test]
+    fn the_null_vector_of_a_singular_matrix_is_its_eigenvector() {
+        let values = [3.0, -2.0, 1e-14, -0.25, 7.0, -1e3, 0.5];
+        let m = with_eigenvalues(&values);
+        let x = null_vector(&m).expect("a null vector");
+        let (_, vectors) = symmetric_eigen(m.as_ref()).unwrap();
+        // The eigenvalue 1e-14 is the fourth in ascending order.
+        let dot: f64 = (0..7).map(|r| vectors[(r, 3)] * x[r]).sum();
+        assert!((dot.abs() - 1.0).abs() < 1e-12, "{dot}");
+        // A matrix that is not singular has none.
+        let regular = with_eigenvalues(&[3.0, 0.1, 1.0, -0.2, -2.0]);
+        assert!(null_vector(&regular).is_none());
+    }
 }
