@@ -917,16 +917,16 @@ fn bracketed_root(
         }
         let (lo, hi) = (x0.min(x1), x0.max(x1));
         let mut x2 = x1 - f1 * (x1 - x0) / (f1 - f0);
+        // A step landing this close to either end is converged there: superlinear steps
+        // land far closer than they move.
+        if (x2 - x1).abs() <= ROOT_TOLERANCE || (x2 - x0).abs() <= ROOT_TOLERANCE {
+            return Ok(x2.exp());
+        }
         if !(x2 > lo && x2 < hi) || (step % 2 == 1 && (hi - lo) > 0.75 * width) {
             x2 = 0.5 * (lo + hi);
         }
         if step % 2 == 1 {
             width = hi - lo;
-        }
-        // A step this small is converged: superlinear steps land far closer than they move.
-        let moved = (x2 - x1).abs();
-        if moved <= ROOT_TOLERANCE {
-            return Ok(x2.exp());
         }
         let f2 = g(x2.exp())?;
         if (f2 < 0.0) != (f1 < 0.0) {
