@@ -3,16 +3,21 @@
 //! kernel is smooth on each piece, so a receiver may come close to the surface.
 
 use super::grid::Triangle;
-use super::kernel::green_radial_derivative;
+use super::kernel::{green_radial_derivative, phases};
 use super::quadrature::TriangleRule;
 use super::space::LinearSpace;
 use faer::c64;
 use nalgebra::Vector3;
+use std::f64::consts::PI;
 
 /// A piece is split while `x` is closer than this many of its diameters.
 const SPLIT_BELOW: f64 = 3.0;
 /// At most this many halvings of a triangle's size (4^8 pieces).
 const MAX_DEPTH: u32 = 8;
+
+/// Points of the rule each piece is integrated by ([`TriangleRule::DEGREE_4`]).
+const RULE_POINTS: usize = 6;
+const _: () = assert!(TriangleRule::DEGREE_4.points.len() == RULE_POINTS);
 
 /// `∂G(x,y)/∂n_y = dG/dR · n·(y−x)/R`.
 pub fn normal_derivative(k: f64, x: Vector3<f64>, y: Vector3<f64>, normal: Vector3<f64>) -> c64 {
@@ -52,14 +57,30 @@ fn integrate_piece(
     }
     let area = t.area * 0.25f64.powi(depth as i32);
     let rule = TriangleRule::DEGREE_4;
-    for (l, w) in rule.points.iter().zip(rule.weights) {
+    let count = rule.points.len();
+    let (mut at_b, mut r, mut along) = (
+        [[0.0; 3]; RULE_POINTS],
+        [0.0; RULE_POINTS],
+        [0.0; RULE_POINTS],
+    );
+    for (q, l) in rule.points.iter().enumerate() {
         // The rule's point in the parent's barycentric coordinates.
-        let b: [f64; 3] = std::array::from_fn(|i| {
+        at_b[q] = std::array::from_fn(|i| {
             l[0] * corners[0][i] + l[1] * corners[1][i] + l[2] * corners[2][i]
         });
-        let g = normal_derivative(k, x, at(b), t.normal) * (w * area);
+        let d = at(at_b[q]) - x;
+        r[q] = d.norm();
+        along[q] = t.normal.dot(&d) / r[q];
+    }
+    // The phases four at a time: the one transcendental the kernel needs.
+    let mut phase = [c64::new(0.0, 0.0); RULE_POINTS];
+    phases(k, &r[..count], &mut phase[..count]);
+    for q in 0..count {
+        // dG/dR = −(1 + jkR) e^{−jkR} / (4πR²), along the normal.
+        let g = -(c64::new(1.0, k * r[q]) * phase[q]) / (4.0 * PI * r[q] * r[q])
+            * (along[q] * rule.weights[q] * area);
         for j in 0..3 {
-            out[j] += g * b[j];
+            out[j] += g * at_b[q][j];
         }
     }
 }
