@@ -77,15 +77,44 @@ pub fn harmonics(degree: usize, u: [f64; 3], out: &mut [f64]) {
         let mut p = (2.0 * m as f64 + 3.0).sqrt() * z * p_mm;
         put(out, m + 1, p);
         for l in m + 2..=degree {
-            let (lf, mf) = (l as f64, m as f64);
-            let a = ((4.0 * lf * lf - 1.0) / (lf * lf - mf * mf)).sqrt();
-            let b = (((lf - 1.0).powi(2) - mf * mf) / (4.0 * (lf - 1.0).powi(2) - 1.0)).sqrt();
+            let (a, b) = if l <= MAX_DEGREE {
+                recurrence()[l][m]
+            } else {
+                recurrence_at(l, m)
+            };
             let next = a * (z * p - b * p_prev);
             p_prev = p;
             p = next;
             put(out, l, p);
         }
     }
+}
+
+/// The upward recurrence's coefficients in `l` of the normalised Legendre functions:
+/// `P_l^m = a (z P_{l−1}^m − b P_{l−2}^m)`.
+fn recurrence_at(l: usize, m: usize) -> (f64, f64) {
+    let (lf, mf) = (l as f64, m as f64);
+    let a = ((4.0 * lf * lf - 1.0) / (lf * lf - mf * mf)).sqrt();
+    let b = (((lf - 1.0).powi(2) - mf * mf) / (4.0 * (lf - 1.0).powi(2) - 1.0)).sqrt();
+    (a, b)
+}
+
+/// [`recurrence_at`] for every `m + 2 ≤ l ≤ MAX_DEGREE`, found once: the expansions ask
+/// for the harmonics at thousands of points a mode, and the square roots were most of it.
+fn recurrence() -> &'static [[(f64, f64); MAX_DEGREE + 1]; MAX_DEGREE + 1] {
+    static TABLE: std::sync::OnceLock<[[(f64, f64); MAX_DEGREE + 1]; MAX_DEGREE + 1]> =
+        std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        std::array::from_fn(|l| {
+            std::array::from_fn(|m| {
+                if m + 2 <= l {
+                    recurrence_at(l, m)
+                } else {
+                    (0.0, 0.0)
+                }
+            })
+        })
+    })
 }
 
 /// `h_l⁽²⁾(x) e^{jx}` for `l = 0..=degree` into `out`: the outgoing radial functions without
@@ -114,7 +143,14 @@ pub fn regular(degree: usize, x: f64, out: &mut [f64]) {
         return;
     }
     let top = degree + 20 + x.ceil() as usize;
-    let mut ratio = vec![0.0; top + 2];
+    // On the stack for the arguments the expansions meet (k·r up to about 60).
+    let (mut stack, mut heap) = ([0.0; 128], Vec::new());
+    let ratio: &mut [f64] = if top + 2 <= stack.len() {
+        &mut stack[..top + 2]
+    } else {
+        heap.resize(top + 2, 0.0);
+        &mut heap
+    };
     for l in (1..=top).rev() {
         ratio[l] = x / ((2 * l + 1) as f64 - x * ratio[l + 1]);
     }
