@@ -17,8 +17,8 @@ use super::lanczos::{EigenError, EigenOptions};
 use super::preset::DampingPreset;
 use super::reduce::body_mesh;
 use crate::acoustics::{
-    Air, BandError, BandOperator, Grid, GridError, LinearSpace, ModalLoad, NodeMap, OffSurface,
-    Radiation, RadiationError,
+    Air, BandError, BandOperator, Grid, GridError, LinearSpace, ModalLoad, NodalShapes, NodeMap,
+    OffSurface, Radiation, RadiationError,
 };
 use crate::fem::{AssemblyError, Coupling, Damping, System, assemble};
 use crate::model::{ErhuModel, Part, StringId};
@@ -90,8 +90,30 @@ pub struct BodyInAir {
     pub drive: Vec<f64>,
     /// Each mode's z shape at the receiving point.
     pub receiver: Vec<f64>,
+    /// The modes that move the surface (their `∫ v_n²` above [`SILENT_SURFACE`] of the
+    /// loudest's), ascending: the sweep solves the BEM for these alone.
+    pub sounding: Vec<usize>,
     pub space: LinearSpace,
     pub air: Air,
+}
+
+/// A mode whose `∫ v_n²` is below this fraction of the loudest one's does not move the
+/// surface: its load and its field are taken as zero (its radiation would be 90 dB below
+/// the loudest mode's, its coupling to another mode through the air under 3e-5 of that
+/// mode's own load).
+pub const SILENT_SURFACE: f64 = 1e-9;
+
+/// `∫ v_n² dS` over one face of `grid` for the nodal velocities `velocity(node)`, exactly for
+/// linear interpolation (`∫ λ_i λ_j = A (1 + δ_ij)/12`).
+pub fn normal_velocity_square(grid: &Grid, velocity: &dyn Fn(usize) -> Vector3<f64>) -> f64 {
+    grid.triangles()
+        .iter()
+        .map(|t| {
+            let vn = t.nodes.map(|n| velocity(n).dot(&t.normal));
+            let sum = vn[0] + vn[1] + vn[2];
+            t.area / 12.0 * (vn.iter().map(|v| v * v).sum::<f64>() + sum * sum)
+        })
+        .sum()
 }
 
 impl BodyInAir {
@@ -156,7 +178,7 @@ impl BodyInAir {
                 })
                 .collect()
         };
-        let shapes = match surface {
+        let shapes: Vec<Vec<Vector3<f64>>> = match surface {
             AirGrid::Structural => (0..modes.len()).map(on_structure).collect(),
             AirGrid::Own { .. } => {
                 // Both meshes lie on the same flat faces: a node off them is a bug of shape.
@@ -166,6 +188,14 @@ impl BodyInAir {
                     .collect()
             }
         };
+        let square: Vec<f64> = shapes
+            .iter()
+            .map(|v| normal_velocity_square(&grid, &|n| v[n]))
+            .collect();
+        let loudest = square.iter().copied().fold(0.0, f64::max);
+        let sounding = (0..square.len())
+            .filter(|&m| square[m] > SILENT_SURFACE * loudest)
+            .collect();
         let bridge = model.string(StringId::Inner).bridge;
         Ok(Self {
             drive: (0..modes.len())
@@ -178,6 +208,7 @@ impl BodyInAir {
             zeta,
             kinetic: modes.kinetic.clone(),
             shapes,
+            sounding,
             space: LinearSpace::new(grid),
             air,
         })
@@ -212,13 +243,28 @@ impl BodyInAir {
     /// [`BodyInAir::load`] without microphones, the BEM's factorisation taken from `cache`
     /// when it holds this surface's at `frequency`, and returned when it was made here (for
     /// the cache to keep).
+    /// Only the sounding modes' (`sounding`, their shapes `shapes` in that order) are
+    /// solved for; the rest of the load is zero.
     fn load_cached(
         &self,
         frequency: f64,
+        shapes: &NodalShapes,
         cache: &SweepCache,
     ) -> Result<(ModalLoad, Option<Factor>), AirError> {
         let (bem, kept) = cache.factorised(&self.space, self.air, frequency)?;
-        let load = ModalLoad::new(&bem, &self.shapes, &[], self.air.density)?;
+        let part = ModalLoad::new(&bem, shapes, &[], self.air.density)?;
+        let n = self.len();
+        let mut impedance = Mat::<c64>::zeros(n, n);
+        for (j, &b) in self.sounding.iter().enumerate() {
+            for (i, &a) in self.sounding.iter().enumerate() {
+                impedance[(a, b)] = part.impedance[(i, j)];
+            }
+        }
+        let load = ModalLoad {
+            frequency: part.frequency,
+            impedance,
+            pressure: Mat::zeros(0, n),
+        };
         Ok((load, if kept { None } else { bem.factor() }))
     }
 
@@ -427,8 +473,12 @@ pub struct AirSweep {
     pub frequencies: Vec<f64>,
     /// `Z` at each (N·s/m per unit modal velocity), symmetrised.
     pub impedance: Vec<Mat<c64>>,
-    /// Its imaginary part, `Im Z`, apart: the root search reads nothing else.
+    /// Its imaginary part over the sounding modes alone, apart: the root search reads
+    /// nothing else (the silent modes' rows and columns are zero).
     reactance: Vec<Mat<f64>>,
+    /// The body's sounding modes (`BodyInAir::sounding`) and their frequencies (rad/s).
+    sounding: Vec<usize>,
+    sounding_omega: Vec<f64>,
 }
 
 impl AirSweep {
@@ -478,6 +528,11 @@ impl AirSweep {
         // A few frequencies at a time on every core, the new factorisations kept after each
         // batch, the progress told and the cancellation asked between them.
         let batch = 2 * rayon::current_num_threads().max(1);
+        let sounding: Vec<Vec<Vector3<f64>>> = body
+            .sounding
+            .iter()
+            .map(|&m| body.shapes[m].clone())
+            .collect();
         for chunk in frequencies.chunks(batch) {
             if cancelled() {
                 return Err(AirError::Cancelled);
@@ -485,7 +540,7 @@ impl AirSweep {
             let shared: &SweepCache = cache;
             let loads = chunk
                 .par_iter()
-                .map(|&f| body.load_cached(f, shared))
+                .map(|&f| body.load_cached(f, &sounding, shared))
                 .collect::<Result<Vec<_>, _>>()?;
             for (&f, (load, made)) in chunk.iter().zip(loads) {
                 match made {
@@ -498,14 +553,17 @@ impl AirSweep {
                 progress(done + impedance.len(), done + count);
             }
         }
+        let s = &body.sounding;
         let reactance = impedance
             .iter()
-            .map(|z| Mat::from_fn(z.nrows(), z.ncols(), |r, c| z[(r, c)].im))
+            .map(|z| Mat::from_fn(s.len(), s.len(), |r, c| z[(s[r], s[c])].im))
             .collect();
         Ok(Self {
             frequencies,
             impedance,
             reactance,
+            sounding: s.clone(),
+            sounding_omega: s.iter().map(|&m| body.omega[m]).collect(),
         })
     }
 
@@ -515,7 +573,8 @@ impl AirSweep {
         Self::interpolated(&self.frequencies, &self.impedance, f)
     }
 
-    /// `Im Z(f)`, interpolated as [`AirSweep::at`] does: all the added mass needs.
+    /// `Im Z(f)` over the sounding modes, interpolated as [`AirSweep::at`] does: all the
+    /// added mass needs.
     pub fn reactance_at(&self, f: f64) -> Mat<f64> {
         Self::interpolated(&self.frequencies, &self.reactance, f)
     }
@@ -636,22 +695,25 @@ pub struct AirModes {
     pub above: usize,
 }
 
-/// `D(ω)` and `I + Im Z/ω` at `f`, the load interpolated from the sweep.
-fn loaded(body: &BodyInAir, sweep: &AirSweep, f: f64) -> (Mat<f64>, Mat<f64>) {
+/// `D(ω)` and `I + Im Z/ω` over the sounding modes at `f`, the load interpolated from the
+/// sweep.
+fn loaded(sweep: &AirSweep, f: f64) -> (Mat<f64>, Mat<f64>) {
     let x = sweep.reactance_at(f);
     let w = std::f64::consts::TAU * f;
-    let n = body.len();
+    let n = x.nrows();
     let mass = Mat::from_fn(n, n, |a, b| f64::from(a == b) + x[(a, b)] / w);
-    (dynamic_of(body, &x, f), mass)
+    (dynamic_of(&sweep.sounding_omega, &x, f), mass)
 }
 
-/// `D(ω) = Ω² − ω² (I + Im Z/ω)` at `f`, the load interpolated from the sweep.
-fn dynamic_matrix(body: &BodyInAir, sweep: &AirSweep, f: f64) -> Mat<f64> {
-    dynamic_of(body, &sweep.reactance_at(f), f)
+/// `D(ω) = Ω² − ω² (I + Im Z/ω)` over the sounding modes at `f`, the load interpolated from
+/// the sweep.
+fn dynamic_matrix(sweep: &AirSweep, f: f64) -> Mat<f64> {
+    dynamic_of(&sweep.sounding_omega, &sweep.reactance_at(f), f)
 }
 
-/// `D(ω) = Ω² − ω² − ω x` for the reactance `x = Im Z` at `f`.
-fn dynamic_of(body: &BodyInAir, x: &Mat<f64>, f: f64) -> Mat<f64> {
+/// `D(ω) = Ω² − ω² − ω x` for the modes of frequencies `omega` and the reactance `x = Im Z`
+/// at `f`.
+fn dynamic_of(omega: &[f64], x: &Mat<f64>, f: f64) -> Mat<f64> {
     let w = std::f64::consts::TAU * f;
     let mut d = x.clone();
     for c in 0..d.ncols() {
@@ -661,7 +723,7 @@ fn dynamic_of(body: &BodyInAir, x: &Mat<f64>, f: f64) -> Mat<f64> {
             .expect("an owned matrix is column-major")
             .as_slice_mut();
         to.iter_mut().for_each(|v| *v *= -w);
-        to[c] += body.omega[c] * body.omega[c] - w * w;
+        to[c] += omega[c] * omega[c] - w * w;
     }
     d
 }
@@ -742,17 +804,18 @@ struct Condensation {
 impl Condensation {
     /// Keeps the modes up to [`CONDENSED_ABOVE`] times the top, and more where the rest's
     /// block would not be positive definite at the top (where its loaded mass is largest).
-    fn new(body: &BodyInAir, sweep: &AirSweep) -> Self {
-        let n = body.len();
+    fn new(sweep: &AirSweep) -> Self {
+        let omega = &sweep.sounding_omega;
+        let n = omega.len();
         let top = sweep.frequencies[sweep.frequencies.len() - 1];
-        let sorted = body.omega.windows(2).all(|w| w[0] <= w[1]);
+        let sorted = omega.windows(2).all(|w| w[0] <= w[1]);
         let limit = std::f64::consts::TAU * top * CONDENSED_ABOVE;
         let mut kept = if sorted {
-            body.omega.iter().filter(|&&o| o <= limit).count()
+            omega.iter().filter(|&&o| o <= limit).count()
         } else {
             n
         };
-        let d = dynamic_matrix(body, sweep, top);
+        let d = dynamic_matrix(sweep, top);
         while kept < n {
             let rest = d.submatrix(kept, kept, n - kept, n - kept);
             if rest.llt(Side::Lower).is_ok() {
@@ -765,13 +828,8 @@ impl Condensation {
 
     /// The complement at `f`, and the map from its vectors to the whole basis' coordinates
     /// (`−D_BB⁻¹ D_BA`), or `D` itself when nothing is condensed.
-    fn at(
-        &self,
-        body: &BodyInAir,
-        sweep: &AirSweep,
-        f: f64,
-    ) -> Result<(Mat<f64>, Option<Mat<f64>>), AirError> {
-        self.of(dynamic_matrix(body, sweep, f), f)
+    fn at(&self, sweep: &AirSweep, f: f64) -> Result<(Mat<f64>, Option<Mat<f64>>), AirError> {
+        self.of(dynamic_matrix(sweep, f), f)
     }
 
     /// [`Condensation::at`] from `D` at `f`.
@@ -791,8 +849,8 @@ impl Condensation {
 
     /// The complement's inertia at `f`: `D`'s count of negative eigenvalues, and a
     /// determinant with `D`'s roots (`det D / det D_BB`, the latter positive).
-    fn inertia(&self, body: &BodyInAir, sweep: &AirSweep, f: f64) -> Result<Inertia, AirError> {
-        Inertia::of(&self.at(body, sweep, f)?.0, f)
+    fn inertia(&self, sweep: &AirSweep, f: f64) -> Result<Inertia, AirError> {
+        Inertia::of(&self.at(sweep, f)?.0, f)
     }
 }
 
@@ -814,8 +872,16 @@ pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirErro
         }
     }
     grid.push(fs[fs.len() - 1]);
-    let condensed = Condensation::new(body, sweep);
-    let inertia = |f: f64| condensed.inertia(body, sweep, f).map(|i| (f, i));
+    let condensed = Condensation::new(sweep);
+    let none = Inertia {
+        negatives: 0,
+        sign: 1.0,
+        log_abs: 0.0,
+    };
+    let inertia = |f: f64| match sweep.sounding.is_empty() {
+        true => Ok((f, none)),
+        false => condensed.inertia(sweep, f).map(|i| (f, i)),
+    };
     let samples = grid
         .par_iter()
         .map(|&f| inertia(f))
@@ -853,11 +919,35 @@ pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirErro
         })
         .collect::<Result<Vec<_>, _>>()?;
     let mut modes: Vec<AirMode> = found.into_iter().flatten().flatten().collect();
+    // A silent mode is its own mode in air, at its own frequency: its row of `D` is
+    // `Ω² − ω²` alone.
+    let (lo, hi) = (
+        std::f64::consts::TAU * fs[0],
+        std::f64::consts::TAU * fs[fs.len() - 1],
+    );
+    let silent: Vec<usize> = (0..body.len())
+        .filter(|m| sweep.sounding.binary_search(m).is_err())
+        .collect();
+    let count_below = |w: f64| silent.iter().filter(|&&m| body.omega[m] < w).count();
+    for &m in &silent {
+        let w = body.omega[m];
+        if w >= lo && w < hi {
+            let mut coordinates = vec![0.0; body.len()];
+            coordinates[m] = 1.0;
+            modes.push(AirMode {
+                omega: w,
+                zeta_structure: body.zeta[m],
+                zeta_radiation: 0.0,
+                air_share: 0.0,
+                coordinates,
+            });
+        }
+    }
     modes.sort_by(|a, b| a.omega.total_cmp(&b.omega));
     Ok(AirModes {
-        below: samples[0].1.negatives,
+        below: samples[0].1.negatives + count_below(lo),
         modes,
-        above: samples[samples.len() - 1].1.negatives,
+        above: samples[samples.len() - 1].1.negatives + count_below(hi),
     })
 }
 
@@ -985,9 +1075,9 @@ fn mode_at(
     simple: bool,
 ) -> Result<Option<AirMode>, AirError> {
     let z = sweep.at(f);
-    let (d, mass) = loaded(body, sweep, f);
+    let (d, mass) = loaded(sweep, f);
     let (complement, lift) = condensed.of(d, f)?;
-    let n = body.len();
+    let n = sweep.sounding.len();
     let kept = complement.nrows();
     // The complement's null vector, and the condensed modes' share of it.
     let mut x = match null_vector(&complement).filter(|_| simple) {
@@ -1010,8 +1100,8 @@ fn mode_at(
     // The residue of a nonlinear eigenproblem T(λ) = K − λ M(λ) at its root is x xᵀ over
     // xᵀ (M + λ dM/dλ) x: the load's change with frequency enters the modal mass.
     let df = 1e-3 * f;
-    let (_, m_plus) = loaded(body, sweep, f + df);
-    let (_, m_minus) = loaded(body, sweep, f - df);
+    let (_, m_plus) = loaded(sweep, f + df);
+    let (_, m_minus) = loaded(sweep, f - df);
     let quad = |m: &Mat<f64>| -> f64 {
         (0..n)
             .map(|a| x[a] * (0..n).map(|b| m[(a, b)] * x[b]).sum::<f64>())
@@ -1025,7 +1115,12 @@ fn mode_at(
         return Ok(None);
     }
     let scale = 1.0 / norm.sqrt();
-    let coordinates: Vec<f64> = x.iter().map(|v| v * scale).collect();
+    // Over the whole basis: the silent modes take no part.
+    let mut coordinates = vec![0.0; body.len()];
+    for (&m, v) in sweep.sounding.iter().zip(&x) {
+        coordinates[m] = v * scale;
+    }
+    let n = body.len();
     let structure: f64 = (0..n)
         .map(|a| 2.0 * body.zeta[a] * body.omega[a] * coordinates[a] * coordinates[a])
         .sum();

@@ -22,7 +22,10 @@
 //! (`acoustics::BandOperator`, held by the [`SweepCache`]): the sweep's forty frequencies and
 //! each mode's own cost a factorisation, not an assembly.
 
-use super::air::{AirError, AirGrid, AirSweep, BodyInAir, SweepCache, air_modes, air_surface};
+use super::air::{
+    AirError, AirGrid, AirSweep, BodyInAir, SILENT_SURFACE, SweepCache, air_modes, air_surface,
+    normal_velocity_square,
+};
 use super::analysis::{Modes, kinetic_shares};
 use super::asset::{AirBody, BodyModes, BodyPoint};
 use super::compact::{CompactSources, volume_velocities};
@@ -76,10 +79,6 @@ pub enum AirStage {
 /// Modes of the air-loaded basis above the band's top, by this factor: they carry the
 /// stiffness the truncation would otherwise lose (as in `erhu radiate`, twice the top).
 const BASIS_FACTOR: f64 = 2.0;
-
-/// A mode whose `∫ v_n²` is below this fraction of the loudest one's does not move the
-/// surface: its field is zero (its radiation would be 90 dB below the loudest mode's).
-const SILENT_SURFACE: f64 = 1e-9;
 
 /// The skin's plane: the instrument's axes put the skin at z = 0, the box behind it.
 const SKIN_Z: f64 = 0.0;
@@ -420,19 +419,6 @@ fn combine(shapes: &[Vec<Vector3<f64>>], x: &[f64]) -> Vec<Vector3<f64>> {
 fn translation(system: &System, modes: &Modes, node: usize, m: usize) -> Vector3<f64> {
     let eqs = system.dofs.node_equations(node);
     Vector3::from_fn(|axis, _| eqs[axis].map_or(0.0, |e| modes.shapes[(e, m)]))
-}
-
-/// `∫ v_n² dS` over one face of `grid` for the nodal velocities `velocity(node)`, exactly for
-/// linear interpolation (`∫ λ_i λ_j = A (1 + δ_ij)/12`).
-fn normal_velocity_square(grid: &Grid, velocity: &dyn Fn(usize) -> Vector3<f64>) -> f64 {
-    grid.triangles()
-        .iter()
-        .map(|t| {
-            let vn = t.nodes.map(|n| velocity(n).dot(&t.normal));
-            let sum = vn[0] + vn[1] + vn[2];
-            t.area / 12.0 * (vn.iter().map(|v| v * v).sum::<f64>() + sum * sum)
-        })
-        .sum()
 }
 
 /// The centre of the grid's bounding box and the largest distance of a node from it.
