@@ -3,12 +3,11 @@
 //! kernel is smooth on each piece, so a receiver may come close to the surface.
 
 use super::grid::Triangle;
-use super::kernel::{green_radial_derivative, phases};
+use super::kernel::{green_radial_derivative, green_radial_derivative_with, phases};
 use super::quadrature::TriangleRule;
 use super::space::LinearSpace;
 use faer::c64;
 use nalgebra::Vector3;
-use std::f64::consts::PI;
 
 /// A piece is split while `x` is closer than this many of its diameters.
 const SPLIT_BELOW: f64 = 3.0;
@@ -57,7 +56,6 @@ fn integrate_piece(
     }
     let area = t.area * 0.25f64.powi(depth as i32);
     let rule = TriangleRule::DEGREE_4;
-    let count = rule.points.len();
     let (mut at_b, mut r, mut along) = (
         [[0.0; 3]; RULE_POINTS],
         [0.0; RULE_POINTS],
@@ -74,11 +72,10 @@ fn integrate_piece(
     }
     // The phases four at a time: the one transcendental the kernel needs.
     let mut phase = [c64::new(0.0, 0.0); RULE_POINTS];
-    phases(k, &r[..count], &mut phase[..count]);
-    for q in 0..count {
-        // dG/dR = −(1 + jkR) e^{−jkR} / (4πR²), along the normal.
-        let g = -(c64::new(1.0, k * r[q]) * phase[q]) / (4.0 * PI * r[q] * r[q])
-            * (along[q] * rule.weights[q] * area);
+    phases(k, &r, &mut phase);
+    for q in 0..RULE_POINTS {
+        let g =
+            green_radial_derivative_with(k, r[q], phase[q]) * (along[q] * rule.weights[q] * area);
         for j in 0..3 {
             out[j] += g * at_b[q][j];
         }

@@ -38,7 +38,13 @@ pub fn green_regular_part(k: f64, r: f64) -> c64 {
 /// `dG/dR = -(1 + jkR) e^{-jkR} / (4πR²)`.
 pub fn green_radial_derivative(k: f64, r: f64) -> c64 {
     let (s, c) = (k * r).sin_cos();
-    -(c64::new(1.0, k * r) * c64::new(c, -s)) / (4.0 * PI * r * r)
+    green_radial_derivative_with(k, r, c64::new(c, -s))
+}
+
+/// [`green_radial_derivative`] given its phase `e^{-jkR}` (found four at a time by
+/// [`phases`]).
+pub fn green_radial_derivative_with(k: f64, r: f64, phase: c64) -> c64 {
+    -(c64::new(1.0, k * r) * phase) / (4.0 * PI * r * r)
 }
 
 /// `G` at a complex wavenumber (a resonance: `Im k > 0` grows outward).

@@ -74,10 +74,25 @@ impl ModalLoad {
         receivers: &[Vector3<f64>],
         density: f64,
     ) -> Result<(Self, Mat<c64>), RadiationError> {
+        Self::of_loads(
+            bem,
+            &velocity_loads(bem.space(), shapes)?,
+            receivers,
+            density,
+        )
+    }
+
+    /// [`ModalLoad::with_jumps`] for modes given by their loads `B` ([`velocity_loads`]),
+    /// which a sweep builds once for all its frequencies.
+    pub fn of_loads(
+        bem: &Radiation<'_>,
+        b: &Mat<c64>,
+        receivers: &[Vector3<f64>],
+        density: f64,
+    ) -> Result<(Self, Mat<c64>), RadiationError> {
         let space = bem.space();
-        let modes = shapes.len();
-        let b = velocity_loads(space, shapes)?;
-        let x = bem.solve_columns(&b);
+        let modes = b.ncols();
+        let x = bem.solve_columns(b);
         if !x
             .col_iter()
             .all(|c| c.iter().all(|v| v.re.is_finite() && v.im.is_finite()))

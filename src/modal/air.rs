@@ -17,8 +17,8 @@ use super::lanczos::{EigenError, EigenOptions};
 use super::preset::DampingPreset;
 use super::reduce::body_mesh;
 use crate::acoustics::{
-    Air, BandError, BandOperator, Grid, GridError, LinearSpace, ModalLoad, NodalShapes, NodeMap,
-    OffSurface, Radiation, RadiationError,
+    Air, BandError, BandOperator, Grid, GridError, LinearSpace, ModalLoad, NodeMap, OffSurface,
+    Radiation, RadiationError, velocity_loads,
 };
 use crate::fem::{AssemblyError, Coupling, Damping, System, assemble};
 use crate::model::{ErhuModel, Part, StringId};
@@ -240,19 +240,18 @@ impl BodyInAir {
         Ok(ModalLoad::new(&bem, &self.shapes, mics, self.air.density)?)
     }
 
-    /// [`BodyInAir::load`] without microphones, the BEM's factorisation taken from `cache`
-    /// when it holds this surface's at `frequency`, and returned when it was made here (for
-    /// the cache to keep).
-    /// Only the sounding modes' (`sounding`, their shapes `shapes` in that order) are
-    /// solved for; the rest of the load is zero.
+    /// [`BodyInAir::load`] without microphones, for the sounding modes alone (their loads
+    /// `b`, in [`BodyInAir::sounding`]'s order; the rest of the load is zero), the BEM's
+    /// factorisation taken from `cache` when it holds this surface's at `frequency`, and
+    /// returned when it was made here (for the cache to keep).
     fn load_cached(
         &self,
         frequency: f64,
-        shapes: &NodalShapes,
+        b: &Mat<c64>,
         cache: &SweepCache,
     ) -> Result<(ModalLoad, Option<Factor>), AirError> {
         let (bem, kept) = cache.factorised(&self.space, self.air, frequency)?;
-        let part = ModalLoad::new(&bem, shapes, &[], self.air.density)?;
+        let (part, _) = ModalLoad::of_loads(&bem, b, &[], self.air.density)?;
         let n = self.len();
         let mut impedance = Mat::<c64>::zeros(n, n);
         for (j, &b) in self.sounding.iter().enumerate() {
@@ -528,11 +527,11 @@ impl AirSweep {
         // A few frequencies at a time on every core, the new factorisations kept after each
         // batch, the progress told and the cancellation asked between them.
         let batch = 2 * rayon::current_num_threads().max(1);
-        let sounding: Vec<Vec<Vector3<f64>>> = body
-            .sounding
-            .iter()
-            .map(|&m| body.shapes[m].clone())
-            .collect();
+        // The sounding modes' loads, the same at every frequency.
+        let all = velocity_loads(&body.space, &body.shapes)?;
+        let b = Mat::from_fn(all.nrows(), body.sounding.len(), |r, c| {
+            all[(r, body.sounding[c])]
+        });
         for chunk in frequencies.chunks(batch) {
             if cancelled() {
                 return Err(AirError::Cancelled);
@@ -540,7 +539,7 @@ impl AirSweep {
             let shared: &SweepCache = cache;
             let loads = chunk
                 .par_iter()
-                .map(|&f| body.load_cached(f, &sounding, shared))
+                .map(|&f| body.load_cached(f, &b, shared))
                 .collect::<Result<Vec<_>, _>>()?;
             for (&f, (load, made)) in chunk.iter().zip(loads) {
                 match made {
@@ -873,15 +872,8 @@ pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirErro
     }
     grid.push(fs[fs.len() - 1]);
     let condensed = Condensation::new(sweep);
-    let none = Inertia {
-        negatives: 0,
-        sign: 1.0,
-        log_abs: 0.0,
-    };
-    let inertia = |f: f64| match sweep.sounding.is_empty() {
-        true => Ok((f, none)),
-        false => condensed.inertia(sweep, f).map(|i| (f, i)),
-    };
+    // With no sounding mode the matrices are empty: no negatives, no roots.
+    let inertia = |f: f64| condensed.inertia(sweep, f).map(|i| (f, i));
     let samples = grid
         .par_iter()
         .map(|&f| inertia(f))
@@ -1080,7 +1072,7 @@ fn mode_at(
     let n = sweep.sounding.len();
     let kept = complement.nrows();
     // The complement's null vector, and the condensed modes' share of it.
-    let mut x = match null_vector(&complement).filter(|_| simple) {
+    let mut x = match simple.then(|| null_vector(&complement)).flatten() {
         Some(x) => x,
         None => {
             let (_, vectors) =
