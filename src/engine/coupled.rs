@@ -21,7 +21,8 @@ use super::bow::{BowInput, directions};
 use super::friction::{ContactForce, FrictionLaw, ThetaContact};
 use super::microphone::{MICROPHONES, MicrophoneError, Microphones};
 use super::segment::{
-    Axis, AxisSpec, BowCommit, BowLoad, ModeDamping, PointShape, Predicted, Segment,
+    Axis, AxisSpec, BowCommit, ModeDamping, PointShape, Predicted, Segment, SegmentStep,
+    advance_all,
 };
 use super::simd::{Isa, Simd, WithSimd};
 use super::trapezoid::{self, Trapezoid};
@@ -114,9 +115,14 @@ pub struct Coupled {
     /// Instruction set of the string segments' passes (the body keeps its own).
     isa: Isa,
     h: f64,
-    // Scratch, sized at construction.
-    /// Each segment's accelerations between the two passes of the step.
+    /// Each segment's free response at the next sample (no new force on it) and its free
+    /// accelerations, left by the last step's pass; `predicted` is false when a change
+    /// between samples (of a length, a tension, the bow, a touching finger or the state)
+    /// made them stale, and the next step predicts afresh.
+    pred: [Predicted; MAX_ROWS / 2],
     seg_free: Vec<Vec<f64>>,
+    predicted: bool,
+    // Scratch, sized at construction.
     /// Each body mode's shape on every row, mode-major and padded, so the per-sample
     /// projections run over contiguous fixed-size lanes.
     shape_by_mode: Vec<[f64; MAX_ROWS]>,
@@ -571,7 +577,9 @@ impl Coupled {
             touch_p: [[0.0; 2]; 2],
             isa: Isa::detect(),
             h,
+            pred: [Predicted::default(); MAX_ROWS / 2],
             seg_free,
+            predicted: false,
             shape_by_mode: vec![[0.0; MAX_ROWS]; nb],
             g_scratch: vec![0.0; 2 * nr * nr],
             bow_coupling: BowCoupling::default(),
@@ -692,6 +700,7 @@ impl Coupled {
         self.touch_position = p.touch.filter(|x| x.is_finite());
         self.refresh_interface();
         self.shift_friction(1.0);
+        self.predicted = false;
     }
 
     /// Sets the sounding length of a string (the finger's distance from the bridge): a
@@ -999,12 +1008,38 @@ impl Coupled {
         &self.segments[segment_id(string, axis)]
     }
 
+    /// Each segment's free response at the next sample, from the state as it is (after a
+    /// change between samples made the last step's stale).
+    fn predict_all(&mut self) {
+        let placed = self.touch_position.is_some();
+        for (s, (sg, t)) in self
+            .segments
+            .iter()
+            .zip(self.seg_free.iter_mut())
+            .enumerate()
+        {
+            let b = (0..2).find(|&b| self.bow_segments[b] == s);
+            let bow = b.map(|b| PointShape {
+                shape: &self.bow_shape[b],
+                p: self.bow_p[b],
+            });
+            let touch = b.filter(|_| placed).map(|b| PointShape {
+                shape: &self.touch_shape[b],
+                p: self.touch_p[b],
+            });
+            self.pred[s] = sg.predict(bow, touch, t, self.isa);
+        }
+        self.predicted = true;
+    }
+
     /// One sample under the bow.
     ///
-    /// Two passes over each string segment ([`Segment::predict`], [`Segment::advance`]) and
-    /// one over the body: the interface forces λ and the bow's force reach a segment's
-    /// modes through its two end coordinates and the bow's precomputed projection, so no
-    /// per-row pass over the segments is needed.
+    /// One pass over each string segment ([`Segment::advance`], which also predicts the
+    /// next sample) and one over the body: the interface forces λ and the bow's force reach
+    /// a segment's modes through its two end coordinates and the bow's precomputed
+    /// projection, so no per-row pass over the segments is needed. The predictions are
+    /// force-free; the bow's pressing force and a finger's pull, known before the friction
+    /// solve, enter it as the friction force does, through the bow point's admittance.
     pub fn step(&mut self, bow: BowInput) -> CoupledSample {
         let h = self.h;
         let (speed, f_b, angle) = bow.sanitized();
@@ -1013,30 +1048,13 @@ impl Coupled {
             self.bow_directions = directions(angle);
         }
         let (along, normal) = self.bow_directions;
-        // Which bowed plane each segment is, if any.
-        let plane = |s: usize, bs: &[usize; 2]| (0..2).find(|&b| bs[b] == s);
-        // Free accelerations of every subsystem; the pressing force and a finger's pull are
-        // known, so they are part of the bowed segments' free response.
-        let touching = self.touching();
-        let mut pred = [Predicted::default(); MAX_ROWS / 2];
-        for (s, (sg, t)) in self
-            .segments
-            .iter()
-            .zip(self.seg_free.iter_mut())
-            .enumerate()
-        {
-            let b = plane(s, &self.bow_segments);
-            let load = b.map(|b| BowLoad {
-                shape: &self.bow_shape[b],
-                force: normal[b] * f_b + along[b] * self.pluck,
-                p: self.bow_p[b],
-            });
-            let touch = b.filter(|_| touching).map(|b| PointShape {
-                shape: &self.touch_shape[b],
-                p: self.touch_p[b],
-            });
-            pred[s] = sg.predict(load, touch, t, self.isa);
+        if !self.predicted {
+            self.predict_all();
         }
+        let touching = self.touching();
+        let pred = &self.pred;
+        // The known force on each bowed plane: the pressing force and a finger's pull.
+        let known = [0, 1].map(|b| normal[b] * f_b + along[b] * self.pluck);
         // Free constraint violation d = u_free - w_free, and the bow's coupling e.
         let nr = self.rows.len();
         // The body's free interface displacements (predicted by the last sample's pass).
@@ -1049,10 +1067,10 @@ impl Coupled {
                 sg.x[c] + h * sg.v[c] + 0.25 * h * h * (sg.a[c] + pred[row.segment].ac[row.end]);
             d[i] = u_free[i] - w_free;
         }
-        // Bow velocity along ŷ: v0 + cᵀλ + y_bb f_N; constraint G λ = d - e f_N.
+        // Bow velocity along ŷ: v0 + cᵀλ + y_bb f; constraint G λ = d - e f.
         let v0 = along[0] * pred[self.bow_segments[0]].bow_velocity
             + along[1] * pred[self.bow_segments[1]].bow_velocity;
-        // λ = G⁻¹ d - (G⁻¹ e) f_N, with G⁻¹ e = Σ_b along_b Ŵ_b from `set_length`.
+        // λ = G⁻¹ d - (G⁻¹ e) f, with G⁻¹ e = Σ_b along_b Ŵ_b from `set_length`.
         // By columns: each λ_i still sums its terms in the order j = 0, 1, ...
         let lam_d = self.isa.dispatch(
             InterfaceSolve {
@@ -1088,6 +1106,7 @@ impl Coupled {
                 y_along[b2] += along[b] * bc.y[b][b2];
             }
         }
+        v_free += y_along[0] * known[0] + y_along[1] * known[1];
         let ContactForce {
             friction: f_n,
             applied,
@@ -1095,17 +1114,18 @@ impl Coupled {
         } = self
             .contact
             .solve(&self.law, v_free, y_along, along, speed, f_b);
+        // Everything the bow point takes on each plane.
+        let force = [0, 1].map(|b| known[b] + applied[b]);
         // The finger's force on each plane, F_t = -K (v_t,free + Y_tb f).
         let mut touch_force = [0.0f64; 2];
         if touching {
             let (k, y_tb) = (bc.touch_gain, bc.touch_from_bow);
-            let v_t =
-                [0, 1].map(|t| touch_free[t] + y_tb[t][0] * applied[0] + y_tb[t][1] * applied[1]);
+            let v_t = [0, 1].map(|t| touch_free[t] + y_tb[t][0] * force[0] + y_tb[t][1] * force[1]);
             touch_force = [0, 1].map(|t| -(k[t][0] * v_t[0] + k[t][1] * v_t[1]));
         }
         let mut lambda = [0.0f64; MAX_ROWS];
         for i in 0..nr {
-            lambda[i] = lam_d[i] - bc.w[0][i] * applied[0] - bc.w[1][i] * applied[1];
+            lambda[i] = lam_d[i] - bc.w[0][i] * force[0] - bc.w[1][i] * force[1];
         }
         if touching {
             for i in 0..nr {
@@ -1115,34 +1135,45 @@ impl Coupled {
         // The accelerations will hold `applied`, not the force f_N: the excess moves only
         // them, by M⁻¹ b, and the rigid rows' reactions. Taking it out leaves the state that
         // f_N itself gives, so the excess cannot accumulate.
-        // New accelerations: free + responses to λ (on the ends) and to the friction force,
-        // and the new state.
+        // New accelerations: free + responses to λ (on the ends) and to the bow's force,
+        // the new state, and the next sample's prediction.
         let mut ends = [[0.0f64; 2]; MAX_ROWS / 2];
         for (row, l) in self.rows.iter().zip(lambda) {
             ends[row.segment][row.end] = l;
         }
-        let mut at_bow = [[0.0f64; 2]; 2];
-        for (s, (sg, t)) in self.segments.iter_mut().zip(&self.seg_free).enumerate() {
-            let b = plane(s, &self.bow_segments);
-            let commit = b.map(|b| BowCommit {
-                shape: &self.bow_shape[b],
-                force: applied[b],
-                p: self.bow_p[b],
-                inertial: &self.bow_inertial[b],
-                excess: excess[b],
-            });
-            let touch = b.filter(|_| touching).map(|b| {
-                let shape = PointShape {
-                    shape: &self.touch_shape[b],
-                    p: self.touch_p[b],
-                };
-                (shape, touch_force[b])
-            });
-            let out = sg.advance(&pred[s], t, ends[s], commit, touch, self.isa);
-            if let Some(b) = b {
-                at_bow[b] = out;
+        let placed = self.touch_position.is_some();
+        let mut steps = [SegmentStep::default(); MAX_ROWS / 2];
+        for (s, step) in steps.iter_mut().enumerate().take(self.segments.len()) {
+            step.ends = ends[s];
+            if let Some(b) = (0..2).find(|&b| self.bow_segments[b] == s) {
+                step.bow = Some(BowCommit {
+                    shape: &self.bow_shape[b],
+                    force: force[b],
+                    p: self.bow_p[b],
+                    inertial: &self.bow_inertial[b],
+                    excess: excess[b],
+                });
+                // A placed finger's point is predicted whether or not it damps yet.
+                if placed {
+                    let shape = PointShape {
+                        shape: &self.touch_shape[b],
+                        p: self.touch_p[b],
+                    };
+                    step.touch = Some((shape, touch_force[b]));
+                }
             }
         }
+        let mut out = [[0.0f64; 2]; MAX_ROWS / 2];
+        let n = self.segments.len();
+        advance_all(
+            &mut self.segments,
+            &mut self.pred[..n],
+            &mut self.seg_free,
+            &steps[..n],
+            &mut out[..n],
+            self.isa,
+        );
+        let at_bow = self.bow_segments.map(|s| out[s]);
         let receiver = self.body.commit(&lambda);
         let pressure = match &mut self.listener {
             Some(listener) => {
@@ -1246,6 +1277,7 @@ impl Coupled {
 
     pub fn reset(&mut self) {
         self.segments.iter_mut().for_each(|s| s.reset());
+        self.predicted = false;
         self.body.reset();
         self.contact.reset();
         self.pluck = 0.0;

@@ -113,17 +113,9 @@ impl ModeDamping {
     }
 }
 
-/// A known point force on a segment in [`Segment::predict`]: its generalised shape `g`
-/// (modes, then ends), its size (N) and `Segment::end_projection(g)`.
-#[derive(Clone, Copy, Debug)]
-pub struct BowLoad<'a> {
-    pub shape: &'a [f64],
-    pub force: f64,
-    pub p: [f64; 2],
-}
-
-/// The rest of the bow's force in [`Segment::advance`], as [`BowLoad`], and the excess
-/// taken out of the stored accelerations along `inertial` (M⁻¹ g with the held ends).
+/// The bow's force in [`Segment::advance`]: its generalised shape `g` (modes, then ends), its
+/// size (N) and `Segment::end_projection(g)`, and the excess taken out of the stored
+/// accelerations along `inertial` (M⁻¹ g with the held ends).
 #[derive(Clone, Copy, Debug)]
 pub struct BowCommit<'a> {
     pub shape: &'a [f64],
@@ -133,17 +125,92 @@ pub struct BowCommit<'a> {
     pub excess: f64,
 }
 
-/// A point of a segment where a force will act whose size is found in the step (a light
-/// finger's damping): its generalised shape `g` and `Segment::end_projection(g)`.
+/// The forces on one segment in a step ([`Segment::advance`], [`advance_all`]): on its two
+/// end coordinates (the constraint rows' λ), the bow's, and a touched point's (its shape and
+/// size, N).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SegmentStep<'a> {
+    pub ends: [f64; 2],
+    pub bow: Option<BowCommit<'a>>,
+    pub touch: Option<(PointShape<'a>, f64)>,
+}
+
+/// Steps every segment of `segments` as [`Segment::advance`] does, segment `i` under
+/// `steps[i]` from its prediction `preds[i]` and free accelerations `ts[i]` (both replaced by
+/// the next sample's), writing the bow point's displacement and velocity into `out[i]`.
+/// One dispatch for all: the segments' short passes run one after the other inside one
+/// vectorised function, with no per-segment call, dispatch or remainder loop.
+pub fn advance_all<T: AsMut<[f64]>>(
+    segments: &mut [Segment],
+    preds: &mut [Predicted],
+    ts: &mut [T],
+    steps: &[SegmentStep],
+    out: &mut [[f64; 2]],
+    isa: Isa,
+) {
+    let all = AdvanceAll {
+        segments,
+        preds,
+        ts,
+        steps,
+        out,
+    };
+    Segment::short_scalar(isa, 0).dispatch(all, AdvanceAll::scalar);
+}
+
+/// [`advance_all`]'s work, as one vectorised function.
+struct AdvanceAll<'a, 'b, T> {
+    segments: &'a mut [Segment],
+    preds: &'a mut [Predicted],
+    ts: &'a mut [T],
+    steps: &'a [SegmentStep<'b>],
+    out: &'a mut [[f64; 2]],
+}
+
+impl<T: AsMut<[f64]>> AdvanceAll<'_, '_, T> {
+    #[inline(always)]
+    fn run(self, simd: Option<impl Simd>) {
+        for ((((sg, pred), t), step), out) in self
+            .segments
+            .iter_mut()
+            .zip(self.preds.iter_mut())
+            .zip(self.ts.iter_mut())
+            .zip(self.steps)
+            .zip(self.out.iter_mut())
+        {
+            let t = t.as_mut();
+            let acc = sg.end_accelerations(pred, step);
+            let sums = sg.mode_pass(acc, t, step, simd);
+            *out = sg.finish_step(acc, sums, step, pred, t);
+        }
+    }
+
+    fn scalar(self) {
+        self.run(None::<pulp::Scalar>);
+    }
+}
+
+impl<T: AsMut<[f64]>> WithSimd for AdvanceAll<'_, '_, T> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        self.run(Some(simd));
+    }
+}
+
+/// A point of a segment where a force will act whose size is found in the step (the bow's,
+/// a light finger's damping): its generalised shape `g` and `Segment::end_projection(g)`.
 #[derive(Clone, Copy, Debug)]
 pub struct PointShape<'a> {
     pub shape: &'a [f64],
     pub p: [f64; 2],
 }
 
-/// What [`Segment::predict`] leaves for [`Segment::advance`]: the end coordinates' reduced
-/// right-hand side and their free accelerations, and the free velocities of the bow point
-/// and of the touched point.
+/// A segment's free response at the next sample (no new force on it): the end coordinates'
+/// reduced right-hand side and their free accelerations, and the free velocities of the bow
+/// point and of the touched point. [`Segment::predict`] makes it from the state, and
+/// [`Segment::advance`] leaves the next one for the sample after it.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Predicted {
     rc: [f64; 2],
@@ -152,9 +219,9 @@ pub struct Predicted {
     pub touch_velocity: f64,
 }
 
-/// The sine-mode loop of [`Segment::predict`]: writes `t = S_nn⁻¹ r` and returns
+/// The sine-mode loop of [`Segment::predict`]: writes the free `t = S_nn⁻¹ r` and returns
 /// `[Σ m_end₀ t, Σ m_end₁ t, Σ g (v + h/2 (a + t)), Σ g_t (v + h/2 (a + t))]` (the third
-/// only with a bow, the last only with a touched point of shape `g_t`).
+/// only with a bow of shape `g`, the last only with a touched point of shape `g_t`).
 struct PredictPass<'a> {
     h: f64,
     x: &'a [f64],
@@ -166,7 +233,6 @@ struct PredictPass<'a> {
     m0: &'a [f64],
     m1: &'a [f64],
     g: Option<&'a [f64]>,
-    force: f64,
     touch: Option<&'a [f64]>,
     t: &'a mut [f64],
 }
@@ -180,10 +246,7 @@ impl PredictPass<'_> {
         let (x, v, a) = (self.x[j], self.v[j], self.a[j]);
         let vp = v + h2 * a;
         let xp = x + self.h * v + hh * a;
-        let mut r = -self.damp[j] * vp - self.omega2[j] * xp;
-        if let Some(g) = self.g {
-            r += self.force * g[j];
-        }
+        let r = -self.damp[j] * vp - self.omega2[j] * xp;
         let tj = r * self.s_inv[j];
         self.t[j] = tj;
         sums[0] += self.m0[j] * tj;
@@ -250,7 +313,6 @@ impl WithSimd for PredictPass<'_> {
         );
         let zero = simd.splat_f64s(0.0);
         let (mut r0, mut r1, mut vel, mut touch_vel) = (zero, zero, zero, zero);
-        let force = simd.splat_f64s(self.force);
         {
             let (t, _) = S::as_mut_simd_f64s(self.t);
             let t = &mut t[..nv];
@@ -259,11 +321,7 @@ impl WithSimd for PredictPass<'_> {
             for j in 0..nv {
                 let vp = simd.mul_add_e_f64s(sh2, a[j], v[j]);
                 let xp = simd.mul_add_e_f64s(shh, a[j], simd.mul_add_e_f64s(sh, v[j], x[j]));
-                let mut r =
-                    simd.neg_f64s(simd.mul_add_e_f64s(damp[j], vp, simd.mul_f64s(w2[j], xp)));
-                if let Some(g) = g {
-                    r = simd.mul_add_e_f64s(force, g[j], r);
-                }
+                let r = simd.neg_f64s(simd.mul_add_e_f64s(damp[j], vp, simd.mul_f64s(w2[j], xp)));
                 let tj = simd.mul_f64s(r, s_inv[j]);
                 t[j] = tj;
                 r0 = simd.mul_add_e_f64s(m0[j], tj, r0);
@@ -293,17 +351,20 @@ impl WithSimd for PredictPass<'_> {
 }
 
 /// The sine-mode loop of [`Segment::advance`]: finishes the accelerations with the end
-/// accelerations `acc`, the bow's further force and a touched point's force, advances the
-/// state, takes the excess out, and returns `[Σ g x, Σ g v]` at the new sample (with a
-/// bow).
+/// accelerations `acc`, the bow's force and a touched point's force, advances the state,
+/// takes the excess out, then predicts the next sample as [`PredictPass`] does (its `t`
+/// written over the one read). Returns `[Σ g x, Σ g v]` at the new sample (with a bow),
+/// then the prediction's four sums.
 struct AdvancePass<'a> {
     h: f64,
     acc: [f64; 2],
+    damp: &'a [f64],
+    omega2: &'a [f64],
     s_inv: &'a [f64],
     m0: &'a [f64],
     m1: &'a [f64],
-    t: &'a [f64],
-    /// Bow shape, its inertial response, the further force and the excess.
+    t: &'a mut [f64],
+    /// Bow shape, its inertial response, its force and the excess.
     bow: Option<(&'a [f64], &'a [f64], f64, f64)>,
     /// A touched point's shape and force.
     touch: Option<(&'a [f64], f64)>,
@@ -314,7 +375,7 @@ struct AdvancePass<'a> {
 
 impl AdvancePass<'_> {
     #[inline(always)]
-    fn scalar_mode(&mut self, j: usize, sums: &mut [f64; 2]) {
+    fn scalar_mode(&mut self, j: usize, sums: &mut [f64; 6]) {
         let (h, h2, hh) = (self.h, 0.5 * self.h, 0.25 * self.h * self.h);
         let mut coupling = self.m0[j] * self.acc[0] + self.m1[j] * self.acc[1];
         if let Some((g, f)) = self.touch {
@@ -325,23 +386,34 @@ impl AdvancePass<'_> {
             None => self.t[j] - self.s_inv[j] * coupling,
         };
         let s = self.a[j] + a_new;
-        self.x[j] += h * self.v[j] + hh * s;
-        self.v[j] += h2 * s;
-        match self.bow {
+        let (x, v) = (self.x[j] + h * self.v[j] + hh * s, self.v[j] + h2 * s);
+        let a = match self.bow {
             Some((g, bi, _, ex)) => {
-                self.a[j] = a_new - ex * bi[j];
-                sums[0] += g[j] * self.x[j];
-                sums[1] += g[j] * self.v[j];
+                sums[0] += g[j] * x;
+                sums[1] += g[j] * v;
+                a_new - ex * bi[j]
             }
-            None => self.a[j] = a_new,
+            None => a_new,
+        };
+        (self.x[j], self.v[j], self.a[j]) = (x, v, a);
+        let r = -self.damp[j] * (v + h2 * a) - self.omega2[j] * (x + h * v + hh * a);
+        let t = r * self.s_inv[j];
+        self.t[j] = t;
+        sums[2] += self.m0[j] * t;
+        sums[3] += self.m1[j] * t;
+        if let Some((g, ..)) = self.bow {
+            sums[4] += g[j] * (v + h2 * (a + t));
+        }
+        if let Some((g, _)) = self.touch {
+            sums[5] += g[j] * (v + h2 * (a + t));
         }
     }
 
     /// The plain scalar loop: the reference and the baseline-x86-64 path.
-    fn scalar(mut self) -> [f64; 2] {
+    fn scalar(mut self) -> [f64; 6] {
         // As `PredictPass::scalar`: two named partial sums. Written out in both passes: a
         // shared helper taking the mode update as a closure is 0.1 µs a sample slower.
-        let (mut even, mut odd) = ([0.0f64; 2], [0.0f64; 2]);
+        let (mut even, mut odd) = ([0.0f64; 6], [0.0f64; 6]);
         let n = self.x.len();
         for j in (0..n - n % 2).step_by(2) {
             self.scalar_mode(j, &mut even);
@@ -350,15 +422,15 @@ impl AdvancePass<'_> {
         if n % 2 == 1 {
             self.scalar_mode(n - 1, &mut even);
         }
-        [even[0] + odd[0], even[1] + odd[1]]
+        std::array::from_fn(|k| even[k] + odd[k])
     }
 }
 
-impl WithSimd for AdvancePass<'_> {
-    type Output = [f64; 2];
-
+impl AdvancePass<'_> {
+    /// The vector loop for one combination of a bow and a touched point, so that neither
+    /// is a branch in it.
     #[inline(always)]
-    fn with_simd<S: Simd>(mut self, simd: S) -> [f64; 2] {
+    fn vector<S: Simd, const BOW: bool, const TOUCH: bool>(mut self, simd: S) -> [f64; 6] {
         let h = self.h;
         let (sh, sh2, shh) = (
             simd.splat_f64s(h),
@@ -368,70 +440,111 @@ impl WithSimd for AdvancePass<'_> {
         let (acc0, acc1) = (simd.splat_f64s(self.acc[0]), simd.splat_f64s(self.acc[1]));
         let zero = simd.splat_f64s(0.0);
         let (mut dx, mut dv) = (zero, zero);
+        let (mut r0, mut r1, mut vel, mut touch_vel) = (zero, zero, zero, zero);
         let len = self.x.len();
         let nv;
         {
+            let (damp, _) = S::as_simd_f64s(self.damp);
+            let (w2, _) = S::as_simd_f64s(self.omega2);
             let (s_inv, _) = S::as_simd_f64s(self.s_inv);
             let (m0, _) = S::as_simd_f64s(self.m0);
             let (m1, _) = S::as_simd_f64s(self.m1);
-            let (t, _) = S::as_simd_f64s(self.t);
+            let (t, _) = S::as_mut_simd_f64s(self.t);
             let (x, _) = S::as_mut_simd_f64s(self.x);
             let (v, _) = S::as_mut_simd_f64s(self.v);
             let (a, _) = S::as_mut_simd_f64s(self.a);
             nv = x.len();
-            let (s_inv, m0, m1, t, v, a) = (
+            let (damp, w2, s_inv, m0, m1, t, v, a) = (
+                &damp[..nv],
+                &w2[..nv],
                 &s_inv[..nv],
                 &m0[..nv],
                 &m1[..nv],
-                &t[..nv],
+                &mut t[..nv],
                 &mut v[..nv],
                 &mut a[..nv],
             );
-            let touch = self
-                .touch
-                .map(|(g, f)| (&S::as_simd_f64s(g).0[..nv], simd.splat_f64s(f)));
-            let bow = self.bow.map(|(g, bi, f, ex)| {
-                (
-                    &S::as_simd_f64s(g).0[..nv],
-                    &S::as_simd_f64s(bi).0[..nv],
-                    simd.splat_f64s(f),
-                    simd.splat_f64s(ex),
-                )
-            });
+            // Absent points read a placeholder the constants keep out of the loop.
+            let (g_t, f_t) = self.touch.unwrap_or((self.s_inv, 0.0));
+            let (g_t, f_t) = (&S::as_simd_f64s(g_t).0[..nv], simd.splat_f64s(f_t));
+            let (g, bi, f, ex) = self.bow.unwrap_or((self.s_inv, self.s_inv, 0.0, 0.0));
+            let (g, bi, f, ex) = (
+                &S::as_simd_f64s(g).0[..nv],
+                &S::as_simd_f64s(bi).0[..nv],
+                simd.splat_f64s(f),
+                simd.splat_f64s(ex),
+            );
             for j in 0..nv {
                 let mut coupling = simd.mul_add_e_f64s(m0[j], acc0, simd.mul_f64s(m1[j], acc1));
-                if let Some((g, f)) = touch {
-                    coupling = simd.sub_f64s(coupling, simd.mul_f64s(f, g[j]));
+                if TOUCH {
+                    coupling = simd.sub_f64s(coupling, simd.mul_f64s(f_t, g_t[j]));
                 }
-                let a_new = match bow {
-                    Some((g, _, f, _)) => simd.mul_add_e_f64s(
+                let a_new = if BOW {
+                    simd.mul_add_e_f64s(
                         s_inv[j],
                         simd.sub_f64s(simd.mul_f64s(f, g[j]), coupling),
                         t[j],
-                    ),
-                    None => simd.sub_f64s(t[j], simd.mul_f64s(s_inv[j], coupling)),
+                    )
+                } else {
+                    simd.sub_f64s(t[j], simd.mul_f64s(s_inv[j], coupling))
                 };
                 let s = simd.add_f64s(a[j], a_new);
                 let xj = simd.mul_add_e_f64s(shh, s, simd.mul_add_e_f64s(sh, v[j], x[j]));
                 let vj = simd.mul_add_e_f64s(sh2, s, v[j]);
-                x[j] = xj;
-                v[j] = vj;
-                match bow {
-                    Some((g, bi, _, ex)) => {
-                        a[j] = simd.sub_f64s(a_new, simd.mul_f64s(ex, bi[j]));
-                        dx = simd.mul_add_e_f64s(g[j], xj, dx);
-                        dv = simd.mul_add_e_f64s(g[j], vj, dv);
+                let aj = if BOW {
+                    dx = simd.mul_add_e_f64s(g[j], xj, dx);
+                    dv = simd.mul_add_e_f64s(g[j], vj, dv);
+                    simd.sub_f64s(a_new, simd.mul_f64s(ex, bi[j]))
+                } else {
+                    a_new
+                };
+                (x[j], v[j], a[j]) = (xj, vj, aj);
+                // The next sample's free response.
+                let vp = simd.mul_add_e_f64s(sh2, aj, vj);
+                let xp = simd.mul_add_e_f64s(shh, aj, simd.mul_add_e_f64s(sh, vj, xj));
+                let r = simd.neg_f64s(simd.mul_add_e_f64s(damp[j], vp, simd.mul_f64s(w2[j], xp)));
+                let tj = simd.mul_f64s(r, s_inv[j]);
+                t[j] = tj;
+                r0 = simd.mul_add_e_f64s(m0[j], tj, r0);
+                r1 = simd.mul_add_e_f64s(m1[j], tj, r1);
+                if BOW || TOUCH {
+                    let w = simd.mul_add_e_f64s(sh2, simd.add_f64s(aj, tj), vj);
+                    if BOW {
+                        vel = simd.mul_add_e_f64s(g[j], w, vel);
                     }
-                    None => a[j] = a_new,
+                    if TOUCH {
+                        touch_vel = simd.mul_add_e_f64s(g_t[j], w, touch_vel);
+                    }
                 }
             }
         }
-        let mut sums = [simd.reduce_sum_f64s(dx), simd.reduce_sum_f64s(dv)];
+        let mut sums = [
+            simd.reduce_sum_f64s(dx),
+            simd.reduce_sum_f64s(dv),
+            simd.reduce_sum_f64s(r0),
+            simd.reduce_sum_f64s(r1),
+            simd.reduce_sum_f64s(vel),
+            simd.reduce_sum_f64s(touch_vel),
+        ];
         let done = nv * (std::mem::size_of::<S::f64s>() / std::mem::size_of::<f64>());
         for j in done..len {
             self.scalar_mode(j, &mut sums);
         }
         sums
+    }
+}
+
+impl WithSimd for AdvancePass<'_> {
+    type Output = [f64; 6];
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> [f64; 6] {
+        match (self.bow.is_some(), self.touch.is_some()) {
+            (false, false) => self.vector::<S, false, false>(simd),
+            (true, false) => self.vector::<S, true, false>(simd),
+            (false, true) => self.vector::<S, false, true>(simd),
+            (true, true) => self.vector::<S, true, true>(simd),
+        }
     }
 }
 
@@ -485,9 +598,13 @@ impl Segment {
             length: max_length.max(spec.length),
             ..spec
         };
-        let capacity = (1..)
-            .take_while(|&n| Self::representable(&longest, n, sample_rate))
-            .count();
+        // Padded to whole vectors with modes the rate cannot represent (inert, all-zero), so
+        // the per-sample pass has no remainder loop.
+        let capacity = simd::padded(
+            (1..)
+                .take_while(|&n| Self::representable(&longest, n, sample_rate))
+                .count(),
+        );
         let dim = capacity + 2;
         let mut s = Self {
             spec,
@@ -770,29 +887,26 @@ impl Segment {
         p
     }
 
-    /// First pass of the fused step: the free (force-free but for `bow`'s known force)
-    /// accelerations, written into `t` as `S_nn⁻¹ r` on the sine modes (the second pass
-    /// finishes them), and the end coordinates' reduced right-hand side and free
-    /// accelerations. With a bow, also its point's free velocity at the new sample, and
-    /// with a touched point, that point's.
-    /// One pass over the modes; [`free_rhs`](Self::free_rhs) then [`solve`](Self::solve)
-    /// give the same accelerations in three.
+    /// The free response at the next sample of the state as it is: the free (force-free)
+    /// accelerations written into `t` as `S_nn⁻¹ r` on the sine modes ([`advance`] finishes
+    /// them) and the end coordinates' free accelerations after them, and the free velocities
+    /// of the bow point (shape `bow`) and of the touched point. One pass over the modes;
+    /// [`free_rhs`](Self::free_rhs) then [`solve`](Self::solve) give the same accelerations
+    /// in three. [`advance`] leaves the same prediction for the sample after its own, so this
+    /// is needed only after the state or the coefficients changed between samples.
+    ///
+    /// [`advance`]: Self::advance
     pub fn predict(
         &self,
-        bow: Option<BowLoad>,
+        bow: Option<PointShape>,
         touch: Option<PointShape>,
         t: &mut [f64],
         isa: Isa,
     ) -> Predicted {
-        let (n, h) = (self.modes(), self.h);
+        let n = self.modes();
         let m = self.stepped;
-        let (h2, hh) = (0.5 * h, 0.25 * h * h);
-        let (g, force) = match bow {
-            Some(b) => (Some(&b.shape[..n + 2]), b.force),
-            None => (None, 0.0),
-        };
         let pass = PredictPass {
-            h,
+            h: self.h,
             x: &self.x[..m],
             v: &self.v[..m],
             a: &self.a[..m],
@@ -801,34 +915,42 @@ impl Segment {
             s_inv: &self.s_inv[..m],
             m0: &self.m_end_by[0][..m],
             m1: &self.m_end_by[1][..m],
-            g: g.map(|g| &g[..m]),
-            force,
+            g: bow.map(|b| &b.shape[..m]),
             touch: touch.map(|p| &p.shape[..m]),
             t: &mut t[..m],
         };
-        let [sum0, sum1, vel_sum, touch_sum] =
-            Self::short_scalar(isa, n).dispatch(pass, PredictPass::scalar);
+        let sums = Self::short_scalar(isa, n).dispatch(pass, PredictPass::scalar);
+        self.finish_prediction(sums, bow, touch, t)
+    }
+
+    /// The end coordinates' share of a prediction, from the sine-mode loop's sums `[Σ m_end₀
+    /// t, Σ m_end₁ t, Σ g w, Σ g_t w]`: their reduced right-hand side and free
+    /// accelerations (written after the modes in `t`), and the two points' free velocities.
+    #[inline(always)]
+    fn finish_prediction(
+        &self,
+        [sum0, sum1, vel_sum, touch_sum]: [f64; 4],
+        bow: Option<PointShape>,
+        touch: Option<PointShape>,
+        t: &mut [f64],
+    ) -> Predicted {
+        let (n, h) = (self.modes(), self.h);
+        let (h2, hh) = (0.5 * h, 0.25 * h * h);
         let xp = |j: usize| self.x[n + j] + h * self.v[n + j] + hh * self.a[n + j];
         let vp = |j: usize| self.v[n + j] + h2 * self.a[n + j];
         let (x0, x1, v0, v1) = (xp(0), xp(1), vp(0), vp(1));
         let (k, c) = (&self.k_cc, &self.c_cc);
-        let mut rc = [
-            -(k[0][0] * x0 + k[0][1] * x1) - (c[0][0] * v0 + c[0][1] * v1),
-            -(k[1][0] * x0 + k[1][1] * x1) - (c[1][0] * v0 + c[1][1] * v1),
+        let rc = [
+            -(k[0][0] * x0 + k[0][1] * x1) - (c[0][0] * v0 + c[0][1] * v1) - sum0,
+            -(k[1][0] * x0 + k[1][1] * x1) - (c[1][0] * v0 + c[1][1] * v1) - sum1,
         ];
-        if let Some(g) = g {
-            rc[0] += force * g[n];
-            rc[1] += force * g[n + 1];
-        }
-        rc[0] -= sum0;
-        rc[1] -= sum1;
         let ac = self.head_solve(rc);
         t[n] = ac[0];
         t[n + 1] = ac[1];
         // The sine modes' share less what the end accelerations take back through them,
         // plus the ends' own motion.
-        let point_velocity = |shape: &[f64], p: [f64; 2], sum: f64| {
-            let g = &shape[..n + 2];
+        let point_velocity = |point: PointShape, sum: f64| {
+            let (g, p) = (&point.shape[..n + 2], point.p);
             let mut vel = sum - h2 * (p[0] * ac[0] + p[1] * ac[1]);
             for e in 0..2 {
                 vel += g[n + e] * (self.v[n + e] + h2 * (self.a[n + e] + ac[e]));
@@ -838,8 +960,8 @@ impl Segment {
         Predicted {
             rc,
             ac,
-            bow_velocity: bow.map_or(0.0, |b| point_velocity(b.shape, b.p, vel_sum)),
-            touch_velocity: touch.map_or(0.0, |p| point_velocity(p.shape, p.p, touch_sum)),
+            bow_velocity: bow.map_or(0.0, |b| point_velocity(b, vel_sum)),
+            touch_velocity: touch.map_or(0.0, |p| point_velocity(p, touch_sum)),
         }
     }
 
@@ -858,13 +980,11 @@ impl Segment {
         }
     }
 
-    /// The instruction set for a pass over `n` sine modes: the axial and torsional axes'
-    /// handful of modes run faster as scalar code than as one vector and a reduction, and
-    /// a transverse axis's ~50 modes faster on AVX2's 4 lanes than on AVX-512's 8 (shorter
-    /// remainder and reductions: ~0.1 µs a sample less over the four).
-    fn short_scalar(isa: Isa, n: usize) -> Isa {
+    /// The instruction set for a segment's passes: a transverse axis's ~50 modes run faster
+    /// on AVX2's 4 lanes than on AVX-512's 8 (shorter reductions: ~0.1 µs a sample less
+    /// over the four).
+    fn short_scalar(isa: Isa, _n: usize) -> Isa {
         match isa {
-            _ if n < 2 * simd::PAD => Isa::Scalar,
             #[cfg(target_arch = "x86_64")]
             Isa::V4(s) => Isa::V3(*s),
             _ => isa,
@@ -878,68 +998,128 @@ impl Segment {
         ]
     }
 
-    /// Second pass of the fused step: finishes the accelerations of [`predict`]
-    /// (`pred`, `t`) under the end forces `ends` (the constraint rows' λ), `bow`'s further
-    /// force and the force on the touched point (its shape and size, N), advances the state
-    /// as [`commit`](Self::commit) does, and takes `bow.excess`
-    /// times `bow.inertial` out of the stored accelerations. Returns the bow point's
-    /// displacement and velocity at the new sample (zero without a bow).
-    ///
-    /// [`predict`]: Self::predict
+    /// The step: finishes the accelerations of the prediction `pred` (with `t`) under the
+    /// end forces `ends` (the constraint rows' λ), the bow's force and the force on the
+    /// touched point (its shape and size, N), advances the state as
+    /// [`commit`](Self::commit) does, takes `bow.excess` times `bow.inertial` out of the
+    /// stored accelerations, and leaves in `pred` and `t` the next sample's prediction with
+    /// the same bow and touched point, as [`predict`](Self::predict) would make it: one pass
+    /// over the modes a sample. Returns the bow point's displacement and velocity at the new
+    /// sample (zero without a bow). [`advance_all`] steps several segments in one pass.
     pub fn advance(
         &mut self,
-        pred: &Predicted,
-        t: &[f64],
-        ends: [f64; 2],
-        bow: Option<BowCommit>,
-        touch: Option<(PointShape, f64)>,
+        pred: &mut Predicted,
+        t: &mut [f64],
+        step: SegmentStep,
         isa: Isa,
     ) -> [f64; 2] {
-        let (n, h) = (self.modes(), self.h);
-        let m = self.stepped;
-        let (h2, hh) = (0.5 * h, 0.25 * h * h);
-        let mut rc = [pred.rc[0] + ends[0], pred.rc[1] + ends[1]];
-        if let Some(b) = &bow {
+        let mut out = [[0.0; 2]];
+        advance_all(
+            std::slice::from_mut(self),
+            std::slice::from_mut(pred),
+            &mut [t],
+            &[step],
+            &mut out,
+            isa,
+        );
+        out[0]
+    }
+
+    /// The end coordinates' accelerations at the new sample under `step`'s forces: the
+    /// first half of [`advance`](Self::advance), before its pass over the modes.
+    #[inline(always)]
+    fn end_accelerations(&self, pred: &Predicted, step: &SegmentStep) -> [f64; 2] {
+        let n = self.modes();
+        let mut rc = [pred.rc[0] + step.ends[0], pred.rc[1] + step.ends[1]];
+        if let Some(b) = &step.bow {
             let g = &b.shape[..n + 2];
             rc[0] += b.force * (g[n] - b.p[0]);
             rc[1] += b.force * (g[n + 1] - b.p[1]);
         }
-        if let Some((p, f)) = &touch {
+        if let Some((p, f)) = &step.touch {
             let g = &p.shape[..n + 2];
             rc[0] += f * (g[n] - p.p[0]);
             rc[1] += f * (g[n + 1] - p.p[1]);
         }
-        let acc = self.head_solve(rc);
-        let (x, x_ends) = self.x.split_at_mut(n);
-        let (v, v_ends) = self.v.split_at_mut(n);
-        let (a, a_ends) = self.a.split_at_mut(n);
-        let (x, v, a) = (&mut x[..m], &mut v[..m], &mut a[..m]);
+        self.head_solve(rc)
+    }
+
+    /// The pass over the modes of [`advance`](Self::advance), on `simd` or as scalar code.
+    #[inline(always)]
+    fn mode_pass(
+        &mut self,
+        acc: [f64; 2],
+        t: &mut [f64],
+        step: &SegmentStep,
+        simd: Option<impl Simd>,
+    ) -> [f64; 6] {
+        let (n, m) = (self.modes(), self.stepped);
+        let (x, _) = self.x.split_at_mut(n);
+        let (v, _) = self.v.split_at_mut(n);
+        let (a, _) = self.a.split_at_mut(n);
         let pass = AdvancePass {
-            h,
+            h: self.h,
             acc,
+            damp: &self.damp[..m],
+            omega2: &self.omega2[..m],
             s_inv: &self.s_inv[..m],
             m0: &self.m_end_by[0][..m],
             m1: &self.m_end_by[1][..m],
-            t: &t[..m],
-            bow: bow.map(|b| (&b.shape[..m], &b.inertial[..m], b.force, b.excess)),
-            touch: touch.map(|(p, f)| (&p.shape[..m], f)),
-            x,
-            v,
-            a,
+            t: &mut t[..m],
+            bow: step
+                .bow
+                .map(|b| (&b.shape[..m], &b.inertial[..m], b.force, b.excess)),
+            touch: step.touch.map(|(p, f)| (&p.shape[..m], f)),
+            x: &mut x[..m],
+            v: &mut v[..m],
+            a: &mut a[..m],
         };
-        let mut out = Self::short_scalar(isa, n).dispatch(pass, AdvancePass::scalar);
-        let (g_ends, bi_ends, ex) = match &bow {
-            Some(b) => (&b.shape[n..n + 2], &b.inertial[n..n + 2], b.excess),
-            None => (&[0.0; 2][..], &[0.0; 2][..], 0.0),
+        match simd {
+            Some(simd) => pass.with_simd(simd),
+            None => pass.scalar(),
+        }
+    }
+
+    /// The second half of [`advance`](Self::advance): the end coordinates' state, the bow
+    /// point's displacement and velocity, and the next prediction from the pass's sums.
+    #[inline(always)]
+    fn finish_step(
+        &mut self,
+        acc: [f64; 2],
+        sums: [f64; 6],
+        step: &SegmentStep,
+        pred: &mut Predicted,
+        t: &mut [f64],
+    ) -> [f64; 2] {
+        let (n, h) = (self.modes(), self.h);
+        let (h2, hh) = (0.5 * h, 0.25 * h * h);
+        let mut out = [sums[0], sums[1]];
+        let (g_ends, bi_ends, ex) = match &step.bow {
+            Some(b) => (
+                [b.shape[n], b.shape[n + 1]],
+                [b.inertial[n], b.inertial[n + 1]],
+                b.excess,
+            ),
+            None => ([0.0; 2], [0.0; 2], 0.0),
         };
         for e in 0..2 {
-            let s = a_ends[e] + acc[e];
-            x_ends[e] += h * v_ends[e] + hh * s;
-            v_ends[e] += h2 * s;
-            a_ends[e] = acc[e] - ex * bi_ends[e];
-            out[0] += g_ends[e] * x_ends[e];
-            out[1] += g_ends[e] * v_ends[e];
+            let s = self.a[n + e] + acc[e];
+            self.x[n + e] += h * self.v[n + e] + hh * s;
+            self.v[n + e] += h2 * s;
+            self.a[n + e] = acc[e] - ex * bi_ends[e];
+            out[0] += g_ends[e] * self.x[n + e];
+            out[1] += g_ends[e] * self.v[n + e];
         }
+        let bow_point = step.bow.map(|b| PointShape {
+            shape: b.shape,
+            p: b.p,
+        });
+        *pred = self.finish_prediction(
+            [sums[2], sums[3], sums[4], sums[5]],
+            bow_point,
+            step.touch.map(|(p, _)| p),
+            t,
+        );
         out
     }
 
@@ -1188,22 +1368,19 @@ mod tests {
             let mut free = vec![0.0; d];
             reference.free_rhs(&mut free);
             reference.solve(&mut free);
+            // The prediction is force-free: the bow's force comes in the step.
             let v_ref: f64 = if bowed {
                 (0..d)
                     .map(|j| {
-                        g[j] * (reference.v[j]
-                            + 0.5 * reference.h * (reference.a[j] + free[j] + f_pre * g_resp[j]))
+                        g[j] * (reference.v[j] + 0.5 * reference.h * (reference.a[j] + free[j]))
                     })
                     .sum()
             } else {
                 0.0
             };
-            let f_known = if bowed { f_pre } else { 0.0 };
             let touch_ref: f64 = (0..d)
                 .map(|j| {
-                    g_touch[j]
-                        * (reference.v[j]
-                            + 0.5 * reference.h * (reference.a[j] + free[j] + f_known * g_resp[j]))
+                    g_touch[j] * (reference.v[j] + 0.5 * reference.h * (reference.a[j] + free[j]))
                 })
                 .sum();
             let mut acc = free.clone();
@@ -1234,32 +1411,27 @@ mod tests {
             // Fused.
             let p = s.end_projection(&g);
             let mut t = vec![0.0; d];
-            let load = bowed.then(|| BowLoad {
-                shape: &g,
-                force: f_pre,
-                p,
-            });
+            let bow_point = bowed.then_some(PointShape { shape: &g, p });
             let p_touch = s.end_projection(&g_touch);
             let touch = touched.then_some(PointShape {
                 shape: &g_touch,
                 p: p_touch,
             });
-            let pred = s.predict(load, touch, &mut t, Isa::Scalar);
+            let pred = s.predict(bow_point, touch, &mut t, Isa::Scalar);
             let commit = bowed.then(|| BowCommit {
                 shape: &g,
-                force: f_more,
+                force: f_pre + f_more,
                 p,
                 inertial: &inertial,
                 excess,
             });
-            let out = s.advance(
-                &pred,
-                &t,
+            let mut next = pred;
+            let step = SegmentStep {
                 ends,
-                commit,
-                touch.map(|p| (p, f_touch)),
-                Isa::Scalar,
-            );
+                bow: commit,
+                touch: touch.map(|p| (p, f_touch)),
+            };
+            let out = s.advance(&mut next, &mut t, step, Isa::Scalar);
             let close = |a: f64, b: f64, scale: f64| (a - b).abs() <= 1e-12 * scale;
             let scale = |v: &[f64]| v.iter().fold(1e-300f64, |m, x| m.max(x.abs()));
             assert!(close(pred.bow_velocity, v_ref, v_ref.abs().max(1e-300)));
@@ -1282,6 +1454,28 @@ mod tests {
                     );
                 }
             }
+            // The prediction the step left is the one the new state gives.
+            let mut t_fresh = vec![0.0; d];
+            let fresh = s.predict(bow_point, touch, &mut t_fresh, Isa::Scalar);
+            let sc = scale(&t_fresh);
+            for j in 0..d {
+                assert!(
+                    close(t[j], t_fresh[j], sc),
+                    "t[{j}]: {} vs {}",
+                    t[j],
+                    t_fresh[j]
+                );
+            }
+            for (got, want) in [
+                (next.rc[0], fresh.rc[0]),
+                (next.rc[1], fresh.rc[1]),
+                (next.ac[0], fresh.ac[0]),
+                (next.ac[1], fresh.ac[1]),
+                (next.bow_velocity, fresh.bow_velocity),
+                (next.touch_velocity, fresh.touch_velocity),
+            ] {
+                assert!(close(got, want, want.abs().max(1e-300)), "{got} vs {want}");
+            }
             if bowed {
                 let disp = Segment::dot(&g, &reference.x);
                 let vel = Segment::dot(&g, &reference.v);
@@ -1291,7 +1485,8 @@ mod tests {
     }
 
     /// The vectorised passes are the scalar ones to rounding, over many samples of a
-    /// bowed segment whose mode count is not a lane multiple, fed back from its own state.
+    /// bowed segment whose active mode count is not a lane multiple (its slots are padded
+    /// with inert modes), fed back from its own state.
     #[test]
     fn the_simd_segment_passes_equal_the_scalar_reference() {
         let mut fast = Segment::new(
@@ -1302,7 +1497,8 @@ mod tests {
         );
         fast.retune(0.33);
         let d = fast.modes() + 2;
-        assert!(!fast.modes().is_multiple_of(8));
+        assert!(fast.modes().is_multiple_of(simd::PAD));
+        assert!(!fast.active_modes().is_multiple_of(8));
         let mut reference = fast.clone();
         let g = fast.point_shape(0.05);
         let p = fast.end_projection(&g);
@@ -1313,34 +1509,37 @@ mod tests {
         };
         let inertial: Vec<f64> = (0..d).map(|i| 0.1 * (i as f64).cos()).collect();
         let (mut t_fast, mut t_ref) = (vec![0.0; d], vec![0.0; d]);
+        let bow_point = PointShape { shape: &g, p };
+        let mut pred_fast = fast.predict(Some(bow_point), Some(touch), &mut t_fast, Isa::detect());
+        let mut pred_ref = reference.predict(Some(bow_point), Some(touch), &mut t_ref, Isa::Scalar);
         let mut peak = [1e-300f64; 3];
         for step in 0..3_000 {
             let mut outs = Vec::new();
-            for (seg, t, isa) in [
-                (&mut fast, &mut t_fast, Isa::detect()),
-                (&mut reference, &mut t_ref, Isa::Scalar),
+            for (seg, pred, t, isa) in [
+                (&mut fast, &mut pred_fast, &mut t_fast, Isa::detect()),
+                (&mut reference, &mut pred_ref, &mut t_ref, Isa::Scalar),
             ] {
                 let kick = if step % 500 == 0 { 1.0 } else { 0.0 };
-                let load = BowLoad {
-                    shape: &g,
-                    force: kick,
-                    p,
-                };
-                let pred = seg.predict(Some(load), Some(touch), t, isa);
+                let free_velocity = pred.bow_velocity;
                 // Ends held softly by springs on their own displacement.
                 let n = seg.modes();
                 let ends = [-1e3 * seg.x[n], -2e3 * seg.x[n + 1]];
                 let commit = BowCommit {
                     shape: &g,
-                    force: -0.5 * pred.bow_velocity,
+                    force: kick - 0.5 * free_velocity,
                     p,
                     inertial: &inertial,
-                    excess: 1e-3 * pred.bow_velocity,
+                    excess: 1e-3 * free_velocity,
                 };
                 // A light damper on the touched point, explicit: weak enough to stay stable.
                 let touched = Some((touch, -0.01 * pred.touch_velocity));
-                let out = seg.advance(&pred, t, ends, Some(commit), touched, isa);
-                outs.push((pred.bow_velocity, out));
+                let step = SegmentStep {
+                    ends,
+                    bow: Some(commit),
+                    touch: touched,
+                };
+                let out = seg.advance(pred, t, step, isa);
+                outs.push((free_velocity, out));
             }
             let ((vf, of), (vr, or)) = (outs[0], outs[1]);
             // Relative to each output's peak so far: they cross zero.
