@@ -188,5 +188,54 @@ fn fma_peak(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, coupled, air, fma_peak);
+/// Sums of a buffer (eight independent vector sums, so the reads, not the additions, bound
+/// it): the bytes per nanosecond a core streams from L1 (16 KiB) and from L2 (128 KiB: four
+/// times this machine's 32 KiB L1, a quarter of its 512 KiB L2), the floor of a pass whose
+/// data do not stay in L1 (`docs/benchmarks.md`).
+struct Stream<'a> {
+    data: &'a [f32],
+}
+
+impl WithSimd for Stream<'_> {
+    type Output = f32;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> f32 {
+        let (v, _) = S::as_simd_f32s(self.data);
+        let mut acc = [simd.splat_f32s(0.0); 8];
+        for chunk in v.chunks_exact(8) {
+            for (a, x) in acc.iter_mut().zip(chunk) {
+                *a = simd.add_f32s(*a, *x);
+            }
+        }
+        let mut sum = simd.splat_f32s(0.0);
+        for a in acc {
+            sum = simd.add_f32s(sum, a);
+        }
+        simd.reduce_sum_f32s(sum)
+    }
+}
+
+fn stream(c: &mut Criterion) {
+    let isa = Isa::detect();
+    let mut g = c.benchmark_group("peak");
+    for (kib, level) in [(16, "L1"), (128, "L2")] {
+        let bytes = kib * 1024;
+        let data: Vec<f32> = (0..bytes / 4).map(|i| i as f32 * 1e-9).collect();
+        g.throughput(Throughput::Bytes(bytes as u64));
+        g.bench_function(format!("{level} reads {} ({kib} KiB)", isa.name()), |b| {
+            b.iter(|| {
+                isa.dispatch(
+                    Stream {
+                        data: black_box(&data),
+                    },
+                    |p| p.data.iter().sum(),
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, coupled, air, fma_peak, stream);
 criterion_main!(benches);

@@ -136,6 +136,10 @@ const SILENT_ACCELERATION: f32 = 1e-15;
 /// coefficient streams (ω²/D, c/D, 1/D, the receiver): in the coupled step the pass is bound
 /// by what it reads (with the strings' data the working set exceeds L1), so fewer streams
 /// beat fewer operations: folding the rule into seven per-mode coefficients is 3-4% slower.
+/// With AVX2 both passes sum the rows eight at a time ([`row_group`]; the step pass keeps each mode's
+/// predicted displacement in the spent force's slot for it): sixteen broadcast λ or sixteen
+/// row sums beside the step's temporaries overflow AVX2's sixteen vector registers, and the
+/// spilled ones cost a load and a store a multiply-add.
 #[derive(Clone, Debug)]
 pub struct InterfaceBody {
     /// Modes kept (the vectors are longer by the padding).
@@ -204,23 +208,36 @@ impl<const R: usize> WithSimd for ForcePass<'_, R> {
         // Loops, not `array::map`/`from_fn` around vector operations: the closure they take is
         // compiled inside them, without the target features, and its intrinsics become calls
         // (a closure called directly here, as `StepPass`'s `free`, inlines).
-        let mut nl = [zero; R];
-        for (v, l) in nl.iter_mut().zip(self.neg_lambda) {
-            *v = simd.splat_f32s(l);
-        }
-        for (f, rows) in force.iter_mut().zip(blocks) {
-            // Four partial sums: one chain of R dependent FMAs is latency-bound.
-            let mut part = [zero; 4];
-            for i in (0..R).step_by(4) {
-                for l in 0..4 {
-                    part[l] = simd.mul_add_e_f32s(rows[i + l], nl[i + l], part[l]);
-                }
+        // Eight rows at a time: sixteen broadcast λ and their partial sums would overflow
+        // AVX2's sixteen registers, and the spilled ones cost a load each multiply-add.
+        for g0 in (0..R).step_by(row_group::<S>()) {
+            let group = row_group::<S>().min(R - g0);
+            let mut nl = [zero; INTERFACE_ROWS];
+            for (v, &l) in nl.iter_mut().zip(&self.neg_lambda[g0..g0 + group]) {
+                *v = simd.splat_f32s(l);
             }
-            *f = simd.add_f32s(
-                simd.add_f32s(part[0], part[1]),
-                simd.add_f32s(part[2], part[3]),
-            );
+            for (f, rows) in force.iter_mut().zip(blocks) {
+                // Two partial sums: one chain of dependent FMAs is latency-bound.
+                let mut part = [zero; 2];
+                for i in (0..group).step_by(2) {
+                    for l in 0..2 {
+                        part[l] = simd.mul_add_e_f32s(rows[g0 + i + l], nl[i + l], part[l]);
+                    }
+                }
+                let sum = simd.add_f32s(part[0], part[1]);
+                *f = if g0 == 0 { sum } else { simd.add_f32s(*f, sum) };
+            }
         }
+    }
+}
+
+/// Rows a pass sums at a time (see [`ForcePass`] and [`StepPass`]): eight with AVX2's
+/// sixteen vector registers, all sixteen with AVX-512's thirty-two.
+const fn row_group<S: Simd>() -> usize {
+    if S::F32_LANES >= 16 {
+        INTERFACE_ROWS
+    } else {
+        8
     }
 }
 
@@ -247,7 +264,7 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
         let (damping, _) = S::as_simd_f32s(&b.damping);
         let (dinv, _) = S::as_simd_f32s(&b.dinv);
         let (rec, _) = S::as_simd_f32s(&b.receiver);
-        let (force, _) = S::as_simd_f32s(&b.force);
+        let (force, _) = S::as_mut_simd_f32s(&mut b.force);
         let (x, _) = S::as_mut_simd_f32s(&mut b.x);
         let (v, _) = S::as_mut_simd_f32s(&mut b.v);
         let (a, _) = S::as_mut_simd_f32s(&mut b.a);
@@ -256,7 +273,7 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
         let blocks = &blocks[..n];
         let (source_blocks, _) = S::as_simd_f32s(&b.sources).0.as_chunks::<SOURCES>();
         let (stiffness, damping, dinv) = (&stiffness[..n], &damping[..n], &dinv[..n]);
-        let (rec, force) = (&rec[..n], &force[..n]);
+        let (rec, force) = (&rec[..n], &mut force[..n]);
         let (v, a) = (&mut v[..n], &mut a[..n]);
         let h = b.h as f32;
         let (sh, sh2, shh4) = (
@@ -267,7 +284,6 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
         let zero = simd.splat_f32s(0.0);
         let mut out = zero;
         let mut heard = [zero; SOURCES];
-        let mut u = [zero; R];
         // Minus the free acceleration and the free displacement after a sample from (x, v, a).
         let free = |xj, vj, aj, j: usize| {
             let vp = simd.mul_add_e_f32s(sh2, aj, vj);
@@ -297,15 +313,23 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
                 }
             }
             let (neg_fr, x0) = free(xj, vj, aj, j);
-            let xpred = simd.mul_add_e_f32s(shh4, simd.sub_f32s(aj, neg_fr), x0);
-            let rows = &blocks[j];
-            for i in 0..R {
-                u[i] = simd.mul_add_e_f32s(rows[i], xpred, u[i]);
-            }
+            // The force is spent: its slot keeps the predicted displacement.
+            force[j] = simd.mul_add_e_f32s(shh4, simd.sub_f32s(aj, neg_fr), x0);
         }
+        // The prediction on the rows, eight at a time (as `ForcePass`: sixteen accumulators
+        // beside the step's temporaries overflow AVX2's registers).
         let mut sums = [0.0f32; R];
-        for i in 0..R {
-            sums[i] = simd.reduce_sum_f32s(u[i]);
+        for g0 in (0..R).step_by(row_group::<S>()) {
+            let group = row_group::<S>().min(R - g0);
+            let mut u = [zero; INTERFACE_ROWS];
+            for (rows, &xpred) in blocks.iter().zip(force.iter()) {
+                for i in 0..group {
+                    u[i] = simd.mul_add_e_f32s(rows[g0 + i], xpred, u[i]);
+                }
+            }
+            for i in 0..group {
+                sums[g0 + i] = simd.reduce_sum_f32s(u[i]);
+            }
         }
         let mut sources = [0.0f32; SOURCES];
         for (s, q) in sources.iter_mut().zip(heard) {
