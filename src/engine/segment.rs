@@ -219,6 +219,56 @@ pub struct Predicted {
     pub touch_velocity: f64,
 }
 
+/// A sine mode's free response at the next sample from its state `(x, v, a)`: the free
+/// acceleration `t = S_nn⁻¹ r`, `r = -2ζω̃ (v + h/2 a) - ω̃² (x + h v + h²/4 a)`, and the
+/// velocity it gives, `v + h/2 (a + t)` (the bow's and a touched point's shares are that
+/// times their shapes). Shared by the prediction and the step's pass, which must agree.
+#[inline(always)]
+fn free_mode(h: f64, x: f64, v: f64, a: f64, damp: f64, omega2: f64, s_inv: f64) -> (f64, f64) {
+    let h2 = 0.5 * h;
+    let r = -damp * (v + h2 * a) - omega2 * (x + h * v + 0.25 * h * h * a);
+    let t = r * s_inv;
+    (t, v + h2 * (a + t))
+}
+
+/// [`free_mode`] on a vector of modes, with the step's constants splat once.
+#[derive(Clone, Copy)]
+struct FreeStep<S: Simd> {
+    h: S::f64s,
+    h2: S::f64s,
+    hh: S::f64s,
+}
+
+impl<S: Simd> FreeStep<S> {
+    #[inline(always)]
+    fn new(simd: S, h: f64) -> Self {
+        Self {
+            h: simd.splat_f64s(h),
+            h2: simd.splat_f64s(0.5 * h),
+            hh: simd.splat_f64s(0.25 * h * h),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn mode(
+        self,
+        simd: S,
+        x: S::f64s,
+        v: S::f64s,
+        a: S::f64s,
+        damp: S::f64s,
+        omega2: S::f64s,
+        s_inv: S::f64s,
+    ) -> (S::f64s, S::f64s) {
+        let vp = simd.mul_add_e_f64s(self.h2, a, v);
+        let xp = simd.mul_add_e_f64s(self.hh, a, simd.mul_add_e_f64s(self.h, v, x));
+        let r = simd.neg_f64s(simd.mul_add_e_f64s(damp, vp, simd.mul_f64s(omega2, xp)));
+        let t = simd.mul_f64s(r, s_inv);
+        (t, simd.mul_add_e_f64s(self.h2, simd.add_f64s(a, t), v))
+    }
+}
+
 /// The sine-mode loop of [`Segment::predict`]: writes the free `t = S_nn⁻¹ r` and returns
 /// `[Σ m_end₀ t, Σ m_end₁ t, Σ g (v + h/2 (a + t)), Σ g_t (v + h/2 (a + t))]` (the third
 /// only with a bow of shape `g`, the last only with a touched point of shape `g_t`).
@@ -242,20 +292,23 @@ impl PredictPass<'_> {
     /// kernels' remainder).
     #[inline(always)]
     fn scalar_mode(&mut self, j: usize, sums: &mut [f64; 4]) {
-        let (h2, hh) = (0.5 * self.h, 0.25 * self.h * self.h);
-        let (x, v, a) = (self.x[j], self.v[j], self.a[j]);
-        let vp = v + h2 * a;
-        let xp = x + self.h * v + hh * a;
-        let r = -self.damp[j] * vp - self.omega2[j] * xp;
-        let tj = r * self.s_inv[j];
-        self.t[j] = tj;
-        sums[0] += self.m0[j] * tj;
-        sums[1] += self.m1[j] * tj;
+        let (t, w) = free_mode(
+            self.h,
+            self.x[j],
+            self.v[j],
+            self.a[j],
+            self.damp[j],
+            self.omega2[j],
+            self.s_inv[j],
+        );
+        self.t[j] = t;
+        sums[0] += self.m0[j] * t;
+        sums[1] += self.m1[j] * t;
         if let Some(g) = self.g {
-            sums[2] += g[j] * (v + h2 * (a + tj));
+            sums[2] += g[j] * w;
         }
         if let Some(g) = self.touch {
-            sums[3] += g[j] * (v + h2 * (a + tj));
+            sums[3] += g[j] * w;
         }
     }
 
@@ -287,12 +340,7 @@ impl WithSimd for PredictPass<'_> {
 
     #[inline(always)]
     fn with_simd<S: Simd>(mut self, simd: S) -> [f64; 4] {
-        let h = self.h;
-        let (sh, sh2, shh) = (
-            simd.splat_f64s(h),
-            simd.splat_f64s(0.5 * h),
-            simd.splat_f64s(0.25 * h * h),
-        );
+        let free = FreeStep::new(simd, self.h);
         let (x, _) = S::as_simd_f64s(self.x);
         let (v, _) = S::as_simd_f64s(self.v);
         let (a, _) = S::as_simd_f64s(self.a);
@@ -319,19 +367,14 @@ impl WithSimd for PredictPass<'_> {
             let g = self.g.map(|g| &S::as_simd_f64s(g).0[..nv]);
             let touch = self.touch.map(|g| &S::as_simd_f64s(g).0[..nv]);
             for j in 0..nv {
-                let vp = simd.mul_add_e_f64s(sh2, a[j], v[j]);
-                let xp = simd.mul_add_e_f64s(shh, a[j], simd.mul_add_e_f64s(sh, v[j], x[j]));
-                let r = simd.neg_f64s(simd.mul_add_e_f64s(damp[j], vp, simd.mul_f64s(w2[j], xp)));
-                let tj = simd.mul_f64s(r, s_inv[j]);
+                let (tj, w) = free.mode(simd, x[j], v[j], a[j], damp[j], w2[j], s_inv[j]);
                 t[j] = tj;
                 r0 = simd.mul_add_e_f64s(m0[j], tj, r0);
                 r1 = simd.mul_add_e_f64s(m1[j], tj, r1);
                 if let Some(g) = g {
-                    let w = simd.mul_add_e_f64s(sh2, simd.add_f64s(a[j], tj), v[j]);
                     vel = simd.mul_add_e_f64s(g[j], w, vel);
                 }
                 if let Some(g) = touch {
-                    let w = simd.mul_add_e_f64s(sh2, simd.add_f64s(a[j], tj), v[j]);
                     touch_vel = simd.mul_add_e_f64s(g[j], w, touch_vel);
                 }
             }
@@ -396,16 +439,15 @@ impl AdvancePass<'_> {
             None => a_new,
         };
         (self.x[j], self.v[j], self.a[j]) = (x, v, a);
-        let r = -self.damp[j] * (v + h2 * a) - self.omega2[j] * (x + h * v + hh * a);
-        let t = r * self.s_inv[j];
+        let (t, w) = free_mode(h, x, v, a, self.damp[j], self.omega2[j], self.s_inv[j]);
         self.t[j] = t;
         sums[2] += self.m0[j] * t;
         sums[3] += self.m1[j] * t;
         if let Some((g, ..)) = self.bow {
-            sums[4] += g[j] * (v + h2 * (a + t));
+            sums[4] += g[j] * w;
         }
         if let Some((g, _)) = self.touch {
-            sums[5] += g[j] * (v + h2 * (a + t));
+            sums[5] += g[j] * w;
         }
     }
 
@@ -431,12 +473,8 @@ impl AdvancePass<'_> {
     /// is a branch in it.
     #[inline(always)]
     fn vector<S: Simd, const BOW: bool, const TOUCH: bool>(mut self, simd: S) -> [f64; 6] {
-        let h = self.h;
-        let (sh, sh2, shh) = (
-            simd.splat_f64s(h),
-            simd.splat_f64s(0.5 * h),
-            simd.splat_f64s(0.25 * h * h),
-        );
+        let free = FreeStep::new(simd, self.h);
+        let (sh, sh2, shh) = (free.h, free.h2, free.hh);
         let (acc0, acc1) = (simd.splat_f64s(self.acc[0]), simd.splat_f64s(self.acc[1]));
         let zero = simd.splat_f64s(0.0);
         let (mut dx, mut dv) = (zero, zero);
@@ -500,21 +538,15 @@ impl AdvancePass<'_> {
                 };
                 (x[j], v[j], a[j]) = (xj, vj, aj);
                 // The next sample's free response.
-                let vp = simd.mul_add_e_f64s(sh2, aj, vj);
-                let xp = simd.mul_add_e_f64s(shh, aj, simd.mul_add_e_f64s(sh, vj, xj));
-                let r = simd.neg_f64s(simd.mul_add_e_f64s(damp[j], vp, simd.mul_f64s(w2[j], xp)));
-                let tj = simd.mul_f64s(r, s_inv[j]);
+                let (tj, w) = free.mode(simd, xj, vj, aj, damp[j], w2[j], s_inv[j]);
                 t[j] = tj;
                 r0 = simd.mul_add_e_f64s(m0[j], tj, r0);
                 r1 = simd.mul_add_e_f64s(m1[j], tj, r1);
-                if BOW || TOUCH {
-                    let w = simd.mul_add_e_f64s(sh2, simd.add_f64s(aj, tj), vj);
-                    if BOW {
-                        vel = simd.mul_add_e_f64s(g[j], w, vel);
-                    }
-                    if TOUCH {
-                        touch_vel = simd.mul_add_e_f64s(g_t[j], w, touch_vel);
-                    }
+                if BOW {
+                    vel = simd.mul_add_e_f64s(g[j], w, vel);
+                }
+                if TOUCH {
+                    touch_vel = simd.mul_add_e_f64s(g_t[j], w, touch_vel);
                 }
             }
         }
