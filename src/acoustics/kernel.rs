@@ -40,6 +40,8 @@ impl WithSimd for Phases<'_> {
 /// Sine and cosine of each lane: the argument less the nearest multiple of π/2 (π/2 in three
 /// parts whose products with a quadrant count below 2²⁰ are exact, as fdlibm's), then
 /// fdlibm's minimax polynomials on [-π/4, π/4] and the quadrant's swap and signs.
+// The constants as fdlibm publishes them, digits past a double's included.
+#[allow(clippy::excessive_precision)]
 #[inline(always)]
 fn sin_cos<S: Simd>(simd: S, x: S::f64s) -> (S::f64s, S::f64s) {
     // 1.5·2⁵²: adding it rounds to an integer, which the mantissa's low bits then hold.
