@@ -1352,10 +1352,10 @@ mod tests {
         }
     }
 
-    /// The fused two-pass step ([`Segment::predict`], [`Segment::advance`]) is the
-    /// multi-pass one (free right-hand side, arrowhead solve, responses to the end and bow
-    /// forces added, commit, excess taken out) to rounding, with and without a bow and a
-    /// touched point.
+    /// The fused step (a [`Segment::predict`], then [`Segment::advance`]) is the multi-pass
+    /// one (free right-hand side, arrowhead solve, responses to the end and bow forces added,
+    /// commit, excess taken out) to rounding, with and without a bow and a touched point, and
+    /// the prediction the step leaves is the one the new state gives.
     #[test]
     fn the_fused_step_equals_the_multi_pass_step() {
         for (bowed, touched) in [(false, false), (true, false), (false, true), (true, true)] {
