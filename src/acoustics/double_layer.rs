@@ -70,7 +70,7 @@ fn integrate_piece(
         r[q] = d.norm();
         along[q] = t.normal.dot(&d) / r[q];
     }
-    // The phases four at a time: the one transcendental the kernel needs.
+    // The phases a vector at a time: the one transcendental the kernel needs.
     let mut phase = [c64::new(0.0, 0.0); RULE_POINTS];
     phases(k, &r, &mut phase);
     for q in 0..RULE_POINTS {

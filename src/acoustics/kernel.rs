@@ -133,7 +133,7 @@ pub fn green_radial_derivative(k: f64, r: f64) -> c64 {
     green_radial_derivative_with(k, r, c64::new(c, -s))
 }
 
-/// [`green_radial_derivative`] given its phase `e^{-jkR}` (found four at a time by
+/// [`green_radial_derivative`] given its phase `e^{-jkR}` (found a vector at a time by
 /// [`phases`]).
 pub fn green_radial_derivative_with(k: f64, r: f64, phase: c64) -> c64 {
     -(c64::new(1.0, k * r) * phase) / (4.0 * PI * r * r)
