@@ -136,10 +136,11 @@ const SILENT_ACCELERATION: f32 = 1e-15;
 /// coefficient streams (ω²/D, c/D, 1/D, the receiver): in the coupled step the pass is bound
 /// by what it reads (with the strings' data the working set exceeds L1), so fewer streams
 /// beat fewer operations: folding the rule into seven per-mode coefficients is 3-4% slower.
-/// With AVX2 both passes sum the rows eight at a time ([`row_group`]; the step pass keeps each mode's
-/// predicted displacement in the spent force's slot for it): sixteen broadcast λ or sixteen
-/// row sums beside the step's temporaries overflow AVX2's sixteen vector registers, and the
-/// spilled ones cost a load and a store a multiply-add.
+/// With AVX2 both passes sum the rows eight at a time ([`row_group`]; the step pass keeps
+/// each mode's predicted displacement in the spent force's slot for it): sixteen broadcast λ
+/// or sixteen row sums beside the step's temporaries overflow AVX2's sixteen vector
+/// registers, and the spilled ones cost a load and a store a multiply-add. AVX-512 sums all
+/// sixteen at once (untimed here: this machine has no AVX-512).
 #[derive(Clone, Debug)]
 pub struct InterfaceBody {
     /// Modes kept (the vectors are longer by the padding).
@@ -177,7 +178,8 @@ pub struct InterfaceBody {
     x: Vec<f32>,
     v: Vec<f32>,
     a: Vec<f32>,
-    /// Modal force of the sample being committed (between the two passes).
+    /// Modal force of the sample being committed (between the two passes), then each mode's
+    /// predicted displacement (between the step pass's update and its row sums).
     force: Vec<f32>,
     /// Free interface displacements of the sample being computed, valid when `ready`.
     u_free: [f64; INTERFACE_ROWS],
@@ -208,8 +210,9 @@ impl<const R: usize> WithSimd for ForcePass<'_, R> {
         // Loops, not `array::map`/`from_fn` around vector operations: the closure they take is
         // compiled inside them, without the target features, and its intrinsics become calls
         // (a closure called directly here, as `StepPass`'s `free`, inlines).
-        // Eight rows at a time: sixteen broadcast λ and their partial sums would overflow
-        // AVX2's sixteen registers, and the spilled ones cost a load each multiply-add.
+        // `row_group` rows at a time: under AVX2, sixteen broadcast λ and their partial sums
+        // would overflow its sixteen registers, and the spilled ones cost a load each
+        // multiply-add.
         for g0 in (0..R).step_by(row_group::<S>()) {
             let group = row_group::<S>().min(R - g0);
             let mut nl = [zero; INTERFACE_ROWS];
@@ -316,8 +319,8 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
             // The force is spent: its slot keeps the predicted displacement.
             force[j] = simd.mul_add_e_f32s(shh4, simd.sub_f32s(aj, neg_fr), x0);
         }
-        // The prediction on the rows, eight at a time (as `ForcePass`: sixteen accumulators
-        // beside the step's temporaries overflow AVX2's registers).
+        // The prediction on the rows, `row_group` at a time (as `ForcePass`: under AVX2,
+        // sixteen accumulators beside the step's temporaries overflow its registers).
         let mut sums = [0.0f32; R];
         for g0 in (0..R).step_by(row_group::<S>()) {
             let group = row_group::<S>().min(R - g0);

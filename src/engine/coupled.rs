@@ -7,8 +7,8 @@
 //! Both sides step by the trapezoidal (average-acceleration) rule, so each side's interface
 //! displacement at the new sample is its free value plus a constant compliance times the new
 //! interface forces λ. The constraint "string end = body point" is then a small linear
-//! system `G λ = d - e f_N` (G precomputed and inverted), and the bow-point velocity is
-//! linear in the friction force: eq. 1 is solved in closed form as in Kishi's model.
+//! system `G λ = d - e f` (G precomputed and inverted, f the force at the bow point), and the
+//! bow-point velocity is linear in f too: eq. 1 is solved in closed form as in Kishi's model.
 //! The twist is a fourth axis, coupled to the body's rotation about the string; the bow,
 //! acting at the string's axis (eqs. 6-7), does not drive it.
 
@@ -136,7 +136,8 @@ pub struct Coupled {
 }
 
 /// Per bowed plane b (y_S, z_S), with a unit bowing direction along it: `c[b]` maps λ to the
-/// bow velocity, `w[b] = G⁻¹ e_b` is λ's response to a unit friction force, and `y[b][b']`
+/// bow velocity, `w[b] = G⁻¹ e_b` is λ's response to a unit force at the bow point (the
+/// friction's, the pressing force's or a finger's pull), and `y[b][b']`
 /// the bow point's velocity on plane b per newton on plane b' (its own admittance less what
 /// the interface takes back, and less what a touching finger takes).
 ///

@@ -155,7 +155,7 @@ pub fn advance_all<T: AsMut<[f64]>>(
         steps,
         out,
     };
-    Segment::short_scalar(isa, 0).dispatch(all, AdvanceAll::scalar);
+    Segment::strings_isa(isa).dispatch(all, AdvanceAll::scalar);
 }
 
 /// [`advance_all`]'s work, as one vectorised function.
@@ -502,7 +502,8 @@ impl AdvancePass<'_> {
                 &mut v[..nv],
                 &mut a[..nv],
             );
-            // Absent points read a placeholder the constants keep out of the loop.
+            // Without a bow or a touched point their slices are `s_inv` (of the right length),
+            // which the loop never reads: `BOW` and `TOUCH` compile those lines out.
             let (g_t, f_t) = self.touch.unwrap_or((self.s_inv, 0.0));
             let (g_t, f_t) = (&S::as_simd_f64s(g_t).0[..nv], simd.splat_f64s(f_t));
             let (g, bi, f, ex) = self.bow.unwrap_or((self.s_inv, self.s_inv, 0.0, 0.0));
@@ -935,7 +936,6 @@ impl Segment {
         t: &mut [f64],
         isa: Isa,
     ) -> Predicted {
-        let n = self.modes();
         let m = self.stepped;
         let pass = PredictPass {
             h: self.h,
@@ -951,7 +951,7 @@ impl Segment {
             touch: touch.map(|p| &p.shape[..m]),
             t: &mut t[..m],
         };
-        let sums = Self::short_scalar(isa, n).dispatch(pass, PredictPass::scalar);
+        let sums = Self::strings_isa(isa).dispatch(pass, PredictPass::scalar);
         self.finish_prediction(sums, bow, touch, t)
     }
 
@@ -1012,10 +1012,10 @@ impl Segment {
         }
     }
 
-    /// The instruction set for a segment's passes: a transverse axis's ~50 modes run faster
-    /// on AVX2's 4 lanes than on AVX-512's 8 (shorter reductions: ~0.1 µs a sample less
-    /// over the four).
-    fn short_scalar(isa: Isa, _n: usize) -> Isa {
+    /// The instruction set for the segments' passes: a transverse axis's ~50 modes run
+    /// faster on AVX2's 4 lanes than on AVX-512's 8 (shorter reductions: ~0.1 µs a sample
+    /// less over the four).
+    fn strings_isa(isa: Isa) -> Isa {
         match isa {
             #[cfg(target_arch = "x86_64")]
             Isa::V4(s) => Isa::V3(*s),
