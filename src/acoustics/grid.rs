@@ -138,12 +138,20 @@ impl Grid {
 
     /// The shells of the listed parts of a FEM mesh, each quad split along a diagonal. The
     /// nodes keep the mesh's numbering, so a FEM displacement maps straight onto the grid.
+    /// The diagonal is chosen alike in a quad and in its mirror images in `x = 0` and
+    /// `y = 0`, so a mesh with those symmetries keeps them (and its BEM splits by them,
+    /// [`super::symmetry`]).
     pub fn from_shells(mesh: &crate::fem::Mesh, parts: &[usize]) -> Result<Self, GridError> {
         let mut triangles = Vec::new();
         for e in mesh.shells.iter().filter(|e| parts.contains(&e.part)) {
             let [a, b, c, d] = e.nodes;
-            triangles.push([a, b, c]);
-            triangles.push([a, c, d]);
+            if mirror_invariant_first(&mesh.nodes, [a, b, c, d]) {
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            } else {
+                triangles.push([b, c, d]);
+                triangles.push([b, d, a]);
+            }
         }
         Self::new(mesh.nodes.clone(), triangles)
     }
@@ -199,6 +207,22 @@ impl Grid {
 }
 
 /// The triangles using each undirected edge.
+/// Whether quad `q` is split along its diagonal `q[0]-q[2]`: the one through the corner
+/// that comes first by `(|x|, |y|, z)`, the same in the quad's mirror images in `x = 0` and
+/// `y = 0` (a quad those mirrors map onto itself with its diagonals swapped has no such
+/// split; the grid then lacks that symmetry).
+fn mirror_invariant_first(positions: &[[f64; 3]], q: [usize; 4]) -> bool {
+    // Coordinates to a ten-thousandth of a micrometre: a mirror image's agree to rounding.
+    let key = |n: usize| {
+        let [x, y, z] = positions[n];
+        [x.abs(), y.abs(), z].map(|c| (c * 1e10).round() as i64)
+    };
+    let first = (0..4)
+        .min_by_key(|&i| key(q[i]))
+        .expect("a quad has corners");
+    first % 2 == 0
+}
+
 fn edge_users(triangles: &[[usize; 3]]) -> HashMap<(usize, usize), Vec<usize>> {
     let mut users: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
     for (t, tri) in triangles.iter().enumerate() {

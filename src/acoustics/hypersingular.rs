@@ -20,6 +20,9 @@ const NEAR: f64 = 2.0;
 /// Pairs closer than this (and not near) get degree-4 rules on both; farther, degree-2.
 const MIDDLE: f64 = 6.0;
 
+/// Relative nudge of a pair's distance off the thresholds above.
+const THRESHOLD_SLACK: f64 = 1e-9;
+
 /// Points of the largest rule a pair uses on each side (degree 5's seven, near).
 const MAX_POINTS: usize = 7;
 const _: () = assert!(
@@ -86,13 +89,28 @@ struct PairGeometry {
 }
 
 impl PairGeometry {
+    /// A placeholder for the second way of a pair that takes one.
+    const EMPTY: Self = Self {
+        near: false,
+        points: 0,
+        normals: 0.0,
+        curls: [[0.0; 3]; 3],
+        outer: [0.0; MAX_POINTS],
+        outer_hats: [[0.0; 3]; MAX_POINTS],
+        singular: [[0.0; 3]; MAX_POINTS],
+        distance: [0.0; MAX_PAIRS],
+        inner: [[0.0; 3]; MAX_PAIRS],
+    };
+
     fn new(a: &Triangle, b: &Triangle) -> Self {
         let size = 0.5 * (a.diameter + b.diameter);
-        let centres = (a.centroid - b.centroid).norm();
-        let near = centres < NEAR * size;
+        // A regular mesh puts many pairs exactly on a threshold; taken off it by more than
+        // rounding, they fall the same side as their mirror images.
+        let ratio = (a.centroid - b.centroid).norm() / size * (1.0 + THRESHOLD_SLACK);
+        let near = ratio < NEAR;
         let rule = if near {
             TriangleRule::DEGREE_5
-        } else if centres < MIDDLE * size {
+        } else if ratio < MIDDLE {
             TriangleRule::DEGREE_4
         } else {
             TriangleRule::DEGREE_2
@@ -197,6 +215,80 @@ impl PairGeometry {
     }
 }
 
+/// A near pair's rules are not symmetric in its two triangles (the outer points on the test
+/// triangle, the closed form over the trial one), so which tests is chosen alike for a pair
+/// and its images in the coordinate planes' mirrors: the one whose centroid comes first by
+/// `(|x|, |y|, |z|)`; two triangles that are each other's images take the mean of both ways.
+/// A surface with mirrors then has an operator with them to rounding ([`super::symmetry`]).
+/// Far pairs have the same points both ways: their block is the other's transpose.
+struct OrientedPair {
+    /// The geometry with its test triangle, and whether that is the pair's second.
+    ways: [(PairGeometry, bool); 2],
+    both: bool,
+}
+
+/// A centroid's place in the order that picks a near pair's test triangle: to a
+/// ten-thousandth of a micrometre (mirror images agree to rounding).
+fn mirror_key(t: &Triangle) -> [i64; 3] {
+    [t.centroid.x, t.centroid.y, t.centroid.z].map(|c| (c.abs() * 1e10).round() as i64)
+}
+
+impl OrientedPair {
+    fn new(a: &Triangle, b: &Triangle, same: bool) -> Self {
+        let forward = PairGeometry::new(a, b);
+        if !forward.near || same {
+            return Self {
+                ways: [(forward, false), (PairGeometry::EMPTY, false)],
+                both: false,
+            };
+        }
+        let (ka, kb) = (mirror_key(a), mirror_key(b));
+        if ka == kb {
+            return Self {
+                ways: [(forward, false), (PairGeometry::new(b, a), true)],
+                both: true,
+            };
+        }
+        if ka < kb {
+            Self {
+                ways: [(forward, false), (PairGeometry::EMPTY, false)],
+                both: false,
+            }
+        } else {
+            Self {
+                ways: [
+                    (PairGeometry::new(b, a), true),
+                    (PairGeometry::EMPTY, false),
+                ],
+                both: false,
+            }
+        }
+    }
+
+    /// The geometries to integrate, each with whether its block is transposed into the
+    /// pair's and the weight it takes.
+    fn ways(&self) -> impl Iterator<Item = (&PairGeometry, bool, f64)> {
+        let weight = if self.both { 0.5 } else { 1.0 };
+        self.ways[..if self.both { 2 } else { 1 }]
+            .iter()
+            .map(move |(g, swapped)| (g, *swapped, weight))
+    }
+}
+
+/// `block` (of the pair taken the other way round when `swapped`) as the pair's, times
+/// `weight`.
+fn as_pair_block(block: [[c64; 3]; 3], swapped: bool, weight: f64) -> [[c64; 3]; 3] {
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            if swapped {
+                block[j][i] * weight
+            } else {
+                block[i][j] * weight
+            }
+        })
+    })
+}
+
 /// The 3×3 block of one test triangle against one trial triangle at wavenumber `k`.
 fn pair_block<K: Wavenumber>(geometry: &PairGeometry, k: K) -> [[c64; 3]; 3] {
     let mut kernel = [c64::new(0.0, 0.0); MAX_PAIRS];
@@ -278,14 +370,11 @@ fn assemble_with<K: Wavenumber>(space: &LinearSpace, k: K) -> Mat<c64> {
         // Interleaved rows balance the triangle of pairs a ≤ b between the threads.
         for a in (thread..triangles.len()).step_by(threads) {
             for b in a..triangles.len() {
-                let geometry = PairGeometry::new(&triangles[a], &triangles[b]);
-                scatter(
-                    &mut m,
-                    &pair_block(&geometry, k),
-                    &dofs[a],
-                    &dofs[b],
-                    a == b,
-                );
+                let pair = OrientedPair::new(&triangles[a], &triangles[b], a == b);
+                for (geometry, swapped, weight) in pair.ways() {
+                    let block = as_pair_block(pair_block(geometry, k), swapped, weight);
+                    scatter(&mut m, &block, &dofs[a], &dofs[b], a == b);
+                }
             }
         }
         m
@@ -419,29 +508,32 @@ pub fn assemble_many(
         let mut kernel = [c64::new(0.0, 0.0); MAX_PAIRS];
         for a in (first..rows.end).step_by(stride) {
             for b in a..count {
-                let geometry = PairGeometry::new(&triangles[a], &triangles[b]);
-                let q = geometry.pairs();
-                let put = |m: &mut Mat<c64>, block: [[c64; 3]; 3]| {
-                    scatter(m, &block, &dofs[a], &dofs[b], a == b)
-                };
-                phases(centre, geometry.distances(), &mut centred[..q]);
-                for (t, pair) in mine.iter().enumerate() {
-                    phases(pair.offset, geometry.distances(), &mut offset[..q]);
-                    let twins = [(Some(pair.plus), false), (pair.minus, true)];
-                    for (slot, (index, conjugate)) in twins.into_iter().enumerate() {
-                        let Some(index) = index else { continue };
-                        for i in 0..q {
-                            let o = if conjugate {
-                                offset[i].conj()
-                            } else {
-                                offset[i]
-                            };
-                            kernel[i] = centred[i] * o;
+                let pair = OrientedPair::new(&triangles[a], &triangles[b], a == b);
+                for (geometry, swapped, weight) in pair.ways() {
+                    let q = geometry.pairs();
+                    let put = |m: &mut Mat<c64>, block: [[c64; 3]; 3]| {
+                        let block = as_pair_block(block, swapped, weight);
+                        scatter(m, &block, &dofs[a], &dofs[b], a == b)
+                    };
+                    phases(centre, geometry.distances(), &mut centred[..q]);
+                    for (t, pair) in mine.iter().enumerate() {
+                        phases(pair.offset, geometry.distances(), &mut offset[..q]);
+                        let twins = [(Some(pair.plus), false), (pair.minus, true)];
+                        for (slot, (index, conjugate)) in twins.into_iter().enumerate() {
+                            let Some(index) = index else { continue };
+                            for i in 0..q {
+                                let o = if conjugate {
+                                    offset[i].conj()
+                                } else {
+                                    offset[i]
+                                };
+                                kernel[i] = centred[i] * o;
+                            }
+                            let k = ks[index];
+                            geometry.regularise(k, &mut kernel[..q]);
+                            let block = geometry.block(&kernel[..q], c64::new(k * k, 0.0));
+                            put(&mut mats[2 * t + slot], block);
                         }
-                        let k = ks[index];
-                        geometry.regularise(k, &mut kernel[..q]);
-                        let block = geometry.block(&kernel[..q], c64::new(k * k, 0.0));
-                        put(&mut mats[2 * t + slot], block);
                     }
                 }
             }

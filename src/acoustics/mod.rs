@@ -6,7 +6,8 @@
 //! [`LinearSpace`] on it (the jump of the potential), the [`hypersingular`] operator assembled
 //! through Maue's identity, the [`double_layer`] potential that carries the jump into the air,
 //! the [`Radiation`] problem that solves one frequency, and the [`BandOperator`] that gives the
-//! operator at every frequency of a band from a few assemblies.
+//! operator at every frequency of a band from a few assemblies. A surface with mirror
+//! symmetries solves block by block ([`Symmetry`]).
 
 pub mod air;
 pub mod band;
@@ -22,6 +23,7 @@ pub mod radiation;
 pub mod resonance;
 pub mod shapes;
 pub mod space;
+pub mod symmetry;
 pub mod tube;
 
 pub use air::Air;
@@ -29,6 +31,7 @@ pub use band::{BandError, BandOperator};
 pub use grid::{Grid, GridError, Triangle};
 pub use modal_load::{ModalLoad, NodalShapes, velocity_loads};
 pub use node_map::{NodeMap, OffSurface};
-pub use radiation::{Jump, NearbyPreconditioner, Radiation, RadiationError};
+pub use radiation::{Factor, Jump, NearbyPreconditioner, Radiation, RadiationError};
 pub use space::LinearSpace;
+pub use symmetry::{SymmetricLu, Symmetry};
 pub use tube::{OpenTube, Resonance, Resonances};

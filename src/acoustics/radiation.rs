@@ -12,6 +12,7 @@ use super::double_layer;
 use super::hypersingular;
 use super::quadrature::TriangleRule;
 use super::space::LinearSpace;
+use super::symmetry::SymmetricLu;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::solvers::{PartialPivLu, ShapeCore, Solve};
 use faer::matrix_free::bicgstab::{BicgParams, bicgstab, bicgstab_scratch};
@@ -47,16 +48,20 @@ pub enum RadiationError {
 #[derive(Clone, Debug)]
 pub struct Jump(pub Vec<c64>);
 
-/// A shared factorisation of `W(k)`.
-pub type Factor = Arc<PartialPivLu<c64>>;
+/// A shared factorisation of `W(k)`, block by block of the surface's symmetry.
+pub type Factor = Arc<SymmetricLu>;
 
 /// How a frequency's BEM system is solved.
 enum Solver {
     /// By the LU of its own `W(k)`.
     Own(Factor),
-    /// By BiCGSTAB on `W(k)`, right-preconditioned by the LU of `W` at a nearby frequency
-    /// (a few steps where a factorisation costs hundreds: `examples/field_iterative.rs`).
-    Nearby { matrix: Mat<c64>, nearby: Factor },
+    /// By BiCGSTAB on each block of `W(k)`, right-preconditioned by the LU of the block at
+    /// a nearby frequency (a few steps where a factorisation costs hundreds:
+    /// `examples/field_iterative.rs`).
+    Nearby {
+        blocks: Vec<Mat<c64>>,
+        nearby: Factor,
+    },
 }
 
 /// Relative residual the iterative solve stops at: its error against the LU's is then a
@@ -90,22 +95,73 @@ impl LinOp<c64> for NearbyPreconditioner<'_> {
 
 impl Precond<c64> for NearbyPreconditioner<'_> {}
 
-/// An error unless `frequency` is one and `factor` was made for `space`'s unknowns.
+/// An error unless `frequency` is one and `factor` was made for `space`'s unknowns and
+/// symmetry.
 fn check_factor(
     space: &LinearSpace,
     frequency: f64,
-    factor: &PartialPivLu<c64>,
+    factor: &SymmetricLu,
 ) -> Result<(), RadiationError> {
     if !(frequency.is_finite() && frequency > 0.0) {
         return Err(RadiationError::Frequency(frequency));
     }
-    if factor.nrows() != space.dofs() {
+    let (made, here) = (factor.symmetry(), space.symmetry());
+    if factor.dofs() != space.dofs()
+        || made.mirrors() != here.mirrors()
+        || made.block_sizes() != here.block_sizes()
+    {
         return Err(RadiationError::FactorSize {
-            got: factor.nrows(),
+            got: factor.dofs(),
             want: space.dofs(),
         });
     }
     Ok(())
+}
+
+/// `W`'s blocks by the surface's symmetry, factorised.
+fn factorise(space: &LinearSpace, w: &Mat<c64>) -> Factor {
+    let symmetry = space.symmetry();
+    Arc::new(SymmetricLu::new(
+        symmetry.clone(),
+        &symmetry.fold_full(w.as_ref()),
+    ))
+}
+
+/// `matrix⁻¹ rhs` by BiCGSTAB, right-preconditioned by `nearby`, the LU of a matrix near it;
+/// by a factorisation of its own should the iteration fail.
+fn iterative_solve(matrix: &Mat<c64>, nearby: &PartialPivLu<c64>, rhs: &Mat<c64>) -> Mat<c64> {
+    let n = matrix.nrows();
+    // faer 0.24 leaves the first residual uninitialised when told the initial guess is
+    // zero: it starts from an explicit zero instead.
+    let mut x = Mat::<c64>::zeros(n, rhs.ncols());
+    if n == 0 {
+        return x;
+    }
+    let preconditioner = NearbyPreconditioner(nearby);
+    let identity = IdentityPrecond { dim: n };
+    let params = BicgParams {
+        initial_guess: InitialGuessStatus::MaybeNonZero,
+        rel_tolerance: ITERATIVE_TOLERANCE,
+        max_iters: ITERATIVE_STEPS,
+        ..Default::default()
+    };
+    let scratch = bicgstab_scratch(&identity, &preconditioner, matrix, rhs.ncols(), Par::Seq);
+    let solved = bicgstab(
+        x.as_mut(),
+        &identity,
+        &preconditioner,
+        matrix,
+        rhs.as_ref(),
+        params,
+        |_| {},
+        Par::Seq,
+        MemStack::new(&mut MemBuffer::new(scratch)),
+    );
+    match solved {
+        Ok(_) => x,
+        // Not reached in any band measured; a factorisation of its own then.
+        Err(_) => matrix.partial_piv_lu().solve(rhs),
+    }
 }
 
 /// One frequency's BEM system, ready to solve.
@@ -127,7 +183,7 @@ impl<'a> Radiation<'a> {
             return Err(RadiationError::NoUnknowns);
         }
         let k = air.wavenumber(frequency);
-        let lu = Arc::new(hypersingular::assemble(space, k).partial_piv_lu());
+        let lu = factorise(space, &hypersingular::assemble(space, k));
         Ok(Self {
             space,
             air,
@@ -150,7 +206,7 @@ impl<'a> Radiation<'a> {
             return Err(RadiationError::Frequency(frequency));
         }
         let w = operator.at(air.wavenumber(frequency))?;
-        Self::with_factor(space, air, frequency, Arc::new(w.partial_piv_lu()))
+        Self::with_factor(space, air, frequency, factorise(space, &w))
     }
 
     /// The problem at `frequency` on `space` from a factorisation of its `W(k)` made before
@@ -160,7 +216,7 @@ impl<'a> Radiation<'a> {
         space: &'a LinearSpace,
         air: Air,
         frequency: f64,
-        lu: Arc<PartialPivLu<c64>>,
+        lu: Factor,
     ) -> Result<Self, RadiationError> {
         check_factor(space, frequency, &lu)?;
         Ok(Self {
@@ -184,13 +240,13 @@ impl<'a> Radiation<'a> {
     ) -> Result<Self, RadiationError> {
         check_factor(space, frequency, &nearby)?;
         let k = air.wavenumber(frequency);
-        let matrix = operator.at(k)?;
+        let blocks = space.symmetry().fold_full(operator.at(k)?.as_ref());
         Ok(Self {
             space,
             air,
             frequency,
             k,
-            solver: Solver::Nearby { matrix, nearby },
+            solver: Solver::Nearby { blocks, nearby },
         })
     }
 
@@ -205,38 +261,17 @@ impl<'a> Radiation<'a> {
     /// `W(k)⁻¹ rhs`, column by column.
     pub fn solve_columns(&self, rhs: &Mat<c64>) -> Mat<c64> {
         match &self.solver {
-            Solver::Own(lu) => lu.solve(rhs),
-            Solver::Nearby { matrix, nearby } => {
-                let n = matrix.nrows();
-                // faer 0.24 leaves the first residual uninitialised when told the initial
-                // guess is zero: it starts from an explicit zero instead.
-                let mut x = Mat::<c64>::zeros(n, rhs.ncols());
-                let preconditioner = NearbyPreconditioner(nearby);
-                let identity = IdentityPrecond { dim: n };
-                let params = BicgParams {
-                    initial_guess: InitialGuessStatus::MaybeNonZero,
-                    rel_tolerance: ITERATIVE_TOLERANCE,
-                    max_iters: ITERATIVE_STEPS,
-                    ..Default::default()
-                };
-                let scratch =
-                    bicgstab_scratch(&identity, &preconditioner, matrix, rhs.ncols(), Par::Seq);
-                let solved = bicgstab(
-                    x.as_mut(),
-                    &identity,
-                    &preconditioner,
-                    matrix,
-                    rhs.as_ref(),
-                    params,
-                    |_| {},
-                    Par::Seq,
-                    MemStack::new(&mut MemBuffer::new(scratch)),
-                );
-                match solved {
-                    Ok(_) => x,
-                    // Not reached in any band measured; a factorisation of its own then.
-                    Err(_) => matrix.partial_piv_lu().solve(rhs),
-                }
+            Solver::Own(lu) => lu.solve(rhs.as_ref()),
+            Solver::Nearby { blocks, nearby } => {
+                let symmetry = self.space.symmetry();
+                let parts: Vec<Mat<c64>> = symmetry
+                    .project(rhs.as_ref())
+                    .iter()
+                    .zip(blocks)
+                    .zip(nearby.blocks())
+                    .map(|((part, block), lu)| iterative_solve(block, lu, part))
+                    .collect();
+                symmetry.expand(&parts)
             }
         }
     }

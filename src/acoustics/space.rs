@@ -3,6 +3,8 @@
 //! hypersingular operator needs exactly this: the surface curl of a continuous function.
 
 use super::grid::Grid;
+use super::symmetry::Symmetry;
+use std::sync::Arc;
 
 /// Continuous piecewise-linear functions on a grid, one coefficient per free node.
 #[derive(Clone, Debug)]
@@ -10,6 +12,7 @@ pub struct LinearSpace {
     grid: Grid,
     dof_of_node: Vec<Option<usize>>,
     node_of_dof: Vec<usize>,
+    symmetry: Arc<Symmetry>,
 }
 
 impl LinearSpace {
@@ -24,11 +27,19 @@ impl LinearSpace {
                 node_of_dof.push(n);
             }
         }
-        Self {
+        let mut space = Self {
             grid,
             dof_of_node,
             node_of_dof,
-        }
+            symmetry: Arc::new(Symmetry::trivial(0)),
+        };
+        space.symmetry = Arc::new(Symmetry::of(&space));
+        space
+    }
+
+    /// The mirrors that map the surface onto itself, by which its systems split.
+    pub fn symmetry(&self) -> &Arc<Symmetry> {
+        &self.symmetry
     }
 
     pub fn grid(&self) -> &Grid {

@@ -22,12 +22,11 @@ use crate::acoustics::{
 };
 use crate::fem::{AssemblyError, Coupling, Damping, System, assemble};
 use crate::model::{ErhuModel, Part, StringId};
-use faer::linalg::solvers::{PartialPivLu, Solve};
+use faer::linalg::solvers::Solve;
 use faer::{Mat, Side, c64};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::hash::{DefaultHasher, Hash, Hasher};
-use std::sync::Arc;
 
 /// Why the body in air could not be built or solved.
 #[derive(Debug, thiserror::Error)]
@@ -302,7 +301,7 @@ impl BodyInAir {
 }
 
 /// A factorised BEM matrix, shared.
-type Factor = Arc<PartialPivLu<c64>>;
+use crate::acoustics::Factor;
 
 /// The BEM of one surface over one band, kept from one design to the next: `W(k)` depends on
 /// the surface's shape, the air and the frequency, not on the structure's modes, so a design
