@@ -17,7 +17,9 @@
 use super::hypersingular;
 use super::kernel::phases;
 use super::space::LinearSpace;
+use super::symmetry::Symmetry;
 use faer::{Mat, c64};
+use std::sync::Arc;
 
 /// Size the estimate [`points_needed`] asks of the first Chebyshev coefficient it leaves
 /// out. The estimate takes the patches' typical spread for every entry's, and lands at a
@@ -63,17 +65,20 @@ pub enum BandError {
     Cancelled,
 }
 
-/// `W(k)` over `[k_lo, k_hi]`, kept as its demodulated samples at Chebyshev points.
+/// `W(k)` over `[k_lo, k_hi]`, kept as its demodulated samples at Chebyshev points: the
+/// columns of the surface's mirror orbits' representatives, from which its symmetry makes
+/// the rest (a quarter of the matrix under two mirrors).
 pub struct BandOperator {
     band: [f64; 2],
     /// The Chebyshev points (rad/m), from the band's top down.
     points: Vec<f64>,
     /// Their barycentric weights.
     weights: Vec<f64>,
-    /// `S(k_i) = W(k_i) e^{+jk_i r}` entry by entry.
+    /// `S(k_i) = W(k_i) e^{+jk_i r}` entry by entry, the representatives' columns.
     samples: Vec<Mat<c64>>,
-    /// `r_ab`, the distance between the unknowns' nodes (m).
+    /// `r_ab`, the distance between the unknowns' nodes (m), the same columns.
     distance: Mat<f64>,
+    symmetry: Arc<Symmetry>,
 }
 
 /// Chebyshev points for a band of half-width `half` (rad/m) on a surface of spread `s` (m):
@@ -151,14 +156,14 @@ impl BandOperator {
     /// (Frobenius norms): how far the interpolant is from resolving the band.
     pub fn tail(&self) -> f64 {
         let count = self.points.len();
-        let n = self.distance.nrows();
+        let (n, m) = (self.distance.nrows(), self.distance.ncols());
         let intervals = (count - 1) as f64;
         let coefficient = |degree: usize| -> f64 {
-            let mut c = Mat::<c64>::zeros(n, n);
+            let mut c = Mat::<c64>::zeros(n, m);
             for (j, sample) in self.samples.iter().enumerate() {
                 let end = if j == 0 || j == count - 1 { 0.5 } else { 1.0 };
                 let weight = end * (std::f64::consts::PI * (degree * j) as f64 / intervals).cos();
-                for b in 0..n {
+                for b in 0..m {
                     for a in 0..n {
                         c[(a, b)] += sample[(a, b)] * weight;
                     }
@@ -209,11 +214,14 @@ impl BandOperator {
             })
             .collect();
         let grid = space.grid();
-        let distance = Mat::from_fn(n, n, |a, b| {
-            (grid.position(space.node(a)) - grid.position(space.node(b))).norm()
+        let symmetry = space.symmetry().clone();
+        let columns = symmetry.representatives();
+        let distance = Mat::from_fn(n, columns.len(), |a, o| {
+            (grid.position(space.node(a)) - grid.position(space.node(columns[o]))).norm()
         });
-        let mut samples = hypersingular::assemble_many(space, &points, cancelled, progress)
-            .ok_or(BandError::Cancelled)?;
+        let mut samples =
+            hypersingular::assemble_columns_many(space, &points, &columns, cancelled, progress)
+                .ok_or(BandError::Cancelled)?;
         for (w, &k) in samples.iter_mut().zip(&points) {
             modulate(w, &distance, k, true);
         }
@@ -223,7 +231,13 @@ impl BandOperator {
             weights,
             samples,
             distance,
+            symmetry,
         })
+    }
+
+    /// The surface's symmetry the operator was made with.
+    pub fn symmetry(&self) -> &Arc<Symmetry> {
+        &self.symmetry
     }
 
     /// The band (rad/m).
@@ -246,10 +260,26 @@ impl BandOperator {
 
     /// `W(k)`, interpolated; an error outside the band.
     pub fn at(&self, k: f64) -> Result<Mat<c64>, BandError> {
+        let columns = self.columns_at(k)?;
+        // W[a, b] = W[g·a, rep] for b = g·rep (W commutes with the mirrors, g = g⁻¹).
+        let n = self.distance.nrows();
+        Ok(Mat::from_fn(n, n, |a, b| {
+            let (o, g) = self.symmetry.orbit_of(b);
+            columns[(self.symmetry.apply(g, a), o)]
+        }))
+    }
+
+    /// `W(k)`'s blocks by the surface's symmetry ([`Symmetry::fold`]), interpolated.
+    pub fn folded(&self, k: f64) -> Result<Vec<Mat<c64>>, BandError> {
+        Ok(self.symmetry.fold(self.columns_at(k)?.as_ref()))
+    }
+
+    /// The representatives' columns of `W(k)`, interpolated.
+    fn columns_at(&self, k: f64) -> Result<Mat<c64>, BandError> {
         if !self.holds(k) {
             return Err(BandError::Outside { k, band: self.band });
         }
-        let n = self.distance.nrows();
+        let (n, m) = (self.distance.nrows(), self.distance.ncols());
         let mut out = match self.points.iter().position(|&p| p == k) {
             Some(i) => self.samples[i].clone(),
             None => {
@@ -260,10 +290,10 @@ impl BandOperator {
                     .map(|(p, w)| w / (k - p))
                     .collect();
                 let total: f64 = terms.iter().sum();
-                let mut out = Mat::<c64>::zeros(n, n);
+                let mut out = Mat::<c64>::zeros(n, m);
                 for (sample, t) in self.samples.iter().zip(&terms) {
                     let l = t / total;
-                    for b in 0..n {
+                    for b in 0..m {
                         let (to, from) = (out.col_mut(b).try_as_col_major_mut(), sample.col(b));
                         let to = to.expect("a fresh matrix is column-major").as_slice_mut();
                         for (o, s) in to.iter_mut().zip(from.iter()) {
@@ -283,7 +313,7 @@ impl BandOperator {
 fn modulate(w: &mut Mat<c64>, distance: &Mat<f64>, k: f64, out: bool) {
     let n = distance.nrows();
     let mut phase = vec![c64::new(0.0, 0.0); n];
-    for b in 0..n {
+    for b in 0..distance.ncols() {
         let r = distance
             .col(b)
             .try_as_col_major()

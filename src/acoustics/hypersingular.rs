@@ -446,18 +446,49 @@ pub fn assemble_many(
     cancelled: &dyn Fn() -> bool,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Option<Vec<Mat<c64>>> {
-    let n = space.dofs();
+    let all: Vec<usize> = (0..space.dofs()).collect();
+    assemble_columns_many(space, ks, &all, cancelled, progress)
+}
+
+/// [`assemble_many`]'s columns `columns` alone (`out[(a, o)] = W[a, columns[o]]`): the pairs
+/// of triangles that touch one of their unknowns, each pair of two such taken once (`W` is
+/// symmetric). For the representatives of a surface's mirrors, a quarter of the matrix from
+/// a little under half the pairs.
+pub fn assemble_columns_many(
+    space: &LinearSpace,
+    ks: &[f64],
+    columns: &[usize],
+    cancelled: &dyn Fn() -> bool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Option<Vec<Mat<c64>>> {
+    let (n, m) = (space.dofs(), columns.len());
     if ks.is_empty() {
         return Some(Vec::new());
+    }
+    let mut column_of = vec![None; n];
+    for (o, &d) in columns.iter().enumerate() {
+        column_of[d] = Some(o);
     }
     let triangles = space.grid().triangles();
     let count = triangles.len();
     let dofs: Vec<[Option<usize>; 3]> = (0..count).map(|t| space.triangle_dofs(t)).collect();
+    // Each triangle's corners' columns, and the triangles with any (in order).
+    let own: Vec<[Option<usize>; 3]> = dofs
+        .iter()
+        .map(|t| t.map(|d| d.and_then(|d| column_of[d])))
+        .collect();
+    let touching: Vec<usize> = (0..count)
+        .filter(|&t| own[t].iter().any(Option::is_some))
+        .collect();
+    let mut rank = vec![None; count];
+    for (r, &t) in touching.iter().enumerate() {
+        rank[t] = Some(r);
+    }
     let lo = ks.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = ks.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let centre = 0.5 * (lo + hi);
     let groups = twins(ks, centre);
-    let threads = cores(count.max(groups.len()));
+    let threads = cores(touching.len().max(groups.len()));
     // Worker w takes groups w, w + threads, … over every row, or, with fewer groups than
     // cores, every group over rows w, w + threads, ….
     let by_groups = groups.len() >= threads;
@@ -475,24 +506,25 @@ pub fn assemble_many(
             let mats = g
                 .iter()
                 .flat_map(|pair| {
-                    let minus = if pair.minus.is_some() { n } else { 0 };
-                    [Mat::zeros(n, n), Mat::zeros(minus, minus)]
+                    let (rows, cols) = if pair.minus.is_some() { (n, m) } else { (0, 0) };
+                    [Mat::zeros(n, m), Mat::zeros(rows, cols)]
                 })
                 .collect();
             (g, mats)
         })
         .collect();
-    // Steps of about equal numbers of pairs: row a holds count − a of them.
-    let total_pairs = count * (count + 1) / 2;
+    // Steps of about equal numbers of pairs: the r-th touching triangle pairs with every
+    // triangle but the touching ones before it.
+    let total_pairs: usize = (0..touching.len()).map(|r| count - r).sum();
     let mut bounds = vec![0];
     let mut done = 0;
-    for a in 0..count {
-        done += count - a;
-        if done * STEPS >= total_pairs * bounds.len() && a + 1 < count {
-            bounds.push(a + 1);
+    for r in 0..touching.len() {
+        done += count - r;
+        if done * STEPS >= total_pairs * bounds.len() && r + 1 < touching.len() {
+            bounds.push(r + 1);
         }
     }
-    bounds.push(count);
+    bounds.push(touching.len());
     bounds.dedup();
     let steps = bounds.len() - 1;
     let work = |w: usize, rows: std::ops::Range<usize>, part: &mut (Vec<Twins>, Vec<Mat<c64>>)| {
@@ -506,14 +538,27 @@ pub fn assemble_many(
         let mut centred = [c64::new(0.0, 0.0); MAX_PAIRS];
         let mut offset = [c64::new(0.0, 0.0); MAX_PAIRS];
         let mut kernel = [c64::new(0.0, 0.0); MAX_PAIRS];
-        for a in (first..rows.end).step_by(stride) {
-            for b in a..count {
+        for r in (first..rows.end).step_by(stride) {
+            let a = touching[r];
+            for b in 0..count {
+                // A pair of two touching triangles is taken once, by the first.
+                if rank[b].is_some_and(|rb| rb < r) {
+                    continue;
+                }
+                let both = rank[b].is_some() && b != a;
                 let pair = OrientedPair::new(&triangles[a], &triangles[b], a == b);
                 for (geometry, swapped, weight) in pair.ways() {
                     let q = geometry.pairs();
                     let put = |m: &mut Mat<c64>, block: [[c64; 3]; 3]| {
                         let block = as_pair_block(block, swapped, weight);
-                        scatter(m, &block, &dofs[a], &dofs[b], a == b)
+                        put_columns(
+                            m,
+                            &block,
+                            (&dofs[a], &own[a]),
+                            (&dofs[b], &own[b]),
+                            a == b,
+                            both,
+                        );
                     };
                     phases(centre, geometry.distances(), &mut centred[..q]);
                     for (t, pair) in mine.iter().enumerate() {
@@ -571,13 +616,46 @@ pub fn assemble_many(
     }
     Some(
         out.into_iter()
-            .map(|m| {
-                let mut m = m.unwrap_or_else(|| Mat::zeros(n, n));
-                symmetrise(&mut m);
-                m
-            })
+            .map(|w| w.unwrap_or_else(|| Mat::zeros(n, m)))
             .collect(),
     )
+}
+
+/// Adds a pair's block (`block[i][j]` for test corner `i` of `a`, trial corner `j` of `b`)
+/// to the kept columns: `W[b_j, a_i]` into `a_i`'s column when it is kept, and, when `b`
+/// has kept columns too (`both`), `W[a_i, b_j]` into `b_j`'s. A triangle against itself
+/// gives its block's symmetric part (the singular rule is not symmetric in x and y; its
+/// mean is).
+fn put_columns(
+    out: &mut Mat<c64>,
+    block: &[[c64; 3]; 3],
+    (a_dofs, a_columns): (&[Option<usize>; 3], &[Option<usize>; 3]),
+    (b_dofs, b_columns): (&[Option<usize>; 3], &[Option<usize>; 3]),
+    same: bool,
+    both: bool,
+) {
+    for i in 0..3 {
+        let Some(column) = a_columns[i] else { continue };
+        let mut to = out.col_mut(column);
+        for (j, dj) in b_dofs.iter().enumerate() {
+            let Some(dj) = *dj else { continue };
+            to[dj] += if same {
+                (block[i][j] + block[j][i]) * 0.5
+            } else {
+                block[i][j]
+            };
+        }
+    }
+    if both {
+        for j in 0..3 {
+            let Some(column) = b_columns[j] else { continue };
+            let mut to = out.col_mut(column);
+            for (i, di) in a_dofs.iter().enumerate() {
+                let Some(di) = *di else { continue };
+                to[di] += block[i][j];
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -40,6 +40,8 @@ pub enum RadiationError {
     Singular(f64),
     #[error("a factorisation of {got} unknowns given for a surface of {want}")]
     FactorSize { got: usize, want: usize },
+    #[error("an operator made on another surface ({got} unknowns) given for one of {want}")]
+    OtherSurface { got: usize, want: usize },
     #[error(transparent)]
     Band(#[from] BandError),
 }
@@ -113,6 +115,21 @@ fn check_factor(
         return Err(RadiationError::FactorSize {
             got: factor.dofs(),
             want: space.dofs(),
+        });
+    }
+    Ok(())
+}
+
+/// An error unless `operator` was made on a surface of `space`'s unknowns and symmetry.
+fn check_operator(space: &LinearSpace, operator: &BandOperator) -> Result<(), RadiationError> {
+    let (made, here) = (operator.symmetry(), space.symmetry());
+    if made.dofs() != here.dofs()
+        || made.mirrors() != here.mirrors()
+        || made.block_sizes() != here.block_sizes()
+    {
+        return Err(RadiationError::OtherSurface {
+            got: made.dofs(),
+            want: here.dofs(),
         });
     }
     Ok(())
@@ -205,8 +222,10 @@ impl<'a> Radiation<'a> {
         if !(frequency.is_finite() && frequency > 0.0) {
             return Err(RadiationError::Frequency(frequency));
         }
-        let w = operator.at(air.wavenumber(frequency))?;
-        Self::with_factor(space, air, frequency, factorise(space, &w))
+        check_operator(space, operator)?;
+        let blocks = operator.folded(air.wavenumber(frequency))?;
+        let lu = SymmetricLu::new(space.symmetry().clone(), &blocks);
+        Self::with_factor(space, air, frequency, Arc::new(lu))
     }
 
     /// The problem at `frequency` on `space` from a factorisation of its `W(k)` made before
@@ -240,7 +259,8 @@ impl<'a> Radiation<'a> {
     ) -> Result<Self, RadiationError> {
         check_factor(space, frequency, &nearby)?;
         let k = air.wavenumber(frequency);
-        let blocks = space.symmetry().fold_full(operator.at(k)?.as_ref());
+        check_operator(space, operator)?;
+        let blocks = operator.folded(k)?;
         Ok(Self {
             space,
             air,
