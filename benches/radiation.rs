@@ -4,10 +4,12 @@
 //! cube of the unknowns; each case prints its sizes so the growth can be read off. Then the
 //! band's operator on the erhu's coarse surface (its assemblies from 0 to 5 kHz, and `W` at
 //! one frequency interpolated from them): what a sweep pays once, and at each frequency.
+//! Beside each whole matrix, what the surface's mirrors leave: the representatives' columns
+//! assembled, and the characters' blocks factorised.
 //! Run with `cargo bench --bench radiation`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use erhu::acoustics::{Air, BandOperator, Grid, LinearSpace, hypersingular, shapes};
+use erhu::acoustics::{Air, BandOperator, Grid, LinearSpace, SymmetricLu, hypersingular, shapes};
 use erhu::model::{ErhuModel, MeshSize};
 use erhu::offline::radiate::air_surface;
 use std::hint::black_box;
@@ -43,6 +45,31 @@ fn radiation(c: &mut Criterion) {
         g.bench_function(format!("factorise {name}"), |b| {
             b.iter(|| black_box(w.partial_piv_lu()))
         });
+        let symmetry = space.symmetry().clone();
+        if symmetry.mirrors().is_empty() {
+            continue;
+        }
+        eprintln!(
+            "{name}: mirrors {:?}, blocks {:?}",
+            symmetry.mirrors(),
+            symmetry.block_sizes()
+        );
+        let reps = symmetry.representatives();
+        g.bench_function(format!("assemble the mirrors' columns {name}"), |b| {
+            b.iter(|| {
+                black_box(hypersingular::assemble_columns_many(
+                    &space,
+                    &[k],
+                    &reps,
+                    &|| false,
+                    &mut |_, _| {},
+                ))
+            })
+        });
+        let blocks = symmetry.fold_full(w.as_ref());
+        g.bench_function(format!("factorise by blocks {name}"), |b| {
+            b.iter(|| black_box(SymmetricLu::new(symmetry.clone(), &blocks)))
+        });
     }
     g.finish();
 }
@@ -64,6 +91,9 @@ fn band(c: &mut Criterion) {
     let k = air.wavenumber(1234.5);
     g.bench_function("interpolate at 1234.5 Hz, erhu coarse", |b| {
         b.iter(|| black_box(op.at(k).unwrap()))
+    });
+    g.bench_function("interpolate the blocks at 1234.5 Hz, erhu coarse", |b| {
+        b.iter(|| black_box(op.folded(k).unwrap()))
     });
     g.finish();
 }

@@ -18,6 +18,8 @@ const FS: f64 = 48_000.0;
 const BLOCK: usize = 256;
 /// The hand-over's pre-roll and fade (0.25 + 0.1 s) and a margin.
 const HANDOVER_SECONDS: f64 = 0.4;
+/// The hand-over's fade, its weights linear in time.
+const FADE_SECONDS: f64 = 0.1;
 /// Seconds of sound played, each block followed by a sleep of its own length, before the
 /// test gives up on a hand-over: a reduction on the coarse mesh takes some 18 s in release
 /// here, and a test build on a busy machine several times that.
@@ -117,8 +119,9 @@ fn a_family_change_mid_note_fades_in_the_new_instrument() {
 
     // The old instrument plays on, unchanged, while the new one is reduced: sample for
     // sample what it plays when nothing changes.
+    let fade_end = handover + seconds(HANDOVER_SECONDS);
     let mut plain = Vec::new();
-    render(&mut instance(), &mut plain, &[on], handover);
+    render(&mut instance(), &mut plain, &[on], fade_end);
     assert!(
         out[..handover] == plain[..handover],
         "the sound changed before the hand-over"
@@ -132,7 +135,6 @@ fn a_family_change_mid_note_fades_in_the_new_instrument() {
     );
     // The new instrument is in force: its timbre is the gaohu's, as a gaohu rendered from
     // the start plays it, and far from the erhu's.
-    let fade_end = handover + seconds(HANDOVER_SECONDS);
     let new = &out[fade_end + seconds(0.7)..fade_end + seconds(1.5)];
     let (new_hz, _) = pitch(&as_f64(new), FS, 440.0);
     for (what, hz) in [("before", old_hz), ("after", new_hz)] {
@@ -173,14 +175,20 @@ fn a_family_change_mid_note_fades_in_the_new_instrument() {
         "the erhu is only {to_old:.2} dB from the gaohu"
     );
 
-    // No click: the fade's largest step is no larger than the larger of the two notes'.
+    // No click: the hand-over's largest step is no larger than the larger of the two
+    // instruments' own (the erhu's as it plays on through the same span unchanged, which
+    // the pre-roll is, and the gaohu's steady note) and the ramp's: a linear fade over N
+    // samples of two signals a and b steps at most max(|Δa|, |Δb|) + |b − a|/N.
     let fade = &out[handover..fade_end];
-    let own = largest_step(old).max(largest_step(new));
+    let erhu_own = largest_step(&plain[change - seconds(0.8)..fade_end]);
+    let peak = fade.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+    let ramp = 2.0 * peak / seconds(FADE_SECONDS) as f32;
+    let own = erhu_own.max(largest_step(new));
     let worst = largest_step(fade);
-    eprintln!("largest step: {worst:.4} in the fade, {own:.4} in the notes");
+    eprintln!("largest step: {worst:.6} in the hand-over, {own:.6} in the notes, ramp {ramp:.6}");
     assert!(
-        worst <= own,
-        "the hand-over steps {worst:.4} where the notes step at most {own:.4}"
+        worst <= own + ramp,
+        "the hand-over steps {worst:.6} where the notes step at most {own:.6} (ramp {ramp:.6})"
     );
 }
 

@@ -135,15 +135,6 @@ fn check_operator(space: &LinearSpace, operator: &BandOperator) -> Result<(), Ra
     Ok(())
 }
 
-/// `W`'s blocks by the surface's symmetry, factorised.
-fn factorise(space: &LinearSpace, w: &Mat<c64>) -> Factor {
-    let symmetry = space.symmetry();
-    Arc::new(SymmetricLu::new(
-        symmetry.clone(),
-        &symmetry.fold_full(w.as_ref()),
-    ))
-}
-
 /// `matrix⁻¹ rhs` by BiCGSTAB, right-preconditioned by `nearby`, the LU of a matrix near it;
 /// by a factorisation of its own should the iteration fail.
 fn iterative_solve(matrix: &Mat<c64>, nearby: &PartialPivLu<c64>, rhs: &Mat<c64>) -> Mat<c64> {
@@ -200,7 +191,18 @@ impl<'a> Radiation<'a> {
             return Err(RadiationError::NoUnknowns);
         }
         let k = air.wavenumber(frequency);
-        let lu = factorise(space, &hypersingular::assemble(space, k));
+        let symmetry = space.symmetry();
+        let columns = hypersingular::assemble_columns_many(
+            space,
+            &[k],
+            &symmetry.representatives(),
+            &|| false,
+            &mut |_, _| {},
+        )
+        .expect("an assembly nobody cancels")
+        .remove(0);
+        let blocks = symmetry.fold(columns.as_ref());
+        let lu = Arc::new(SymmetricLu::new(symmetry.clone(), &blocks));
         Ok(Self {
             space,
             air,

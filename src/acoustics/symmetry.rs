@@ -450,11 +450,15 @@ mod tests {
         let symmetry = space.symmetry().clone();
         // A quarter of the unknowns, and the mirror planes' own.
         let orbits = symmetry.representatives().len();
-        assert!(4 * orbits < space.dofs() + 4 * 15, "{orbits} of {}", space.dofs());
+        assert!(
+            4 * orbits < space.dofs() + 4 * 15,
+            "{orbits} of {}",
+            space.dofs()
+        );
         let air = Air::default();
         let band = [0.0, air.wavenumber(3000.0)];
-        let op = crate::acoustics::BandOperator::new(&space, band, &|| false, &mut |_, _| {})
-            .unwrap();
+        let op =
+            crate::acoustics::BandOperator::new(&space, band, &|| false, &mut |_, _| {}).unwrap();
         for f in [700.0, 2300.0] {
             let k = air.wavenumber(f);
             let direct = hypersingular::assemble(&space, k);
