@@ -206,7 +206,6 @@ impl Grid {
     }
 }
 
-/// The triangles using each undirected edge.
 /// Whether quad `q` is split along its diagonal `q[0]-q[2]`: the one through the corner
 /// that comes first by `(|x|, |y|, z)`, the same in the quad's mirror images in `x = 0` and
 /// `y = 0` (a quad those mirrors map onto itself with its diagonals swapped has no such
@@ -223,6 +222,7 @@ fn mirror_invariant_first(positions: &[[f64; 3]], q: [usize; 4]) -> bool {
     first % 2 == 0
 }
 
+/// The triangles using each undirected edge.
 fn edge_users(triangles: &[[usize; 3]]) -> HashMap<(usize, usize), Vec<usize>> {
     let mut users: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
     for (t, tri) in triangles.iter().enumerate() {

@@ -89,19 +89,6 @@ struct PairGeometry {
 }
 
 impl PairGeometry {
-    /// A placeholder for the second way of a pair that takes one.
-    const EMPTY: Self = Self {
-        near: false,
-        points: 0,
-        normals: 0.0,
-        curls: [[0.0; 3]; 3],
-        outer: [0.0; MAX_POINTS],
-        outer_hats: [[0.0; 3]; MAX_POINTS],
-        singular: [[0.0; 3]; MAX_POINTS],
-        distance: [0.0; MAX_PAIRS],
-        inner: [[0.0; 3]; MAX_PAIRS],
-    };
-
     fn new(a: &Triangle, b: &Triangle) -> Self {
         let size = 0.5 * (a.diameter + b.diameter);
         // A regular mesh puts many pairs exactly on a threshold; taken off it by more than
@@ -223,8 +210,9 @@ impl PairGeometry {
 /// Far pairs have the same points both ways: their block is the other's transpose.
 struct OrientedPair {
     /// The geometry with its test triangle, and whether that is the pair's second.
-    ways: [(PairGeometry, bool); 2],
-    both: bool,
+    first: (PairGeometry, bool),
+    /// For two mirror images, the pair the other way round too (each taken at half weight).
+    second: Option<PairGeometry>,
 }
 
 /// A centroid's place in the order that picks a near pair's test triangle: to a
@@ -238,40 +226,34 @@ impl OrientedPair {
         let forward = PairGeometry::new(a, b);
         if !forward.near || same {
             return Self {
-                ways: [(forward, false), (PairGeometry::EMPTY, false)],
-                both: false,
+                first: (forward, false),
+                second: None,
             };
         }
         let (ka, kb) = (mirror_key(a), mirror_key(b));
-        if ka == kb {
-            return Self {
-                ways: [(forward, false), (PairGeometry::new(b, a), true)],
-                both: true,
-            };
-        }
-        if ka < kb {
-            Self {
-                ways: [(forward, false), (PairGeometry::EMPTY, false)],
-                both: false,
-            }
-        } else {
-            Self {
-                ways: [
-                    (PairGeometry::new(b, a), true),
-                    (PairGeometry::EMPTY, false),
-                ],
-                both: false,
-            }
+        match ka.cmp(&kb) {
+            std::cmp::Ordering::Less => Self {
+                first: (forward, false),
+                second: None,
+            },
+            std::cmp::Ordering::Equal => Self {
+                first: (forward, false),
+                second: Some(PairGeometry::new(b, a)),
+            },
+            std::cmp::Ordering::Greater => Self {
+                first: (PairGeometry::new(b, a), true),
+                second: None,
+            },
         }
     }
 
     /// The geometries to integrate, each with whether its block is transposed into the
     /// pair's and the weight it takes.
     fn ways(&self) -> impl Iterator<Item = (&PairGeometry, bool, f64)> {
-        let weight = if self.both { 0.5 } else { 1.0 };
-        self.ways[..if self.both { 2 } else { 1 }]
-            .iter()
-            .map(move |(g, swapped)| (g, *swapped, weight))
+        let weight = if self.second.is_some() { 0.5 } else { 1.0 };
+        let (g, swapped) = &self.first;
+        std::iter::once((g, *swapped, weight))
+            .chain(self.second.iter().map(move |g| (g, true, weight)))
     }
 }
 

@@ -107,11 +107,7 @@ fn check_factor(
     if !(frequency.is_finite() && frequency > 0.0) {
         return Err(RadiationError::Frequency(frequency));
     }
-    let (made, here) = (factor.symmetry(), space.symmetry());
-    if factor.dofs() != space.dofs()
-        || made.mirrors() != here.mirrors()
-        || made.block_sizes() != here.block_sizes()
-    {
+    if !factor.symmetry().matches(space.symmetry()) {
         return Err(RadiationError::FactorSize {
             got: factor.dofs(),
             want: space.dofs(),
@@ -122,14 +118,10 @@ fn check_factor(
 
 /// An error unless `operator` was made on a surface of `space`'s unknowns and symmetry.
 fn check_operator(space: &LinearSpace, operator: &BandOperator) -> Result<(), RadiationError> {
-    let (made, here) = (operator.symmetry(), space.symmetry());
-    if made.dofs() != here.dofs()
-        || made.mirrors() != here.mirrors()
-        || made.block_sizes() != here.block_sizes()
-    {
+    if !operator.symmetry().matches(space.symmetry()) {
         return Err(RadiationError::OtherSurface {
-            got: made.dofs(),
-            want: here.dofs(),
+            got: operator.symmetry().dofs(),
+            want: space.dofs(),
         });
     }
     Ok(())

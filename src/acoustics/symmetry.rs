@@ -17,7 +17,7 @@ use super::space::LinearSpace;
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::{Mat, MatRef, c64};
 use nalgebra::Vector3;
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 
 /// Nodes closer than this fraction of the mesh size are one point (mirror images agree to
 /// rounding, 1e-16 of the coordinates; neighbours are a mesh size apart).
@@ -95,13 +95,14 @@ impl Symmetry {
             }
             None
         };
-        let triangles: HashSet<[usize; 3]> = grid
+        // Each triangle by its sorted nodes, with its normal.
+        let normal_of: HashMap<[usize; 3], Vector3<f64>> = grid
             .triangles()
             .iter()
             .map(|t| {
                 let mut n = t.nodes;
                 n.sort_unstable();
-                n
+                (n, t.normal)
             })
             .collect();
         let mut maps = Vec::new();
@@ -118,28 +119,14 @@ impl Symmetry {
                     None => continue 'axis,
                 }
             }
+            // Each triangle's image must be a triangle whose normal is the reflected one, or
+            // the jump would change sign.
             for t in grid.triangles() {
                 let mut image = t.nodes.map(|n| map[n]);
                 image.sort_unstable();
-                if !triangles.contains(&image) {
-                    continue 'axis;
-                }
-            }
-            // The reflected normal must be the image's own, or the jump would change sign.
-            let normal_of: HashMap<[usize; 3], Vector3<f64>> = grid
-                .triangles()
-                .iter()
-                .map(|t| {
-                    let mut n = t.nodes;
-                    n.sort_unstable();
-                    (n, t.normal)
-                })
-                .collect();
-            for t in grid.triangles() {
-                let mut image = t.nodes.map(|n| map[n]);
-                image.sort_unstable();
-                if (normal_of[&image] - reflect(t.normal)).norm() > 1e-6 {
-                    continue 'axis;
+                match normal_of.get(&image) {
+                    Some(n) if (n - reflect(t.normal)).norm() <= 1e-6 => {}
+                    _ => continue 'axis,
                 }
             }
             let dof_map: Vec<usize> = (0..space.dofs())
@@ -233,6 +220,18 @@ impl Symmetry {
     /// The unknowns of the whole surface.
     pub fn dofs(&self) -> usize {
         self.dofs
+    }
+
+    /// Whether `other` splits the same unknowns into the same blocks (a factorisation or an
+    /// operator made with one serves the other).
+    pub fn matches(&self, other: &Symmetry) -> bool {
+        self.dofs == other.dofs
+            && self.mirrors == other.mirrors
+            && self
+                .blocks
+                .iter()
+                .map(Vec::len)
+                .eq(other.blocks.iter().map(Vec::len))
     }
 
     /// Each character's unknowns.
