@@ -476,8 +476,13 @@ def test_mapping(vst3):
     by equal ratios). A note alone is silent; CC21 brings it in; CC22 moving the bow from
     0.71 to 1.41 of its distance (beta 0.09 to 0.18) halves the fundamental, as Raman's law
     of Helmholtz motion says (amplitude over beta) for the force on the bridge, within 10%
-    (the law is the ideal string's; the model's corners are rounded). The mapping survives
-    a save and reload."""
+    (the law is the ideal string's; the model's corners are rounded). The law holds only
+    where both distances are Helmholtz motion, so the set force is 0.7 N, the middle of
+    where they are on this string: at the default 0.5 N the bow at beta 0.09 is on
+    Schelleng's least force (a second slip comes and goes, and the ratio moves from 0.53 to
+    0.66 with a change of the body's radiation damping of a few per cent), and from 0.9 N
+    the bow at beta 0.18 presses the pitch 19 cents flat (measured: 0.6-0.8 N give
+    0.47-0.54). The mapping survives a save and reload."""
     import pedalboard
 
     plugin = pedalboard.load_plugin(vst3)
@@ -494,6 +499,7 @@ def test_mapping(vst3):
     # The strings' force on the bridge: Raman's law is the string's (the microphones add
     # the body's response, which the ear's small moves of the pitch shift).
     plugin.parameters["output"].raw_value = 1.0
+    plugin.bow_force_n = 0.7
     plugin([], duration=0.1, sample_rate=FS, num_channels=2)
     msgs = [
         (bytes([0x90, 69, 90]), 0.0),
