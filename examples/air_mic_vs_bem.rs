@@ -1,11 +1,13 @@
 //! The engine's microphone law (the compact sources, `modal::compact`) against the coupled
 //! BEM, per third-octave band, on the coarse body, at microphones 1 m away in front, at 45°,
 //! behind and beside the box: the measurement that says how far the radiation law is from the
-//! frequency-domain solution. `cargo run --release --example air_mic_vs_bem`
+//! frequency-domain solution, with the faces' dipoles and (as a version-4 asset hears it)
+//! without them. `cargo run --release --example air_mic_vs_bem`
 
 use erhu::acoustics::Air;
 use erhu::modal::air::AirGrid;
 use erhu::modal::air_body::AirOptions;
+use erhu::modal::asset::ModalAsset;
 use erhu::modal::preset::DampingPreset;
 use erhu::modal::reduce::{ReduceOptions, reduce};
 use erhu::model::{ErhuModel, MeshSize};
@@ -50,19 +52,32 @@ fn main() {
         &mut |_, _| {},
     )
     .expect("radiate");
+    let mut monopoles = asset.clone().into_inner();
+    monopoles.format_version = 4;
+    if let Some(air) = monopoles.air.as_mut() {
+        air.sources.skin_moment.clear();
+        air.sources.walls_moment.clear();
+    }
+    let monopoles = ModalAsset::from_bytes(&monopoles.to_bytes()).expect("a version-4 asset");
     let header: String = bands.iter().map(|c| format!(" {c:5.0}")).collect();
-    println!("{:>22} |{header}", "band (Hz)");
-    for (m, &mic) in mics.iter().enumerate() {
-        let mut line = String::new();
-        for b in 0..bands.len() {
-            let (mut exact, mut modal) = (0.0, 0.0);
-            for i in 0..per_band {
-                let row = &rows[per_band * b + i];
-                exact += row.coupled[m].norm_sqr();
-                modal += realtime_transfer(&asset, row.frequency, &[mic]).unwrap()[0].norm_sqr();
+    for (name, asset) in [
+        ("with the faces' dipoles", &asset),
+        ("monopoles alone", &monopoles),
+    ] {
+        println!("{name}, dB against the coupled BEM");
+        println!("{:>22} |{header}", "band (Hz)");
+        for (m, &mic) in mics.iter().enumerate() {
+            let mut line = String::new();
+            for b in 0..bands.len() {
+                let (mut exact, mut modal) = (0.0, 0.0);
+                for i in 0..per_band {
+                    let row = &rows[per_band * b + i];
+                    exact += row.coupled[m].norm_sqr();
+                    modal += realtime_transfer(asset, row.frequency, &[mic]).unwrap()[0].norm_sqr();
+                }
+                line.push_str(&format!(" {:+5.1}", 10.0 * (modal / exact).log10()));
             }
-            line.push_str(&format!(" {:+5.1}", 10.0 * (modal / exact).log10()));
+            println!("{:>22} |{line}", format!("{mic:?}"));
         }
-        println!("{:>22} |{line}", format!("{mic:?}"));
     }
 }

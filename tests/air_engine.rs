@@ -17,6 +17,9 @@ use std::sync::OnceLock;
 
 const FS: f64 = 48_000.0;
 const MIC: [f64; 3] = [0.0, 0.0, 1.0];
+/// 1 m off the axis, 45° across the strings and 30° up the neck: where every component of
+/// the faces' dipoles speaks.
+const OFF_AXIS: [f64; 3] = [0.6124, 0.3536, 0.7071];
 
 fn model() -> ErhuModel {
     ErhuModel::paper(MeshSize::Coarse)
@@ -35,8 +38,8 @@ fn asset() -> &'static ValidAsset {
 }
 
 /// The engine's body in air, struck at the inner bridge by one sample of 1 N along +z: the
-/// pressure at the microphone, `len` samples.
-fn engine_impulse_response(len: usize) -> Vec<f64> {
+/// pressure at the microphones `mics`, `len` samples each.
+fn engine_impulse_response(len: usize, mics: &[[f64; 3]]) -> Vec<Vec<f64>> {
     let asset = asset();
     let air = asset.air().unwrap();
     let body = &air.body;
@@ -63,20 +66,24 @@ fn engine_impulse_response(len: usize) -> Vec<f64> {
         }
     });
     let sources = &air.sources;
-    kernel.set_sources(|k| sources.skin[kept[k]], |k| sources.walls[kept[k]]);
-    let mut mics = Microphones::new(air, FS);
-    mics.place(0, MIC).expect("microphone");
-    (0..len)
-        .map(|n| {
-            kernel.interface_free();
-            // The body's force is −Σ shape·λ: λ = −1 N pushes it along +z.
-            let mut lambda = [0.0; 16];
-            lambda[0] = if n == 0 { -1.0 } else { 0.0 };
-            kernel.commit(&lambda);
-            let [skin, walls] = kernel.sources();
-            mics.process(skin, walls)[0]
-        })
-        .collect()
+    kernel.set_sources(|k| sources.gains(kept[k]));
+    let mut heard = Microphones::new(air, FS);
+    for (i, &mic) in mics.iter().enumerate() {
+        heard.place(i, mic).expect("microphone");
+    }
+    let mut out = vec![Vec::with_capacity(len); mics.len()];
+    for n in 0..len {
+        kernel.interface_free();
+        // The body's force is −Σ shape·λ: λ = −1 N pushes it along +z.
+        let mut lambda = [0.0; 16];
+        lambda[0] = if n == 0 { -1.0 } else { 0.0 };
+        kernel.commit(&lambda);
+        let p = heard.process(&kernel.sources());
+        for (o, p) in out.iter_mut().zip(p) {
+            o.push(p);
+        }
+    }
+    out
 }
 
 /// The discrete-time Fourier transform of `x` at `f` (per unit input of one sample).
@@ -118,8 +125,9 @@ fn an_asset_without_the_air_says_so() {
 
 #[test]
 fn the_engine_runs_its_radiation_law_in_time() {
-    // The engine's microphone hears three monopoles (the skin's front face, the walls', the
-    // open back through the tube's resonances) after their delays. Its struck response,
+    // The engine's microphones hear three monopoles (the skin's front face, the walls', the
+    // open back through the tube's resonances) and the faces' dipoles after their delays,
+    // on the axis and off it. Its struck response,
     // Fourier-transformed, against that law written in the frequency domain with the
     // continuous-time modes. The trapezoidal rule is prewarped to each mode's own frequency;
     // between the modes its tails see the bilinear map's warp, a relative error of about
@@ -127,8 +135,10 @@ fn the_engine_runs_its_radiation_law_in_time() {
     // sections are prewarped to its resonances and warp the same way between them, which in
     // the dips of |T| between the resonances moves the back's strength by up to 6.7% at
     // 5 kHz (0.56 dB, the filters' own test); the cubic delay lines lose under 0.05 dB. The
-    // back is one of three sources: 0.6 dB in all (measured 0.42 at 3.2 and 5.1 kHz). f32
-    // rounding is 1e-7.
+    // back is one of three sources: 0.6 dB (measured 0.42 at 3.2 and 5.1 kHz). A face is
+    // heard 1.5 samples behind the body, its terms at the midpoint of four samples (cubic:
+    // 0.03 dB at 5.7 kHz) and the dipole's M̈ as their centred difference, whose
+    // 2 sin(ωh/2)/ωh is 0.2 dB low there: 0.8 dB in all. f32 rounding is 1e-7.
     let asset = asset();
     let air = asset.air().unwrap();
     let medium = Air::new(air.density, air.sound_speed).unwrap();
@@ -137,7 +147,7 @@ fn the_engine_runs_its_radiation_law_in_time() {
     let kept: Vec<usize> = (0..body.omega.len())
         .filter(|&k| trapezoid::representable(body.omega[k], FS))
         .collect();
-    let law = |f: f64| -> c64 {
+    let law = |f: f64, mic: [f64; 3]| -> c64 {
         let w = TAU * f;
         let jw = c64::new(0.0, w);
         kept.iter()
@@ -146,26 +156,29 @@ fn the_engine_runs_its_radiation_law_in_time() {
                 let z = body.damping_default[k];
                 let d = body.points[bridge].shapes[k][2];
                 let v = jw * d / c64::new(o * o - w * w, 2.0 * z * o * w);
-                air.sources.transfer(k, w, MIC, medium) * v
+                air.sources.transfer(k, w, mic, medium) * v
             })
             .sum()
     };
-    let response = engine_impulse_response(1 << 17);
-    assert!(response.iter().all(|p| p.is_finite()));
+    let mics = [MIC, OFF_AXIS];
+    let responses = engine_impulse_response(1 << 17, &mics);
     let mut worst: f64 = 0.0;
-    for b in 0..16 {
-        let centre = 160.0 * 2f64.powf(b as f64 / 3.0);
-        let (mut want, mut got) = (0.0, 0.0);
-        for i in 0..5 {
-            let f = centre * 2f64.powf((i as f64 - 2.0) / 15.0);
-            want += law(f).norm_sqr();
-            got += dtft(&response, f).norm_sqr();
+    for (response, &mic) in responses.iter().zip(&mics) {
+        assert!(response.iter().all(|p| p.is_finite()));
+        for b in 0..16 {
+            let centre = 160.0 * 2f64.powf(b as f64 / 3.0);
+            let (mut want, mut got) = (0.0, 0.0);
+            for i in 0..5 {
+                let f = centre * 2f64.powf((i as f64 - 2.0) / 15.0);
+                want += law(f, mic).norm_sqr();
+                got += dtft(response, f).norm_sqr();
+            }
+            let db = 10.0 * (got / want).log10();
+            println!("mic {mic:?}, band {centre:.0} Hz: engine {db:+.3} dB against its law");
+            worst = worst.max(db.abs());
         }
-        let db = 10.0 * (got / want).log10();
-        println!("band {centre:.0} Hz: engine {db:+.3} dB against its law");
-        worst = worst.max(db.abs());
     }
-    assert!(worst < 0.6, "{worst} dB");
+    assert!(worst < 0.8, "{worst} dB");
 }
 
 #[test]

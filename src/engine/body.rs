@@ -94,9 +94,11 @@ impl DrivenBody {
 /// Interface rows the coupled body is projected on: two strings, two ends, four axes.
 pub const INTERFACE_ROWS: usize = 16;
 
-/// Compact sources the body radiates through (the skin's front face and the walls' outer
-/// faces): one acceleration-gain row each, whatever the number of microphones.
-pub const SOURCES: usize = 2;
+/// Rows of the compact sources the body radiates through (`modal::compact`): the skin's
+/// front face's and the walls' outer faces' volume accelerations, then the skin's first
+/// moment across it (x, y: the flat skin has none along z about its centre) and the walls'
+/// (x, y, z). One acceleration-gain row each, whatever the number of microphones.
+pub const SOURCES: usize = 7;
 
 /// Padding of the body's f32 vectors: the widest vector (AVX-512, 16 × f32).
 const PAD32: usize = 16;
@@ -443,20 +445,23 @@ impl InterfaceBody {
         block(&self.sources_by_row, np, SOURCES, lanes, &mut self.sources);
     }
 
-    /// Each source's volume velocity per unit modal velocity of each mode (m²), the skin's
-    /// and the walls'; from now on the sources are stepped. Allocates nothing.
-    pub fn set_sources(&mut self, skin: impl Fn(usize) -> f64, walls: impl Fn(usize) -> f64) {
+    /// Each source row's gain per unit modal velocity of each mode `k` (`gains(k)`: the
+    /// skin's and the walls' volume velocities, m², then their first moments, m³); from now
+    /// on the sources are stepped. Allocates nothing.
+    pub fn set_sources(&mut self, gains: impl Fn(usize) -> [f64; SOURCES]) {
         let np = self.x.len();
         for k in 0..self.len {
-            self.sources_by_row[k] = skin(k) as f32;
-            self.sources_by_row[np + k] = walls(k) as f32;
+            for (row, g) in gains(k).into_iter().enumerate() {
+                self.sources_by_row[row * np + k] = g as f32;
+            }
         }
         self.listening = true;
         self.lay_out();
     }
 
-    /// The sources' volume accelerations (m³/s²: the skin's, the walls') at the last commit;
-    /// zero until [`set_sources`](Self::set_sources).
+    /// The sources at the last commit: the skin's and the walls' volume accelerations
+    /// (m³/s²), then the rates of their moments (m⁴/s², each row's gain times the modal
+    /// accelerations); zero until [`set_sources`](Self::set_sources).
     pub fn sources(&self) -> [f64; SOURCES] {
         self.source_out
     }

@@ -521,7 +521,7 @@ impl Coupled {
                     .air()
                     .map_err(|e| CoupledError::Asset(e.to_string()))?;
                 let sources = &air.sources;
-                body_kernel.set_sources(|k| sources.skin[kept[k]], |k| sources.walls[kept[k]]);
+                body_kernel.set_sources(|k| sources.gains(kept[k]));
                 Some(Microphones::new(air, s.sample_rate))
             }
             _ => None,
@@ -1177,10 +1177,7 @@ impl Coupled {
         let at_bow = self.bow_segments.map(|s| out[s]);
         let receiver = self.body.commit(&lambda);
         let pressure = match &mut self.listener {
-            Some(listener) => {
-                let [skin, walls] = self.body.sources();
-                listener.process(skin, walls)
-            }
+            Some(listener) => listener.process(&self.body.sources()),
             None => [0.0; MICROPHONES],
         };
         let disp = [at_bow[0][0], at_bow[1][0]];

@@ -2,10 +2,12 @@
 //! per sample.
 //!
 //! The body's step gives two volume accelerations (the skin's front face and the walls'
-//! outer faces, `modal::compact`); the tube's resonances turn what their inner faces push
-//! into the soundbox into the open back's; each of the three is a monopole,
-//! `p = ρ/(4π r) · Q̇(t − r/c)`, read from its delay line at each microphone's distance.
-//! Nothing here allocates after construction, so a microphone moves on the audio thread.
+//! outer faces, `modal::compact`) and the rates of their first moments; the tube's
+//! resonances turn what their inner faces push into the soundbox into the open back's. The
+//! back is a monopole, `p = ρ/(4π r) · Q̇(t − r/c)`, each face a monopole and a dipole,
+//! `ρ/(4π r) [Q̇ + r̂·(M̈/c + Ṁ/r)](t − r/c)`, read from delay lines at each microphone's
+//! distance (a face's, its direction folded in, one for each microphone). Nothing here
+//! allocates after construction, so a microphone moves on the audio thread.
 
 use crate::modal::asset::AirBody;
 use crate::modal::compact::{Resonance, Resonances};
@@ -212,6 +214,14 @@ impl DelayLine {
 
 /// The sources: the skin's front face, the walls' outer faces, the open back.
 const SOURCES: usize = 3;
+/// The faces heard with their dipoles too: the skin's and the walls'.
+const FACES: usize = 2;
+
+/// Samples a face's signals are read behind the newest: the monopole and the dipole's
+/// near-field term halfway between the last four (cubic, `(9(x₁ + x₂) − x₀ − x₃)/16`), the
+/// dipole's far-field term `M̈` the centred difference of the two middle ones, so every term
+/// is heard at the same instant without a filter's phase.
+const FACE_LAG: f64 = 1.5;
 
 /// The microphones of one body in air.
 #[derive(Clone, Debug)]
@@ -223,8 +233,20 @@ pub struct Microphones {
     sample_rate: f64,
     positions: [[f64; 3]; SOURCES],
     tube: Tube,
-    lines: [DelayLine; SOURCES],
+    /// The open back's volume acceleration, the same for every microphone.
+    back: DelayLine,
+    /// Each microphone's hearing of each face before its delay,
+    /// `Q̇ + r̂·(M̈/c + Ṁ/r)` with the microphone's own direction `r̂` and distance `r`,
+    /// [`FACE_LAG`] samples behind the body.
+    faces: Vec<[DelayLine; FACES]>,
+    /// Each microphone's weights on each face's `M̈` and `Ṁ`: `r̂/c` and `r̂/r`.
+    dipoles: [[[f64; 6]; FACES]; MICROPHONES],
     taps: [[Tap; SOURCES]; MICROPHONES],
+    /// Each face's last four `[Q̇, Ṁ]` (`Ṁ` = the moment of the normal velocity's rate,
+    /// what the body's rows give), newest first.
+    history: [[[f64; 4]; 4]; FACES],
+    /// The sample rate, for the centred difference.
+    rate: f64,
     /// Microphones `0..placed` are heard (one past the highest placed).
     placed: usize,
     /// Path taken off every microphone's distance (m): the propagation delay compensated.
@@ -236,6 +258,7 @@ impl Microphones {
     /// Allocates.
     pub fn new(air: &AirBody, sample_rate: f64) -> Self {
         let s = &air.sources;
+        let line = || DelayLine::new(sample_rate, air.sound_speed);
         Self {
             centre: air.centre,
             radius: air.radius,
@@ -244,8 +267,12 @@ impl Microphones {
             sample_rate,
             positions: [s.skin_centre, s.walls_centre, s.back_centre],
             tube: Tube::new(&s.tube, sample_rate),
-            lines: std::array::from_fn(|_| DelayLine::new(sample_rate, air.sound_speed)),
+            back: line(),
+            faces: (0..MICROPHONES).map(|_| [line(), line()]).collect(),
+            dipoles: [[[0.0; 6]; FACES]; MICROPHONES],
             taps: [[Tap::default(); SOURCES]; MICROPHONES],
+            history: [[[0.0; 4]; 4]; FACES],
+            rate: sample_rate,
             placed: 0,
             advance: 0.0,
         }
@@ -288,37 +315,84 @@ impl Microphones {
         self.check(position)?;
         let index = index.min(MICROPHONES - 1);
         self.placed = self.placed.max(index + 1);
-        for (tap, &source) in self.taps[index].iter_mut().zip(&self.positions) {
+        let longest = self.back.longest();
+        for (s, (tap, &source)) in self.taps[index].iter_mut().zip(&self.positions).enumerate() {
             let r = distance(position, source);
-            // ρ/(4π r) · Q̇(t − r/c); the clamp only guards a source off the body's centre.
-            let delay = ((r - self.advance) / self.sound_speed * self.sample_rate)
-                .min(self.lines[0].longest());
+            // ρ/(4π r) · Q̇(t − r/c); the clamp only guards a source off the body's centre. A
+            // face's signal is already FACE_LAG samples old.
+            let lag = if s < FACES { FACE_LAG } else { 0.0 };
+            let delay =
+                ((r - self.advance) / self.sound_speed * self.sample_rate - lag).min(longest);
             *tap = Tap::new(delay, self.density / (4.0 * std::f64::consts::PI * r));
+            if s < FACES {
+                let w = &mut self.dipoles[index][s];
+                for i in 0..3 {
+                    let along = (position[i] - source[i]) / r;
+                    w[i] = along / self.sound_speed;
+                    w[3 + i] = along / r;
+                }
+            }
         }
         Ok(())
     }
 
-    /// One sample: the volume accelerations (m³/s²) of the skin's and the walls' outward
-    /// faces in, each microphone's pressure (Pa) out; zero at a microphone not placed.
-    pub fn process(&mut self, skin: f64, walls: f64) -> [f64; MICROPHONES] {
-        let back = -self.tube.process(skin + walls);
-        for (line, q) in self.lines.iter_mut().zip([skin, walls, back]) {
-            line.push(q);
+    /// One sample: the body's source rows in (`sources`: the skin's and the walls' volume
+    /// accelerations `Q̇`, m³/s², then the rates `Ṁ` of their moments, m⁴/s², the skin's
+    /// x and y and the walls' x, y and z, as `InterfaceBody::sources` gives them), each microphone's pressure (Pa) out; zero at
+    /// a microphone not placed.
+    pub fn process(&mut self, sources: &[f64; 7]) -> [f64; MICROPHONES] {
+        // Each face's [Q̇, Ṁx, Ṁy, Ṁz]; the flat skin has no moment along z.
+        let newest = [
+            [sources[0], sources[2], sources[3], 0.0],
+            [sources[1], sources[4], sources[5], sources[6]],
+        ];
+        for (f, newest) in newest.into_iter().enumerate() {
+            for (h, x) in self.history[f].iter_mut().zip(newest) {
+                *h = [x, h[0], h[1], h[2]];
+            }
         }
+        // Each face's Q̇ and Ṁ halfway between the middle two samples, and M̈ there.
+        let mid = |h: &[f64; 4]| (9.0 * (h[1] + h[2]) - h[0] - h[3]) / 16.0;
+        let rate = self.rate;
+        let face: [[f64; 7]; FACES] = std::array::from_fn(|f| {
+            let h = &self.history[f];
+            [
+                mid(&h[0]),
+                (h[1][1] - h[1][2]) * rate,
+                (h[2][1] - h[2][2]) * rate,
+                (h[3][1] - h[3][2]) * rate,
+                mid(&h[1]),
+                mid(&h[2]),
+                mid(&h[3]),
+            ]
+        });
+        self.back.push(-self.tube.process(sources[0] + sources[1]));
         let mut out = [0.0; MICROPHONES];
-        for (p, taps) in out.iter_mut().zip(&self.taps).take(self.placed) {
-            *p = taps
-                .iter()
-                .zip(&self.lines)
-                .map(|(tap, line)| line.read(tap))
-                .sum();
+        for m in 0..self.placed {
+            let mut p = self.back.read(&self.taps[m][2]);
+            for (f, v) in face.iter().enumerate() {
+                let w = &self.dipoles[m][f];
+                let heard = v[0]
+                    + w[0] * v[1]
+                    + w[1] * v[2]
+                    + w[2] * v[3]
+                    + w[3] * v[4]
+                    + w[4] * v[5]
+                    + w[5] * v[6];
+                let line = &mut self.faces[m][f];
+                line.push(heard);
+                p += line.read(&self.taps[m][f]);
+            }
+            out[m] = p;
         }
         out
     }
 
     pub fn reset(&mut self) {
         self.tube.reset();
-        self.lines.iter_mut().for_each(DelayLine::reset);
+        self.back.reset();
+        self.faces.iter_mut().flatten().for_each(DelayLine::reset);
+        self.history = [[[0.0; 4]; 4]; FACES];
     }
 }
 

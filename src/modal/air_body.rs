@@ -28,7 +28,7 @@ use super::air::{
 };
 use super::analysis::{Modes, kinetic_shares};
 use super::asset::{AirBody, BodyModes, BodyPoint};
-use super::compact::{CompactSources, volume_velocities};
+use super::compact::{CompactSources, Faces, faces};
 use super::multipole::{MAX_DEGREE, Multipole, sphere_points};
 use super::preset::DampingPreset;
 use crate::acoustics::{Air, Grid, ModalLoad};
@@ -189,19 +189,22 @@ pub fn air_body(
             }
         })
         .collect();
-    // Each mode's outward volume velocities, the skin's and the walls': the compact sources.
-    let volumes: Vec<(f64, f64)> = sources
+    // Each mode's outward volume velocities and first moments, the skin's and the walls':
+    // the compact sources.
+    let face_centres =
+        CompactSources::face_centres_of([0.0, 0.0, SKIN_Z], model.dimensions.box_depth);
+    let volumes: Vec<Faces> = sources
         .iter()
         .zip(&velocities)
         .map(|(s, v)| match (s, v) {
-            (Source::Above(i), _) => volume_velocities(&structural, SKIN_Z, &|node| {
+            (Source::Above(i), _) => faces(&structural, SKIN_Z, face_centres, &|node| {
                 translation(system, modes, node, *i)
             }),
             (_, v) => {
                 let v = v
                     .as_ref()
                     .expect("modes in or below the band have a velocity");
-                volume_velocities(grid, SKIN_Z, &|node| v[node])
+                faces(grid, SKIN_Z, face_centres, &|node| v[node])
             }
         })
         .collect();
@@ -370,12 +373,16 @@ pub fn air_body(
     };
     let dims = &model.dimensions;
     let compact = CompactSources::new(
-        volumes.iter().map(|v| v.0).collect(),
-        volumes.iter().map(|v| v.1).collect(),
+        volumes.iter().map(|v| v.volume[0]).collect(),
+        volumes.iter().map(|v| v.volume[1]).collect(),
         [0.0, 0.0, SKIN_Z],
         dims.box_depth,
         1.5 * 3f64.sqrt() * dims.hex_radius().powi(2),
         opts.air.sound_speed,
+    )
+    .with_moments(
+        volumes.iter().map(|v| v.moment[0]).collect(),
+        volumes.iter().map(|v| v.moment[1]).collect(),
     );
     Ok(AirBody {
         density: opts.air.density,

@@ -17,13 +17,16 @@ use crate::fem::BeamSection;
 use crate::model::{Dimensions, Materials, MeshSize, OpenNotes};
 
 /// Layout version of [`ModalAsset`]; bump on any change of its fields.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 /// The oldest version still read: version 1 is version 3 without the air, version 2's air
-/// lacks the compact sources the microphones hear, so it is read without its air, and
-/// version 3 is version 4 with the erhu's open notes.
+/// lacks the compact sources the microphones hear, so it is read without its air, version
+/// 3 is version 4 with the erhu's open notes, and version 4 is version 5 without the
+/// faces' first moments (its microphones hear monopoles alone).
 const OLDEST_VERSION: u32 = 1;
 /// The first version whose air the engine can hear.
 const AIR_VERSION: u32 = 3;
+/// The first version whose compact sources carry the faces' first moments.
+const MOMENTS_VERSION: u32 = 5;
 const MAGIC: &str = "ERHU-MODAL-ASSET";
 
 /// The paper-mesh asset shipped with the program.
@@ -392,7 +395,7 @@ impl ModalAsset {
                 "{n} modes in air but air-share, radiation or field lists of other lengths"
             ));
         }
-        validate_sources(&air.sources, n)?;
+        validate_sources(&air.sources, n, self.format_version >= MOMENTS_VERSION)?;
         let same_points = air.body.points.len() == self.body.points.len()
             && air
                 .body
@@ -461,15 +464,27 @@ impl ModalAsset {
     }
 }
 
-/// The compact sources of `n` modes: the engine runs the tube's resonances as filters, so
-/// each must be a damped oscillator.
-fn validate_sources(s: &CompactSources, n: usize) -> Result<(), AssetError> {
+/// The compact sources of `n` modes (their faces' moments too, when `moments`): the engine
+/// runs the tube's resonances as filters, so each must be a damped oscillator.
+fn validate_sources(s: &CompactSources, n: usize, moments: bool) -> Result<(), AssetError> {
     if s.skin.len() != n || s.walls.len() != n {
         return inconsistent(format!(
             "{n} modes in air but {} skin and {} wall volume velocities",
             s.skin.len(),
             s.walls.len()
         ));
+    }
+    let want = if moments { n } else { 0 };
+    if s.skin_moment.len() != want || s.walls_moment.len() != want {
+        return inconsistent(format!(
+            "{n} modes in air but {} skin and {} wall moments",
+            s.skin_moment.len(),
+            s.walls_moment.len()
+        ));
+    }
+    // m³ per unit modal velocity: the volume velocities' range times a metre.
+    for &m in s.skin_moment.iter().chain(&s.walls_moment).flatten() {
+        in_range("source moment", m.abs(), 0.0, 1e3)?;
     }
     // m² per unit modal velocity (kg^-½): a square metre of skin at a gram of modal mass.
     for &q in s.skin.iter().chain(&s.walls) {

@@ -9,6 +9,12 @@
 //!
 //! `p(x) = jωρ/(4π) Σ_s Q_s e^{−jk r_s} / r_s`.
 //!
+//! The skin's and the walls' faces also carry their first moments `M = ∫ (y − c) v_n dS`
+//! about their centres `c` as dipoles, `jωρ/(4π) (jk + 1/r_s) (r̂_s·M) e^{−jk r_s} / r_s`:
+//! a mode whose volume velocity cancels (a skin mode with a nodal diameter, a wall's
+//! rocking) still radiates off the axis. In time, a face is heard as
+//! `ρ/(4π r) [Q̇ + r̂·(M̈/c + Ṁ/r)](t − r/c)`.
+//!
 //! Each `Q` is linear in the modal velocities, `Q_s = Σ_k S_k v_k`, and the same for every
 //! microphone: two gain rows for the engine, however many microphones. At low frequency the
 //! front and back cancel to a dipole, as they must (the air in the tube moves with the skin),
@@ -35,6 +41,14 @@ pub struct CompactSources {
     pub skin: Vec<f64>,
     /// The same through the walls' outer faces (m²).
     pub walls: Vec<f64>,
+    /// Each mode's first moment of the skin's front face's outward normal velocity about
+    /// the skin's centre, per unit modal velocity (m³); empty in an asset before them,
+    /// heard then as monopoles alone.
+    #[serde(default)]
+    pub skin_moment: Vec<[f64; 3]>,
+    /// The same of the walls' outer faces about the walls' centre (m³).
+    #[serde(default)]
+    pub walls_moment: Vec<[f64; 3]>,
     /// Where each source radiates from (m): the skin's centre, the walls' and the open back's.
     pub skin_centre: [f64; 3],
     pub walls_centre: [f64; 3],
@@ -58,18 +72,50 @@ pub fn volume_velocities(
     skin_z: f64,
     velocity: &dyn Fn(usize) -> Vector3<f64>,
 ) -> (f64, f64) {
-    let (mut skin, mut walls) = (0.0, 0.0);
+    let f = faces(grid, skin_z, [Vector3::zeros(); 2], velocity);
+    (f.volume[0], f.volume[1])
+}
+
+/// What one velocity field pushes out through the skin's front face and the walls' outer
+/// faces: each face's volume velocity (m³/s) and its first moment about its centre (m⁴/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Faces {
+    pub volume: [f64; 2],
+    pub moment: [[f64; 3]; 2],
+}
+
+/// [`Faces`] of `velocity` (per node) on `grid`, the moments about `centres` (the skin's,
+/// the walls'). The normal velocity is taken linear over each triangle: the flux exactly,
+/// the moment by the triangle's corners (`∫ λ_i λ_j = A (1 + δ_ij)/12`).
+pub fn faces(
+    grid: &Grid,
+    skin_z: f64,
+    centres: [Vector3<f64>; 2],
+    velocity: &dyn Fn(usize) -> Vector3<f64>,
+) -> Faces {
+    let mut out = Faces {
+        volume: [0.0; 2],
+        moment: [[0.0; 3]; 2],
+    };
     for t in grid.triangles() {
-        let v: Vector3<f64> = t.nodes.iter().map(|&n| velocity(n)).sum::<Vector3<f64>>() / 3.0;
-        let flux = v.dot(&t.normal) * t.area;
-        if is_skin(&t.normal, &t.centroid, skin_z) {
-            skin += flux * t.normal.z.signum();
+        let vn = t.nodes.map(|n| velocity(n).dot(&t.normal));
+        let (face, sign) = if is_skin(&t.normal, &t.centroid, skin_z) {
+            (0, t.normal.z.signum())
         } else {
             let radial = Vector3::new(t.centroid.x, t.centroid.y, 0.0);
-            walls += flux * t.normal.dot(&radial).signum();
+            (1, t.normal.dot(&radial).signum())
+        };
+        let sum = vn[0] + vn[1] + vn[2];
+        out.volume[face] += sign * t.area * sum / 3.0;
+        // ∫ y v_n over the triangle, y and v_n both linear: A/12 (Σ y_i v_i + Σ y_i Σ v_j).
+        let corners: Vector3<f64> = (0..3).map(|i| t.vertices[i] * vn[i]).sum();
+        let moment = (corners + t.vertices.iter().sum::<Vector3<f64>>() * sum) * (t.area / 12.0)
+            - centres[face] * (t.area * sum / 3.0);
+        for (m, c) in out.moment[face].iter_mut().zip(moment.iter()) {
+            *m += sign * c;
         }
     }
-    (skin, walls)
+    out
 }
 
 impl CompactSources {
@@ -85,6 +131,7 @@ impl CompactSources {
         sound_speed: f64,
     ) -> Self {
         let [x, y, z] = skin_centre;
+        let [_, walls_centre] = Self::face_centres_of(skin_centre, length);
         let tube = OpenTube {
             length,
             area,
@@ -93,13 +140,59 @@ impl CompactSources {
         Self {
             skin,
             walls,
+            skin_moment: Vec::new(),
+            walls_moment: Vec::new(),
             skin_centre,
-            walls_centre: [x, y, z - 0.5 * length],
+            walls_centre: walls_centre.into(),
             back_centre: [x, y, z - length],
             tube_length: length,
             tube_area: area,
             tube: tube.resonances(std::f64::consts::TAU * TUBE_TOP_HZ),
         }
+    }
+
+    /// The same with the faces' first moments (`skin`, `walls`: one a mode, about
+    /// [`CompactSources::face_centres`]) as dipoles.
+    pub fn with_moments(mut self, skin: Vec<[f64; 3]>, walls: Vec<[f64; 3]>) -> Self {
+        self.skin_moment = skin;
+        self.walls_moment = walls;
+        self
+    }
+
+    /// The centres the skin's and the walls' moments are taken about (m).
+    pub fn face_centres(&self) -> [Vector3<f64>; 2] {
+        [self.skin_centre.into(), self.walls_centre.into()]
+    }
+
+    /// [`CompactSources::face_centres`] of the sources [`CompactSources::new`] makes for a
+    /// skin centred at `skin_centre` over a tube of `length`: the skin's centre, and the
+    /// walls' halfway down the tube.
+    pub fn face_centres_of(skin_centre: [f64; 3], length: f64) -> [Vector3<f64>; 2] {
+        let [x, y, z] = skin_centre;
+        [skin_centre.into(), Vector3::new(x, y, z - 0.5 * length)]
+    }
+
+    /// Mode `k`'s first moments of the skin's and the walls' faces (m³ per unit modal
+    /// velocity); zero in an asset without them.
+    pub fn moments(&self, k: usize) -> [[f64; 3]; 2] {
+        let at = |m: &[[f64; 3]]| m.get(k).copied().unwrap_or([0.0; 3]);
+        [at(&self.skin_moment), at(&self.walls_moment)]
+    }
+
+    /// Mode `k`'s gains as the engine's body rows take them: the skin's and the walls'
+    /// volume velocities, then the skin's moment across it (x, y) and the walls' (x, y, z),
+    /// per unit modal velocity. The skin is flat, so its moment about its centre has no z.
+    pub fn gains(&self, k: usize) -> [f64; 7] {
+        let [ms, mw] = self.moments(k);
+        [
+            self.skin[k],
+            self.walls[k],
+            ms[0],
+            ms[1],
+            mw[0],
+            mw[1],
+            mw[2],
+        ]
     }
 
     /// Distances from `x` to the skin's, the walls' and the back's centres (m).
@@ -125,32 +218,57 @@ impl CompactSources {
         };
         let t = self.tube.at(omega);
         let (s, w) = (self.skin[k], self.walls[k]);
-        c64::new(0.0, omega) * (green(rs) * s + green(rw) * w - green(rb) * t * (s + w))
+        // Each face's dipole: (jk + 1/r)(r̂·M) beside its volume velocity.
+        let [ms, mw] = self.moments(k);
+        let face = |q: f64, m: [f64; 3], centre: [f64; 3], r: f64| {
+            let along: f64 = (0..3).map(|i| m[i] * (x[i] - centre[i])).sum::<f64>() / r;
+            c64::new(q, 0.0) + c64::new(1.0 / r, wavenumber) * along
+        };
+        c64::new(0.0, omega)
+            * (green(rs) * face(s, ms, self.skin_centre, rs)
+                + green(rw) * face(w, mw, self.walls_centre, rw)
+                - green(rb) * t * (s + w))
     }
 }
 
+/// Directions over which [`CompactSources::power`] integrates the far field: enough for
+/// its angular detail (degree up to about `2 k d`, d the sources' spread, 20 at 5 kHz).
+const POWER_DIRECTIONS: usize = 2048;
+
 impl CompactSources {
     /// The power mode `k` radiates at `omega` (rad/s) per unit modal velocity amplitude (W):
-    /// three monopoles `q_i` at distances `d_ij`, `P = ρck²/(8π) Σ_ij Re(q_i q̄_j) sinc(k d_ij)`.
+    /// the far field's intensity over the sphere, `P = ρck²/(32π²) ∫ |D|² dΩ` for the
+    /// directivity `D(r̂) = Σ_s e^{jk r̂·c_s} (q_s + jk r̂·M_s)` (three monopoles, two
+    /// dipoles), by an equal-area set of directions.
     pub fn power(&self, k: usize, omega: f64, air: Air) -> f64 {
         let (s, w) = (self.skin[k], self.walls[k]);
         let t = self.tube.at(omega);
-        let q = [c64::new(s, 0.0), c64::new(w, 0.0), -t * (s + w)];
-        let at = [self.skin_centre, self.walls_centre, self.back_centre];
+        let [ms, mw] = self.moments(k);
+        let zero = [0.0; 3];
+        let sources = [
+            (c64::new(s, 0.0), ms, self.skin_centre),
+            (c64::new(w, 0.0), mw, self.walls_centre),
+            (-t * (s + w), zero, self.back_centre),
+        ];
         let wavenumber = omega / air.sound_speed;
-        let mut sum = 0.0;
-        for i in 0..3 {
-            for j in 0..3 {
-                let d = ((at[i][0] - at[j][0]).powi(2)
-                    + (at[i][1] - at[j][1]).powi(2)
-                    + (at[i][2] - at[j][2]).powi(2))
-                .sqrt();
-                let x = wavenumber * d;
-                let sinc = if x < 1e-12 { 1.0 } else { x.sin() / x };
-                sum += (q[i] * q[j].conj()).re * sinc;
-            }
-        }
-        air.density * air.sound_speed * wavenumber * wavenumber / (8.0 * std::f64::consts::PI) * sum
+        let directions = super::multipole::sphere_points(POWER_DIRECTIONS, 1.0);
+        let mean: f64 = directions
+            .iter()
+            .map(|u| {
+                sources
+                    .iter()
+                    .map(|(q, m, c)| {
+                        let phase = wavenumber * (u[0] * c[0] + u[1] * c[1] + u[2] * c[2]);
+                        let along = u[0] * m[0] + u[1] * m[1] + u[2] * m[2];
+                        c64::new(phase.cos(), phase.sin()) * (q + c64::new(0.0, wavenumber * along))
+                    })
+                    .sum::<c64>()
+                    .norm_sqr()
+            })
+            .sum::<f64>()
+            / POWER_DIRECTIONS as f64;
+        air.density * air.sound_speed * wavenumber * wavenumber / (8.0 * std::f64::consts::PI)
+            * mean
     }
 }
 
@@ -189,6 +307,81 @@ mod tests {
         // 1 m² moving out at 2 m/s; a 0.5 m² wall moving in (toward the axis) at 3 m/s.
         assert!((skin - 2.0).abs() < 1e-12, "{skin}");
         assert!((walls + 1.5).abs() < 1e-12, "{walls}");
+    }
+
+    #[test]
+    fn a_rocking_skin_pushes_no_volume_and_its_moment() {
+        // The square skin turning about the y axis at 1 rad/s: v_z = x, no net flux, a
+        // moment ∫ x² dA = 1/12 along x (exact: x and v_n are both linear on each triangle).
+        let g = grid();
+        let f = faces(&g, 0.0, [Vector3::zeros(); 2], &|n| {
+            if n < 4 {
+                Vector3::new(0.0, 0.0, g.position(n).x)
+            } else {
+                Vector3::zeros()
+            }
+        });
+        assert!(f.volume[0].abs() < 1e-15, "{:?}", f.volume);
+        let [mx, my, mz] = f.moment[0];
+        assert!((mx - 1.0 / 12.0).abs() < 1e-15, "{mx}");
+        assert!(my.abs() < 1e-15 && mz.abs() < 1e-15, "{my} {mz}");
+        // A piston's moment about a centre off its own is its flux times the offset.
+        let off = Vector3::new(0.2, -0.1, 0.0);
+        let piston = faces(&g, 0.0, [off, Vector3::zeros()], &|n| {
+            if n < 4 {
+                Vector3::new(0.0, 0.0, 2.0)
+            } else {
+                Vector3::zeros()
+            }
+        });
+        for (m, want) in piston.moment[0].iter().zip([-0.4, 0.2, 0.0]) {
+            assert!((m - want).abs() < 1e-15, "{m} against {want}");
+        }
+    }
+
+    #[test]
+    fn the_far_field_power_is_the_monopoles_closed_form_and_the_dipole_s() {
+        let air = Air::default();
+        let monopoles = CompactSources::new(
+            vec![1e-3],
+            vec![4e-4],
+            [0.0; 3],
+            0.13,
+            5e-3,
+            air.sound_speed,
+        );
+        for f in [200.0, 1500.0, 4000.0] {
+            let w = std::f64::consts::TAU * f;
+            // Three monopoles q_i at distances d_ij: ρck²/(8π) Σ Re(q_i q̄_j) sinc(k d_ij).
+            let k = w / air.sound_speed;
+            let t = monopoles.tube.at(w);
+            let q = [c64::new(1e-3, 0.0), c64::new(4e-4, 0.0), -t * 1.4e-3];
+            let at: [f64; 3] = [0.0, -0.065, -0.13];
+            let mut sum = 0.0;
+            for i in 0..3 {
+                for j in 0..3 {
+                    let x = k * (at[i] - at[j]).abs();
+                    let sinc = if x < 1e-12 { 1.0 } else { x.sin() / x };
+                    sum += (q[i] * q[j].conj()).re * sinc;
+                }
+            }
+            let exact = air.density * air.sound_speed * k * k / (8.0 * std::f64::consts::PI) * sum;
+            let got = monopoles.power(0, w, air);
+            // The equal-area directions' rule on a field of angular degree 2kd ≤ 10.
+            assert!(
+                (got / exact - 1.0).abs() < 1e-3,
+                "{f} Hz: {got} against {exact}"
+            );
+        }
+        // A lone dipole radiates ρck⁴|M|²/(24π).
+        let dipole = CompactSources::new(vec![0.0], vec![0.0], [0.0; 3], 0.13, 5e-3, 343.2)
+            .with_moments(vec![[3e-5, -1e-5, 2e-5]], vec![[0.0; 3]]);
+        let w = std::f64::consts::TAU * 2000.0;
+        let k = w / air.sound_speed;
+        let m2 = 9e-10 + 1e-10 + 4e-10;
+        let exact = air.density * air.sound_speed * k.powi(4) * m2 / (24.0 * std::f64::consts::PI);
+        let got = dipole.power(0, w, air);
+        assert!((got / exact - 1.0).abs() < 1e-3, "{got} against {exact}");
     }
 
     #[test]
