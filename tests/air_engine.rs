@@ -66,7 +66,7 @@ fn engine_impulse_response(len: usize, mics: &[[f64; 3]]) -> Vec<Vec<f64>> {
         }
     });
     let sources = &air.sources;
-    kernel.set_sources(|k| sources.gains(kept[k]));
+    kernel.set_sources(|k| sources.gains(kept[k]), kept.len());
     let mut heard = Microphones::new(air, FS);
     for (i, &mic) in mics.iter().enumerate() {
         heard.place(i, mic).expect("microphone");

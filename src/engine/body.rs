@@ -162,6 +162,10 @@ pub struct InterfaceBody {
     /// Row-major `SOURCES × padded len` copy, to lay `sources` out again.
     sources_by_row: Vec<f32>,
     listening: bool,
+    /// The leading modes whose sources are stepped (the rest move no surface), and the mode
+    /// groups of the pass's width that hold them.
+    heard_modes: usize,
+    heard_groups: usize,
     /// The sources' volume accelerations at the last commit (m³/s²).
     source_out: [f64; SOURCES],
     /// Shapes of the live rows (in the order of `live`, then zero rows up to a multiple of
@@ -280,6 +284,7 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
         let (stiffness, damping, dinv) = (&stiffness[..n], &damping[..n], &dinv[..n]);
         let (rec, force) = (&rec[..n], &mut force[..n]);
         let (v, a) = (&mut v[..n], &mut a[..n]);
+        let heard_groups = b.heard_groups;
         let h = b.h as f32;
         let (sh, sh2, shh4) = (
             simd.splat_f32s(h),
@@ -310,16 +315,20 @@ impl<const R: usize, const MICS: bool> WithSimd for StepPass<'_, R, MICS> {
                 v[j] = vj;
                 a[j] = aj;
                 out = simd.mul_add_e_f32s(rec[j], vj, out);
-                if MICS {
-                    let g = &source_blocks[j];
-                    for (q, g) in heard.iter_mut().zip(g) {
-                        *q = simd.mul_add_e_f32s(*g, aj, *q);
-                    }
-                }
             }
             let (neg_fr, x0) = free(xj, vj, aj, j);
             // The force is spent: its slot keeps the predicted displacement.
             force[j] = simd.mul_add_e_f32s(shh4, simd.sub_f32s(aj, neg_fr), x0);
+        }
+        // The sources over the modes that move the surface (the first), in a loop of their
+        // own: their seven sums beside the step's temporaries would overflow the registers.
+        if MICS && self.commit {
+            let (blocks, a) = (&source_blocks[..heard_groups], &a[..heard_groups]);
+            for j in 0..heard_groups {
+                for i in 0..SOURCES {
+                    heard[i] = simd.mul_add_e_f32s(blocks[j][i], a[j], heard[i]);
+                }
+            }
         }
         // The prediction on the rows, `row_group` at a time (as `ForcePass`: under AVX2,
         // sixteen accumulators beside the step's temporaries overflow its registers).
@@ -378,6 +387,8 @@ impl InterfaceBody {
             sources: vec![0.0; SOURCES * np],
             sources_by_row: vec![0.0; SOURCES * np],
             listening: false,
+            heard_modes: 0,
+            heard_groups: 0,
             source_out: [0.0; SOURCES],
             shapes: vec![0.0; INTERFACE_ROWS * np],
             shapes_by_row: vec![0.0; INTERFACE_ROWS * np],
@@ -441,16 +452,20 @@ impl InterfaceBody {
     /// Blocks `shapes_by_row` and `sources_by_row` for the pass's vector width.
     fn lay_out(&mut self) {
         let (np, rows, lanes) = (self.x.len(), self.stored_rows, self.isa.f32_lanes());
+        self.heard_groups = self.heard_modes.div_ceil(lanes);
         block(&self.shapes_by_row, np, rows, lanes, &mut self.shapes);
         block(&self.sources_by_row, np, SOURCES, lanes, &mut self.sources);
     }
 
     /// Each source row's gain per unit modal velocity of each mode `k` (`gains(k)`: the
-    /// skin's and the walls' volume velocities, m², then their first moments, m³); from now
-    /// on the sources are stepped. Allocates nothing.
-    pub fn set_sources(&mut self, gains: impl Fn(usize) -> [f64; SOURCES]) {
+    /// skin's and the walls' volume velocities, m², then their first moments, m³), for the
+    /// first `heard` modes (the caller puts the modes that move the surface first; the
+    /// rest are not summed); from now on the sources are stepped. Allocates nothing.
+    pub fn set_sources(&mut self, gains: impl Fn(usize) -> [f64; SOURCES], heard: usize) {
         let np = self.x.len();
-        for k in 0..self.len {
+        self.heard_modes = heard.min(self.len);
+        self.sources_by_row.iter_mut().for_each(|g| *g = 0.0);
+        for k in 0..self.heard_modes {
             for (row, g) in gains(k).into_iter().enumerate() {
                 self.sources_by_row[row * np + k] = g as f32;
             }
@@ -591,7 +606,7 @@ impl<const R: usize, const MICS: bool> StepPass<'_, R, MICS> {
                 a = a_new;
                 (b.x[k], b.v[k], b.a[k]) = (x, v, a);
                 out += b.receiver[k] * v;
-                if MICS {
+                if MICS && k < b.heard_modes {
                     let g = &b.sources[k * SOURCES..(k + 1) * SOURCES];
                     for (q, g) in heard.iter_mut().zip(g) {
                         *q += g * a;

@@ -26,6 +26,7 @@ use super::segment::{
 };
 use super::simd::{Isa, Simd, WithSimd};
 use super::trapezoid::{self, Trapezoid};
+use crate::modal::air::SILENT_SURFACE;
 use crate::modal::asset::{Medium, ValidAsset};
 use crate::modal::preset::{DampingPreset, PAPER_STIFFNESS_DAMPING};
 use crate::model::StringId;
@@ -392,7 +393,19 @@ impl Coupled {
                 && trapezoid::representable(w, s.sample_rate)
                 && w <= std::f64::consts::TAU * s.body_max_hz
         };
-        let kept: Vec<usize> = (0..modal_body.omega.len()).filter(|&k| keeps(k)).collect();
+        let mut kept: Vec<usize> = (0..modal_body.omega.len()).filter(|&k| keeps(k)).collect();
+        // In air the modes that move the surface come first, so that the body's pass sums
+        // the sources over them alone (about half the modes: the strings' remnants and the
+        // neck's move none).
+        let heard = match (s.medium, asset.air()) {
+            (Medium::Air, Ok(air)) => {
+                let loudest = air.surface_velocity.iter().copied().fold(0.0, f64::max);
+                let moves = |k: usize| air.surface_velocity[k] > SILENT_SURFACE * loudest;
+                kept.sort_by_key(|&k| !moves(k));
+                kept.iter().filter(|&&k| moves(k)).count()
+            }
+            _ => 0,
+        };
         let mut segments = Vec::new();
         let mut axes: Vec<[f64; 3]> = Vec::new();
         let mut rows = Vec::new();
@@ -521,7 +534,7 @@ impl Coupled {
                     .air()
                     .map_err(|e| CoupledError::Asset(e.to_string()))?;
                 let sources = &air.sources;
-                body_kernel.set_sources(|k| sources.gains(kept[k]));
+                body_kernel.set_sources(|k| sources.gains(kept[k]), heard);
                 Some(Microphones::new(air, s.sample_rate))
             }
             _ => None,
