@@ -19,7 +19,7 @@ const FS: f64 = 48_000.0;
 const MIC: [f64; 3] = [0.0, 0.0, 1.0];
 /// 1 m off the axis, 45° across the strings and 30° up the neck: where every component of
 /// the faces' dipoles speaks.
-const OFF_AXIS: [f64; 3] = [0.6124, 0.3536, 0.7071];
+const OFF_AXIS: [f64; 3] = [0.6124, 0.3536, std::f64::consts::FRAC_1_SQRT_2];
 
 fn model() -> ErhuModel {
     ErhuModel::paper(MeshSize::Coarse)

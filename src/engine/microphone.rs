@@ -368,7 +368,7 @@ impl Microphones {
         });
         self.back.push(-self.tube.process(sources[0] + sources[1]));
         let mut out = [0.0; MICROPHONES];
-        for m in 0..self.placed {
+        for (m, pressure) in out.iter_mut().enumerate().take(self.placed) {
             let mut p = self.back.read(&self.taps[m][2]);
             for (f, v) in face.iter().enumerate() {
                 let w = &self.dipoles[m][f];
@@ -383,7 +383,7 @@ impl Microphones {
                 line.push(heard);
                 p += line.read(&self.taps[m][f]);
             }
-            out[m] = p;
+            *pressure = p;
         }
         out
     }
