@@ -263,12 +263,13 @@ fn the_compact_sources_hear_the_bem_below_the_tube_resonance() {
     // the open back, in the bands below the tube's first resonance (160-403 Hz). There the box
     // is compact (its depth is under a sixth of the wavelength, the skin's ka ≤ 0.3): the skin
     // and the back are a dipole, which a law fitted at each mode's own frequency misses by
-    // 13-41 dB. Two errors are known: the point sources' O((ka)²), under 0.4 dB; and the body
-    // in air's own excess, its modes' sum with each mode's exact BEM field being 2.7-3.6 dB
-    // above the coupled solution here (the roots' static compliance, examples/air_law_exact):
-    // 4 dB. Above, where the faces are no longer small, the law errs by up to 14 dB (1.3 kHz on
-    // the axis, where the compact front and back cancel and the real faces do not): measured
-    // by examples/air_mic_vs_bem and documented, not asserted.
+    // 13-41 dB. Two errors are known: the law's own, on the skin driven as a piston under
+    // 0.6 dB here with the faces' shadows (the test below); and the body in air's own
+    // excess, its modes' sum with each mode's exact BEM field being 2.7-3.6 dB above the
+    // coupled solution here (the roots' static compliance, examples/air_law_exact and
+    // examples/air_static_excess; the law measures 2.8-3.5 dB): 4 dB. Above, where the faces
+    // are no longer small, the law errs by up to 9 dB (5 kHz in front): measured by
+    // examples/air_mic_vs_bem and documented, not asserted.
     use erhu::modal::air::AirGrid;
     use erhu::modal::preset::DampingPreset;
     use erhu::offline::radiate::{RadiateOptions, radiate, realtime_transfer};
@@ -306,4 +307,81 @@ fn the_compact_sources_hear_the_bem_below_the_tube_resonance() {
             );
         }
     }
+}
+
+#[test]
+fn the_faces_shadows_hear_the_skin_as_a_piston_in_the_box_as_the_bem_does() {
+    // The skin driven as a piston (the walls still) through the real box, by the BEM, against
+    // the asset's compact law for that drive (the skin's monopole and the tube's back) with
+    // and without the faces' shadows the reduction fitted, on a half circle 1 m from the box's
+    // middle, every 15° from the skin's axis to the back's. Without them the law's front and
+    // back cancel on the axis near the tube's half wave (1.3 kHz) where the real box shadows
+    // each face from the far side: 14 and 19 dB low there (measured), 2.5 dB low on the axis at
+    // 160 Hz (the faces' acoustic centres stand outside them). With them: within 2.5 dB at
+    // every point and frequency of the fit to 1.6 kHz (measured worst 2.1 dB, at the tube's
+    // resonance, 538 Hz, where its plane-wave model's peak is off), and within 1 dB on the
+    // axis at 1.3 kHz (measured 0.3).
+    use erhu::acoustics::{LinearSpace, Radiation};
+    use erhu::modal::air::{AirGrid, air_grid};
+    use erhu::modal::compact::{CompactSources, faces};
+    use erhu::modal::shadow::fit_frequencies;
+    use nalgebra::Vector3;
+    let model = model();
+    let air = Air::default();
+    let sources = &asset().air().unwrap().sources;
+    let grid = air_grid(&model, AirGrid::Structural).unwrap();
+    let volume = faces(&grid, 0.0, sources.face_centres(), &|_| {
+        Vector3::new(0.0, 0.0, 1.0)
+    })
+    .volume[0];
+    let shadowed = CompactSources {
+        skin: vec![volume],
+        walls: vec![0.0],
+        skin_moment: vec![],
+        walls_moment: vec![],
+        ..sources.clone()
+    };
+    let depth = model.dimensions.box_depth;
+    let plain = CompactSources::new(
+        vec![volume],
+        vec![0.0],
+        sources.skin_centre,
+        depth,
+        sources.tube_area,
+        air.sound_speed,
+    );
+    assert!(shadowed.shadows.is_some() && plain.shadows.is_none());
+    let points: Vec<[f64; 3]> = (0..=12)
+        .map(|i| {
+            let t = (15.0 * i as f64).to_radians();
+            [t.sin(), 0.0, -0.5 * depth + t.cos()]
+        })
+        .collect();
+    let space = LinearSpace::new(grid);
+    let db = |law: &CompactSources, f: f64, x: [f64; 3], bem: c64| {
+        20.0 * (law.transfer(0, TAU * f, x, air).norm() / bem.norm()).log10()
+    };
+    let mut worst: f64 = 0.0;
+    let mut frequencies = fit_frequencies(1600.0);
+    frequencies.push(1280.0);
+    for &f in &frequencies {
+        let bem = Radiation::new(&space, air, f).unwrap();
+        let jump = bem
+            .jump_for_normal_velocity(|_, n| c64::new(n.z, 0.0))
+            .unwrap();
+        for (i, x) in points.iter().enumerate() {
+            let p = bem.pressure(&jump, Vector3::from(*x)).unwrap();
+            let (with, without) = (db(&shadowed, f, *x, p), db(&plain, f, *x, p));
+            println!(
+                "{f:6.0} Hz, {:3}°: {with:+5.2} dB with the shadows, {without:+6.2} without",
+                15 * i
+            );
+            worst = worst.max(with.abs());
+            if f == 1280.0 && (i == 0 || i == 12) {
+                assert!(with.abs() < 1.0, "{f} Hz at {}°: {with:+.2} dB", 15 * i);
+                assert!(without < -10.0, "{f} Hz at {}°: {without:+.2} dB", 15 * i);
+            }
+        }
+    }
+    assert!(worst < 2.5, "worst {worst:.2} dB");
 }

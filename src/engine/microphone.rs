@@ -4,13 +4,14 @@
 //! The body's step gives two volume accelerations (the skin's front face and the walls'
 //! outer faces, `modal::compact`) and the rates of their first moments; the tube's
 //! resonances turn what their inner faces push into the soundbox into the open back's. The
-//! back is a monopole, `p = ρ/(4π r) · Q̇(t − r/c)`, each face a monopole and a dipole,
+//! skin and the back each add their shadow's axial moment, a one-pole low-pass of their
+//! volume acceleration. Each source is a monopole and a dipole,
 //! `ρ/(4π r) [Q̇ + r̂·(M̈/c + Ṁ/r)](t − r/c)`, read from delay lines at each microphone's
-//! distance (a face's, its direction folded in, one for each microphone). Nothing here
+//! distance (a source's, its direction folded in, one for each microphone). Nothing here
 //! allocates after construction, so a microphone moves on the audio thread.
 
 use crate::modal::asset::AirBody;
-use crate::modal::compact::{Resonance, Resonances};
+use crate::modal::compact::{FaceShadow, Resonance, Resonances};
 
 /// Microphones the engine can hear at once (the plugin's mid-side pair uses three: its
 /// centre and two sides; an offline render up to all).
@@ -212,12 +213,70 @@ impl DelayLine {
     }
 }
 
-/// The sources: the skin's front face, the walls' outer faces, the open back.
+/// The sources: the skin's front face, the walls' outer faces, the open back, each heard
+/// as a monopole and a dipole.
 const SOURCES: usize = 3;
-/// The faces heard with their dipoles too: the skin's and the walls'.
-const FACES: usize = 2;
 
-/// Samples a face's signals are read behind the newest: the monopole and the dipole's
+/// A face's shadow as the engine runs it: the axial moment's rate `ℓ Q̈ / (1 + sτ)` from
+/// the face's volume acceleration, a one-pole low-pass by the bilinear map prewarped to
+/// its corner.
+#[derive(Clone, Copy, Debug)]
+struct ShadowFilter {
+    length: f64,
+    b: f64,
+    a: f64,
+    last_in: f64,
+    last_out: f64,
+}
+
+impl ShadowFilter {
+    fn new(shadow: FaceShadow, sample_rate: f64) -> Self {
+        if shadow.tau <= 0.0 || shadow.length == 0.0 {
+            return Self {
+                length: 0.0,
+                b: 0.0,
+                a: 0.0,
+                last_in: 0.0,
+                last_out: 0.0,
+            };
+        }
+        let corner = 1.0 / shadow.tau;
+        let half = 0.5 * corner / sample_rate;
+        // A corner near or past the band's top is mapped without the prewarp, where tan
+        // would run away; the filter stays stable either way.
+        let k = if half < 1.4 {
+            corner / half.tan()
+        } else {
+            2.0 * sample_rate
+        };
+        let kt = k * shadow.tau;
+        Self {
+            length: shadow.length,
+            b: 1.0 / (1.0 + kt),
+            a: (1.0 - kt) / (1.0 + kt),
+            last_in: 0.0,
+            last_out: 0.0,
+        }
+    }
+
+    /// The moment's rate for the volume acceleration `x`.
+    fn process(&mut self, x: f64) -> f64 {
+        let mut y = self.b * (x + self.last_in) - self.a * self.last_out;
+        if y.abs() < FLUSH {
+            y = 0.0;
+        }
+        self.last_in = x;
+        self.last_out = y;
+        self.length * y
+    }
+
+    fn reset(&mut self) {
+        self.last_in = 0.0;
+        self.last_out = 0.0;
+    }
+}
+
+/// Samples a source's signals are read behind the newest: the monopole and the dipole's
 /// near-field term halfway between the last four (cubic, `(9(x₁ + x₂) − x₀ − x₃)/16`), the
 /// dipole's far-field term `M̈` the centred difference of the two middle ones, so every term
 /// is heard at the same instant without a filter's phase.
@@ -233,18 +292,18 @@ pub struct Microphones {
     sample_rate: f64,
     positions: [[f64; 3]; SOURCES],
     tube: Tube,
-    /// The open back's volume acceleration, the same for every microphone.
-    back: DelayLine,
-    /// Each microphone's hearing of each face before its delay,
+    /// The skin's shadow and the open back's.
+    shadows: [ShadowFilter; 2],
+    /// Each microphone's hearing of each source before its delay,
     /// `Q̇ + r̂·(M̈/c + Ṁ/r)` with the microphone's own direction `r̂` and distance `r`,
     /// [`FACE_LAG`] samples behind the body.
-    faces: Vec<[DelayLine; FACES]>,
-    /// Each microphone's weights on each face's `M̈` and `Ṁ`: `r̂/c` and `r̂/r`.
-    dipoles: [[[f64; 6]; FACES]; MICROPHONES],
+    faces: Vec<[DelayLine; SOURCES]>,
+    /// Each microphone's weights on each source's `M̈` and `Ṁ`: `r̂/c` and `r̂/r`.
+    dipoles: [[[f64; 6]; SOURCES]; MICROPHONES],
     taps: [[Tap; SOURCES]; MICROPHONES],
-    /// Each face's last four `[Q̇, Ṁ]` (`Ṁ` = the moment of the normal velocity's rate,
-    /// what the body's rows give), newest first.
-    history: [[[f64; 4]; 4]; FACES],
+    /// Each source's last four `[Q̇, Ṁ]` (`Ṁ` = the moment of the normal velocity's rate,
+    /// what the body's rows give, and the shadows'), newest first.
+    history: [[[f64; 4]; 4]; SOURCES],
     /// The sample rate, for the centred difference.
     rate: f64,
     /// Microphones `0..placed` are heard (one past the highest placed).
@@ -259,6 +318,7 @@ impl Microphones {
     pub fn new(air: &AirBody, sample_rate: f64) -> Self {
         let s = &air.sources;
         let line = || DelayLine::new(sample_rate, air.sound_speed);
+        let shadows = s.shadows();
         Self {
             centre: air.centre,
             radius: air.radius,
@@ -267,11 +327,11 @@ impl Microphones {
             sample_rate,
             positions: [s.skin_centre, s.walls_centre, s.back_centre],
             tube: Tube::new(&s.tube, sample_rate),
-            back: line(),
-            faces: (0..MICROPHONES).map(|_| [line(), line()]).collect(),
-            dipoles: [[[0.0; 6]; FACES]; MICROPHONES],
+            shadows: [shadows.skin, shadows.back].map(|f| ShadowFilter::new(f, sample_rate)),
+            faces: (0..MICROPHONES).map(|_| [line(), line(), line()]).collect(),
+            dipoles: [[[0.0; 6]; SOURCES]; MICROPHONES],
             taps: [[Tap::default(); SOURCES]; MICROPHONES],
-            history: [[[0.0; 4]; 4]; FACES],
+            history: [[[0.0; 4]; 4]; SOURCES],
             rate: sample_rate,
             placed: 0,
             advance: 0.0,
@@ -315,22 +375,19 @@ impl Microphones {
         self.check(position)?;
         let index = index.min(MICROPHONES - 1);
         self.placed = self.placed.max(index + 1);
-        let longest = self.back.longest();
+        let longest = self.faces[0][0].longest();
         for (s, (tap, &source)) in self.taps[index].iter_mut().zip(&self.positions).enumerate() {
             let r = distance(position, source);
             // ρ/(4π r) · Q̇(t − r/c); the clamp only guards a source off the body's centre. A
-            // face's signal is already FACE_LAG samples old.
-            let lag = if s < FACES { FACE_LAG } else { 0.0 };
+            // source's signal is already FACE_LAG samples old.
             let delay =
-                ((r - self.advance) / self.sound_speed * self.sample_rate - lag).min(longest);
+                ((r - self.advance) / self.sound_speed * self.sample_rate - FACE_LAG).min(longest);
             *tap = Tap::new(delay, self.density / (4.0 * std::f64::consts::PI * r));
-            if s < FACES {
-                let w = &mut self.dipoles[index][s];
-                for i in 0..3 {
-                    let along = (position[i] - source[i]) / r;
-                    w[i] = along / self.sound_speed;
-                    w[3 + i] = along / r;
-                }
+            let w = &mut self.dipoles[index][s];
+            for i in 0..3 {
+                let along = (position[i] - source[i]) / r;
+                w[i] = along / self.sound_speed;
+                w[3 + i] = along / r;
             }
         }
         Ok(())
@@ -341,10 +398,18 @@ impl Microphones {
     /// x and y and the walls' x, y and z, as `InterfaceBody::sources` gives them), each microphone's pressure (Pa) out; zero at
     /// a microphone not placed.
     pub fn process(&mut self, sources: &[f64; 7]) -> [f64; MICROPHONES] {
-        // Each face's [Q̇, Ṁx, Ṁy, Ṁz]; the flat skin has no moment along z.
+        // Each source's [Q̇, Ṁx, Ṁy, Ṁz]: the flat skin's moment along z is its shadow's,
+        // the back's its shadow's along its outward normal, −z.
+        let back = -self.tube.process(sources[0] + sources[1]);
         let newest = [
-            [sources[0], sources[2], sources[3], 0.0],
+            [
+                sources[0],
+                sources[2],
+                sources[3],
+                self.shadows[0].process(sources[0]),
+            ],
             [sources[1], sources[4], sources[5], sources[6]],
+            [back, 0.0, 0.0, -self.shadows[1].process(back)],
         ];
         for (f, newest) in newest.into_iter().enumerate() {
             for (h, x) in self.history[f].iter_mut().zip(newest) {
@@ -354,7 +419,7 @@ impl Microphones {
         // Each face's Q̇ and Ṁ halfway between the middle two samples, and M̈ there.
         let mid = |h: &[f64; 4]| (9.0 * (h[1] + h[2]) - h[0] - h[3]) / 16.0;
         let rate = self.rate;
-        let face: [[f64; 7]; FACES] = std::array::from_fn(|f| {
+        let face: [[f64; 7]; SOURCES] = std::array::from_fn(|f| {
             let h = &self.history[f];
             [
                 mid(&h[0]),
@@ -366,10 +431,9 @@ impl Microphones {
                 mid(&h[3]),
             ]
         });
-        self.back.push(-self.tube.process(sources[0] + sources[1]));
         let mut out = [0.0; MICROPHONES];
         for (m, pressure) in out.iter_mut().enumerate().take(self.placed) {
-            let mut p = self.back.read(&self.taps[m][2]);
+            let mut p = 0.0;
             for (f, v) in face.iter().enumerate() {
                 let w = &self.dipoles[m][f];
                 let heard = v[0]
@@ -390,9 +454,9 @@ impl Microphones {
 
     pub fn reset(&mut self) {
         self.tube.reset();
-        self.back.reset();
+        self.shadows.iter_mut().for_each(ShadowFilter::reset);
         self.faces.iter_mut().flatten().for_each(DelayLine::reset);
-        self.history = [[[0.0; 4]; 4]; FACES];
+        self.history = [[[0.0; 4]; 4]; SOURCES];
     }
 }
 

@@ -28,9 +28,10 @@ use super::air::{
 };
 use super::analysis::{Modes, kinetic_shares};
 use super::asset::{AirBody, BodyModes, BodyPoint};
-use super::compact::{CompactSources, Faces, faces};
+use super::compact::{CompactSources, FaceShadow, Faces, Shadows, faces};
 use super::multipole::{MAX_DEGREE, Multipole, sphere_points};
 use super::preset::DampingPreset;
+use super::shadow::{Piston, ShadowFit, fit, fit_frequencies, fit_points};
 use crate::acoustics::{Air, Grid, ModalLoad};
 use crate::fem::System;
 use crate::model::{ErhuModel, Part};
@@ -384,6 +385,11 @@ pub fn air_body(
         volumes.iter().map(|v| v.moment[0]).collect(),
         volumes.iter().map(|v| v.moment[1]).collect(),
     );
+    if (run.cancelled)() {
+        return Err(AirError::Cancelled);
+    }
+    let shadow = fit_shadows(&in_air, &compact, opts, run.cache)?;
+    let compact = compact.with_shadows(shadow.shadows, shadow.tube_length, opts.air.sound_speed);
     Ok(AirBody {
         density: opts.air.density,
         sound_speed: opts.air.sound_speed,
@@ -456,6 +462,57 @@ struct Fitted {
     error: f64,
     /// `Z` of the mode on itself (N·s/m per unit modal velocity).
     impedance: c64,
+}
+
+/// The faces' shadows and the tube's length (`modal::shadow`), fitted to the BEM's field
+/// of the skin driven as a piston, the walls still (the band's operator in `cache`
+/// interpolated at each frequency of the fit).
+fn fit_shadows(
+    in_air: &BodyInAir,
+    sources: &CompactSources,
+    opts: &AirOptions,
+    cache: &SweepCache,
+) -> Result<ShadowFit, AirError> {
+    let grid = in_air.space.grid();
+    let centres = sources.face_centres();
+    let volume = faces(grid, SKIN_Z, centres, &|_| Vector3::new(0.0, 0.0, 1.0)).volume[0];
+    let piston = Piston {
+        volume,
+        skin_centre: sources.skin_centre,
+        back_centre: sources.back_centre,
+        tube_length: sources.tube_length,
+        tube_area: sources.tube_area,
+    };
+    let middle = (Vector3::from(sources.skin_centre) + Vector3::from(sources.back_centre)) / 2.0;
+    let points = fit_points(middle.into());
+    let frequencies = fit_frequencies(opts.band_hz[1]);
+    if frequencies.is_empty() {
+        // A band below the fit's: the faces radiate unshadowed, the tube as built.
+        return Ok(ShadowFit {
+            shadows: Shadows {
+                skin: FaceShadow::NONE,
+                back: FaceShadow::NONE,
+            },
+            tube_length: sources.tube_length,
+            rms_db: f64::NAN,
+            worst_db: f64::NAN,
+            unshadowed_rms_db: f64::NAN,
+        });
+    }
+    let field = frequencies
+        .par_iter()
+        .map(|&f| -> Result<Vec<c64>, AirError> {
+            let bem = cache.nearby(&in_air.space, opts.air, f)?;
+            // The piston's outward velocity is the skin's normal's z; the walls' is zero.
+            let jump = bem.jump_for_normal_velocity(|_, n| c64::new(n.z, 0.0))?;
+            points
+                .iter()
+                .map(|x| Ok(bem.pressure(&jump, Vector3::from(*x))?))
+                .collect()
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    fit(&piston, &frequencies, &points, &field, opts.air)
+        .map_err(|e| AirError::Field(format!("the faces' shadows: {e}")))
 }
 
 /// Points on the field's sphere where its series is checked against the BEM's pressure.

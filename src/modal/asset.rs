@@ -10,23 +10,26 @@
 //! The header makes a truncated, corrupt or foreign file fail with a message that says which,
 //! before any JSON is parsed; the version guards against files of another layout.
 
-use super::compact::CompactSources;
+use super::compact::{CompactSources, Shadows};
 use super::multipole::{MAX_DEGREE, Multipole};
 use super::preset::DampingPreset;
 use crate::fem::BeamSection;
 use crate::model::{Dimensions, Materials, MeshSize, OpenNotes};
 
 /// Layout version of [`ModalAsset`]; bump on any change of its fields.
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 /// The oldest version still read: version 1 is version 3 without the air, version 2's air
 /// lacks the compact sources the microphones hear, so it is read without its air, version
-/// 3 is version 4 with the erhu's open notes, and version 4 is version 5 without the
-/// faces' first moments (its microphones hear monopoles alone).
+/// 3 is version 4 with the erhu's open notes, version 4 is version 5 without the faces'
+/// first moments (its microphones hear monopoles alone), and version 5 is version 6
+/// without the faces' shadows (its faces radiate alike to every side).
 const OLDEST_VERSION: u32 = 1;
 /// The first version whose air the engine can hear.
 const AIR_VERSION: u32 = 3;
 /// The first version whose compact sources carry the faces' first moments.
 const MOMENTS_VERSION: u32 = 5;
+/// The first version whose compact sources carry the skin's and the back's shadows.
+const SHADOWS_VERSION: u32 = 6;
 const MAGIC: &str = "ERHU-MODAL-ASSET";
 
 /// The paper-mesh asset shipped with the program.
@@ -396,6 +399,17 @@ impl ModalAsset {
             ));
         }
         validate_sources(&air.sources, n, self.format_version >= MOMENTS_VERSION)?;
+        match (&air.sources.shadows, self.format_version >= SHADOWS_VERSION) {
+            (Some(shadows), true) => validate_shadows(shadows)?,
+            (None, false) => {}
+            (Some(_), false) => {
+                return inconsistent(format!(
+                    "a version-{} asset's sources carry shadows",
+                    self.format_version
+                ));
+            }
+            (None, true) => return inconsistent("the faces' shadows are missing".into()),
+        }
         let same_points = air.body.points.len() == self.body.points.len()
             && air
                 .body
@@ -507,6 +521,21 @@ fn validate_sources(s: &CompactSources, n: usize, moments: bool) -> Result<(), A
             ));
         }
         in_range("tube residue", r.residue[0].hypot(r.residue[1]), 0.0, 1e7)?;
+    }
+    Ok(())
+}
+
+/// The faces' shadows: a length up to the box's size and a corner from a few hertz to far
+/// above any sample rate, so the engine's low-pass stays a stable filter (no corner for a
+/// face without a shadow).
+fn validate_shadows(s: &Shadows) -> Result<(), AssetError> {
+    for face in [s.skin, s.back] {
+        in_range("shadow length (m)", face.length, 0.0, 1.0)?;
+        if face.length > 0.0 {
+            in_range("shadow time constant (s)", face.tau, 1e-7, 0.1)?;
+        } else {
+            in_range("shadow time constant (s)", face.tau, 0.0, 0.1)?;
+        }
     }
     Ok(())
 }

@@ -15,6 +15,13 @@
 //! rocking) still radiates off the axis. In time, a face is heard as
 //! `ρ/(4π r) [Q̇ + r̂·(M̈/c + Ṁ/r)](t − r/c)`.
 //!
+//! The box hides each face from the far side. The skin and the open back each carry an
+//! axial dipole along their outward normal `n̂`, `M_a = ℓ Q n̂ / (1 + sτ)` ([`FaceShadow`],
+//! fitted per design to the BEM's piston drive of the skin, `modal::shadow`): at low
+//! frequency a length `ℓ`, the face's acoustic centre standing that far outside it (the
+//! open end's is about its end correction); from `1/τ` up, a far field `1 + β cos θ`
+//! (`β = ℓ/(cτ)`), louder on the face's own side. The tube's length is the BEM's too.
+//!
 //! Each `Q` is linear in the modal velocities, `Q_s = Σ_k S_k v_k`, and the same for every
 //! microphone: two gain rows for the engine, however many microphones. At low frequency the
 //! front and back cancel to a dipole, as they must (the air in the tube moves with the skin),
@@ -58,6 +65,51 @@ pub struct CompactSources {
     pub tube_area: f64,
     /// The tube's transfer as resonances, for the engine's filters.
     pub tube: Resonances,
+    /// The skin's and the open back's shadows; none in an asset before them (its faces
+    /// radiate alike to every side).
+    #[serde(default)]
+    pub shadows: Option<Shadows>,
+}
+
+/// How the box hides one face from the far side: an axial dipole `ℓ Q n̂ / (1 + sτ)` on
+/// the face's volume velocity `Q`, along its outward normal.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FaceShadow {
+    /// The dipole's length at low frequency (m): how far outside the face its acoustic
+    /// centre stands.
+    pub length: f64,
+    /// The time constant (s) above whose corner `1/(2πτ)` the face radiates as
+    /// `1 + β cos θ`, `β = ℓ/(cτ)`.
+    pub tau: f64,
+}
+
+impl FaceShadow {
+    /// No shadow: the face radiates alike to every side.
+    pub const NONE: Self = Self {
+        length: 0.0,
+        tau: 0.0,
+    };
+
+    /// The axial moment per unit volume velocity at `omega` (rad/s), `ℓ/(1 + jωτ)` (m).
+    pub fn moment(&self, omega: f64) -> c64 {
+        c64::new(self.length, 0.0) / c64::new(1.0, omega * self.tau)
+    }
+
+    /// The far field's strength `β = ℓ/(cτ)` above the corner.
+    pub fn strength(&self, sound_speed: f64) -> f64 {
+        if self.tau > 0.0 {
+            self.length / (sound_speed * self.tau)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The skin's shadow (its outward normal +z) and the open back's (−z).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Shadows {
+    pub skin: FaceShadow,
+    pub back: FaceShadow,
 }
 
 /// Which faces of a surface are the skin: those in the plane `z = skin_z` facing along z.
@@ -148,7 +200,30 @@ impl CompactSources {
             tube_length: length,
             tube_area: area,
             tube: tube.resonances(std::f64::consts::TAU * TUBE_TOP_HZ),
+            shadows: None,
         }
+    }
+
+    /// The same with the faces' `shadows` and the tube `tube_length` long as the air hears
+    /// it (the open back stays where the box ends).
+    pub fn with_shadows(mut self, shadows: Shadows, tube_length: f64, sound_speed: f64) -> Self {
+        let tube = OpenTube {
+            length: tube_length,
+            area: self.tube_area,
+            sound_speed,
+        };
+        self.tube = tube.resonances(std::f64::consts::TAU * TUBE_TOP_HZ);
+        self.tube_length = tube_length;
+        self.shadows = Some(shadows);
+        self
+    }
+
+    /// The shadows, none when the asset has none.
+    pub fn shadows(&self) -> Shadows {
+        self.shadows.unwrap_or(Shadows {
+            skin: FaceShadow::NONE,
+            back: FaceShadow::NONE,
+        })
     }
 
     /// The same with the faces' first moments (`skin`, `walls`: one a mode, about
@@ -216,18 +291,35 @@ impl CompactSources {
             c64::new((wavenumber * r).cos(), -(wavenumber * r).sin())
                 * (air.density / (4.0 * std::f64::consts::PI * r))
         };
-        let t = self.tube.at(omega);
-        let (s, w) = (self.skin[k], self.walls[k]);
+        let [skin, walls, back] = self.sources_of(k, omega);
         // Each face's dipole: (jk + 1/r)(r̂·M) beside its volume velocity.
-        let [ms, mw] = self.moments(k);
-        let face = |q: f64, m: [f64; 3], centre: [f64; 3], r: f64| {
-            let along: f64 = (0..3).map(|i| m[i] * (x[i] - centre[i])).sum::<f64>() / r;
-            c64::new(q, 0.0) + c64::new(1.0 / r, wavenumber) * along
+        let face = |(q, m): (c64, [c64; 3]), centre: [f64; 3], r: f64| {
+            let along: c64 = (0..3).map(|i| m[i] * (x[i] - centre[i])).sum::<c64>() / r;
+            q + c64::new(1.0 / r, wavenumber) * along
         };
         c64::new(0.0, omega)
-            * (green(rs) * face(s, ms, self.skin_centre, rs)
-                + green(rw) * face(w, mw, self.walls_centre, rw)
-                - green(rb) * t * (s + w))
+            * (green(rs) * face(skin, self.skin_centre, rs)
+                + green(rw) * face(walls, self.walls_centre, rw)
+                + green(rb) * face(back, self.back_centre, rb))
+    }
+
+    /// Mode `k`'s three sources at `omega` per unit modal velocity, each a volume velocity
+    /// and a moment: the skin's (its shadow along +z), the walls', the open back's (what
+    /// the tube passes, its shadow along −z).
+    fn sources_of(&self, k: usize, omega: f64) -> [(c64, [c64; 3]); 3] {
+        let (s, w) = (self.skin[k], self.walls[k]);
+        let [ms, mw] = self.moments(k).map(|m| m.map(|v| c64::new(v, 0.0)));
+        let shadows = self.shadows();
+        let back = -self.tube.at(omega) * (s + w);
+        let zero = c64::new(0.0, 0.0);
+        [
+            (
+                c64::new(s, 0.0),
+                [ms[0], ms[1], shadows.skin.moment(omega) * s],
+            ),
+            (c64::new(w, 0.0), mw),
+            (back, [zero, zero, -shadows.back.moment(omega) * back]),
+        ]
     }
 }
 
@@ -238,17 +330,14 @@ const POWER_DIRECTIONS: usize = 2048;
 impl CompactSources {
     /// The power mode `k` radiates at `omega` (rad/s) per unit modal velocity amplitude (W):
     /// the far field's intensity over the sphere, `P = ρck²/(32π²) ∫ |D|² dΩ` for the
-    /// directivity `D(r̂) = Σ_s e^{jk r̂·c_s} (q_s + jk r̂·M_s)` (three monopoles, two
+    /// directivity `D(r̂) = Σ_s e^{jk r̂·c_s} (q_s + jk r̂·M_s)` (three monopoles and their
     /// dipoles), by an equal-area set of directions.
     pub fn power(&self, k: usize, omega: f64, air: Air) -> f64 {
-        let (s, w) = (self.skin[k], self.walls[k]);
-        let t = self.tube.at(omega);
-        let [ms, mw] = self.moments(k);
-        let zero = [0.0; 3];
+        let [skin, walls, back] = self.sources_of(k, omega);
         let sources = [
-            (c64::new(s, 0.0), ms, self.skin_centre),
-            (c64::new(w, 0.0), mw, self.walls_centre),
-            (-t * (s + w), zero, self.back_centre),
+            (skin.0, skin.1, self.skin_centre),
+            (walls.0, walls.1, self.walls_centre),
+            (back.0, back.1, self.back_centre),
         ];
         let wavenumber = omega / air.sound_speed;
         let directions = super::multipole::sphere_points(POWER_DIRECTIONS, 1.0);
@@ -259,8 +348,8 @@ impl CompactSources {
                     .iter()
                     .map(|(q, m, c)| {
                         let phase = wavenumber * (u[0] * c[0] + u[1] * c[1] + u[2] * c[2]);
-                        let along = u[0] * m[0] + u[1] * m[1] + u[2] * m[2];
-                        c64::new(phase.cos(), phase.sin()) * (q + c64::new(0.0, wavenumber * along))
+                        let along = m[0] * u[0] + m[1] * u[1] + m[2] * u[2];
+                        c64::new(phase.cos(), phase.sin()) * (q + c64::new(0.0, wavenumber) * along)
                     })
                     .sum::<c64>()
                     .norm_sqr()
@@ -373,9 +462,10 @@ mod tests {
                 "{f} Hz: {got} against {exact}"
             );
         }
-        // A lone dipole radiates ρck⁴|M|²/(24π).
+        // A lone dipole radiates ρck⁴|M|²/(24π) (on the walls: the flat skin's moment has no
+        // z, its axis being its shadow's).
         let dipole = CompactSources::new(vec![0.0], vec![0.0], [0.0; 3], 0.13, 5e-3, 343.2)
-            .with_moments(vec![[3e-5, -1e-5, 2e-5]], vec![[0.0; 3]]);
+            .with_moments(vec![[0.0; 3]], vec![[3e-5, -1e-5, 2e-5]]);
         let w = std::f64::consts::TAU * 2000.0;
         let k = w / air.sound_speed;
         let m2 = 9e-10 + 1e-10 + 4e-10;

@@ -12,4 +12,5 @@ pub mod multipole;
 pub mod preset;
 pub mod reduce;
 pub mod report;
+pub mod shadow;
 pub mod shift_invert;
