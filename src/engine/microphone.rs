@@ -217,9 +217,9 @@ impl DelayLine {
 /// as a monopole and a dipole.
 const SOURCES: usize = 3;
 
-/// A face's shadow as the engine runs it: the axial moment's rate `ℓ Q̈ / (1 + sτ)` from
-/// the face's volume acceleration, a one-pole low-pass by the bilinear map prewarped to
-/// its corner.
+/// A face's shadow as the engine runs it: the axial moment's rate `ℓ Q̇ / (1 + sτ)` from
+/// the face's volume acceleration `Q̇`, a one-pole low-pass by the bilinear map prewarped
+/// to its corner.
 #[derive(Clone, Copy, Debug)]
 struct ShadowFilter {
     length: f64,
@@ -486,6 +486,43 @@ mod tests {
         }
         // Cubic Lagrange at ωT = 0.13: error ~ (ωT)⁴/24 ≈ 1e-5 of the amplitude.
         assert!(worst < 1e-4, "{worst}");
+    }
+
+    #[test]
+    fn the_shadow_filter_is_the_face_s_low_pass() {
+        let fs = 48_000.0;
+        let shadow = FaceShadow {
+            length: 0.025,
+            tau: 1.0 / (std::f64::consts::TAU * 2200.0),
+        };
+        let mut filter = ShadowFilter::new(shadow, fs);
+        let response: Vec<f64> = (0..4096)
+            .map(|n| filter.process(if n == 0 { 1.0 } else { 0.0 }))
+            .collect();
+        let mut worst: f64 = 0.0;
+        for f in [100.0, 1000.0, 2200.0, 5000.0, 10_000.0] {
+            let w = std::f64::consts::TAU * f / fs;
+            let got: c64 = response
+                .iter()
+                .enumerate()
+                .map(|(n, &x)| c64::new((w * n as f64).cos(), -(w * n as f64).sin()) * x)
+                .sum();
+            let want = shadow.moment(std::f64::consts::TAU * f);
+            let off = (got - want).norm() / want.norm();
+            // Exact at the corner (prewarped); elsewhere the bilinear map moves the
+            // frequency by (ω² − ω_c²)T²/12 relative (to leading order), and the low-pass's
+            // log-slope is under 1, so its response moves by less (a tenth more for the next
+            // order). Measured: 3e-4 at 100 Hz, 2.3e-3 at 1 kHz, 2.7% at 5 kHz, 14% at
+            // 10 kHz, where the low-pass is already 13 dB down.
+            let wc = std::f64::consts::TAU * 2200.0 / fs;
+            let bound = 1.1 * (w * w - wc * wc).abs() / 12.0 + 1e-9;
+            assert!(off < bound, "{f} Hz: {off:e}");
+            worst = worst.max(off);
+        }
+        assert!(worst > 0.0);
+        // No shadow: silence, whatever comes in.
+        let mut none = ShadowFilter::new(FaceShadow::NONE, fs);
+        assert!((0..100).all(|n| none.process(n as f64) == 0.0));
     }
 
     #[test]
