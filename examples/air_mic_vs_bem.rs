@@ -60,17 +60,11 @@ fn main() {
         let mut a = asset.clone().into_inner();
         a.format_version = version;
         if let Some(air) = a.air.as_mut() {
+            air.sources = air
+                .sources
+                .clone()
+                .with_tube_length(model.dimensions.box_depth, air.sound_speed);
             air.sources.shadows = None;
-            air.sources = erhu::modal::compact::CompactSources {
-                tube: erhu::acoustics::OpenTube {
-                    length: model.dimensions.box_depth,
-                    area: air.sources.tube_area,
-                    sound_speed: air.sound_speed,
-                }
-                .resonances(std::f64::consts::TAU * erhu::modal::compact::TUBE_TOP_HZ),
-                tube_length: model.dimensions.box_depth,
-                ..air.sources.clone()
-            };
             if version < 5 {
                 air.sources.skin_moment.clear();
                 air.sources.walls_moment.clear();

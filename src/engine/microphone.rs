@@ -222,7 +222,7 @@ const SOURCES: usize = 3;
 /// to its corner.
 #[derive(Clone, Copy, Debug)]
 struct ShadowFilter {
-    length: f64,
+    /// The input's gain, `ℓ` folded in, and the pole.
     b: f64,
     a: f64,
     last_in: f64,
@@ -233,7 +233,6 @@ impl ShadowFilter {
     fn new(shadow: FaceShadow, sample_rate: f64) -> Self {
         if shadow.tau <= 0.0 || shadow.length == 0.0 {
             return Self {
-                length: 0.0,
                 b: 0.0,
                 a: 0.0,
                 last_in: 0.0,
@@ -251,8 +250,7 @@ impl ShadowFilter {
         };
         let kt = k * shadow.tau;
         Self {
-            length: shadow.length,
-            b: 1.0 / (1.0 + kt),
+            b: shadow.length / (1.0 + kt),
             a: (1.0 - kt) / (1.0 + kt),
             last_in: 0.0,
             last_out: 0.0,
@@ -267,7 +265,7 @@ impl ShadowFilter {
         }
         self.last_in = x;
         self.last_out = y;
-        self.length * y
+        y
     }
 
     fn reset(&mut self) {
@@ -416,7 +414,7 @@ impl Microphones {
                 *h = [x, h[0], h[1], h[2]];
             }
         }
-        // Each face's Q̇ and Ṁ halfway between the middle two samples, and M̈ there.
+        // Each source's Q̇ and Ṁ halfway between the middle two samples, and M̈ there.
         let mid = |h: &[f64; 4]| (9.0 * (h[1] + h[2]) - h[0] - h[3]) / 16.0;
         let rate = self.rate;
         let face: [[f64; 7]; SOURCES] = std::array::from_fn(|f| {
@@ -488,6 +486,15 @@ mod tests {
         assert!(worst < 1e-4, "{worst}");
     }
 
+    /// The transform of an impulse response at `w` (radians a sample).
+    fn spectrum(response: &[f64], w: f64) -> c64 {
+        response
+            .iter()
+            .enumerate()
+            .map(|(n, &x)| c64::new((w * n as f64).cos(), -(w * n as f64).sin()) * x)
+            .sum()
+    }
+
     #[test]
     fn the_shadow_filter_is_the_face_s_low_pass() {
         let fs = 48_000.0;
@@ -502,11 +509,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         for f in [100.0, 1000.0, 2200.0, 5000.0, 10_000.0] {
             let w = std::f64::consts::TAU * f / fs;
-            let got: c64 = response
-                .iter()
-                .enumerate()
-                .map(|(n, &x)| c64::new((w * n as f64).cos(), -(w * n as f64).sin()) * x)
-                .sum();
+            let got = spectrum(&response, w);
             let want = shadow.moment(std::f64::consts::TAU * f);
             let off = (got - want).norm() / want.norm();
             // Exact at the corner (prewarped); elsewhere the bilinear map moves the
@@ -539,11 +542,7 @@ mod tests {
         for i in 0..60 {
             let f = 100.0 * 50f64.powf(i as f64 / 59.0);
             let w = std::f64::consts::TAU * f / fs;
-            let got: c64 = response
-                .iter()
-                .enumerate()
-                .map(|(n, &x)| c64::new((w * n as f64).cos(), -(w * n as f64).sin()) * x)
-                .sum();
+            let got = spectrum(&response, w);
             // What the bilinear map makes of each resonance: its analogue response at the
             // frequency K tan(ωT/2), K prewarped to the resonance; those near the band's top
             // are their value at rest.

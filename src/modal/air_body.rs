@@ -28,10 +28,10 @@ use super::air::{
 };
 use super::analysis::{Modes, kinetic_shares};
 use super::asset::{AirBody, BodyModes, BodyPoint};
-use super::compact::{CompactSources, FaceShadow, Faces, Shadows, faces};
+use super::compact::{CompactSources, Faces, Shadows, faces};
 use super::multipole::{MAX_DEGREE, Multipole, sphere_points};
 use super::preset::DampingPreset;
-use super::shadow::{Piston, ShadowFit, fit, fit_frequencies, fit_points};
+use super::shadow::{Piston, ShadowError, fit, fit_frequencies, fit_points};
 use crate::acoustics::{Air, Grid, ModalLoad};
 use crate::fem::System;
 use crate::model::{ErhuModel, Part};
@@ -388,8 +388,8 @@ pub fn air_body(
     if (run.cancelled)() {
         return Err(AirError::Cancelled);
     }
-    let shadow = fit_shadows(&in_air, &compact, opts, run.cache)?;
-    let compact = compact.with_shadows(shadow.shadows, shadow.tube_length, opts.air.sound_speed);
+    let (shadows, tube_length) = fit_shadows(&in_air, &compact, opts, run.cache)?;
+    let compact = compact.with_shadows(shadows, tube_length, opts.air.sound_speed);
     Ok(AirBody {
         density: opts.air.density,
         sound_speed: opts.air.sound_speed,
@@ -466,13 +466,13 @@ struct Fitted {
 
 /// The faces' shadows and the tube's length (`modal::shadow`), fitted to the BEM's field
 /// of the skin driven as a piston, the walls still (the band's operator in `cache`
-/// interpolated at each frequency of the fit).
+/// interpolated at each frequency of the fit): the shadows and the tube's length.
 fn fit_shadows(
     in_air: &BodyInAir,
     sources: &CompactSources,
     opts: &AirOptions,
     cache: &SweepCache,
-) -> Result<ShadowFit, AirError> {
+) -> Result<(Shadows, f64), AirError> {
     let grid = in_air.space.grid();
     let centres = sources.face_centres();
     let volume = faces(grid, SKIN_Z, centres, &|_| Vector3::new(0.0, 0.0, 1.0)).volume[0];
@@ -486,19 +486,6 @@ fn fit_shadows(
     let middle = (Vector3::from(sources.skin_centre) + Vector3::from(sources.back_centre)) / 2.0;
     let points = fit_points(middle.into());
     let frequencies = fit_frequencies(opts.band_hz[1]);
-    if frequencies.is_empty() {
-        // A band below the fit's: the faces radiate unshadowed, the tube as built.
-        return Ok(ShadowFit {
-            shadows: Shadows {
-                skin: FaceShadow::NONE,
-                back: FaceShadow::NONE,
-            },
-            tube_length: sources.tube_length,
-            rms_db: f64::NAN,
-            worst_db: f64::NAN,
-            unshadowed_rms_db: f64::NAN,
-        });
-    }
     let field = frequencies
         .par_iter()
         .map(|&f| -> Result<Vec<c64>, AirError> {
@@ -511,8 +498,12 @@ fn fit_shadows(
                 .collect()
         })
         .collect::<Result<Vec<_>, _>>()?;
-    fit(&piston, &frequencies, &points, &field, opts.air)
-        .map_err(|e| AirError::Field(format!("the faces' shadows: {e}")))
+    match fit(&piston, &frequencies, &points, &field, opts.air) {
+        Ok(found) => Ok((found.shadows, found.tube_length)),
+        // A band below the fit's: the faces radiate unshadowed, the tube as built.
+        Err(ShadowError::NoBand) => Ok((Shadows::NONE, sources.tube_length)),
+        Err(e) => Err(AirError::Field(format!("the faces' shadows: {e}"))),
+    }
 }
 
 /// Points on the field's sphere where its series is checked against the BEM's pressure.

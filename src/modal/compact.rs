@@ -112,6 +112,14 @@ pub struct Shadows {
     pub back: FaceShadow,
 }
 
+impl Shadows {
+    /// Neither face shadowed.
+    pub const NONE: Self = Self {
+        skin: FaceShadow::NONE,
+        back: FaceShadow::NONE,
+    };
+}
+
 /// Which faces of a surface are the skin: those in the plane `z = skin_z` facing along z.
 fn is_skin(normal: &Vector3<f64>, centroid: &Vector3<f64>, skin_z: f64) -> bool {
     normal.z.abs() > 0.9 && (centroid.z - skin_z).abs() < 1e-4
@@ -184,11 +192,6 @@ impl CompactSources {
     ) -> Self {
         let [x, y, z] = skin_centre;
         let [_, walls_centre] = Self::face_centres_of(skin_centre, length);
-        let tube = OpenTube {
-            length,
-            area,
-            sound_speed,
-        };
         Self {
             skin,
             walls,
@@ -197,33 +200,39 @@ impl CompactSources {
             skin_centre,
             walls_centre: walls_centre.into(),
             back_centre: [x, y, z - length],
-            tube_length: length,
             tube_area: area,
-            tube: tube.resonances(std::f64::consts::TAU * TUBE_TOP_HZ),
+            tube_length: 0.0,
+            tube: Resonances::default(),
             shadows: None,
         }
+        .with_tube_length(length, sound_speed)
     }
 
-    /// The same with the faces' `shadows` and the tube `tube_length` long as the air hears
-    /// it (the open back stays where the box ends).
-    pub fn with_shadows(mut self, shadows: Shadows, tube_length: f64, sound_speed: f64) -> Self {
+    /// The same with the tube `length` long as the air hears it (the open back stays where
+    /// it is): its resonances made again.
+    pub fn with_tube_length(mut self, length: f64, sound_speed: f64) -> Self {
         let tube = OpenTube {
-            length: tube_length,
+            length,
             area: self.tube_area,
             sound_speed,
         };
         self.tube = tube.resonances(std::f64::consts::TAU * TUBE_TOP_HZ);
-        self.tube_length = tube_length;
-        self.shadows = Some(shadows);
+        self.tube_length = length;
         self
+    }
+
+    /// The same with the faces' `shadows` and the tube `tube_length` long as the air hears
+    /// it (the open back stays where the box ends).
+    pub fn with_shadows(self, shadows: Shadows, tube_length: f64, sound_speed: f64) -> Self {
+        Self {
+            shadows: Some(shadows),
+            ..self.with_tube_length(tube_length, sound_speed)
+        }
     }
 
     /// The shadows, none when the asset has none.
     pub fn shadows(&self) -> Shadows {
-        self.shadows.unwrap_or(Shadows {
-            skin: FaceShadow::NONE,
-            back: FaceShadow::NONE,
-        })
+        self.shadows.unwrap_or(Shadows::NONE)
     }
 
     /// The same with the faces' first moments (`skin`, `walls`: one a mode, about

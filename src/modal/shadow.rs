@@ -319,16 +319,12 @@ pub fn fit(
     };
     let rms = |e: &[f64]| (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt();
     let fitted = errors(shadows, tube_length);
-    let none = Shadows {
-        skin: FaceShadow::NONE,
-        back: FaceShadow::NONE,
-    };
     Ok(ShadowFit {
         shadows,
         tube_length,
         rms_db: rms(&fitted),
         worst_db: fitted.iter().fold(0.0, |a: f64, v| a.max(v.abs())),
-        unshadowed_rms_db: rms(&errors(none, piston.tube_length)),
+        unshadowed_rms_db: rms(&errors(Shadows::NONE, piston.tube_length)),
     })
 }
 
@@ -428,11 +424,7 @@ mod tests {
     fn a_field_without_shadows_fits_none() {
         let air = Air::default();
         let p = piston();
-        let none = Shadows {
-            skin: FaceShadow::NONE,
-            back: FaceShadow::NONE,
-        };
-        let (f, x, bem) = field(&p, none, 0.13, air);
+        let (f, x, bem) = field(&p, Shadows::NONE, 0.13, air);
         let got = fit(&p, &f, &x, &bem, air).unwrap();
         assert!(
             got.shadows.skin.length < 1e-4 && got.shadows.back.length < 1e-4,
@@ -446,15 +438,7 @@ mod tests {
     fn a_field_of_the_wrong_shape_or_zero_is_an_error() {
         let air = Air::default();
         let p = piston();
-        let (f, x, mut bem) = field(
-            &p,
-            Shadows {
-                skin: FaceShadow::NONE,
-                back: FaceShadow::NONE,
-            },
-            0.13,
-            air,
-        );
+        let (f, x, mut bem) = field(&p, Shadows::NONE, 0.13, air);
         assert!(matches!(
             fit(&p, &f, &x[1..], &bem, air),
             Err(ShadowError::Shape { .. })
