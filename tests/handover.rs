@@ -68,8 +68,15 @@ fn while_a_note_sounds_the_hand_over_waits_for_its_pre_roll_and_fade() {
             .map(|w| (w[1] - w[0]).abs())
             .fold(0.0f32, f32::max)
     };
-    let own = step(&steady[steady.len() / 2..]).max(step(&after));
-    let worst = step(&during).max(step(&end));
+    // Through the pre-roll the old note sounds alone (the new one's weight is zero): its
+    // steps there are the note's own, and a stick-slip waveform's peaks wander (measured
+    // 0.155 there against 0.156 in the steady second; a change of the body can put the
+    // run's largest step there); the fade and its end are the mix (measured 0.146).
+    let pre_roll = (0.25 * FS) as usize;
+    let own = step(&steady[steady.len() / 2..])
+        .max(step(&during[..pre_roll]))
+        .max(step(&after));
+    let worst = step(&during[pre_roll - 1..]).max(step(&end));
     assert!(
         worst <= own,
         "the hand-over steps {worst:.4}, the notes {own:.4}"
