@@ -10,6 +10,7 @@
 //! distance (a source's, its direction folded in, one for each microphone). Nothing here
 //! allocates after construction, so a microphone moves on the audio thread.
 
+use super::trapezoid::bilinear_constant;
 use crate::modal::asset::AirBody;
 use crate::modal::compact::{FaceShadow, Resonance, Resonances};
 
@@ -54,7 +55,7 @@ fn section(r: &Resonance, sample_rate: f64) -> [f64; 5] {
     let (beta1, beta0) = (2.0 * rr, -2.0 * (rr * pr + ri * pi));
     let (alpha1, alpha0) = (-2.0 * pr, pr * pr + pi * pi);
     let w0 = alpha0.sqrt();
-    let k = w0 / (0.5 * w0 / sample_rate).tan();
+    let k = bilinear_constant(w0, sample_rate);
     let d0 = k * k + alpha1 * k + alpha0;
     [
         (beta1 * k + beta0) / d0,
@@ -244,7 +245,7 @@ impl ShadowFilter {
         // A corner near or past the band's top is mapped without the prewarp, where tan
         // would run away; the filter stays stable either way.
         let k = if half < 1.4 {
-            corner / half.tan()
+            bilinear_constant(corner, sample_rate)
         } else {
             2.0 * sample_rate
         };
@@ -554,7 +555,7 @@ mod tests {
                     if w0 >= std::f64::consts::TAU * HIGHEST_RESONANCE * fs {
                         return r.at(0.0);
                     }
-                    let k = w0 / (0.5 * w0 / fs).tan();
+                    let k = bilinear_constant(w0, fs);
                     r.at(k * (0.5 * w).tan())
                 })
                 .fold(c64::new(resonances.constant, 0.0), |a, b| a + b);

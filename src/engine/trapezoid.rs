@@ -21,6 +21,13 @@ pub fn prewarp(omega: f64, h: f64) -> f64 {
     2.0 / h * (0.5 * omega * h).tan()
 }
 
+/// The constant `K` of the bilinear map `s = K (z − 1)/(z + 1)` prewarped to `omega`
+/// (rad/s), `ω / tan(ωT/2)`: a filter mapped with it has its analogue response exactly at
+/// `omega`. (With `K = 2/h` the map is this rule; [`prewarp`] moves the mode instead.)
+pub fn bilinear_constant(omega: f64, sample_rate: f64) -> f64 {
+    omega / (0.5 * omega / sample_rate).tan()
+}
+
 /// The frequency a prewarped `omega_warped` rings at: the inverse of [`prewarp`].
 pub fn unwarp(omega_warped: f64, h: f64) -> f64 {
     2.0 / h * (0.5 * omega_warped * h).atan()

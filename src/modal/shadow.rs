@@ -184,7 +184,8 @@ pub fn fit(
         let mut rhs = [0.0; 2];
         let mut yy = 0.0;
         for (fi, row) in terms.iter().enumerate() {
-            let lp = |tau: f64| c64::new(1.0, 0.0) / c64::new(1.0, omegas[fi] * tau);
+            // Each face's low-pass for unit length: the law's own moment.
+            let lp = |tau: f64| FaceShadow { length: 1.0, tau }.moment(omegas[fi]);
             let (lp_skin, lp_back) = (lp(taus[0]), lp(taus[1]));
             for t in row {
                 let back = -transfer[fi] * t.back_green;
