@@ -77,41 +77,126 @@ fn assert_rings_down(x: &[f32], fs: f64, phrase: &Phrase) {
     );
 }
 
+/// The pizzicato keyswitch (MIDI key 41).
+const PIZZICATO: u8 = 41;
+
 /// The host tests' pitch tolerance (cents): about the just-noticeable difference for a
 /// sustained tone in this register.
 const PITCH_CENTS: f64 = 5.0;
 
-/// The phrase at 44.1, 48, 96 and 192 kHz: it rings down after the last note-off, every note
-/// is within 5 cents at every rate, and its level over the note's last 0.5 s is
-/// within 2 dB of the 48 kHz render (measured: at most 1.4 dB, E5 at 192 kHz, and pitches
-/// within 0.6 cents; a dynamic step, p to mf, is 5-10 dB). The physics is the same at every
-/// rate (modes are prewarped to their exact frequencies, the player's ear listens over the
-/// same time); what differs is the discretisation of the stick-slip transitions (a corner
-/// lands on a whole sample: at 44.1 kHz and E5 that is 1.5% of a period) and the string
-/// modes kept below 0.45 fs, which shape the corner.
+/// Per note: (pitch in cents from equal temperament, RMS level) over `from`..`to` seconds
+/// after the note-on.
+fn plucked_notes(x: &[f32], fs: f64, phrase: &Phrase, from: f64, to: f64) -> Vec<(f64, f64)> {
+    phrase
+        .notes
+        .iter()
+        .map(|n| {
+            let f0 = key_hz(n.key);
+            let part = span(x, fs, n.start + from, n.start + to);
+            (cents(pitch(&part, fs, f0).0, f0), rms(&part))
+        })
+        .collect()
+}
+
+/// Renders `phrase` at `fs` after `keyswitch` (a note before the phrase, if any): finite,
+/// and ringing down after the last note-off.
+fn render_at(fs: f64, phrase: &Phrase, keyswitch: Option<u8>) -> Vec<f32> {
+    let mut timeline = phrase.timeline(fs);
+    if let Some(key) = keyswitch {
+        timeline.insert(0, (0, Note::On { key, velocity: 0.8 }));
+        timeline.insert(1, (1, Note::Off { key }));
+    }
+    let x = instance(fs, 512).render(&timeline, phrase.samples(fs), 512);
+    assert!(
+        x.iter().all(|v| v.is_finite()),
+        "non-finite output at {fs} Hz"
+    );
+    assert_rings_down(&x, fs, phrase);
+    x
+}
+
+/// The rates a host may choose besides the 48 kHz reference.
+const OTHER_RATES: [f64; 3] = [44_100.0, 96_000.0, 192_000.0];
+
+/// The bowed phrase at 44.1, 48, 96 and 192 kHz: it rings down after the last note-off and
+/// every note is within 5 cents at every rate (measured: within 0.3 cents). Its level is
+/// printed, not bounded: a bowed note's steady state is not unique. The open D4 has at
+/// least three, all converged in the time step (measured on the library's coupled model,
+/// bow 0.5 m/s, 1 N at a tenth of the string, microphone 1 m in front: -25.5 dB at 48
+/// and 96 kHz, -21.7 dB at 192 and 384 kHz from an abrupt start; at 192 kHz a bow speed
+/// ramped over 0.2 s reaches 48 kHz's -25.5 dB state and one over 0.05 s a double-slip
+/// state at -23.1 dB), and which one a note's attack reaches can change with the rate as
+/// it can with the attack. The linear response, which is unique, is held to the rate in
+/// [`plucked_phrase_sounds_the_same_at_every_rate`].
 #[test]
-fn sample_rates_from_44k1_to_192k_sound_the_same() {
+fn bowed_phrase_plays_in_tune_at_every_rate() {
     let phrase = phrase();
-    let at = |fs: f64| {
-        let x = instance(fs, 512).render(&phrase.timeline(fs), phrase.samples(fs), 512);
-        assert!(
-            x.iter().all(|v| v.is_finite()),
-            "non-finite output at {fs} Hz"
-        );
-        assert_rings_down(&x, fs, &phrase);
-        notes(&x, fs, &phrase)
-    };
-    let reference = at(48_000.0);
+    let measure = |fs: f64| notes(&render_at(fs, &phrase, None), fs, &phrase);
+    let reference = measure(48_000.0);
     let mut failed = Vec::new();
-    for fs in [44_100.0, 96_000.0, 192_000.0] {
-        let got = at(fs);
-        for ((n, &(c, level)), &(c48, level48)) in phrase.notes.iter().zip(&got).zip(&reference) {
+    for fs in OTHER_RATES {
+        for ((n, &(c, level)), &(c48, level48)) in
+            phrase.notes.iter().zip(&measure(fs)).zip(&reference)
+        {
             let db = 20.0 * (level / level48).log10();
             eprintln!(
                 "{fs} Hz key {}: {c:+.2} cents ({c48:+.2} at 48 kHz), level {db:+.2} dB",
                 n.key
             );
-            if c.abs() >= PITCH_CENTS || db.abs() >= 2.0 {
+            if c.abs() >= PITCH_CENTS {
+                failed.push(format!("{fs} Hz key {}: {c:+.2} cents", n.key));
+            }
+        }
+    }
+    assert!(failed.is_empty(), "{failed:?}");
+}
+
+/// The phrase plucked (the pizzicato keyswitch first) at 44.1, 48, 96 and 192 kHz: every
+/// note within 5 cents and its level over its first 0.3 s within 0.5 dB of the 48 kHz
+/// render (about the just-noticeable level difference; measured: at most 0.29 dB, E5 at
+/// 44.1 kHz, and 0.13 dB at 192 kHz). The strings and the body are linear once the finger lets go, so the physics
+/// is the same at every rate (modes prewarped to their exact frequencies); what may
+/// differ is only the pluck's release landing on a whole sample and the string modes kept
+/// below 0.45 fs.
+#[test]
+fn plucked_phrase_sounds_the_same_at_every_rate() {
+    const LEVEL_DB: f64 = 0.5;
+    let phrase = phrase();
+    let measure = |fs: f64| {
+        let x = render_at(fs, &phrase, Some(PIZZICATO));
+        // Plucked, not bowed: each note dies away while its key is held.
+        let (early, late) = (
+            plucked_notes(&x, fs, &phrase, 0.05, 0.35),
+            plucked_notes(&x, fs, &phrase, 0.85, 1.15),
+        );
+        for (n, (e, l)) in phrase.notes.iter().zip(early.iter().zip(&late)) {
+            eprintln!(
+                "plucked {fs} Hz key {}: decays {:.2} dB",
+                n.key,
+                20.0 * (l.1 / e.1).log10()
+            );
+            assert!(
+                l.1 < 0.5 * e.1,
+                "{fs} Hz key {}: sustains ({:.2e} then {:.2e})",
+                n.key,
+                e.1,
+                l.1
+            );
+        }
+        early
+    };
+    let reference = measure(48_000.0);
+    let mut failed = Vec::new();
+    for fs in OTHER_RATES {
+        for ((n, &(c, level)), &(c48, level48)) in
+            phrase.notes.iter().zip(&measure(fs)).zip(&reference)
+        {
+            let db = 20.0 * (level / level48).log10();
+            eprintln!(
+                "plucked {fs} Hz key {}: {c:+.2} cents ({c48:+.2} at 48 kHz), level {db:+.2} dB",
+                n.key
+            );
+            if c.abs() >= PITCH_CENTS || db.abs() >= LEVEL_DB {
                 failed.push(format!("{fs} Hz key {}: {c:+.2} cents, {db:+.2} dB", n.key));
             }
         }
