@@ -189,9 +189,9 @@ fn open_strings(asset: &ValidAsset, medium: Medium) -> CoupledSettings {
     }
 }
 
-/// The coupled model's string-dominated modes within 3% of `near_hz`, the open strings at
-/// `tension` (N): (Hz, share of the mode's modal mass in the outer string's y_S sine modes).
-fn open_outer_modes(tension: [f64; 2], near_hz: f64) -> Vec<(f64, f64)> {
+/// The coupled model's modes within 3% of `near_hz`, the open strings at `tension` (N):
+/// (Hz, share of the mode's modal mass in `string`'s y_S and z_S sine modes).
+fn open_string_modes(string: StringId, tension: [f64; 2], near_hz: f64) -> Vec<(f64, [f64; 2])> {
     let asset = ModalAsset::embedded();
     let settings = open_strings(&asset, Medium::Air);
     let lengths = settings.lengths;
@@ -199,15 +199,34 @@ fn open_outer_modes(tension: [f64; 2], near_hz: f64) -> Vec<(f64, f64)> {
     model.place(&Placement {
         tension,
         length: lengths,
-        bowed: StringId::Outer,
+        bowed: string,
         bow_position: 0.05,
         touch: None,
     });
-    common::string_modes(&model, StringId::Outer, near_hz)
+    common::string_modes(&model, string, near_hz)
+}
+
+/// The coupled model's string-dominated modes within 3% of `near_hz`, the open strings at
+/// `tension` (N): (Hz, share of the mode's modal mass in the outer string's y_S sine modes).
+fn open_outer_modes(tension: [f64; 2], near_hz: f64) -> Vec<(f64, f64)> {
+    open_string_modes(StringId::Outer, tension, near_hz)
         .into_iter()
         .map(|(f, share)| (f, share[0]))
         .filter(|(_, y)| *y > 0.2)
         .collect()
+}
+
+/// The span (Hz) of the coupled linear model's modes near the open `string`'s n-th partial
+/// at `tension` that move mostly the string (at least 20% of their modal mass in its two
+/// planes): the body splits each partial into the string's two planes and joins it to its
+/// own modes nearby, so a partial is a cluster, not one frequency.
+fn partial_span(string: StringId, tension: [f64; 2], near_hz: f64) -> (f64, f64) {
+    open_string_modes(string, tension, near_hz)
+        .into_iter()
+        .filter(|(_, share)| share[0] + share[1] >= 0.2)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (f, _)| {
+            (lo.min(f), hi.max(f))
+        })
 }
 
 /// A pluck of the open A4, the bow off, rings at the string's own linear modes and each
@@ -471,18 +490,27 @@ fn keyswitches_switch_technique_without_a_click() {
 /// drains the rest, so the string sounds its n-th partial. Each string's open note is bowed
 /// first, so the ear tunes its peg as a player tunes before playing (the ear does not touch
 /// the harmonic itself: no finger can correct it); then the 2nd to 4th harmonics, each from
-/// a keyswitch. Bounds: pitch within 5 cents of the partial's own, `n` times the open
-/// string's equal-tempered pitch (what a natural harmonic is: the 3rd is a just fifth, 2
-/// cents above the equal-tempered note, and no finger can move it), and the open string's
-/// fundamental at least 20 dB below the harmonic at the microphone.
+/// a keyswitch. Bounds: the open string's fundamental at least 20 dB below the harmonic at
+/// the microphone, and the pitch within 5 cents (the bow's flattening of a note, and the
+/// just-noticeable difference) of the partial's own modes in the coupled linear model at
+/// the tension the ear set. Those modes are a cluster (the string's two planes split by
+/// the bridge's admittance, and the body's modes nearby: measured spans of 3 to 22 cents),
+/// not n times the open pitch: the 3rd partial is near a just fifth, and none is exactly
+/// n times a fundamental that is split itself.
 #[test]
 fn natural_harmonics_sound_their_partials() {
     let c = Controls::default();
+    let asset = ModalAsset::embedded();
+    let table_tension = [0, 1].map(|i| asset.strings[i].section.tension);
     for (string, open_key) in [(StringChoice::Inner, 62u8), (StringChoice::Outer, 69u8)] {
+        let id = match string {
+            StringChoice::Inner => StringId::Inner,
+            _ => StringId::Outer,
+        };
         for (n, semitones) in [(2u8, 12u8), (3, 19), (4, 24)] {
             let key = open_key + semitones;
             let c = Controls { string, ..c };
-            let x = play(
+            let (x, peg) = play_with_peg(
                 &c,
                 &[
                     (0.0, on(open_key, 0.7)),
@@ -494,20 +522,25 @@ fn natural_harmonics_sound_their_partials() {
                 ],
                 3.2,
             );
-            let tail = span(&x, 2.4, 3.2);
+            // f ∝ √T: a peg `c` cents up is a tension 2^(2c/1200) times table 1's.
+            let tension = [0, 1].map(|i| table_tension[i] * (2.0 * peg[i] / 1200.0).exp2());
             let f_open = equal_tempered_hz(open_key);
-            let (f, _) = pitch(tail, FS, f64::from(n) * f_open);
+            let (lo, hi) = partial_span(id, tension, f64::from(n) * f_open);
+            let tail = span(&x, 2.4, 3.2);
+            let (f, _) = pitch(tail, FS, 0.5 * (lo + hi));
             let p = hann_power(tail, FS, &[f_open, f]);
             let below = 10.0 * (p[1] / p[0]).log10();
-            let off = cents(f, f64::from(n) * f_open);
-            let tempered = cents(f, equal_tempered_hz(key));
+            // Cents outside the cluster [lo, hi]; zero inside it.
+            let off = cents(f, lo).min(0.0) + cents(f, hi).max(0.0);
             eprintln!(
-                "{string:?} harmonic {n}: {f:.2} Hz, {off:+.2} cents ({tempered:+.2} from the \
-                 equal-tempered note); fundamental {below:.1} dB below"
+                "{string:?} harmonic {n}: {f:.2} Hz, {off:+.2} cents outside its modes \
+                 {lo:.2}..{hi:.2} Hz ({:+.2} cents from n x the open note); fundamental \
+                 {below:.1} dB below",
+                cents(f, f64::from(n) * f_open),
             );
             assert!(
                 off.abs() <= 5.0,
-                "{string:?} harmonic {n}: {f:.2} Hz, {off:+.2} cents"
+                "{string:?} harmonic {n}: {f:.2} Hz, {off:+.2} cents outside {lo:.2}..{hi:.2}"
             );
             assert!(
                 below >= 20.0,
