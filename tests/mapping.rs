@@ -201,10 +201,14 @@ fn a_controller_mapped_to_the_bow_distance_moves_the_bow_by_ramans_law() {
 
 /// The breath profile bows with the breath alone: a note held without breath is silent,
 /// the breath brings the tone in (Helmholtz motion at half breath and at 0.9), and more
-/// breath plays louder by the bow speed's ratio (Raman: the amplitude is the speed's at a
-/// fixed bow position), within 10%: the skin's spectrum is the string's shaped alike at
-/// both, while the corners' rounding, so the upper partials, changes a little with the
-/// speed. Measured: see the message.
+/// breath bows faster by the profile's law (speed as the breath to the 1.5) and plays
+/// louder. Raman: in Helmholtz motion the string sticks to the bow for (1 - β) of each
+/// period, so the bow point's swing is `v_b (1 - β) / f0` and grows by the speed's ratio
+/// at the same note and bow place; bound 5%, the ripple a sticking string carries
+/// (measured 0.6%). The output's level is not bounded to that ratio: the upper partials,
+/// which the skin's resonances weigh, follow the corner's rounding, and the fundamental
+/// sits between the string's two planes' modes (measured: the skin velocity x2.10 for a
+/// swing x2.43; its partials from x1.7 to x6.6).
 #[test]
 fn the_breath_profile_bows_only_while_the_player_blows() {
     let c = Controls {
@@ -214,11 +218,19 @@ fn the_breath_profile_bows_only_while_the_player_blows() {
     let mut player = Player::new(instrument(), FS);
     player.set_mapping(Mapping::breath());
     player.event(on(69, 0.6), &c);
-    let run = |player: &mut Player, seconds: f64| -> Vec<f64> {
+    // The output, and the bow point's displacement along the bow (the bow acts along y).
+    let run_both = |player: &mut Player, seconds: f64| -> (Vec<f64>, Vec<f64>) {
         (0..(seconds * FS) as usize)
-            .map(|_| f64::from(player.sample(&c, 1.0)[0]))
-            .collect()
+            .map(|_| {
+                let out = f64::from(player.sample(&c, 1.0)[0]);
+                (
+                    out,
+                    player.instrument().last_sample().strings.displacement[0],
+                )
+            })
+            .unzip()
     };
+    let run = |player: &mut Player, seconds: f64| run_both(player, seconds).0;
     let held = run(&mut player, 0.5);
     // The player breathes in over 0.1 s, as a wind player attacks, a controller step each
     // 5 ms.
@@ -231,10 +243,16 @@ fn the_breath_profile_bows_only_while_the_player_blows() {
         x
     };
     breathe(&mut player, 0.0, 0.5);
-    let soft = run(&mut player, 1.0);
+    let (soft, soft_at_bow) = run_both(&mut player, 1.0);
     let soft_regime = player.view().regime;
     breathe(&mut player, 0.5, 0.9);
-    let loud = run(&mut player, 1.0);
+    let (loud, loud_at_bow) = run_both(&mut player, 1.0);
+    let swing = |x: &[f64]| {
+        let x = &x[24_000..];
+        x.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - x.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+
     let loud_regime = player.view().regime;
     let (held, soft, loud) = (rms(&held), rms(&soft[24_000..]), rms(&loud[24_000..]));
     eprintln!("rms without breath {held:.3e}, at 0.5 {soft:.3e}, at 0.9 {loud:.3e}");
@@ -244,11 +262,16 @@ fn the_breath_profile_bows_only_while_the_player_blows() {
         (Regime::Helmholtz, Regime::Helmholtz)
     );
     let speeds = (0.9f64 / 0.5).powf(1.5);
-    assert!(
-        (loud / soft / speeds - 1.0).abs() < 0.1,
-        "louder x{:.3}, the bow x{speeds:.3} faster",
+    let swings = swing(&loud_at_bow) / swing(&soft_at_bow);
+    eprintln!(
+        "the swing at the bow x{swings:.3}, the output x{:.3}",
         loud / soft
     );
+    assert!(
+        (swings / speeds - 1.0).abs() < 0.05,
+        "the swing at the bow x{swings:.3}, the bow x{speeds:.3} faster"
+    );
+    assert!(loud > soft, "more breath, not louder: x{:.3}", loud / soft);
 }
 
 /// MIDI's "reset all controllers" (CC121) returns every source to its resting value, so
