@@ -1,9 +1,9 @@
 //! The bowed coupled string's steady state against the sample rate and the attack: for the
 //! modal body at 48-384 kHz, the output's level in 0.5 s windows over 8 s, the sounding
-//! frequency and the slips per period. The states it reaches are steady (each within
-//! 0.5 dB over seconds) but not unique: the open D4 in air reaches -25.5 dB at 48 kHz and
-//! -21.7 dB at 192 kHz from an abrupt start, and at 192 kHz the -25.5 dB state with the
-//! bow's speed ramped over 0.2 s.
+//! frequency and the slips per period. Each state is steady and converged in the step, but
+//! a note has more than one: the open D4 in air from an abrupt start is in Helmholtz motion
+//! at every rate (-23.4 to -23.6 dB); with the bow's speed ramped over 0.05 s it settles in
+//! double slip at 96 to 384 kHz (10 cents flat, -22.2 dB) and in Helmholtz motion at 48.
 //! `cargo run --release --example rate_convergence -- [outer|inner] [air|vacuum] [RAMP_S]`
 //! (bow 0.5 m/s, 1 N, a tenth of the string from the bridge; in air the output is the
 //! pressure 1 m in front of the skin, in vacuo the bridge force.)

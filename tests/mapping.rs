@@ -205,10 +205,11 @@ fn a_controller_mapped_to_the_bow_distance_moves_the_bow_by_ramans_law() {
 /// louder. Raman: in Helmholtz motion the string sticks to the bow for (1 - β) of each
 /// period, so the bow point's swing is `v_b (1 - β) / f0` and grows by the speed's ratio
 /// at the same note and bow place; bound 5%, the ripple a sticking string carries
-/// (measured 0.6%). The output's level is not bounded to that ratio: the upper partials,
+/// (measured 1.2%). The output's level is not bounded to that ratio: the upper partials,
 /// which the skin's resonances weigh, follow the corner's rounding, and the fundamental
-/// sits between the string's two planes' modes (measured: the skin velocity x2.10 for a
-/// swing x2.43; its partials from x1.7 to x6.6).
+/// sits between the string's two planes' modes (measured: the skin velocity x2.31 for a
+/// swing x2.44; with a body whose air resonance is stronger, x2.10 for x2.43, its
+/// partials from x1.7 to x6.6).
 #[test]
 fn the_breath_profile_bows_only_while_the_player_blows() {
     let c = Controls {

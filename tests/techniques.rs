@@ -494,7 +494,8 @@ fn keyswitches_switch_technique_without_a_click() {
 /// the microphone, and the pitch within 5 cents (the bow's flattening of a note, and the
 /// just-noticeable difference) of the partial's own modes in the coupled linear model at
 /// the tension the ear set. Those modes are a cluster (the string's two planes split by
-/// the bridge's admittance, and the body's modes nearby: measured spans of 3 to 22 cents),
+/// the bridge's admittance, and the body's modes nearby: measured spans of 6 to 55 cents,
+/// the widest where the outer string's 3rd partial meets the skin's mode at 1.3 kHz),
 /// not n times the open pitch: the 3rd partial is near a just fifth, and none is exactly
 /// n times a fundamental that is split itself.
 #[test]
