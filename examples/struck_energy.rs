@@ -1,0 +1,136 @@
+//! A struck body's radiated energy, the coupled BEM against the real modes the engine runs
+//! (coarse mesh): a unit impulse at the bridge (a flat force spectrum) radiates
+//! `(2/π) ∫ P(ω) dω`, `P` the power a steady 1 N drive gives the air. In the coupled BEM
+//! `P` is the surface's work against the air's load, `½ Re(uᴴ Z u)`; in the modes it is
+//! what each mode's radiation damping takes, `Σ ζ_rad ω |q̇|²`, whose closed form is
+//! `ζ_rad/ζ` of each struck mode's initial energy `½ d²`. Both integrals are the trapezoid
+//! on one grid: 1% steps and seven points across each mode's resonance (the coupled peaks
+//! share the modes' to 0.02%); the modes' closed form measures the grid's error. Prints
+//! the energy per third-octave band, the modes that radiate the most, and the totals.
+//! `cargo run --release --example struck_energy` (about two minutes: a BEM solve at each
+//! of ~1100 frequencies).
+
+use erhu::acoustics::Air;
+use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, air_modes};
+use erhu::modal::preset::DampingPreset;
+use erhu::model::{ErhuModel, MeshSize};
+use faer::c64;
+use std::f64::consts::{PI, TAU};
+
+/// The power the modes' radiation damping takes from a body driven at the bridge,
+/// `Σ ζ_rad ω |q̇|²` over the air-loaded modes (1 N; as the engine runs them, each mode
+/// on its own).
+fn modal_radiated(body: &BodyInAir, air: &erhu::modal::air::AirModes, f: f64) -> f64 {
+    let w = TAU * f;
+    air.modes
+        .iter()
+        .map(|m| {
+            let q_dot = c64::new(0.0, w) * m.at(&body.drive)
+                / c64::new(m.omega * m.omega - w * w, 2.0 * m.zeta() * m.omega * w);
+            m.zeta_radiation * m.omega * q_dot.norm_sqr()
+        })
+        .sum()
+}
+
+/// `½ Re(uᴴ Z u)`: the power a body driven by 1 N at the bridge gives the air in the coupled
+/// BEM, its surface velocity `u` working against the air's load.
+fn coupled_radiated(body: &BodyInAir, f: f64) -> f64 {
+    let load = body.load(f, &[]).unwrap();
+    let u = body.velocities(f, Some(&load));
+    let n = body.len();
+    let mut power = c64::new(0.0, 0.0);
+    for a in 0..n {
+        for b in 0..n {
+            power += u[a].conj() * load.impedance[(a, b)] * u[b];
+        }
+    }
+    0.5 * power.re
+}
+
+fn main() {
+    let model = ErhuModel::paper(MeshSize::Coarse);
+    let body = &BodyInAir::new(
+        &model,
+        8000.0,
+        DampingPreset::Default,
+        Air::default(),
+        AirGrid::Structural,
+    )
+    .expect("the coarse body in air");
+    let sweep = AirSweep::new(body, 120.0, 5600.0, 200, &mut |_, _| {}).unwrap();
+    let air = air_modes(body, &sweep).unwrap();
+    let (lo, hi) = (150.0, 5000.0);
+    let mut grid: Vec<f64> = (0..)
+        .map(|i| lo * 1.01f64.powi(i))
+        .take_while(|&f| f < hi)
+        .chain([hi])
+        .collect();
+    for m in &air.modes {
+        let (f, zeta) = (m.omega / TAU, m.zeta());
+        for x in [-3.0, -1.0, -0.3, 0.0, 0.3, 1.0, 3.0] {
+            let g = f * (1.0 + x * zeta);
+            if (lo..=hi).contains(&g) {
+                grid.push(g);
+            }
+        }
+    }
+    grid.sort_by(f64::total_cmp);
+    let trapezoid = |p: &[f64]| -> f64 {
+        (1..grid.len())
+            .map(|i| 0.5 * (p[i] + p[i - 1]) * TAU * (grid[i] - grid[i - 1]))
+            .sum::<f64>()
+            * 2.0
+            / PI
+    };
+    let exact: Vec<f64> = grid.iter().map(|&f| coupled_radiated(body, f)).collect();
+    let modal: Vec<f64> = grid
+        .iter()
+        .map(|&f| modal_radiated(body, &air, f))
+        .collect();
+    let (e_exact, e_modal) = (trapezoid(&exact), trapezoid(&modal));
+    for band in 0..15 {
+        let (b0, b1) = (
+            lo * 2f64.powf(band as f64 / 3.0),
+            lo * 2f64.powf((band + 1) as f64 / 3.0),
+        );
+        let part = |p: &[f64]| -> f64 {
+            (1..grid.len())
+                .filter(|&i| grid[i - 1] >= b0 && grid[i] <= b1)
+                .map(|i| 0.5 * (p[i] + p[i - 1]) * TAU * (grid[i] - grid[i - 1]))
+                .sum::<f64>()
+                * 2.0
+                / PI
+        };
+        println!(
+            "band {b0:.0}-{b1:.0}: exact {:.3e} modes {:.3e} ({:+.1}%)",
+            part(&exact),
+            part(&modal),
+            100.0 * (part(&modal) / part(&exact) - 1.0)
+        );
+    }
+    for m in &air.modes {
+        let e = 0.5 * m.at(&body.drive).powi(2) * m.zeta_radiation / m.zeta();
+        if e > 1.0 {
+            println!(
+                "mode {:7.1} Hz  ζ {:.4} (radiation {:.4})  air share {:.2}  radiates {e:6.2} J",
+                m.omega / TAU,
+                m.zeta(),
+                m.zeta_radiation,
+                m.air_share
+            );
+        }
+    }
+    // The modes' closed form over all frequencies, for the modes inside the band.
+    let closed: f64 = air
+        .modes
+        .iter()
+        .filter(|m| (TAU * lo..=TAU * hi).contains(&m.omega))
+        .map(|m| 0.5 * m.at(&body.drive).powi(2) * m.zeta_radiation / m.zeta())
+        .sum();
+    println!(
+        "{} frequencies: coupled BEM {e_exact:.4e} J, modes {e_modal:.4e} J ({:+.2}%), modes' \
+         closed form {closed:.4e} J",
+        grid.len(),
+        100.0 * (e_modal / e_exact - 1.0)
+    );
+}
