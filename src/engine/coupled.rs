@@ -1002,6 +1002,9 @@ impl Coupled {
     pub fn set_isa(&mut self, isa: Isa) {
         self.isa = isa;
         self.body.set_isa(isa);
+        if let Some(listener) = &mut self.listener {
+            listener.set_isa(isa);
+        }
     }
 
     /// Body modes kept at this sample rate.

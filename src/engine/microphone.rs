@@ -10,6 +10,7 @@
 //! distance (a source's, its direction folded in, one for each microphone). Nothing here
 //! allocates after construction, so a microphone moves on the audio thread.
 
+use super::simd::{Isa, PAD, Simd, WithSimd};
 use super::trapezoid::bilinear_constant;
 use crate::modal::asset::AirBody;
 use crate::modal::compact::{FaceShadow, Resonance, Resonances};
@@ -85,6 +86,7 @@ pub struct Tube {
     s1: Vec<f64>,
     constant: f64,
     until_flush: u32,
+    isa: Isa,
 }
 
 impl Tube {
@@ -96,7 +98,10 @@ impl Tube {
             .resonances
             .iter()
             .partition(|r| r.pole[0].hypot(r.pole[1]) < top);
-        let sections: Vec<[f64; 5]> = kept.iter().map(|r| section(r, sample_rate)).collect();
+        let mut sections: Vec<[f64; 5]> = kept.iter().map(|r| section(r, sample_rate)).collect();
+        // Whole vectors for every instruction set: the padding sections are inert (all-zero
+        // coefficients, their output zero).
+        sections.resize(sections.len().next_multiple_of(PAD), [0.0; 5]);
         let column = |i: usize| sections.iter().map(|c| c[i]).collect::<Vec<f64>>();
         Self {
             b0: column(0),
@@ -108,21 +113,24 @@ impl Tube {
             s1: vec![0.0; sections.len()],
             constant: tube.constant + folded.iter().map(|r| r.at(0.0).re).sum::<f64>(),
             until_flush: FLUSH_EVERY,
+            isa: Isa::detect(),
         }
     }
 
+    /// Runs the bank on `isa` from now on (the scalar loop is the reference).
+    pub fn set_isa(&mut self, isa: Isa) {
+        self.isa = isa;
+    }
+
     pub fn process(&mut self, x: f64) -> f64 {
-        let n = self.s0.len();
-        let (b0, b1, b2) = (&self.b0[..n], &self.b1[..n], &self.b2[..n]);
-        let (a1, a2) = (&self.a1[..n], &self.a2[..n]);
-        let (s0, s1) = (&mut self.s0[..n], &mut self.s1[..n]);
-        let mut sum = self.constant * x;
-        for i in 0..n {
-            let y = b0[i] * x + s0[i];
-            s0[i] = b1[i] * x - a1[i] * y + s1[i];
-            s1[i] = b2[i] * x - a2[i] * y;
-            sum += y;
-        }
+        let pass = TubePass {
+            x,
+            b: [&self.b0, &self.b1, &self.b2],
+            a: [&self.a1, &self.a2],
+            s0: &mut self.s0,
+            s1: &mut self.s1,
+        };
+        let sum = self.constant * x + self.isa.dispatch(pass, TubePass::scalar);
         self.until_flush -= 1;
         if self.until_flush == 0 {
             self.until_flush = FLUSH_EVERY;
@@ -138,6 +146,52 @@ impl Tube {
     pub fn reset(&mut self) {
         self.s0.iter_mut().for_each(|s| *s = 0.0);
         self.s1.iter_mut().for_each(|s| *s = 0.0);
+    }
+}
+
+/// One step of the tube's bank, every section side by side: the sections' outputs summed.
+struct TubePass<'a> {
+    x: f64,
+    /// The numerators' coefficients `b0, b1, b2` and the denominators' `a1, a2`, by section.
+    b: [&'a [f64]; 3],
+    a: [&'a [f64]; 2],
+    s0: &'a mut [f64],
+    s1: &'a mut [f64],
+}
+
+impl WithSimd for TubePass<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> f64 {
+        let x = simd.splat_f64s(self.x);
+        let [b0, b1, b2] = self.b.map(|c| S::as_simd_f64s(c).0);
+        let [a1, a2] = self.a.map(|c| S::as_simd_f64s(c).0);
+        let (s0, _) = S::as_mut_simd_f64s(self.s0);
+        let (s1, _) = S::as_mut_simd_f64s(self.s1);
+        let mut sum = simd.splat_f64s(0.0);
+        for i in 0..s0.len() {
+            let y = simd.mul_add_e_f64s(b0[i], x, s0[i]);
+            let fed = simd.mul_add_e_f64s(b1[i], x, s1[i]);
+            s0[i] = simd.sub_f64s(fed, simd.mul_f64s(a1[i], y));
+            s1[i] = simd.sub_f64s(simd.mul_f64s(b2[i], x), simd.mul_f64s(a2[i], y));
+            sum = simd.add_f64s(sum, y);
+        }
+        simd.reduce_sum_f64s(sum)
+    }
+}
+
+impl TubePass<'_> {
+    fn scalar(self) -> f64 {
+        let ([b0, b1, b2], [a1, a2]) = (self.b, self.a);
+        let mut sum = 0.0;
+        for i in 0..self.s0.len() {
+            let y = b0[i] * self.x + self.s0[i];
+            self.s0[i] = b1[i] * self.x - a1[i] * y + self.s1[i];
+            self.s1[i] = b2[i] * self.x - a2[i] * y;
+            sum += y;
+        }
+        sum
     }
 }
 
@@ -396,6 +450,11 @@ impl Microphones {
     /// accelerations `Q̇`, m³/s², then the rates `Ṁ` of their moments, m⁴/s², the skin's
     /// x and y and the walls' x, y and z, as `InterfaceBody::sources` gives them), each microphone's pressure (Pa) out; zero at
     /// a microphone not placed.
+    /// Runs the tube's bank on `isa` from now on.
+    pub fn set_isa(&mut self, isa: Isa) {
+        self.tube.set_isa(isa);
+    }
+
     pub fn process(&mut self, sources: &[f64; 7]) -> [f64; MICROPHONES] {
         // Each source's [Q̇, Ṁx, Ṁy, Ṁz]: the flat skin's moment along z is its shadow's,
         // the back's its shadow's along its outward normal, −z.
@@ -527,6 +586,29 @@ mod tests {
         // No shadow: silence, whatever comes in.
         let mut none = ShadowFilter::new(FaceShadow::NONE, fs);
         assert!((0..100).all(|n| none.process(n as f64) == 0.0));
+    }
+
+    /// The bank side by side on this CPU's vectors steps what the scalar loop steps, to the
+    /// fused multiply-adds' rounding (one part in 1e12 of the output's largest).
+    #[test]
+    fn the_tube_bank_runs_alike_on_every_instruction_set() {
+        let sources = CompactSources::new(vec![], vec![], [0.0; 3], 0.13, 5.03e-3, 343.2);
+        let mut scalar = Tube::new(&sources.tube, 48_000.0);
+        scalar.set_isa(Isa::Scalar);
+        let mut vector = Tube::new(&sources.tube, 48_000.0);
+        vector.set_isa(Isa::detect());
+        let (mut worst, mut largest) = (0.0f64, 0.0f64);
+        for n in 0..4096u32 {
+            // A deterministic wide-band input.
+            let x = (f64::from(n.wrapping_mul(2_654_435_761) % 1000) / 500.0) - 1.0;
+            let (a, b) = (scalar.process(x), vector.process(x));
+            worst = worst.max((a - b).abs());
+            largest = largest.max(a.abs());
+        }
+        assert!(
+            largest > 0.0 && worst <= 1e-12 * largest,
+            "{worst:e} of {largest:e}"
+        );
     }
 
     #[test]
