@@ -10,17 +10,13 @@
 use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
 use erhu::engine::friction::FrictionLaw;
-use erhu::figures::measure::pitch;
+use erhu::figures::measure::{pitch, rms};
 use erhu::modal::asset::{Medium, ModalAsset};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::StringId;
 
 const SECONDS: f64 = 8.0;
 const WINDOW: f64 = 0.5;
-
-fn db(x: &[f64]) -> f64 {
-    10.0 * (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).log10()
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -79,7 +75,7 @@ fn main() {
             .map(|k| {
                 let at = |t: f64| (t * fs) as usize;
                 let t0 = WINDOW * k as f64;
-                format!("{:6.1}", db(&out[at(t0)..at(t0 + WINDOW)]))
+                format!("{:6.1}", 20.0 * rms(&out[at(t0)..at(t0 + WINDOW)]).log10())
             })
             .collect();
         let (f0, _) = pitch(&out[(6.0 * fs) as usize..], fs, nominal);

@@ -36,15 +36,7 @@ fn modal_radiated(body: &BodyInAir, air: &erhu::modal::air::AirModes, f: f64) ->
 /// BEM, its surface velocity `u` working against the air's load.
 fn coupled_radiated(body: &BodyInAir, f: f64) -> f64 {
     let load = body.load(f, &[]).unwrap();
-    let u = body.velocities(f, Some(&load));
-    let n = body.len();
-    let mut power = c64::new(0.0, 0.0);
-    for a in 0..n {
-        for b in 0..n {
-            power += u[a].conj() * load.impedance[(a, b)] * u[b];
-        }
-    }
-    0.5 * power.re
+    load.power(&body.velocities(f, Some(&load)))
 }
 
 fn main() {

@@ -106,13 +106,7 @@ fn the_power_the_surface_gives_the_air_leaves_through_a_far_sphere() {
         let load = body.load(f, &mics).unwrap();
         let u = body.velocities(f, Some(&load));
         let n = body.len();
-        let mut surface = c64::new(0.0, 0.0);
-        for a in 0..n {
-            for b in 0..n {
-                surface += u[a].conj() * load.impedance[(a, b)] * u[b];
-            }
-        }
-        let surface = 0.5 * surface.re;
+        let surface = load.power(&u);
         let far: f64 = (0..mics.len())
             .map(|r| {
                 let p: c64 = (0..n).map(|m| load.pressure[(r, m)] * u[m]).sum();

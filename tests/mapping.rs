@@ -253,7 +253,6 @@ fn the_breath_profile_bows_only_while_the_player_blows() {
         x.iter().copied().fold(f64::NEG_INFINITY, f64::max)
             - x.iter().copied().fold(f64::INFINITY, f64::min)
     };
-
     let loud_regime = player.view().regime;
     let (held, soft, loud) = (rms(&held), rms(&soft[24_000..]), rms(&loud[24_000..]));
     eprintln!("rms without breath {held:.3e}, at 0.5 {soft:.3e}, at 0.9 {loud:.3e}");

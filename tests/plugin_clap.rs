@@ -9,7 +9,7 @@
 mod host;
 
 use erhu::figures::measure::{pitch, rms};
-use host::{Instance, Note, Phrase};
+use host::{Instance, Note, Phrase, PhraseNote};
 
 fn instance(sample_rate: f64, max_block: usize) -> Instance {
     // SAFETY: the entry is a static of the linked plugin crate.
@@ -44,18 +44,57 @@ fn span(x: &[f32], fs: f64, t0: f64, t1: f64) -> Vec<f64> {
         .collect()
 }
 
-/// Per note of the phrase: (pitch in cents from equal temperament over the note's last
-/// 0.5 s, RMS level over the bowed part).
-fn notes(x: &[f32], fs: f64, phrase: &Phrase) -> Vec<(f64, f64)> {
+/// Per note of the phrase: (pitch in cents from equal temperament, RMS level) over the
+/// span `window` gives for the note (seconds).
+fn notes(
+    x: &[f32],
+    fs: f64,
+    phrase: &Phrase,
+    window: impl Fn(&PhraseNote) -> (f64, f64),
+) -> Vec<(f64, f64)> {
     phrase
         .notes
         .iter()
         .map(|n| {
             let f0 = key_hz(n.key);
-            let (f, _) = pitch(&span(x, fs, n.end - 0.5, n.end - 0.02), fs, f0);
-            (cents(f, f0), rms(&span(x, fs, n.end - 0.5, n.end - 0.02)))
+            let (t0, t1) = window(n);
+            let part = span(x, fs, t0, t1);
+            (cents(pitch(&part, fs, f0).0, f0), rms(&part))
         })
         .collect()
+}
+
+/// A bowed note's last 0.5 s, where it is steady.
+fn bowed_end(n: &PhraseNote) -> (f64, f64) {
+    (n.end - 0.5, n.end - 0.02)
+}
+
+/// Each note at each of [`OTHER_RATES`] against the 48 kHz render (`measure` gives the
+/// notes' pitch and level at a rate): the failures, pitches beyond [`PITCH_CENTS`] and,
+/// where `level_db` bounds them, levels beyond it.
+fn against_48k(
+    phrase: &Phrase,
+    what: &str,
+    measure: impl Fn(f64) -> Vec<(f64, f64)>,
+    level_db: Option<f64>,
+) -> Vec<String> {
+    let reference = measure(48_000.0);
+    let mut failed = Vec::new();
+    for fs in OTHER_RATES {
+        for ((n, &(c, level)), &(c48, level48)) in
+            phrase.notes.iter().zip(&measure(fs)).zip(&reference)
+        {
+            let db = 20.0 * (level / level48).log10();
+            eprintln!(
+                "{what} {fs} Hz key {}: {c:+.2} cents ({c48:+.2} at 48 kHz), level {db:+.2} dB",
+                n.key
+            );
+            if c.abs() >= PITCH_CENTS || level_db.is_some_and(|bound| db.abs() >= bound) {
+                failed.push(format!("{fs} Hz key {}: {c:+.2} cents, {db:+.2} dB", n.key));
+            }
+        }
+    }
+    failed
 }
 
 /// After the last note-off the strings ring down freely: each 0.25 s quieter than the last,
@@ -83,20 +122,6 @@ const PIZZICATO: u8 = 41;
 /// The host tests' pitch tolerance (cents): about the just-noticeable difference for a
 /// sustained tone in this register.
 const PITCH_CENTS: f64 = 5.0;
-
-/// Per note: (pitch in cents from equal temperament, RMS level) over `from`..`to` seconds
-/// after the note-on.
-fn plucked_notes(x: &[f32], fs: f64, phrase: &Phrase, from: f64, to: f64) -> Vec<(f64, f64)> {
-    phrase
-        .notes
-        .iter()
-        .map(|n| {
-            let f0 = key_hz(n.key);
-            let part = span(x, fs, n.start + from, n.start + to);
-            (cents(pitch(&part, fs, f0).0, f0), rms(&part))
-        })
-        .collect()
-}
 
 /// Renders `phrase` at `fs` after `keyswitch` (a note before the phrase, if any): finite,
 /// and ringing down after the last note-off.
@@ -132,23 +157,8 @@ const OTHER_RATES: [f64; 3] = [44_100.0, 96_000.0, 192_000.0];
 #[test]
 fn bowed_phrase_plays_in_tune_at_every_rate() {
     let phrase = phrase();
-    let measure = |fs: f64| notes(&render_at(fs, &phrase, None), fs, &phrase);
-    let reference = measure(48_000.0);
-    let mut failed = Vec::new();
-    for fs in OTHER_RATES {
-        for ((n, &(c, level)), &(c48, level48)) in
-            phrase.notes.iter().zip(&measure(fs)).zip(&reference)
-        {
-            let db = 20.0 * (level / level48).log10();
-            eprintln!(
-                "{fs} Hz key {}: {c:+.2} cents ({c48:+.2} at 48 kHz), level {db:+.2} dB",
-                n.key
-            );
-            if c.abs() >= PITCH_CENTS {
-                failed.push(format!("{fs} Hz key {}: {c:+.2} cents", n.key));
-            }
-        }
-    }
+    let measure = |fs: f64| notes(&render_at(fs, &phrase, None), fs, &phrase, bowed_end);
+    let failed = against_48k(&phrase, "bowed", measure, None);
     assert!(failed.is_empty(), "{failed:?}");
 }
 
@@ -167,10 +177,9 @@ fn plucked_phrase_sounds_the_same_at_every_rate() {
     let measure = |fs: f64| {
         let x = render_at(fs, &phrase, Some(PIZZICATO));
         // Plucked, not bowed: each note dies away while its key is held.
-        let (early, late) = (
-            plucked_notes(&x, fs, &phrase, 0.05, 0.35),
-            plucked_notes(&x, fs, &phrase, 0.85, 1.15),
-        );
+        let after_onset = |from: f64, to: f64| move |n: &PhraseNote| (n.start + from, n.start + to);
+        let early = notes(&x, fs, &phrase, after_onset(0.05, 0.35));
+        let late = notes(&x, fs, &phrase, after_onset(0.85, 1.15));
         for (n, (e, l)) in phrase.notes.iter().zip(early.iter().zip(&late)) {
             eprintln!(
                 "plucked {fs} Hz key {}: decays {:.2} dB",
@@ -187,22 +196,7 @@ fn plucked_phrase_sounds_the_same_at_every_rate() {
         }
         early
     };
-    let reference = measure(48_000.0);
-    let mut failed = Vec::new();
-    for fs in OTHER_RATES {
-        for ((n, &(c, level)), &(c48, level48)) in
-            phrase.notes.iter().zip(&measure(fs)).zip(&reference)
-        {
-            let db = 20.0 * (level / level48).log10();
-            eprintln!(
-                "plucked {fs} Hz key {}: {c:+.2} cents ({c48:+.2} at 48 kHz), level {db:+.2} dB",
-                n.key
-            );
-            if c.abs() >= PITCH_CENTS || db.abs() >= LEVEL_DB {
-                failed.push(format!("{fs} Hz key {}: {c:+.2} cents, {db:+.2} dB", n.key));
-            }
-        }
-    }
+    let failed = against_48k(&phrase, "plucked", measure, Some(LEVEL_DB));
     assert!(failed.is_empty(), "{failed:?}");
 }
 

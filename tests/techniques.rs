@@ -189,6 +189,13 @@ fn open_strings(asset: &ValidAsset, medium: Medium) -> CoupledSettings {
     }
 }
 
+/// The strings' tensions (N) once the ear has turned the pegs `peg` cents (by string
+/// index) from table 1's: `f ∝ √T`, so a peg `c` cents up is a tension `2^(c/600)` times.
+fn tuned_tension(peg: [f64; 2]) -> [f64; 2] {
+    let asset = ModalAsset::embedded();
+    [0, 1].map(|i| asset.strings[i].section.tension * (peg[i] / 600.0).exp2())
+}
+
 /// The coupled model's modes within 3% of `near_hz`, the open strings at `tension` (N):
 /// (Hz, share of the mode's modal mass in `string`'s y_S and z_S sine modes).
 fn open_string_modes(string: StringId, tension: [f64; 2], near_hz: f64) -> Vec<(f64, [f64; 2])> {
@@ -256,9 +263,7 @@ fn a_pluck_rings_at_the_strings_own_modes_and_decays_as_the_free_string() {
         7.0,
     );
     let f = strongest_line(span(&x, 4.2, 5.3), FS, 0.97 * note, 1.03 * note, 0.02);
-    let asset = ModalAsset::embedded();
-    let tension = [0, 1].map(|i| asset.strings[i].section.tension * (peg[i] / 600.0).exp2());
-    let modes = open_outer_modes(tension, note);
+    let modes = open_outer_modes(tuned_tension(peg), note);
     assert_eq!(
         modes.len(),
         2,
@@ -501,13 +506,10 @@ fn keyswitches_switch_technique_without_a_click() {
 #[test]
 fn natural_harmonics_sound_their_partials() {
     let c = Controls::default();
-    let asset = ModalAsset::embedded();
-    let table_tension = [0, 1].map(|i| asset.strings[i].section.tension);
-    for (string, open_key) in [(StringChoice::Inner, 62u8), (StringChoice::Outer, 69u8)] {
-        let id = match string {
-            StringChoice::Inner => StringId::Inner,
-            _ => StringId::Outer,
-        };
+    for (string, id, open_key) in [
+        (StringChoice::Inner, StringId::Inner, 62u8),
+        (StringChoice::Outer, StringId::Outer, 69u8),
+    ] {
         for (n, semitones) in [(2u8, 12u8), (3, 19), (4, 24)] {
             let key = open_key + semitones;
             let c = Controls { string, ..c };
@@ -523,10 +525,12 @@ fn natural_harmonics_sound_their_partials() {
                 ],
                 3.2,
             );
-            // f ∝ √T: a peg `c` cents up is a tension 2^(2c/1200) times table 1's.
-            let tension = [0, 1].map(|i| table_tension[i] * (2.0 * peg[i] / 1200.0).exp2());
             let f_open = equal_tempered_hz(open_key);
-            let (lo, hi) = partial_span(id, tension, f64::from(n) * f_open);
+            let (lo, hi) = partial_span(id, tuned_tension(peg), f64::from(n) * f_open);
+            assert!(
+                lo <= hi,
+                "{string:?} harmonic {n}: no string mode near the partial"
+            );
             let tail = span(&x, 2.4, 3.2);
             let (f, _) = pitch(tail, FS, 0.5 * (lo + hi));
             let p = hann_power(tail, FS, &[f_open, f]);

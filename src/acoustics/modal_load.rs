@@ -57,6 +57,19 @@ pub struct ModalLoad {
 }
 
 impl ModalLoad {
+    /// `½ Re(uᴴ Z u)`: the time-averaged power (W) the modes moving at the complex
+    /// velocities `u` (one a mode, m/s) give the air.
+    pub fn power(&self, u: &[c64]) -> f64 {
+        let n = u.len();
+        let mut work = c64::new(0.0, 0.0);
+        for a in 0..n {
+            for b in 0..n {
+                work += u[a].conj() * self.impedance[(a, b)] * u[b];
+            }
+        }
+        0.5 * work.re
+    }
+
     /// Solves the BEM for every mode at once and projects back onto the modes.
     pub fn new(
         bem: &Radiation<'_>,

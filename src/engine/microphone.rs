@@ -446,15 +446,15 @@ impl Microphones {
         Ok(())
     }
 
-    /// One sample: the body's source rows in (`sources`: the skin's and the walls' volume
-    /// accelerations `Q̇`, m³/s², then the rates `Ṁ` of their moments, m⁴/s², the skin's
-    /// x and y and the walls' x, y and z, as `InterfaceBody::sources` gives them), each microphone's pressure (Pa) out; zero at
-    /// a microphone not placed.
     /// Runs the tube's bank on `isa` from now on.
     pub fn set_isa(&mut self, isa: Isa) {
         self.tube.set_isa(isa);
     }
 
+    /// One sample: the body's source rows in (`sources`: the skin's and the walls' volume
+    /// accelerations `Q̇`, m³/s², then the rates `Ṁ` of their moments, m⁴/s², the skin's
+    /// x and y and the walls' x, y and z, as `InterfaceBody::sources` gives them), each
+    /// microphone's pressure (Pa) out; zero at a microphone not placed.
     pub fn process(&mut self, sources: &[f64; 7]) -> [f64; MICROPHONES] {
         // Each source's [Q̇, Ṁx, Ṁy, Ṁz]: the flat skin's moment along z is its shadow's,
         // the back's its shadow's along its outward normal, −z.
