@@ -7,6 +7,7 @@ pub mod analysis;
 pub mod asset;
 pub mod compact;
 pub mod dense;
+pub mod foster;
 pub mod lanczos;
 pub mod multipole;
 pub mod preset;

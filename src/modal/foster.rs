@@ -1,0 +1,474 @@
+//! The air as states of its own: the air's load on the body's modes, `Z(ω)`, as a rational
+//! function whose poles are the air's own resonances (the structure held still), realised as
+//! a linear system the engine can diagonalise.
+//!
+//! The real modes of the body in air (`modal::air`) hold the air's added mass at each mode's
+//! own frequency. Across the tube's resonance the added mass swings from positive to negative,
+//! so modes taken one frequency at a time do not sum to the right compliance elsewhere: their
+//! static sum at the bridge stands 25% above the structure's. Here the load is a passive
+//! second-order system instead,
+//!
+//! `Z(s) = s E + Σ_k s B_k (g_k s + w_k²) / (s² + g_k s + w_k²)`,
+//!
+//! `w_k` and `g_k` (rad/s) each air resonance's frequency and half-power width, `B_k` its
+//! coupling (positive semi-definite, kept to its leading rank-one parts `c cᵀ`), `E` the added
+//! mass above every resonance (`E + Σ B_k` the added mass at rest). It is exactly the load of
+//! an air coordinate `η` per coupling, mass-coupled to the modes `q`:
+//!
+//! `(I + E + C Cᵀ) q̈ + C η̈ + Ω² q = f`, `Cᵀ q̈ + η̈ + G η̇ + W² η = 0`,
+//!
+//! whose stiffness is the structure's and the air's own: the static compliance is exactly the
+//! structure's, whatever the fit. The fit is linear once the poles are known: `Im Z / ω` at the
+//! sweep's frequencies by least squares, one small design matrix for every element.
+
+use super::dense::symmetric_eigen;
+use faer::{Mat, c64};
+
+/// One air resonance: its frequency and half-power width (rad/s), `Q = w / g`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AirPole {
+    pub omega: f64,
+    pub width: f64,
+}
+
+/// One air coordinate: its resonance and its coupling to each mode (kg^½ per unit modal mass).
+#[derive(Clone, Debug)]
+pub struct AirCoordinate {
+    pub pole: AirPole,
+    pub coupling: Vec<f64>,
+}
+
+/// The fitted load.
+#[derive(Clone, Debug)]
+pub struct FosterLoad {
+    /// `E`: the added mass above every resonance, positive semi-definite.
+    pub added_mass: Mat<f64>,
+    pub coordinates: Vec<AirCoordinate>,
+    /// The fit's root-mean-square error in `Im Z / ω`, relative to the data's.
+    pub misfit: f64,
+    /// The part of the couplings' trace dropped to keep them passive (the negative and the
+    /// minor eigenvalues), relative to the whole.
+    pub dropped: f64,
+}
+
+/// Why the load could not be fitted.
+#[derive(Debug, thiserror::Error)]
+pub enum FosterError {
+    #[error("bad fit: {0}")]
+    Input(String),
+    #[error("a dense decomposition failed: {0}")]
+    Decomposition(String),
+}
+
+/// Couplings kept per resonance: an air resonance seen from the structure is rank one (the
+/// jump it carries projected on the modes); a second part is kept when the fit asks for it.
+const RANK: usize = 2;
+
+/// A coupling part smaller than this fraction of its resonance's largest is fit noise.
+const MINOR: f64 = 1e-3;
+
+/// Singular values of the design matrix under this fraction of the largest are dropped:
+/// two poles closer than the sweep resolves would otherwise trade huge opposite couplings.
+const CONDITION: f64 = 1e-8;
+
+/// `h_k(ω) / (jω)`: the added mass a unit coupling to pole `p` gives at `w` (rad/s).
+fn mass_response(p: AirPole, w: f64) -> c64 {
+    let w2 = p.omega * p.omega;
+    c64::new(w2, p.width * w) / c64::new(w2 - w * w, p.width * w)
+}
+
+impl FosterLoad {
+    /// Fits `Z` over the sounding modes, sampled at `frequencies` (Hz) as `impedance` (n × n,
+    /// symmetric), with the air's resonances `poles`.
+    pub fn fit(
+        frequencies: &[f64],
+        impedance: &[Mat<c64>],
+        poles: &[AirPole],
+    ) -> Result<Self, FosterError> {
+        let count = frequencies.len();
+        if count != impedance.len() || count < poles.len() + 2 {
+            return Err(FosterError::Input(format!(
+                "{count} frequencies, {} samples, {} poles (need two more frequencies than poles)",
+                impedance.len(),
+                poles.len()
+            )));
+        }
+        if let Some(p) = poles
+            .iter()
+            .find(|p| !(p.omega > 0.0 && p.width >= 0.0 && p.omega.is_finite()))
+        {
+            return Err(FosterError::Input(format!("pole {p:?}")));
+        }
+        let n = impedance.first().map_or(0, |z| z.nrows());
+        if impedance.iter().any(|z| z.nrows() != n || z.ncols() != n) {
+            return Err(FosterError::Input("samples of different sizes".into()));
+        }
+        let omega: Vec<f64> = frequencies
+            .iter()
+            .map(|f| std::f64::consts::TAU * f)
+            .collect();
+        // Design: the constant (E), then each pole's added-mass response.
+        let columns = 1 + poles.len();
+        let design = Mat::<f64>::from_fn(count, columns, |i, c| match c {
+            0 => 1.0,
+            _ => mass_response(poles[c - 1], omega[i]).re,
+        });
+        let solve = pseudo_inverse(&design)?;
+        // Every element's coefficients at once, and the misfit.
+        let mut coefficients: Vec<Mat<f64>> = (0..columns).map(|_| Mat::zeros(n, n)).collect();
+        let (mut misfit, mut scale) = (0.0, 0.0);
+        let mut data = vec![0.0; count];
+        for a in 0..n {
+            for b in 0..=a {
+                for (i, z) in impedance.iter().enumerate() {
+                    data[i] = z[(a, b)].im / omega[i];
+                }
+                for (c, m) in coefficients.iter_mut().enumerate() {
+                    let v: f64 = (0..count).map(|i| solve[(c, i)] * data[i]).sum();
+                    m[(a, b)] = v;
+                    m[(b, a)] = v;
+                }
+                let weight = if a == b { 1.0 } else { 2.0 };
+                for (i, d) in data.iter().enumerate() {
+                    let fitted: f64 = (0..columns)
+                        .map(|c| design[(i, c)] * coefficients[c][(a, b)])
+                        .sum();
+                    misfit += weight * (fitted - d).powi(2);
+                    scale += weight * d * d;
+                }
+            }
+        }
+        let mut pieces = coefficients.into_iter();
+        let added_mass = positive_part(&pieces.next().expect("the constant's column"), n)?;
+        let (mut kept_trace, mut whole_trace) = (0.0, 0.0);
+        let mut coordinates = Vec::new();
+        for (&pole, b) in poles.iter().zip(pieces) {
+            let (values, vectors) =
+                symmetric_eigen(b.as_ref()).map_err(|e| FosterError::Decomposition(e.to_string()))?;
+            whole_trace += values.iter().map(|v| v.abs()).sum::<f64>();
+            let largest = values.iter().copied().fold(0.0, f64::max);
+            // Descending: the leading positive parts.
+            for j in (0..n).rev().take(RANK) {
+                if values[j] > MINOR * largest && values[j] > 0.0 {
+                    kept_trace += values[j];
+                    let s = values[j].sqrt();
+                    coordinates.push(AirCoordinate {
+                        pole,
+                        coupling: (0..n).map(|r| s * vectors[(r, j)]).collect(),
+                    });
+                }
+            }
+        }
+        Ok(Self {
+            added_mass,
+            coordinates,
+            misfit: if scale > 0.0 {
+                (misfit / scale).sqrt()
+            } else {
+                0.0
+            },
+            dropped: if whole_trace > 0.0 {
+                1.0 - kept_trace / whole_trace
+            } else {
+                0.0
+            },
+        })
+    }
+
+    /// The fitted `Z` at `f` (Hz).
+    pub fn impedance(&self, f: f64) -> Mat<c64> {
+        let w = std::f64::consts::TAU * f;
+        let n = self.added_mass.nrows();
+        let jw = c64::new(0.0, w);
+        let mut z = Mat::<c64>::from_fn(n, n, |a, b| jw * self.added_mass[(a, b)]);
+        for c in &self.coordinates {
+            let h = jw * mass_response(c.pole, w);
+            for a in 0..n {
+                for b in 0..n {
+                    z[(a, b)] += h * (c.coupling[a] * c.coupling[b]);
+                }
+            }
+        }
+        z
+    }
+
+    /// The linear system's modes, the structure's modes of angular frequencies `omega` (the
+    /// sounding ones, in the fit's order) joined by the air coordinates; undamped.
+    pub fn modes(&self, omega: &[f64]) -> Result<Vec<CoupledMode>, FosterError> {
+        let n = omega.len();
+        if n != self.added_mass.nrows() {
+            return Err(FosterError::Input(format!(
+                "{n} modes for a load on {}",
+                self.added_mass.nrows()
+            )));
+        }
+        let p = self.coordinates.len();
+        let size = n + p;
+        let mut mass = Mat::<f64>::identity(size, size);
+        for a in 0..n {
+            for b in 0..n {
+                mass[(a, b)] += self.added_mass[(a, b)];
+            }
+        }
+        for (j, c) in self.coordinates.iter().enumerate() {
+            for a in 0..n {
+                mass[(a, n + j)] = c.coupling[a];
+                mass[(n + j, a)] = c.coupling[a];
+                for b in 0..n {
+                    mass[(a, b)] += c.coupling[a] * c.coupling[b];
+                }
+            }
+        }
+        let stiffness: Vec<f64> = omega
+            .iter()
+            .map(|w| w * w)
+            .chain(self.coordinates.iter().map(|c| c.pole.omega.powi(2)))
+            .collect();
+        // K x = λ M x with M = L Lᵀ: L⁻¹ K L⁻ᵀ y = λ y, x = L⁻ᵀ y. M is near the identity
+        // (the added mass is a small part of a mode's), so the reduction keeps the spectrum.
+        let l = mass
+            .llt(faer::Side::Lower)
+            .map_err(|e| FosterError::Decomposition(format!("the mass is not definite: {e:?}")))?
+            .L()
+            .to_owned();
+        let l_inv = lower_inverse(&l);
+        let reduced = Mat::<f64>::from_fn(size, size, |r, c| {
+            (0..=r.min(c))
+                .map(|k| l_inv[(r, k)] * stiffness[k] * l_inv[(c, k)])
+                .sum()
+        });
+        let (values, vectors) = symmetric_eigen(reduced.as_ref())
+            .map_err(|e| FosterError::Decomposition(e.to_string()))?;
+        Ok((0..size)
+            .map(|m| {
+                // x = L⁻ᵀ y.
+                let x: Vec<f64> = (0..size)
+                    .map(|r| (r..size).map(|k| l_inv[(k, r)] * vectors[(k, m)]).sum())
+                    .collect();
+                CoupledMode {
+                    omega: values[m].max(0.0).sqrt(),
+                    structure: x[..n].to_vec(),
+                    air: x[n..].to_vec(),
+                }
+            })
+            .collect())
+    }
+}
+
+/// One mode of the structure and its air coordinates, of unit modal mass.
+#[derive(Clone, Debug)]
+pub struct CoupledMode {
+    /// Angular frequency (rad/s).
+    pub omega: f64,
+    /// Its part in each structural mode (the fit's order): the receptance over the structure
+    /// is `Σ x xᵀ / (ω_m² − ω²)` over the modes.
+    pub structure: Vec<f64>,
+    /// Its part in each air coordinate.
+    pub air: Vec<f64>,
+}
+
+impl CoupledMode {
+    /// The air's share of the mode's kinetic energy: what the unit modal mass holds beyond the
+    /// structure's own `Σ x²`.
+    pub fn air_share(&self) -> f64 {
+        let structural: f64 = self.structure.iter().map(|x| x * x).sum();
+        (1.0 - structural).clamp(0.0, 1.0)
+    }
+}
+
+/// `m`'s positive semi-definite part (its negative eigenvalues set to zero).
+fn positive_part(m: &Mat<f64>, n: usize) -> Result<Mat<f64>, FosterError> {
+    let (values, vectors) =
+        symmetric_eigen(m.as_ref()).map_err(|e| FosterError::Decomposition(e.to_string()))?;
+    Ok(Mat::from_fn(n, n, |a, b| {
+        (0..n)
+            .filter(|&j| values[j] > 0.0)
+            .map(|j| values[j] * vectors[(a, j)] * vectors[(b, j)])
+            .sum()
+    }))
+}
+
+/// The least-squares solution operator of `a` (its pseudo-inverse, the singular values under
+/// [`CONDITION`] of the largest dropped), each column scaled to unit norm first.
+fn pseudo_inverse(a: &Mat<f64>) -> Result<Mat<f64>, FosterError> {
+    let (rows, cols) = (a.nrows(), a.ncols());
+    let norms: Vec<f64> = (0..cols)
+        .map(|c| (0..rows).map(|r| a[(r, c)].powi(2)).sum::<f64>().sqrt().max(1e-300))
+        .collect();
+    let scaled = Mat::<f64>::from_fn(rows, cols, |r, c| a[(r, c)] / norms[c]);
+    let svd = scaled
+        .thin_svd()
+        .map_err(|e| FosterError::Decomposition(format!("SVD: {e:?}")))?;
+    let (u, s, v) = (svd.U(), svd.S(), svd.V());
+    let largest = (0..cols).map(|i| s[i]).fold(0.0, f64::max);
+    Ok(Mat::from_fn(cols, rows, |c, r| {
+        (0..cols)
+            .filter(|&i| s[i] > CONDITION * largest)
+            .map(|i| v[(c, i)] * u[(r, i)] / s[i])
+            .sum::<f64>()
+            / norms[c]
+    }))
+}
+
+/// The inverse of the lower-triangular `l`, by forward substitution.
+fn lower_inverse(l: &Mat<f64>) -> Mat<f64> {
+    let n = l.nrows();
+    let mut inv = Mat::<f64>::zeros(n, n);
+    for c in 0..n {
+        inv[(c, c)] = 1.0 / l[(c, c)];
+        for r in c + 1..n {
+            let s: f64 = (c..r).map(|k| l[(r, k)] * inv[(k, c)]).sum();
+            inv[(r, c)] = -s / l[(r, r)];
+        }
+    }
+    inv
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::linalg::solvers::DenseSolveCore;
+
+    /// A known load: two resonances (one coupled at rank two), a high-frequency mass.
+    fn known() -> FosterLoad {
+        let n = 4;
+        let added_mass = Mat::from_fn(n, n, |a, b| {
+            let v = [0.02, 0.01, 0.0, 0.005];
+            v[a] * v[b] + if a == b { 0.001 } else { 0.0 }
+        });
+        let pole = |f: f64, q: f64| AirPole {
+            omega: std::f64::consts::TAU * f,
+            width: std::f64::consts::TAU * f / q,
+        };
+        FosterLoad {
+            added_mass,
+            coordinates: vec![
+                AirCoordinate {
+                    pole: pole(560.0, 20.0),
+                    coupling: vec![0.3, -0.1, 0.05, 0.0],
+                },
+                AirCoordinate {
+                    pole: pole(1700.0, 12.0),
+                    coupling: vec![0.0, 0.2, 0.1, -0.05],
+                },
+                AirCoordinate {
+                    pole: pole(1700.0, 12.0),
+                    coupling: vec![0.1, 0.0, -0.02, 0.04],
+                },
+            ],
+            misfit: 0.0,
+            dropped: 0.0,
+        }
+    }
+
+    fn poles(load: &FosterLoad) -> Vec<AirPole> {
+        let mut p: Vec<AirPole> = load.coordinates.iter().map(|c| c.pole).collect();
+        p.dedup();
+        p
+    }
+
+    #[test]
+    fn a_load_of_this_form_is_fitted_back_to_rounding() {
+        let truth = known();
+        let fs = super::super::air::log_spaced(80.0, 5000.0, 40);
+        let samples: Vec<Mat<c64>> = fs.iter().map(|&f| truth.impedance(f)).collect();
+        let fit = FosterLoad::fit(&fs, &samples, &poles(&truth)).unwrap();
+        assert!(fit.misfit < 1e-10, "misfit {}", fit.misfit);
+        assert!(fit.dropped < 1e-10, "dropped {}", fit.dropped);
+        assert_eq!(fit.coordinates.len(), 3);
+        // The whole complex load (resistance included, which the fit never saw) between and
+        // on the samples, at the resonances too.
+        for f in [100.0, 333.0, 560.0, 1000.0, 1700.0, 4321.0] {
+            let (a, b) = (fit.impedance(f), truth.impedance(f));
+            let err = (&a - &b).norm_l2() / b.norm_l2();
+            assert!(err < 1e-9, "{f} Hz: {err}");
+        }
+    }
+
+    #[test]
+    fn the_coupled_system_holds_the_structure_s_static_compliance_and_the_load() {
+        let load = known();
+        let omega: Vec<f64> = [300.0, 700.0, 1500.0, 3000.0]
+            .iter()
+            .map(|f| std::f64::consts::TAU * f)
+            .collect();
+        let modes = load.modes(&omega).unwrap();
+        assert_eq!(modes.len(), 4 + 3);
+        let n = omega.len();
+        // At rest the air carries no load: Σ x xᵀ / ω² is Ω⁻².
+        for a in 0..n {
+            for b in 0..n {
+                let sum: f64 = modes
+                    .iter()
+                    .map(|m| m.structure[a] * m.structure[b] / m.omega.powi(2))
+                    .sum();
+                let exact = if a == b { omega[a].powi(-2) } else { 0.0 };
+                assert!(
+                    (sum - exact).abs() < 1e-9 * omega[0].powi(-2),
+                    "({a}, {b}): {sum} vs {exact}"
+                );
+            }
+        }
+        // With the air lossless, the modal sum is the structure under the load at every
+        // frequency: (Ω² − ω² I + jω Z)⁻¹.
+        let lossless = FosterLoad {
+            coordinates: load
+                .coordinates
+                .iter()
+                .map(|c| AirCoordinate {
+                    pole: AirPole {
+                        width: 0.0,
+                        ..c.pole
+                    },
+                    coupling: c.coupling.clone(),
+                })
+                .collect(),
+            ..load.clone()
+        };
+        let modes = lossless.modes(&omega).unwrap();
+        for f in [150.0, 480.0, 1111.0, 2500.0] {
+            let w = std::f64::consts::TAU * f;
+            let z = lossless.impedance(f);
+            let d = Mat::<c64>::from_fn(n, n, |a, b| {
+                let diag = if a == b {
+                    c64::new(omega[a].powi(2) - w * w, 0.0)
+                } else {
+                    c64::new(0.0, 0.0)
+                };
+                diag + c64::new(0.0, w) * z[(a, b)]
+            });
+            let exact = d.partial_piv_lu().inverse();
+            for a in 0..n {
+                for b in 0..n {
+                    let sum: f64 = modes
+                        .iter()
+                        .map(|m| m.structure[a] * m.structure[b] / (m.omega.powi(2) - w * w))
+                        .sum();
+                    let e = exact[(a, b)];
+                    assert!(
+                        (sum - e.re).abs() < 1e-8 * exact.norm_l2() && e.im.abs() < 1e-12,
+                        "{f} Hz ({a}, {b}): {sum} vs {e:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bad_input_is_refused() {
+        let z = vec![Mat::<c64>::zeros(2, 2); 3];
+        let p = AirPole {
+            omega: 1000.0,
+            width: 10.0,
+        };
+        assert!(FosterLoad::fit(&[1.0, 2.0, 3.0], &z, &[p, p]).is_err());
+        assert!(FosterLoad::fit(&[1.0, 2.0], &z, &[]).is_err());
+        let bad = AirPole {
+            omega: f64::NAN,
+            width: 1.0,
+        };
+        assert!(FosterLoad::fit(&[1.0, 2.0, 3.0], &z, &[bad]).is_err());
+        let fit = FosterLoad::fit(&[1.0, 2.0, 3.0], &z, &[p]).unwrap();
+        assert!(fit.modes(&[1.0]).is_err());
+    }
+}
