@@ -280,6 +280,46 @@ fn the_air_inside_a_closed_shell_resonates_at_its_neumann_modes() {
 }
 
 #[test]
+fn a_band_s_operator_finds_the_open_tube_s_resonance_as_the_assembly_does() {
+    // The same contour, `W` interpolated from a band's operator at each node instead of
+    // assembled there: the resonance and its normalisation within the interpolant's error
+    // off the axis (COMPLEX_REACH's bound, 1e-6 of W), which a simple pole moves by about
+    // as much relative to its distance from the nodes.
+    use erhu::acoustics::BandOperator;
+    use erhu::acoustics::resonance::{Contour, resonances, resonances_in_band};
+    let air = Air::default();
+    let space = LinearSpace::new(shapes::closed_tube(0.04, 0.13, 5, 16).unwrap());
+    let k = air.wavenumber(558.0);
+    let contour = Contour {
+        centre: c64::new(k, 0.3),
+        radius: 2.0,
+        nodes: 16,
+        probes: 4,
+    };
+    let direct = resonances(&space, &contour).unwrap();
+    let op = BandOperator::new(&space, [0.0, 2.0 * k], &|| false, &mut |_, _| {}).unwrap();
+    let band = resonances_in_band(&op, &contour).unwrap();
+    assert_eq!((direct.len(), band.len()), (1, 1), "{direct:?} {band:?}");
+    let (d, b) = (&direct[0], &band[0]);
+    let moved = (d.wavenumber - b.wavenumber).norm() / d.wavenumber.norm();
+    let normalised = (d.normalisation - b.normalisation).norm() / d.normalisation.norm();
+    println!(
+        "the band's resonance off the assembly's by {moved:.1e}, its normalisation by {normalised:.1e}"
+    );
+    assert!(
+        moved < 1e-6 && normalised < 1e-4,
+        "{moved:e} {normalised:e}"
+    );
+    // A contour the operator does not reach is refused, not extrapolated.
+    let far = Contour {
+        centre: c64::new(k, 0.0),
+        radius: 0.9 * k,
+        ..contour
+    };
+    assert!(resonances_in_band(&op, &far).is_err());
+}
+
+#[test]
 fn an_open_tube_s_first_resonance_is_damped_by_what_its_open_end_radiates() {
     // The rigid tube closed at one end: its quarter-wave mode at c / 4(L + δ), with
     // Im k > 0 (e^{jωt}: the mode decays) from the open end's radiation.

@@ -41,6 +41,13 @@ const ENDS_SLACK: f64 = 1e-9;
 /// 1e-4 or more (second order in the element size: 0.09% on the pulsating shell).
 pub const TAIL: f64 = 1e-8;
 
+/// The largest Bernstein ellipse about the band (its parameter: the sum of its semi-axes
+/// over the band's half-width) in which the interpolant is asked at complex wavenumbers. At
+/// 1.3 the ellipse reaches 0.27 of the half-width above the real axis, and the error is
+/// at most `1.3ⁿ` times the band's (n the points, 12-20 here): under 2e-6 of `W` for a
+/// tail of 1e-8 (the unit test measures it).
+pub const COMPLEX_REACH: f64 = 1.3;
+
 /// Points added when the tail is too large, and the most a band may take.
 const MORE_POINTS: usize = 4;
 const MAX_POINTS: usize = 64;
@@ -55,6 +62,8 @@ pub enum BandError {
     Band([f64; 2]),
     #[error("wavenumber {k} rad/m is outside the operator's band {band:?}")]
     Outside { k: f64, band: [f64; 2] },
+    #[error("complex wavenumber {k} rad/m is too far from the operator's band {band:?}")]
+    OutsideComplex { k: c64, band: [f64; 2] },
     #[error("the surface has no free nodes to carry a jump (it is all rim)")]
     NoUnknowns,
     #[error(
@@ -274,6 +283,61 @@ impl BandOperator {
         Ok(self.symmetry.fold(self.columns_at(k)?.as_ref()))
     }
 
+    /// Whether the complex `k` lies within the Bernstein ellipse of [`COMPLEX_REACH`] about
+    /// the band, where the interpolant of an entire function is still near its samples'
+    /// accuracy (the error grows there as the ellipse's parameter to the point count).
+    pub fn holds_complex(&self, k: c64) -> bool {
+        let [lo, hi] = self.band;
+        let z = (k * 2.0 - c64::new(lo + hi, 0.0)) / (hi - lo);
+        let root = (z * z - c64::new(1.0, 0.0)).sqrt();
+        let rho = (z + root).norm().max((z - root).norm());
+        rho.is_finite() && rho <= COMPLEX_REACH
+    }
+
+    /// `W(k)` at a complex wavenumber, interpolated (the entries are entire in `k`): for the
+    /// air's resonances, which lie just above the real axis. An error outside
+    /// [`BandOperator::holds_complex`].
+    pub fn at_complex(&self, k: c64) -> Result<Mat<c64>, BandError> {
+        if !self.holds_complex(k) {
+            return Err(BandError::OutsideComplex { k, band: self.band });
+        }
+        let (n, m) = (self.distance.nrows(), self.distance.ncols());
+        let terms: Vec<c64> = self
+            .points
+            .iter()
+            .zip(&self.weights)
+            .map(|(&p, &w)| c64::new(w, 0.0) / (k - c64::new(p, 0.0)))
+            .collect();
+        let total: c64 = terms.iter().sum();
+        let mut columns = Mat::<c64>::zeros(n, m);
+        for (sample, t) in self.samples.iter().zip(&terms) {
+            let l = t / total;
+            for b in 0..m {
+                for a in 0..n {
+                    columns[(a, b)] += sample[(a, b)] * l;
+                }
+            }
+        }
+        // e^{−jkr} = e^{−j Re k r} e^{Im k r}.
+        let mut phase = vec![c64::new(0.0, 0.0); n];
+        for b in 0..m {
+            let r = self
+                .distance
+                .col(b)
+                .try_as_col_major()
+                .expect("an owned matrix is column-major");
+            phases(k.re, r.as_slice(), &mut phase);
+            for (a, (p, d)) in phase.iter().zip(r.as_slice()).enumerate() {
+                columns[(a, b)] *= *p * (k.im * d).exp();
+            }
+        }
+        let n = self.distance.nrows();
+        Ok(Mat::from_fn(n, n, |a, b| {
+            let (o, g) = self.symmetry.orbit_of(b);
+            columns[(self.symmetry.apply(g, a), o)]
+        }))
+    }
+
     /// The representatives' columns of `W(k)`, interpolated.
     fn columns_at(&self, k: f64) -> Result<Mat<c64>, BandError> {
         if !self.holds(k) {
@@ -362,6 +426,40 @@ mod tests {
         }
         assert!(matches!(op.at(91.0), Err(BandError::Outside { .. })));
         assert!(matches!(op.at(f64::NAN), Err(BandError::Outside { .. })));
+    }
+
+    #[test]
+    fn the_interpolant_reaches_complex_wavenumbers_near_the_band() {
+        let space = LinearSpace::new(shapes::disk(0.05, 2).unwrap());
+        let op = BandOperator::new(&space, [0.0, 90.0], &|| false, &mut |_, _| {}).unwrap();
+        // On the real axis it is the real interpolant.
+        let real = (&op.at_complex(c64::new(41.3, 0.0)).unwrap() - &op.at(41.3).unwrap()).norm_l2()
+            / op.at(41.3).unwrap().norm_l2();
+        assert!(real < 1e-13, "{real:e}");
+        // Where the air's resonances lie (Im k a few percent of Re k) and out to the
+        // ellipse's edge: within the bound of COMPLEX_REACH, 1.3ⁿ times the samples' tail.
+        let bound = COMPLEX_REACH.powi(op.points() as i32) * op.tail().max(1e-14);
+        for k in [
+            c64::new(40.0, 1.0),
+            c64::new(88.0, 3.0),
+            c64::new(3.0, 2.0),
+            c64::new(45.0, 11.0),
+        ] {
+            assert!(op.holds_complex(k), "{k}");
+            let direct = hypersingular::assemble_complex(&space, k);
+            let relative = (&direct - &op.at_complex(k).unwrap()).norm_l2() / direct.norm_l2();
+            assert!(relative < bound, "k = {k}: {relative:e} against {bound:e}");
+        }
+        for k in [
+            c64::new(45.0, 14.0),
+            c64::new(-10.0, 0.0),
+            c64::new(f64::NAN, 0.0),
+        ] {
+            assert!(matches!(
+                op.at_complex(k),
+                Err(BandError::OutsideComplex { .. })
+            ));
+        }
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //! (real: its Neumann modes radiate nothing through the shell); for an open tube, its
 //! quarter-wave series, damped by what the open end radiates (`Im k > 0` with `e^{jωt}`).
 
+use super::band::{BandError, BandOperator};
 use super::hypersingular;
 use super::space::LinearSpace;
 use faer::linalg::solvers::Solve;
@@ -30,17 +31,19 @@ impl Resonance {
     }
 }
 
-/// `μᵀ W'(k) μ` by a central difference of the assembled operator.
-fn normalisation(space: &LinearSpace, k: c64, jump: &[c64]) -> c64 {
+/// `μᵀ W'(k) μ` by a central difference of the operator.
+fn normalisation(w: &Operator<'_>, k: c64, jump: &[c64]) -> Result<c64, ResonanceError> {
     let h = 1e-4 * k.norm();
-    let quadratic = |kk: c64| -> c64 {
-        let w = hypersingular::assemble_complex(space, kk);
-        let mu = Mat::<c64>::from_fn(jump.len(), 1, |r, _| jump[r]);
-        let wm = &w * &mu;
-        (0..jump.len()).map(|r| jump[r] * wm[(r, 0)]).sum()
+    let mu = Mat::<c64>::from_fn(jump.len(), 1, |r, _| jump[r]);
+    let quadratic = |kk: c64| -> Result<c64, ResonanceError> {
+        let wm = &w(kk)? * &mu;
+        Ok((0..jump.len()).map(|r| jump[r] * wm[(r, 0)]).sum())
     };
-    (quadratic(k + h) - quadratic(k - h)) / (2.0 * h)
+    Ok((quadratic(k + h)? - quadratic(k - h)?) / (2.0 * h))
 }
+
+/// `W` at a complex wavenumber: assembled, or interpolated from a band's operator.
+type Operator<'a> = dyn Fn(c64) -> Result<Mat<c64>, ResonanceError> + 'a;
 
 /// Why the search failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -49,6 +52,8 @@ pub enum ResonanceError {
     Contour(String),
     #[error("the contour's moments did not decompose ({0})")]
     Decomposition(&'static str),
+    #[error("the operator: {0}")]
+    Operator(#[from] BandError),
 }
 
 /// A circle in the complex k-plane and how finely to integrate over it.
@@ -75,9 +80,30 @@ fn probes(rows: usize, cols: usize) -> Mat<c64> {
     Mat::from_fn(rows, cols, |_, _| c64::new(next(), next()))
 }
 
-/// Every resonance inside the contour.
+/// Every resonance inside the contour, `W` assembled at each node.
 pub fn resonances(
     space: &LinearSpace,
+    contour: &Contour,
+) -> Result<Vec<Resonance>, ResonanceError> {
+    let assemble = |k: c64| Ok(hypersingular::assemble_complex(space, k));
+    resonances_of(space.dofs(), &assemble, contour)
+}
+
+/// Every resonance inside the contour, `W` interpolated from `operator` (the contour within
+/// its reach, [`BandOperator::holds_complex`]): a factorisation a node, no assembly.
+pub fn resonances_in_band(
+    operator: &BandOperator,
+    contour: &Contour,
+) -> Result<Vec<Resonance>, ResonanceError> {
+    let dofs = operator.symmetry().dofs();
+    let interpolate = |k: c64| Ok(operator.at_complex(k)?);
+    resonances_of(dofs, &interpolate, contour)
+}
+
+/// Every resonance inside the contour, of the operator `w` on `n` unknowns.
+fn resonances_of(
+    n: usize,
+    w: &Operator<'_>,
     contour: &Contour,
 ) -> Result<Vec<Resonance>, ResonanceError> {
     let Contour {
@@ -86,13 +112,11 @@ pub fn resonances(
         nodes,
         probes: l,
     } = *contour;
-    if !(radius > 0.0 && radius.is_finite()) || nodes < 4 || l == 0 || l > space.dofs() {
+    if !(radius > 0.0 && radius.is_finite()) || nodes < 4 || l == 0 || l > n {
         return Err(ResonanceError::Contour(format!(
-            "radius {radius}, {nodes} nodes, {l} probes for {} unknowns",
-            space.dofs()
+            "radius {radius}, {nodes} nodes, {l} probes for {n} unknowns"
         )));
     }
-    let n = space.dofs();
     let v = probes(n, l);
     let mut a0 = Mat::<c64>::zeros(n, l);
     let mut a1 = Mat::<c64>::zeros(n, l);
@@ -100,9 +124,7 @@ pub fn resonances(
         let theta = std::f64::consts::TAU * (j as f64 + 0.5) / nodes as f64;
         let step = c64::new(theta.cos(), theta.sin()) * radius;
         let k = centre + step;
-        let x = hypersingular::assemble_complex(space, k)
-            .partial_piv_lu()
-            .solve(&v);
+        let x = w(k)?.partial_piv_lu().solve(&v);
         // (1/2πi) ∮ f dk by the trapezoidal rule: Σ f(k_j) (k_j − c) / N.
         let w = step / nodes as f64;
         for c in 0..l {
@@ -151,10 +173,10 @@ pub fn resonances(
         let y = u0.as_ref() * evd.U().col(p);
         let norm = y.norm_l2();
         let jump: Vec<c64> = (0..n).map(|r| y[r] / norm).collect();
-        let w = hypersingular::assemble_complex(space, k);
+        let at = w(k)?;
         let mu = Mat::<c64>::from_fn(n, 1, |r, _| jump[r]);
-        let residual = (&w * &mu).norm_l2() / w.norm_l2();
-        let normalisation = normalisation(space, k, &jump);
+        let residual = (&at * &mu).norm_l2() / at.norm_l2();
+        let normalisation = normalisation(w, k, &jump)?;
         out.push(Resonance {
             wavenumber: k,
             jump,

@@ -61,7 +61,8 @@ pub enum FosterError {
 }
 
 /// Couplings kept per resonance: an air resonance seen from the structure is rank one (the
-/// jump it carries projected on the modes); a second part is kept when the fit asks for it.
+/// jump it carries projected on the modes); a second part is kept when the fit asks for it,
+/// and one more for each resonance merged into it.
 const RANK: usize = 2;
 
 /// A coupling part smaller than this fraction of its resonance's largest is fit noise.
@@ -107,6 +108,8 @@ impl FosterLoad {
             .iter()
             .map(|f| std::f64::consts::TAU * f)
             .collect();
+        let (poles, members) = merged(poles);
+        let poles = &poles[..];
         // Design: the constant (E), then each pole's added-mass response.
         let columns = 1 + poles.len();
         let design = Mat::<f64>::from_fn(count, columns, |i, c| match c {
@@ -142,13 +145,13 @@ impl FosterLoad {
         let added_mass = positive_part(&pieces.next().expect("the constant's column"), n)?;
         let (mut kept_trace, mut whole_trace) = (0.0, 0.0);
         let mut coordinates = Vec::new();
-        for (&pole, b) in poles.iter().zip(pieces) {
-            let (values, vectors) =
-                symmetric_eigen(b.as_ref()).map_err(|e| FosterError::Decomposition(e.to_string()))?;
+        for ((&pole, &count), b) in poles.iter().zip(&members).zip(pieces) {
+            let (values, vectors) = symmetric_eigen(b.as_ref())
+                .map_err(|e| FosterError::Decomposition(e.to_string()))?;
             whole_trace += values.iter().map(|v| v.abs()).sum::<f64>();
             let largest = values.iter().copied().fold(0.0, f64::max);
             // Descending: the leading positive parts.
-            for j in (0..n).rev().take(RANK) {
+            for j in (0..n).rev().take(RANK + count - 1) {
                 if values[j] > MINOR * largest && values[j] > 0.0 {
                     kept_trace += values[j];
                     let s = values[j].sqrt();
@@ -276,6 +279,41 @@ impl CoupledMode {
     }
 }
 
+/// The poles with those whose half-power bands overlap merged (each cluster's mean frequency
+/// and width), and how many each holds. Two resonances that close (the tube's cross modes,
+/// a pair by the hexagon's symmetry) give columns of the design the sweep cannot tell apart:
+/// fitted apart they trade huge opposite couplings, which the passive part cannot keep.
+fn merged(poles: &[AirPole]) -> (Vec<AirPole>, Vec<usize>) {
+    let mut sorted = poles.to_vec();
+    sorted.sort_by(|a, b| a.omega.total_cmp(&b.omega));
+    let mut clusters: Vec<Vec<AirPole>> = Vec::new();
+    for p in sorted {
+        match clusters.last_mut() {
+            Some(c)
+                if c.iter()
+                    .any(|q| (p.omega - q.omega).abs() < 0.5 * (p.width + q.width)) =>
+            {
+                c.push(p)
+            }
+            _ => clusters.push(vec![p]),
+        }
+    }
+    let mean =
+        |c: &[AirPole], f: fn(&AirPole) -> f64| c.iter().map(f).sum::<f64>() / c.len() as f64;
+    clusters
+        .iter()
+        .map(|c| {
+            (
+                AirPole {
+                    omega: mean(c, |p| p.omega),
+                    width: mean(c, |p| p.width),
+                },
+                c.len(),
+            )
+        })
+        .unzip()
+}
+
 /// `m`'s positive semi-definite part (its negative eigenvalues set to zero).
 fn positive_part(m: &Mat<f64>, n: usize) -> Result<Mat<f64>, FosterError> {
     let (values, vectors) =
@@ -293,7 +331,13 @@ fn positive_part(m: &Mat<f64>, n: usize) -> Result<Mat<f64>, FosterError> {
 fn pseudo_inverse(a: &Mat<f64>) -> Result<Mat<f64>, FosterError> {
     let (rows, cols) = (a.nrows(), a.ncols());
     let norms: Vec<f64> = (0..cols)
-        .map(|c| (0..rows).map(|r| a[(r, c)].powi(2)).sum::<f64>().sqrt().max(1e-300))
+        .map(|c| {
+            (0..rows)
+                .map(|r| a[(r, c)].powi(2))
+                .sum::<f64>()
+                .sqrt()
+                .max(1e-300)
+        })
         .collect();
     let scaled = Mat::<f64>::from_fn(rows, cols, |r, c| a[(r, c)] / norms[c]);
     let svd = scaled
@@ -379,6 +423,31 @@ mod tests {
         // The whole complex load (resistance included, which the fit never saw) between and
         // on the samples, at the resonances too.
         for f in [100.0, 333.0, 560.0, 1000.0, 1700.0, 4321.0] {
+            let (a, b) = (fit.impedance(f), truth.impedance(f));
+            let err = (&a - &b).norm_l2() / b.norm_l2();
+            assert!(err < 1e-9, "{f} Hz: {err}");
+        }
+    }
+
+    #[test]
+    fn resonances_closer_than_their_widths_are_fitted_as_one() {
+        // The rank-two resonance given as a split pair, 2 Hz either side (its half-power
+        // band is 142 Hz wide): merged into their mean, the truth's pole, the fit is the
+        // truth's again, both of its parts kept.
+        let truth = known();
+        let fs = super::super::air::log_spaced(80.0, 5000.0, 40);
+        let samples: Vec<Mat<c64>> = fs.iter().map(|&f| truth.impedance(f)).collect();
+        let mut split = poles(&truth);
+        let pair = split.pop().unwrap();
+        for shift in [-2.0, 2.0] {
+            split.push(AirPole {
+                omega: pair.omega + std::f64::consts::TAU * shift,
+                ..pair
+            });
+        }
+        let fit = FosterLoad::fit(&fs, &samples, &split).unwrap();
+        assert_eq!(fit.coordinates.len(), 3);
+        for f in [100.0, 1000.0, 1700.0, 4321.0] {
             let (a, b) = (fit.impedance(f), truth.impedance(f));
             let err = (&a - &b).norm_l2() / b.norm_l2();
             assert!(err < 1e-9, "{f} Hz: {err}");

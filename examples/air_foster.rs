@@ -1,0 +1,253 @@
+//! The air as states of its own (`modal::foster`) against the real modes in air
+//! (`modal::air`), on the coarse body: the air's resonances by Beyn's contour integral, the
+//! load fitted with them, the linear system's modes, and the bridge's point mobility and the
+//! transfer to the receiving point from each modal set against the coupled solution (the
+//! in-vacuo modes with the BEM's load at each frequency), per third-octave band, with the
+//! static compliance each modal set stands for.
+//! `cargo run --release --example air_foster`
+
+use erhu::acoustics::Air;
+use erhu::acoustics::resonance::{Contour, resonances};
+use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes, log_spaced};
+use erhu::modal::foster::{AirPole, FosterLoad};
+use erhu::modal::preset::DampingPreset;
+use erhu::model::{ErhuModel, MeshSize};
+use faer::{Mat, c64};
+use rayon::prelude::*;
+use std::f64::consts::TAU;
+
+/// One mode: angular frequency, damping ratio, its shape at the bridge and at the receiver.
+type Mode = (f64, f64, f64, f64);
+
+fn main() {
+    let (lo, hi) = (80.0, 5000.0);
+    let model = ErhuModel::paper(MeshSize::Coarse);
+    let air = Air::default();
+    let body = BodyInAir::new(
+        &model,
+        2.0 * hi,
+        DampingPreset::Default,
+        air,
+        AirGrid::Structural,
+    )
+    .expect("the body in air");
+    let n = body.len();
+    let s = body.sounding.clone();
+    println!("{n} body modes, {} move the surface", s.len());
+    // The sweep reaches past the top band's upper edge, so that every band's points are
+    // interpolated from the operator it holds.
+    let mut cache = SweepCache::default();
+    let top = 1.15 * hi;
+    let sweep = AirSweep::new_unless(&body, lo, top, 42, &mut |_, _| {}, &|| false, &mut cache)
+        .expect("the sweep");
+    let coupled_at = |f: f64| body.load_from(&cache, f, &[]).expect("the load");
+
+    // The air's own resonances over the band and a little beyond, circle by circle.
+    let k_top = air.wavenumber(1.1 * top);
+    let radius = 5.0;
+    let mut found: Vec<(c64, f64)> = Vec::new();
+    let mut centre = radius * 0.9;
+    while centre - radius < k_top {
+        let contour = Contour {
+            centre: c64::new(centre, 0.0),
+            radius,
+            nodes: 24,
+            probes: 12,
+        };
+        for r in resonances(&body.space, &contour).expect("the resonances") {
+            let d = (r.wavenumber - contour.centre).norm();
+            // Each resonance from the circle it sits deepest in.
+            match found
+                .iter_mut()
+                .find(|(k, _)| (k - r.wavenumber).norm() < 1e-3 * k.norm())
+            {
+                Some(slot) if slot.1 > d => *slot = (r.wavenumber, d),
+                Some(_) => {}
+                None => found.push((r.wavenumber, d)),
+            }
+        }
+        centre += 1.6 * radius;
+    }
+    found.sort_by(|a, b| a.0.re.total_cmp(&b.0.re));
+    let c = air.sound_speed;
+    let poles: Vec<AirPole> = found
+        .iter()
+        .filter(|(k, _)| k.re > 0.0 && k.im >= 0.0 && c * k.re / TAU <= 1.1 * top)
+        .map(|(k, _)| AirPole {
+            omega: c * k.norm(),
+            width: 2.0 * c * k.im,
+        })
+        .collect();
+    for p in &poles {
+        println!(
+            "  air resonance {:7.1} Hz, Q {:6.1}",
+            p.omega / TAU,
+            p.omega / p.width.max(1e-300)
+        );
+    }
+
+    // The load over the sounding modes, fitted.
+    let block = |z: &Mat<c64>| Mat::<c64>::from_fn(s.len(), s.len(), |a, b| z[(s[a], s[b])]);
+    let samples: Vec<Mat<c64>> = sweep.impedance.iter().map(block).collect();
+    let load = FosterLoad::fit(&sweep.frequencies, &samples, &poles).expect("the fit");
+    println!(
+        "fit: {} air coordinates, misfit {:.2e}, dropped {:.2e} of the couplings",
+        load.coordinates.len(),
+        load.misfit,
+        load.dropped
+    );
+    // Between the samples: the fit against the BEM's load, directly.
+    for f in [150.0, 400.0, 530.0, 560.0, 600.0, 1000.0, 1700.0, 3000.0] {
+        let exact = block(&coupled_at(f).impedance);
+        let fitted = load.impedance(f);
+        let err = (&fitted - &exact).norm_l2() / exact.norm_l2();
+        let im = Mat::<f64>::from_fn(s.len(), s.len(), |a, b| (fitted[(a, b)] - exact[(a, b)]).im);
+        let im_norm = Mat::<f64>::from_fn(s.len(), s.len(), |a, b| exact[(a, b)].im).norm_l2();
+        println!(
+            "  {f:6.0} Hz: fitted Z off the BEM's by {:.3} (its reactance by {:.3})",
+            err,
+            im.norm_l2() / im_norm
+        );
+    }
+
+    let omega_s: Vec<f64> = s.iter().map(|&m| body.omega[m]).collect();
+    let coupled = load.modes(&omega_s).expect("the coupled modes");
+    let at = |x: &[f64], values: &[f64]| -> f64 {
+        x.iter().zip(s.iter()).map(|(x, &m)| x * values[m]).sum()
+    };
+    let vacuo = |i: usize| (body.omega[i], body.zeta[i], body.drive[i], body.receiver[i]);
+    let mut foster: Vec<Mode> = (0..n)
+        .filter(|m| s.binary_search(m).is_err())
+        .map(vacuo)
+        .collect();
+    for m in &coupled {
+        let w = m.omega;
+        let structure: f64 = m
+            .structure
+            .iter()
+            .zip(&s)
+            .map(|(x, &k)| 2.0 * body.zeta[k] * body.omega[k] * x * x)
+            .sum();
+        let dampers: f64 = m
+            .air
+            .iter()
+            .zip(&load.coordinates)
+            .map(|(y, c)| c.pole.width * y * y)
+            .sum();
+        // What the fit's resonances do not hold of the surface's resistance.
+        let f = w / TAU;
+        let (sampled, fitted) = (block(&sweep.at(f)), load.impedance(f));
+        let rest = Mat::<f64>::from_fn(s.len(), s.len(), |a, b| {
+            (sampled[(a, b)] - fitted[(a, b)]).re
+        });
+        let x = &m.structure;
+        let resist: f64 = (0..s.len())
+            .map(|a| x[a] * (0..s.len()).map(|b| rest[(a, b)] * x[b]).sum::<f64>())
+            .sum();
+        let zeta = (structure + dampers + resist.max(0.0)) / (2.0 * w);
+        foster.push((w, zeta, at(x, &body.drive), at(x, &body.receiver)));
+    }
+    let in_band = coupled
+        .iter()
+        .filter(|m| m.omega >= TAU * lo && m.omega <= TAU * hi)
+        .count();
+    let airy = coupled.iter().filter(|m| m.air_share() > 0.2).count();
+    println!(
+        "{} coupled modes ({in_band} in the band; {airy} with over 20% of their energy in the air)",
+        coupled.len()
+    );
+    for m in coupled
+        .iter()
+        .filter(|m| m.air_share() > 0.05 && m.omega < TAU * hi)
+    {
+        println!("  {:7.1} Hz: air share {:.2}", m.omega / TAU, m.air_share());
+    }
+
+    // The real modes in air as the asset builds them, from a sweep over the band itself.
+    let band_sweep = AirSweep::new(&body, lo, hi, 40, &mut |_, _| {}).expect("the sweep");
+    let roots = air_modes(&body, &band_sweep).expect("the modes in air");
+    let mut in_air: Vec<Mode> = (0..roots.below).map(vacuo).collect();
+    in_air.extend(
+        roots
+            .modes
+            .iter()
+            .map(|m| (m.omega, m.zeta(), m.at(&body.drive), m.at(&body.receiver))),
+    );
+    in_air.extend((roots.above..n).map(vacuo));
+    let in_vacuo: Vec<Mode> = (0..n).map(vacuo).collect();
+    let statics = |modes: &[Mode]| -> (f64, f64) {
+        modes.iter().fold((0.0, 0.0), |(b, r), (o, _, d, x)| {
+            (b + d * d / (o * o), r + d * x / (o * o))
+        })
+    };
+    let (vb, vr) = statics(&in_vacuo);
+    for (name, modes) in [("roots", &in_air), ("foster", &foster)] {
+        let (b, r) = statics(modes);
+        println!(
+            "static compliance against the structure's: {name}: bridge {:.4}, receiver {:.4}",
+            b / vb,
+            r / vr
+        );
+    }
+
+    // Third-octave bands from 160 Hz to 5 kHz, 24 points a band.
+    let centres: Vec<f64> = (0..16)
+        .map(|i| 160.0 * 2f64.powf(i as f64 / 3.0))
+        .filter(|f| *f < 5200.0)
+        .collect();
+    let sum = |modes: &[Mode], w: f64, receiver: bool| -> c64 {
+        modes
+            .iter()
+            .map(|&(o, z, d, x)| {
+                let out = if receiver { x } else { d };
+                c64::new(0.0, w) * d * out / c64::new(o * o - w * w, 2.0 * z * o * w)
+            })
+            .sum()
+    };
+    println!("per third-octave band, dB against the coupled solution (bridge | receiver):");
+    println!(
+        "{:>6} | {:>7} {:>7} {:>7} | {:>7} {:>7} {:>7}",
+        "Hz", "vacuo", "roots", "foster", "vacuo", "roots", "foster"
+    );
+    let mut worst = [0.0f64; 6];
+    for &fc in &centres {
+        let fs = log_spaced(fc * 2f64.powf(-1.0 / 6.0), fc * 2f64.powf(1.0 / 6.0), 24);
+        let exact: Vec<(c64, c64)> = fs
+            .par_iter()
+            .map(|&f| {
+                let u = body.velocities(f, Some(&coupled_at(f)));
+                let bridge: c64 = (0..n).map(|m| u[m] * body.drive[m]).sum();
+                (bridge, body.at_receiver(&u))
+            })
+            .collect();
+        let mut energy = [0.0f64; 8];
+        for (&f, (bridge, receiver)) in fs.iter().zip(&exact) {
+            let w = TAU * f;
+            energy[0] += bridge.norm_sqr();
+            energy[1] += receiver.norm_sqr();
+            for (j, modes) in [&in_vacuo, &in_air, &foster].into_iter().enumerate() {
+                energy[2 + j] += sum(modes, w, false).norm_sqr();
+                energy[5 + j] += sum(modes, w, true).norm_sqr();
+            }
+        }
+        let db = |a: f64, b: f64| 10.0 * (a / b).log10();
+        let row: [f64; 6] = std::array::from_fn(|j| {
+            if j < 3 {
+                db(energy[2 + j], energy[0])
+            } else {
+                db(energy[5 + j - 3], energy[1])
+            }
+        });
+        for (w, r) in worst.iter_mut().zip(&row) {
+            *w = w.max(r.abs());
+        }
+        println!(
+            "{fc:6.0} | {:+7.2} {:+7.2} {:+7.2} | {:+7.2} {:+7.2} {:+7.2}",
+            row[0], row[1], row[2], row[3], row[4], row[5]
+        );
+    }
+    println!(
+        " worst | {:7.2} {:7.2} {:7.2} | {:7.2} {:7.2} {:7.2}",
+        worst[0], worst[1], worst[2], worst[3], worst[4], worst[5]
+    );
+}
