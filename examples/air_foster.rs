@@ -7,9 +7,8 @@
 //! `cargo run --release --example air_foster`
 
 use erhu::acoustics::Air;
-use erhu::acoustics::resonance::{Contour, resonances};
-use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes, log_spaced};
-use erhu::modal::foster::{AirPole, FosterLoad};
+use erhu::modal::air::{AirGrid, AirMode, AirSweep, BodyInAir, SweepCache, air_modes, log_spaced};
+use erhu::modal::air_states::{air_poles, air_states};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize};
 use faer::{Mat, c64};
@@ -42,42 +41,9 @@ fn main() {
         .expect("the sweep");
     let coupled_at = |f: f64| body.load_from(&cache, f, &[]).expect("the load");
 
-    // The air's own resonances over the band and a little beyond, circle by circle.
-    let k_top = air.wavenumber(1.1 * top);
-    let radius = 5.0;
-    let mut found: Vec<(c64, f64)> = Vec::new();
-    let mut centre = radius * 0.9;
-    while centre - radius < k_top {
-        let contour = Contour {
-            centre: c64::new(centre, 0.0),
-            radius,
-            nodes: 24,
-            probes: 12,
-        };
-        for r in resonances(&body.space, &contour).expect("the resonances") {
-            let d = (r.wavenumber - contour.centre).norm();
-            // Each resonance from the circle it sits deepest in.
-            match found
-                .iter_mut()
-                .find(|(k, _)| (k - r.wavenumber).norm() < 1e-3 * k.norm())
-            {
-                Some(slot) if slot.1 > d => *slot = (r.wavenumber, d),
-                Some(_) => {}
-                None => found.push((r.wavenumber, d)),
-            }
-        }
-        centre += 1.6 * radius;
-    }
-    found.sort_by(|a, b| a.0.re.total_cmp(&b.0.re));
-    let c = air.sound_speed;
-    let poles: Vec<AirPole> = found
-        .iter()
-        .filter(|(k, _)| k.re > 0.0 && k.im >= 0.0 && c * k.re / TAU <= 1.1 * top)
-        .map(|(k, _)| AirPole {
-            omega: c * k.norm(),
-            width: 2.0 * c * k.im,
-        })
-        .collect();
+    // The air's own resonances, on the sweep's operator, and the states.
+    let operator = cache.band_operator().expect("the sweep's operator");
+    let poles = air_poles(operator, air.wavenumber(lo), air.sound_speed).expect("the poles");
     for p in &poles {
         println!(
             "  air resonance {:7.1} Hz, Q {:6.1}",
@@ -85,11 +51,8 @@ fn main() {
             p.omega / p.width.max(1e-300)
         );
     }
-
-    // The load over the sounding modes, fitted.
-    let block = |z: &Mat<c64>| Mat::<c64>::from_fn(s.len(), s.len(), |a, b| z[(s[a], s[b])]);
-    let samples: Vec<Mat<c64>> = sweep.impedance.iter().map(block).collect();
-    let load = FosterLoad::fit(&sweep.frequencies, &samples, &poles).expect("the fit");
+    let states = air_states(&body, &sweep, &poles).expect("the air states");
+    let load = &states.load;
     println!(
         "fit: {} air coordinates, misfit {:.2e}, dropped {:.2e} of the couplings",
         load.coordinates.len(),
@@ -97,6 +60,8 @@ fn main() {
         load.dropped
     );
     // Between the samples: the fit against the BEM's load, directly.
+    let s = &states.coupled;
+    let block = |z: &Mat<c64>| Mat::<c64>::from_fn(s.len(), s.len(), |a, b| z[(s[a], s[b])]);
     for f in [150.0, 400.0, 530.0, 560.0, 600.0, 1000.0, 1700.0, 3000.0] {
         let exact = block(&coupled_at(f).impedance);
         let fitted = load.impedance(f);
@@ -109,70 +74,32 @@ fn main() {
             im.norm_l2() / im_norm
         );
     }
-
-    let omega_s: Vec<f64> = s.iter().map(|&m| body.omega[m]).collect();
-    let coupled = load.modes(&omega_s).expect("the coupled modes");
-    let at = |x: &[f64], values: &[f64]| -> f64 {
-        x.iter().zip(s.iter()).map(|(x, &m)| x * values[m]).sum()
-    };
     let vacuo = |i: usize| (body.omega[i], body.zeta[i], body.drive[i], body.receiver[i]);
-    let mut foster: Vec<Mode> = (0..n)
-        .filter(|m| s.binary_search(m).is_err())
-        .map(vacuo)
-        .collect();
-    for m in &coupled {
-        let w = m.omega;
-        let structure: f64 = m
-            .structure
-            .iter()
-            .zip(&s)
-            .map(|(x, &k)| 2.0 * body.zeta[k] * body.omega[k] * x * x)
-            .sum();
-        let dampers: f64 = m
-            .air
-            .iter()
-            .zip(&load.coordinates)
-            .map(|(y, c)| c.pole.width * y * y)
-            .sum();
-        // What the fit's resonances do not hold of the surface's resistance.
-        let f = w / TAU;
-        let (sampled, fitted) = (block(&sweep.at(f)), load.impedance(f));
-        let rest = Mat::<f64>::from_fn(s.len(), s.len(), |a, b| {
-            (sampled[(a, b)] - fitted[(a, b)]).re
-        });
-        let x = &m.structure;
-        let resist: f64 = (0..s.len())
-            .map(|a| x[a] * (0..s.len()).map(|b| rest[(a, b)] * x[b]).sum::<f64>())
-            .sum();
-        let zeta = (structure + dampers + resist.max(0.0)) / (2.0 * w);
-        foster.push((w, zeta, at(x, &body.drive), at(x, &body.receiver)));
-    }
+    let as_mode = |m: &AirMode| (m.omega, m.zeta(), m.at(&body.drive), m.at(&body.receiver));
+    let coupled = &states.modes.modes;
+    let mut foster: Vec<Mode> = coupled.iter().map(as_mode).collect();
+    foster.extend((states.modes.above..n).map(vacuo));
     let in_band = coupled
         .iter()
         .filter(|m| m.omega >= TAU * lo && m.omega <= TAU * hi)
         .count();
-    let airy = coupled.iter().filter(|m| m.air_share() > 0.2).count();
+    let airy = coupled.iter().filter(|m| m.air_share > 0.2).count();
     println!(
         "{} coupled modes ({in_band} in the band; {airy} with over 20% of their energy in the air)",
         coupled.len()
     );
     for m in coupled
         .iter()
-        .filter(|m| m.air_share() > 0.05 && m.omega < TAU * hi)
+        .filter(|m| m.air_share > 0.05 && m.omega < TAU * hi)
     {
-        println!("  {:7.1} Hz: air share {:.2}", m.omega / TAU, m.air_share());
+        println!("  {:7.1} Hz: air share {:.2}", m.omega / TAU, m.air_share);
     }
 
     // The real modes in air as the asset builds them, from a sweep over the band itself.
     let band_sweep = AirSweep::new(&body, lo, hi, 40, &mut |_, _| {}).expect("the sweep");
     let roots = air_modes(&body, &band_sweep).expect("the modes in air");
     let mut in_air: Vec<Mode> = (0..roots.below).map(vacuo).collect();
-    in_air.extend(
-        roots
-            .modes
-            .iter()
-            .map(|m| (m.omega, m.zeta(), m.at(&body.drive), m.at(&body.receiver))),
-    );
+    in_air.extend(roots.modes.iter().map(as_mode));
     in_air.extend((roots.above..n).map(vacuo));
     let in_vacuo: Vec<Mode> = (0..n).map(vacuo).collect();
     let statics = |modes: &[Mode]| -> (f64, f64) {

@@ -6,11 +6,12 @@
 //! Beside the law as the engine runs it, the same sources as older assets hear them:
 //! without the skin's and the back's shadows (version 5) and without the faces' dipoles
 //! (version 4).
-//! `cargo run --release --example air_mic_vs_bem`
+//! `cargo run --release --example air_mic_vs_bem [-- states]` (`states`: the body in air
+//! with the air as states of its own, `AirModel::States`).
 
 use erhu::acoustics::Air;
 use erhu::modal::air::AirGrid;
-use erhu::modal::air_body::AirOptions;
+use erhu::modal::air_body::{AirModel, AirOptions};
 use erhu::modal::asset::ModalAsset;
 use erhu::modal::preset::DampingPreset;
 use erhu::modal::reduce::{ReduceOptions, reduce};
@@ -30,7 +31,14 @@ fn main() {
     let opts = ReduceOptions {
         max_freq_hz: 20_000.0,
         validation_freq_hz: 500.0,
-        air: Some(AirOptions::default()),
+        air: Some(AirOptions {
+            model: if std::env::args().any(|a| a == "states") {
+                AirModel::States
+            } else {
+                AirModel::RealModes
+            },
+            ..AirOptions::default()
+        }),
     };
     let asset = reduce(&model, &opts, &mut |_, _, _| {}).expect("reduction");
     let bands: Vec<f64> = (0..16).map(|b| 160.0 * 2f64.powf(b as f64 / 3.0)).collect();

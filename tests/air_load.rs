@@ -552,3 +552,127 @@ fn a_reduction_cancelled_beside_its_operator_stops_and_leaves_the_cache_whole() 
     assert!(asset.air.is_some());
     assert!(cache.assemblies() >= 4);
 }
+
+#[test]
+fn the_air_as_states_reproduces_the_coupled_transfer_and_the_static_compliance() {
+    // The load fitted with the air's own resonances and run as states coupled to the modes
+    // (`AirModel::States`, as the asset builds it: the sweep to 1.15 times the band's top):
+    // no residual is put back, the structure's static compliance is the system's own.
+    use erhu::modal::air::SweepCache;
+    use erhu::modal::air_body::STATES_REACH;
+    use erhu::modal::air_states::{air_poles, air_states};
+    let body = body();
+    let air = Air::default();
+    let top = STATES_REACH * 5000.0;
+    let mut cache = SweepCache::default();
+    let sweep =
+        AirSweep::new_unless(body, 80.0, top, 40, &mut |_, _| {}, &|| false, &mut cache).unwrap();
+    let operator = cache.band_operator().unwrap();
+    let poles = air_poles(operator, air.wavenumber(80.0), air.sound_speed).unwrap();
+    let states = air_states(body, &sweep, &poles).unwrap();
+    let modes = &states.modes;
+    println!(
+        "{} resonances, {} air coordinates on {} modes: {} modes to {:.0} Hz",
+        poles.len(),
+        states.load.coordinates.len(),
+        states.coupled.len(),
+        modes.modes.len(),
+        top
+    );
+    assert_eq!(modes.below, 0);
+    let modal = |f: f64| -> c64 {
+        let w = TAU * f;
+        let jw = c64::new(0.0, w);
+        let term = |omega: f64, zeta: f64, d: f64, r: f64| {
+            jw * (d * r) / c64::new(omega * omega - w * w, 2.0 * zeta * omega * w)
+        };
+        let mut h: c64 = (modes.above..body.len())
+            .map(|m| term(body.omega[m], body.zeta[m], body.drive[m], body.receiver[m]))
+            .sum();
+        for m in &modes.modes {
+            h += term(m.omega, m.zeta(), m.at(&body.drive), m.at(&body.receiver));
+        }
+        h
+    };
+    let exact = |f: f64| {
+        let load = body.load_from(&cache, f, &[]).unwrap();
+        body.at_receiver(&body.velocities(f, Some(&load))).norm()
+    };
+
+    // The static compliance, bridge to receiver: the structure's to rounding (the fit's
+    // couplings enter the mass alone).
+    let statics: f64 = modes
+        .modes
+        .iter()
+        .map(|m| m.at(&body.drive) * m.at(&body.receiver) / m.omega.powi(2))
+        .sum();
+    let structure: f64 = (0..modes.above)
+        .map(|m| body.drive[m] * body.receiver[m] / body.omega[m].powi(2))
+        .sum();
+    println!(
+        "static compliance against the structure's: {:.9}",
+        statics / structure
+    );
+    assert!(
+        (statics / structure - 1.0).abs() < 1e-9,
+        "{statics} vs {structure}"
+    );
+
+    // The tube's first resonance pairs with the skin: its air-led partner is a mode of its
+    // own, below the tube's resonance (measured 532 Hz, air share 0.75).
+    let tube = poles[0].omega;
+    let partner = modes
+        .modes
+        .iter()
+        .filter(|m| m.omega < tube && m.omega > 0.8 * tube)
+        .max_by(|a, b| a.air_share.total_cmp(&b.air_share))
+        .unwrap();
+    println!(
+        "the tube at {:.1} Hz, its partner at {:.1} Hz with air share {:.2}",
+        tube / TAU,
+        partner.omega / TAU,
+        partner.air_share
+    );
+    assert!(partner.air_share > 0.5, "{partner:?}");
+
+    // Third-octave bands from 160 Hz to 5 kHz, five frequencies each, as the real modes'
+    // test, within 2 dB (measured 0.70 dB at most, in the 3.2 kHz band; the tube-skin
+    // pair's band 0.14 dB).
+    let mut worst: f64 = 0.0;
+    for band in 0..16 {
+        let centre = 160.0 * 2f64.powf(band as f64 / 3.0);
+        let (mut coupled, mut states) = (0.0, 0.0);
+        for i in 0..5 {
+            let f = centre * 2f64.powf((i as f64 - 2.0) / 15.0);
+            coupled += exact(f).powi(2);
+            states += modal(f).norm_sqr();
+        }
+        let db = 10.0 * (states / coupled).log10();
+        println!("band {centre:.0} Hz: {db:+.2} dB");
+        worst = worst.max(db.abs());
+    }
+    assert!(worst < 2.0, "{worst} dB");
+
+    // The strongest resonances at the receiver: the same peak in the coupled transfer and
+    // in the states, within 2% (measured 0.07% at most).
+    let mut strongest: Vec<(f64, f64)> = modes
+        .modes
+        .iter()
+        .filter(|m| (TAU * 300.0..TAU * 3000.0).contains(&m.omega))
+        .map(|m| {
+            let (d, r) = (m.at(&body.drive), m.at(&body.receiver));
+            (m.omega / TAU, (d * r).abs() / (2.0 * m.zeta() * m.omega))
+        })
+        .collect();
+    strongest.sort_by(|a, b| b.1.total_cmp(&a.1));
+    for &(f, _) in strongest.iter().take(4) {
+        let found = golden_max(&exact, 0.96 * f, 1.04 * f, 2e-4 * f);
+        let states = golden_max(&|g| modal(g).norm(), 0.96 * f, 1.04 * f, 2e-4 * f);
+        let err = states / found - 1.0;
+        println!(
+            "peak near {f:.0} Hz: coupled BEM {found:.1} Hz, states {states:.1} Hz ({:+.2}%)",
+            err * 100.0
+        );
+        assert!(err.abs() < 0.02, "{found} vs {states}");
+    }
+}

@@ -2,9 +2,24 @@
 
 use super::{MeshArg, positive_hz};
 use anyhow::Context;
-use erhu::modal::air_body::AirOptions;
+use erhu::modal::air_body::{AirModel, AirOptions};
 use erhu::modal::reduce::ReduceOptions;
 use std::path::PathBuf;
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum AirModelArg {
+    Real,
+    States,
+}
+
+impl From<AirModelArg> for AirModel {
+    fn from(m: AirModelArg) -> Self {
+        match m {
+            AirModelArg::Real => AirModel::RealModes,
+            AirModelArg::States => AirModel::States,
+        }
+    }
+}
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -20,6 +35,11 @@ pub struct Args {
     /// Leave the air out (an asset for the in-vacuo body only, built in a fraction of the time).
     #[arg(long)]
     no_air: bool,
+    /// How the body in air's modes are found: `real` (each mode with the air's load at its
+    /// own frequency) or `states` (the air's resonances as states of their own, coupled to
+    /// the modes; the static compliance kept).
+    #[arg(long, value_enum, default_value = "real")]
+    air_model: AirModelArg,
     /// A design (JSON) over the paper's erhu: its dimensions and materials.
     #[arg(long, value_name = "FILE.json")]
     design: Option<PathBuf>,
@@ -36,7 +56,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         &ReduceOptions {
             max_freq_hz: a.max_freq,
             validation_freq_hz: a.validation_freq,
-            air: (!a.no_air).then(AirOptions::default),
+            air: (!a.no_air).then(|| AirOptions {
+                model: a.air_model.into(),
+                ..AirOptions::default()
+            }),
         },
     )?;
     asset

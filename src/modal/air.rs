@@ -369,6 +369,11 @@ impl SweepCache {
         Ok(true)
     }
 
+    /// The operator [`SweepCache::prepare`] made, if any.
+    pub fn band_operator(&self) -> Option<&BandOperator> {
+        self.operator.as_ref()
+    }
+
     /// The operator [`SweepCache::prepare`] made, for a band holding `frequency`.
     fn operator(&self, air: Air, frequency: f64) -> Result<&BandOperator, AirError> {
         let k = air.wavenumber(frequency);

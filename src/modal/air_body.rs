@@ -26,6 +26,7 @@ use super::air::{
     AirError, AirGrid, AirSweep, BodyInAir, SILENT_SURFACE, SweepCache, air_modes, air_surface,
     normal_velocity_square,
 };
+use super::air_states::{air_poles, air_states};
 use super::analysis::{Modes, kinetic_shares};
 use super::asset::{AirBody, BodyModes, BodyPoint};
 use super::compact::{CompactSources, Faces, Shadows, faces};
@@ -52,7 +53,26 @@ pub struct AirOptions {
     /// Radius of the sphere about the body's centre each field is kept on (m); microphones
     /// must be farther out.
     pub radius: f64,
+    /// How the body in air's modes over the band are found.
+    pub model: AirModel,
 }
+
+/// How the body in air's modes over the band are found.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AirModel {
+    /// The real modes of the air-loaded equations, each with the air's load at its own
+    /// frequency (`modal::air`).
+    #[default]
+    RealModes,
+    /// The air as states of its own, mass-coupled to the modes (`modal::air_states`): the
+    /// load's frequency dependence across the air's resonances kept, the static compliance
+    /// the structure's.
+    States,
+}
+
+/// With the air as states, the sweep and the operator reach past the band's top by this
+/// factor, so that the top third-octave band (to 2^{1/6} above the top) lies inside the fit.
+pub const STATES_REACH: f64 = 1.15;
 
 impl Default for AirOptions {
     fn default() -> Self {
@@ -62,6 +82,7 @@ impl Default for AirOptions {
             air: Air::default(),
             grid: AirGrid::Structural,
             radius: 0.25,
+            model: AirModel::RealModes,
         }
     }
 }
@@ -123,20 +144,37 @@ pub fn air_body(
     let default_damping = DampingPreset::Default.damping_of(&model.materials);
     let in_air =
         BodyInAir::from_modes(model, system, &basis, &default_damping, opts.air, opts.grid)?;
+    let top = match opts.model {
+        AirModel::RealModes => hi,
+        AirModel::States => STATES_REACH * hi,
+    };
     run.cache
-        .prepare(&in_air.space, opts.air, hi, run.cancelled, &mut |d, t| {
+        .prepare(&in_air.space, opts.air, top, run.cancelled, &mut |d, t| {
             (run.progress)(AirStage::Operator, d, t)
         })?;
     let sweep = AirSweep::new_unless(
         &in_air,
         lo,
-        hi,
+        top,
         opts.samples,
         &mut |d, t| (run.progress)(AirStage::Sweep, d, t),
         run.cancelled,
         run.cache,
     )?;
-    let roots = air_modes(&in_air, &sweep)?;
+    let roots = match opts.model {
+        AirModel::RealModes => air_modes(&in_air, &sweep)?,
+        AirModel::States => {
+            let operator = run
+                .cache
+                .band_operator()
+                .ok_or_else(|| AirError::Sweep("no operator for the air's resonances".into()))?;
+            let poles = air_poles(operator, opts.air.wavenumber(lo), opts.air.sound_speed)?;
+            air_states(&in_air, &sweep, &poles)?.modes
+        }
+    };
+    // A mode's field is solved at its frequency, or at the operator's top for the few the
+    // air's coupling lifts above it.
+    let field_frequency_top = std::f64::consts::TAU * top;
 
     let grid = in_air.space.grid();
     let (centre, extent) = centre_and_extent(grid);
@@ -239,14 +277,20 @@ pub fn air_body(
                 let velocity = velocities[k]
                     .as_ref()
                     .expect("asked modes move the surface");
-                field_of(&in_air, velocity, omega[k], (centre, extent), opts, cache)
+                let w = omega[k].min(field_frequency_top);
+                field_of(&in_air, velocity, w, (centre, extent), opts, cache)
             })
             .collect::<Result<Vec<_>, _>>()?;
         for (&k, fit) in chunk.iter().zip(fits) {
             let w = omega[k];
-            // Unit modal mass: ζ = R/(2ω); the added mass m_a = Im Z/ω.
+            // Unit modal mass: ζ = R/(2ω); the added mass m_a = Im Z/ω. With the air as
+            // states, a band mode's loss is the air coordinates' and the resistance the fit
+            // leaves, not the BEM's at its frequency, which holds the resonances again.
             let resistance = fit.impedance.re.max(0.0);
-            radiation_damping[k] = resistance / (2.0 * w);
+            radiation_damping[k] = match (opts.model, &sources[k]) {
+                (AirModel::States, Source::Band(p)) => roots.modes[*p].zeta_radiation,
+                _ => resistance / (2.0 * w),
+            };
             air_share[k] = match sources[k] {
                 Source::Band(p) => roots.modes[p].air_share,
                 _ => {
@@ -254,7 +298,7 @@ pub fn air_body(
                     added / (1.0 + added)
                 }
             };
-            if w >= std::f64::consts::TAU * hi / 2f64.powf(1.0 / 3.0) {
+            if w >= std::f64::consts::TAU * hi / 2f64.powf(1.0 / 3.0) && w <= field_frequency_top {
                 top_resistance += resistance;
                 top_square += square[k];
             }

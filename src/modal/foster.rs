@@ -18,8 +18,11 @@
 //! `(I + E + C Cᵀ) q̈ + C η̈ + Ω² q = f`, `Cᵀ q̈ + η̈ + G η̇ + W² η = 0`,
 //!
 //! whose stiffness is the structure's and the air's own: the static compliance is exactly the
-//! structure's, whatever the fit. The fit is linear once the poles are known: `Im Z / ω` at the
-//! sweep's frequencies by least squares, one small design matrix for every element.
+//! structure's, whatever the fit. Beside the resonances the surface radiates as a smooth
+//! resistance, `R(ω) = R₂ ω² + R₄ ω⁴` (a compact source's monopole and dipole orders), a
+//! viscous damping at each mode's frequency. The fit is linear once the poles are known:
+//! `Z / ω` at the sweep's frequencies, its imaginary and real parts together, by least squares
+//! with every coefficient matrix positive semi-definite (one small design for every element).
 
 use super::dense::symmetric_eigen;
 use faer::{Mat, c64};
@@ -44,7 +47,9 @@ pub struct FosterLoad {
     /// `E`: the added mass above every resonance, positive semi-definite.
     pub added_mass: Mat<f64>,
     pub coordinates: Vec<AirCoordinate>,
-    /// The fit's root-mean-square error in `Im Z / ω`, relative to the data's.
+    /// `R₂` and `R₄` of the smooth resistance `R₂ ω² + R₄ ω⁴`, positive semi-definite.
+    pub resistance: [Mat<f64>; 2],
+    /// The fit's root-mean-square error in `Z / ω`, relative to the data's.
     pub misfit: f64,
     /// The part of the couplings' trace dropped to keep them passive (the negative and the
     /// minor eigenvalues), relative to the whole.
@@ -110,61 +115,86 @@ impl FosterLoad {
             .collect();
         let (poles, members) = merged(poles);
         let poles = &poles[..];
-        // Design: the constant (E), then each pole's added-mass response.
-        let columns = 1 + poles.len();
-        let design = Mat::<f64>::from_fn(count, columns, |i, c| match c {
-            0 => 1.0,
-            _ => mass_response(poles[c - 1], omega[i]).re,
+        // Design, a row for `Im Z/ω` and one for `Re Z/ω` at each frequency: the constant
+        // (E), each pole's added-mass response (`jω m_k(ω)` is `−ω Im m_k + jω Re m_k`),
+        // then the smooth resistance's two orders.
+        let columns = 1 + poles.len() + 2;
+        let design = Mat::<f64>::from_fn(2 * count, columns, |row, c| {
+            let (i, real) = (row / 2, row % 2 == 1);
+            let w = omega[i];
+            match (c, real) {
+                (0, false) => 1.0,
+                (0, true) => 0.0,
+                (c, false) if c <= poles.len() => mass_response(poles[c - 1], w).re,
+                (c, true) if c <= poles.len() => -mass_response(poles[c - 1], w).im,
+                (_, false) => 0.0,
+                (c, true) if c == poles.len() + 1 => w,
+                (_, true) => w * w * w,
+            }
         });
         let solve = pseudo_inverse(&design)?;
-        // Every element's coefficients at once, and the misfit.
-        let mut coefficients: Vec<Mat<f64>> = (0..columns).map(|_| Mat::zeros(n, n)).collect();
-        let (mut misfit, mut scale) = (0.0, 0.0);
-        let mut data = vec![0.0; count];
-        for a in 0..n {
-            for b in 0..=a {
-                for (i, z) in impedance.iter().enumerate() {
-                    data[i] = z[(a, b)].im / omega[i];
-                }
-                for (c, m) in coefficients.iter_mut().enumerate() {
-                    let v: f64 = (0..count).map(|i| solve[(c, i)] * data[i]).sum();
-                    m[(a, b)] = v;
-                    m[(b, a)] = v;
-                }
-                let weight = if a == b { 1.0 } else { 2.0 };
+        // The data, `Z / ω` at each frequency (imaginary then real), and every element's
+        // unconstrained coefficients at once: the start of the passive fit.
+        let data: Vec<Mat<f64>> = impedance
+            .iter()
+            .zip(&omega)
+            .flat_map(|(z, w)| {
+                let part = |real: bool| {
+                    Mat::from_fn(n, n, |a, b| {
+                        let (x, y) = (z[(a, b)], z[(b, a)]);
+                        0.5 * if real { x.re + y.re } else { x.im + y.im } / w
+                    })
+                };
+                [part(false), part(true)]
+            })
+            .collect();
+        let unconstrained: Vec<Mat<f64>> = (0..columns)
+            .map(|c| {
+                let mut m = Mat::<f64>::zeros(n, n);
                 for (i, d) in data.iter().enumerate() {
-                    let fitted: f64 = (0..columns)
-                        .map(|c| design[(i, c)] * coefficients[c][(a, b)])
-                        .sum();
-                    misfit += weight * (fitted - d).powi(2);
-                    scale += weight * d * d;
+                    m += faer::Scale(solve[(c, i)]) * d;
                 }
-            }
-        }
-        let mut pieces = coefficients.into_iter();
-        let added_mass = positive_part(&pieces.next().expect("the constant's column"), n)?;
+                m
+            })
+            .collect();
+        let coefficients = passive_fit(&design, &data, unconstrained)?;
+        let mut pieces = coefficients.iter();
+        let added_mass = pieces.next().expect("the constant's column").clone();
         let (mut kept_trace, mut whole_trace) = (0.0, 0.0);
         let mut coordinates = Vec::new();
-        for ((&pole, &count), b) in poles.iter().zip(&members).zip(pieces) {
+        let mut realised = vec![added_mass.clone()];
+        let resistance = [
+            coefficients[columns - 2].clone(),
+            coefficients[columns - 1].clone(),
+        ];
+        for ((&pole, &count), b) in poles.iter().zip(&members).zip(pieces.take(poles.len())) {
             let (values, vectors) = symmetric_eigen(b.as_ref())
                 .map_err(|e| FosterError::Decomposition(e.to_string()))?;
-            whole_trace += values.iter().map(|v| v.abs()).sum::<f64>();
+            whole_trace += values.iter().map(|v| v.max(0.0)).sum::<f64>();
             let largest = values.iter().copied().fold(0.0, f64::max);
-            // Descending: the leading positive parts.
+            let mut kept = Mat::<f64>::zeros(n, n);
+            // Descending: the leading parts.
             for j in (0..n).rev().take(RANK + count - 1) {
                 if values[j] > MINOR * largest && values[j] > 0.0 {
                     kept_trace += values[j];
                     let s = values[j].sqrt();
-                    coordinates.push(AirCoordinate {
-                        pole,
-                        coupling: (0..n).map(|r| s * vectors[(r, j)]).collect(),
-                    });
+                    let coupling: Vec<f64> = (0..n).map(|r| s * vectors[(r, j)]).collect();
+                    for a in 0..n {
+                        for b in 0..n {
+                            kept[(a, b)] += coupling[a] * coupling[b];
+                        }
+                    }
+                    coordinates.push(AirCoordinate { pole, coupling });
                 }
             }
+            realised.push(kept);
         }
+        realised.extend(resistance.iter().cloned());
+        let (misfit, scale) = residual(&design, &data, &realised);
         Ok(Self {
             added_mass,
             coordinates,
+            resistance,
             misfit: if scale > 0.0 {
                 (misfit / scale).sqrt()
             } else {
@@ -183,7 +213,10 @@ impl FosterLoad {
         let w = std::f64::consts::TAU * f;
         let n = self.added_mass.nrows();
         let jw = c64::new(0.0, w);
-        let mut z = Mat::<c64>::from_fn(n, n, |a, b| jw * self.added_mass[(a, b)]);
+        let r = self.resistance_at(w);
+        let mut z = Mat::<c64>::from_fn(n, n, |a, b| {
+            jw * self.added_mass[(a, b)] + c64::new(r[(a, b)], 0.0)
+        });
         for c in &self.coordinates {
             let h = jw * mass_response(c.pole, w);
             for a in 0..n {
@@ -193,6 +226,12 @@ impl FosterLoad {
             }
         }
         z
+    }
+
+    /// The smooth resistance `R₂ ω² + R₄ ω⁴` at `w` (rad/s).
+    pub fn resistance_at(&self, w: f64) -> Mat<f64> {
+        let [r2, r4] = &self.resistance;
+        faer::Scale(w * w) * r2 + faer::Scale(w.powi(4)) * r4
     }
 
     /// The linear system's modes, the structure's modes of angular frequencies `omega` (the
@@ -314,6 +353,127 @@ fn merged(poles: &[AirPole]) -> (Vec<AirPole>, Vec<usize>) {
         .unzip()
 }
 
+/// Iterations of the passive fit, at most, and the relative change of its objective it
+/// stops at.
+const PASSIVE_ITERATIONS: usize = 400;
+const PASSIVE_TOLERANCE: f64 = 1e-10;
+
+/// `Σ_i ‖Σ_c G_ic X_c − D_i‖²` and `Σ_i ‖D_i‖²` (Frobenius).
+fn residual(design: &Mat<f64>, data: &[Mat<f64>], x: &[Mat<f64>]) -> (f64, f64) {
+    let (mut miss, mut scale) = (0.0, 0.0);
+    for (i, d) in data.iter().enumerate() {
+        let mut r = -d.clone();
+        for (c, m) in x.iter().enumerate() {
+            r += faer::Scale(design[(i, c)]) * m;
+        }
+        miss += r.squared_norm_l2();
+        scale += d.squared_norm_l2();
+    }
+    (miss, scale)
+}
+
+/// The least-squares fit of `data` by `Σ_c G_ic X_c` with every `X_c` positive
+/// semi-definite (a passive load: each resonance's coupling and the added mass above them
+/// take energy, never give it): accelerated projected gradient (FISTA, restarted where the
+/// objective rises) from the unconstrained solution's positive parts. Setting the negative
+/// parts of the unconstrained fit to zero instead leaves what they cancelled: 34% of the
+/// couplings' trace, and the low-frequency added mass 18% off, on the erhu's coarse body.
+fn passive_fit(
+    design: &Mat<f64>,
+    data: &[Mat<f64>],
+    start: Vec<Mat<f64>>,
+) -> Result<Vec<Mat<f64>>, FosterError> {
+    let columns = design.ncols();
+    let n = data.first().map_or(0, |d| d.nrows());
+    // Each column scaled to unit norm: the variables `X̃_c = ‖G_c‖ X_c`.
+    let norms: Vec<f64> = (0..columns)
+        .map(|c| design.col(c).norm_l2().max(1e-300))
+        .collect();
+    let g = Mat::<f64>::from_fn(design.nrows(), columns, |i, c| design[(i, c)] / norms[c]);
+    let h = g.transpose() * &g;
+    let y: Vec<Mat<f64>> = (0..columns)
+        .map(|c| {
+            let mut m = Mat::<f64>::zeros(n, n);
+            for (i, d) in data.iter().enumerate() {
+                m += faer::Scale(g[(i, c)]) * d;
+            }
+            m
+        })
+        .collect();
+    // The gradient's Lipschitz constant, H's largest eigenvalue.
+    let (values, _) =
+        symmetric_eigen(h.as_ref()).map_err(|e| FosterError::Decomposition(e.to_string()))?;
+    let lipschitz = values.iter().copied().fold(0.0, f64::max).max(1e-300);
+    let objective = |x: &[Mat<f64>]| -> f64 {
+        let mut v = 0.0;
+        for c in 0..columns {
+            for d in 0..columns {
+                v += h[(c, d)] * inner(&x[c], &x[d]);
+            }
+            v -= 2.0 * inner(&x[c], &y[c]);
+        }
+        v
+    };
+    let project = |x: Vec<Mat<f64>>| -> Result<Vec<Mat<f64>>, FosterError> {
+        x.iter().map(|m| positive_part(m, n)).collect()
+    };
+    let mut x = project(
+        start
+            .into_iter()
+            .zip(&norms)
+            .map(|(m, s)| faer::Scale(*s) * &m)
+            .collect(),
+    )?;
+    let mut z = x.clone();
+    let (mut t, mut last) = (1.0f64, objective(&x));
+    for _ in 0..PASSIVE_ITERATIONS {
+        let stepped: Vec<Mat<f64>> = (0..columns)
+            .map(|c| {
+                let mut gradient = -y[c].clone();
+                for d in 0..columns {
+                    gradient += faer::Scale(h[(c, d)]) * &z[d];
+                }
+                &z[c] - faer::Scale(1.0 / lipschitz) * &gradient
+            })
+            .collect();
+        let next = project(stepped)?;
+        let value = objective(&next);
+        if value > last {
+            // Momentum overshot: restart from the last point.
+            z = x.clone();
+            t = 1.0;
+            continue;
+        }
+        let t_next = 0.5 * (1.0 + (1.0 + 4.0 * t * t).sqrt());
+        let beta = (t - 1.0) / t_next;
+        z = (0..columns)
+            .map(|c| &next[c] + faer::Scale(beta) * (&next[c] - &x[c]))
+            .collect();
+        let change = (last - value).abs() / last.abs().max(1e-300);
+        x = next;
+        last = value;
+        t = t_next;
+        if change < PASSIVE_TOLERANCE {
+            break;
+        }
+    }
+    Ok(x.into_iter()
+        .zip(&norms)
+        .map(|(m, s)| faer::Scale(1.0 / s) * &m)
+        .collect())
+}
+
+/// `Σ_ab A_ab B_ab`.
+fn inner(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
+    let mut sum = 0.0;
+    for c in 0..a.ncols() {
+        for r in 0..a.nrows() {
+            sum += a[(r, c)] * b[(r, c)];
+        }
+    }
+    sum
+}
+
 /// `m`'s positive semi-definite part (its negative eigenvalues set to zero).
 fn positive_part(m: &Mat<f64>, n: usize) -> Result<Mat<f64>, FosterError> {
     let (values, vectors) =
@@ -376,10 +536,10 @@ mod tests {
     /// A known load: two resonances (one coupled at rank two), a high-frequency mass.
     fn known() -> FosterLoad {
         let n = 4;
-        let added_mass = Mat::from_fn(n, n, |a, b| {
-            let v = [0.02, 0.01, 0.0, 0.005];
-            v[a] * v[b] + if a == b { 0.001 } else { 0.0 }
-        });
+        let v = |a: usize| [0.02, 0.01, 0.0, 0.005][a];
+        let added_mass = Mat::from_fn(n, n, |a, b| v(a) * v(b) + if a == b { 0.001 } else { 0.0 });
+        // A radiating surface: the smooth resistance of a monopole and a dipole.
+        let u = |a: usize| [0.0, 0.01, 0.02, 0.0][a];
         let pole = |f: f64, q: f64| AirPole {
             omega: std::f64::consts::TAU * f,
             width: std::f64::consts::TAU * f / q,
@@ -399,6 +559,10 @@ mod tests {
                     pole: pole(1700.0, 12.0),
                     coupling: vec![0.1, 0.0, -0.02, 0.04],
                 },
+            ],
+            resistance: [
+                Mat::from_fn(n, n, |a, b| 1e-4 * v(a) * v(b)),
+                Mat::from_fn(n, n, |a, b| 1e-12 * u(a) * u(b)),
             ],
             misfit: 0.0,
             dropped: 0.0,
@@ -420,8 +584,7 @@ mod tests {
         assert!(fit.misfit < 1e-10, "misfit {}", fit.misfit);
         assert!(fit.dropped < 1e-10, "dropped {}", fit.dropped);
         assert_eq!(fit.coordinates.len(), 3);
-        // The whole complex load (resistance included, which the fit never saw) between and
-        // on the samples, at the resonances too.
+        // The whole complex load between and on the samples, at the resonances too.
         for f in [100.0, 333.0, 560.0, 1000.0, 1700.0, 4321.0] {
             let (a, b) = (fit.impedance(f), truth.impedance(f));
             let err = (&a - &b).norm_l2() / b.norm_l2();
@@ -492,6 +655,7 @@ mod tests {
                     coupling: c.coupling.clone(),
                 })
                 .collect(),
+            resistance: [Mat::zeros(4, 4), Mat::zeros(4, 4)],
             ..load.clone()
         };
         let modes = lossless.modes(&omega).unwrap();

@@ -3,6 +3,7 @@
 
 pub mod air;
 pub mod air_body;
+pub mod air_states;
 pub mod analysis;
 pub mod asset;
 pub mod compact;

@@ -1,0 +1,190 @@
+//! The body in air with the air as states of its own: the air's resonances found on the
+//! sweep's operator, the load fitted with them (`modal::foster`), and the linear system's
+//! modes as the body in air's modes over the band, in the form the real modes in air take
+//! (`modal::air::AirModes`), so the asset is built from either the same way.
+//!
+//! Every sounding mode up to the sweep's top is coupled, from the lowest: the load's fit
+//! reaches down to rest, where it is pure mass, and the static compliance is the
+//! structure's. Above the top the modes stay in vacuo, as they do beside the real modes.
+
+use super::air::{AirError, AirMode, AirModes, AirSweep, BodyInAir};
+use super::foster::{AirPole, CoupledMode, FosterLoad};
+use crate::acoustics::BandOperator;
+use crate::acoustics::resonance::{Contour, resonances_in_band};
+use faer::{Mat, c64};
+use std::f64::consts::TAU;
+
+/// The circles of the resonance search: radius a twentieth of the operator's top wavenumber
+/// (5.3 rad/m at 5.75 kHz), centres 1.6 radii apart and 0.4 radii above the axis, so that
+/// neighbours overlap over `−0.2 r ≤ Im k ≤ r`: every resonance of `Q ≥ k / 2r` (10 at the
+/// top, less below) lies inside one.
+const CIRCLES_PER_TOP: f64 = 20.0;
+const CIRCLE_STEP: f64 = 1.6;
+const CIRCLE_LIFT: f64 = 0.4;
+
+/// Trapezoidal nodes and probe columns on each circle (the probes at least the resonances
+/// a circle holds, 3-4 on the erhu's coarse body, with room to spare).
+const NODES: usize = 24;
+const PROBES: usize = 12;
+
+/// The air's own resonances (the structure held still) from `k_lo` (rad/m) up to what the
+/// band `operator` reaches, as poles in angular frequency for sound speed `c`: each from the
+/// circle it lies deepest in.
+pub fn air_poles(operator: &BandOperator, k_lo: f64, c: f64) -> Result<Vec<AirPole>, AirError> {
+    let [_, top] = operator.band();
+    let radius = top / CIRCLES_PER_TOP;
+    let mut found: Vec<(c64, f64)> = Vec::new();
+    let mut along = k_lo.max(0.0) + radius;
+    // Circles the operator's ellipse does not hold every node of are left out (near the
+    // band's ends, where it is narrow).
+    while along - radius <= top {
+        let contour = Contour {
+            centre: c64::new(along, CIRCLE_LIFT * radius),
+            radius,
+            nodes: NODES,
+            probes: PROBES,
+        };
+        along += CIRCLE_STEP * radius;
+        let reached = (0..NODES).all(|j| {
+            let theta = TAU * (j as f64 + 0.5) / NODES as f64;
+            operator.holds_complex(contour.centre + c64::new(theta.cos(), theta.sin()) * radius)
+        });
+        if !reached {
+            continue;
+        }
+        let inside = resonances_in_band(operator, &contour)
+            .map_err(|e| AirError::Sweep(format!("the air's resonances: {e}")))?;
+        for r in inside {
+            let depth = (r.wavenumber - contour.centre).norm();
+            match found
+                .iter_mut()
+                .find(|(k, _)| (k - r.wavenumber).norm() < 1e-3 * k.norm())
+            {
+                Some(slot) if slot.1 > depth => *slot = (r.wavenumber, depth),
+                Some(_) => {}
+                None => found.push((r.wavenumber, depth)),
+            }
+        }
+    }
+    // Decaying (Im k ≥ 0 with e^{jωt}) resonances on the positive side only; the mirror
+    // images at −conj(k) are the same resonances.
+    let mut poles: Vec<AirPole> = found
+        .iter()
+        .filter(|(k, _)| k.re > 0.0 && k.im >= 0.0)
+        .map(|(k, _)| AirPole {
+            omega: c * k.norm(),
+            width: 2.0 * c * k.im,
+        })
+        .collect();
+    poles.sort_by(|a, b| a.omega.total_cmp(&b.omega));
+    Ok(poles)
+}
+
+/// The body in air from the air as states of its own.
+#[derive(Clone, Debug)]
+pub struct AirStates {
+    /// The body's modes coupled through the load, ascending (the sounding ones up to the
+    /// sweep's top), in the load's order.
+    pub coupled: Vec<usize>,
+    pub load: FosterLoad,
+    /// The coupled modes, in [`AirModes`]' form: `below` is zero, the band from the lowest
+    /// mode to the sweep's top.
+    pub modes: AirModes,
+}
+
+/// The load of `sweep` over the body's sounding modes up to its top, fitted with `poles`, and
+/// the coupled system's modes, damped by the structure, by the air coordinates' own
+/// widths and by the fit's smooth resistance.
+pub fn air_states(
+    body: &BodyInAir,
+    sweep: &AirSweep,
+    poles: &[AirPole],
+) -> Result<AirStates, AirError> {
+    let top = TAU
+        * sweep
+            .frequencies
+            .last()
+            .copied()
+            .ok_or_else(|| AirError::Sweep("an empty sweep".into()))?;
+    let above = body.omega.partition_point(|&w| w <= top);
+    let coupled: Vec<usize> = body
+        .sounding
+        .iter()
+        .copied()
+        .filter(|&m| m < above)
+        .collect();
+    let block = |z: &Mat<c64>| {
+        Mat::<c64>::from_fn(coupled.len(), coupled.len(), |a, b| {
+            z[(coupled[a], coupled[b])]
+        })
+    };
+    let samples: Vec<Mat<c64>> = sweep.impedance.iter().map(block).collect();
+    let load = FosterLoad::fit(&sweep.frequencies, &samples, poles)
+        .map_err(|e| AirError::Sweep(format!("the air's load: {e}")))?;
+    let omega: Vec<f64> = coupled.iter().map(|&m| body.omega[m]).collect();
+    let found = load
+        .modes(&omega)
+        .map_err(|e| AirError::Sweep(format!("the air states' modes: {e}")))?;
+    let mut modes: Vec<AirMode> = found
+        .iter()
+        .map(|m| air_mode(body, &load, &coupled, m))
+        .collect();
+    // A silent mode is its own mode in air.
+    for m in (0..above).filter(|m| body.sounding.binary_search(m).is_err()) {
+        let mut coordinates = vec![0.0; body.len()];
+        coordinates[m] = 1.0;
+        modes.push(AirMode {
+            omega: body.omega[m],
+            zeta_structure: body.zeta[m],
+            zeta_radiation: 0.0,
+            air_share: 0.0,
+            coordinates,
+        });
+    }
+    modes.sort_by(|a, b| a.omega.total_cmp(&b.omega));
+    Ok(AirStates {
+        coupled,
+        load,
+        modes: AirModes {
+            below: 0,
+            modes,
+            above,
+        },
+    })
+}
+
+/// One coupled mode as a mode of the body in air: its structural part over every body mode,
+/// and its damping, `2ζω = Σ 2ζ_a ω_a x_a² + Σ g_j y_j² + xᵀ R(ω) x` (the structure's, the
+/// air coordinates' widths, and the fit's smooth radiation resistance at the mode's
+/// frequency).
+fn air_mode(body: &BodyInAir, load: &FosterLoad, coupled: &[usize], mode: &CoupledMode) -> AirMode {
+    let w = mode.omega;
+    let x = &mode.structure;
+    let structure: f64 = x
+        .iter()
+        .zip(coupled)
+        .map(|(x, &m)| 2.0 * body.zeta[m] * body.omega[m] * x * x)
+        .sum();
+    let widths: f64 = mode
+        .air
+        .iter()
+        .zip(&load.coordinates)
+        .map(|(y, c)| c.pole.width * y * y)
+        .sum();
+    let r = load.resistance_at(w);
+    let n = coupled.len();
+    let smooth: f64 = (0..n)
+        .map(|a| x[a] * (0..n).map(|b| r[(a, b)] * x[b]).sum::<f64>())
+        .sum();
+    let mut coordinates = vec![0.0; body.len()];
+    for (&m, &v) in coupled.iter().zip(x) {
+        coordinates[m] = v;
+    }
+    AirMode {
+        omega: w,
+        zeta_structure: structure / (2.0 * w),
+        zeta_radiation: (widths + smooth) / (2.0 * w),
+        air_share: mode.air_share(),
+        coordinates,
+    }
+}
