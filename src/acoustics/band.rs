@@ -298,6 +298,21 @@ impl BandOperator {
     /// air's resonances, which lie just above the real axis. An error outside
     /// [`BandOperator::holds_complex`].
     pub fn at_complex(&self, k: c64) -> Result<Mat<c64>, BandError> {
+        let columns = self.columns_at_complex(k)?;
+        let n = self.distance.nrows();
+        Ok(Mat::from_fn(n, n, |a, b| {
+            let (o, g) = self.symmetry.orbit_of(b);
+            columns[(self.symmetry.apply(g, a), o)]
+        }))
+    }
+
+    /// `W(k)`'s blocks by the surface's symmetry at a complex wavenumber, interpolated.
+    pub fn folded_complex(&self, k: c64) -> Result<Vec<Mat<c64>>, BandError> {
+        Ok(self.symmetry.fold(self.columns_at_complex(k)?.as_ref()))
+    }
+
+    /// The representatives' columns of `W(k)` at a complex wavenumber, interpolated.
+    fn columns_at_complex(&self, k: c64) -> Result<Mat<c64>, BandError> {
         if !self.holds_complex(k) {
             return Err(BandError::OutsideComplex { k, band: self.band });
         }
@@ -331,11 +346,7 @@ impl BandOperator {
                 columns[(a, b)] *= *p * (k.im * d).exp();
             }
         }
-        let n = self.distance.nrows();
-        Ok(Mat::from_fn(n, n, |a, b| {
-            let (o, g) = self.symmetry.orbit_of(b);
-            columns[(self.symmetry.apply(g, a), o)]
-        }))
+        Ok(columns)
     }
 
     /// The representatives' columns of `W(k)`, interpolated.

@@ -7,6 +7,7 @@
 use super::band::{BandError, BandOperator};
 use super::hypersingular;
 use super::space::LinearSpace;
+use super::symmetry::SymmetricLu;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, c64};
 
@@ -44,6 +45,9 @@ fn normalisation(w: &Operator<'_>, k: c64, jump: &[c64]) -> Result<c64, Resonanc
 
 /// `W` at a complex wavenumber: assembled, or interpolated from a band's operator.
 type Operator<'a> = dyn Fn(c64) -> Result<Mat<c64>, ResonanceError> + 'a;
+
+/// `W(k)⁻¹ V` at a complex wavenumber.
+type Solver<'a> = dyn Fn(c64, &Mat<c64>) -> Result<Mat<c64>, ResonanceError> + 'a;
 
 /// Why the search failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -86,7 +90,12 @@ pub fn resonances(
     contour: &Contour,
 ) -> Result<Vec<Resonance>, ResonanceError> {
     let assemble = |k: c64| Ok(hypersingular::assemble_complex(space, k));
-    resonances_of(space.dofs(), &assemble, contour)
+    let solve = |k: c64, v: &Mat<c64>| {
+        Ok(hypersingular::assemble_complex(space, k)
+            .partial_piv_lu()
+            .solve(v))
+    };
+    resonances_of(space.dofs(), &assemble, &solve, contour)
 }
 
 /// Every resonance inside the contour, `W` interpolated from `operator` (the contour within
@@ -95,15 +104,22 @@ pub fn resonances_in_band(
     operator: &BandOperator,
     contour: &Contour,
 ) -> Result<Vec<Resonance>, ResonanceError> {
-    let dofs = operator.symmetry().dofs();
+    let symmetry = operator.symmetry();
     let interpolate = |k: c64| Ok(operator.at_complex(k)?);
-    resonances_of(dofs, &interpolate, contour)
+    // The contour's solves block by block of the surface's mirrors: a quarter of the
+    // unknowns a block under two mirrors, a sixteenth of the whole LU's work.
+    let solve = |k: c64, v: &Mat<c64>| {
+        let lu = SymmetricLu::new(symmetry.clone(), &operator.folded_complex(k)?);
+        Ok(lu.solve(v.as_ref()))
+    };
+    resonances_of(symmetry.dofs(), &interpolate, &solve, contour)
 }
 
 /// Every resonance inside the contour, of the operator `w` on `n` unknowns.
 fn resonances_of(
     n: usize,
     w: &Operator<'_>,
+    solve: &Solver<'_>,
     contour: &Contour,
 ) -> Result<Vec<Resonance>, ResonanceError> {
     let Contour {
@@ -124,7 +140,7 @@ fn resonances_of(
         let theta = std::f64::consts::TAU * (j as f64 + 0.5) / nodes as f64;
         let step = c64::new(theta.cos(), theta.sin()) * radius;
         let k = centre + step;
-        let x = w(k)?.partial_piv_lu().solve(&v);
+        let x = solve(k, &v)?;
         // (1/2πi) ∮ f dk by the trapezoidal rule: Σ f(k_j) (k_j − c) / N.
         let w = step / nodes as f64;
         for c in 0..l {
