@@ -5,6 +5,7 @@
 //! The bowed outer string is stopped `semitones` above A4 (default 12, A5). A third argument
 //! `air` steps the body in air with two microphones (1 m in front, 0.5 m apart), so the two
 //! counts give the microphones' cost; `pair`, with the plugin's mid-side pair (three).
+//! `ERHU_ASSET=FILE` steps that asset instead of the embedded one.
 
 use erhu::engine::bow::BowInput;
 use erhu::engine::coupled::{Coupled, CoupledSettings};
@@ -19,7 +20,10 @@ fn main() {
     let medium_arg = args.next();
     let pair = medium_arg.as_deref() == Some("pair");
     let in_air = pair || medium_arg.as_deref() == Some("air");
-    let asset = ModalAsset::embedded();
+    let asset = match std::env::var_os("ERHU_ASSET") {
+        Some(path) => ModalAsset::load(std::path::Path::new(&path)).expect("the asset"),
+        None => ModalAsset::embedded(),
+    };
     let open = [asset.strings[0].length, asset.strings[1].length];
     let settings = CoupledSettings {
         bowed: StringId::Outer,
@@ -55,5 +59,11 @@ fn main() {
         let out = model.step(bow);
         sum += out.receiver_velocity + out.pressure[0] + out.pressure[1];
     }
-    println!("{samples} samples, {semitones} semitones up: receiver sum {sum:e}");
+    let body_modes = match (in_air, asset.air.as_ref()) {
+        (true, Some(air)) => air.body.omega.len(),
+        _ => asset.body.omega.len(),
+    };
+    println!(
+        "{samples} samples, {semitones} semitones up, {body_modes} body modes: receiver sum {sum:e}"
+    );
 }

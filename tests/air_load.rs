@@ -599,8 +599,11 @@ fn the_air_as_states_reproduces_the_coupled_transfer_and_the_static_compliance()
         body.at_receiver(&body.velocities(f, Some(&load))).norm()
     };
 
-    // The static compliance, bridge to receiver: the structure's to rounding (the fit's
-    // couplings enter the mass alone).
+    // The static compliance, bridge to receiver: the structure's but for the static part of
+    // the nearly pure air modes left out (`PURE_AIR`; measured 0.14%). Within 1%, 0.04 dB at
+    // rest, far inside the bands' 2 dB; the fit's couplings enter the mass alone, so with
+    // every mode kept it is the structure's to rounding, as `modal::foster`'s unit test
+    // asserts.
     let statics: f64 = modes
         .modes
         .iter()
@@ -610,11 +613,11 @@ fn the_air_as_states_reproduces_the_coupled_transfer_and_the_static_compliance()
         .map(|m| body.drive[m] * body.receiver[m] / body.omega[m].powi(2))
         .sum();
     println!(
-        "static compliance against the structure's: {:.9}",
+        "static compliance against the structure's: {:.6}",
         statics / structure
     );
     assert!(
-        (statics / structure - 1.0).abs() < 1e-9,
+        (statics / structure - 1.0).abs() < 1e-2,
         "{statics} vs {structure}"
     );
 

@@ -27,6 +27,15 @@ const CIRCLE_LIFT: f64 = 0.4;
 const NODES: usize = 24;
 const PROBES: usize = 12;
 
+/// A coupled mode with more than this share of its energy in the air coordinates is left
+/// out: its part in any response is its structural share `1 − a` over its damping, a
+/// twentieth of a structural mode's at the same damping or less, and its static part
+/// (`(1 − a)/ω²` at the air's frequencies, 1.7 kHz and up on the erhu) 0.14% of the
+/// structure's on the coarse body. On the paper mesh it leaves out 5 of the 16 modes the
+/// air adds (callgrind, A5 with two microphones: 13,586 instructions a sample, 13,769 with
+/// them; the body in vacuo 11,956).
+pub const PURE_AIR: f64 = 0.95;
+
 /// The air's own resonances (the structure held still) from `k_lo` (rad/m) up to what the
 /// band `operator` reaches, as poles in angular frequency for sound speed `c`: each from the
 /// circle it lies deepest in.
@@ -125,8 +134,11 @@ pub fn air_states(
     let found = load
         .modes(&omega)
         .map_err(|e| AirError::Sweep(format!("the air states' modes: {e}")))?;
+    // A coupled mode that is all but pure air moves the structure by so little that no
+    // output hears it: the engine does not run it.
     let mut modes: Vec<AirMode> = found
         .iter()
+        .filter(|m| m.air_share() < PURE_AIR)
         .map(|m| air_mode(body, &load, &coupled, m))
         .collect();
     // A silent mode is its own mode in air.
