@@ -7,11 +7,14 @@
 //! on one grid: 1% steps and seven points across each mode's resonance (the coupled peaks
 //! share the modes' to 0.02%); the modes' closed form measures the grid's error. Prints
 //! the energy per third-octave band, the modes that radiate the most, and the totals.
-//! `cargo run --release --example struck_energy` (about two minutes: a BEM solve at each
-//! of ~1100 frequencies).
+//! `cargo run --release --example struck_energy [-- states]` (about two minutes: a BEM
+//! solve at each of ~1100 frequencies; `states`: the body in air with the air as states of
+//! its own, as `erhu reduce --air-model states` builds it).
 
 use erhu::acoustics::Air;
-use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, air_modes};
+use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
+use erhu::modal::air_body::STATES_REACH;
+use erhu::modal::air_states::{air_poles, air_states};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize};
 use faer::c64;
@@ -49,8 +52,20 @@ fn main() {
         AirGrid::Structural,
     )
     .expect("the coarse body in air");
-    let sweep = AirSweep::new(body, 120.0, 5600.0, 200, &mut |_, _| {}).unwrap();
-    let air = air_modes(body, &sweep).unwrap();
+    let air = if std::env::args().any(|a| a == "states") {
+        let top = STATES_REACH * 5000.0;
+        let mut cache = SweepCache::default();
+        let sweep =
+            AirSweep::new_unless(body, 80.0, top, 40, &mut |_, _| {}, &|| false, &mut cache)
+                .unwrap();
+        let operator = cache.band_operator().expect("the sweep's operator");
+        let c = body.air.sound_speed;
+        let poles = air_poles(operator, body.air.wavenumber(80.0), c).unwrap();
+        air_states(body, &sweep, &poles).unwrap().modes
+    } else {
+        let sweep = AirSweep::new(body, 120.0, 5600.0, 200, &mut |_, _| {}).unwrap();
+        air_modes(body, &sweep).unwrap()
+    };
     let (lo, hi) = (150.0, 5000.0);
     let mut grid: Vec<f64> = (0..)
         .map(|i| lo * 1.01f64.powi(i))
