@@ -215,6 +215,33 @@ fn the_slow_subcommands_refuse_hostile_frequencies_before_working() {
     }
 }
 
+#[test]
+fn the_air_model_flag_names_its_choices_and_needs_the_air() {
+    // An unknown model, and `modes --air-model` without `--air`: refused by the command line
+    // (exit 2) before any work, naming the problem.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.asset");
+    let cases: [(&[&str], &str); 3] = [
+        (&["reduce", "--air-model", "lumped", "--out"], "states"),
+        (&["modes", "--air", "--air-model", "lumped"], "states"),
+        (&["modes", "--air-model", "states"], "--air"),
+    ];
+    for (args, named) in cases {
+        let mut args: Vec<std::ffi::OsString> = args.iter().map(Into::into).collect();
+        if args.last().is_some_and(|a| a == "--out") {
+            args.push(out.clone().into_os_string());
+        }
+        let o = run(&args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("error") && stderr.contains(named),
+            "{args:?}: {stderr}"
+        );
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 

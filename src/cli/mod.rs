@@ -57,6 +57,24 @@ impl From<MeshArg> for erhu::model::MeshSize {
     }
 }
 
+/// How the body in air's modes are found, flag.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum AirModelArg {
+    /// Each mode with the air's load at its own frequency.
+    Real,
+    /// The air's resonances as states of their own, coupled to the modes.
+    States,
+}
+
+impl From<AirModelArg> for erhu::modal::air_body::AirModel {
+    fn from(m: AirModelArg) -> Self {
+        match m {
+            AirModelArg::Real => Self::RealModes,
+            AirModelArg::States => Self::States,
+        }
+    }
+}
+
 /// The instrument a command works on: the design in `path` over the paper's erhu, or the
 /// paper's erhu itself, meshed at `mesh`.
 pub fn design_model(

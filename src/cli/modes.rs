@@ -2,11 +2,14 @@
 
 use super::{CouplingArg, DampingArg, MeshArg, positive_hz};
 use erhu::acoustics::Air;
-use erhu::modal::air::{AirSweep, BodyInAir, air_modes};
+use erhu::modal::air::{AirSweep, BodyInAir, SweepCache, air_modes};
+use erhu::modal::air_body::AirModel;
+use erhu::modal::air_states::{air_poles, air_states};
 use erhu::modal::lanczos::EigenOptions;
 use erhu::modal::preset::DampingPreset;
 use erhu::modal::report::{ModeReport, solve_full_with, tabulate, tabulate_in_air};
 use erhu::model::ErhuModel;
+use std::f64::consts::TAU;
 use std::io::Write;
 
 #[derive(clap::Args)]
@@ -37,6 +40,11 @@ pub struct Args {
     /// instead of on the structure's shells.
     #[arg(long, requires = "air", value_parser = super::radiate::air_size)]
     air_size: Option<f64>,
+    /// With `--air`: how the modes in air are found, `real` (each with the air's load at its
+    /// own frequency) or `states` (the air's resonances as states of their own, coupled to the
+    /// modes; the air-led modes appear with `air` dominant).
+    #[arg(long, requires = "air", value_enum, default_value = "real")]
+    air_model: super::AirModelArg,
     /// Print solver statistics (DOFs, modes, wall time, residuals) to stderr.
     #[arg(long)]
     stats: bool,
@@ -83,7 +91,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let damping: DampingPreset = a.damping.into();
     let report: Vec<ModeReport> = if a.air {
-        in_air(&model, &system, &modes, damping, a.max_freq, a.air_size)?
+        in_air(
+            &model,
+            &system,
+            &modes,
+            damping,
+            a.max_freq,
+            a.air_size,
+            a.air_model.into(),
+        )?
     } else {
         tabulate(&modes, &damping.damping_of(&model.materials))
     };
@@ -130,6 +146,7 @@ fn in_air(
     damping: DampingPreset,
     max_freq: f64,
     air_size: Option<f64>,
+    model_of_air: AirModel,
 ) -> anyhow::Result<Vec<ModeReport>> {
     let grid = super::radiate::air_grid(air_size);
     let d = damping.damping_of(&model.materials);
@@ -140,10 +157,38 @@ fn in_air(
     let count = ((hi / lo).ln() / 1.02f64.ln()).ceil() as usize + 1;
     let bar = super::progress_bar(count as u64, "frequencies");
     bar.set_message("air (BEM)");
-    let sweep = AirSweep::new(&body, lo, hi, count, &mut |done, _| {
-        bar.set_position(done as u64)
-    })?;
+    let mut cache = SweepCache::default();
+    let sweep = AirSweep::new_unless(
+        &body,
+        lo,
+        hi,
+        count,
+        &mut |done, _| bar.set_position(done as u64),
+        &|| false,
+        &mut cache,
+    )?;
     bar.finish_and_clear();
-    let found = air_modes(&body, &sweep)?;
+    let found = match model_of_air {
+        AirModel::RealModes => air_modes(&body, &sweep)?,
+        AirModel::States => {
+            let operator = cache
+                .band_operator()
+                .ok_or_else(|| anyhow::anyhow!("the sweep kept no operator"))?;
+            let air = Air::default();
+            let poles = air_poles(operator, air.wavenumber(lo), air.sound_speed)?;
+            let states = air_states(&body, &sweep, &poles)?;
+            let listed: Vec<String> = poles
+                .iter()
+                .map(|p| format!("{:.0} Hz (Q {:.0})", p.omega / TAU, p.omega / p.width))
+                .collect();
+            eprintln!(
+                "the air's resonances: {}; {} air coordinates on {} modes",
+                listed.join(", "),
+                states.load.coordinates.len(),
+                states.coupled.len()
+            );
+            states.modes
+        }
+    };
     Ok(tabulate_in_air(system, modes, &d, &found, max_freq))
 }

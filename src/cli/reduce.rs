@@ -1,25 +1,10 @@
 //! `erhu reduce`: writes the modal asset the engine runs on.
 
-use super::{MeshArg, positive_hz};
+use super::{AirModelArg, MeshArg, positive_hz};
 use anyhow::Context;
-use erhu::modal::air_body::{AirModel, AirOptions};
+use erhu::modal::air_body::AirOptions;
 use erhu::modal::reduce::ReduceOptions;
 use std::path::PathBuf;
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum AirModelArg {
-    Real,
-    States,
-}
-
-impl From<AirModelArg> for AirModel {
-    fn from(m: AirModelArg) -> Self {
-        match m {
-            AirModelArg::Real => AirModel::RealModes,
-            AirModelArg::States => AirModel::States,
-        }
-    }
-}
 
 #[derive(clap::Args)]
 pub struct Args {

@@ -22,6 +22,9 @@ const CIRCLES_PER_TOP: f64 = 20.0;
 const CIRCLE_STEP: f64 = 1.6;
 const CIRCLE_LIFT: f64 = 0.4;
 
+/// `‖W μ‖ / ‖W‖ ‖μ‖` under which a contour's eigenvalue is a resonance.
+const SINGULAR: f64 = 1e-8;
+
 /// Trapezoidal nodes and probe columns on each circle (the probes at least the resonances
 /// a circle holds, 3-4 on the erhu's coarse body, with room to spare).
 const NODES: usize = 24;
@@ -63,7 +66,9 @@ pub fn air_poles(operator: &BandOperator, k_lo: f64, c: f64) -> Result<Vec<AirPo
         }
         let inside = resonances_in_band(operator, &contour)
             .map_err(|e| AirError::Sweep(format!("the air's resonances: {e}")))?;
-        for r in inside {
+        // A circle holding no resonance still gives the moments' noise as eigenvalues: they
+        // leave `W` far from singular (residuals about 2e-2, the resonances' 1e-16).
+        for r in inside.into_iter().filter(|r| r.residual < SINGULAR) {
             let depth = (r.wavenumber - contour.centre).norm();
             match found
                 .iter_mut()
