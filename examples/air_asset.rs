@@ -1,7 +1,9 @@
 //! Builds the coarse or paper asset with the air and prints what it holds: per mode the
 //! frequency in vacuo and in air, the damping, the air's share and the field's misfit.
-//! `cargo run --release --example air_asset -- coarse|paper`
+//! `cargo run --release --example air_asset -- coarse|paper|FILE.asset` (a file: what an
+//! asset already built holds).
 
+use erhu::modal::asset::ModalAsset;
 use erhu::modal::reduce::{ReduceOptions, reduce};
 use erhu::model::{ErhuModel, MeshSize};
 use std::time::Instant;
@@ -11,15 +13,22 @@ fn main() {
         Some("paper") => MeshSize::Paper,
         _ => MeshSize::Coarse,
     };
-    let model = ErhuModel::paper(size);
-    let t0 = Instant::now();
-    let asset = reduce(&model, &ReduceOptions::default(), &mut |s, d, t| {
-        if d % 10 == 0 {
-            eprintln!("{s:?} {d}/{t:?} {:.1} s", t0.elapsed().as_secs_f64());
+    let file = std::env::args().nth(1).filter(|a| a.ends_with(".asset"));
+    let asset = match file {
+        Some(path) => ModalAsset::load(std::path::Path::new(&path)).expect("the asset"),
+        None => {
+            let model = ErhuModel::paper(size);
+            let t0 = Instant::now();
+            let asset = reduce(&model, &ReduceOptions::default(), &mut |s, d, t| {
+                if d % 10 == 0 {
+                    eprintln!("{s:?} {d}/{t:?} {:.1} s", t0.elapsed().as_secs_f64());
+                }
+            })
+            .expect("reduction");
+            eprintln!("reduced in {:.1} s", t0.elapsed().as_secs_f64());
+            asset
         }
-    })
-    .expect("reduction");
-    eprintln!("reduced in {:.1} s", t0.elapsed().as_secs_f64());
+    };
     let air = asset.air.as_ref().expect("air");
     let tau = std::f64::consts::TAU;
     println!("centre {:?} radius {}", air.centre, air.radius);
