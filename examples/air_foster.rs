@@ -76,9 +76,10 @@ fn main() {
     }
     let vacuo = |i: usize| (body.omega[i], body.zeta[i], body.drive[i], body.receiver[i]);
     let as_mode = |m: &AirMode| (m.omega, m.zeta(), m.at(&body.drive), m.at(&body.receiver));
-    let coupled = &states.modes.modes;
+    let engine = states.for_the_engine();
+    let coupled = &engine.modes;
     let mut foster: Vec<Mode> = coupled.iter().map(as_mode).collect();
-    foster.extend((states.modes.above..n).map(vacuo));
+    foster.extend((engine.above..n).map(vacuo));
     let in_band = coupled
         .iter()
         .filter(|m| m.omega >= TAU * lo && m.omega <= TAU * hi)

@@ -61,7 +61,7 @@ fn main() {
         let operator = cache.band_operator().expect("the sweep's operator");
         let c = body.air.sound_speed;
         let poles = air_poles(operator, body.air.wavenumber(80.0), c).unwrap();
-        air_states(body, &sweep, &poles).unwrap().modes
+        air_states(body, &sweep, &poles).unwrap().for_the_engine()
     } else {
         let sweep = AirSweep::new(body, 120.0, 5600.0, 200, &mut |_, _| {}).unwrap();
         air_modes(body, &sweep).unwrap()

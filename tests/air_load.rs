@@ -570,7 +570,9 @@ fn the_air_as_states_reproduces_the_coupled_transfer_and_the_static_compliance()
     let operator = cache.band_operator().unwrap();
     let poles = air_poles(operator, air.wavenumber(80.0), air.sound_speed).unwrap();
     let states = air_states(body, &sweep, &poles).unwrap();
-    let modes = &states.modes;
+    // The modes the asset keeps for the engine.
+    let engine = states.for_the_engine();
+    let modes = &engine;
     println!(
         "{} resonances, {} air coordinates on {} modes: {} modes to {:.0} Hz",
         poles.len(),

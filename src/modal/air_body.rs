@@ -169,7 +169,7 @@ pub fn air_body(
                 .band_operator()
                 .ok_or_else(|| AirError::Sweep("no operator for the air's resonances".into()))?;
             let poles = air_poles(operator, opts.air.wavenumber(lo), opts.air.sound_speed)?;
-            air_states(&in_air, &sweep, &poles)?.modes
+            air_states(&in_air, &sweep, &poles)?.for_the_engine()
         }
     };
     // A mode's field is solved at its frequency, or at the operator's top for the few the

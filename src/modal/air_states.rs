@@ -30,8 +30,9 @@ const SINGULAR: f64 = 1e-8;
 const NODES: usize = 24;
 const PROBES: usize = 12;
 
-/// A coupled mode with more than this share of its energy in the air coordinates is left
-/// out: its part in any response is its structural share `1 − a` over its damping, a
+/// A coupled mode with more than this share of its energy in the air coordinates moves the
+/// structure by so little that no output hears it, and the engine need not run it
+/// ([`AirStates::for_the_engine`]): its part in any response is its structural share `1 − a` over its damping, a
 /// twentieth of a structural mode's at the same damping or less, and its static part
 /// (`(1 − a)/ω²` at the air's frequencies, 1.7 kHz and up on the erhu) 0.14% of the
 /// structure's on the coarse body. On the paper mesh it leaves out 5 of the 16 modes the
@@ -106,6 +107,15 @@ pub struct AirStates {
     pub modes: AirModes,
 }
 
+impl AirStates {
+    /// The modes the engine runs: those with an air share under [`PURE_AIR`].
+    pub fn for_the_engine(&self) -> AirModes {
+        let mut modes = self.modes.clone();
+        modes.modes.retain(|m| m.air_share < PURE_AIR);
+        modes
+    }
+}
+
 /// The load of `sweep` over the body's sounding modes up to its top, fitted with `poles`, and
 /// the coupled system's modes, damped by the structure, by the air coordinates' own
 /// widths and by the fit's smooth resistance.
@@ -139,11 +149,8 @@ pub fn air_states(
     let found = load
         .modes(&omega)
         .map_err(|e| AirError::Sweep(format!("the air states' modes: {e}")))?;
-    // A coupled mode that is all but pure air moves the structure by so little that no
-    // output hears it: the engine does not run it.
     let mut modes: Vec<AirMode> = found
         .iter()
-        .filter(|m| m.air_share() < PURE_AIR)
         .map(|m| air_mode(body, &load, &coupled, m))
         .collect();
     // A silent mode is its own mode in air.
