@@ -6,7 +6,7 @@ mod common;
 
 use common::golden_max;
 use erhu::acoustics::Air;
-use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, air_modes};
+use erhu::modal::air::{AirGrid, AirModes, AirSweep, BodyInAir, air_modes};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize, Part};
 use faer::c64;
@@ -231,8 +231,8 @@ fn the_tube_s_air_pairs_with_the_skin_as_a_quarter_wave_resonator_would() {
 
 /// `Σ (d·x)(r·x) jω / (ω_m² − ω² + 2jζω_m ω)` over the air-loaded modes and the in-vacuo
 /// modes outside the band: the receiver velocity per newton at the bridge, as the engine
-/// would run it.
-fn modal_receiver(body: &BodyInAir, air: &erhu::modal::air::AirModes, f: f64) -> c64 {
+/// runs it.
+fn modal_sum(body: &BodyInAir, air: &AirModes, f: f64) -> c64 {
     let w = TAU * f;
     let jw = c64::new(0.0, w);
     let term = |omega: f64, zeta: f64, d: f64, r: f64| {
@@ -242,17 +242,75 @@ fn modal_receiver(body: &BodyInAir, air: &erhu::modal::air::AirModes, f: f64) ->
     for m in (0..air.below).chain(air.above..body.len()) {
         h += term(body.omega[m], body.zeta[m], body.drive[m], body.receiver[m]);
     }
-    // The air does not act statically: what the band's modes in air hold of the static
-    // compliance, against the same modes in vacuo, is put back as a residual.
+    for m in &air.modes {
+        h += term(m.omega, m.zeta(), m.at(&body.drive), m.at(&body.receiver));
+    }
+    h
+}
+
+/// [`modal_sum`] with what the band's modes in air hold of the static compliance, against
+/// the same modes in vacuo, put back as a residual (the air does not act statically).
+fn modal_receiver(body: &BodyInAir, air: &AirModes, f: f64) -> c64 {
     let mut residual: f64 = (air.below..air.above)
         .map(|m| body.drive[m] * body.receiver[m] / (body.omega[m] * body.omega[m]))
         .sum();
     for m in &air.modes {
-        let (d, r) = (m.at(&body.drive), m.at(&body.receiver));
-        h += term(m.omega, m.zeta(), d, r);
-        residual -= d * r / (m.omega * m.omega);
+        residual -= m.at(&body.drive) * m.at(&body.receiver) / (m.omega * m.omega);
     }
-    h + jw * residual
+    modal_sum(body, air, f) + c64::new(0.0, TAU * f) * residual
+}
+
+/// The modal transfer `modal` against the exact one per third-octave band from 160 Hz to
+/// 5 kHz, five frequencies a band, each band printed: the worst band's |dB|.
+fn worst_band(exact: &dyn Fn(f64) -> f64, modal: &dyn Fn(f64) -> f64) -> f64 {
+    let mut worst: f64 = 0.0;
+    for band in 0..16 {
+        let centre = 160.0 * 2f64.powf(band as f64 / 3.0);
+        let (mut e, mut m) = (0.0, 0.0);
+        for i in 0..5 {
+            let f = centre * 2f64.powf((i as f64 - 2.0) / 15.0);
+            e += exact(f).powi(2);
+            m += modal(f).powi(2);
+        }
+        let db = 10.0 * (m / e).log10();
+        println!("band {centre:.0} Hz: {db:+.2} dB");
+        worst = worst.max(db.abs());
+    }
+    worst
+}
+
+/// The four strongest resonances of `air`'s modes at the receiver from 300 Hz to 3 kHz, each
+/// peak found the same way (golden section, to 0.02% of its frequency) in the exact transfer
+/// and in the modal one: `(exact peak, modal peak)` (Hz), printed.
+fn strongest_peaks(
+    body: &BodyInAir,
+    air: &AirModes,
+    exact: &dyn Fn(f64) -> f64,
+    modal: &dyn Fn(f64) -> f64,
+) -> Vec<(f64, f64)> {
+    let mut strongest: Vec<(f64, f64)> = air
+        .modes
+        .iter()
+        .filter(|m| (TAU * 300.0..TAU * 3000.0).contains(&m.omega))
+        .map(|m| {
+            let (d, r) = (m.at(&body.drive), m.at(&body.receiver));
+            (m.omega / TAU, (d * r).abs() / (2.0 * m.zeta() * m.omega))
+        })
+        .collect();
+    strongest.sort_by(|a, b| b.1.total_cmp(&a.1));
+    strongest
+        .iter()
+        .take(4)
+        .map(|&(f, _)| {
+            let found = golden_max(exact, 0.96 * f, 1.04 * f, 2e-4 * f);
+            let peak = golden_max(modal, 0.96 * f, 1.04 * f, 2e-4 * f);
+            println!(
+                "peak near {f:.0} Hz: coupled BEM {found:.1} Hz, modes {peak:.1} Hz ({:+.2}%)",
+                100.0 * (peak / found - 1.0)
+            );
+            (found, peak)
+        })
+        .collect()
 }
 
 #[test]
@@ -279,51 +337,17 @@ fn real_modes_in_air_reproduce_the_coupled_transfer() {
         }
     }
     // Third-octave bands from 160 Hz to 5 kHz, five frequencies each.
-    let mut worst: f64 = 0.0;
-    for band in 0..16 {
-        let centre = 160.0 * 2f64.powf(band as f64 / 3.0);
-        let (mut exact, mut modal) = (0.0, 0.0);
-        for i in 0..5 {
-            let f = centre * 2f64.powf((i as f64 - 2.0) / 15.0);
-            exact += receiver(body, f, true).powi(2);
-            modal += modal_receiver(body, &air, f).norm_sqr();
-        }
-        let db = 10.0 * (modal / exact).log10();
-        println!("band {centre:.0} Hz: {db:+.2} dB");
-        worst = worst.max(db.abs());
-    }
+    let exact = |f: f64| receiver(body, f, true);
+    let modal = |f: f64| modal_receiver(body, &air, f).norm();
+    let worst = worst_band(&exact, &modal);
     // Measured within 0.9 dB, the worst at the tube's first two resonances, where the air's
     // load changes fastest with frequency and a real mode holds it at one frequency.
     assert!(worst < 2.0, "{worst} dB");
 
     // The strongest resonances at the receiver: the same peak, found the same way, in the
     // exact coupled transfer and in the modes.
-    let exact = |f: f64| receiver(body, f, true);
-    let mut strongest: Vec<(f64, f64)> = air
-        .modes
-        .iter()
-        .filter(|m| (TAU * 300.0..TAU * 3000.0).contains(&m.omega))
-        .map(|m| {
-            let (d, r) = (m.at(&body.drive), m.at(&body.receiver));
-            let zeta = m.zeta();
-            (m.omega / TAU, (d * r).abs() / (2.0 * zeta * m.omega))
-        })
-        .collect();
-    strongest.sort_by(|a, b| b.1.total_cmp(&a.1));
-    for &(f, _) in strongest.iter().take(4) {
-        // Both to 0.02% of the frequency.
-        let found = golden_max(&exact, 0.96 * f, 1.04 * f, 2e-4 * f);
-        let modal = golden_max(
-            &|g| modal_receiver(body, &air, g).norm(),
-            0.96 * f,
-            1.04 * f,
-            2e-4 * f,
-        );
+    for (found, modal) in strongest_peaks(body, &air, &exact, &modal) {
         let err = modal / found - 1.0;
-        println!(
-            "peak near {f:.0} Hz: coupled BEM {found:.1} Hz, modes {modal:.1} Hz ({:+.2}%)",
-            err * 100.0
-        );
         assert!(err.abs() < 0.02, "{found} vs {modal}");
     }
 }
@@ -582,20 +606,7 @@ fn the_air_as_states_reproduces_the_coupled_transfer_and_the_static_compliance()
         top
     );
     assert_eq!(modes.below, 0);
-    let modal = |f: f64| -> c64 {
-        let w = TAU * f;
-        let jw = c64::new(0.0, w);
-        let term = |omega: f64, zeta: f64, d: f64, r: f64| {
-            jw * (d * r) / c64::new(omega * omega - w * w, 2.0 * zeta * omega * w)
-        };
-        let mut h: c64 = (modes.above..body.len())
-            .map(|m| term(body.omega[m], body.zeta[m], body.drive[m], body.receiver[m]))
-            .sum();
-        for m in &modes.modes {
-            h += term(m.omega, m.zeta(), m.at(&body.drive), m.at(&body.receiver));
-        }
-        h
-    };
+    let modal = |f: f64| modal_sum(body, modes, f).norm();
     let exact = |f: f64| {
         let load = body.load_from(&cache, f, &[]).unwrap();
         body.at_receiver(&body.velocities(f, Some(&load))).norm()
@@ -643,41 +654,13 @@ fn the_air_as_states_reproduces_the_coupled_transfer_and_the_static_compliance()
     // Third-octave bands from 160 Hz to 5 kHz, five frequencies each, as the real modes'
     // test, within 2 dB (measured 0.70 dB at most, in the 3.2 kHz band; the tube-skin
     // pair's band 0.14 dB).
-    let mut worst: f64 = 0.0;
-    for band in 0..16 {
-        let centre = 160.0 * 2f64.powf(band as f64 / 3.0);
-        let (mut coupled, mut states) = (0.0, 0.0);
-        for i in 0..5 {
-            let f = centre * 2f64.powf((i as f64 - 2.0) / 15.0);
-            coupled += exact(f).powi(2);
-            states += modal(f).norm_sqr();
-        }
-        let db = 10.0 * (states / coupled).log10();
-        println!("band {centre:.0} Hz: {db:+.2} dB");
-        worst = worst.max(db.abs());
-    }
+    let worst = worst_band(&exact, &modal);
     assert!(worst < 2.0, "{worst} dB");
 
     // The strongest resonances at the receiver: the same peak in the coupled transfer and
     // in the states, within 2% (measured 0.07% at most).
-    let mut strongest: Vec<(f64, f64)> = modes
-        .modes
-        .iter()
-        .filter(|m| (TAU * 300.0..TAU * 3000.0).contains(&m.omega))
-        .map(|m| {
-            let (d, r) = (m.at(&body.drive), m.at(&body.receiver));
-            (m.omega / TAU, (d * r).abs() / (2.0 * m.zeta() * m.omega))
-        })
-        .collect();
-    strongest.sort_by(|a, b| b.1.total_cmp(&a.1));
-    for &(f, _) in strongest.iter().take(4) {
-        let found = golden_max(&exact, 0.96 * f, 1.04 * f, 2e-4 * f);
-        let states = golden_max(&|g| modal(g).norm(), 0.96 * f, 1.04 * f, 2e-4 * f);
+    for (found, states) in strongest_peaks(body, modes, &exact, &modal) {
         let err = states / found - 1.0;
-        println!(
-            "peak near {f:.0} Hz: coupled BEM {found:.1} Hz, states {states:.1} Hz ({:+.2}%)",
-            err * 100.0
-        );
         assert!(err.abs() < 0.02, "{found} vs {states}");
     }
 }

@@ -269,13 +269,17 @@ impl BandOperator {
 
     /// `W(k)`, interpolated; an error outside the band.
     pub fn at(&self, k: f64) -> Result<Mat<c64>, BandError> {
-        let columns = self.columns_at(k)?;
-        // W[a, b] = W[g·a, rep] for b = g·rep (W commutes with the mirrors, g = g⁻¹).
+        Ok(self.unfold(&self.columns_at(k)?))
+    }
+
+    /// The whole `W` from its representatives' columns: `W[a, b] = W[g·a, rep]` for
+    /// `b = g·rep` (W commutes with the mirrors, `g = g⁻¹`).
+    fn unfold(&self, columns: &Mat<c64>) -> Mat<c64> {
         let n = self.distance.nrows();
-        Ok(Mat::from_fn(n, n, |a, b| {
+        Mat::from_fn(n, n, |a, b| {
             let (o, g) = self.symmetry.orbit_of(b);
             columns[(self.symmetry.apply(g, a), o)]
-        }))
+        })
     }
 
     /// `W(k)`'s blocks by the surface's symmetry ([`Symmetry::fold`]), interpolated.
@@ -298,12 +302,7 @@ impl BandOperator {
     /// air's resonances, which lie just above the real axis. An error outside
     /// [`BandOperator::holds_complex`].
     pub fn at_complex(&self, k: c64) -> Result<Mat<c64>, BandError> {
-        let columns = self.columns_at_complex(k)?;
-        let n = self.distance.nrows();
-        Ok(Mat::from_fn(n, n, |a, b| {
-            let (o, g) = self.symmetry.orbit_of(b);
-            columns[(self.symmetry.apply(g, a), o)]
-        }))
+        Ok(self.unfold(&self.columns_at_complex(k)?))
     }
 
     /// `W(k)`'s blocks by the surface's symmetry at a complex wavenumber, interpolated.

@@ -672,6 +672,20 @@ pub struct AirMode {
 }
 
 impl AirMode {
+    /// Mode `m` of `body` as its own mode in air: a silent mode, whose row of the loaded
+    /// equations is `Ω² − ω²` alone.
+    pub fn in_vacuo(body: &BodyInAir, m: usize) -> Self {
+        let mut coordinates = vec![0.0; body.len()];
+        coordinates[m] = 1.0;
+        Self {
+            omega: body.omega[m],
+            zeta_structure: body.zeta[m],
+            zeta_radiation: 0.0,
+            air_share: 0.0,
+            coordinates,
+        }
+    }
+
     /// The mode's value at a point, from the in-vacuo modes' values there (`Σ x_m φ_m`).
     pub fn at(&self, in_vacuo: &[f64]) -> f64 {
         self.coordinates
@@ -928,15 +942,7 @@ pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirErro
     for &m in &silent {
         let w = body.omega[m];
         if w >= lo && w < hi {
-            let mut coordinates = vec![0.0; body.len()];
-            coordinates[m] = 1.0;
-            modes.push(AirMode {
-                omega: w,
-                zeta_structure: body.zeta[m],
-                zeta_radiation: 0.0,
-                air_share: 0.0,
-                coordinates,
-            });
+            modes.push(AirMode::in_vacuo(body, m));
         }
     }
     modes.sort_by(|a, b| a.omega.total_cmp(&b.omega));

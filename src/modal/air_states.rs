@@ -154,17 +154,11 @@ pub fn air_states(
         .map(|m| air_mode(body, &load, &coupled, m))
         .collect();
     // A silent mode is its own mode in air.
-    for m in (0..above).filter(|m| body.sounding.binary_search(m).is_err()) {
-        let mut coordinates = vec![0.0; body.len()];
-        coordinates[m] = 1.0;
-        modes.push(AirMode {
-            omega: body.omega[m],
-            zeta_structure: body.zeta[m],
-            zeta_radiation: 0.0,
-            air_share: 0.0,
-            coordinates,
-        });
-    }
+    modes.extend(
+        (0..above)
+            .filter(|m| body.sounding.binary_search(m).is_err())
+            .map(|m| AirMode::in_vacuo(body, m)),
+    );
     modes.sort_by(|a, b| a.omega.total_cmp(&b.omega));
     Ok(AirStates {
         coupled,

@@ -25,6 +25,9 @@
 //! with every coefficient matrix positive semi-definite (one small design for every element).
 
 use super::dense::symmetric_eigen;
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
 use faer::{Mat, c64};
 
 /// One air resonance: its frequency and half-power width (rad/s), `Q = w / g`.
@@ -268,25 +271,25 @@ impl FosterLoad {
             .collect();
         // K x = λ M x with M = L Lᵀ: L⁻¹ K L⁻ᵀ y = λ y, x = L⁻ᵀ y. M is near the identity
         // (the added mass is a small part of a mode's), so the reduction keeps the spectrum.
-        let l = mass
+        let llt = mass
             .llt(faer::Side::Lower)
-            .map_err(|e| FosterError::Decomposition(format!("the mass is not definite: {e:?}")))?
-            .L()
-            .to_owned();
-        let l_inv = lower_inverse(&l);
-        let reduced = Mat::<f64>::from_fn(size, size, |r, c| {
-            (0..=r.min(c))
-                .map(|k| l_inv[(r, k)] * stiffness[k] * l_inv[(c, k)])
-                .sum()
-        });
-        let (values, vectors) = symmetric_eigen(reduced.as_ref())
+            .map_err(|e| FosterError::Decomposition(format!("the mass is not definite: {e:?}")))?;
+        let (l, par) = (llt.L(), faer::Par::Seq);
+        // L⁻¹ K L⁻ᵀ by two triangular solves on the diagonal K, symmetrised.
+        let mut reduced =
+            Mat::<f64>::from_fn(size, size, |r, c| if r == c { stiffness[r] } else { 0.0 });
+        solve_lower_triangular_in_place(l, reduced.as_mut(), par);
+        let mut reduced = reduced.transpose().to_owned();
+        solve_lower_triangular_in_place(l, reduced.as_mut(), par);
+        let reduced =
+            Mat::<f64>::from_fn(size, size, |r, c| 0.5 * (reduced[(r, c)] + reduced[(c, r)]));
+        let (values, mut vectors) = symmetric_eigen(reduced.as_ref())
             .map_err(|e| FosterError::Decomposition(e.to_string()))?;
+        // x = L⁻ᵀ y.
+        solve_upper_triangular_in_place(l.transpose(), vectors.as_mut(), par);
         Ok((0..size)
             .map(|m| {
-                // x = L⁻ᵀ y.
-                let x: Vec<f64> = (0..size)
-                    .map(|r| (r..size).map(|k| l_inv[(k, r)] * vectors[(k, m)]).sum())
-                    .collect();
+                let x: Vec<f64> = vectors.col(m).iter().copied().collect();
                 CoupledMode {
                     omega: values[m].max(0.0).sqrt(),
                     structure: x[..n].to_vec(),
@@ -512,20 +515,6 @@ fn pseudo_inverse(a: &Mat<f64>) -> Result<Mat<f64>, FosterError> {
             .sum::<f64>()
             / norms[c]
     }))
-}
-
-/// The inverse of the lower-triangular `l`, by forward substitution.
-fn lower_inverse(l: &Mat<f64>) -> Mat<f64> {
-    let n = l.nrows();
-    let mut inv = Mat::<f64>::zeros(n, n);
-    for c in 0..n {
-        inv[(c, c)] = 1.0 / l[(c, c)];
-        for r in c + 1..n {
-            let s: f64 = (c..r).map(|k| l[(r, k)] * inv[(k, c)]).sum();
-            inv[(r, c)] = -s / l[(r, r)];
-        }
-    }
-    inv
 }
 
 #[cfg(test)]
