@@ -2,7 +2,7 @@
 //! tests/hosts/phrase.json into gestures, the instrument sounds them.
 
 use erhu::engine::friction::FrictionLaw;
-use erhu::engine::instrument::Instrument;
+use erhu::engine::instrument::{CONTROL_INTERVAL, Instrument};
 use erhu::engine::performer::{Controls, Event, Performer};
 use erhu::engine::voice::Model;
 use erhu::modal::asset::{Medium, ModalAsset};
@@ -244,12 +244,14 @@ fn max_step(x: &[f64]) -> f64 {
 /// and a change of timbre may bring larger steady steps: the after-window allows for them.
 /// It is long because in air the motion at μ_s = 1.2 wanders: its largest step in each
 /// 30 ms goes from 0.18 to 0.24 over the second after the change, whether μ_s is ramped
-/// over 20 ms, 200 ms or 2 s.) A new friction law is the string's own once its ramp is
-/// over: its motion from 10 ms after the ramp counts as its own too. The string answers a
-/// raised μ_s with a few sharper slips over the next 0.3 s (the largest 0.241 on one
-/// channel of the pair, after the law has stopped moving), the sharpest of the ramp's own
-/// window 0.233, and the steady motion's after 0.3 s 0.232; a click would stand out of
-/// all of them.
+/// over 20 ms, 200 ms or 2 s.) A new friction law is the string's own once the strings
+/// have its last value, at the first control tick after the ramp: the switch's window ends
+/// there and its own motion begins. The string answers a raised μ_s with sharper slips for
+/// a second (in air the largest of each 30 ms wanders 0.17-0.21 on the microphone), the
+/// first of them 8 ms after the law has stopped moving; within the ramp the sharpest step
+/// is 0.167. The law's constants act on the force only through the slips, so even a jump
+/// (no ramp) stays below the string's steady steps: those cases show the strings take a
+/// new law without a step of their own, not that the ramp is needed.
 #[test]
 fn switching_models_presets_outputs_and_friction_does_not_click() {
     use erhu::engine::instrument::Gesture;
@@ -342,9 +344,17 @@ fn switching_models_presets_outputs_and_friction_does_not_click() {
                 inst.step(&g)
             })
             .collect();
-        // The change and 10 ms after its ramp.
+        // The change and 10 ms after its ramp; a friction law reaches the strings at the
+        // control ticks, so it has stopped moving one control interval after its ramp.
         let moved = to.mics != base.mics;
-        let change = if moved { mic_ramp } else { ramp } + (0.01 * FS) as usize;
+        let relaw = to.law != base.law;
+        let change = if moved {
+            mic_ramp + (0.01 * FS) as usize
+        } else if relaw {
+            ramp + CONTROL_INTERVAL
+        } else {
+            ramp + (0.01 * FS) as usize
+        };
         // A moving pair passes places louder than both ends (turned off the axis, one
         // side hears more of the open back): its steady motion there counts as steady.
         // The microphones do not touch the strings, so the same bowing heard by a still
@@ -382,11 +392,7 @@ fn switching_models_presets_outputs_and_friction_does_not_click() {
             let channel = |x: &[[f64; 2]]| x.iter().map(|y| y[c]).collect::<Vec<f64>>();
             let (before, after) = (channel(&before), channel(&after));
             // A new friction law's motion after its ramp is the string's own.
-            let own_from = if to.law != base.law {
-                change
-            } else {
-                (0.3 * FS) as usize
-            };
+            let own_from = if relaw { change } else { (0.3 * FS) as usize };
             let steady = max_step(&before[(0.3 * FS) as usize..])
                 .max(max_step(&after[own_from..]))
                 .max(max_step(&channel(&unchanged)[..change + 1]))

@@ -2,29 +2,40 @@
 //! string's formula puts it, the pegs stay at table 1's tensions, and the performer bows as
 //! the plugin does (its default patch: the bow within 0.2 of the sounding length, the force
 //! scaled with it). Every semitone of both strings is compared with the coupled model's own
-//! linear fundamental for the length the finger left, not with the equal-tempered note: what
+//! linear partials for the length the finger left, not with the equal-tempered note: what
 //! the ear would have to correct is then the physics' own pitch error, bounded here.
 //!
 //! The body splits each string's fundamental into a mode mostly in y_S and one mostly in z_S
 //! (their difference is the beat of figs. 17-19), and near a body resonance into several.
-//! The plugin bows along y_S (angle 0), and Helmholtz motion locks to one of the modes it
-//! drives there: mostly the one with the larger y_S share, but on some notes the other (here
-//! the open A4, nearest its mode with 0.26 in y_S; with the pegs 0.04 cents higher, B flat 5
-//! instead: which one a note locks to is as sensitive as any regime boundary). The bowed pitch is compared with the
-//! nearest of the fundamentals with at least 0.2 of their modal mass in the bowed string's
-//! y_S sine modes (the pair is 5 cents apart at D4 and 10 to 35 cents above). What
-//! separates the pitch from its mode is the
-//! flattening effect: Helmholtz motion sounds below the string's own fundamental by an amount
-//! that grows with the bow force, a few cents at ordinary forces and about ten near
-//! Schelleng's maximum (McIntyre, Schumacher & Woodhouse 1981, "Aperiodicity in bowed-string
-//! motion"). Measured here, the body in air as the plugin plays it, at the plugin's default
-//! force: from 4.6 cents flat (D#4 on the inner string) to 2.6 cents sharp (A#5 on the
-//! outer, which slips 1.19 times a period). Asserted: within 8 cents either way, below
-//! the flattening at the maximum force and far inside the 60 cents the ear may correct. The
-//! formula finger itself is off the note by what the body and the stiffness do to the
-//! linear mode: up to 24.5 cents flat at A#5 on the outer string (the mode its bow locks to,
-//! 919 Hz), where the body in air has modes near 0.93 kHz that split the string's
-//! fundamental; bowed there, 21.9 cents flat.
+//! The plugin bows along y_S (angle 0), and Helmholtz motion locks to the modes it drives
+//! there: mostly the one with the larger y_S share, but on some notes the other (the open
+//! A4, nearest its mode with 0.26 in y_S; which one a note locks to is as sensitive as any
+//! regime boundary). Helmholtz motion is periodic: its partials sound at exact multiples of
+//! one frequency, while the string's own modes are not harmonic (its stiffness, and the
+//! body's reactance, different at each partial), so the period settles among the partials'
+//! own pitches `f_n / n` together (McIntyre, Schumacher & Woodhouse 1983, "On the
+//! oscillations of musical instruments": the regime is mode-locked), not at the
+//! fundamental's alone. Where the body moves one partial, the pitch stays with the others:
+//! at D#6 on the outer string, by the wolf, the two models of the air put the fundamental's
+//! y_S mode 5.3 cents apart (1246.1 and 1250.0 Hz) and leave the third partial where it was
+//! (1248.2 and 1248.0 Hz per n), and the bowed pitch is the same to 0.01 Hz with both,
+//! 1243.52 Hz. So the bowed pitch is compared with the nearest of the first three partials'
+//! own pitches among the modes with at least 0.2 of their modal mass in the bowed string's
+//! y_S sine modes (the fundamental's pair is 5 cents apart at D4 and 10 to 35 cents above).
+//! What separates the pitch from them is the flattening effect: Helmholtz motion sounds
+//! below the string's own fundamental by an amount that grows with the bow force, a few
+//! cents at ordinary forces and about ten near Schelleng's maximum (McIntyre, Schumacher &
+//! Woodhouse 1981, "Aperiodicity in bowed-string motion"). Measured here, the body in air
+//! as the plugin plays it, at the plugin's default force: from 3.6 cents flat (D#6 on the
+//! outer string) to 2.5 cents sharp (F6 on the outer); on the body with the air as states
+//! of its own (`erhu reduce --air-model states`) -6.2 to +1.8 (its fundamental alone gave
+//! -8.9 at D#6). Asserted: within 8 cents either way, below the flattening at the maximum
+//! force and far inside the 60 cents the ear may correct. The formula finger itself is off
+//! the note by what the body and the stiffness do to the linear modes: up to 24.5 cents flat
+//! at A#5 on the outer string (the mode its bow locks to, 919 Hz), where the body in air has
+//! modes near 0.93 kHz that split the string's fundamental; bowed there, 24.2 cents flat
+//! (on the states' body the bow locks to the other mode there, and the worst is 8.8 cents,
+//! at D6).
 
 mod common;
 
@@ -109,23 +120,40 @@ fn the_bowed_pitch_is_the_coupled_strings_own() {
             let tail = &out[n / 3 * 2..];
             let (bowed, _) = pitch(tail, FS, hz(key));
             let length = inst.sounding_length(string);
-            let modes = linear_modes(&asset, string, length, hz(key));
+            // Each of the first three partials' own modes, as the pitch each would give
+            // (f / n), with their shares in y_S and z_S.
+            let partials: Vec<Vec<(f64, [f64; 2])>> = (1..=3)
+                .map(|n| {
+                    let n = f64::from(n);
+                    linear_modes(&asset, string, length, n * hz(key))
+                        .into_iter()
+                        .map(|(f, share)| (f / n, share))
+                        .collect()
+                })
+                .collect();
             let per_period = slips as f64 / (0.5 * bowed);
             eprintln!(
-                "{string:?} key {key}: bowed {bowed:.2} Hz, {per_period:.3} slips/period, length {length:.4}; linear {:?}",
-                modes
-                    .iter()
-                    .map(|(f, s)| format!(
-                        "{f:.2} ({:.2}/{:.2}, {:+.1} c)",
-                        s[0],
-                        s[1],
-                        1200.0 * (bowed / f).log2()
-                    ))
-                    .collect::<Vec<_>>()
+                "{string:?} key {key}: bowed {bowed:.2} Hz, {per_period:.3} slips/period, length {length:.4}"
             );
-            // The fundamentals the bow along y_S can drive: those with a share there.
-            let own = modes
+            for (n, modes) in partials.iter().enumerate() {
+                eprintln!(
+                    "  partial {}: {:?}",
+                    n + 1,
+                    modes
+                        .iter()
+                        .map(|(f, s)| format!(
+                            "{f:.2} ({:.2}/{:.2}, {:+.1} c)",
+                            s[0],
+                            s[1],
+                            1200.0 * (bowed / f).log2()
+                        ))
+                        .collect::<Vec<_>>()
+                );
+            }
+            // The partials' own pitches the bow along y_S can drive: those with a share there.
+            let own = partials
                 .iter()
+                .flatten()
                 .filter(|(_, share)| share[0] >= 0.2)
                 .map(|(f, _)| *f)
                 .min_by(|a, b| (bowed / a).ln().abs().total_cmp(&(bowed / b).ln().abs()))
@@ -136,7 +164,7 @@ fn the_bowed_pitch_is_the_coupled_strings_own() {
             }
             assert!(
                 cents.abs() < 8.0,
-                "{string:?} key {key}: bowed {bowed:.2} Hz is {cents:+.1} cents from the string's own {own:.2} Hz"
+                "{string:?} key {key}: bowed {bowed:.2} Hz is {cents:+.1} cents from the nearest of its partials' own pitches, {own:.2} Hz"
             );
             perf.event(Event::NoteOff { key }, &c, &inst);
             for _ in 0..(0.1 * FS) as usize {

@@ -75,7 +75,7 @@ fn a_preset_loads_its_whole_patch_and_keeps_the_tuning() {
         other => panic!("{id}: {other:?}"),
     };
     assert_eq!(f32_of(&after, "bow_pos"), 0.025);
-    assert_eq!(f32_of(&after, "bow_force"), 2.0);
+    assert_eq!(f32_of(&after, "bow_force"), 1.4);
     assert_eq!(
         f32_of(&after, "mu_s"),
         0.8,
@@ -131,10 +131,16 @@ fn brightness(x: &[f64]) -> f64 {
 
 /// Every playing preset bows A4 in Helmholtz motion at its pitch (within 5 cents: the ear
 /// settles within 0.5 s; vibrato comes from the mod wheel, at rest here). The bright one
-/// (2 N, slowly, 2.5 cm from the bridge: near Schelleng's maximum force, sharp corners)
+/// (1.4 N, slowly, 2.5 cm from the bridge: below Schelleng's maximum force, sharp corners)
 /// has its upper partials (6-20) at least 6 dB stronger against the lower ones (1-5) than
-/// the sweet one (0.12 N, fast, 9 cm: near the minimum force, rounded corners, and the
-/// first notch of the bow point at the 5th harmonic). Measured: 13.5 dB. The study preset's
+/// the sweet one (0.22 N, fast, 9 cm: above the minimum force, rounded corners, and the
+/// first notch of the bow point at the 5th harmonic). Measured: 10.3 dB (8.6 on the body
+/// with the air as states). Each sits inside a steady band of Helmholtz motion, not on its
+/// edge: bowed as here, with either model of the air, in steps of 0.1 N the bright patch is
+/// Helmholtz from 0.8 to 1.6 N and flickers between Helmholtz and raucous from 1.7 N up
+/// (the maximum force's ragged edge: 2.0 N, where it sat before, is raucous on the states'
+/// body); in steps of 0.02 N the sweet one is Helmholtz from 0.18 N up and flickers with
+/// multiple slips below (0.12 N, where it sat, is an island). The study preset's
 /// damping (the paper's, Q 3.6 at 440 Hz) is far above a real string's: it sounds, but not
 /// in Helmholtz motion, even at the paper's own bowing.
 #[test]

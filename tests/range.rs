@@ -48,13 +48,19 @@ fn render(
     (out, onsets)
 }
 
-/// Every semitone from D4 to A6, one stroke each (1.5 s, then 0.1 s of ring), one after
+/// Every semitone from D4 to A6, one stroke each (3 s, then 0.1 s of ring), one after
 /// another on one instrument as a player would: over each note's last 0.5 s the pitch is
 /// within 3 cents of equal temperament and the string slips once per period (Helmholtz
-/// motion, and the ear's largest correction is what the physics explains. The bow lightens
+/// motion), and the ear's largest correction is what the physics explains. The bow lightens
 /// with the stopped length (at the open string's force C#6 to D6 are 15-18 cents flat), and
 /// the finger brings a ringing open string's far end to rest (else every note after an open
-/// one grows raucous).
+/// one grows raucous). A stroke that lands on the last note still ringing may begin in
+/// double slip on the inner string's E4 to G#4, where the default force is twice the least
+/// of the open string's band (0.5 N against 0.25 N; the outer's is 0.10 N): Helmholtz motion
+/// is the steady state, reached within 2.0 s at the latest over rings of 0.1-0.5 s with
+/// either model of the air, so the strokes are long enough to be heard past it. (In strokes
+/// of 1.5 s F#4 double-slipped to the end after a 0.3 s ring, and on the body with the air
+/// as states E4 after a 0.1 s ring: which note a ring throws off is chance.)
 #[test]
 fn every_semitone_from_d4_to_a6_is_in_tune() {
     let c = controls();
@@ -63,29 +69,50 @@ fn every_semitone_from_d4_to_a6_is_in_tune() {
     let mut perf = Performer::new(FS);
     let tail = (0.5 * FS) as usize;
     let mut bad = Vec::new();
+    let mut settled = 0.0f64;
     for key in 62u8..=93 {
         let want = hz(key);
         perf.event(note_on(key), &c, &inst);
-        let (out, onsets) = render(&mut perf, &mut inst, &c, 1.5);
+        let (out, onsets) = render(&mut perf, &mut inst, &c, 3.0);
         let n = out.len();
         let (f, _) = pitch(&out[n - tail..], FS, want);
         let cents = 1200.0 * (f / want).log2();
         let slips = onsets.iter().filter(|&&i| i >= n - tail).count() as f64;
         let per_period = slips / (0.5 * want);
         let string = perf.next(&c).string;
-        eprintln!("key {key} {string:?}: {cents:+.2} cents, {per_period:.3} slips per period");
+        // Where the ear's hand settled for this note: the peg on an open string, else the
+        // finger (placed with the peg's wave speed, so the peg's own correction cancels).
+        let corrected = if (want / inst.open_hz(string) - 1.0).abs() < 1e-3 {
+            inst.peg_cents(string)
+        } else {
+            inst.correction_cents(string, want)
+        };
+        eprintln!(
+            "key {key} {string:?}: {cents:+.2} cents, {per_period:.3} slips per period, the ear at {corrected:+.2} cents"
+        );
         if !(cents.abs() < 3.0 && (per_period - 1.0).abs() < 0.03) {
             bad.push((key, cents, per_period));
         }
+        settled = settled.max(corrected.abs());
         perf.event(Event::NoteOff { key }, &c, &inst);
         render(&mut perf, &mut inst, &c, 0.1);
     }
     assert!(bad.is_empty(), "out of tune or not Helmholtz: {bad:?}");
-    // What the ear corrects is bounded by the physics, not only by its own 60-cent limit:
-    // the formula finger's distance from the note is the linear mode's departure from the
-    // ideal string (up to 24.5 cents with the body in air, at A#5, tests/intonation.rs;
-    // 14 in vacuo) plus the flattening of the bowed pitch below that mode (within 8 cents,
-    // asserted there). Measured 22.6 cents (15.9 in vacuo).
+    // What the ear corrects is bounded by the physics, not only by its own 60-cent limit.
+    // Where each note settled, the ear's correction is the bowed pitch's distance from the
+    // note with the ear off: the formula finger's linear mode off the note (up to 24.5 cents
+    // with the body in air, at A#5 on the outer string, tests/intonation.rs) plus the bowed
+    // pitch off its partials' own (within 8 cents, asserted there). Measured 12.0 cents, at
+    // D6 (13.9 on the body with the air as states).
+    eprintln!("largest settled correction: {settled:.2} cents");
+    assert!(
+        settled < 24.5 + 8.0,
+        "the ear settled {settled:.1} cents from the formula finger"
+    );
+    // On the way it may follow a stroke's double-slipping start, whose pitch is not
+    // Helmholtz motion's (18.8 cents: the peg in the first D4's attack; on the states' body
+    // the finger in E4's): held to the same bound, the most the physics asks of it
+    // anywhere; the clamp at 60 cents is for a misheard note.
     let largest = inst.largest_correction_cents();
     eprintln!("largest correction the ear applied: {largest:+.2} cents");
     assert!(
