@@ -50,8 +50,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     asset
         .save(&a.out)
         .with_context(|| format!("writing {}", a.out.display()))?;
+    // The body in air has modes of its own (the air's, coupled to the shells): say both.
+    let in_air = asset
+        .air()
+        .map(|air| format!(" ({} in air)", air.body.omega.len()))
+        .unwrap_or_default();
     eprintln!(
-        "wrote {}: {} body modes below {} Hz, {} full modes below {} Hz ({:.1} s)",
+        "wrote {}: {} body modes below {} Hz{in_air}, {} full modes below {} Hz ({:.1} s)",
         a.out.display(),
         asset.body.omega.len(),
         a.max_freq,
