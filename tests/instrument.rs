@@ -247,9 +247,11 @@ fn max_step(x: &[f64]) -> f64 {
 /// over 20 ms, 200 ms or 2 s.) A new friction law is the string's own once the strings
 /// have its last value, at the first control tick after the ramp: the switch's window ends
 /// there and its own motion begins. The string answers a raised μ_s with sharper slips for
-/// a second (in air the largest of each 30 ms wanders 0.17-0.21 on the microphone), the
-/// first of them 8 ms after the law has stopped moving; within the ramp the sharpest step
-/// is 0.167. The law's constants act on the force only through the slips, so even a jump
+/// a second: on the microphone the sharpest step within the ramp is 0.189 against 0.249 in
+/// the motion after it (on the body with the air as states 0.167 against 0.208, and the
+/// first of the sharper slips 8 ms after the law has stopped moving, which the window's
+/// old 10 ms margin had counted as the switch's). The law's constants act on the force only
+/// through the slips, so even a jump
 /// (no ramp) stays below the string's steady steps: those cases show the strings take a
 /// new law without a step of their own, not that the ramp is needed.
 #[test]
