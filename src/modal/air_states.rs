@@ -10,7 +10,7 @@
 use super::air::{AirError, AirMode, AirModes, AirSweep, BodyInAir};
 use super::foster::{AirPole, CoupledMode, FosterLoad};
 use crate::acoustics::BandOperator;
-use crate::acoustics::resonance::{Contour, resonances_in_band};
+use crate::acoustics::resonance::{Contour, Resonance, resonances_in_band};
 use faer::{Mat, c64};
 use std::f64::consts::TAU;
 
@@ -41,12 +41,27 @@ const PROBES: usize = 12;
 pub const PURE_AIR: f64 = 0.95;
 
 /// The air's own resonances (the structure held still) from `k_lo` (rad/m) up to what the
-/// band `operator` reaches, as poles in angular frequency for sound speed `c`: each from the
-/// circle it lies deepest in.
+/// band `operator` reaches, as poles in angular frequency for sound speed `c`.
 pub fn air_poles(operator: &BandOperator, k_lo: f64, c: f64) -> Result<Vec<AirPole>, AirError> {
+    let mut poles: Vec<AirPole> = air_resonances(operator, k_lo)?
+        .iter()
+        .map(|r| AirPole {
+            omega: c * r.wavenumber.norm(),
+            width: 2.0 * c * r.wavenumber.im,
+        })
+        .collect();
+    poles.sort_by(|a, b| a.omega.total_cmp(&b.omega));
+    Ok(poles)
+}
+
+/// The air's own resonances from `k_lo` (rad/m) up to what the band `operator` reaches, with
+/// the jumps they carry: each from the circle it lies deepest in, the decaying ones on the
+/// positive side (`Re k > 0`, `Im k ≥ 0` with `e^{jωt}`; their mirror images at `−conj(k)`
+/// are the same resonances), ascending.
+pub fn air_resonances(operator: &BandOperator, k_lo: f64) -> Result<Vec<Resonance>, AirError> {
     let [_, top] = operator.band();
     let radius = top / CIRCLES_PER_TOP;
-    let mut found: Vec<(c64, f64)> = Vec::new();
+    let mut found: Vec<(Resonance, f64)> = Vec::new();
     let mut along = k_lo.max(0.0) + radius;
     // Circles the operator's ellipse does not hold every node of are left out (near the
     // band's ends, where it is narrow).
@@ -73,26 +88,21 @@ pub fn air_poles(operator: &BandOperator, k_lo: f64, c: f64) -> Result<Vec<AirPo
             let depth = (r.wavenumber - contour.centre).norm();
             match found
                 .iter_mut()
-                .find(|(k, _)| (k - r.wavenumber).norm() < 1e-3 * k.norm())
+                .find(|(k, _)| (k.wavenumber - r.wavenumber).norm() < 1e-3 * k.wavenumber.norm())
             {
-                Some(slot) if slot.1 > depth => *slot = (r.wavenumber, depth),
+                Some(slot) if slot.1 > depth => *slot = (r, depth),
                 Some(_) => {}
-                None => found.push((r.wavenumber, depth)),
+                None => found.push((r, depth)),
             }
         }
     }
-    // Decaying (Im k ≥ 0 with e^{jωt}) resonances on the positive side only; the mirror
-    // images at −conj(k) are the same resonances.
-    let mut poles: Vec<AirPole> = found
-        .iter()
-        .filter(|(k, _)| k.re > 0.0 && k.im >= 0.0)
-        .map(|(k, _)| AirPole {
-            omega: c * k.norm(),
-            width: 2.0 * c * k.im,
-        })
+    let mut resonances: Vec<Resonance> = found
+        .into_iter()
+        .map(|(r, _)| r)
+        .filter(|r| r.wavenumber.re > 0.0 && r.wavenumber.im >= 0.0)
         .collect();
-    poles.sort_by(|a, b| a.omega.total_cmp(&b.omega));
-    Ok(poles)
+    resonances.sort_by(|a, b| a.wavenumber.norm().total_cmp(&b.wavenumber.norm()));
+    Ok(resonances)
 }
 
 /// The body in air from the air as states of its own.
