@@ -6,11 +6,13 @@
 //! static compliance each modal set stands for.
 //! `cargo run --release --example air_foster`
 
-use erhu::acoustics::Air;
-use erhu::modal::air::{AirGrid, AirMode, AirSweep, BodyInAir, SweepCache, air_modes, log_spaced};
-use erhu::modal::air_states::{air_poles, air_states};
-use erhu::modal::preset::DampingPreset;
-use erhu::model::{ErhuModel, MeshSize};
+// Each example reads the parts it needs.
+#[path = "common/coarse_states.rs"]
+#[allow(dead_code)]
+mod coarse_states;
+
+use coarse_states::{BAND_HZ, coarse_states};
+use erhu::modal::air::{AirMode, AirSweep, air_modes, log_spaced};
 use faer::{Mat, c64};
 use rayon::prelude::*;
 use std::f64::consts::TAU;
@@ -19,31 +21,20 @@ use std::f64::consts::TAU;
 type Mode = (f64, f64, f64, f64);
 
 fn main() {
-    let (lo, hi) = (80.0, 5000.0);
-    let model = ErhuModel::paper(MeshSize::Coarse);
-    let air = Air::default();
-    let body = BodyInAir::new(
-        &model,
-        2.0 * hi,
-        DampingPreset::Default,
-        air,
-        AirGrid::Structural,
-    )
-    .expect("the body in air");
+    let [lo, hi] = BAND_HZ;
+    let coarse_states::CoarseStates {
+        body,
+        cache,
+        poles,
+        states,
+        ..
+    } = coarse_states();
     let n = body.len();
     let s = body.sounding.clone();
     println!("{n} body modes, {} move the surface", s.len());
-    // The sweep reaches past the top band's upper edge, so that every band's points are
-    // interpolated from the operator it holds.
-    let mut cache = SweepCache::default();
-    let top = 1.15 * hi;
-    let sweep = AirSweep::new_unless(&body, lo, top, 42, &mut |_, _| {}, &|| false, &mut cache)
-        .expect("the sweep");
     let coupled_at = |f: f64| body.load_from(&cache, f, &[]).expect("the load");
 
     // The air's own resonances, on the sweep's operator, and the states.
-    let operator = cache.band_operator().expect("the sweep's operator");
-    let poles = air_poles(operator, air.wavenumber(lo), air.sound_speed).expect("the poles");
     for p in &poles {
         println!(
             "  air resonance {:7.1} Hz, Q {:6.1}",
@@ -51,7 +42,6 @@ fn main() {
             p.omega / p.width.max(1e-300)
         );
     }
-    let states = air_states(&body, &sweep, &poles).expect("the air states");
     let load = &states.load;
     println!(
         "fit: {} air coordinates, misfit {:.2e}, dropped {:.2e} of the couplings",

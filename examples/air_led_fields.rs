@@ -13,44 +13,28 @@
 //! their frequency would correct.
 //! `cargo run --release --example air_led_fields`
 
-use erhu::acoustics::{Air, velocity_loads};
-use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache};
-use erhu::modal::air_states::{air_poles, air_resonances, air_states};
+// Each example reads the parts it needs.
+#[path = "common/coarse_states.rs"]
+#[allow(dead_code)]
+mod coarse_states;
+
+use coarse_states::{BAND_HZ, coarse_states};
+use erhu::acoustics::velocity_loads;
 use erhu::modal::multipole::{Multipole, Scratch};
-use erhu::modal::preset::DampingPreset;
-use erhu::model::{ErhuModel, MeshSize};
 use faer::c64;
 use nalgebra::Vector3;
 use std::f64::consts::TAU;
 
 fn main() {
-    let (lo, hi) = (80.0, 5000.0);
-    let model = ErhuModel::paper(MeshSize::Coarse);
-    let air = Air::default();
-    let body = BodyInAir::new(
-        &model,
-        2.0 * hi,
-        DampingPreset::Default,
+    let [lo, hi] = BAND_HZ;
+    let coarse_states::CoarseStates {
         air,
-        AirGrid::Structural,
-    )
-    .expect("the body in air");
-    let mut cache = SweepCache::default();
-    let sweep = AirSweep::new_unless(
-        &body,
-        lo,
-        1.15 * hi,
-        42,
-        &mut |_, _| {},
-        &|| false,
-        &mut cache,
-    )
-    .expect("the sweep");
-    let operator = cache.band_operator().expect("the sweep's operator");
-    let k_lo = air.wavenumber(lo);
-    let resonances = air_resonances(operator, k_lo).expect("the resonances");
-    let poles = air_poles(operator, k_lo, air.sound_speed).expect("the poles");
-    let states = air_states(&body, &sweep, &poles).expect("the air states");
+        body,
+        cache,
+        resonances,
+        states,
+        ..
+    } = coarse_states();
     let (centre, radius) = (Vector3::new(0.0, 0.0, -0.065), 0.25);
     let rho_c = air.density * air.sound_speed;
     let mut scratch = Scratch::default();

@@ -8,41 +8,19 @@
 //! of the free mode's `y_j`), which is what the BEM's field of the mode carries.
 //! `cargo run --release --example air_states_damping`
 
-use erhu::acoustics::Air;
-use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache};
-use erhu::modal::air_states::{air_poles, air_states};
-use erhu::modal::preset::DampingPreset;
-use erhu::model::{ErhuModel, MeshSize};
+// Each example reads the parts it needs.
+#[path = "common/coarse_states.rs"]
+#[allow(dead_code)]
+mod coarse_states;
+
+use coarse_states::{BAND_HZ, coarse_states};
 use faer::linalg::solvers::DenseSolveCore;
 use faer::{Mat, c64};
 use std::f64::consts::TAU;
 
 fn main() {
-    let (lo, hi) = (80.0, 5000.0);
-    let model = ErhuModel::paper(MeshSize::Coarse);
-    let air = Air::default();
-    let body = BodyInAir::new(
-        &model,
-        2.0 * hi,
-        DampingPreset::Default,
-        air,
-        AirGrid::Structural,
-    )
-    .expect("the body in air");
-    let mut cache = SweepCache::default();
-    let sweep = AirSweep::new_unless(
-        &body,
-        lo,
-        1.15 * hi,
-        42,
-        &mut |_, _| {},
-        &|| false,
-        &mut cache,
-    )
-    .expect("the sweep");
-    let operator = cache.band_operator().expect("the sweep's operator");
-    let poles = air_poles(operator, air.wavenumber(lo), air.sound_speed).expect("the poles");
-    let states = air_states(&body, &sweep, &poles).expect("the air states");
+    let [lo, hi] = BAND_HZ;
+    let coarse_states::CoarseStates { body, states, .. } = coarse_states();
     let load = &states.load;
     let coupled = &states.coupled;
     let (n, p) = (coupled.len(), load.coordinates.len());
@@ -51,28 +29,11 @@ fn main() {
     let zeta: Vec<f64> = coupled.iter().map(|&m| body.zeta[m]).collect();
     println!("{n} structural modes, {p} air coordinates");
 
-    // The mass and stiffness of the linear system, as `FosterLoad::modes` builds them.
-    let mut mass = Mat::<f64>::identity(size, size);
-    for a in 0..n {
-        for b in 0..n {
-            mass[(a, b)] += load.added_mass[(a, b)];
-        }
-    }
-    for (j, c) in load.coordinates.iter().enumerate() {
-        for a in 0..n {
-            mass[(a, n + j)] = c.coupling[a];
-            mass[(n + j, a)] = c.coupling[a];
-            for b in 0..n {
-                mass[(a, b)] += c.coupling[a] * c.coupling[b];
-            }
-        }
-    }
-    let stiffness: Vec<f64> = omega
-        .iter()
-        .map(|w| w * w)
-        .chain(load.coordinates.iter().map(|c| c.pole.omega.powi(2)))
-        .collect();
+    let (mass, stiffness) = load.mass_and_stiffness(&omega).expect("the linear system");
     let inverse_mass = mass.partial_piv_lu().inverse();
+    // M⁻¹K, the same for every mode; M⁻¹C takes the smooth resistance at each one's frequency.
+    let mk = &inverse_mass
+        * Mat::<f64>::from_fn(size, size, |a, b| if a == b { stiffness[a] } else { 0.0 });
 
     let modes = load.modes(&omega).expect("the undamped modes");
     println!(
@@ -112,8 +73,6 @@ fn main() {
         for (j, c) in load.coordinates.iter().enumerate() {
             damping[(n + j, n + j)] = c.pole.width;
         }
-        let mk = &inverse_mass
-            * Mat::<f64>::from_fn(size, size, |a, b| if a == b { stiffness[a] } else { 0.0 });
         let mc = &inverse_mass * &damping;
         let first = Mat::<f64>::from_fn(2 * size, 2 * size, |a, b| match (a < size, b < size) {
             (true, true) => 0.0,

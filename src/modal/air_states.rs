@@ -43,15 +43,19 @@ pub const PURE_AIR: f64 = 0.95;
 /// The air's own resonances (the structure held still) from `k_lo` (rad/m) up to what the
 /// band `operator` reaches, as poles in angular frequency for sound speed `c`.
 pub fn air_poles(operator: &BandOperator, k_lo: f64, c: f64) -> Result<Vec<AirPole>, AirError> {
-    let mut poles: Vec<AirPole> = air_resonances(operator, k_lo)?
+    Ok(poles_of(&air_resonances(operator, k_lo)?, c))
+}
+
+/// `resonances` ([`air_resonances`], ascending) as poles in angular frequency for sound
+/// speed `c`.
+pub fn poles_of(resonances: &[Resonance], c: f64) -> Vec<AirPole> {
+    resonances
         .iter()
         .map(|r| AirPole {
             omega: c * r.wavenumber.norm(),
             width: 2.0 * c * r.wavenumber.im,
         })
-        .collect();
-    poles.sort_by(|a, b| a.omega.total_cmp(&b.omega));
-    Ok(poles)
+        .collect()
 }
 
 /// The air's own resonances from `k_lo` (rad/m) up to what the band `operator` reaches, with

@@ -237,9 +237,11 @@ impl FosterLoad {
         faer::Scale(w * w) * r2 + faer::Scale(w.powi(4)) * r4
     }
 
-    /// The linear system's modes, the structure's modes of angular frequencies `omega` (the
-    /// sounding ones, in the fit's order) joined by the air coordinates; undamped.
-    pub fn modes(&self, omega: &[f64]) -> Result<Vec<CoupledMode>, FosterError> {
+    /// The linear system's mass and (diagonal) stiffness over the structure's modes of angular
+    /// frequencies `omega` (the sounding ones, in the fit's order) and then the air
+    /// coordinates: `M = [[I + E + Σ c cᵀ, c], [cᵀ, I]]`, `K = diag(Ω², w²)`. Each air
+    /// coordinate's width acts on its own velocity.
+    pub fn mass_and_stiffness(&self, omega: &[f64]) -> Result<(Mat<f64>, Vec<f64>), FosterError> {
         let n = omega.len();
         if n != self.added_mass.nrows() {
             return Err(FosterError::Input(format!(
@@ -247,8 +249,7 @@ impl FosterLoad {
                 self.added_mass.nrows()
             )));
         }
-        let p = self.coordinates.len();
-        let size = n + p;
+        let size = n + self.coordinates.len();
         let mut mass = Mat::<f64>::identity(size, size);
         for a in 0..n {
             for b in 0..n {
@@ -269,6 +270,15 @@ impl FosterLoad {
             .map(|w| w * w)
             .chain(self.coordinates.iter().map(|c| c.pole.omega.powi(2)))
             .collect();
+        Ok((mass, stiffness))
+    }
+
+    /// The linear system's modes, the structure's modes of angular frequencies `omega` (the
+    /// sounding ones, in the fit's order) joined by the air coordinates; undamped.
+    pub fn modes(&self, omega: &[f64]) -> Result<Vec<CoupledMode>, FosterError> {
+        let n = omega.len();
+        let (mass, stiffness) = self.mass_and_stiffness(omega)?;
+        let size = stiffness.len();
         // K x = λ M x with M = L Lᵀ: L⁻¹ K L⁻ᵀ y = λ y, x = L⁻ᵀ y. M is near the identity
         // (the added mass is a small part of a mode's), so the reduction keeps the spectrum.
         let llt = mass
