@@ -55,14 +55,15 @@ fn hz(key: u8) -> f64 {
     440.0 * ((key as f64 - 69.0) / 12.0).exp2()
 }
 
-/// The coupled model's string-dominated modes within 3% of `near_hz` with `string` stopped
-/// at `length`: (Hz, share of the mode's modal mass in the string's y_S and z_S sine modes).
+/// The coupled model's string-dominated modes within 3% of each of `near_hz` with `string`
+/// stopped at `length`: (Hz, share of the mode's modal mass in the string's y_S and z_S sine
+/// modes).
 fn linear_modes(
     asset: &ValidAsset,
     string: StringId,
     length: f64,
-    near_hz: f64,
-) -> Vec<(f64, [f64; 2])> {
+    near_hz: &[f64],
+) -> Vec<Vec<(f64, [f64; 2])>> {
     let mut lengths = [asset.strings[0].length, asset.strings[1].length];
     lengths[string.index()] = length;
     let settings = CoupledSettings {
@@ -75,9 +76,14 @@ fn linear_modes(
         medium: Medium::Air,
     };
     let model = Coupled::new(asset, &settings, Default::default()).expect("coupled model");
-    common::string_modes(&model, string, near_hz)
+    common::string_modes_near(&model, string, near_hz)
         .into_iter()
-        .filter(|(_, s)| s[0] + s[1] > 0.3)
+        .map(|modes| {
+            modes
+                .into_iter()
+                .filter(|(_, s)| s[0] + s[1] > 0.3)
+                .collect()
+        })
         .collect()
 }
 
@@ -122,14 +128,12 @@ fn the_bowed_pitch_is_the_coupled_strings_own() {
             let length = inst.sounding_length(string);
             // Each of the first three partials' own modes, as the pitch each would give
             // (f / n), with their shares in y_S and z_S.
-            let partials: Vec<Vec<(f64, [f64; 2])>> = (1..=3)
-                .map(|n| {
-                    let n = f64::from(n);
-                    linear_modes(&asset, string, length, n * hz(key))
-                        .into_iter()
-                        .map(|(f, share)| (f / n, share))
-                        .collect()
-                })
+            let numbers = [1.0, 2.0, 3.0];
+            let nears = numbers.map(|n| n * hz(key));
+            let partials: Vec<Vec<(f64, [f64; 2])>> = linear_modes(&asset, string, length, &nears)
+                .into_iter()
+                .zip(numbers)
+                .map(|(modes, n)| modes.into_iter().map(|(f, s)| (f / n, s)).collect())
                 .collect();
             let per_period = slips as f64 / (0.5 * bowed);
             eprintln!(

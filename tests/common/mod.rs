@@ -111,22 +111,36 @@ pub fn string_modes(
     string: erhu::model::StringId,
     near_hz: f64,
 ) -> Vec<(f64, [f64; 2])> {
+    string_modes_near(model, string, &[near_hz]).remove(0)
+}
+
+/// [`string_modes`] near each of `near_hz`, from one eigen-decomposition of the model.
+pub fn string_modes_near(
+    model: &erhu::engine::coupled::Coupled,
+    string: erhu::model::StringId,
+    near_hz: &[f64],
+) -> Vec<Vec<(f64, [f64; 2])>> {
     use erhu::engine::segment::Axis;
     let (m, k) = model.dense_system();
     let (freqs, vectors) = dense_eigen(&m, &k);
     let planes = [Axis::Y, Axis::Z].map(|a| model.dense_range(string, a));
-    freqs
+    near_hz
         .iter()
-        .zip(&vectors)
-        .filter(|(f, _)| (**f / near_hz - 1.0).abs() < 0.03)
-        .map(|(&f, x)| {
-            // Mass-weighted share: xᵀ M x is 1; the sine modes have unit modal mass.
-            let mx: Vec<f64> = m
+        .map(|near| {
+            freqs
                 .iter()
-                .map(|row| row.iter().zip(x).map(|(a, b)| a * b).sum())
-                .collect();
-            let share = planes.clone().map(|r| r.map(|i| x[i] * mx[i]).sum::<f64>());
-            (f, share)
+                .zip(&vectors)
+                .filter(|(f, _)| (**f / near - 1.0).abs() < 0.03)
+                .map(|(&f, x)| {
+                    // Mass-weighted share: xᵀ M x is 1; the sine modes have unit modal mass.
+                    let mx: Vec<f64> = m
+                        .iter()
+                        .map(|row| row.iter().zip(x).map(|(a, b)| a * b).sum())
+                        .collect();
+                    let share = planes.clone().map(|r| r.map(|i| x[i] * mx[i]).sum::<f64>());
+                    (f, share)
+                })
+                .collect()
         })
         .collect()
 }
