@@ -1,16 +1,17 @@
-//! A prototype, on the coarse body: the field of each coupled mode of the air as states,
-//! as the asset builds it (the BEM driven by the mode's structure at its real frequency,
-//! whose resonances answer held down by their widths) and as the undamped mode it is (each
-//! resonance's pole part `μ (μᵀ b) / (c (k − k_p))` taken with `Re k_p` in place of `k_p`),
-//! each field's flux against the mode's radiation loss `ω ζ_rad`.
+//! On the coarse body: the field of each coupled mode of the air as states against its
+//! radiation loss, as the asset builds them. The loss is the air coordinates' widths on the
+//! undamped mode, `Σ g y²`, and the resistance the BEM has at the mode's frequency beside the
+//! coordinates' own terms; the field is the BEM's for the mode's structure at its real
+//! frequency (where each resonance answers held down by its width) with each resonance's
+//! pole part replaced by what its coordinate radiates as the undamped mode moves it
+//! (`AirStates::undamped_jump`). The steady field alone is printed beside it.
 //!
-//! Measured: the undamped pole parts bring the air-led modes beside an isolated resonance
-//! to their loss (the tube-skin partner at 532 Hz 0.83 -> 0.97, 544 Hz 0.71 -> 0.99,
-//! 1679 Hz 0.34 -> 0.96, 4511 Hz 0.05 -> 0.99), not those on a merged pair of the tube's
-//! cross modes (3.1 and 4.0 kHz, whose coordinate sits at the pair's mean, not at either
-//! resonance) nor the nearly pure air modes the engine leaves out; the structure-led modes
-//! stay where the fit's resistance puts them (0.2-3.2), which the BEM's own resistance at
-//! their frequency would correct.
+//! Measured: the air-led modes by isolated resonances within 4% (532, 2582, 2594, 4164 Hz),
+//! most structure-led ones within 3%; 32 of the 48 radiating modes the engine runs within 5%, every one within
+//! 13% (the field short of the loss: 0.874 at 2694 Hz, 0.910 at 1820 Hz). Where the two miss,
+//! the mode lies inside a broad resonance (Q 6-9: 1748, 3024 Hz): there the undamped mode's
+//! coordinate moves in phase with the structure where a decaying mode's lags, and its field
+//! interferes with the structure's as the loss, a sum of parts, does not count.
 //! `cargo run --release --example air_led_fields`
 
 // Each example reads the parts it needs.
@@ -31,7 +32,6 @@ fn main() {
         air,
         body,
         cache,
-        resonances,
         states,
         ..
     } = coarse_states();
@@ -39,16 +39,16 @@ fn main() {
     let rho_c = air.density * air.sound_speed;
     let mut scratch = Scratch::default();
     println!(
-        "{:>8} {:>6} {:>10} {:>10} {:>10} {:>7} {:>7}",
+        "{:>8} {:>6} {:>10} {:>10} {:>10} {:>8} {:>8}",
         "Hz", "air", "lost (W)", "steady", "undamped", "s/lost", "u/lost"
     );
+    let (mut within, mut radiating, mut worst) = (0, 0, (1.0f64, 0.0));
     for m in &states.modes.modes {
         let w = m.omega;
         let f = w / TAU;
-        if !(lo..=hi).contains(&f) {
+        if !(lo..=hi).contains(&f) || m.air.is_empty() {
             continue;
         }
-        let lost = w * m.zeta_radiation;
         let nodes = body.shapes[0].len();
         let velocity: Vec<Vector3<f64>> = (0..nodes)
             .map(|node| {
@@ -63,16 +63,19 @@ fn main() {
         let steady = bem.solve_columns(&b);
         let b: Vec<c64> = b.col(0).iter().copied().collect();
         let steady: Vec<c64> = steady.col(0).iter().copied().collect();
+        let undamped = states.undamped_jump(w, &b, &steady, &m.air);
+        // ½ Re Z of the steady drive, less the coordinates' terms, is the smooth part.
+        let z =
+            c64::new(0.0, w * air.density) * b.iter().zip(&steady).map(|(b, s)| b * s).sum::<c64>();
+        let x: Vec<f64> = states.coupled.iter().map(|&a| m.coordinates[a]).collect();
+        let widths: f64 = m
+            .air
+            .iter()
+            .zip(&states.load.coordinates)
+            .map(|(y, c)| c.pole.width * y * y)
+            .sum();
+        let lost = 0.5 * (widths + (z.re - states.resonant_resistance(w, &x)).max(0.0));
         let k = w / air.sound_speed;
-        let mut undamped = steady.clone();
-        for r in &resonances {
-            let projection: c64 = r.jump.iter().zip(&b).map(|(m, b)| m * b).sum();
-            let held = projection / (r.normalisation * (c64::new(k, 0.0) - r.wavenumber));
-            let free = projection / (r.normalisation * c64::new(k - r.wavenumber.re, 0.0));
-            for (u, mu) in undamped.iter_mut().zip(&r.jump) {
-                *u += mu * (free - held);
-            }
-        }
         let degree = ((k * 0.2).ceil() as usize + 4).clamp(2, 16);
         let scale = c64::new(0.0, -w * air.density);
         let power = |jump: &[c64], scratch: &mut Scratch| {
@@ -89,13 +92,27 @@ fn main() {
             .power(radius, rho_c, scratch)
         };
         let (s, u) = (power(&steady, &mut scratch), power(&undamped, &mut scratch));
-        if lost > 1e-6 * w {
-            println!(
-                "{f:8.1} {:6.3} {lost:10.3e} {s:10.3e} {u:10.3e} {:7.3} {:7.3}",
-                m.air_share,
-                s / lost,
-                u / lost
-            );
+        // The engine's modes (air share under `PURE_AIR`) that radiate, as the asset's test
+        // counts them.
+        if lost > 1e-6 * w && m.air_share < erhu::modal::air_states::PURE_AIR {
+            radiating += 1;
+            let ratio = u / lost;
+            if (ratio - 1.0).abs() < 0.05 {
+                within += 1;
+            }
+            if (ratio - 1.0).abs() > (worst.0 - 1.0f64).abs() {
+                worst = (ratio, f);
+            }
         }
+        println!(
+            "{f:8.1} {:6.3} {lost:10.3e} {s:10.3e} {u:10.3e} {:8.3} {:8.3}",
+            m.air_share,
+            s / lost,
+            u / lost
+        );
     }
+    println!(
+        "{within} of {radiating} radiating engine modes within 5%; the worst {:.3} at {:.0} Hz",
+        worst.0, worst.1
+    );
 }

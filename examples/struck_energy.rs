@@ -14,7 +14,7 @@
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
 use erhu::modal::air_body::STATES_REACH;
-use erhu::modal::air_states::{air_poles, air_states};
+use erhu::modal::air_states::{air_resonances, air_states};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize};
 use faer::c64;
@@ -59,9 +59,10 @@ fn main() {
             AirSweep::new_unless(body, 80.0, top, 40, &mut |_, _| {}, &|| false, &mut cache)
                 .unwrap();
         let operator = cache.band_operator().expect("the sweep's operator");
-        let c = body.air.sound_speed;
-        let poles = air_poles(operator, body.air.wavenumber(80.0), c).unwrap();
-        air_states(body, &sweep, &poles).unwrap().for_the_engine()
+        let resonances = air_resonances(operator, body.air.wavenumber(80.0)).unwrap();
+        air_states(body, &sweep, &resonances)
+            .unwrap()
+            .for_the_engine()
     } else {
         let sweep = AirSweep::new(body, 120.0, 5600.0, 200, &mut |_, _| {}).unwrap();
         air_modes(body, &sweep).unwrap()

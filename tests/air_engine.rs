@@ -192,7 +192,7 @@ fn each_mode_radiates_through_the_sphere_what_it_loses_to_the_air() {
     let impedance = air.density * air.sound_speed;
     let mut scratch = erhu::modal::multipole::Scratch::default();
     let [lo, hi] = air.band_hz;
-    let mut checked = 0;
+    let (mut checked, mut off) = (0, Vec::new());
     for k in 0..air.body.omega.len() {
         let w = air.body.omega[k];
         let lost = w * air.radiation_damping[k];
@@ -208,12 +208,15 @@ fn each_mode_radiates_through_the_sphere_what_it_loses_to_the_air() {
         }
         checked += 1;
         let ratio = carried / lost;
-        assert!(
-            (ratio - 1.0).abs() < 0.05,
-            "mode {k} at {f:.0} Hz ({}): field carries {carried:.3e} W, the load takes {lost:.3e} W",
-            air.body.dominant[k]
+        println!(
+            "mode {k} at {f:.0} Hz ({}, air {:.2}): field carries {carried:.3e} W, the load takes {lost:.3e} W ({ratio:.3})",
+            air.body.dominant[k], air.air_share[k]
         );
+        if (ratio - 1.0).abs() >= 0.05 {
+            off.push(k);
+        }
     }
+    assert!(off.is_empty(), "modes {off:?} off by more than 5%");
     assert!(checked >= 10, "only {checked} radiating modes");
 }
 

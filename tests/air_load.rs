@@ -584,7 +584,7 @@ fn the_air_as_states_reproduces_the_coupled_transfer_and_the_static_compliance()
     // no residual is put back, the structure's static compliance is the system's own.
     use erhu::modal::air::SweepCache;
     use erhu::modal::air_body::STATES_REACH;
-    use erhu::modal::air_states::{air_poles, air_states};
+    use erhu::modal::air_states::{air_resonances, air_states, poles_of};
     let body = body();
     let air = Air::default();
     let top = STATES_REACH * 5000.0;
@@ -592,8 +592,9 @@ fn the_air_as_states_reproduces_the_coupled_transfer_and_the_static_compliance()
     let sweep =
         AirSweep::new_unless(body, 80.0, top, 40, &mut |_, _| {}, &|| false, &mut cache).unwrap();
     let operator = cache.band_operator().unwrap();
-    let poles = air_poles(operator, air.wavenumber(80.0), air.sound_speed).unwrap();
-    let states = air_states(body, &sweep, &poles).unwrap();
+    let resonances = air_resonances(operator, air.wavenumber(80.0)).unwrap();
+    let states = air_states(body, &sweep, &resonances).unwrap();
+    let poles = poles_of(&resonances, air.sound_speed);
     // The modes the asset keeps for the engine.
     let engine = states.for_the_engine();
     let modes = &engine;
@@ -613,7 +614,7 @@ fn the_air_as_states_reproduces_the_coupled_transfer_and_the_static_compliance()
     };
 
     // The static compliance, bridge to receiver: the structure's but for the static part of
-    // the nearly pure air modes left out (`PURE_AIR`; measured 0.14%). Within 1%, 0.04 dB at
+    // the nearly pure air modes left out (`PURE_AIR`; measured 0.06%). Within 1%, 0.04 dB at
     // rest, far inside the bands' 2 dB; the fit's couplings enter the mass alone, so with
     // every mode kept it is the structure's to rounding, as `modal::foster`'s unit test
     // asserts.
@@ -652,13 +653,13 @@ fn the_air_as_states_reproduces_the_coupled_transfer_and_the_static_compliance()
     assert!(partner.air_share > 0.5, "{partner:?}");
 
     // Third-octave bands from 160 Hz to 5 kHz, five frequencies each, as the real modes'
-    // test, within 2 dB (measured 0.70 dB at most, in the 3.2 kHz band; the tube-skin
-    // pair's band 0.14 dB).
+    // test, within 2 dB (measured 0.35 dB at most, in the 1.28 kHz band; the tube-skin
+    // pair's band 0.13 dB).
     let worst = worst_band(&exact, &modal);
     assert!(worst < 2.0, "{worst} dB");
 
     // The strongest resonances at the receiver: the same peak in the coupled transfer and
-    // in the states, within 2% (measured 0.07% at most).
+    // in the states, within 2% (measured 0.04% at most).
     for (found, states) in strongest_peaks(body, modes, &exact, &modal) {
         let err = states / found - 1.0;
         assert!(err.abs() < 0.02, "{found} vs {states}");

@@ -22,6 +22,7 @@ pub struct CoarseStates {
     pub resonances: Vec<Resonance>,
     pub poles: Vec<AirPole>,
     pub states: AirStates,
+    pub sweep: AirSweep,
 }
 
 pub fn coarse_states() -> CoarseStates {
@@ -49,7 +50,7 @@ pub fn coarse_states() -> CoarseStates {
     let operator = cache.band_operator().expect("the sweep's operator");
     let resonances = air_resonances(operator, air.wavenumber(lo)).expect("the resonances");
     let poles = poles_of(&resonances, air.sound_speed);
-    let states = air_states(&body, &sweep, &poles).expect("the air states");
+    let states = air_states(&body, &sweep, &resonances).expect("the air states");
     CoarseStates {
         air,
         body,
@@ -57,5 +58,6 @@ pub fn coarse_states() -> CoarseStates {
         resonances,
         poles,
         states,
+        sweep,
     }
 }

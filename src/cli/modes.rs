@@ -4,7 +4,7 @@ use super::{CouplingArg, DampingArg, MeshArg, positive_hz};
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirSweep, BodyInAir, SweepCache, air_modes};
 use erhu::modal::air_body::AirModel;
-use erhu::modal::air_states::{air_poles, air_states};
+use erhu::modal::air_states::{air_resonances, air_states, poles_of};
 use erhu::modal::lanczos::EigenOptions;
 use erhu::modal::preset::DampingPreset;
 use erhu::modal::report::{ModeReport, solve_full_with, tabulate, tabulate_in_air};
@@ -175,8 +175,9 @@ fn in_air(
                 .band_operator()
                 .ok_or_else(|| anyhow::anyhow!("the sweep kept no operator"))?;
             let air = Air::default();
-            let poles = air_poles(operator, air.wavenumber(lo), air.sound_speed)?;
-            let states = air_states(&body, &sweep, &poles)?;
+            let resonances = air_resonances(operator, air.wavenumber(lo))?;
+            let states = air_states(&body, &sweep, &resonances)?;
+            let poles = poles_of(&resonances, air.sound_speed);
             let listed: Vec<String> = poles
                 .iter()
                 .map(|p| format!("{:.0} Hz (Q {:.0})", p.omega / TAU, p.omega / p.width))

@@ -669,6 +669,9 @@ pub struct AirMode {
     /// The mode in the body's in-vacuo modal coordinates, scaled so that its contribution to
     /// the receptance is `x xᵀ / (ω² − ω_in² + 2jζω ω_in)` (unit modal mass in air).
     pub coordinates: Vec<f64>,
+    /// Its part in each air coordinate, with the air as states (`modal::air_states`); empty
+    /// for the real modes in air, which have none.
+    pub air: Vec<f64>,
 }
 
 impl AirMode {
@@ -683,6 +686,7 @@ impl AirMode {
             zeta_radiation: 0.0,
             air_share: 0.0,
             coordinates,
+            air: Vec::new(),
         }
     }
 
@@ -1137,6 +1141,7 @@ fn mode_at(
         zeta_radiation: radiation / (2.0 * w),
         air_share: air / (air + structural_kinetic),
         coordinates,
+        air: Vec::new(),
     }))
 }
 

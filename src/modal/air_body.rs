@@ -26,14 +26,14 @@ use super::air::{
     AirError, AirGrid, AirSweep, BodyInAir, SILENT_SURFACE, SweepCache, air_modes, air_surface,
     normal_velocity_square,
 };
-use super::air_states::{air_poles, air_states};
+use super::air_states::{AirStates, air_resonances, air_states};
 use super::analysis::{Modes, kinetic_shares};
 use super::asset::{AirBody, BodyModes, BodyPoint};
 use super::compact::{CompactSources, Faces, Shadows, faces};
 use super::multipole::{MAX_DEGREE, Multipole, sphere_points};
 use super::preset::DampingPreset;
 use super::shadow::{Piston, ShadowError, fit, fit_frequencies, fit_points};
-use crate::acoustics::{Air, Grid, ModalLoad};
+use crate::acoustics::{Air, Grid, Jump, ModalLoad, velocity_loads};
 use crate::fem::System;
 use crate::model::{ErhuModel, Part};
 use faer::{Mat, c64};
@@ -161,15 +161,16 @@ pub fn air_body(
         run.cancelled,
         run.cache,
     )?;
-    let roots = match opts.model {
-        AirModel::RealModes => air_modes(&in_air, &sweep)?,
+    let (roots, states) = match opts.model {
+        AirModel::RealModes => (air_modes(&in_air, &sweep)?, None),
         AirModel::States => {
             let operator = run
                 .cache
                 .band_operator()
                 .ok_or_else(|| AirError::Sweep("no operator for the air's resonances".into()))?;
-            let poles = air_poles(operator, opts.air.wavenumber(lo), opts.air.sound_speed)?;
-            air_states(&in_air, &sweep, &poles)?.for_the_engine()
+            let resonances = air_resonances(operator, opts.air.wavenumber(lo))?;
+            let states = air_states(&in_air, &sweep, &resonances)?;
+            (states.for_the_engine(), Some(states))
         }
     };
     // A mode's field is solved at its frequency, or at the operator's top for the few the
@@ -278,17 +279,49 @@ pub fn air_body(
                     .as_ref()
                     .expect("asked modes move the surface");
                 let w = omega[k].min(field_frequency_top);
-                field_of(&in_air, velocity, w, (centre, extent), opts, cache)
+                // With the air as states, a band mode's air coordinates radiate as the
+                // undamped mode moves them (at its own frequency, inside the operator).
+                let undamped = match (&states, &sources[k]) {
+                    (Some(states), Source::Band(p)) if w == omega[k] => {
+                        Some((states, &roots.modes[*p].air[..]))
+                    }
+                    _ => None,
+                };
+                field_of(
+                    &in_air,
+                    velocity,
+                    w,
+                    (centre, extent),
+                    opts,
+                    cache,
+                    undamped,
+                )
             })
             .collect::<Result<Vec<_>, _>>()?;
         for (&k, fit) in chunk.iter().zip(fits) {
             let w = omega[k];
             // Unit modal mass: ζ = R/(2ω); the added mass m_a = Im Z/ω. With the air as
-            // states, a band mode's loss is the air coordinates' and the resistance the fit
-            // leaves, not the BEM's at its frequency, which holds the resonances again.
+            // states, a band mode's loss is its air coordinates' widths, `Σ g y²`, and the
+            // resistance the BEM has at its frequency beside the coordinates' terms (the
+            // smooth part, exact where the fit's `R₂ω² + R₄ω⁴` is a compromise over the band).
             let resistance = fit.impedance.re.max(0.0);
-            radiation_damping[k] = match (opts.model, &sources[k]) {
-                (AirModel::States, Source::Band(p)) => roots.modes[*p].zeta_radiation,
+            radiation_damping[k] = match (&states, &sources[k]) {
+                (Some(states), Source::Band(p)) => {
+                    let mode = &roots.modes[*p];
+                    let x: Vec<f64> = states
+                        .coupled
+                        .iter()
+                        .map(|&a| mode.coordinates[a])
+                        .collect();
+                    let widths: f64 = mode
+                        .air
+                        .iter()
+                        .zip(&states.load.coordinates)
+                        .map(|(y, c)| c.pole.width * y * y)
+                        .sum();
+                    let smooth = (fit.impedance.re - states.resonant_resistance(w, &x)).max(0.0);
+                    (widths + smooth) / (2.0 * w)
+                }
                 _ => resistance / (2.0 * w),
             };
             air_share[k] = match sources[k] {
@@ -556,6 +589,9 @@ const CHECK_POINTS: usize = 32;
 /// The BEM at `omega` driven by the surface velocity `velocity` (the band's operator in
 /// `cache` interpolated there): the load on it and its field, expanded from the jump on the
 /// sphere of `opts.radius` about `centre` (the surface reaching `extent` from it).
+///
+/// With `undamped` (the air as states, and the mode's air coordinates), the jump is the
+/// undamped mode's ([`AirStates::undamped_jump`]) and the check is against its own pressure.
 fn field_of(
     in_air: &BodyInAir,
     velocity: &Vec<Vector3<f64>>,
@@ -563,6 +599,7 @@ fn field_of(
     (centre, extent): (Vector3<f64>, f64),
     opts: &AirOptions,
     cache: &SweepCache,
+    undamped: Option<(&AirStates, &[f64])>,
 ) -> Result<Fitted, AirError> {
     let frequency = omega / std::f64::consts::TAU;
     let k = omega / opts.air.sound_speed;
@@ -581,7 +618,19 @@ fn field_of(
         &receivers,
         opts.air.density,
     )?;
-    let jump: Vec<c64> = jumps.col(0).iter().copied().collect();
+    let mut jump: Vec<c64> = jumps.col(0).iter().copied().collect();
+    let mut pressure: Vec<c64> = load.pressure.col(0).iter().copied().collect();
+    if let Some((states, air)) = undamped {
+        let b = velocity_loads(&in_air.space, std::slice::from_ref(velocity))?;
+        let b: Vec<c64> = b.col(0).iter().copied().collect();
+        jump = states.undamped_jump(omega, &b, &jump, air);
+        let held = Jump(jump);
+        pressure = receivers
+            .iter()
+            .map(|x| bem.pressure(&held, *x))
+            .collect::<Result<_, _>>()?;
+        jump = held.0;
+    }
     let scale = c64::new(0.0, -omega * opts.air.density);
     let field = Multipole::of_jump(
         k,
@@ -596,7 +645,7 @@ fn field_of(
     let mut scratch = super::multipole::Scratch::default();
     let (mut miss, mut total) = (0.0, 0.0);
     for (r, p) in relative.iter().enumerate() {
-        let v = load.pressure[(r, 0)];
+        let v = pressure[r];
         miss += (field.pressure(opts.radius, *p, &mut scratch) - v).norm_sqr();
         total += v.norm_sqr();
     }

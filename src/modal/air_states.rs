@@ -1,5 +1,6 @@
 //! The body in air with the air as states of its own: the air's resonances found on the
-//! sweep's operator, the load fitted with them (`modal::foster`), and the linear system's
+//! sweep's operator, one air coordinate for each coupled by the BEM's own residue and the
+//! rest of the load fitted beside them (`modal::foster`), and the linear system's
 //! modes as the body in air's modes over the band, in the form the real modes in air take
 //! (`modal::air::AirModes`), so the asset is built from either the same way.
 //!
@@ -8,9 +9,9 @@
 //! structure's. Above the top the modes stay in vacuo, as they do beside the real modes.
 
 use super::air::{AirError, AirMode, AirModes, AirSweep, BodyInAir};
-use super::foster::{AirPole, CoupledMode, FosterLoad};
-use crate::acoustics::BandOperator;
+use super::foster::{AirCoordinate, AirPole, CoupledMode, FosterLoad};
 use crate::acoustics::resonance::{Contour, Resonance, resonances_in_band};
+use crate::acoustics::{BandOperator, velocity_loads};
 use faer::{Mat, c64};
 use std::f64::consts::TAU;
 
@@ -34,17 +35,10 @@ const PROBES: usize = 12;
 /// structure by so little that no output hears it, and the engine need not run it
 /// ([`AirStates::for_the_engine`]): its part in any response is its structural share `1 − a` over its damping, a
 /// twentieth of a structural mode's at the same damping or less, and its static part
-/// (`(1 − a)/ω²` at the air's frequencies, 1.7 kHz and up on the erhu) 0.14% of the
-/// structure's on the coarse body. On the paper mesh it leaves out 5 of the 16 modes the
-/// air adds (callgrind, A5 with two microphones: 13,586 instructions a sample, 13,769 with
-/// them; the body in vacuo 11,956).
+/// (`(1 − a)/ω²` at the air's frequencies, 1.7 kHz and up on the erhu) 0.06% of the
+/// structure's on the coarse body. On the paper mesh the engine then runs 430 body modes in
+/// air against 421 in vacuo.
 pub const PURE_AIR: f64 = 0.95;
-
-/// The air's own resonances (the structure held still) from `k_lo` (rad/m) up to what the
-/// band `operator` reaches, as poles in angular frequency for sound speed `c`.
-pub fn air_poles(operator: &BandOperator, k_lo: f64, c: f64) -> Result<Vec<AirPole>, AirError> {
-    Ok(poles_of(&air_resonances(operator, k_lo)?, c))
-}
 
 /// `resonances` ([`air_resonances`], ascending) as poles in angular frequency for sound
 /// speed `c`.
@@ -90,10 +84,10 @@ pub fn air_resonances(operator: &BandOperator, k_lo: f64) -> Result<Vec<Resonanc
         // leave `W` far from singular (residuals about 2e-2, the resonances' 1e-16).
         for r in inside.into_iter().filter(|r| r.residual < SINGULAR) {
             let depth = (r.wavenumber - contour.centre).norm();
-            match found
-                .iter_mut()
-                .find(|(k, _)| (k.wavenumber - r.wavenumber).norm() < 1e-3 * k.wavenumber.norm())
-            {
+            match found.iter_mut().find(|(k, _)| {
+                (k.wavenumber - r.wavenumber).norm() < 1e-3 * k.wavenumber.norm()
+                    && overlap(&k.jump, &r.jump) > SAME_JUMP
+            }) {
                 Some(slot) if slot.1 > depth => *slot = (r, depth),
                 Some(_) => {}
                 None => found.push((r, depth)),
@@ -109,6 +103,62 @@ pub fn air_resonances(operator: &BandOperator, k_lo: f64) -> Result<Vec<Resonanc
     Ok(resonances)
 }
 
+/// Each resonance's air coordinate on the modes whose normal-velocity loads are `loads`
+/// (`acoustics::velocity_loads`, one column a mode), in air `air`: its pole, and the coupling
+/// whose Foster term has the BEM's own residue at the resonance. Near `ω_p = c k_p` the load
+/// `Z = jωρ Bᵀ W⁻¹ B` is `jωρ c (Bᵀμ)(μᵀB) / (c_p (ω − ω_p))`; the coordinate's term
+/// `jω c cᵀ (w² + jgω)/(w² − ω² + jgω)` has the residue `jω_p (w² + jgω_p)/(jg − 2ω_p) c cᵀ`,
+/// so `c = √σ Bᵀμ` with `σ = ρc (jg − 2ω_p) / (c_p (w² + jgω_p))`. That is real but for a
+/// phase the passive form cannot hold (`‖Im c‖/‖c‖` 0.01-0.02 for the erhu's sharper
+/// resonances, 0.07-0.13 for the broadest, Q 6-18): the real part is kept. Each is returned
+/// with its `√σ`.
+pub fn resonance_coordinates(
+    resonances: &[Resonance],
+    loads: &Mat<c64>,
+    air: crate::acoustics::Air,
+) -> Vec<(AirCoordinate, c64)> {
+    let c = air.sound_speed;
+    resonances
+        .iter()
+        .map(|r| {
+            let omega_p = r.wavenumber * c;
+            let pole = AirPole {
+                omega: omega_p.norm(),
+                width: 2.0 * omega_p.im,
+            };
+            let (w2, jg) = (pole.omega * pole.omega, c64::new(0.0, pole.width));
+            let sigma =
+                (jg - omega_p * 2.0) * (air.density * c) / (r.normalisation * (jg * omega_p + w2));
+            let root = sigma.sqrt();
+            let coupling: Vec<f64> = (0..loads.ncols())
+                .map(|m| {
+                    (root
+                        * (0..loads.nrows())
+                            .map(|d| loads[(d, m)] * r.jump[d])
+                            .sum::<c64>())
+                    .re
+                })
+                .collect();
+            (AirCoordinate { pole, coupling }, root)
+        })
+        .collect()
+}
+
+/// Two resonances found by neighbouring circles are one when their wavenumbers agree to a
+/// thousandth and their jumps to this overlap `|μ_aᴴ μ_b|` (unit jumps): a pair split by less
+/// (the hexagon's cross modes, one of each mirror class) is two resonances with orthogonal
+/// jumps.
+const SAME_JUMP: f64 = 0.9;
+
+/// `|aᴴ b|`.
+fn overlap(a: &[c64], b: &[c64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| a.conj() * b)
+        .sum::<c64>()
+        .norm()
+}
+
 /// The body in air from the air as states of its own.
 #[derive(Clone, Debug)]
 pub struct AirStates {
@@ -116,6 +166,11 @@ pub struct AirStates {
     /// sweep's top), in the load's order.
     pub coupled: Vec<usize>,
     pub load: FosterLoad,
+    /// The resonance behind each air coordinate (the load's order), and the root `√σ` its
+    /// coupling was scaled by ([`resonance_coordinates`]).
+    pub resonances: Vec<Resonance>,
+    pub roots: Vec<c64>,
+    pub sound_speed: f64,
     /// The coupled modes, in [`AirModes`]' form: `below` is zero, the band from the lowest
     /// mode to the sweep's top.
     pub modes: AirModes,
@@ -128,15 +183,55 @@ impl AirStates {
         modes.modes.retain(|m| m.air_share < PURE_AIR);
         modes
     }
+
+    /// The jump of an undamped coupled mode at its angular frequency `omega`, from `steady`,
+    /// the BEM's jump for the mode's structural drive (`loads`, its normal-velocity load):
+    /// there each resonance answers held down by its width (`μ (μᵀ b) / (c_p (k − k_p))`),
+    /// while in the undamped mode its air coordinate moves at the velocity `air[p]` (per unit
+    /// modal velocity, as the structure's part), freely. Each pole part is replaced by what the
+    /// coordinate radiates, `η_p μ_p c (ω + ω_p*) / (jω c_p √σ_p)` for its displacement
+    /// `η_p = y_p / jω`: the pole part over the coordinate's own steady answer
+    /// `η = jω √σ (μᵀ b) / ((ω − ω_p)(ω + ω_p*))`.
+    pub fn undamped_jump(
+        &self,
+        omega: f64,
+        loads: &[c64],
+        steady: &[c64],
+        air: &[f64],
+    ) -> Vec<c64> {
+        let c = self.sound_speed;
+        let k = c64::new(omega / c, 0.0);
+        let jw = c64::new(0.0, omega);
+        let mut jump = steady.to_vec();
+        for ((r, root), &y) in self.resonances.iter().zip(&self.roots).zip(air) {
+            let projection: c64 = r.jump.iter().zip(loads).map(|(m, b)| m * b).sum();
+            let held = projection / (r.normalisation * (k - r.wavenumber));
+            let omega_p = r.wavenumber * c;
+            // The coordinate's displacement is its velocity `y` over `jω`.
+            let free = (omega_p.conj() + omega) * (c * y) / (jw * jw * r.normalisation * root);
+            for (j, mu) in jump.iter_mut().zip(&r.jump) {
+                *j += mu * (free - held);
+            }
+        }
+        jump
+    }
+
+    /// `Σ_p Re Z_p(ω)`: the resistance the air coordinates' terms give a mode of structural
+    /// part `x` (over [`AirStates::coupled`]) at `omega`, as a steady drive there sees it.
+    pub fn resonant_resistance(&self, omega: f64, x: &[f64]) -> f64 {
+        self.load.coordinates_impedance(omega, x).re
+    }
 }
 
-/// The load of `sweep` over the body's sounding modes up to its top, fitted with `poles`, and
-/// the coupled system's modes, damped by the structure, by the air coordinates' own
-/// widths and by the fit's smooth resistance.
+/// The load of `sweep` over the body's sounding modes up to its top, with an air coordinate
+/// for each of the air's `resonances` ([`air_resonances`]) coupled by its own residue
+/// ([`resonance_coordinates`]) and the rest fitted as added mass and smooth resistance, and
+/// the coupled system's modes, damped by the structure, by the air coordinates' own widths
+/// and by the smooth resistance.
 pub fn air_states(
     body: &BodyInAir,
     sweep: &AirSweep,
-    poles: &[AirPole],
+    resonances: &[Resonance],
 ) -> Result<AirStates, AirError> {
     let top = TAU
         * sweep
@@ -157,7 +252,14 @@ pub fn air_states(
         })
     };
     let samples: Vec<Mat<c64>> = sweep.impedance.iter().map(block).collect();
-    let load = FosterLoad::fit(&sweep.frequencies, &samples, poles)
+    let shapes: Vec<Vec<_>> = coupled.iter().map(|&m| body.shapes[m].clone()).collect();
+    let loads = velocity_loads(&body.space, &shapes)
+        .map_err(|e| AirError::Sweep(format!("the modes' loads: {e}")))?;
+    let (coordinates, roots): (Vec<AirCoordinate>, Vec<c64>) =
+        resonance_coordinates(resonances, &loads, body.air)
+            .into_iter()
+            .unzip();
+    let load = FosterLoad::with_coordinates(&sweep.frequencies, &samples, coordinates)
         .map_err(|e| AirError::Sweep(format!("the air's load: {e}")))?;
     let omega: Vec<f64> = coupled.iter().map(|&m| body.omega[m]).collect();
     let found = load
@@ -177,6 +279,9 @@ pub fn air_states(
     Ok(AirStates {
         coupled,
         load,
+        resonances: resonances.to_vec(),
+        roots,
+        sound_speed: body.air.sound_speed,
         modes: AirModes {
             below: 0,
             modes,
@@ -218,5 +323,6 @@ fn air_mode(body: &BodyInAir, load: &FosterLoad, coupled: &[usize], mode: &Coupl
         zeta_radiation: (widths + smooth) / (2.0 * w),
         air_share: mode.air_share(),
         coordinates,
+        air: mode.air.clone(),
     }
 }

@@ -211,6 +211,65 @@ impl FosterLoad {
         })
     }
 
+    /// Fits `Z` over the sounding modes, sampled at `frequencies` (Hz) as `impedance`, with
+    /// the air's coordinates given (their poles and couplings known, e.g. from the BEM's own
+    /// resonances): what they leave is fitted by the added mass above them and the smooth
+    /// resistance alone. `misfit` is the whole load's.
+    pub fn with_coordinates(
+        frequencies: &[f64],
+        impedance: &[Mat<c64>],
+        coordinates: Vec<AirCoordinate>,
+    ) -> Result<Self, FosterError> {
+        let n = impedance.first().map_or(0, |z| z.nrows());
+        if let Some(c) = coordinates
+            .iter()
+            .find(|c| c.coupling.len() != n || !(c.pole.omega > 0.0 && c.pole.width >= 0.0))
+        {
+            return Err(FosterError::Input(format!(
+                "a coordinate of pole {:?} with {} couplings for {n} modes",
+                c.pole,
+                c.coupling.len()
+            )));
+        }
+        let coordinates_only = Self {
+            added_mass: Mat::zeros(n, n),
+            coordinates,
+            resistance: [Mat::zeros(n, n), Mat::zeros(n, n)],
+            misfit: 0.0,
+            dropped: 0.0,
+        };
+        let left: Vec<Mat<c64>> = frequencies
+            .iter()
+            .zip(impedance)
+            .map(|(&f, z)| z - coordinates_only.impedance(f))
+            .collect();
+        let smooth = Self::fit(frequencies, &left, &[])?;
+        let mut load = Self {
+            added_mass: smooth.added_mass,
+            coordinates: coordinates_only.coordinates,
+            resistance: smooth.resistance,
+            misfit: 0.0,
+            dropped: 0.0,
+        };
+        let (mut miss, mut whole) = (0.0, 0.0);
+        for (&f, z) in frequencies.iter().zip(impedance) {
+            let w = std::f64::consts::TAU * f;
+            let fitted = load.impedance(f);
+            for a in 0..n {
+                for b in 0..n {
+                    miss += ((fitted[(a, b)] - z[(a, b)]) / w).norm_sqr();
+                    whole += (z[(a, b)] / w).norm_sqr();
+                }
+            }
+        }
+        load.misfit = if whole > 0.0 {
+            (miss / whole).sqrt()
+        } else {
+            0.0
+        };
+        Ok(load)
+    }
+
     /// The fitted `Z` at `f` (Hz).
     pub fn impedance(&self, f: f64) -> Mat<c64> {
         let w = std::f64::consts::TAU * f;
@@ -229,6 +288,19 @@ impl FosterLoad {
             }
         }
         z
+    }
+
+    /// `xᵀ Z_c(ω) x` of the air coordinates' terms alone at `w` (rad/s), for a structural
+    /// part `x` over the load's modes.
+    pub fn coordinates_impedance(&self, w: f64, x: &[f64]) -> c64 {
+        let jw = c64::new(0.0, w);
+        self.coordinates
+            .iter()
+            .map(|c| {
+                let cx: f64 = c.coupling.iter().zip(x).map(|(c, x)| c * x).sum();
+                jw * mass_response(c.pole, w) * (cx * cx)
+            })
+            .sum()
     }
 
     /// The smooth resistance `R₂ ω² + R₄ ω⁴` at `w` (rad/s).
@@ -589,6 +661,31 @@ mod tests {
             let err = (&a - &b).norm_l2() / b.norm_l2();
             assert!(err < 1e-9, "{f} Hz: {err}");
         }
+    }
+
+    #[test]
+    fn with_its_coordinates_given_the_rest_of_a_load_is_fitted_back_to_rounding() {
+        let truth = known();
+        let fs = super::super::air::log_spaced(80.0, 5000.0, 40);
+        let samples: Vec<Mat<c64>> = fs.iter().map(|&f| truth.impedance(f)).collect();
+        let fit = FosterLoad::with_coordinates(&fs, &samples, truth.coordinates.clone()).unwrap();
+        assert!(fit.misfit < 1e-10, "misfit {}", fit.misfit);
+        let err = (&fit.added_mass - &truth.added_mass).norm_l2() / truth.added_mass.norm_l2();
+        assert!(err < 1e-9, "added mass {err}");
+        for f in [100.0, 560.0, 1700.0, 4321.0] {
+            let (a, b) = (fit.impedance(f), truth.impedance(f));
+            let err = (&a - &b).norm_l2() / b.norm_l2();
+            assert!(err < 1e-9, "{f} Hz: {err}");
+        }
+        // Coordinates a load does not have leave their misfit.
+        let mut wrong = truth.coordinates.clone();
+        wrong[0].coupling[0] *= 1.5;
+        let off = FosterLoad::with_coordinates(&fs, &samples, wrong).unwrap();
+        assert!(off.misfit > 1e-3, "misfit {}", off.misfit);
+        // And a coupling of the wrong length is refused.
+        let mut short = truth.coordinates.clone();
+        short[1].coupling.pop();
+        assert!(FosterLoad::with_coordinates(&fs, &samples, short).is_err());
     }
 
     #[test]
