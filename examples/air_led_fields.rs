@@ -1,17 +1,19 @@
 //! On the coarse body: the field of each coupled mode of the air as states against its
-//! radiation loss, as the asset builds them. The loss is the air coordinates' widths on the
-//! undamped mode, `Σ g y²`, and the resistance the BEM has at the mode's frequency beside the
-//! coordinates' own terms; the field is the BEM's for the mode's structure at its real
-//! frequency (where each resonance answers held down by its width) with each resonance's
-//! pole part replaced by what its coordinate radiates as the undamped mode moves it
-//! (`AirStates::undamped_jump`). The steady field alone is printed beside it.
+//! radiation loss, as the asset builds them, from the decaying mode of the damped system each
+//! undamped mode stands for (`AirMode::decaying`, its structure in phase and in quadrature).
+//! The loss is its air coordinates' widths, `Σ g |y|²`, and the resistance the BEM has at the
+//! mode's frequency beside the coordinates' own terms; the field is the BEM's for the mode's
+//! structure at its real frequency with each coordinate's steady answer replaced by what it
+//! radiates as the mode moves it (`AirStates::mode_jump`). The steady field alone is printed
+//! beside it.
 //!
-//! Measured: the air-led modes by isolated resonances within 4% (532, 2582, 2594, 4164 Hz),
-//! most structure-led ones within 3%; 32 of the 48 radiating modes the engine runs within 5%, every one within
-//! 13% (the field short of the loss: 0.874 at 2694 Hz, 0.910 at 1820 Hz). Where the two miss,
-//! the mode lies inside a broad resonance (Q 6-9: 1748, 3024 Hz): there the undamped mode's
-//! coordinate moves in phase with the structure where a decaying mode's lags, and its field
-//! interferes with the structure's as the loss, a sum of parts, does not count.
+//! Measured: 45 of the 48 radiating modes the engine runs within 5%, every one within 8.5%.
+//! The nearly pure air modes carry `1 − 1/Q` of their loss (the resonance at 3024 Hz, Q 6.1:
+//! 0.840 where `1 − 1/Q` is 0.836; 4001 Hz, Q 17.6: 0.945 and 0.943; 3100 Hz, Q 40: 0.974
+//! and 0.975; 4507 Hz, Q 107-111: 0.989-0.996), as if a leaky resonance's unit coordinate
+//! held `1/Q` more energy than its real-frequency field accounts for; the three outside 5%
+//! are the 4 kHz cross modes' two air modes (0.947, 0.945) and the skin mode between them,
+//! 5 Hz from one within its 112 Hz half-width (1.085).
 //! `cargo run --release --example air_led_fields`
 
 // Each example reads the parts it needs.
@@ -22,7 +24,7 @@ mod coarse_states;
 use coarse_states::{BAND_HZ, coarse_states};
 use erhu::acoustics::velocity_loads;
 use erhu::modal::multipole::{Multipole, Scratch};
-use faer::c64;
+use faer::{Mat, c64};
 use nalgebra::Vector3;
 use std::f64::consts::TAU;
 
@@ -40,39 +42,50 @@ fn main() {
     let mut scratch = Scratch::default();
     println!(
         "{:>8} {:>6} {:>10} {:>10} {:>10} {:>8} {:>8}",
-        "Hz", "air", "lost (W)", "steady", "undamped", "s/lost", "u/lost"
+        "Hz", "air", "lost (W)", "steady", "mode's", "s/lost", "m/lost"
     );
     let (mut within, mut radiating, mut worst) = (0, 0, (1.0f64, 0.0));
+    let loads = velocity_loads(&body.space, &body.shapes).expect("the loads");
     for m in &states.modes.modes {
         let w = m.omega;
         let f = w / TAU;
-        if !(lo..=hi).contains(&f) || m.air.is_empty() {
+        let Some(decaying) = m.decaying.as_ref() else {
+            continue;
+        };
+        if !(lo..=hi).contains(&f) {
             continue;
         }
-        let nodes = body.shapes[0].len();
-        let velocity: Vec<Vector3<f64>> = (0..nodes)
-            .map(|node| {
-                m.coordinates
+        // The decaying mode's structural drive, in phase and in quadrature.
+        let b: Vec<c64> = (0..loads.nrows())
+            .map(|d| {
+                decaying
+                    .coordinates
                     .iter()
-                    .zip(&body.shapes)
-                    .fold(Vector3::zeros(), |acc, (x, shape)| acc + shape[node] * *x)
+                    .enumerate()
+                    .map(|(a, x)| loads[(d, a)] * x)
+                    .sum()
             })
             .collect();
         let bem = cache.nearby(&body.space, air, f).expect("the BEM");
-        let b = velocity_loads(bem.space(), std::slice::from_ref(&velocity)).expect("the load");
-        let steady = bem.solve_columns(&b);
-        let b: Vec<c64> = b.col(0).iter().copied().collect();
+        let steady = bem.solve_columns(&Mat::from_fn(b.len(), 1, |d, _| b[d]));
         let steady: Vec<c64> = steady.col(0).iter().copied().collect();
-        let undamped = states.undamped_jump(w, &b, &steady, &m.air);
-        // ½ Re Z of the steady drive, less the coordinates' terms, is the smooth part.
-        let z =
-            c64::new(0.0, w * air.density) * b.iter().zip(&steady).map(|(b, s)| b * s).sum::<c64>();
-        let x: Vec<f64> = states.coupled.iter().map(|&a| m.coordinates[a]).collect();
-        let widths: f64 = m
+        let jump = states.mode_jump(w, decaying, &steady);
+        // ½ Re(uᴴ Z u) of the steady drive, less the coordinates' terms, is the smooth part.
+        let z = c64::new(0.0, w * air.density)
+            * b.iter()
+                .zip(&steady)
+                .map(|(b, s)| b.conj() * s)
+                .sum::<c64>();
+        let x: Vec<c64> = states
+            .coupled
+            .iter()
+            .map(|&a| decaying.coordinates[a])
+            .collect();
+        let widths: f64 = decaying
             .air
             .iter()
             .zip(&states.load.coordinates)
-            .map(|(y, c)| c.pole.width * y * y)
+            .map(|(y, c)| c.pole.width * y.norm_sqr())
             .sum();
         let lost = 0.5 * (widths + (z.re - states.resonant_resistance(w, &x)).max(0.0));
         let k = w / air.sound_speed;
@@ -91,7 +104,7 @@ fn main() {
             .expect("the field")
             .power(radius, rho_c, scratch)
         };
-        let (s, u) = (power(&steady, &mut scratch), power(&undamped, &mut scratch));
+        let (s, u) = (power(&steady, &mut scratch), power(&jump, &mut scratch));
         // The engine's modes (air share under `PURE_AIR`) that radiate, as the asset's test
         // counts them.
         if lost > 1e-6 * w && m.air_share < erhu::modal::air_states::PURE_AIR {

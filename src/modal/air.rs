@@ -669,9 +669,21 @@ pub struct AirMode {
     /// The mode in the body's in-vacuo modal coordinates, scaled so that its contribution to
     /// the receptance is `x xᵀ / (ω² − ω_in² + 2jζω ω_in)` (unit modal mass in air).
     pub coordinates: Vec<f64>,
-    /// Its part in each air coordinate, with the air as states (`modal::air_states`); empty
-    /// for the real modes in air, which have none.
-    pub air: Vec<f64>,
+    /// With the air as states (`modal::air_states`), the decaying mode of the damped system
+    /// it stands for; none for the real modes in air.
+    pub decaying: Option<Decaying>,
+}
+
+/// A decaying mode of the body with the air as states (`modal::foster::DecayingMode`), of
+/// unit norm, its projection on the undamped mode real and positive.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Decaying {
+    /// Its eigenvalue `s` (rad/s, `Re s < 0`).
+    pub eigenvalue: c64,
+    /// Its part in each in-vacuo body mode (the whole basis, as `AirMode::coordinates`).
+    pub coordinates: Vec<c64>,
+    /// Its part in each air coordinate.
+    pub air: Vec<c64>,
 }
 
 impl AirMode {
@@ -686,7 +698,7 @@ impl AirMode {
             zeta_radiation: 0.0,
             air_share: 0.0,
             coordinates,
-            air: Vec::new(),
+            decaying: None,
         }
     }
 
@@ -1141,7 +1153,7 @@ fn mode_at(
         zeta_radiation: radiation / (2.0 * w),
         air_share: air / (air + structural_kinetic),
         coordinates,
-        air: Vec::new(),
+        decaying: None,
     }))
 }
 

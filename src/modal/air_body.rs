@@ -23,8 +23,8 @@
 //! each mode's own cost a factorisation, not an assembly.
 
 use super::air::{
-    AirError, AirGrid, AirSweep, BodyInAir, SILENT_SURFACE, SweepCache, air_modes, air_surface,
-    normal_velocity_square,
+    AirError, AirGrid, AirSweep, BodyInAir, Decaying, SILENT_SURFACE, SweepCache, air_modes,
+    air_surface, normal_velocity_square,
 };
 use super::air_states::{AirStates, air_resonances, air_states};
 use super::analysis::{Modes, kinetic_shares};
@@ -33,7 +33,7 @@ use super::compact::{CompactSources, Faces, Shadows, faces};
 use super::multipole::{MAX_DEGREE, Multipole, sphere_points};
 use super::preset::DampingPreset;
 use super::shadow::{Piston, ShadowError, fit, fit_frequencies, fit_points};
-use crate::acoustics::{Air, Grid, Jump, ModalLoad, velocity_loads};
+use crate::acoustics::{Air, Grid, Jump, ModalLoad};
 use crate::fem::System;
 use crate::model::{ErhuModel, Part};
 use faer::{Mat, c64};
@@ -279,45 +279,59 @@ pub fn air_body(
                     .as_ref()
                     .expect("asked modes move the surface");
                 let w = omega[k].min(field_frequency_top);
-                // With the air as states, a band mode's air coordinates radiate as the
-                // undamped mode moves them (at its own frequency, inside the operator).
-                let undamped = match (&states, &sources[k]) {
+                // With the air as states, a band mode radiates as the decaying mode it stands
+                // for moves (at its own frequency, inside the operator): its structure's
+                // velocity in two parts, in phase and in quadrature, and its air coordinates.
+                match (&states, &sources[k]) {
                     (Some(states), Source::Band(p)) if w == omega[k] => {
-                        Some((states, &roots.modes[*p].air[..]))
+                        let decaying = roots.modes[*p]
+                            .decaying
+                            .as_ref()
+                            .expect("the air as states' modes are decaying modes");
+                        let part = |f: fn(&c64) -> f64| {
+                            let x: Vec<f64> = decaying.coordinates.iter().map(f).collect();
+                            combine(&in_air.shapes, &x)
+                        };
+                        let parts = [part(|x| x.re), part(|x| x.im)];
+                        let air = Some((states, decaying));
+                        field_of(&in_air, &parts, w, (centre, extent), opts, cache, air)
                     }
-                    _ => None,
-                };
-                field_of(
-                    &in_air,
-                    velocity,
-                    w,
-                    (centre, extent),
-                    opts,
-                    cache,
-                    undamped,
-                )
+                    _ => field_of(
+                        &in_air,
+                        std::slice::from_ref(velocity),
+                        w,
+                        (centre, extent),
+                        opts,
+                        cache,
+                        None,
+                    ),
+                }
             })
             .collect::<Result<Vec<_>, _>>()?;
         for (&k, fit) in chunk.iter().zip(fits) {
             let w = omega[k];
             // Unit modal mass: ζ = R/(2ω); the added mass m_a = Im Z/ω. With the air as
-            // states, a band mode's loss is its air coordinates' widths, `Σ g y²`, and the
-            // resistance the BEM has at its frequency beside the coordinates' terms (the
-            // smooth part, exact where the fit's `R₂ω² + R₄ω⁴` is a compromise over the band).
+            // states, a band mode's loss is its decaying mode's: its air coordinates' widths,
+            // `Σ g |y|²`, and the resistance the BEM has at its frequency beside the
+            // coordinates' terms (the smooth part, exact where the fit's `R₂ω² + R₄ω⁴` is a
+            // compromise over the band).
             let resistance = fit.impedance.re.max(0.0);
-            radiation_damping[k] = match (&states, &sources[k]) {
-                (Some(states), Source::Band(p)) => {
-                    let mode = &roots.modes[*p];
-                    let x: Vec<f64> = states
+            radiation_damping[k] = match (&states, &sources[k], fit.decaying) {
+                (Some(states), Source::Band(p), true) => {
+                    let decaying = roots.modes[*p]
+                        .decaying
+                        .as_ref()
+                        .expect("the air as states' modes are decaying modes");
+                    let x: Vec<c64> = states
                         .coupled
                         .iter()
-                        .map(|&a| mode.coordinates[a])
+                        .map(|&a| decaying.coordinates[a])
                         .collect();
-                    let widths: f64 = mode
+                    let widths: f64 = decaying
                         .air
                         .iter()
                         .zip(&states.load.coordinates)
-                        .map(|(y, c)| c.pole.width * y * y)
+                        .map(|(y, c)| c.pole.width * y.norm_sqr())
                         .sum();
                     let smooth = (fit.impedance.re - states.resonant_resistance(w, &x)).max(0.0);
                     (widths + smooth) / (2.0 * w)
@@ -537,8 +551,10 @@ struct Fitted {
     field: Multipole,
     /// The field's relative misfit to the BEM's pressure at the check points.
     error: f64,
-    /// `Z` of the mode on itself (N·s/m per unit modal velocity).
+    /// `uᴴ Z u` of the mode's velocity `u` (N·s/m per unit modal velocity).
     impedance: c64,
+    /// Whether the field is a decaying mode's with the air as states.
+    decaying: bool,
 }
 
 /// The faces' shadows and the tube's length (`modal::shadow`), fitted to the BEM's field
@@ -586,20 +602,21 @@ fn fit_shadows(
 /// Points on the field's sphere where its series is checked against the BEM's pressure.
 const CHECK_POINTS: usize = 32;
 
-/// The BEM at `omega` driven by the surface velocity `velocity` (the band's operator in
-/// `cache` interpolated there): the load on it and its field, expanded from the jump on the
-/// sphere of `opts.radius` about `centre` (the surface reaching `extent` from it).
+/// The BEM at `omega` driven by the surface velocity `parts[0] + j parts[1]` (one part or
+/// two; the band's operator in `cache` interpolated there): the load on it and its field,
+/// expanded from the jump on the sphere of `opts.radius` about `centre` (the surface reaching
+/// `extent` from it).
 ///
-/// With `undamped` (the air as states, and the mode's air coordinates), the jump is the
-/// undamped mode's ([`AirStates::undamped_jump`]) and the check is against its own pressure.
+/// With `air` (the air as states, and the mode's air coordinates), the jump is the mode's
+/// ([`AirStates::mode_jump`]) and the check is against its own pressure.
 fn field_of(
     in_air: &BodyInAir,
-    velocity: &Vec<Vector3<f64>>,
+    parts: &[Vec<Vector3<f64>>],
     omega: f64,
     (centre, extent): (Vector3<f64>, f64),
     opts: &AirOptions,
     cache: &SweepCache,
-    undamped: Option<(&AirStates, &[f64])>,
+    air: Option<(&AirStates, &Decaying)>,
 ) -> Result<Fitted, AirError> {
     let frequency = omega / std::f64::consts::TAU;
     let k = omega / opts.air.sound_speed;
@@ -612,24 +629,35 @@ fn field_of(
         .map(|p| centre + Vector3::from(*p))
         .collect();
     let bem = cache.nearby(&in_air.space, opts.air, frequency)?;
-    let (load, jumps) = ModalLoad::with_jumps(
-        &bem,
-        std::slice::from_ref(velocity),
-        &receivers,
-        opts.air.density,
-    )?;
-    let mut jump: Vec<c64> = jumps.col(0).iter().copied().collect();
-    let mut pressure: Vec<c64> = load.pressure.col(0).iter().copied().collect();
-    if let Some((states, air)) = undamped {
-        let b = velocity_loads(&in_air.space, std::slice::from_ref(velocity))?;
-        let b: Vec<c64> = b.col(0).iter().copied().collect();
-        jump = states.undamped_jump(omega, &b, &jump, air);
-        let held = Jump(jump);
+    let (load, jumps) = ModalLoad::with_jumps(&bem, parts, &receivers, opts.air.density)?;
+    // The parts' weights: `u = Σ w_i u_i`, so `uᴴ Z u = Σ_ij w_i* w_j Z_ij`.
+    let weights = [c64::new(1.0, 0.0), c64::new(0.0, 1.0)];
+    let weights = &weights[..parts.len()];
+    let sum = |m: &Mat<c64>, r: usize| -> c64 {
+        weights.iter().enumerate().map(|(i, w)| m[(r, i)] * w).sum()
+    };
+    let mut jump: Vec<c64> = (0..jumps.nrows()).map(|r| sum(&jumps, r)).collect();
+    let mut pressure: Vec<c64> = (0..receivers.len())
+        .map(|r| sum(&load.pressure, r))
+        .collect();
+    let impedance: c64 = weights
+        .iter()
+        .enumerate()
+        .flat_map(|(i, wi)| {
+            let z = &load.impedance;
+            weights
+                .iter()
+                .enumerate()
+                .map(move |(j, wj)| wi.conj() * wj * z[(i, j)])
+        })
+        .sum();
+    if let Some((states, decaying)) = air {
+        let mode = Jump(states.mode_jump(omega, decaying, &jump));
         pressure = receivers
             .iter()
-            .map(|x| bem.pressure(&held, *x))
+            .map(|x| bem.pressure(&mode, *x))
             .collect::<Result<_, _>>()?;
-        jump = held.0;
+        jump = mode.0;
     }
     let scale = c64::new(0.0, -omega * opts.air.density);
     let field = Multipole::of_jump(
@@ -656,6 +684,7 @@ fn field_of(
         } else {
             0.0
         },
-        impedance: load.impedance[(0, 0)],
+        impedance,
+        decaying: air.is_some(),
     })
 }

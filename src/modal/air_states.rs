@@ -8,11 +8,12 @@
 //! reaches down to rest, where it is pure mass, and the static compliance is the
 //! structure's. Above the top the modes stay in vacuo, as they do beside the real modes.
 
-use super::air::{AirError, AirMode, AirModes, AirSweep, BodyInAir};
+use super::air::{AirError, AirMode, AirModes, AirSweep, BodyInAir, Decaying};
 use super::foster::{AirCoordinate, AirPole, CoupledMode, FosterLoad};
 use crate::acoustics::resonance::{Contour, Resonance, resonances_in_band};
 use crate::acoustics::{BandOperator, velocity_loads};
 use faer::{Mat, c64};
+use rayon::prelude::*;
 use std::f64::consts::TAU;
 
 /// The circles of the resonance search: radius a twentieth of the operator's top wavenumber
@@ -184,33 +185,38 @@ impl AirStates {
         modes
     }
 
-    /// The jump of an undamped coupled mode at its angular frequency `omega`, from `steady`,
-    /// the BEM's jump for the mode's structural drive (`loads`, its normal-velocity load):
-    /// there each resonance answers held down by its width (`μ (μᵀ b) / (c_p (k − k_p))`),
-    /// while in the undamped mode its air coordinate moves at the velocity `air[p]` (per unit
-    /// modal velocity, as the structure's part), freely. Each pole part is replaced by what the
-    /// coordinate radiates, `η_p μ_p c (ω + ω_p*) / (jω c_p √σ_p)` for its displacement
-    /// `η_p = y_p / jω`: the pole part over the coordinate's own steady answer
-    /// `η = jω √σ (μᵀ b) / ((ω − ω_p)(ω + ω_p*))`.
-    pub fn undamped_jump(
-        &self,
-        omega: f64,
-        loads: &[c64],
-        steady: &[c64],
-        air: &[f64],
-    ) -> Vec<c64> {
+    /// The jump of a coupled mode at its angular frequency `omega`, from `steady`, the BEM's
+    /// jump for the mode's structural drive: there each resonance answers as a steady drive
+    /// makes it, while in the mode its air coordinate moves at the velocity `mode.air[p]` (per
+    /// unit modal velocity, as the structure's part). The coordinate's steady answer,
+    /// `η = −jω cᵀu / (w² − ω² + jgω)` for the structure's velocity `u`, is replaced by its
+    /// displacement in the mode, `y / jω`, each radiating `μ_p c (ω + ω_p*) / (jω c_p √σ_p)`
+    /// per unit: the BEM's pole part `μ (μᵀ b) / (c_p (k − k_p))` over the steady answer
+    /// `jω √σ (μᵀ b) / ((ω − ω_p)(ω + ω_p*))` of a coupling `√σ Bᵀμ`.
+    pub fn mode_jump(&self, omega: f64, mode: &Decaying, steady: &[c64]) -> Vec<c64> {
         let c = self.sound_speed;
-        let k = c64::new(omega / c, 0.0);
         let jw = c64::new(0.0, omega);
         let mut jump = steady.to_vec();
-        for ((r, root), &y) in self.resonances.iter().zip(&self.roots).zip(air) {
-            let projection: c64 = r.jump.iter().zip(loads).map(|(m, b)| m * b).sum();
-            let held = projection / (r.normalisation * (k - r.wavenumber));
+        let coordinates = self
+            .resonances
+            .iter()
+            .zip(&self.roots)
+            .zip(&self.load.coordinates);
+        for (((r, root), coordinate), &y) in coordinates.zip(&mode.air) {
+            let cx: c64 = coordinate
+                .coupling
+                .iter()
+                .zip(&self.coupled)
+                .map(|(c, &a)| mode.coordinates[a] * *c)
+                .sum();
+            let pole = coordinate.pole;
+            let steady_answer =
+                -jw * cx / c64::new(pole.omega * pole.omega - omega * omega, pole.width * omega);
             let omega_p = r.wavenumber * c;
-            // The coordinate's displacement is its velocity `y` over `jω`.
-            let free = (omega_p.conj() + omega) * (c * y) / (jw * jw * r.normalisation * root);
+            let per_unit = (omega_p.conj() + omega) * c / (jw * r.normalisation * root);
+            let change = per_unit * (y / jw - steady_answer);
             for (j, mu) in jump.iter_mut().zip(&r.jump) {
-                *j += mu * (free - held);
+                *j += mu * change;
             }
         }
         jump
@@ -218,7 +224,7 @@ impl AirStates {
 
     /// `Σ_p Re Z_p(ω)`: the resistance the air coordinates' terms give a mode of structural
     /// part `x` (over [`AirStates::coupled`]) at `omega`, as a steady drive there sees it.
-    pub fn resonant_resistance(&self, omega: f64, x: &[f64]) -> f64 {
+    pub fn resonant_resistance(&self, omega: f64, x: &[c64]) -> f64 {
         self.load.coordinates_impedance(omega, x).re
     }
 }
@@ -265,10 +271,27 @@ pub fn air_states(
     let found = load
         .modes(&omega)
         .map_err(|e| AirError::Sweep(format!("the air states' modes: {e}")))?;
+    let zeta: Vec<f64> = coupled.iter().map(|&m| body.zeta[m]).collect();
     let mut modes: Vec<AirMode> = found
-        .iter()
-        .map(|m| air_mode(body, &load, &coupled, m))
-        .collect();
+        .par_iter()
+        .map(|m| -> Result<AirMode, AirError> {
+            let decaying = load
+                .decaying_mode(&omega, &zeta, m)
+                .map_err(|e| AirError::Sweep(format!("the air states' decaying modes: {e}")))?;
+            let mut coordinates = vec![c64::new(0.0, 0.0); body.len()];
+            for (&a, &x) in coupled.iter().zip(&decaying.structure) {
+                coordinates[a] = x;
+            }
+            Ok(AirMode {
+                decaying: Some(Decaying {
+                    eigenvalue: decaying.eigenvalue,
+                    coordinates,
+                    air: decaying.air,
+                }),
+                ..air_mode(body, &load, &coupled, m)
+            })
+        })
+        .collect::<Result<_, _>>()?;
     // A silent mode is its own mode in air.
     modes.extend(
         (0..above)
@@ -323,6 +346,6 @@ fn air_mode(body: &BodyInAir, load: &FosterLoad, coupled: &[usize], mode: &Coupl
         zeta_radiation: (widths + smooth) / (2.0 * w),
         air_share: mode.air_share(),
         coordinates,
-        air: mode.air.clone(),
+        decaying: None,
     }
 }

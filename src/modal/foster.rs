@@ -25,6 +25,7 @@
 //! with every coefficient matrix positive semi-definite (one small design for every element).
 
 use super::dense::symmetric_eigen;
+use faer::linalg::solvers::Solve;
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };
@@ -290,15 +291,15 @@ impl FosterLoad {
         z
     }
 
-    /// `xᵀ Z_c(ω) x` of the air coordinates' terms alone at `w` (rad/s), for a structural
+    /// `xᴴ Z_c(ω) x` of the air coordinates' terms alone at `w` (rad/s), for a structural
     /// part `x` over the load's modes.
-    pub fn coordinates_impedance(&self, w: f64, x: &[f64]) -> c64 {
+    pub fn coordinates_impedance(&self, w: f64, x: &[c64]) -> c64 {
         let jw = c64::new(0.0, w);
         self.coordinates
             .iter()
             .map(|c| {
-                let cx: f64 = c.coupling.iter().zip(x).map(|(c, x)| c * x).sum();
-                jw * mass_response(c.pole, w) * (cx * cx)
+                let cx: c64 = c.coupling.iter().zip(x).map(|(c, x)| x * *c).sum();
+                jw * mass_response(c.pole, w) * cx.norm_sqr()
             })
             .sum()
     }
@@ -345,6 +346,111 @@ impl FosterLoad {
         Ok((mass, stiffness))
     }
 
+    /// The damped system's mode nearest the undamped `mode`: the structure's modes of angular
+    /// frequencies `omega` and damping ratios `zeta`, each air coordinate damped by its width,
+    /// the smooth resistance taken at the mode's frequency; `(s² M + s C + K) q = 0` by inverse
+    /// iteration from the undamped mode, each step's shift the root of the quadratic
+    /// `qᵀ(s² M + s C + K) q = 0` nearest the last (M, C and K are symmetric).
+    pub fn decaying_mode(
+        &self,
+        omega: &[f64],
+        zeta: &[f64],
+        mode: &CoupledMode,
+    ) -> Result<DecayingMode, FosterError> {
+        let n = omega.len();
+        if zeta.len() != n {
+            return Err(FosterError::Input(format!(
+                "{} ratios for {n} modes",
+                zeta.len()
+            )));
+        }
+        let (mass, stiffness) = self.mass_and_stiffness(omega)?;
+        let size = stiffness.len();
+        let r = self.resistance_at(mode.omega);
+        let damping = Mat::<f64>::from_fn(size, size, |a, b| match (a < n, b < n) {
+            (true, true) => {
+                r[(a, b)]
+                    + if a == b {
+                        2.0 * zeta[a] * omega[a]
+                    } else {
+                        0.0
+                    }
+            }
+            (false, false) if a == b => self.coordinates[a - n].pole.width,
+            _ => 0.0,
+        });
+        let undamped: Vec<f64> = mode.structure.iter().chain(&mode.air).copied().collect();
+        let m_phi: Vec<f64> = (0..size)
+            .map(|a| (0..size).map(|b| mass[(a, b)] * undamped[b]).sum())
+            .collect();
+        let form = |m: &Mat<f64>, q: &[c64]| -> c64 {
+            (0..size)
+                .map(|a| q[a] * (0..size).map(|b| q[b] * m[(a, b)]).sum::<c64>())
+                .sum()
+        };
+        let stiff = |q: &[c64]| -> c64 { (0..size).map(|a| q[a] * q[a] * stiffness[a]).sum() };
+        // The root of `a s² + b s + c` nearest `s`.
+        let nearest = |q: &[c64], s: c64| -> c64 {
+            let (a, b, c) = (form(&mass, q), form(&damping, q), stiff(q));
+            let root = (b * b - a * c * 4.0).sqrt();
+            let (one, two) = ((-b + root) / (a * 2.0), (-b - root) / (a * 2.0));
+            if (one - s).norm() <= (two - s).norm() {
+                one
+            } else {
+                two
+            }
+        };
+        let mut q: Vec<c64> = undamped.iter().map(|&v| c64::new(v, 0.0)).collect();
+        let mut s = nearest(&q, c64::new(0.0, mode.omega));
+        for _ in 0..DECAY_ITERATIONS {
+            let operator = Mat::<c64>::from_fn(size, size, |a, b| {
+                s * s * mass[(a, b)]
+                    + s * damping[(a, b)]
+                    + if a == b {
+                        c64::new(stiffness[a], 0.0)
+                    } else {
+                        c64::new(0.0, 0.0)
+                    }
+            });
+            let slope = Mat::<c64>::from_fn(size, 1, |a, _| {
+                (0..size)
+                    .map(|b| q[b] * (s * 2.0 * mass[(a, b)] + damping[(a, b)]))
+                    .sum::<c64>()
+            });
+            let z = operator.partial_piv_lu().solve(&slope);
+            let projection: c64 = (0..size).map(|a| z[(a, 0)] * m_phi[a]).sum();
+            if !(projection.norm() > 0.0 && projection.norm().is_finite()) {
+                return Err(FosterError::Decomposition(format!(
+                    "the decaying mode near {:.1} rad/s left the undamped one",
+                    mode.omega
+                )));
+            }
+            q = (0..size).map(|a| z[(a, 0)] / projection).collect();
+            let next = nearest(&q, s);
+            let change = (next - s).norm() / s.norm();
+            s = next;
+            if change < DECAY_TOLERANCE {
+                break;
+            }
+        }
+        // Unit norm, its projection on the undamped mode real and positive.
+        let norm: f64 = (0..size)
+            .map(|a| {
+                (0..size)
+                    .map(|b| (q[a].conj() * q[b]).re * mass[(a, b)])
+                    .sum::<f64>()
+            })
+            .sum();
+        let projection: c64 = (0..size).map(|a| q[a] * m_phi[a]).sum();
+        let turn = projection.conj() / (projection.norm() * norm.sqrt());
+        let q: Vec<c64> = q.iter().map(|v| v * turn).collect();
+        Ok(DecayingMode {
+            eigenvalue: s,
+            structure: q[..n].to_vec(),
+            air: q[n..].to_vec(),
+        })
+    }
+
     /// The linear system's modes, the structure's modes of angular frequencies `omega` (the
     /// sounding ones, in the fit's order) joined by the air coordinates; undamped.
     pub fn modes(&self, omega: &[f64]) -> Result<Vec<CoupledMode>, FosterError> {
@@ -381,6 +487,23 @@ impl FosterLoad {
             .collect())
     }
 }
+
+/// A decaying mode of the damped linear system: its eigenvalue `s` (rad/s, `Re s < 0`) and
+/// its shape, of unit norm `qᴴ M q = 1` (the undamped modes' unit modal mass), turned so that
+/// its projection on the undamped mode it was found from is real and positive.
+#[derive(Clone, Debug)]
+pub struct DecayingMode {
+    pub eigenvalue: c64,
+    /// Its part in each structural mode (the fit's order).
+    pub structure: Vec<c64>,
+    /// Its part in each air coordinate.
+    pub air: Vec<c64>,
+}
+
+/// Inverse iterations for a decaying mode, at most, and the relative change of its
+/// eigenvalue they stop at.
+const DECAY_ITERATIONS: usize = 12;
+const DECAY_TOLERANCE: f64 = 1e-12;
 
 /// One mode of the structure and its air coordinates, of unit modal mass.
 #[derive(Clone, Debug)]
@@ -710,6 +833,70 @@ mod tests {
             let (a, b) = (fit.impedance(f), truth.impedance(f));
             let err = (&a - &b).norm_l2() / b.norm_l2();
             assert!(err < 1e-9, "{f} Hz: {err}");
+        }
+    }
+
+    #[test]
+    fn a_decaying_mode_is_an_eigenvector_of_the_damped_system() {
+        let load = known();
+        let omega: Vec<f64> = [300.0, 700.0, 1500.0, 3000.0]
+            .iter()
+            .map(|f| std::f64::consts::TAU * f)
+            .collect();
+        let zeta = [0.01, 0.005, 0.02, 0.01];
+        let (mass, stiffness) = load.mass_and_stiffness(&omega).unwrap();
+        let (n, size) = (omega.len(), stiffness.len());
+        for mode in load.modes(&omega).unwrap() {
+            let d = load.decaying_mode(&omega, &zeta, &mode).unwrap();
+            let s = d.eigenvalue;
+            let q: Vec<c64> = d.structure.iter().chain(&d.air).copied().collect();
+            // The residual of (s²M + sC + K) q against its parts' sizes, C as the method
+            // builds it.
+            let r = load.resistance_at(mode.omega);
+            let damping = |a: usize, b: usize| match (a < n, b < n) {
+                (true, true) => {
+                    r[(a, b)]
+                        + if a == b {
+                            2.0 * zeta[a] * omega[a]
+                        } else {
+                            0.0
+                        }
+                }
+                (false, false) if a == b => load.coordinates[a - n].pole.width,
+                _ => 0.0,
+            };
+            let (mut residual, mut scale) = (0.0, 0.0);
+            for a in 0..size {
+                let mut row = q[a] * stiffness[a];
+                for b in 0..size {
+                    row += q[b] * (s * s * mass[(a, b)] + s * damping(a, b));
+                }
+                residual += row.norm_sqr();
+                scale += (q[a] * stiffness[a]).norm_sqr();
+            }
+            assert!(
+                (residual / scale).sqrt() < 1e-9,
+                "{s}: {}",
+                (residual / scale).sqrt()
+            );
+            // Decaying, near the undamped mode, of unit norm and turned onto it.
+            assert!(s.re < 0.0 && (s.im / mode.omega - 1.0).abs() < 0.05, "{s}");
+            let norm: f64 = (0..size)
+                .map(|a| {
+                    (0..size)
+                        .map(|b| (q[a].conj() * q[b]).re * mass[(a, b)])
+                        .sum::<f64>()
+                })
+                .sum();
+            assert!((norm - 1.0).abs() < 1e-12, "{norm}");
+            let phi: Vec<f64> = mode.structure.iter().chain(&mode.air).copied().collect();
+            let projection: c64 = (0..size)
+                .map(|a| (0..size).map(|b| q[a] * mass[(a, b)] * phi[b]).sum::<c64>())
+                .sum();
+            assert!(
+                projection.im.abs() < 1e-12 && projection.re > 0.9,
+                "{projection}"
+            );
         }
     }
 
