@@ -44,10 +44,9 @@ fn main() {
     }
     let load = &states.load;
     println!(
-        "fit: {} air coordinates, misfit {:.2e}, dropped {:.2e} of the couplings",
+        "fit: {} air coordinates, misfit {:.2e}",
         load.coordinates.len(),
-        load.misfit,
-        load.dropped
+        load.misfit
     );
     // Between the samples: the fit against the BEM's load, directly.
     let s = &states.coupled;

@@ -8,21 +8,23 @@
 //! static sum at the bridge stands 25% above the structure's. Here the load is a passive
 //! second-order system instead,
 //!
-//! `Z(s) = s E + Σ_k s B_k (g_k s + w_k²) / (s² + g_k s + w_k²)`,
+//! `Z(s) = s E + Σ_k s c_k c_kᵀ (g_k s + w_k²) / (s² + g_k s + w_k²)`,
 //!
-//! `w_k` and `g_k` (rad/s) each air resonance's frequency and half-power width, `B_k` its
-//! coupling (positive semi-definite, kept to its leading rank-one parts `c cᵀ`), `E` the added
-//! mass above every resonance (`E + Σ B_k` the added mass at rest). It is exactly the load of
-//! an air coordinate `η` per coupling, mass-coupled to the modes `q`:
+//! `w_k` and `g_k` (rad/s) each air resonance's frequency and half-power width, `c_k` its
+//! coupling to the modes (rank one, as a resonance seen from the structure is: given, from
+//! the BEM's own residue, by `modal::air_states`), `E` the added mass above every resonance
+//! (`E + Σ c cᵀ` the added mass at rest). It is exactly the load of an air coordinate `η` per
+//! resonance, mass-coupled to the modes `q`:
 //!
 //! `(I + E + C Cᵀ) q̈ + C η̈ + Ω² q = f`, `Cᵀ q̈ + η̈ + G η̇ + W² η = 0`,
 //!
 //! whose stiffness is the structure's and the air's own: the static compliance is exactly the
 //! structure's, whatever the fit. Beside the resonances the surface radiates as a smooth
 //! resistance, `R(ω) = R₂ ω² + R₄ ω⁴` (a compact source's monopole and dipole orders), a
-//! viscous damping at each mode's frequency. The fit is linear once the poles are known:
-//! `Z / ω` at the sweep's frequencies, its imaginary and real parts together, by least squares
-//! with every coefficient matrix positive semi-definite (one small design for every element).
+//! viscous damping at each mode's frequency. What the coordinates leave of the load is fitted
+//! by `E` and `R`: `Z / ω` at the sweep's frequencies, its imaginary and real parts together,
+//! by least squares with each matrix positive semi-definite (one small design for every
+//! element).
 
 use super::dense::symmetric_eigen;
 use faer::linalg::solvers::Solve;
@@ -55,9 +57,6 @@ pub struct FosterLoad {
     pub resistance: [Mat<f64>; 2],
     /// The fit's root-mean-square error in `Z / ω`, relative to the data's.
     pub misfit: f64,
-    /// The part of the couplings' trace dropped to keep them passive (the negative and the
-    /// minor eigenvalues), relative to the whole.
-    pub dropped: f64,
 }
 
 /// Why the load could not be fitted.
@@ -69,16 +68,8 @@ pub enum FosterError {
     Decomposition(String),
 }
 
-/// Couplings kept per resonance: an air resonance seen from the structure is rank one (the
-/// jump it carries projected on the modes); a second part is kept when the fit asks for it,
-/// and one more for each resonance merged into it.
-const RANK: usize = 2;
-
-/// A coupling part smaller than this fraction of its resonance's largest is fit noise.
-const MINOR: f64 = 1e-3;
-
-/// Singular values of the design matrix under this fraction of the largest are dropped:
-/// two poles closer than the sweep resolves would otherwise trade huge opposite couplings.
+/// Singular values of the design matrix under this fraction of the largest are dropped (the
+/// two resistance orders are near each other over a narrow band).
 const CONDITION: f64 = 1e-8;
 
 /// `h_k(ω) / (jω)`: the added mass a unit coupling to pole `p` gives at `w` (rad/s).
@@ -88,130 +79,6 @@ fn mass_response(p: AirPole, w: f64) -> c64 {
 }
 
 impl FosterLoad {
-    /// Fits `Z` over the sounding modes, sampled at `frequencies` (Hz) as `impedance` (n × n,
-    /// symmetric), with the air's resonances `poles`.
-    pub fn fit(
-        frequencies: &[f64],
-        impedance: &[Mat<c64>],
-        poles: &[AirPole],
-    ) -> Result<Self, FosterError> {
-        let count = frequencies.len();
-        if count != impedance.len() || count < poles.len() + 2 {
-            return Err(FosterError::Input(format!(
-                "{count} frequencies, {} samples, {} poles (need two more frequencies than poles)",
-                impedance.len(),
-                poles.len()
-            )));
-        }
-        if let Some(p) = poles
-            .iter()
-            .find(|p| !(p.omega > 0.0 && p.width >= 0.0 && p.omega.is_finite()))
-        {
-            return Err(FosterError::Input(format!("pole {p:?}")));
-        }
-        let n = impedance.first().map_or(0, |z| z.nrows());
-        if impedance.iter().any(|z| z.nrows() != n || z.ncols() != n) {
-            return Err(FosterError::Input("samples of different sizes".into()));
-        }
-        let omega: Vec<f64> = frequencies
-            .iter()
-            .map(|f| std::f64::consts::TAU * f)
-            .collect();
-        let (poles, members) = merged(poles);
-        let poles = &poles[..];
-        // Design, a row for `Im Z/ω` and one for `Re Z/ω` at each frequency: the constant
-        // (E), each pole's added-mass response (`jω m_k(ω)` is `−ω Im m_k + jω Re m_k`),
-        // then the smooth resistance's two orders.
-        let columns = 1 + poles.len() + 2;
-        let design = Mat::<f64>::from_fn(2 * count, columns, |row, c| {
-            let (i, real) = (row / 2, row % 2 == 1);
-            let w = omega[i];
-            match (c, real) {
-                (0, false) => 1.0,
-                (0, true) => 0.0,
-                (c, false) if c <= poles.len() => mass_response(poles[c - 1], w).re,
-                (c, true) if c <= poles.len() => -mass_response(poles[c - 1], w).im,
-                (_, false) => 0.0,
-                (c, true) if c == poles.len() + 1 => w,
-                (_, true) => w * w * w,
-            }
-        });
-        let solve = pseudo_inverse(&design)?;
-        // The data, `Z / ω` at each frequency (imaginary then real), and every element's
-        // unconstrained coefficients at once: the start of the passive fit.
-        let data: Vec<Mat<f64>> = impedance
-            .iter()
-            .zip(&omega)
-            .flat_map(|(z, w)| {
-                let part = |real: bool| {
-                    Mat::from_fn(n, n, |a, b| {
-                        let (x, y) = (z[(a, b)], z[(b, a)]);
-                        0.5 * if real { x.re + y.re } else { x.im + y.im } / w
-                    })
-                };
-                [part(false), part(true)]
-            })
-            .collect();
-        let unconstrained: Vec<Mat<f64>> = (0..columns)
-            .map(|c| {
-                let mut m = Mat::<f64>::zeros(n, n);
-                for (i, d) in data.iter().enumerate() {
-                    m += faer::Scale(solve[(c, i)]) * d;
-                }
-                m
-            })
-            .collect();
-        let coefficients = passive_fit(&design, &data, unconstrained)?;
-        let mut pieces = coefficients.iter();
-        let added_mass = pieces.next().expect("the constant's column").clone();
-        let (mut kept_trace, mut whole_trace) = (0.0, 0.0);
-        let mut coordinates = Vec::new();
-        let mut realised = vec![added_mass.clone()];
-        let resistance = [
-            coefficients[columns - 2].clone(),
-            coefficients[columns - 1].clone(),
-        ];
-        for ((&pole, &count), b) in poles.iter().zip(&members).zip(pieces.take(poles.len())) {
-            let (values, vectors) = symmetric_eigen(b.as_ref())
-                .map_err(|e| FosterError::Decomposition(e.to_string()))?;
-            whole_trace += values.iter().map(|v| v.max(0.0)).sum::<f64>();
-            let largest = values.iter().copied().fold(0.0, f64::max);
-            let mut kept = Mat::<f64>::zeros(n, n);
-            // Descending: the leading parts.
-            for j in (0..n).rev().take(RANK + count - 1) {
-                if values[j] > MINOR * largest && values[j] > 0.0 {
-                    kept_trace += values[j];
-                    let s = values[j].sqrt();
-                    let coupling: Vec<f64> = (0..n).map(|r| s * vectors[(r, j)]).collect();
-                    for a in 0..n {
-                        for b in 0..n {
-                            kept[(a, b)] += coupling[a] * coupling[b];
-                        }
-                    }
-                    coordinates.push(AirCoordinate { pole, coupling });
-                }
-            }
-            realised.push(kept);
-        }
-        realised.extend(resistance.iter().cloned());
-        let (misfit, scale) = residual(&design, &data, &realised);
-        Ok(Self {
-            added_mass,
-            coordinates,
-            resistance,
-            misfit: if scale > 0.0 {
-                (misfit / scale).sqrt()
-            } else {
-                0.0
-            },
-            dropped: if whole_trace > 0.0 {
-                1.0 - kept_trace / whole_trace
-            } else {
-                0.0
-            },
-        })
-    }
-
     /// Fits `Z` over the sounding modes, sampled at `frequencies` (Hz) as `impedance`, with
     /// the air's coordinates given (their poles and couplings known, e.g. from the BEM's own
     /// resonances): what they leave is fitted by the added mass above them and the smooth
@@ -221,7 +88,20 @@ impl FosterLoad {
         impedance: &[Mat<c64>],
         coordinates: Vec<AirCoordinate>,
     ) -> Result<Self, FosterError> {
+        let count = frequencies.len();
+        if count != impedance.len() || count < 2 {
+            return Err(FosterError::Input(format!(
+                "{count} frequencies, {} samples (need two at least, one a frequency)",
+                impedance.len()
+            )));
+        }
+        if frequencies.iter().any(|f| !(f.is_finite() && *f > 0.0)) {
+            return Err(FosterError::Input(format!("frequencies {frequencies:?}")));
+        }
         let n = impedance.first().map_or(0, |z| z.nrows());
+        if impedance.iter().any(|z| z.nrows() != n || z.ncols() != n) {
+            return Err(FosterError::Input("samples of different sizes".into()));
+        }
         if let Some(c) = coordinates
             .iter()
             .find(|c| c.coupling.len() != n || !(c.pole.omega > 0.0 && c.pole.width >= 0.0))
@@ -237,20 +117,18 @@ impl FosterLoad {
             coordinates,
             resistance: [Mat::zeros(n, n), Mat::zeros(n, n)],
             misfit: 0.0,
-            dropped: 0.0,
         };
         let left: Vec<Mat<c64>> = frequencies
             .iter()
             .zip(impedance)
             .map(|(&f, z)| z - coordinates_only.impedance(f))
             .collect();
-        let smooth = Self::fit(frequencies, &left, &[])?;
+        let (added_mass, resistance) = smooth_fit(frequencies, &left)?;
         let mut load = Self {
-            added_mass: smooth.added_mass,
+            added_mass,
             coordinates: coordinates_only.coordinates,
-            resistance: smooth.resistance,
+            resistance,
             misfit: 0.0,
-            dropped: 0.0,
         };
         let (mut miss, mut whole) = (0.0, 0.0);
         for (&f, z) in frequencies.iter().zip(impedance) {
@@ -526,39 +404,56 @@ impl CoupledMode {
     }
 }
 
-/// The poles with those whose half-power bands overlap merged (each cluster's mean frequency
-/// and width), and how many each holds. Two resonances that close (the tube's cross modes,
-/// a pair by the hexagon's symmetry) give columns of the design the sweep cannot tell apart:
-/// fitted apart they trade huge opposite couplings, which the passive part cannot keep.
-fn merged(poles: &[AirPole]) -> (Vec<AirPole>, Vec<usize>) {
-    let mut sorted = poles.to_vec();
-    sorted.sort_by(|a, b| a.omega.total_cmp(&b.omega));
-    let mut clusters: Vec<Vec<AirPole>> = Vec::new();
-    for p in sorted {
-        match clusters.last_mut() {
-            Some(c)
-                if c.iter()
-                    .any(|q| (p.omega - q.omega).abs() < 0.5 * (p.width + q.width)) =>
-            {
-                c.push(p)
-            }
-            _ => clusters.push(vec![p]),
-        }
-    }
-    let mean =
-        |c: &[AirPole], f: fn(&AirPole) -> f64| c.iter().map(f).sum::<f64>() / c.len() as f64;
-    clusters
+/// `E` and `[R₂, R₄]` fitted to `impedance` (n × n) at `frequencies` (Hz): the design a row
+/// for `Im Z/ω` and one for `Re Z/ω` at each frequency, the constant (E) and the smooth
+/// resistance's two orders, solved unconstrained for every element at once and then with each
+/// matrix positive semi-definite.
+fn smooth_fit(
+    frequencies: &[f64],
+    impedance: &[Mat<c64>],
+) -> Result<(Mat<f64>, [Mat<f64>; 2]), FosterError> {
+    let n = impedance.first().map_or(0, |z| z.nrows());
+    let omega: Vec<f64> = frequencies
         .iter()
-        .map(|c| {
-            (
-                AirPole {
-                    omega: mean(c, |p| p.omega),
-                    width: mean(c, |p| p.width),
-                },
-                c.len(),
-            )
+        .map(|f| std::f64::consts::TAU * f)
+        .collect();
+    let design = Mat::<f64>::from_fn(2 * omega.len(), 3, |row, c| {
+        let (w, real) = (omega[row / 2], row % 2 == 1);
+        match (c, real) {
+            (0, false) => 1.0,
+            (1, true) => w,
+            (2, true) => w * w * w,
+            _ => 0.0,
+        }
+    });
+    let solve = pseudo_inverse(&design)?;
+    // The data, `Z / ω` at each frequency (imaginary then real), and every element's
+    // unconstrained coefficients at once: the start of the passive fit.
+    let data: Vec<Mat<f64>> = impedance
+        .iter()
+        .zip(&omega)
+        .flat_map(|(z, w)| {
+            let part = |real: bool| {
+                Mat::from_fn(n, n, |a, b| {
+                    let (x, y) = (z[(a, b)], z[(b, a)]);
+                    0.5 * if real { x.re + y.re } else { x.im + y.im } / w
+                })
+            };
+            [part(false), part(true)]
         })
-        .unzip()
+        .collect();
+    let unconstrained: Vec<Mat<f64>> = (0..3)
+        .map(|c| {
+            let mut m = Mat::<f64>::zeros(n, n);
+            for (i, d) in data.iter().enumerate() {
+                m += faer::Scale(solve[(c, i)]) * d;
+            }
+            m
+        })
+        .collect();
+    let mut coefficients = passive_fit(&design, &data, unconstrained)?.into_iter();
+    let mut next = || coefficients.next().expect("three columns");
+    Ok((next(), [next(), next()]))
 }
 
 /// Iterations of the passive fit, at most, and the relative change of its objective it
@@ -566,26 +461,13 @@ fn merged(poles: &[AirPole]) -> (Vec<AirPole>, Vec<usize>) {
 const PASSIVE_ITERATIONS: usize = 400;
 const PASSIVE_TOLERANCE: f64 = 1e-10;
 
-/// `Σ_i ‖Σ_c G_ic X_c − D_i‖²` and `Σ_i ‖D_i‖²` (Frobenius).
-fn residual(design: &Mat<f64>, data: &[Mat<f64>], x: &[Mat<f64>]) -> (f64, f64) {
-    let (mut miss, mut scale) = (0.0, 0.0);
-    for (i, d) in data.iter().enumerate() {
-        let mut r = -d.clone();
-        for (c, m) in x.iter().enumerate() {
-            r += faer::Scale(design[(i, c)]) * m;
-        }
-        miss += r.squared_norm_l2();
-        scale += d.squared_norm_l2();
-    }
-    (miss, scale)
-}
-
 /// The least-squares fit of `data` by `Σ_c G_ic X_c` with every `X_c` positive
-/// semi-definite (a passive load: each resonance's coupling and the added mass above them
-/// take energy, never give it): accelerated projected gradient (FISTA, restarted where the
-/// objective rises) from the unconstrained solution's positive parts. Setting the negative
-/// parts of the unconstrained fit to zero instead leaves what they cancelled: 34% of the
-/// couplings' trace, and the low-frequency added mass 18% off, on the erhu's coarse body.
+/// semi-definite (a passive load: the added mass above the resonances and the smooth
+/// resistance take energy, never give it): accelerated projected gradient (FISTA, restarted
+/// where the objective rises) from the unconstrained solution's positive parts. Setting the
+/// negative parts of the unconstrained fit to zero instead leaves what they cancelled (on
+/// the erhu's coarse body, when the couplings were fitted beside them, the low-frequency
+/// added mass 18% off).
 fn passive_fit(
     design: &Mat<f64>,
     data: &[Mat<f64>],
@@ -759,30 +641,6 @@ mod tests {
                 Mat::from_fn(n, n, |a, b| 1e-12 * u(a) * u(b)),
             ],
             misfit: 0.0,
-            dropped: 0.0,
-        }
-    }
-
-    fn poles(load: &FosterLoad) -> Vec<AirPole> {
-        let mut p: Vec<AirPole> = load.coordinates.iter().map(|c| c.pole).collect();
-        p.dedup();
-        p
-    }
-
-    #[test]
-    fn a_load_of_this_form_is_fitted_back_to_rounding() {
-        let truth = known();
-        let fs = super::super::air::log_spaced(80.0, 5000.0, 40);
-        let samples: Vec<Mat<c64>> = fs.iter().map(|&f| truth.impedance(f)).collect();
-        let fit = FosterLoad::fit(&fs, &samples, &poles(&truth)).unwrap();
-        assert!(fit.misfit < 1e-10, "misfit {}", fit.misfit);
-        assert!(fit.dropped < 1e-10, "dropped {}", fit.dropped);
-        assert_eq!(fit.coordinates.len(), 3);
-        // The whole complex load between and on the samples, at the resonances too.
-        for f in [100.0, 333.0, 560.0, 1000.0, 1700.0, 4321.0] {
-            let (a, b) = (fit.impedance(f), truth.impedance(f));
-            let err = (&a - &b).norm_l2() / b.norm_l2();
-            assert!(err < 1e-9, "{f} Hz: {err}");
         }
     }
 
@@ -809,31 +667,6 @@ mod tests {
         let mut short = truth.coordinates.clone();
         short[1].coupling.pop();
         assert!(FosterLoad::with_coordinates(&fs, &samples, short).is_err());
-    }
-
-    #[test]
-    fn resonances_closer_than_their_widths_are_fitted_as_one() {
-        // The rank-two resonance given as a split pair, 2 Hz either side (its half-power
-        // band is 142 Hz wide): merged into their mean, the truth's pole, the fit is the
-        // truth's again, both of its parts kept.
-        let truth = known();
-        let fs = super::super::air::log_spaced(80.0, 5000.0, 40);
-        let samples: Vec<Mat<c64>> = fs.iter().map(|&f| truth.impedance(f)).collect();
-        let mut split = poles(&truth);
-        let pair = split.pop().unwrap();
-        for shift in [-2.0, 2.0] {
-            split.push(AirPole {
-                omega: pair.omega + std::f64::consts::TAU * shift,
-                ..pair
-            });
-        }
-        let fit = FosterLoad::fit(&fs, &samples, &split).unwrap();
-        assert_eq!(fit.coordinates.len(), 3);
-        for f in [100.0, 1000.0, 1700.0, 4321.0] {
-            let (a, b) = (fit.impedance(f), truth.impedance(f));
-            let err = (&a - &b).norm_l2() / b.norm_l2();
-            assert!(err < 1e-9, "{f} Hz: {err}");
-        }
     }
 
     #[test]
@@ -973,18 +806,19 @@ mod tests {
     #[test]
     fn bad_input_is_refused() {
         let z = vec![Mat::<c64>::zeros(2, 2); 3];
-        let p = AirPole {
-            omega: 1000.0,
-            width: 10.0,
+        let coordinate = |omega: f64| AirCoordinate {
+            pole: AirPole { omega, width: 10.0 },
+            coupling: vec![0.1, 0.0],
         };
-        assert!(FosterLoad::fit(&[1.0, 2.0, 3.0], &z, &[p, p]).is_err());
-        assert!(FosterLoad::fit(&[1.0, 2.0], &z, &[]).is_err());
-        let bad = AirPole {
-            omega: f64::NAN,
-            width: 1.0,
-        };
-        assert!(FosterLoad::fit(&[1.0, 2.0, 3.0], &z, &[bad]).is_err());
-        let fit = FosterLoad::fit(&[1.0, 2.0, 3.0], &z, &[p]).unwrap();
-        assert!(fit.modes(&[1.0]).is_err());
+        let fit = |f: &[f64], c: Vec<AirCoordinate>| FosterLoad::with_coordinates(f, &z, c);
+        assert!(fit(&[1.0, 2.0], vec![]).is_err());
+        assert!(fit(&[1.0, f64::NAN, 3.0], vec![]).is_err());
+        assert!(fit(&[1.0, 2.0, 3.0], vec![coordinate(f64::NAN)]).is_err());
+        let load = fit(&[1.0, 2.0, 3.0], vec![coordinate(1000.0)]).unwrap();
+        assert!(load.modes(&[1.0]).is_err());
+        assert!(
+            load.decaying_mode(&[1.0, 2.0], &[0.01], &load.modes(&[1.0, 2.0]).unwrap()[0])
+                .is_err()
+        );
     }
 }
