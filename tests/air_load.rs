@@ -654,7 +654,7 @@ fn the_air_as_states_reproduces_the_coupled_transfer_and_the_static_compliance()
 
     // Third-octave bands from 160 Hz to 5 kHz, five frequencies each, as the real modes'
     // test, within 2 dB (measured 0.35 dB at most, in the 1.28 kHz band; the tube-skin
-    // pair's band 0.13 dB).
+    // pair's band 0.32 dB).
     let worst = worst_band(&exact, &modal);
     assert!(worst < 2.0, "{worst} dB");
 

@@ -9,7 +9,7 @@
 //! structure's. Above the top the modes stay in vacuo, as they do beside the real modes.
 
 use super::air::{AirError, AirMode, AirModes, AirSweep, BodyInAir, Decaying};
-use super::foster::{AirCoordinate, AirPole, CoupledMode, FosterLoad};
+use super::foster::{AirCoordinate, AirPole, CoupledMode, DecayingMode, FosterLoad};
 use crate::acoustics::resonance::{Contour, Resonance, resonances_in_band};
 use crate::acoustics::{BandOperator, velocity_loads};
 use faer::{Mat, c64};
@@ -278,18 +278,7 @@ pub fn air_states(
             let decaying = load
                 .decaying_mode(&omega, &zeta, m)
                 .map_err(|e| AirError::Sweep(format!("the air states' decaying modes: {e}")))?;
-            let mut coordinates = vec![c64::new(0.0, 0.0); body.len()];
-            for (&a, &x) in coupled.iter().zip(&decaying.structure) {
-                coordinates[a] = x;
-            }
-            Ok(AirMode {
-                decaying: Some(Decaying {
-                    eigenvalue: decaying.eigenvalue,
-                    coordinates,
-                    air: decaying.air,
-                }),
-                ..air_mode(body, &load, &coupled, m)
-            })
+            Ok(air_mode(body, &load, &coupled, m, decaying))
         })
         .collect::<Result<_, _>>()?;
     // A silent mode is its own mode in air.
@@ -314,31 +303,40 @@ pub fn air_states(
 }
 
 /// One coupled mode as a mode of the body in air: its structural part over every body mode,
-/// and its damping, `2ζω = Σ 2ζ_a ω_a x_a² + Σ g_j y_j² + xᵀ R(ω) x` (the structure's, the
-/// air coordinates' widths, and the fit's smooth radiation resistance at the mode's
-/// frequency).
-fn air_mode(body: &BodyInAir, load: &FosterLoad, coupled: &[usize], mode: &CoupledMode) -> AirMode {
+/// the decaying mode it stands for, and its damping as that mode's losses,
+/// `2ζω = Σ 2ζ_a ω_a |x_a|² + Σ g_j |y_j|² + xᴴ R(ω) x` (the structure's, the air
+/// coordinates' widths, and the fit's smooth radiation resistance at the mode's frequency;
+/// the mode of unit norm).
+fn air_mode(
+    body: &BodyInAir,
+    load: &FosterLoad,
+    coupled: &[usize],
+    mode: &CoupledMode,
+    decaying: DecayingMode,
+) -> AirMode {
     let w = mode.omega;
-    let x = &mode.structure;
+    let x = &decaying.structure;
     let structure: f64 = x
         .iter()
         .zip(coupled)
-        .map(|(x, &m)| 2.0 * body.zeta[m] * body.omega[m] * x * x)
+        .map(|(x, &m)| 2.0 * body.zeta[m] * body.omega[m] * x.norm_sqr())
         .sum();
-    let widths: f64 = mode
+    let widths: f64 = decaying
         .air
         .iter()
         .zip(&load.coordinates)
-        .map(|(y, c)| c.pole.width * y * y)
+        .map(|(y, c)| c.pole.width * y.norm_sqr())
         .sum();
     let r = load.resistance_at(w);
     let n = coupled.len();
     let smooth: f64 = (0..n)
-        .map(|a| x[a] * (0..n).map(|b| r[(a, b)] * x[b]).sum::<f64>())
+        .map(|a| (x[a].conj() * (0..n).map(|b| x[b] * r[(a, b)]).sum::<c64>()).re)
         .sum();
     let mut coordinates = vec![0.0; body.len()];
-    for (&m, &v) in coupled.iter().zip(x) {
+    let mut decaying_coordinates = vec![c64::new(0.0, 0.0); body.len()];
+    for ((&m, &v), &d) in coupled.iter().zip(&mode.structure).zip(x) {
         coordinates[m] = v;
+        decaying_coordinates[m] = d;
     }
     AirMode {
         omega: w,
@@ -346,6 +344,10 @@ fn air_mode(body: &BodyInAir, load: &FosterLoad, coupled: &[usize], mode: &Coupl
         zeta_radiation: (widths + smooth) / (2.0 * w),
         air_share: mode.air_share(),
         coordinates,
-        decaying: None,
+        decaying: Some(Decaying {
+            eigenvalue: decaying.eigenvalue,
+            coordinates: decaying_coordinates,
+            air: decaying.air,
+        }),
     }
 }
