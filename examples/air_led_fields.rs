@@ -70,24 +70,13 @@ fn main() {
         let steady = bem.solve_columns(&Mat::from_fn(b.len(), 1, |d, _| b[d]));
         let steady: Vec<c64> = steady.col(0).iter().copied().collect();
         let jump = states.mode_jump(w, decaying, &steady);
-        // ½ Re(uᴴ Z u) of the steady drive, less the coordinates' terms, is the smooth part.
+        // The loss with `Re uᴴ Z u` of the steady drive, as the asset takes it.
         let z = c64::new(0.0, w * air.density)
             * b.iter()
                 .zip(&steady)
                 .map(|(b, s)| b.conj() * s)
                 .sum::<c64>();
-        let x: Vec<c64> = states
-            .coupled
-            .iter()
-            .map(|&a| decaying.coordinates[a])
-            .collect();
-        let widths: f64 = decaying
-            .air
-            .iter()
-            .zip(&states.load.coordinates)
-            .map(|(y, c)| c.pole.width * y.norm_sqr())
-            .sum();
-        let lost = 0.5 * (widths + (z.re - states.resonant_resistance(w, &x)).max(0.0));
+        let lost = w * states.radiation_damping(w, decaying, z.re);
         let k = w / air.sound_speed;
         let degree = ((k * 0.2).ceil() as usize + 4).clamp(2, 16);
         let scale = c64::new(0.0, -w * air.density);

@@ -322,19 +322,7 @@ pub fn air_body(
                         .decaying
                         .as_ref()
                         .expect("the air as states' modes are decaying modes");
-                    let x: Vec<c64> = states
-                        .coupled
-                        .iter()
-                        .map(|&a| decaying.coordinates[a])
-                        .collect();
-                    let widths: f64 = decaying
-                        .air
-                        .iter()
-                        .zip(&states.load.coordinates)
-                        .map(|(y, c)| c.pole.width * y.norm_sqr())
-                        .sum();
-                    let smooth = (fit.impedance.re - states.resonant_resistance(w, &x)).max(0.0);
-                    (widths + smooth) / (2.0 * w)
+                    states.radiation_damping(w, decaying, fit.impedance.re)
                 }
                 _ => resistance / (2.0 * w),
             };

@@ -227,6 +227,15 @@ impl AirStates {
     pub fn resonant_resistance(&self, omega: f64, x: &[c64]) -> f64 {
         self.load.coordinates_impedance(omega, x).re
     }
+
+    /// A decaying mode's radiation damping ratio at `omega` with the smooth resistance the
+    /// BEM has there: its coordinates' widths `Σ g |y|²` and what of `resistance`, the BEM's
+    /// `Re uᴴ Z u` for the mode's structure, the coordinates' own terms leave.
+    pub fn radiation_damping(&self, omega: f64, mode: &Decaying, resistance: f64) -> f64 {
+        let x: Vec<c64> = self.coupled.iter().map(|&a| mode.coordinates[a]).collect();
+        let smooth = (resistance - self.resonant_resistance(omega, &x)).max(0.0);
+        (widths(&self.load, &mode.air) + smooth) / (2.0 * omega)
+    }
 }
 
 /// The load of `sweep` over the body's sounding modes up to its top, with an air coordinate
@@ -302,6 +311,14 @@ pub fn air_states(
     })
 }
 
+/// `Σ g_j |y_j|²`: what the air coordinates' widths take from a mode moving them at `air`.
+fn widths(load: &FosterLoad, air: &[c64]) -> f64 {
+    air.iter()
+        .zip(&load.coordinates)
+        .map(|(y, c)| c.pole.width * y.norm_sqr())
+        .sum()
+}
+
 /// One coupled mode as a mode of the body in air: its structural part over every body mode,
 /// the decaying mode it stands for, and its damping as that mode's losses,
 /// `2ζω = Σ 2ζ_a ω_a |x_a|² + Σ g_j |y_j|² + xᴴ R(ω) x` (the structure's, the air
@@ -321,12 +338,7 @@ fn air_mode(
         .zip(coupled)
         .map(|(x, &m)| 2.0 * body.zeta[m] * body.omega[m] * x.norm_sqr())
         .sum();
-    let widths: f64 = decaying
-        .air
-        .iter()
-        .zip(&load.coordinates)
-        .map(|(y, c)| c.pole.width * y.norm_sqr())
-        .sum();
+    let widths = widths(load, &decaying.air);
     let r = load.resistance_at(w);
     let n = coupled.len();
     let smooth: f64 = (0..n)
