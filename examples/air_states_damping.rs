@@ -63,16 +63,7 @@ fn main() {
         let steady = (structure + held + smooth) / (2.0 * w);
         // The damped system at this mode's frequency: M q̈ + C q̇ + K q = 0 as a first-order
         // system, its eigenvalue nearest iω.
-        let mut damping = Mat::<f64>::zeros(size, size);
-        for a in 0..n {
-            damping[(a, a)] += 2.0 * zeta[a] * omega[a];
-            for b in 0..n {
-                damping[(a, b)] += r[(a, b)];
-            }
-        }
-        for (j, c) in load.coordinates.iter().enumerate() {
-            damping[(n + j, n + j)] = c.pole.width;
-        }
+        let damping = load.damping(&omega, &zeta, w);
         let mc = &inverse_mass * &damping;
         let first = Mat::<f64>::from_fn(2 * size, 2 * size, |a, b| match (a < size, b < size) {
             (true, true) => 0.0,

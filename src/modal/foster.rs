@@ -224,6 +224,27 @@ impl FosterLoad {
         Ok((mass, stiffness))
     }
 
+    /// The linear system's damping at `w` (rad/s), over the structure's modes of angular
+    /// frequencies `omega` and damping ratios `zeta` and then the air coordinates: the
+    /// structure's `2ζΩ`, the smooth resistance at `w` and each coordinate's width.
+    pub fn damping(&self, omega: &[f64], zeta: &[f64], w: f64) -> Mat<f64> {
+        let n = omega.len();
+        let size = n + self.coordinates.len();
+        let r = self.resistance_at(w);
+        Mat::<f64>::from_fn(size, size, |a, b| match (a < n, b < n) {
+            (true, true) => {
+                r[(a, b)]
+                    + if a == b {
+                        2.0 * zeta[a] * omega[a]
+                    } else {
+                        0.0
+                    }
+            }
+            (false, false) if a == b => self.coordinates[a - n].pole.width,
+            _ => 0.0,
+        })
+    }
+
     /// The damped system's mode nearest the undamped `mode`: the structure's modes of angular
     /// frequencies `omega` and damping ratios `zeta`, each air coordinate damped by its width,
     /// the smooth resistance taken at the mode's frequency; `(s² M + s C + K) q = 0` by inverse
@@ -244,19 +265,7 @@ impl FosterLoad {
         }
         let (mass, stiffness) = self.mass_and_stiffness(omega)?;
         let size = stiffness.len();
-        let r = self.resistance_at(mode.omega);
-        let damping = Mat::<f64>::from_fn(size, size, |a, b| match (a < n, b < n) {
-            (true, true) => {
-                r[(a, b)]
-                    + if a == b {
-                        2.0 * zeta[a] * omega[a]
-                    } else {
-                        0.0
-                    }
-            }
-            (false, false) if a == b => self.coordinates[a - n].pole.width,
-            _ => 0.0,
-        });
+        let damping = self.damping(omega, zeta, mode.omega);
         let undamped: Vec<f64> = mode.structure.iter().chain(&mode.air).copied().collect();
         let m_phi: Vec<f64> = (0..size)
             .map(|a| (0..size).map(|b| mass[(a, b)] * undamped[b]).sum())
@@ -678,31 +687,18 @@ mod tests {
             .collect();
         let zeta = [0.01, 0.005, 0.02, 0.01];
         let (mass, stiffness) = load.mass_and_stiffness(&omega).unwrap();
-        let (n, size) = (omega.len(), stiffness.len());
+        let size = stiffness.len();
         for mode in load.modes(&omega).unwrap() {
             let d = load.decaying_mode(&omega, &zeta, &mode).unwrap();
             let s = d.eigenvalue;
             let q: Vec<c64> = d.structure.iter().chain(&d.air).copied().collect();
-            // The residual of (s²M + sC + K) q against its parts' sizes, C as the method
-            // builds it.
-            let r = load.resistance_at(mode.omega);
-            let damping = |a: usize, b: usize| match (a < n, b < n) {
-                (true, true) => {
-                    r[(a, b)]
-                        + if a == b {
-                            2.0 * zeta[a] * omega[a]
-                        } else {
-                            0.0
-                        }
-                }
-                (false, false) if a == b => load.coordinates[a - n].pole.width,
-                _ => 0.0,
-            };
+            // The residual of (s²M + sC + K) q against its parts' sizes.
+            let damping = load.damping(&omega, &zeta, mode.omega);
             let (mut residual, mut scale) = (0.0, 0.0);
             for a in 0..size {
                 let mut row = q[a] * stiffness[a];
                 for b in 0..size {
-                    row += q[b] * (s * s * mass[(a, b)] + s * damping(a, b));
+                    row += q[b] * (s * s * mass[(a, b)] + s * damping[(a, b)]);
                 }
                 residual += row.norm_sqr();
                 scale += (q[a] * stiffness[a]).norm_sqr();
