@@ -2,18 +2,17 @@
 //! radiation loss, as the asset builds them, from the decaying mode of the damped system each
 //! undamped mode stands for (`AirMode::decaying`, its structure in phase and in quadrature).
 //! The loss is its air coordinates' widths, `Σ g |y|²`, and the resistance the BEM has at the
-//! mode's frequency beside the coordinates' own terms; the field is the BEM's for the mode's
-//! structure at its real frequency with each coordinate's steady answer replaced by what it
-//! radiates as the mode moves it (`AirStates::mode_jump`). The steady field alone is printed
-//! beside it.
+//! mode's frequency beside the coordinates' own terms. The field is the BEM's for the mode's
+//! structure at the mode's complex frequency `s` (`OutgoingSeries::heard_at`: the sound of the
+//! decaying mode over its decay); the steady field of the same structure at the real
+//! frequency is printed beside it, what the air coordinates' widths alone take, and the
+//! structure's work on the air at `s`, `½ Re uᴴZ(s)u`, the BEM's and the fitted load's.
 //!
-//! Measured: 45 of the 48 radiating modes the engine runs within 5%, every one within 8.5%.
-//! The nearly pure air modes carry `1 − 1/Q` of their loss (the resonance at 3024 Hz, Q 6.1:
-//! 0.840 where `1 − 1/Q` is 0.836; 4001 Hz, Q 17.6: 0.945 and 0.943; 3100 Hz, Q 40: 0.974
-//! and 0.975; 4507 Hz, Q 107-111: 0.989-0.996), as if a leaky resonance's unit coordinate
-//! held `1/Q` more energy than its real-frequency field accounts for; the three outside 5%
-//! are the 4 kHz cross modes' two air modes (0.947, 0.945) and the skin mode between them,
-//! 5 Hz from one within its 112 Hz half-width (1.085).
+//! Measured: 46 of the 48 radiating modes the engine runs within 5%, the worst two 0.941: the
+//! 1820 Hz air mode of the broad 1748 Hz resonance (air 0.56), whose coordinates' widths
+//! alone take 433 W where its field carries 420 W, and the 4134 Hz skin mode beside the sharp
+//! 4142 Hz pair (air 0.20). The nearly pure air modes at 3986 and 4001 Hz, at `1 − 1/Q` of
+//! their loss with the steady field and each coordinate's own put in, carry 0.995 and 0.977.
 //! `cargo run --release --example air_led_fields`
 
 // Each example reads the parts it needs.
@@ -23,7 +22,8 @@ mod coarse_states;
 
 use coarse_states::{BAND_HZ, coarse_states};
 use erhu::acoustics::velocity_loads;
-use erhu::modal::multipole::{Multipole, Scratch};
+use erhu::modal::air_states::PURE_AIR;
+use erhu::modal::multipole::{OutgoingSeries, Scratch};
 use faer::{Mat, c64};
 use nalgebra::Vector3;
 use std::f64::consts::TAU;
@@ -41,11 +41,20 @@ fn main() {
     let rho_c = air.density * air.sound_speed;
     let mut scratch = Scratch::default();
     println!(
-        "{:>8} {:>6} {:>10} {:>10} {:>10} {:>8} {:>8}",
-        "Hz", "air", "lost (W)", "steady", "mode's", "s/lost", "m/lost"
+        "{:>8} {:>6} {:>10} {:>10} {:>8} {:>8} {:>10} {:>10} {:>8}",
+        "Hz",
+        "air",
+        "lost (W)",
+        "widths",
+        "steady",
+        "decaying",
+        "BEM ReZ(s)",
+        "fit ReZ(s)",
+        "fit/BEM"
     );
     let (mut within, mut radiating, mut worst) = (0, 0, (1.0f64, 0.0));
     let loads = velocity_loads(&body.space, &body.shapes).expect("the loads");
+    let load = &states.load;
     for m in &states.modes.modes {
         let w = m.omega;
         let f = w / TAU;
@@ -56,49 +65,83 @@ fn main() {
             continue;
         }
         // The decaying mode's structural drive, in phase and in quadrature.
-        let b: Vec<c64> = (0..loads.nrows())
-            .map(|d| {
-                decaying
-                    .coordinates
-                    .iter()
-                    .enumerate()
-                    .map(|(a, x)| loads[(d, a)] * x)
-                    .sum()
-            })
-            .collect();
-        let bem = cache.nearby(&body.space, air, f).expect("the BEM");
-        let steady = bem.solve_columns(&Mat::from_fn(b.len(), 1, |d, _| b[d]));
-        let steady: Vec<c64> = steady.col(0).iter().copied().collect();
-        let jump = states.mode_jump(w, decaying, &steady);
-        // The loss with `Re uᴴ Z u` of the steady drive, as the asset takes it.
-        let z = c64::new(0.0, w * air.density)
-            * b.iter()
-                .zip(&steady)
-                .map(|(b, s)| b.conj() * s)
-                .sum::<c64>();
-        let lost = w * states.radiation_damping(w, decaying, z.re);
+        let b = Mat::<c64>::from_fn(loads.nrows(), 1, |d, _| {
+            decaying
+                .coordinates
+                .iter()
+                .enumerate()
+                .map(|(a, x)| loads[(d, a)] * x)
+                .sum()
+        });
         let k = w / air.sound_speed;
         let degree = ((k * 0.2).ceil() as usize + 4).clamp(2, 16);
-        let scale = c64::new(0.0, -w * air.density);
-        let power = |jump: &[c64], scratch: &mut Scratch| {
-            Multipole::of_jump(
-                k,
-                degree,
-                radius,
-                [centre.x, centre.y, centre.z],
-                &body.space,
-                jump,
-                scale,
-            )
-            .expect("the field")
-            .power(radius, rho_c, scratch)
+        let centre = [centre.x, centre.y, centre.z];
+        let power = |k: c64, jump: &Mat<c64>, scratch: &mut Scratch| {
+            let jump: Vec<c64> = jump.col(0).iter().copied().collect();
+            let scale = c64::new(0.0, -air.density) * k * air.sound_speed;
+            OutgoingSeries::of_jump(k, degree, radius, centre, &body.space, &jump, scale)
+                .expect("the field")
+                .heard_at(w / air.sound_speed, radius)
+                .power(radius, rho_c, scratch)
         };
-        let (s, u) = (power(&steady, &mut scratch), power(&jump, &mut scratch));
+        // The steady drive at the real frequency: the loss with its `Re uᴴ Z u`, as the
+        // asset takes it, and its field.
+        let bem = cache.nearby(&body.space, air, f).expect("the BEM");
+        let steady = bem.solve_columns(&b);
+        let z = c64::new(0.0, w * air.density)
+            * (0..b.nrows())
+                .map(|d| b[(d, 0)].conj() * steady[(d, 0)])
+                .sum::<c64>();
+        let lost = w * states.radiation_damping(w, decaying, z.re);
+        let steady_power = power(c64::new(k, 0.0), &steady, &mut scratch);
+        // The decaying mode at its own complex wavenumber.
+        let s = decaying.eigenvalue;
+        let ks = s / c64::new(0.0, air.sound_speed);
+        let at_s = cache
+            .decaying(&body.space, air, ks)
+            .expect("the BEM at the mode's complex frequency");
+        let jump = at_s.solve_columns(&b).expect("the decaying mode's jump");
+        let decaying_power = power(ks, &jump, &mut scratch);
+        // ½ Re uᴴ Z(s) u: the BEM's, and the fitted load's continued to s (its smooth
+        // resistance taken at the mode's frequency, as the decaying mode has it).
+        let bem_work = 0.5
+            * (s * air.density
+                * (0..b.nrows())
+                    .map(|d| b[(d, 0)].conj() * jump[(d, 0)])
+                    .sum::<c64>())
+            .re;
+        let x: Vec<c64> = states
+            .coupled
+            .iter()
+            .map(|&a| decaying.coordinates[a])
+            .collect();
+        let r = load.resistance_at(w);
+        let n = x.len();
+        let mut fit = c64::new(0.0, 0.0);
+        for a in 0..n {
+            for c in 0..n {
+                fit += x[a].conj() * x[c] * (s * load.added_mass[(a, c)] + r[(a, c)]);
+            }
+        }
+        for c in &load.coordinates {
+            let cx: c64 = c.coupling.iter().zip(&x).map(|(c, x)| x * *c).sum();
+            let w2 = c.pole.omega * c.pole.omega;
+            fit += s * cx.norm_sqr() * (s * c.pole.width + w2) / (s * s + s * c.pole.width + w2);
+        }
+        let fit_work = 0.5 * fit.re;
+        // What the air coordinates' widths alone take, `½ Σ g |y|²`.
+        let widths = 0.5
+            * decaying
+                .air
+                .iter()
+                .zip(&load.coordinates)
+                .map(|(y, c)| c.pole.width * y.norm_sqr())
+                .sum::<f64>();
         // The engine's modes (air share under `PURE_AIR`) that radiate, as the asset's test
         // counts them.
-        if lost > 1e-6 * w && m.air_share < erhu::modal::air_states::PURE_AIR {
+        let ratio = decaying_power / lost;
+        if lost > 1e-6 * w && m.air_share < PURE_AIR {
             radiating += 1;
-            let ratio = u / lost;
             if (ratio - 1.0).abs() < 0.05 {
                 within += 1;
             }
@@ -107,10 +150,10 @@ fn main() {
             }
         }
         println!(
-            "{f:8.1} {:6.3} {lost:10.3e} {s:10.3e} {u:10.3e} {:8.3} {:8.3}",
+            "{f:8.1} {:6.3} {lost:10.3e} {widths:10.3e} {:8.3} {ratio:8.3} {bem_work:10.3e} {fit_work:10.3e} {:8.3}",
             m.air_share,
-            s / lost,
-            u / lost
+            steady_power / lost,
+            fit_work / bem_work
         );
     }
     println!(

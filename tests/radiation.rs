@@ -1,12 +1,13 @@
 //! The thin-obstacle BEM (eqs. 2-4) against closed forms: a pulsating thin spherical shell
 //! (the exterior monopole and the air inside it), an oscillating rigid disk (both faces, its
 //! added mass and dipole radiation), an open tube's quarter-wave resonance with the unflanged
-//! end correction, and the reciprocity of the discrete transfer.
+//! end correction, and the reciprocity of the discrete transfer. The shell also at a complex
+//! frequency, as a decaying mode drives the air.
 
 mod common;
 
 use common::golden_max;
-use erhu::acoustics::{Air, LinearSpace, Radiation, shapes};
+use erhu::acoustics::{Air, BandOperator, DecayingRadiation, LinearSpace, Radiation, shapes};
 use faer::c64;
 use nalgebra::Vector3;
 use std::f64::consts::{PI, TAU};
@@ -114,6 +115,56 @@ fn a_pulsating_shell_radiates_a_monopole_and_rings_its_air_inside_converging() {
 }
 
 /// The load `Z = −F/U` on a rigid disk of radius `a` moving broadside at `U` in free air.
+#[test]
+fn a_decaying_pulsating_shell_radiates_the_monopole_continued_to_its_complex_frequency() {
+    // A shell breathing as `e^{st}`, `s = jω − σ`: the field is the monopole's with `k`
+    // complex, `φ = −e^{jka} a² e^{−jkr} / ((1 + jka) r)`, growing outward as `e^{Im k r}`.
+    // On the same mesh the real frequency's error is the facets' (level 3: 0.37%, measured);
+    // the complex one adds the band's interpolation of an entire function, far smaller
+    // (measured 0.35% in all), so it is held to twice the real one and to 1%.
+    let air = Air::default();
+    let a = 0.1;
+    let k = c64::new(1.0 / a, 0.4);
+    let space = LinearSpace::new(shapes::sphere(a, 3).unwrap());
+    let operator = BandOperator::new(&space, [0.0, 1.4 / a], &|| false, &mut |_, _| {}).unwrap();
+    let bem = DecayingRadiation::new(&space, air, k, &operator, None).unwrap();
+    let jump = bem
+        .jump_for_normal_velocity(|_, _| c64::new(1.0, 0.0))
+        .unwrap();
+    let outside = |r: f64| -> c64 {
+        let amp = -(j() * k * a).exp() * (a * a) / (c64::new(1.0, 0.0) + j() * k * a);
+        amp * (-j() * k * r).exp() / r
+    };
+    let omega = k * air.sound_speed;
+    let far = Vector3::new(0.3, 0.5, 0.8).normalize();
+    let real = sphere_run(
+        3,
+        &PulsatingShell { a, k: k.re },
+        air,
+        k.re * air.sound_speed / TAU,
+    );
+    for r in [0.2, 1.0, 3.0] {
+        let want = outside(r) * (-j() * omega * air.density);
+        let got = bem.pressure(&jump, far * r).unwrap();
+        let error = (got - want).norm() / want.norm();
+        println!(
+            "r = {r} m: {error:.2e} (real frequency: {:.2e})",
+            real.outside
+        );
+        assert!(
+            error < 1e-2 && error < 2.0 * real.outside.max(1e-3),
+            "r = {r}: {got} against {want} ({error:e})"
+        );
+    }
+    // The field grows outward: at 3 m it is `e^{2 Im k}` above the field at 1 m times 1/3.
+    let growth =
+        (bem.pressure(&jump, far * 3.0).unwrap() / bem.pressure(&jump, far).unwrap()).norm();
+    assert!(
+        (growth * 3.0 / (2.0 * k.im).exp() - 1.0).abs() < 1e-2,
+        "{growth}"
+    );
+}
+
 fn disk_load(a: f64, rings: usize, air: Air, f: f64) -> c64 {
     let space = LinearSpace::new(shapes::disk(a, rings).unwrap());
     let bem = Radiation::new(&space, air, f).unwrap();

@@ -3,7 +3,7 @@
 //! kernel is smooth on each piece, so a receiver may come close to the surface.
 
 use super::grid::Triangle;
-use super::kernel::{green_radial_derivative, green_radial_derivative_with, phases};
+use super::kernel::{Wavenumber, green_radial_derivative};
 use super::quadrature::TriangleRule;
 use super::space::LinearSpace;
 use faer::c64;
@@ -27,11 +27,11 @@ pub fn normal_derivative(k: f64, x: Vector3<f64>, y: Vector3<f64>, normal: Vecto
 
 /// Adds `∫ λ_j ∂G/∂n_y` over the piece of `t` with barycentric corners `corners` into
 /// `out[0..3]`.
-fn integrate_piece(
+fn integrate_piece<K: Wavenumber>(
     t: &Triangle,
     corners: [[f64; 3]; 3],
     depth: u32,
-    k: f64,
+    k: K,
     x: Vector3<f64>,
     out: &mut [c64; 3],
 ) {
@@ -72,18 +72,19 @@ fn integrate_piece(
     }
     // The phases a vector at a time: the one transcendental the kernel needs.
     let mut phase = [c64::new(0.0, 0.0); RULE_POINTS];
-    phases(k, &r, &mut phase);
+    k.phases(&r, &mut phase);
     for q in 0..RULE_POINTS {
         let g =
-            green_radial_derivative_with(k, r[q], phase[q]) * (along[q] * rule.weights[q] * area);
+            k.green_radial_derivative_with(r[q], phase[q]) * (along[q] * rule.weights[q] * area);
         for j in 0..3 {
             out[j] += g * at_b[q][j];
         }
     }
 }
 
-/// The row `e_j(x) = ∫ ψ_j(y) ∂G(x,y)/∂n_y dS_y`, so that `φ(x) = Σ_j e_j μ_j`.
-pub fn row(space: &LinearSpace, k: f64, x: Vector3<f64>) -> Vec<c64> {
+/// The row `e_j(x) = ∫ ψ_j(y) ∂G(x,y)/∂n_y dS_y`, so that `φ(x) = Σ_j e_j μ_j`; at a real
+/// wavenumber or a decaying mode's complex one.
+pub fn row<K: Wavenumber>(space: &LinearSpace, k: K, x: Vector3<f64>) -> Vec<c64> {
     let mut e = vec![c64::new(0.0, 0.0); space.dofs()];
     let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     for (t, tri) in space.grid().triangles().iter().enumerate() {

@@ -7,7 +7,7 @@
 //! exactly (each pair of triangles once), which keeps the discrete transfer reciprocal.
 
 use super::grid::Triangle;
-use super::kernel::{green_regular_part, green_regular_part_complex, phases};
+use super::kernel::{Wavenumber, green_regular_part, phases};
 use super::potential_integrals::inverse_distance;
 use super::quadrature::TriangleRule;
 use super::space::LinearSpace;
@@ -32,40 +32,6 @@ const _: () = assert!(
 );
 /// Quadrature pairs (outer point, inner point) of one pair of triangles, at most.
 const MAX_PAIRS: usize = MAX_POINTS * MAX_POINTS;
-
-/// A wavenumber: real (a frequency) or complex (a resonance).
-trait Wavenumber: Copy + Send + Sync {
-    /// `e^{−jkR}` at each distance.
-    fn phases(self, distances: &[f64], out: &mut [c64]);
-    fn green_regular(self, r: f64) -> c64;
-    fn squared(self) -> c64;
-}
-
-impl Wavenumber for f64 {
-    fn phases(self, distances: &[f64], out: &mut [c64]) {
-        phases(self, distances, out);
-    }
-    fn green_regular(self, r: f64) -> c64 {
-        green_regular_part(self, r)
-    }
-    fn squared(self) -> c64 {
-        c64::new(self * self, 0.0)
-    }
-}
-
-impl Wavenumber for c64 {
-    fn phases(self, distances: &[f64], out: &mut [c64]) {
-        for (o, &r) in out.iter_mut().zip(distances) {
-            *o = (c64::new(0.0, -1.0) * self * r).exp();
-        }
-    }
-    fn green_regular(self, r: f64) -> c64 {
-        green_regular_part_complex(self, r)
-    }
-    fn squared(self) -> c64 {
-        self * self
-    }
-}
 
 /// What one test triangle `a` and one trial triangle `b` contribute that does not depend on
 /// the wavenumber: the rules' points and weights, the distances between them, the curls'

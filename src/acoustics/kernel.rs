@@ -155,6 +155,48 @@ pub fn green_regular_part_complex(k: c64, r: f64) -> c64 {
     (z.exp() - c64::new(1.0, 0.0)) / (4.0 * PI * r)
 }
 
+/// A wavenumber: real (a frequency) or complex (a resonance, a decaying mode).
+pub trait Wavenumber: Copy + Send + Sync {
+    /// `e^{−jkR}` at each distance.
+    fn phases(self, distances: &[f64], out: &mut [c64]);
+    fn green_regular(self, r: f64) -> c64;
+    fn squared(self) -> c64;
+    /// `dG/dR` given its phase `e^{−jkR}`.
+    fn green_radial_derivative_with(self, r: f64, phase: c64) -> c64;
+}
+
+impl Wavenumber for f64 {
+    fn phases(self, distances: &[f64], out: &mut [c64]) {
+        phases(self, distances, out);
+    }
+    fn green_regular(self, r: f64) -> c64 {
+        green_regular_part(self, r)
+    }
+    fn squared(self) -> c64 {
+        c64::new(self * self, 0.0)
+    }
+    fn green_radial_derivative_with(self, r: f64, phase: c64) -> c64 {
+        green_radial_derivative_with(self, r, phase)
+    }
+}
+
+impl Wavenumber for c64 {
+    fn phases(self, distances: &[f64], out: &mut [c64]) {
+        for (o, &r) in out.iter_mut().zip(distances) {
+            *o = (c64::new(0.0, -1.0) * self * r).exp();
+        }
+    }
+    fn green_regular(self, r: f64) -> c64 {
+        green_regular_part_complex(self, r)
+    }
+    fn squared(self) -> c64 {
+        self * self
+    }
+    fn green_radial_derivative_with(self, r: f64, phase: c64) -> c64 {
+        -((c64::new(1.0, 0.0) + c64::new(0.0, r) * self) * phase) / (4.0 * PI * r * r)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

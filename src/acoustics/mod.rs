@@ -31,7 +31,9 @@ pub use band::{BandError, BandOperator};
 pub use grid::{Grid, GridError, Triangle};
 pub use modal_load::{ModalLoad, NodalShapes, velocity_loads};
 pub use node_map::{NodeMap, OffSurface};
-pub use radiation::{Factor, Jump, NearbyPreconditioner, Radiation, RadiationError};
+pub use radiation::{
+    DecayingRadiation, Factor, Jump, NearbyPreconditioner, Radiation, RadiationError,
+};
 pub use space::LinearSpace;
 pub use symmetry::{SymmetricLu, Symmetry};
 pub use tube::{OpenTube, Resonance, Resonances};

@@ -19,6 +19,7 @@ use faer::matrix_free::bicgstab::{BicgParams, bicgstab, bicgstab_scratch};
 use faer::matrix_free::{IdentityPrecond, InitialGuessStatus, LinOp, Precond};
 use faer::{Mat, MatMut, MatRef, Par, c64};
 use nalgebra::Vector3;
+use std::f64::consts::TAU;
 use std::sync::Arc;
 
 /// Why a radiation problem cannot be posed or evaluated.
@@ -64,6 +65,26 @@ enum Solver {
         blocks: Vec<Mat<c64>>,
         nearby: Factor,
     },
+}
+
+impl Solver {
+    /// `W(k)⁻¹ rhs`, column by column.
+    fn solve_columns(&self, space: &LinearSpace, rhs: &Mat<c64>) -> Mat<c64> {
+        match self {
+            Solver::Own(lu) => lu.solve(rhs.as_ref()),
+            Solver::Nearby { blocks, nearby } => {
+                let symmetry = space.symmetry();
+                let parts: Vec<Mat<c64>> = symmetry
+                    .project(rhs.as_ref())
+                    .iter()
+                    .zip(blocks)
+                    .zip(nearby.blocks())
+                    .map(|((part, block), lu)| iterative_solve(block, lu, part))
+                    .collect();
+                symmetry.expand(&parts)
+            }
+        }
+    }
 }
 
 /// Relative residual the iterative solve stops at: its error against the LU's is then a
@@ -274,20 +295,7 @@ impl<'a> Radiation<'a> {
 
     /// `W(k)⁻¹ rhs`, column by column.
     pub fn solve_columns(&self, rhs: &Mat<c64>) -> Mat<c64> {
-        match &self.solver {
-            Solver::Own(lu) => lu.solve(rhs.as_ref()),
-            Solver::Nearby { blocks, nearby } => {
-                let symmetry = self.space.symmetry();
-                let parts: Vec<Mat<c64>> = symmetry
-                    .project(rhs.as_ref())
-                    .iter()
-                    .zip(blocks)
-                    .zip(nearby.blocks())
-                    .map(|((part, block), lu)| iterative_solve(block, lu, part))
-                    .collect();
-                symmetry.expand(&parts)
-            }
-        }
+        self.solver.solve_columns(self.space, rhs)
     }
 
     pub fn wavenumber(&self) -> f64 {
@@ -325,19 +333,7 @@ impl<'a> Radiation<'a> {
         &self,
         normal_velocity: impl Fn(Vector3<f64>, Vector3<f64>) -> c64,
     ) -> Result<Jump, RadiationError> {
-        let mut rhs = Mat::<c64>::zeros(self.space.dofs(), 1);
-        let rule = TriangleRule::DEGREE_5;
-        for (t, tri) in self.space.grid().triangles().iter().enumerate() {
-            let dofs = self.space.triangle_dofs(t);
-            for (l, w) in rule.points.iter().zip(rule.weights) {
-                let v = normal_velocity(tri.point(l), tri.normal) * (w * tri.area);
-                for (i, d) in dofs.iter().enumerate() {
-                    if let Some(d) = d {
-                        rhs[(*d, 0)] -= v * l[i];
-                    }
-                }
-            }
-        }
+        let rhs = normal_velocity_load(self.space, normal_velocity);
         Ok(self.solve(rhs)?.remove(0))
     }
 
@@ -357,15 +353,7 @@ impl<'a> Radiation<'a> {
 
     /// An error unless `x` is a finite point off the surface.
     pub fn check_receiver(&self, x: Vector3<f64>) -> Result<(), RadiationError> {
-        let point = [x.x, x.y, x.z];
-        if !point.iter().all(|c| c.is_finite()) {
-            return Err(RadiationError::NotFinite(point));
-        }
-        let distance = self.space.grid().distance_to(x);
-        if distance < 1e-3 * self.space.grid().mesh_size() {
-            return Err(RadiationError::OnSurface { point, distance });
-        }
-        Ok(())
+        check_receiver(self.space, x)
     }
 
     /// The velocity potential at `x` (eq. 2).
@@ -403,6 +391,127 @@ impl<'a> Radiation<'a> {
     pub fn force_along(&self, jump: &Jump, direction: Vector3<f64>) -> c64 {
         self.integrate(jump, |_, n| n.dot(&direction))
             * c64::new(0.0, self.omega() * self.air.density)
+    }
+}
+
+/// The right-hand side `−(ψ_i, v_n)` of a normal velocity given as a function of the point
+/// and the normal.
+fn normal_velocity_load(
+    space: &LinearSpace,
+    normal_velocity: impl Fn(Vector3<f64>, Vector3<f64>) -> c64,
+) -> Mat<c64> {
+    let mut rhs = Mat::<c64>::zeros(space.dofs(), 1);
+    let rule = TriangleRule::DEGREE_5;
+    for (t, tri) in space.grid().triangles().iter().enumerate() {
+        let dofs = space.triangle_dofs(t);
+        for (l, w) in rule.points.iter().zip(rule.weights) {
+            let v = normal_velocity(tri.point(l), tri.normal) * (w * tri.area);
+            for (i, d) in dofs.iter().enumerate() {
+                if let Some(d) = d {
+                    rhs[(*d, 0)] -= v * l[i];
+                }
+            }
+        }
+    }
+    rhs
+}
+
+/// An error unless `x` is a finite point off the surface of `space`.
+fn check_receiver(space: &LinearSpace, x: Vector3<f64>) -> Result<(), RadiationError> {
+    let point = [x.x, x.y, x.z];
+    if !point.iter().all(|c| c.is_finite()) {
+        return Err(RadiationError::NotFinite(point));
+    }
+    let distance = space.grid().distance_to(x);
+    if distance < 1e-3 * space.grid().mesh_size() {
+        return Err(RadiationError::OnSurface { point, distance });
+    }
+    Ok(())
+}
+
+/// The radiation problem at a complex wavenumber `k` (`Im k > 0`): the field of a decaying
+/// mode, `e^{jωt}` with `ω = ck` complex, whose amplitude falls in time as it grows outward
+/// (the sound heard at a distance left the body when the mode was louder). `W(k)` is
+/// interpolated from a band's operator (its entries are entire in `k`).
+pub struct DecayingRadiation<'a> {
+    space: &'a LinearSpace,
+    air: Air,
+    k: c64,
+    solver: Solver,
+}
+
+impl<'a> DecayingRadiation<'a> {
+    /// The problem at `k` on `space`, `W(k)` interpolated from `operator` (made on the same
+    /// surface, [`BandOperator::holds_complex`]); solved iteratively, preconditioned by
+    /// `nearby` (the factorisation at a real frequency near `Re k`), or factorised.
+    pub fn new(
+        space: &'a LinearSpace,
+        air: Air,
+        k: c64,
+        operator: &BandOperator,
+        nearby: Option<Factor>,
+    ) -> Result<Self, RadiationError> {
+        if !(k.re.is_finite() && k.im.is_finite() && k.re > 0.0 && k.im >= 0.0) {
+            return Err(RadiationError::Frequency(k.re * air.sound_speed / TAU));
+        }
+        check_operator(space, operator)?;
+        let blocks = operator.folded_complex(k)?;
+        let solver = match nearby {
+            Some(nearby) => {
+                check_factor(space, k.re * air.sound_speed / TAU, &nearby)?;
+                Solver::Nearby { blocks, nearby }
+            }
+            None => Solver::Own(Arc::new(SymmetricLu::new(
+                space.symmetry().clone(),
+                &blocks,
+            ))),
+        };
+        Ok(Self {
+            space,
+            air,
+            k,
+            solver,
+        })
+    }
+
+    pub fn wavenumber(&self) -> c64 {
+        self.k
+    }
+
+    pub fn space(&self) -> &LinearSpace {
+        self.space
+    }
+
+    /// `W(k)⁻¹ rhs`, column by column; an error if it is not finite (`k` on a resonance).
+    pub fn solve_columns(&self, rhs: &Mat<c64>) -> Result<Mat<c64>, RadiationError> {
+        let x = self.solver.solve_columns(self.space, rhs);
+        if x.col_iter()
+            .all(|c| c.iter().all(|v| v.re.is_finite() && v.im.is_finite()))
+        {
+            Ok(x)
+        } else {
+            Err(RadiationError::Singular(
+                self.k.re * self.air.sound_speed / TAU,
+            ))
+        }
+    }
+
+    /// The jump for a normal velocity given as a function of the point and the normal.
+    pub fn jump_for_normal_velocity(
+        &self,
+        normal_velocity: impl Fn(Vector3<f64>, Vector3<f64>) -> c64,
+    ) -> Result<Jump, RadiationError> {
+        let x = self.solve_columns(&normal_velocity_load(self.space, normal_velocity))?;
+        Ok(Jump(x.col(0).iter().copied().collect()))
+    }
+
+    /// The sound pressure at `x`, `−jωρ φ` with the complex `ω`.
+    pub fn pressure(&self, jump: &Jump, x: Vector3<f64>) -> Result<c64, RadiationError> {
+        check_receiver(self.space, x)?;
+        let e = double_layer::row(self.space, self.k, x);
+        let phi: c64 = e.iter().zip(&jump.0).map(|(a, b)| a * b).sum();
+        let omega = self.k * self.air.sound_speed;
+        Ok(phi * c64::new(0.0, -self.air.density) * omega)
     }
 }
 

@@ -17,8 +17,8 @@ use super::lanczos::{EigenError, EigenOptions};
 use super::preset::DampingPreset;
 use super::reduce::body_mesh;
 use crate::acoustics::{
-    Air, BandError, BandOperator, Grid, GridError, LinearSpace, ModalLoad, NodeMap, OffSurface,
-    Radiation, RadiationError, velocity_loads,
+    Air, BandError, BandOperator, DecayingRadiation, Grid, GridError, LinearSpace, ModalLoad,
+    NodeMap, OffSurface, Radiation, RadiationError, velocity_loads,
 };
 use crate::fem::{AssemblyError, Coupling, Damping, System, assemble};
 use crate::model::{ErhuModel, Part, StringId};
@@ -441,6 +441,26 @@ impl SweepCache {
             )?),
             None => self.once(space, air, frequency),
         }
+    }
+
+    /// The BEM at the complex wavenumber `k` of a decaying mode, `W(k)` interpolated from the
+    /// prepared band's operator and solved iteratively, preconditioned by the kept
+    /// factorisation nearest `Re k` (factorised itself if none is kept).
+    pub fn decaying<'s>(
+        &self,
+        space: &'s LinearSpace,
+        air: Air,
+        k: c64,
+    ) -> Result<DecayingRadiation<'s>, AirError> {
+        let frequency = k.re * air.sound_speed / std::f64::consts::TAU;
+        let operator = self.operator(air, frequency)?;
+        let distance = |f: f64| (f / frequency).ln().abs();
+        let nearest = self
+            .factors
+            .iter()
+            .min_by(|a, b| distance(a.0).total_cmp(&distance(b.0)))
+            .map(|(_, lu)| lu.clone());
+        Ok(DecayingRadiation::new(space, air, k, operator, nearest)?)
     }
 
     /// Factorisations served from the cache so far (each an interpolation and a

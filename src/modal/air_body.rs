@@ -23,17 +23,17 @@
 //! each mode's own cost a factorisation, not an assembly.
 
 use super::air::{
-    AirError, AirGrid, AirSweep, BodyInAir, Decaying, SILENT_SURFACE, SweepCache, air_modes,
-    air_surface, normal_velocity_square,
+    AirError, AirGrid, AirSweep, BodyInAir, SILENT_SURFACE, SweepCache, air_modes, air_surface,
+    normal_velocity_square,
 };
-use super::air_states::{AirStates, air_resonances, air_states};
+use super::air_states::{air_resonances, air_states};
 use super::analysis::{Modes, kinetic_shares};
 use super::asset::{AirBody, BodyModes, BodyPoint};
 use super::compact::{CompactSources, Faces, Shadows, faces};
-use super::multipole::{MAX_DEGREE, Multipole, sphere_points};
+use super::multipole::{MAX_DEGREE, Multipole, OutgoingSeries, sphere_points};
 use super::preset::DampingPreset;
 use super::shadow::{Piston, ShadowError, fit, fit_frequencies, fit_points};
-use crate::acoustics::{Air, Grid, Jump, ModalLoad};
+use crate::acoustics::{Air, Grid, Jump, ModalLoad, velocity_loads};
 use crate::fem::System;
 use crate::model::{ErhuModel, Part};
 use faer::{Mat, c64};
@@ -283,7 +283,7 @@ pub fn air_body(
                 // for moves (at its own frequency, inside the operator): its structure's
                 // velocity in two parts, in phase and in quadrature, and its air coordinates.
                 match (&states, &sources[k]) {
-                    (Some(states), Source::Band(p)) if w == omega[k] => {
+                    (Some(_), Source::Band(p)) if w == omega[k] => {
                         let decaying = roots.modes[*p]
                             .decaying
                             .as_ref()
@@ -293,8 +293,8 @@ pub fn air_body(
                             combine(&in_air.shapes, &x)
                         };
                         let parts = [part(|x| x.re), part(|x| x.im)];
-                        let air = Some((states, decaying));
-                        field_of(&in_air, &parts, w, (centre, extent), opts, cache, air)
+                        let s = Some(decaying.eigenvalue);
+                        field_of(&in_air, &parts, w, (centre, extent), opts, cache, s)
                     }
                     _ => field_of(
                         &in_air,
@@ -595,8 +595,10 @@ const CHECK_POINTS: usize = 32;
 /// expanded from the jump on the sphere of `opts.radius` about `centre` (the surface reaching
 /// `extent` from it).
 ///
-/// With `air` (the air as states, and the mode's air coordinates), the jump is the mode's
-/// ([`AirStates::mode_jump`]) and the check is against its own pressure.
+/// With `decaying`, a decaying mode's eigenvalue `s` (the air as states), the load is still
+/// the steady one at `omega`, but the field is the mode's own as it decays: the BEM at the
+/// complex wavenumber `s/(jc)` driven by the same velocity, heard at `omega`
+/// ([`OutgoingSeries::heard_at`]), and checked against its own pressure.
 fn field_of(
     in_air: &BodyInAir,
     parts: &[Vec<Vector3<f64>>],
@@ -604,7 +606,7 @@ fn field_of(
     (centre, extent): (Vector3<f64>, f64),
     opts: &AirOptions,
     cache: &SweepCache,
-    air: Option<(&AirStates, &Decaying)>,
+    decaying: Option<c64>,
 ) -> Result<Fitted, AirError> {
     let frequency = omega / std::f64::consts::TAU;
     let k = omega / opts.air.sound_speed;
@@ -617,17 +619,19 @@ fn field_of(
         .map(|p| centre + Vector3::from(*p))
         .collect();
     let bem = cache.nearby(&in_air.space, opts.air, frequency)?;
-    let (load, jumps) = ModalLoad::with_jumps(&bem, parts, &receivers, opts.air.density)?;
-    // The parts' weights: `u = Σ w_i u_i`, so `uᴴ Z u = Σ_ij w_i* w_j Z_ij`.
+    let loads = velocity_loads(&in_air.space, parts)?;
+    // The parts' weights: `u = Σ w_i u_i`, so `uᴴ Z u = Σ_ij w_i* w_j Z_ij` and the drive is
+    // `B w`.
     let weights = [c64::new(1.0, 0.0), c64::new(0.0, 1.0)];
     let weights = &weights[..parts.len()];
-    let sum = |m: &Mat<c64>, r: usize| -> c64 {
-        weights.iter().enumerate().map(|(i, w)| m[(r, i)] * w).sum()
-    };
-    let mut jump: Vec<c64> = (0..jumps.nrows()).map(|r| sum(&jumps, r)).collect();
-    let mut pressure: Vec<c64> = (0..receivers.len())
-        .map(|r| sum(&load.pressure, r))
-        .collect();
+    let drive = Mat::<c64>::from_fn(loads.nrows(), 1, |r, _| {
+        weights
+            .iter()
+            .enumerate()
+            .map(|(i, w)| loads[(r, i)] * w)
+            .sum()
+    });
+    let (load, _) = ModalLoad::of_loads(&bem, &loads, &[], opts.air.density)?;
     let impedance: c64 = weights
         .iter()
         .enumerate()
@@ -639,40 +643,63 @@ fn field_of(
                 .map(move |(j, wj)| wi.conj() * wj * z[(i, j)])
         })
         .sum();
-    if let Some((states, decaying)) = air {
-        let mode = Jump(states.mode_jump(omega, decaying, &jump));
-        pressure = receivers
-            .iter()
-            .map(|x| bem.pressure(&mode, *x))
-            .collect::<Result<_, _>>()?;
-        jump = mode.0;
-    }
-    let scale = c64::new(0.0, -omega * opts.air.density);
-    let field = Multipole::of_jump(
-        k,
-        degree,
-        opts.radius,
-        [centre.x, centre.y, centre.z],
-        &in_air.space,
-        &jump,
-        scale,
-    )
-    .map_err(|e| AirError::Field(e.to_string()))?;
-    let mut scratch = super::multipole::Scratch::default();
-    let (mut miss, mut total) = (0.0, 0.0);
+    let centre_array = [centre.x, centre.y, centre.z];
+    let (series, pressure) = match decaying {
+        None => {
+            let jump = Jump(bem.solve_columns(&drive).col(0).iter().copied().collect());
+            let pressure: Vec<c64> = receivers
+                .iter()
+                .map(|x| bem.pressure(&jump, *x))
+                .collect::<Result<_, _>>()?;
+            let scale = c64::new(0.0, -omega * opts.air.density);
+            let series = OutgoingSeries::of_jump(
+                c64::new(k, 0.0),
+                degree,
+                opts.radius,
+                centre_array,
+                &in_air.space,
+                &jump.0,
+                scale,
+            );
+            (series, pressure)
+        }
+        Some(s) => {
+            let ks = s / c64::new(0.0, opts.air.sound_speed);
+            let bem = cache.decaying(&in_air.space, opts.air, ks)?;
+            let jump = Jump(bem.solve_columns(&drive)?.col(0).iter().copied().collect());
+            let pressure: Vec<c64> = receivers
+                .iter()
+                .map(|x| bem.pressure(&jump, *x))
+                .collect::<Result<_, _>>()?;
+            // `−jωρ` at the complex `ω = s/j`.
+            let scale = -s * opts.air.density;
+            let series = OutgoingSeries::of_jump(
+                ks,
+                degree,
+                opts.radius,
+                centre_array,
+                &in_air.space,
+                &jump.0,
+                scale,
+            );
+            (series, pressure)
+        }
+    };
+    let series = series.map_err(|e| AirError::Field(e.to_string()))?;
+    let (mut miss, mut total) = (0.0f64, 0.0);
     for (r, p) in relative.iter().enumerate() {
         let v = pressure[r];
-        miss += (field.pressure(opts.radius, *p, &mut scratch) - v).norm_sqr();
+        miss += (series.pressure(*p) - v).norm_sqr();
         total += v.norm_sqr();
     }
     Ok(Fitted {
-        field,
+        field: series.heard_at(k, opts.radius),
         error: if total > 0.0 {
             (miss / total).sqrt()
         } else {
             0.0
         },
         impedance,
-        decaying: air.is_some(),
+        decaying: decaying.is_some(),
     })
 }

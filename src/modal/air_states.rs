@@ -111,13 +111,12 @@ pub fn air_resonances(operator: &BandOperator, k_lo: f64) -> Result<Vec<Resonanc
 /// `jω c cᵀ (w² + jgω)/(w² − ω² + jgω)` has the residue `jω_p (w² + jgω_p)/(jg − 2ω_p) c cᵀ`,
 /// so `c = √σ Bᵀμ` with `σ = ρc (jg − 2ω_p) / (c_p (w² + jgω_p))`. That is real but for a
 /// phase the passive form cannot hold (`‖Im c‖/‖c‖` 0.01-0.02 for the erhu's sharper
-/// resonances, 0.07-0.13 for the broadest, Q 6-18): the real part is kept. Each is returned
-/// with its `√σ`.
+/// resonances, 0.07-0.13 for the broadest, Q 6-18): the real part is kept.
 pub fn resonance_coordinates(
     resonances: &[Resonance],
     loads: &Mat<c64>,
     air: crate::acoustics::Air,
-) -> Vec<(AirCoordinate, c64)> {
+) -> Vec<AirCoordinate> {
     let c = air.sound_speed;
     resonances
         .iter()
@@ -140,7 +139,7 @@ pub fn resonance_coordinates(
                     .re
                 })
                 .collect();
-            (AirCoordinate { pole, coupling }, root)
+            AirCoordinate { pole, coupling }
         })
         .collect()
 }
@@ -167,11 +166,9 @@ pub struct AirStates {
     /// sweep's top), in the load's order.
     pub coupled: Vec<usize>,
     pub load: FosterLoad,
-    /// The resonance behind each air coordinate (the load's order), and the root `√σ` its
-    /// coupling was scaled by ([`resonance_coordinates`]).
+    /// The resonance behind each air coordinate, in the load's order
+    /// ([`resonance_coordinates`]).
     pub resonances: Vec<Resonance>,
-    pub roots: Vec<c64>,
-    pub sound_speed: f64,
     /// The coupled modes, in [`AirModes`]' form: `below` is zero, the band from the lowest
     /// mode to the sweep's top.
     pub modes: AirModes,
@@ -183,43 +180,6 @@ impl AirStates {
         let mut modes = self.modes.clone();
         modes.modes.retain(|m| m.air_share < PURE_AIR);
         modes
-    }
-
-    /// The jump of a coupled mode at its angular frequency `omega`, from `steady`, the BEM's
-    /// jump for the mode's structural drive: there each resonance answers as a steady drive
-    /// makes it, while in the mode its air coordinate moves at the velocity `mode.air[p]` (per
-    /// unit modal velocity, as the structure's part). The coordinate's steady answer,
-    /// `η = −jω cᵀu / (w² − ω² + jgω)` for the structure's velocity `u`, is replaced by its
-    /// displacement in the mode, `y / jω`, each radiating `μ_p c (ω + ω_p*) / (jω c_p √σ_p)`
-    /// per unit: the BEM's pole part `μ (μᵀ b) / (c_p (k − k_p))` over the steady answer
-    /// `jω √σ (μᵀ b) / ((ω − ω_p)(ω + ω_p*))` of a coupling `√σ Bᵀμ`.
-    pub fn mode_jump(&self, omega: f64, mode: &Decaying, steady: &[c64]) -> Vec<c64> {
-        let c = self.sound_speed;
-        let jw = c64::new(0.0, omega);
-        let mut jump = steady.to_vec();
-        let coordinates = self
-            .resonances
-            .iter()
-            .zip(&self.roots)
-            .zip(&self.load.coordinates);
-        for (((r, root), coordinate), &y) in coordinates.zip(&mode.air) {
-            let cx: c64 = coordinate
-                .coupling
-                .iter()
-                .zip(&self.coupled)
-                .map(|(c, &a)| mode.coordinates[a] * *c)
-                .sum();
-            let pole = coordinate.pole;
-            let steady_answer =
-                -jw * cx / c64::new(pole.omega * pole.omega - omega * omega, pole.width * omega);
-            let omega_p = r.wavenumber * c;
-            let per_unit = (omega_p.conj() + omega) * c / (jw * r.normalisation * root);
-            let change = per_unit * (y / jw - steady_answer);
-            for (j, mu) in jump.iter_mut().zip(&r.jump) {
-                *j += mu * change;
-            }
-        }
-        jump
     }
 
     /// `Σ_p Re Z_p(ω)`: the resistance the air coordinates' terms give a mode of structural
@@ -270,10 +230,7 @@ pub fn air_states(
     let shapes: Vec<Vec<_>> = coupled.iter().map(|&m| body.shapes[m].clone()).collect();
     let loads = velocity_loads(&body.space, &shapes)
         .map_err(|e| AirError::Sweep(format!("the modes' loads: {e}")))?;
-    let (coordinates, roots): (Vec<AirCoordinate>, Vec<c64>) =
-        resonance_coordinates(resonances, &loads, body.air)
-            .into_iter()
-            .unzip();
+    let coordinates = resonance_coordinates(resonances, &loads, body.air);
     let load = FosterLoad::with_coordinates(&sweep.frequencies, &samples, coordinates)
         .map_err(|e| AirError::Sweep(format!("the air's load: {e}")))?;
     let omega: Vec<f64> = coupled.iter().map(|&m| body.omega[m]).collect();
@@ -301,8 +258,6 @@ pub fn air_states(
         coupled,
         load,
         resonances: resonances.to_vec(),
-        roots,
-        sound_speed: body.air.sound_speed,
         modes: AirModes {
             below: 0,
             modes,

@@ -178,6 +178,60 @@ pub fn regular(degree: usize, x: f64, out: &mut [f64]) {
     }
 }
 
+/// [`outgoing`] at a complex argument (a decaying mode's `k r`, `Im k > 0`).
+pub fn outgoing_complex(degree: usize, z: c64, out: &mut [c64]) {
+    let inverse = z.inv();
+    let mut prev = inverse;
+    let mut cur = c64::new(0.0, 1.0) * inverse;
+    out[0] = cur;
+    for l in 0..degree {
+        let next = cur * inverse * (2 * l + 1) as f64 - prev;
+        prev = cur;
+        cur = next;
+        out[l + 1] = cur;
+    }
+}
+
+/// [`regular`] at a complex argument near the real axis (a decaying mode's `k r`): the same
+/// continued fraction for the ratios, started from the closed forms of `j_0` and `j_1`.
+pub fn regular_complex(degree: usize, z: c64, out: &mut [c64]) {
+    let one = c64::new(1.0, 0.0);
+    if z.norm() < 1e-8 {
+        out[0] = one;
+        out[1..=degree].fill(c64::new(0.0, 0.0));
+        return;
+    }
+    let top = degree + 20 + z.norm().ceil() as usize;
+    let (mut stack, mut heap) = ([c64::new(0.0, 0.0); 128], Vec::new());
+    let ratio: &mut [c64] = if top + 2 <= stack.len() {
+        &mut stack[..top + 2]
+    } else {
+        heap.resize(top + 2, c64::new(0.0, 0.0));
+        &mut heap
+    };
+    for l in (1..=top).rev() {
+        ratio[l] = z / (c64::new((2 * l + 1) as f64, 0.0) - z * ratio[l + 1]);
+    }
+    let (j0, j1) = if z.norm() < 1e-3 {
+        (one - z * z / 6.0, z / 3.0 * (one - z * z / 10.0))
+    } else {
+        let (sin, cos) = (z.sin(), z.cos());
+        (sin / z, (sin / z - cos) / z)
+    };
+    out[0] = j0;
+    if degree == 0 {
+        return;
+    }
+    out[1] = if j0.norm() >= j1.norm() {
+        j0 * ratio[1]
+    } else {
+        j1
+    };
+    for l in 2..=degree {
+        out[l] = out[l - 1] * ratio[l];
+    }
+}
+
 /// Why a field could not be fitted.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum MultipoleError {
@@ -239,10 +293,7 @@ impl Multipole {
 
     /// The field of the double layer `jump` (the BEM's jump of the potential, one value a
     /// free node of `space`), its pressure `scale` times its potential, about `centre`, to
-    /// degree `degree`, kept on the sphere of `radius`: no samples and no fit. Outside every
-    /// point of the surface `G(x, y) = −jk Σ_l j_l(k|y|) h_l(k|x|) Σ_m Y_lm(x̂) Y_lm(ŷ)`, so
-    /// `c_lm = −jk·scale ∫ μ(y) ∂/∂n_y [j_l(k|y|) Y_lm(ŷ)] dS_y`, the normal derivative by a
-    /// central difference (its error `(ε/|y|)²`, under 1e-9 for the step used).
+    /// degree `degree`, kept on the sphere of `radius` ([`OutgoingSeries::of_jump`]).
     pub fn of_jump(
         wavenumber: f64,
         degree: usize,
@@ -252,79 +303,9 @@ impl Multipole {
         jump: &[c64],
         scale: c64,
     ) -> Result<Self, MultipoleError> {
-        use crate::acoustics::quadrature::TriangleRule;
-        if degree > MAX_DEGREE {
-            return Err(MultipoleError::Degree(degree));
-        }
-        let grid = space.grid();
-        let c = nalgebra::Vector3::from(centre);
-        let extent = grid
-            .triangles()
-            .iter()
-            .flat_map(|t| t.vertices)
-            .map(|v| (v - c).norm())
-            .fold(0.0, f64::max);
-        if extent >= radius {
-            return Err(MultipoleError::Inside { extent, radius });
-        }
-        if jump.len() != space.dofs() {
-            return Err(MultipoleError::JumpLength {
-                got: jump.len(),
-                want: space.dofs(),
-            });
-        }
-        let k = wavenumber;
-        let terms = (degree + 1) * (degree + 1);
-        let step = 1e-5 * extent;
-        let (mut y, mut j) = ([0.0; TERMS], [0.0; MAX_DEGREE + 1]);
-        // j_l(k|y|) Y_lm(ŷ) at y (relative to the centre), for every term.
-        let mut wave = |p: nalgebra::Vector3<f64>, out: &mut [f64; TERMS]| {
-            let r = p.norm();
-            harmonics(degree, [p.x / r, p.y / r, p.z / r], &mut y);
-            regular(degree, k * r, &mut j);
-            for (l, jl) in j.iter().enumerate().take(degree + 1) {
-                let terms = l * l..(l + 1) * (l + 1);
-                for (o, yi) in out[terms.clone()].iter_mut().zip(&y[terms]) {
-                    *o = jl * yi;
-                }
-            }
-        };
-        let (mut plus, mut minus) = ([0.0; TERMS], [0.0; TERMS]);
-        let mut sum = vec![c64::new(0.0, 0.0); terms];
-        let rule = TriangleRule::DEGREE_5;
-        for (t, tri) in grid.triangles().iter().enumerate() {
-            let dofs = space.triangle_dofs(t);
-            for (l, w) in rule.points.iter().zip(rule.weights) {
-                let mu: c64 = dofs
-                    .iter()
-                    .zip(l)
-                    .filter_map(|(d, li)| d.map(|d| jump[d] * *li))
-                    .sum();
-                let p = tri.point(l) - c;
-                wave(p + tri.normal * step, &mut plus);
-                wave(p - tri.normal * step, &mut minus);
-                let weight = mu * (w * tri.area / (2.0 * step));
-                for (s, (a, b)) in sum.iter_mut().zip(plus.iter().zip(&minus)) {
-                    *s += weight * (a - b);
-                }
-            }
-        }
-        let mut at_fit = [c64::new(0.0, 0.0); MAX_DEGREE + 1];
-        outgoing(degree, k * radius, &mut at_fit);
-        let phase = c64::new((k * radius).cos(), -(k * radius).sin());
-        let factor = c64::new(0.0, -k) * scale * phase;
-        let coefficients = (0..=degree)
-            .flat_map(|l| (l * l..(l + 1) * (l + 1)).map(move |i| (l, i)))
-            .map(|(l, i)| {
-                let d = sum[i] * factor * at_fit[l];
-                [d.re, d.im]
-            })
-            .collect();
-        Ok(Self {
-            wavenumber,
-            degree,
-            coefficients,
-        })
+        let k = c64::new(wavenumber, 0.0);
+        let series = OutgoingSeries::of_jump(k, degree, radius, centre, space, jump, scale)?;
+        Ok(series.heard_at(wavenumber, radius))
     }
 
     /// A point source of radiated power `power` (W per unit modal velocity amplitude
@@ -400,6 +381,142 @@ impl Multipole {
             }
         }
         sum / (2.0 * impedance * k * k)
+    }
+}
+
+/// A field as its outgoing waves' coefficients `c_lm` at a wavenumber that may be complex:
+/// a decaying mode's field, `p = Σ c_lm h_l(k r) Y_lm` with `ω = ck` complex. Such a field
+/// grows outward as `e^{Im k r}`: what is heard at `r` left the body `r/c` earlier, when the
+/// mode was that much louder.
+#[derive(Clone, Debug)]
+pub struct OutgoingSeries {
+    pub wavenumber: c64,
+    pub degree: usize,
+    /// `c_lm`, in the order `l² + l + m`.
+    pub outgoing: Vec<c64>,
+}
+
+impl OutgoingSeries {
+    /// The field of the double layer `jump` at `wavenumber`, its pressure `scale` times its
+    /// potential, about `centre`, to degree `degree`; the surface must lie inside the sphere
+    /// of `radius`. Outside every point of the surface `G(x, y) = −jk Σ_l j_l(k|y|) h_l(k|x|)
+    /// Σ_m Y_lm(x̂) Y_lm(ŷ)` (complex `k` too: both sides are entire in it), so
+    /// `c_lm = −jk·scale ∫ μ(y) ∂/∂n_y [j_l(k|y|) Y_lm(ŷ)] dS_y`, the normal derivative by a
+    /// central difference (its error `(ε/|y|)²`, under 1e-9 for the step used).
+    pub fn of_jump(
+        wavenumber: c64,
+        degree: usize,
+        radius: f64,
+        centre: [f64; 3],
+        space: &crate::acoustics::LinearSpace,
+        jump: &[c64],
+        scale: c64,
+    ) -> Result<Self, MultipoleError> {
+        use crate::acoustics::quadrature::TriangleRule;
+        if degree > MAX_DEGREE {
+            return Err(MultipoleError::Degree(degree));
+        }
+        let grid = space.grid();
+        let c = nalgebra::Vector3::from(centre);
+        let extent = grid
+            .triangles()
+            .iter()
+            .flat_map(|t| t.vertices)
+            .map(|v| (v - c).norm())
+            .fold(0.0, f64::max);
+        if extent >= radius {
+            return Err(MultipoleError::Inside { extent, radius });
+        }
+        if jump.len() != space.dofs() {
+            return Err(MultipoleError::JumpLength {
+                got: jump.len(),
+                want: space.dofs(),
+            });
+        }
+        let k = wavenumber;
+        let terms = (degree + 1) * (degree + 1);
+        let step = 1e-5 * extent;
+        let (mut y, mut j) = ([0.0; TERMS], [c64::new(0.0, 0.0); MAX_DEGREE + 1]);
+        // j_l(k|y|) Y_lm(ŷ) at y (relative to the centre), for every term.
+        let mut wave = |p: nalgebra::Vector3<f64>, out: &mut [c64; TERMS]| {
+            let r = p.norm();
+            harmonics(degree, [p.x / r, p.y / r, p.z / r], &mut y);
+            regular_complex(degree, k * r, &mut j);
+            for (l, jl) in j.iter().enumerate().take(degree + 1) {
+                let terms = l * l..(l + 1) * (l + 1);
+                for (o, yi) in out[terms.clone()].iter_mut().zip(&y[terms]) {
+                    *o = jl * yi;
+                }
+            }
+        };
+        let zero = c64::new(0.0, 0.0);
+        let (mut plus, mut minus) = ([zero; TERMS], [zero; TERMS]);
+        let mut sum = vec![zero; terms];
+        let rule = TriangleRule::DEGREE_5;
+        for (t, tri) in grid.triangles().iter().enumerate() {
+            let dofs = space.triangle_dofs(t);
+            for (l, w) in rule.points.iter().zip(rule.weights) {
+                let mu: c64 = dofs
+                    .iter()
+                    .zip(l)
+                    .filter_map(|(d, li)| d.map(|d| jump[d] * *li))
+                    .sum();
+                let p = tri.point(l) - c;
+                wave(p + tri.normal * step, &mut plus);
+                wave(p - tri.normal * step, &mut minus);
+                let weight = mu * (w * tri.area / (2.0 * step));
+                for (s, (a, b)) in sum.iter_mut().zip(plus.iter().zip(&minus)) {
+                    *s += weight * (a - b);
+                }
+            }
+        }
+        let factor = c64::new(0.0, -1.0) * k * scale;
+        Ok(Self {
+            wavenumber,
+            degree,
+            outgoing: sum.into_iter().map(|s| s * factor).collect(),
+        })
+    }
+
+    /// The pressure at `x` (relative to the centre, outside the surface's sphere).
+    pub fn pressure(&self, x: [f64; 3]) -> c64 {
+        let r = norm(x);
+        let mut y = [0.0; TERMS];
+        let mut h = [c64::new(0.0, 0.0); MAX_DEGREE + 1];
+        harmonics(self.degree, x.map(|c| c / r), &mut y);
+        let z = self.wavenumber * r;
+        outgoing_complex(self.degree, z, &mut h);
+        let phase = (c64::new(0.0, -1.0) * z).exp();
+        (0..=self.degree)
+            .flat_map(|l| (l * l..(l + 1) * (l + 1)).map(move |i| (l, i)))
+            .map(|(l, i)| self.outgoing[i] * y[i] * h[l])
+            .sum::<c64>()
+            * phase
+    }
+
+    /// The field as heard at the real wavenumber `k`, kept on the sphere of `radius`: the
+    /// same far field with the propagation delay taken out, `Σ c_lm j^{l+1} Y_lm / k`, so
+    /// `c_lm k / wavenumber`. At a real wavenumber `k` itself, the field unchanged; for a
+    /// decaying mode, its sound as the engine plays it (the delay put back by the
+    /// microphone), whose energy over the decay is the mode's: `Σ |c_lm|² / (2ρc |k|²)`
+    /// per unit velocity amplitude is what the mode's radiation damping takes.
+    pub fn heard_at(&self, k: f64, radius: f64) -> Multipole {
+        let mut h = [c64::new(0.0, 0.0); MAX_DEGREE + 1];
+        outgoing(self.degree, k * radius, &mut h);
+        let phase = c64::new((k * radius).cos(), -(k * radius).sin());
+        let to_real = c64::new(k, 0.0) / self.wavenumber;
+        let coefficients = (0..=self.degree)
+            .flat_map(|l| (l * l..(l + 1) * (l + 1)).map(move |i| (l, i)))
+            .map(|(l, i)| {
+                let d = self.outgoing[i] * to_real * h[l] * phase;
+                [d.re, d.im]
+            })
+            .collect();
+        Multipole {
+            wavenumber: k,
+            degree: self.degree,
+            coefficients,
+        }
     }
 }
 
@@ -539,6 +656,103 @@ mod tests {
         assert!(matches!(wrong, Err(MultipoleError::Inside { .. })));
         let short = Multipole::of_jump(k, 12, radius, [0.0; 3], &space, &jump.0[1..], scale);
         assert!(matches!(short, Err(MultipoleError::JumpLength { .. })));
+    }
+
+    #[test]
+    fn the_radial_functions_continue_to_complex_arguments() {
+        let (mut h, mut j) = (
+            [c64::new(0.0, 0.0); MAX_DEGREE + 1],
+            [c64::new(0.0, 0.0); MAX_DEGREE + 1],
+        );
+        let one = c64::new(1.0, 0.0);
+        let jj = c64::new(0.0, 1.0);
+        for z in [
+            c64::new(0.3, 0.01),
+            c64::new(4.2, 0.2),
+            c64::new(11.0, 0.6),
+            c64::new(2.5, 0.0),
+        ] {
+            outgoing_complex(MAX_DEGREE, z, &mut h);
+            regular_complex(MAX_DEGREE, z, &mut j);
+            // Closed forms at degree 2: j₂ = (3/z² − 1) sin z/z − 3 cos z/z², and
+            // h₂⁽²⁾ = j₂ − j y₂ with y₂ = −(3/z² − 1) cos z/z − 3 sin z/z².
+            let (s, c) = (z.sin(), z.cos());
+            let j2 = (one * 3.0 / (z * z) - one) * s / z - c * 3.0 / (z * z);
+            let y2 = -(one * 3.0 / (z * z) - one) * c / z - s * 3.0 / (z * z);
+            let h2 = (j2 - jj * y2) * (jj * z).exp();
+            assert!((j[2] - j2).norm() < 1e-12 * j2.norm(), "z = {z}: {}", j[2]);
+            assert!((h[2] - h2).norm() < 1e-12 * h2.norm(), "z = {z}: {}", h[2]);
+            // The three-term recurrence at every degree, far below |z| too.
+            for l in 1..MAX_DEGREE {
+                let lhs = j[l - 1] + j[l + 1];
+                let rhs = j[l] * (2 * l + 1) as f64 / z;
+                assert!(
+                    (lhs - rhs).norm() <= 1e-12 * rhs.norm() + 1e-300,
+                    "z = {z}, l = {l}"
+                );
+            }
+            // On the real axis, the real functions.
+            if z.im == 0.0 {
+                let (mut hr, mut jr) =
+                    ([c64::new(0.0, 0.0); MAX_DEGREE + 1], [0.0; MAX_DEGREE + 1]);
+                outgoing(MAX_DEGREE, z.re, &mut hr);
+                regular(MAX_DEGREE, z.re, &mut jr);
+                for l in 0..=MAX_DEGREE {
+                    assert!((h[l] - hr[l]).norm() <= 1e-14 * hr[l].norm());
+                    assert!((j[l].re - jr[l]).abs() <= 1e-14 * jr[l].abs() && j[l].im == 0.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_decaying_double_layer_expands_into_its_own_pressure_and_is_heard_as_it_decays() {
+        use crate::acoustics::{Air, BandOperator, DecayingRadiation, LinearSpace, shapes};
+        let space = LinearSpace::new(shapes::disk(0.05, 4).unwrap());
+        let air = Air::default();
+        let k = c64::new(36.6, 1.8);
+        let operator = BandOperator::new(&space, [0.0, 45.0], &|| false, &mut |_, _| {}).unwrap();
+        let bem = DecayingRadiation::new(&space, air, k, &operator, None).unwrap();
+        let jump = bem
+            .jump_for_normal_velocity(|p, _| c64::new(1.0 + 30.0 * p.x, 0.0))
+            .unwrap();
+        let scale = c64::new(0.0, -air.density) * k * air.sound_speed;
+        let radius = 0.06;
+        let series =
+            OutgoingSeries::of_jump(k, 12, radius, [0.0; 3], &space, &jump.0, scale).unwrap();
+        // The tolerances of the real frequency's expansion (the quadratures' and the series'
+        // tail), the field growing outward as e^{Im k r} on both sides alike.
+        for (x, tolerance) in [
+            ([0.0, 0.0, 0.2], 1e-6),
+            ([0.15, 0.05, -0.1], 1e-6),
+            ([0.0, 0.3, 0.01], 1e-6),
+        ] {
+            let want = bem.pressure(&jump, nalgebra::Vector3::from(x)).unwrap();
+            let got = series.pressure(x);
+            let error = (got - want).norm() / want.norm();
+            assert!(
+                error < tolerance,
+                "at {x:?}: {got} against {want} ({error:e})"
+            );
+        }
+        // Heard at the real wavenumber: the far field with its delay taken out is the decaying
+        // one's (2.4 m out the two differ by their near fields, l(l+1)/(2kr) of the disk's
+        // dipole and quadrupole, under 2%), so its power is `Σ |c|² / (2ρc |k|²)`.
+        let heard = series.heard_at(k.re, radius);
+        let mut scratch = Scratch::default();
+        let far = [0.4, -1.2, 2.0];
+        let r = norm(far);
+        let decayed = series.pressure(far) * (c64::new(0.0, 1.0) * k * r).exp() * r;
+        let real = heard.delayed(radius, far, &mut scratch) * r;
+        assert!(
+            (decayed - real).norm() < 2e-2 * real.norm(),
+            "{decayed} against {real}"
+        );
+        let rho_c = air.density * air.sound_speed;
+        let want: f64 = series.outgoing.iter().map(|c| c.norm_sqr()).sum::<f64>()
+            / (2.0 * rho_c * k.norm_sqr());
+        let got = heard.power(radius, rho_c, &mut scratch);
+        assert!((got / want - 1.0).abs() < 1e-12, "{got} against {want}");
     }
 
     #[test]
