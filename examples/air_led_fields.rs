@@ -13,6 +13,12 @@
 //! alone take 433 W where its field carries 420 W, and the 4134 Hz skin mode beside the sharp
 //! 4142 Hz pair (air 0.20). The nearly pure air modes at 3986 and 4001 Hz, at `1 − 1/Q` of
 //! their loss with the steady field and each coordinate's own put in, carry 0.995 and 0.977.
+//! Last, each resonance alone as its own decaying mode, coupled by its exact (complex)
+//! residue: its field over its decay carries `1 − (0.1-0.7)/Q` of what its width takes (Q 6.1:
+//! 0.894, Q 8.5: 0.946, Q 11: 0.935, Q 18: 0.972, Q 40: 0.994, the sharp ones 1.000-1.010): a
+//! coordinate of unit mass matched to a leaky resonance's pole and residue holds its energy
+//! only to that order: the 1820 Hz air mode carries 0.941 of its loss, its resonance (1745
+//! Hz, Q 8.5) alone 0.946.
 //! `cargo run --release --example air_led_fields`
 
 // Each example reads the parts it needs.
@@ -160,4 +166,33 @@ fn main() {
         "{within} of {radiating} radiating engine modes within 5%; the worst {:.3} at {:.0} Hz",
         worst.0, worst.1
     );
+    // Each resonance alone, as its own decaying mode: a coordinate coupled by the BEM's
+    // residue (complex, as it is) moving at unit velocity radiates, over its decay, against
+    // what its width takes, `g/2`. Its field per unit coordinate velocity is the pole part's,
+    // `μ (s − s_p)(s − s_p*) / (c_p (k − k_p)(−s²) √σ)`, at `s = s_p`: `−2cω_r μ/(c_p ω_p² √σ)`.
+    println!("{:>8} {:>7} {:>12}", "Hz", "Q", "field/width");
+    for r in &states.resonances {
+        let c = air.sound_speed;
+        let wp = r.wavenumber * c;
+        let (w2, g) = (wp.norm_sqr(), 2.0 * wp.im);
+        let jg = c64::new(0.0, g);
+        let sigma =
+            (jg - wp * 2.0) * (air.density * c) / (r.normalisation * (jg * wp + c64::new(w2, 0.0)));
+        let per_unit = -(wp.re * 2.0 * c) / (r.normalisation * wp * wp * sigma.sqrt());
+        let jump: Vec<c64> = r.jump.iter().map(|m| m * per_unit).collect();
+        let scale = c64::new(0.0, -air.density) * wp;
+        let k = r.wavenumber;
+        let degree = ((k.re * 0.2).ceil() as usize + 4).clamp(2, 16);
+        let centre = [centre.x, centre.y, centre.z];
+        let power = OutgoingSeries::of_jump(k, degree, radius, centre, &body.space, &jump, scale)
+            .expect("the resonance's field")
+            .heard_at(k.re, radius)
+            .power(radius, rho_c, &mut scratch);
+        println!(
+            "{:8.1} {:7.1} {:12.3}",
+            wp.re / TAU,
+            wp.re / g,
+            power / (0.5 * g)
+        );
+    }
 }
