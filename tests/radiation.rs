@@ -163,6 +163,17 @@ fn a_decaying_pulsating_shell_radiates_the_monopole_continued_to_its_complex_fre
         (growth * 3.0 / (2.0 * k.im).exp() - 1.0).abs() < 1e-2,
         "{growth}"
     );
+    // A growing mode, a wavenumber far outside the operator's band, no number: refused.
+    for k in [
+        c64::new(1.0 / a, -0.1),
+        c64::new(10.0 / a, 0.0),
+        c64::new(f64::NAN, 0.0),
+    ] {
+        assert!(
+            DecayingRadiation::new(&space, air, k, &operator, None).is_err(),
+            "{k}"
+        );
+    }
 }
 
 fn disk_load(a: f64, rings: usize, air: Air, f: f64) -> c64 {

@@ -643,25 +643,16 @@ fn field_of(
                 .map(move |(j, wj)| wi.conj() * wj * z[(i, j)])
         })
         .sum();
-    let centre_array = [centre.x, centre.y, centre.z];
-    let (series, pressure) = match decaying {
+    // The jump and its pressure at the check points: at `k`, or at the decaying mode's
+    // complex wavenumber `s/(jc)`.
+    let (wavenumber, jump, pressure) = match decaying {
         None => {
             let jump = Jump(bem.solve_columns(&drive).col(0).iter().copied().collect());
             let pressure: Vec<c64> = receivers
                 .iter()
                 .map(|x| bem.pressure(&jump, *x))
                 .collect::<Result<_, _>>()?;
-            let scale = c64::new(0.0, -omega * opts.air.density);
-            let series = OutgoingSeries::of_jump(
-                c64::new(k, 0.0),
-                degree,
-                opts.radius,
-                centre_array,
-                &in_air.space,
-                &jump.0,
-                scale,
-            );
-            (series, pressure)
+            (c64::new(k, 0.0), jump, pressure)
         }
         Some(s) => {
             let ks = s / c64::new(0.0, opts.air.sound_speed);
@@ -671,20 +662,20 @@ fn field_of(
                 .iter()
                 .map(|x| bem.pressure(&jump, *x))
                 .collect::<Result<_, _>>()?;
-            // `−jωρ` at the complex `ω = s/j`.
-            let scale = -s * opts.air.density;
-            let series = OutgoingSeries::of_jump(
-                ks,
-                degree,
-                opts.radius,
-                centre_array,
-                &in_air.space,
-                &jump.0,
-                scale,
-            );
-            (series, pressure)
+            (ks, jump, pressure)
         }
     };
+    // `−jωρ`, at the complex `ω = ck` of a decaying mode too.
+    let scale = c64::new(0.0, -opts.air.density * opts.air.sound_speed) * wavenumber;
+    let series = OutgoingSeries::of_jump(
+        wavenumber,
+        degree,
+        opts.radius,
+        [centre.x, centre.y, centre.z],
+        &in_air.space,
+        &jump.0,
+        scale,
+    );
     let series = series.map_err(|e| AirError::Field(e.to_string()))?;
     let (mut miss, mut total) = (0.0f64, 0.0);
     for (r, p) in relative.iter().enumerate() {

@@ -132,52 +132,6 @@ pub fn outgoing(degree: usize, x: f64, out: &mut [c64]) {
     }
 }
 
-/// `j_l(x)` for `l = 0..=degree` into `out`: the regular spherical Bessel functions, by the
-/// ratios `j_l/j_{l−1}` from a continued fraction run down from far above the degree (stable
-/// where the upward recurrence is not, `l > x`), started from the closed form of `j_0` or,
-/// near its zeros, of `j_1`.
-pub fn regular(degree: usize, x: f64, out: &mut [f64]) {
-    if x < 1e-8 {
-        out[0] = 1.0;
-        out[1..=degree].fill(0.0);
-        return;
-    }
-    let top = degree + 20 + x.ceil() as usize;
-    // On the stack for the arguments the expansions meet (k·r up to about 60).
-    let (mut stack, mut heap) = ([0.0; 128], Vec::new());
-    let ratio: &mut [f64] = if top + 2 <= stack.len() {
-        &mut stack[..top + 2]
-    } else {
-        heap.resize(top + 2, 0.0);
-        &mut heap
-    };
-    for l in (1..=top).rev() {
-        ratio[l] = x / ((2 * l + 1) as f64 - x * ratio[l + 1]);
-    }
-    let j0 = if x < 1e-3 {
-        1.0 - x * x / 6.0
-    } else {
-        x.sin() / x
-    };
-    let j1 = if x < 1e-3 {
-        x / 3.0 * (1.0 - x * x / 10.0)
-    } else {
-        (x.sin() / x - x.cos()) / x
-    };
-    out[0] = j0;
-    if degree == 0 {
-        return;
-    }
-    out[1] = if j0.abs() >= j1.abs() {
-        j0 * ratio[1]
-    } else {
-        j1
-    };
-    for l in 2..=degree {
-        out[l] = out[l - 1] * ratio[l];
-    }
-}
-
 /// [`outgoing`] at a complex argument (a decaying mode's `k r`, `Im k > 0`).
 pub fn outgoing_complex(degree: usize, z: c64, out: &mut [c64]) {
     let inverse = z.inv();
@@ -192,9 +146,12 @@ pub fn outgoing_complex(degree: usize, z: c64, out: &mut [c64]) {
     }
 }
 
-/// [`regular`] at a complex argument near the real axis (a decaying mode's `k r`): the same
-/// continued fraction for the ratios, started from the closed forms of `j_0` and `j_1`.
-pub fn regular_complex(degree: usize, z: c64, out: &mut [c64]) {
+/// `j_l(z)` for `l = 0..=degree` into `out`: the regular spherical Bessel functions at a
+/// real or complex argument near the real axis (a decaying mode's `k r`), by the ratios
+/// `j_l/j_{l−1}` from a continued fraction run down from far above the degree (stable where
+/// the upward recurrence is not, `l > |z|`), started from the closed form of `j_0` or, near
+/// its zeros, of `j_1`.
+pub fn regular(degree: usize, z: c64, out: &mut [c64]) {
     let one = c64::new(1.0, 0.0);
     if z.norm() < 1e-8 {
         out[0] = one;
@@ -441,7 +398,7 @@ impl OutgoingSeries {
         let mut wave = |p: nalgebra::Vector3<f64>, out: &mut [c64; TERMS]| {
             let r = p.norm();
             harmonics(degree, [p.x / r, p.y / r, p.z / r], &mut y);
-            regular_complex(degree, k * r, &mut j);
+            regular(degree, k * r, &mut j);
             for (l, jl) in j.iter().enumerate().take(degree + 1) {
                 let terms = l * l..(l + 1) * (l + 1);
                 for (o, yi) in out[terms.clone()].iter_mut().zip(&y[terms]) {
@@ -592,9 +549,9 @@ mod tests {
 
     #[test]
     fn the_regular_bessel_functions_match_their_closed_forms_and_recurrence() {
-        let mut j = [0.0; MAX_DEGREE + 1];
+        let mut j = [c64::new(0.0, 0.0); MAX_DEGREE + 1];
         for x in [1e-4, 0.3, std::f64::consts::PI, 4.2, 11.0] {
-            regular(MAX_DEGREE, x, &mut j);
+            regular(MAX_DEGREE, c64::new(x, 0.0), &mut j);
             // The closed form cancels to nothing at small x: there its series.
             let j2 = if x < 0.01 {
                 x * x / 15.0 * (1.0 - x * x / 14.0)
@@ -602,16 +559,16 @@ mod tests {
                 (3.0 / (x * x) - 1.0) * x.sin() / x - 3.0 * x.cos() / (x * x)
             };
             assert!(
-                (j[2] - j2).abs() < 1e-12 * j2.abs().max(1e-6),
+                (j[2].re - j2).abs() < 1e-12 * j2.abs().max(1e-6),
                 "x = {x}: {}",
                 j[2]
             );
             // The three-term recurrence holds at every degree, far below x too.
             for l in 1..MAX_DEGREE {
                 let lhs = j[l - 1] + j[l + 1];
-                let rhs = (2 * l + 1) as f64 / x * j[l];
+                let rhs = j[l] * ((2 * l + 1) as f64 / x);
                 assert!(
-                    (lhs - rhs).abs() <= 1e-12 * rhs.abs() + 1e-300,
+                    (lhs - rhs).norm() <= 1e-12 * rhs.norm() + 1e-300,
                     "x = {x}, l = {l}"
                 );
             }
@@ -673,7 +630,7 @@ mod tests {
             c64::new(2.5, 0.0),
         ] {
             outgoing_complex(MAX_DEGREE, z, &mut h);
-            regular_complex(MAX_DEGREE, z, &mut j);
+            regular(MAX_DEGREE, z, &mut j);
             // Closed forms at degree 2: j₂ = (3/z² − 1) sin z/z − 3 cos z/z², and
             // h₂⁽²⁾ = j₂ − j y₂ with y₂ = −(3/z² − 1) cos z/z − 3 sin z/z².
             let (s, c) = (z.sin(), z.cos());
@@ -691,15 +648,13 @@ mod tests {
                     "z = {z}, l = {l}"
                 );
             }
-            // On the real axis, the real functions.
+            // On the real axis, the real outgoing functions, and real regular ones.
             if z.im == 0.0 {
-                let (mut hr, mut jr) =
-                    ([c64::new(0.0, 0.0); MAX_DEGREE + 1], [0.0; MAX_DEGREE + 1]);
+                let mut hr = [c64::new(0.0, 0.0); MAX_DEGREE + 1];
                 outgoing(MAX_DEGREE, z.re, &mut hr);
-                regular(MAX_DEGREE, z.re, &mut jr);
                 for l in 0..=MAX_DEGREE {
                     assert!((h[l] - hr[l]).norm() <= 1e-14 * hr[l].norm());
-                    assert!((j[l].re - jr[l]).abs() <= 1e-14 * jr[l].abs() && j[l].im == 0.0);
+                    assert!(j[l].im == 0.0, "z = {z}, l = {l}: {}", j[l]);
                 }
             }
         }
