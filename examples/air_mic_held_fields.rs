@@ -1,0 +1,151 @@
+//! A microphone law the engine does not run, measured against the coupled BEM on the coarse
+//! body with the air as states (bridge force to microphones 1 m away, per third-octave
+//! band): each mode heard through its own field, the decaying mode's at its complex
+//! frequency as the asset holds it (`AirBody::fields`), a complex gain held at every
+//! frequency with the propagation delay put back, crossed over (Linkwitz-Riley, fourth
+//! order) from the compact sources the engine runs below `f_c`. Printed beside it: the
+//! fields alone and the compact sources alone.
+//!
+//! Measured (5 microphones × 16 bands): the compact sources leave 18 of the 80 outside
+//! 2 dB, the worst +7.8 dB (beside, 5 kHz) and -6.3 dB (behind, 4 kHz); crossed over at 1
+//! kHz, 12 of 80, the worst +5.8 dB (beside, 3.2 kHz), every band to 1.6 kHz within 1.2 dB
+//! but one (+4.9 dB behind at 1 kHz). The fields alone are 10-27 dB loud below 400 Hz (a
+//! field held from one frequency misses the front and the back cancelling) and loud above
+//! 2 kHz where the tube-skin pair at 1680 and 1820 Hz (the tube's second resonance, Q 8.5,
+//! shared by two modes) keep their resonant fields far above their frequency: at 3.2 kHz
+//! each alone is 1.2-2.2 times the whole true field, which their fields, taken at 1680 and
+//! 1820 Hz, no longer cancel. Held fields scaled as `(ω/ω_k)^α` from each mode are louder
+//! still (tried, not printed: α 0.5 up to +8 dB, α 1 +12.5). The engine would need two gains a mode a
+//! microphone (`a q̇ + b ω q`) and each mode's field evaluated again as a microphone moves.
+//! `cargo run --release --example air_mic_held_fields`
+
+use erhu::acoustics::Air;
+use erhu::modal::air::AirGrid;
+use erhu::modal::air_body::{AirModel, AirOptions};
+use erhu::modal::multipole::Scratch;
+use erhu::modal::preset::DampingPreset;
+use erhu::modal::reduce::{ReduceOptions, reduce};
+use erhu::model::{ErhuModel, MeshSize};
+use erhu::offline::radiate::{RadiateOptions, radiate};
+use faer::c64;
+use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2, TAU};
+
+fn main() {
+    let mics = [
+        [0.0, 0.0, 1.0],
+        [FRAC_1_SQRT_2, 0.0, FRAC_1_SQRT_2],
+        [0.0, 0.0, -1.0],
+        [1.0, 0.0, -0.065],
+        [0.0, 1.0, -0.065],
+    ];
+    let model = ErhuModel::paper(MeshSize::Coarse);
+    let opts = ReduceOptions {
+        max_freq_hz: 20_000.0,
+        validation_freq_hz: 500.0,
+        air: Some(AirOptions {
+            model: AirModel::States,
+            ..AirOptions::default()
+        }),
+    };
+    let asset = reduce(&model, &opts, &mut |_, _, _| {}).expect("reduction");
+    let bands: Vec<f64> = (0..16).map(|b| 160.0 * 2f64.powf(b as f64 / 3.0)).collect();
+    let per_band = 7;
+    let frequencies: Vec<f64> = bands
+        .iter()
+        .flat_map(|c| {
+            (0..per_band).map(move |i| {
+                c * 2f64.powf((i as f64 - (per_band - 1) as f64 / 2.0) / (3.0 * per_band as f64))
+            })
+        })
+        .collect();
+    let rows = radiate(
+        &model,
+        &RadiateOptions {
+            frequencies,
+            microphones: mics.to_vec(),
+            max_mode_hz: 10_000.0,
+            damping: DampingPreset::Default,
+            air: Air::default(),
+            grid: AirGrid::Structural,
+        },
+        &mut |_, _| {},
+    )
+    .expect("radiate");
+    let air = asset.air().expect("the asset's air");
+    let medium = Air {
+        density: air.density,
+        sound_speed: air.sound_speed,
+    };
+    let body = &air.body;
+    let bridge = asset.point("inner_bridge").expect("the inner bridge");
+    let mut scratch = Scratch::default();
+    let header: String = bands.iter().map(|c| format!(" {c:5.0}")).collect();
+    // (name, crossover in Hz: 0 the fields alone, infinite the compact sources alone)
+    let laws = [
+        ("the compact sources (the engine's law)", f64::INFINITY),
+        ("each mode's held field", 0.0),
+        ("crossed over at 700 Hz", 700.0),
+        ("crossed over at 1 kHz", 1000.0),
+    ];
+    for (name, crossover) in laws {
+        println!("{name}, dB against the coupled BEM");
+        println!("{:>22} |{header}", "band (Hz)");
+        let mut outside = 0;
+        for (m, &mic) in mics.iter().enumerate() {
+            let relative: [f64; 3] = std::array::from_fn(|i| mic[i] - air.centre[i]);
+            let r = relative.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let held: Vec<c64> = air
+                .fields
+                .iter()
+                .map(|f| f.delayed(air.radius, relative, &mut scratch))
+                .collect();
+            let mut line = String::new();
+            for b in 0..bands.len() {
+                let (mut exact, mut modal) = (0.0, 0.0);
+                for i in 0..per_band {
+                    let row = &rows[per_band * b + i];
+                    exact += row.coupled[m].norm_sqr();
+                    let w = TAU * row.frequency;
+                    let jw = c64::new(0.0, w);
+                    let delay = c64::new(0.0, -w * r / medium.sound_speed).exp();
+                    let (mut compact, mut fields) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0));
+                    for k in 0..body.omega.len() {
+                        let (o, z) = (body.omega[k], body.damping_default[k]);
+                        let v = jw * body.points[bridge].shapes[k][2]
+                            / c64::new(o * o - w * w, 2.0 * z * o * w);
+                        let law = air.sources.transfer(k, w, mic, medium) * v;
+                        compact += law;
+                        // Modes with no field of their own (silent, or above the band's
+                        // operator) are heard through the compact sources.
+                        fields += if air.fields[k].degree > 0 {
+                            held[k] * delay * v
+                        } else {
+                            law
+                        };
+                    }
+                    let p = if crossover.is_infinite() {
+                        compact
+                    } else if crossover == 0.0 {
+                        fields
+                    } else {
+                        let s = jw / (TAU * crossover);
+                        let butterworth = c64::new(1.0, 0.0) + s * SQRT_2 + s * s;
+                        let low = (butterworth * butterworth).inv();
+                        low * compact + s * s * s * s * low * fields
+                    };
+                    modal += p.norm_sqr();
+                }
+                let db = 10.0 * (modal / exact).log10();
+                if db.abs() > 2.0 {
+                    outside += 1;
+                }
+                line.push_str(&format!(" {db:+5.1}"));
+            }
+            println!("{:>22} |{line}", format!("{mic:?}"));
+        }
+        println!(
+            "{outside} of {} bands outside 2 dB",
+            mics.len() * bands.len()
+        );
+    }
+}
