@@ -109,7 +109,7 @@ fn main() {
                     let jw = c64::new(0.0, w);
                     let delay = c64::new(0.0, -w * r / medium.sound_speed).exp();
                     let (mut compact, mut fields) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0));
-                    for k in 0..body.omega.len() {
+                    for (k, &field) in held.iter().enumerate() {
                         let (o, z) = (body.omega[k], body.damping_default[k]);
                         let v = jw * body.points[bridge].shapes[k][2]
                             / c64::new(o * o - w * w, 2.0 * z * o * w);
@@ -118,7 +118,7 @@ fn main() {
                         // Modes with no field of their own (silent, or above the band's
                         // operator) are heard through the compact sources.
                         fields += if air.fields[k].degree > 0 {
-                            held[k] * delay * v
+                            field * delay * v
                         } else {
                             law
                         };
