@@ -9,15 +9,22 @@
 //! the energy per third-octave band, the modes that radiate the most, and the totals.
 //! `cargo run --release --example struck_energy [-- states]` (about two minutes: a BEM
 //! solve at each of ~1100 frequencies; `states`: the body in air with the air as states of
-//! its own, as `erhu reduce --air-model states` builds it).
+//! its own, as `erhu reduce --air-model states` builds it, and beside its modes its linear
+//! system itself: every coupled mode and air coordinate solved together, the damping a
+//! matrix).
+//!
+//! Measured, with the states: the modes +15.8% (294 J against the coupled BEM's 253.8 J),
+//! the linear system +1.1% (256.5 J), within 0.6% in the bands of the tube-skin pair, the skin
+//! and the tube's second resonance: what one damping number per mode leaves out.
 
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
 use erhu::modal::air_body::STATES_REACH;
-use erhu::modal::air_states::{air_resonances, air_states};
+use erhu::modal::air_states::{AirStates, air_resonances, air_states};
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize};
 use faer::c64;
+use faer::linalg::solvers::Solve;
 use std::f64::consts::{PI, TAU};
 
 /// The power the modes' radiation damping takes from a body driven at the bridge,
@@ -33,6 +40,42 @@ fn modal_radiated(body: &BodyInAir, air: &erhu::modal::air::AirModes, f: f64) ->
             m.zeta_radiation * m.omega * q_dot.norm_sqr()
         })
         .sum()
+}
+
+/// The power the air states' linear system, driven by 1 N at the bridge, gives the air: its
+/// coupled modes and air coordinates solved together, `(K − ω²M + jωC) q = f`, and
+/// `½ ω² qᴴ C_air q` with `C_air` the smooth resistance and the coordinates' widths.
+fn system_radiated(body: &BodyInAir, states: &AirStates, f: f64) -> f64 {
+    let w = TAU * f;
+    let omega: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
+    let zeta: Vec<f64> = states.coupled.iter().map(|&m| body.zeta[m]).collect();
+    let (mass, stiffness) = states.load.mass_and_stiffness(&omega).unwrap();
+    let damping = states.load.damping(&omega, &zeta, w);
+    let n = stiffness.len();
+    let operator = faer::Mat::<c64>::from_fn(n, n, |a, b| {
+        let k = if a == b { stiffness[a] } else { 0.0 };
+        c64::new(k - w * w * mass[(a, b)], w * damping[(a, b)])
+    });
+    let drive = faer::Mat::<c64>::from_fn(n, 1, |a, _| {
+        c64::new(states.coupled.get(a).map_or(0.0, |&m| body.drive[m]), 0.0)
+    });
+    let q = operator.partial_piv_lu().solve(&drive);
+    // The air's part of the damping: all of it less the structure's own diagonal.
+    let structure = |a: usize| {
+        if a < omega.len() {
+            2.0 * zeta[a] * omega[a]
+        } else {
+            0.0
+        }
+    };
+    let mut power = 0.0;
+    for a in 0..n {
+        for b in 0..n {
+            let c = damping[(a, b)] - if a == b { structure(a) } else { 0.0 };
+            power += (q[(a, 0)].conj() * q[(b, 0)]).re * c;
+        }
+    }
+    0.5 * w * w * power
 }
 
 /// `½ Re(uᴴ Z u)`: the power a body driven by 1 N at the bridge gives the air in the coupled
@@ -52,7 +95,7 @@ fn main() {
         AirGrid::Structural,
     )
     .expect("the coarse body in air");
-    let air = if std::env::args().any(|a| a == "states") {
+    let (air, states) = if std::env::args().any(|a| a == "states") {
         let top = STATES_REACH * 5000.0;
         let mut cache = SweepCache::default();
         let sweep =
@@ -60,12 +103,11 @@ fn main() {
                 .unwrap();
         let operator = cache.band_operator().expect("the sweep's operator");
         let resonances = air_resonances(operator, body.air.wavenumber(80.0)).unwrap();
-        air_states(body, &sweep, &resonances)
-            .unwrap()
-            .for_the_engine()
+        let states = air_states(body, &sweep, &resonances).unwrap();
+        (states.for_the_engine(), Some(states))
     } else {
         let sweep = AirSweep::new(body, 120.0, 5600.0, 200, &mut |_, _| {}).unwrap();
-        air_modes(body, &sweep).unwrap()
+        (air_modes(body, &sweep).unwrap(), None)
     };
     let (lo, hi) = (150.0, 5000.0);
     let mut grid: Vec<f64> = (0..)
@@ -96,6 +138,20 @@ fn main() {
         .map(|&f| modal_radiated(body, &air, f))
         .collect();
     let (e_exact, e_modal) = (trapezoid(&exact), trapezoid(&modal));
+    // With the air as states, the linear system itself (every coupled mode and air
+    // coordinate, its damping a matrix): what a damping of one number per mode leaves out.
+    let system: Option<Vec<f64>> = states.as_ref().map(|states| {
+        grid.iter()
+            .map(|&f| system_radiated(body, states, f))
+            .collect()
+    });
+    if let Some(system) = &system {
+        println!(
+            "the air states' linear system, its damping a matrix: {:.4e} J ({:+.2}% against the coupled BEM)",
+            trapezoid(system),
+            100.0 * (trapezoid(system) / e_exact - 1.0)
+        );
+    }
     for band in 0..15 {
         let (b0, b1) = (
             lo * 2f64.powf(band as f64 / 3.0),
@@ -109,8 +165,17 @@ fn main() {
                 * 2.0
                 / PI
         };
+        let whole = system
+            .as_ref()
+            .map(|p| {
+                format!(
+                    ", the linear system {:+.1}%",
+                    100.0 * (part(p) / part(&exact) - 1.0)
+                )
+            })
+            .unwrap_or_default();
         println!(
-            "band {b0:.0}-{b1:.0}: exact {:.3e} modes {:.3e} ({:+.1}%)",
+            "band {b0:.0}-{b1:.0}: exact {:.3e} modes {:.3e} ({:+.1}%){whole}",
             part(&exact),
             part(&modal),
             100.0 * (part(&modal) / part(&exact) - 1.0)
