@@ -11,11 +11,12 @@
 //! solve at each of ~1100 frequencies; `states`: the body in air with the air as states of
 //! its own, as `erhu reduce --air-model states` builds it, and beside its modes its linear
 //! system itself: every coupled mode and air coordinate solved together, the damping a
-//! matrix).
+//! matrix, the smooth resistance at each frequency).
 //!
 //! Measured, with the states: the modes +15.8% (294 J against the coupled BEM's 253.8 J),
 //! the linear system +1.1% (256.5 J), within 0.6% in the bands of the tube-skin pair, the skin
-//! and the tube's second resonance: what one damping number per mode leaves out.
+//! and the tube's second resonance: what one damping number per mode, taken at its own
+//! frequency, leaves out (the cross terms and the resistance's rise with frequency).
 
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
