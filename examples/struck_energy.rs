@@ -15,8 +15,9 @@
 //!
 //! Measured, with the states: the modes +15.8% (294 J against the coupled BEM's 253.8 J),
 //! the linear system +1.1% (256.5 J), within 0.6% in the bands of the tube-skin pair, the skin
-//! and the tube's second resonance: what one damping number per mode, taken at its own
-//! frequency, leaves out (the cross terms and the resistance's rise with frequency).
+//! and the tube's second resonance; its undamped modes, each damped by its own diagonal of
+//! the same damping at every frequency, +19.5% (303 J): what the modes leave out is the
+//! damping's cross terms, not its rise with frequency.
 
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
@@ -77,6 +78,40 @@ fn system_radiated(body: &BodyInAir, states: &AirStates, f: f64) -> f64 {
         }
     }
     0.5 * w * w * power
+}
+
+/// The power the air states' undamped modes give the air driven by 1 N at the bridge, each
+/// damped by its own diagonal `φᵀC(ω)φ` of the linear system's damping at `f` (the cross
+/// terms left out), its air's part `φᵀC_air(ω)φ`.
+fn diagonal_radiated(body: &BodyInAir, states: &AirStates, f: f64) -> f64 {
+    let w = TAU * f;
+    let omega: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
+    let zeta: Vec<f64> = states.coupled.iter().map(|&m| body.zeta[m]).collect();
+    let damping = states.load.damping(&omega, &zeta, w);
+    let modes = states.load.modes(&omega).unwrap();
+    let n = omega.len();
+    modes
+        .iter()
+        .map(|m| {
+            let phi: Vec<f64> = m.structure.iter().chain(&m.air).copied().collect();
+            let (mut all, mut air) = (0.0, 0.0);
+            for a in 0..phi.len() {
+                for b in 0..phi.len() {
+                    let c = damping[(a, b)];
+                    let own = if a == b && a < n {
+                        2.0 * zeta[a] * omega[a]
+                    } else {
+                        0.0
+                    };
+                    all += phi[a] * phi[b] * c;
+                    air += phi[a] * phi[b] * (c - own);
+                }
+            }
+            let drive: f64 = (0..n).map(|a| phi[a] * body.drive[states.coupled[a]]).sum();
+            let q_dot = c64::new(0.0, w) * drive / c64::new(m.omega * m.omega - w * w, w * all);
+            0.5 * air * q_dot.norm_sqr()
+        })
+        .sum()
 }
 
 /// `½ Re(uᴴ Z u)`: the power a body driven by 1 N at the bridge gives the air in the coupled
@@ -151,6 +186,20 @@ fn main() {
             "the air states' linear system, its damping a matrix: {:.4e} J ({:+.2}% against the coupled BEM)",
             trapezoid(system),
             100.0 * (trapezoid(system) / e_exact - 1.0)
+        );
+    }
+    // Its undamped modes, each damped by its own diagonal of the damping at every
+    // frequency: the cross terms alone left out.
+    let diagonal: Option<Vec<f64>> = states.as_ref().map(|states| {
+        grid.iter()
+            .map(|&f| diagonal_radiated(body, states, f))
+            .collect()
+    });
+    if let Some(diagonal) = &diagonal {
+        println!(
+            "its modes, each damped by its diagonal at every frequency: {:.4e} J ({:+.2}%)",
+            trapezoid(diagonal),
+            100.0 * (trapezoid(diagonal) / e_exact - 1.0)
         );
     }
     for band in 0..15 {
