@@ -7,7 +7,7 @@
 //! on one grid: 1% steps and seven points across each mode's resonance (the coupled peaks
 //! share the modes' to 0.02%); the modes' closed form measures the grid's error. Prints
 //! the energy per third-octave band, the modes that radiate the most, and the totals.
-//! `cargo run --release --example struck_energy [-- states]` (about two minutes: a BEM
+//! `cargo run --release --example struck_energy [-- states]` (two to seven minutes: a BEM
 //! solve at each of ~1100 frequencies; `states`: the body in air with the air as states of
 //! its own, as `erhu reduce --air-model states` builds it, and beside its modes its linear
 //! system itself: every coupled mode and air coordinate solved together, the damping a
@@ -17,7 +17,8 @@
 //! the linear system +1.1% (256.5 J), within 0.6% in the bands of the tube-skin pair, the skin
 //! and the tube's second resonance; its undamped modes, each damped by its own diagonal of
 //! the same damping at every frequency, +19.5% (303 J): what the modes leave out is the
-//! damping's cross terms, not its rise with frequency.
+//! damping's cross terms, not its rise with frequency. Few carry it: kept where they exceed
+//! 0.1 of their diagonals' geometric mean (at most 104 pairs), +1.3%; 0.3 (24 pairs), +7.1%.
 
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
@@ -114,6 +115,71 @@ fn diagonal_radiated(body: &BodyInAir, states: &AirStates, f: f64) -> f64 {
         .sum()
 }
 
+/// As [`diagonal_radiated`] with the modal damping's cross terms kept where they exceed `tau`
+/// of the geometric mean of their diagonals; the power and the pairs kept.
+fn sparse_radiated(body: &BodyInAir, states: &AirStates, f: f64, tau: f64) -> (f64, usize) {
+    let w = TAU * f;
+    let omega: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
+    let zeta: Vec<f64> = states.coupled.iter().map(|&m| body.zeta[m]).collect();
+    let damping = states.load.damping(&omega, &zeta, w);
+    let modes = states.load.modes(&omega).unwrap();
+    let n = omega.len();
+    let size = damping.nrows();
+    let phi: Vec<Vec<f64>> = modes
+        .iter()
+        .map(|m| m.structure.iter().chain(&m.air).copied().collect())
+        .collect();
+    let own = |a: usize| if a < n { 2.0 * zeta[a] * omega[a] } else { 0.0 };
+    let project = |air_only: bool| {
+        faer::Mat::<f64>::from_fn(phi.len(), phi.len(), |k, l| {
+            let mut sum = 0.0;
+            for a in 0..size {
+                for b in 0..size {
+                    let c = damping[(a, b)] - if air_only && a == b { own(a) } else { 0.0 };
+                    sum += phi[k][a] * c * phi[l][b];
+                }
+            }
+            sum
+        })
+    };
+    let (all, air) = (project(false), project(true));
+    let m = phi.len();
+    let keep = |k: usize, l: usize| {
+        k == l || all[(k, l)].abs() >= tau * (all[(k, k)] * all[(l, l)]).abs().sqrt()
+    };
+    let pairs = (0..m)
+        .flat_map(|k| (k + 1..m).map(move |l| (k, l)))
+        .filter(|&(k, l)| keep(k, l))
+        .count();
+    let operator = faer::Mat::<c64>::from_fn(m, m, |k, l| {
+        let d = if keep(k, l) { all[(k, l)] } else { 0.0 };
+        let stiff = if k == l {
+            modes[k].omega.powi(2) - w * w
+        } else {
+            0.0
+        };
+        c64::new(stiff, w * d)
+    });
+    let drive = faer::Mat::<c64>::from_fn(m, 1, |k, _| {
+        c64::new(
+            (0..n)
+                .map(|a| phi[k][a] * body.drive[states.coupled[a]])
+                .sum(),
+            0.0,
+        )
+    });
+    let eta = operator.partial_piv_lu().solve(&drive);
+    let mut power = 0.0;
+    for k in 0..m {
+        for l in 0..m {
+            if keep(k, l) {
+                power += (eta[(k, 0)].conj() * eta[(l, 0)]).re * air[(k, l)];
+            }
+        }
+    }
+    (0.5 * w * w * power, pairs)
+}
+
 /// `½ Re(uᴴ Z u)`: the power a body driven by 1 N at the bridge gives the air in the coupled
 /// BEM, its surface velocity `u` working against the air's load.
 fn coupled_radiated(body: &BodyInAir, f: f64) -> f64 {
@@ -195,6 +261,24 @@ fn main() {
             .map(|&f| diagonal_radiated(body, states, f))
             .collect()
     });
+    if let Some(states) = states.as_ref() {
+        for tau in [0.3, 0.1, 0.03, 0.01] {
+            let mut pairs = 0;
+            let sparse: Vec<f64> = grid
+                .iter()
+                .map(|&f| {
+                    let (p, n) = sparse_radiated(body, states, f, tau);
+                    pairs = pairs.max(n);
+                    p
+                })
+                .collect();
+            println!(
+                "its modes with the cross terms above {tau} of their diagonals' mean ({pairs} pairs at most): {:.4e} J ({:+.2}%)",
+                trapezoid(&sparse),
+                100.0 * (trapezoid(&sparse) / e_exact - 1.0)
+            );
+        }
+    }
     if let Some(diagonal) = &diagonal {
         println!(
             "its modes, each damped by its diagonal at every frequency: {:.4e} J ({:+.2}%)",
