@@ -33,7 +33,7 @@ use super::compact::{CompactSources, Faces, Shadows, faces};
 use super::multipole::{MAX_DEGREE, Multipole, OutgoingSeries, sphere_points};
 use super::preset::DampingPreset;
 use super::shadow::{Piston, ShadowError, fit, fit_frequencies, fit_points};
-use crate::acoustics::{Air, Grid, Jump, ModalLoad, velocity_loads};
+use crate::acoustics::{Air, Grid, Jump, RadiationError, velocity_loads};
 use crate::fem::System;
 use crate::model::{ErhuModel, Part};
 use faer::{Mat, c64};
@@ -620,39 +620,38 @@ fn field_of(
         .collect();
     let bem = cache.nearby(&in_air.space, opts.air, frequency)?;
     let loads = velocity_loads(&in_air.space, parts)?;
-    // The parts' weights: `u = Σ w_i u_i`, so `uᴴ Z u = Σ_ij w_i* w_j Z_ij` and the drive is
-    // `B w`.
+    // The drive of `u = parts[0] + j parts[1]` is `B w` with the parts' weights `w`.
     let weights = [c64::new(1.0, 0.0), c64::new(0.0, 1.0)];
-    let weights = &weights[..parts.len()];
     let drive = Mat::<c64>::from_fn(loads.nrows(), 1, |r, _| {
         weights
             .iter()
+            .take(parts.len())
             .enumerate()
             .map(|(i, w)| loads[(r, i)] * w)
             .sum()
     });
-    let (load, _) = ModalLoad::of_loads(&bem, &loads, &[], opts.air.density)?;
-    let impedance: c64 = weights
+    // The steady jump at `omega`, and with it the load `uᴴ Z u = jωρ (B w)ᴴ W⁻¹ (B w)`.
+    let steady = Jump(bem.solve_columns(&drive).col(0).iter().copied().collect());
+    if !steady
+        .0
         .iter()
-        .enumerate()
-        .flat_map(|(i, wi)| {
-            let z = &load.impedance;
-            weights
-                .iter()
-                .enumerate()
-                .map(move |(j, wj)| wi.conj() * wj * z[(i, j)])
-        })
-        .sum();
+        .all(|v| v.re.is_finite() && v.im.is_finite())
+    {
+        return Err(RadiationError::Singular(frequency).into());
+    }
+    let impedance = c64::new(0.0, omega * opts.air.density)
+        * (0..drive.nrows())
+            .map(|d| drive[(d, 0)].conj() * steady.0[d])
+            .sum::<c64>();
     // The jump and its pressure at the check points: at `k`, or at the decaying mode's
     // complex wavenumber `s/(jc)`.
     let (wavenumber, jump, pressure) = match decaying {
         None => {
-            let jump = Jump(bem.solve_columns(&drive).col(0).iter().copied().collect());
             let pressure: Vec<c64> = receivers
                 .iter()
-                .map(|x| bem.pressure(&jump, *x))
+                .map(|x| bem.pressure(&steady, *x))
                 .collect::<Result<_, _>>()?;
-            (c64::new(k, 0.0), jump, pressure)
+            (c64::new(k, 0.0), steady, pressure)
         }
         Some(s) => {
             let ks = s / c64::new(0.0, opts.air.sound_speed);
