@@ -426,21 +426,25 @@ impl SweepCache {
         air: Air,
         frequency: f64,
     ) -> Result<Radiation<'s>, AirError> {
-        let distance = |f: f64| (f / frequency).ln().abs();
-        let nearest = self
-            .factors
-            .iter()
-            .min_by(|a, b| distance(a.0).total_cmp(&distance(b.0)));
-        match nearest {
-            Some((_, lu)) => Ok(Radiation::nearby(
+        match self.nearest_factor(frequency) {
+            Some(lu) => Ok(Radiation::nearby(
                 space,
                 air,
                 frequency,
                 self.operator(air, frequency)?,
-                lu.clone(),
+                lu,
             )?),
             None => self.once(space, air, frequency),
         }
+    }
+
+    /// The kept factorisation nearest `frequency` in log frequency, if any.
+    fn nearest_factor(&self, frequency: f64) -> Option<Factor> {
+        let distance = |f: f64| (f / frequency).ln().abs();
+        self.factors
+            .iter()
+            .min_by(|a, b| distance(a.0).total_cmp(&distance(b.0)))
+            .map(|(_, lu)| lu.clone())
     }
 
     /// The BEM at the complex wavenumber `k` of a decaying mode, `W(k)` interpolated from the
@@ -454,12 +458,7 @@ impl SweepCache {
     ) -> Result<DecayingRadiation<'s>, AirError> {
         let frequency = k.re * air.sound_speed / std::f64::consts::TAU;
         let operator = self.operator(air, frequency)?;
-        let distance = |f: f64| (f / frequency).ln().abs();
-        let nearest = self
-            .factors
-            .iter()
-            .min_by(|a, b| distance(a.0).total_cmp(&distance(b.0)))
-            .map(|(_, lu)| lu.clone());
+        let nearest = self.nearest_factor(frequency);
         Ok(DecayingRadiation::new(space, air, k, operator, nearest)?)
     }
 
