@@ -8,7 +8,7 @@
 //! - In the band each mode is a root of the air-loaded modal equations (added mass at the
 //!   mode's own frequency, radiation resistance as damping); its field comes from a BEM
 //!   solve at its frequency driven by its own surface velocity, the solve's jump expanded
-//!   into spherical waves (`Multipole::of_jump`) and checked against the BEM's pressure on
+//!   into spherical waves (`OutgoingSeries::of_jump`) and checked against the BEM's pressure on
 //!   the field's sphere.
 //! - Above the band the BEM on the structure's mesh is no longer converged (skin bending
 //!   waves shorter than a few elements): each mode radiates as a point source at the body's

@@ -248,23 +248,6 @@ impl Multipole {
         })
     }
 
-    /// The field of the double layer `jump` (the BEM's jump of the potential, one value a
-    /// free node of `space`), its pressure `scale` times its potential, about `centre`, to
-    /// degree `degree`, kept on the sphere of `radius` ([`OutgoingSeries::of_jump`]).
-    pub fn of_jump(
-        wavenumber: f64,
-        degree: usize,
-        radius: f64,
-        centre: [f64; 3],
-        space: &crate::acoustics::LinearSpace,
-        jump: &[c64],
-        scale: c64,
-    ) -> Result<Self, MultipoleError> {
-        let k = c64::new(wavenumber, 0.0);
-        let series = OutgoingSeries::of_jump(k, degree, radius, centre, space, jump, scale)?;
-        Ok(series.heard_at(wavenumber, radius))
-    }
-
     /// A point source of radiated power `power` (W per unit modal velocity amplitude
     /// squared) and the phase of a compact breathing source, `p ∝ j·q̇`, signed by `sign`.
     pub fn monopole(wavenumber: f64, radius: f64, power: f64, impedance: f64, sign: f64) -> Self {
@@ -589,7 +572,10 @@ mod tests {
         let k = air.wavenumber(f);
         let scale = c64::new(0.0, -std::f64::consts::TAU * f * air.density);
         let radius = 0.06;
-        let field = Multipole::of_jump(k, 12, radius, [0.0; 3], &space, &jump.0, scale).unwrap();
+        let expand = |radius: f64, jump: &[c64]| {
+            OutgoingSeries::of_jump(c64::new(k, 0.0), 12, radius, [0.0; 3], &space, jump, scale)
+        };
+        let field = expand(radius, &jump.0).unwrap().heard_at(k, radius);
         let mut scratch = Scratch::default();
         // Two quadratures of one smooth integral (the receiver's row by degree-4 rules, the
         // expansion by degree 5: (h/R)⁵ under 1e-7 from 15 cm) and the series cut at degree
@@ -609,9 +595,9 @@ mod tests {
                 "at {x:?}: {got} against {want} ({error:e})"
             );
         }
-        let wrong = Multipole::of_jump(k, 12, 0.04, [0.0; 3], &space, &jump.0, scale);
+        let wrong = expand(0.04, &jump.0);
         assert!(matches!(wrong, Err(MultipoleError::Inside { .. })));
-        let short = Multipole::of_jump(k, 12, radius, [0.0; 3], &space, &jump.0[1..], scale);
+        let short = expand(radius, &jump.0[1..]);
         assert!(matches!(short, Err(MultipoleError::JumpLength { .. })));
     }
 
