@@ -82,41 +82,9 @@ fn system_radiated(body: &BodyInAir, states: &AirStates, f: f64) -> f64 {
 }
 
 /// The power the air states' undamped modes give the air driven by 1 N at the bridge, each
-/// damped by its own diagonal `φᵀC(ω)φ` of the linear system's damping at `f` (the cross
-/// terms left out), its air's part `φᵀC_air(ω)φ`.
-fn diagonal_radiated(body: &BodyInAir, states: &AirStates, f: f64) -> f64 {
-    let w = TAU * f;
-    let omega: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
-    let zeta: Vec<f64> = states.coupled.iter().map(|&m| body.zeta[m]).collect();
-    let damping = states.load.damping(&omega, &zeta, w);
-    let modes = states.load.modes(&omega).unwrap();
-    let n = omega.len();
-    modes
-        .iter()
-        .map(|m| {
-            let phi: Vec<f64> = m.structure.iter().chain(&m.air).copied().collect();
-            let (mut all, mut air) = (0.0, 0.0);
-            for a in 0..phi.len() {
-                for b in 0..phi.len() {
-                    let c = damping[(a, b)];
-                    let own = if a == b && a < n {
-                        2.0 * zeta[a] * omega[a]
-                    } else {
-                        0.0
-                    };
-                    all += phi[a] * phi[b] * c;
-                    air += phi[a] * phi[b] * (c - own);
-                }
-            }
-            let drive: f64 = (0..n).map(|a| phi[a] * body.drive[states.coupled[a]]).sum();
-            let q_dot = c64::new(0.0, w) * drive / c64::new(m.omega * m.omega - w * w, w * all);
-            0.5 * air * q_dot.norm_sqr()
-        })
-        .sum()
-}
-
-/// As [`diagonal_radiated`] with the modal damping's cross terms kept where they exceed `tau`
-/// of the geometric mean of their diagonals; the power and the pairs kept.
+/// damped by its own diagonal `φᵀC(ω)φ` of the linear system's damping at `f` and by the
+/// cross terms that exceed `tau` of the geometric mean of their diagonals (none for an
+/// infinite `tau`), the air's part `φᵀC_air(ω)φ`; the power and the pairs kept.
 fn sparse_radiated(body: &BodyInAir, states: &AirStates, f: f64, tau: f64) -> (f64, usize) {
     let w = TAU * f;
     let omega: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
@@ -258,7 +226,7 @@ fn main() {
     // frequency: the cross terms alone left out.
     let diagonal: Option<Vec<f64>> = states.as_ref().map(|states| {
         grid.iter()
-            .map(|&f| diagonal_radiated(body, states, f))
+            .map(|&f| sparse_radiated(body, states, f, f64::INFINITY).0)
             .collect()
     });
     if let Some(states) = states.as_ref() {
