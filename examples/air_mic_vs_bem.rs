@@ -6,6 +6,23 @@
 //! Beside the law as the engine runs it, the same sources as older assets hear them:
 //! without the skin's and the back's shadows (version 5) and without the faces' dipoles
 //! (version 4).
+//!
+//! Last, a law the engine does not run: each mode heard through its own field as the asset
+//! holds it (`AirBody::fields`; with the states the decaying mode's at its complex
+//! frequency), a complex gain held at every frequency with the propagation delay put back,
+//! alone and crossed over (Linkwitz-Riley, fourth order) from the compact sources below `f_c`.
+//! Measured with the states (5 microphones × 16 bands): the compact sources leave 18 of the
+//! 80 outside 2 dB, the worst +7.8 dB (beside, 5 kHz) and -6.3 dB (behind, 4 kHz); crossed
+//! over at 1 kHz, 12 of 80, the worst +5.8 dB (beside, 3.2 kHz), every band to 1.6 kHz within
+//! 1.2 dB but one (+4.9 dB behind at 1 kHz). The fields alone are 10-27 dB loud below 400 Hz
+//! (a field held from one frequency misses the front and the back cancelling) and loud above
+//! 2 kHz, where the tube-skin pair at 1680 and 1820 Hz (the tube's second resonance, Q 8.5,
+//! shared by two modes) keep their resonant fields far above their frequency: at 3.2 kHz
+//! each alone is 1.2-2.2 times the whole true field, which their fields, taken at 1680 and
+//! 1820 Hz, no longer cancel (held fields scaled as `(ω/ω_k)^α` from each mode, tried and
+//! not printed, are louder still: α 0.5 up to +8 dB, α 1 +12.5). With the real modes the
+//! held fields are 6-10 dB loud above 2 kHz. The engine would need two gains a mode a
+//! microphone (`a q̇ + b ω q`) and each mode's field evaluated again as a microphone moves.
 //! `cargo run --release --example air_mic_vs_bem [-- states]` (`states`: the body in air
 //! with the air as states of its own, `AirModel::States`).
 
@@ -13,11 +30,13 @@ use erhu::acoustics::Air;
 use erhu::modal::air::AirGrid;
 use erhu::modal::air_body::{AirModel, AirOptions};
 use erhu::modal::asset::ModalAsset;
+use erhu::modal::multipole::Scratch;
 use erhu::modal::preset::DampingPreset;
 use erhu::modal::reduce::{ReduceOptions, reduce};
 use erhu::model::{ErhuModel, MeshSize};
 use erhu::offline::radiate::{RadiateOptions, radiate, realtime_transfer};
-use std::f64::consts::FRAC_1_SQRT_2;
+use faer::c64;
+use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2, TAU};
 
 fn main() {
     let mics = [
@@ -90,6 +109,7 @@ fn main() {
     for (name, asset) in laws {
         println!("{name}, dB against the coupled BEM");
         println!("{:>22} |{header}", "band (Hz)");
+        let mut outside = 0;
         for (m, &mic) in mics.iter().enumerate() {
             let mut line = String::new();
             for b in 0..bands.len() {
@@ -100,9 +120,103 @@ fn main() {
                     let law = realtime_transfer(asset, row.frequency, &[mic]).unwrap()[0];
                     modal += law.norm_sqr();
                 }
-                line.push_str(&format!(" {:+5.1}", 10.0 * (modal / exact).log10()));
+                let db = 10.0 * (modal / exact).log10();
+                if db.abs() > 2.0 {
+                    outside += 1;
+                }
+                line.push_str(&format!(" {db:+5.1}"));
             }
             println!("{:>22} |{line}", format!("{mic:?}"));
         }
+        println!(
+            "{outside} of {} bands outside 2 dB",
+            mics.len() * bands.len()
+        );
+    }
+    held_fields(&asset, &mics, &bands, per_band, &rows);
+}
+
+/// Each mode's own held field against the coupled BEM, alone and crossed over from the
+/// compact sources, and how many bands each leaves outside 2 dB.
+fn held_fields(
+    asset: &erhu::modal::asset::ValidAsset,
+    mics: &[[f64; 3]],
+    bands: &[f64],
+    per_band: usize,
+    rows: &[erhu::offline::radiate::TransferRow],
+) {
+    let air = asset.air().expect("the asset's air");
+    let medium = Air {
+        density: air.density,
+        sound_speed: air.sound_speed,
+    };
+    let body = &air.body;
+    let bridge = asset.point("inner_bridge").expect("the inner bridge");
+    let mut scratch = Scratch::default();
+    let header: String = bands.iter().map(|c| format!(" {c:5.0}")).collect();
+    // (name, crossover in Hz: 0 the fields alone)
+    let laws = [
+        ("each mode's held field", 0.0),
+        ("crossed over at 700 Hz to the held fields", 700.0),
+        ("crossed over at 1 kHz to the held fields", 1000.0),
+    ];
+    for (name, crossover) in laws {
+        println!("{name}, dB against the coupled BEM");
+        println!("{:>22} |{header}", "band (Hz)");
+        let mut outside = 0;
+        for (m, &mic) in mics.iter().enumerate() {
+            let relative: [f64; 3] = std::array::from_fn(|i| mic[i] - air.centre[i]);
+            let r = relative.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let held: Vec<c64> = air
+                .fields
+                .iter()
+                .map(|f| f.delayed(air.radius, relative, &mut scratch))
+                .collect();
+            let mut line = String::new();
+            for b in 0..bands.len() {
+                let (mut exact, mut modal) = (0.0, 0.0);
+                for i in 0..per_band {
+                    let row = &rows[per_band * b + i];
+                    exact += row.coupled[m].norm_sqr();
+                    let w = TAU * row.frequency;
+                    let jw = c64::new(0.0, w);
+                    let delay = c64::new(0.0, -w * r / medium.sound_speed).exp();
+                    let (mut compact, mut fields) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0));
+                    for (k, &field) in held.iter().enumerate() {
+                        let (o, z) = (body.omega[k], body.damping_default[k]);
+                        let v = jw * body.points[bridge].shapes[k][2]
+                            / c64::new(o * o - w * w, 2.0 * z * o * w);
+                        let law = air.sources.transfer(k, w, mic, medium) * v;
+                        compact += law;
+                        // Modes with no field of their own (silent, or above the band's
+                        // operator) are heard through the compact sources.
+                        fields += if air.fields[k].degree > 0 {
+                            field * delay * v
+                        } else {
+                            law
+                        };
+                    }
+                    let p = if crossover == 0.0 {
+                        fields
+                    } else {
+                        let s = jw / (TAU * crossover);
+                        let butterworth = c64::new(1.0, 0.0) + s * SQRT_2 + s * s;
+                        let low = (butterworth * butterworth).inv();
+                        low * compact + s * s * s * s * low * fields
+                    };
+                    modal += p.norm_sqr();
+                }
+                let db = 10.0 * (modal / exact).log10();
+                if db.abs() > 2.0 {
+                    outside += 1;
+                }
+                line.push_str(&format!(" {db:+5.1}"));
+            }
+            println!("{:>22} |{line}", format!("{mic:?}"));
+        }
+        println!(
+            "{outside} of {} bands outside 2 dB",
+            mics.len() * bands.len()
+        );
     }
 }
