@@ -474,14 +474,6 @@ impl<'a> DecayingRadiation<'a> {
         })
     }
 
-    pub fn wavenumber(&self) -> c64 {
-        self.k
-    }
-
-    pub fn space(&self) -> &LinearSpace {
-        self.space
-    }
-
     /// `W(k)⁻¹ rhs`, column by column; an error if it is not finite (`k` on a resonance).
     pub fn solve_columns(&self, rhs: &Mat<c64>) -> Result<Mat<c64>, RadiationError> {
         let x = self.solver.solve_columns(self.space, rhs);
