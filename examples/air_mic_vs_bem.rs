@@ -34,7 +34,7 @@ use erhu::modal::multipole::Scratch;
 use erhu::modal::preset::DampingPreset;
 use erhu::modal::reduce::{ReduceOptions, reduce};
 use erhu::model::{ErhuModel, MeshSize};
-use erhu::offline::radiate::{RadiateOptions, radiate, realtime_transfer};
+use erhu::offline::radiate::{RadiateOptions, TransferRow, radiate, realtime_transfer};
 use faer::c64;
 use std::f64::consts::{FRAC_1_SQRT_2, SQRT_2, TAU};
 
@@ -100,38 +100,15 @@ fn main() {
         ModalAsset::from_bytes(&a.to_bytes()).expect("an older asset")
     };
     let (unshadowed, monopoles) = (older(5), older(4));
-    let header: String = bands.iter().map(|c| format!(" {c:5.0}")).collect();
     let laws = [
         ("the engine's law: dipoles and shadows", &asset),
         ("without the shadows (version 5)", &unshadowed),
         ("monopoles alone (version 4)", &monopoles),
     ];
     for (name, asset) in laws {
-        println!("{name}, dB against the coupled BEM");
-        println!("{:>22} |{header}", "band (Hz)");
-        let mut outside = 0;
-        for (m, &mic) in mics.iter().enumerate() {
-            let mut line = String::new();
-            for b in 0..bands.len() {
-                let (mut exact, mut modal) = (0.0, 0.0);
-                for i in 0..per_band {
-                    let row = &rows[per_band * b + i];
-                    exact += row.coupled[m].norm_sqr();
-                    let law = realtime_transfer(asset, row.frequency, &[mic]).unwrap()[0];
-                    modal += law.norm_sqr();
-                }
-                let db = 10.0 * (modal / exact).log10();
-                if db.abs() > 2.0 {
-                    outside += 1;
-                }
-                line.push_str(&format!(" {db:+5.1}"));
-            }
-            println!("{:>22} |{line}", format!("{mic:?}"));
-        }
-        println!(
-            "{outside} of {} bands outside 2 dB",
-            mics.len() * bands.len()
-        );
+        table(name, &mics, &bands, per_band, &rows, &mut |m, row| {
+            realtime_transfer(asset, row.frequency, &[mics[m]]).unwrap()[0]
+        });
     }
     held_fields(&asset, &mics, &bands, per_band, &rows);
 }
@@ -143,7 +120,7 @@ fn held_fields(
     mics: &[[f64; 3]],
     bands: &[f64],
     per_band: usize,
-    rows: &[erhu::offline::radiate::TransferRow],
+    rows: &[TransferRow],
 ) {
     let air = asset.air().expect("the asset's air");
     let medium = Air {
@@ -153,7 +130,20 @@ fn held_fields(
     let body = &air.body;
     let bridge = asset.point("inner_bridge").expect("the inner bridge");
     let mut scratch = Scratch::default();
-    let header: String = bands.iter().map(|c| format!(" {c:5.0}")).collect();
+    // Each microphone's distance from the fields' centre and each mode's held field there.
+    let heard: Vec<(f64, Vec<c64>)> = mics
+        .iter()
+        .map(|mic| {
+            let relative: [f64; 3] = std::array::from_fn(|i| mic[i] - air.centre[i]);
+            let r = relative.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let held = air
+                .fields
+                .iter()
+                .map(|f| f.delayed(air.radius, relative, &mut scratch))
+                .collect();
+            (r, held)
+        })
+        .collect();
     // (name, crossover in Hz: 0 the fields alone)
     let laws = [
         ("each mode's held field", 0.0),
@@ -161,62 +151,71 @@ fn held_fields(
         ("crossed over at 1 kHz to the held fields", 1000.0),
     ];
     for (name, crossover) in laws {
-        println!("{name}, dB against the coupled BEM");
-        println!("{:>22} |{header}", "band (Hz)");
-        let mut outside = 0;
-        for (m, &mic) in mics.iter().enumerate() {
-            let relative: [f64; 3] = std::array::from_fn(|i| mic[i] - air.centre[i]);
-            let r = relative.iter().map(|x| x * x).sum::<f64>().sqrt();
-            let held: Vec<c64> = air
-                .fields
-                .iter()
-                .map(|f| f.delayed(air.radius, relative, &mut scratch))
-                .collect();
-            let mut line = String::new();
-            for b in 0..bands.len() {
-                let (mut exact, mut modal) = (0.0, 0.0);
-                for i in 0..per_band {
-                    let row = &rows[per_band * b + i];
-                    exact += row.coupled[m].norm_sqr();
-                    let w = TAU * row.frequency;
-                    let jw = c64::new(0.0, w);
-                    let delay = c64::new(0.0, -w * r / medium.sound_speed).exp();
-                    let (mut compact, mut fields) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0));
-                    for (k, &field) in held.iter().enumerate() {
-                        let (o, z) = (body.omega[k], body.damping_default[k]);
-                        let v = jw * body.points[bridge].shapes[k][2]
-                            / c64::new(o * o - w * w, 2.0 * z * o * w);
-                        let law = air.sources.transfer(k, w, mic, medium) * v;
-                        compact += law;
-                        // Modes with no field of their own (silent, or above the band's
-                        // operator) are heard through the compact sources.
-                        fields += if air.fields[k].degree > 0 {
-                            field * delay * v
-                        } else {
-                            law
-                        };
-                    }
-                    let p = if crossover == 0.0 {
-                        fields
-                    } else {
-                        let s = jw / (TAU * crossover);
-                        let butterworth = c64::new(1.0, 0.0) + s * SQRT_2 + s * s;
-                        let low = (butterworth * butterworth).inv();
-                        low * compact + s * s * s * s * low * fields
-                    };
-                    modal += p.norm_sqr();
-                }
-                let db = 10.0 * (modal / exact).log10();
-                if db.abs() > 2.0 {
-                    outside += 1;
-                }
-                line.push_str(&format!(" {db:+5.1}"));
+        table(name, mics, bands, per_band, rows, &mut |m, row| {
+            let (r, held) = &heard[m];
+            let w = TAU * row.frequency;
+            let jw = c64::new(0.0, w);
+            let delay = c64::new(0.0, -w * r / medium.sound_speed).exp();
+            let (mut compact, mut fields) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0));
+            for (k, &field) in held.iter().enumerate() {
+                let (o, z) = (body.omega[k], body.damping_default[k]);
+                let v = jw * body.points[bridge].shapes[k][2]
+                    / c64::new(o * o - w * w, 2.0 * z * o * w);
+                let law = air.sources.transfer(k, w, mics[m], medium) * v;
+                compact += law;
+                // Modes with no field of their own (silent, or above the band's operator)
+                // are heard through the compact sources.
+                fields += if air.fields[k].degree > 0 {
+                    field * delay * v
+                } else {
+                    law
+                };
             }
-            println!("{:>22} |{line}", format!("{mic:?}"));
-        }
-        println!(
-            "{outside} of {} bands outside 2 dB",
-            mics.len() * bands.len()
-        );
+            if crossover == 0.0 {
+                fields
+            } else {
+                let s = jw / (TAU * crossover);
+                let butterworth = c64::new(1.0, 0.0) + s * SQRT_2 + s * s;
+                let low = (butterworth * butterworth).inv();
+                low * compact + s * s * s * s * low * fields
+            }
+        });
     }
+}
+
+/// One law's table against the coupled BEM: each microphone's power per band in dB over the
+/// BEM's (`law` gives the pressure at microphone `m` for a row's frequency), and how many
+/// bands are outside 2 dB.
+fn table(
+    name: &str,
+    mics: &[[f64; 3]],
+    bands: &[f64],
+    per_band: usize,
+    rows: &[TransferRow],
+    law: &mut dyn FnMut(usize, &TransferRow) -> c64,
+) {
+    let header: String = bands.iter().map(|c| format!(" {c:5.0}")).collect();
+    println!("{name}, dB against the coupled BEM");
+    println!("{:>22} |{header}", "band (Hz)");
+    let mut outside = 0;
+    for (m, mic) in mics.iter().enumerate() {
+        let mut line = String::new();
+        for b in 0..bands.len() {
+            let (mut exact, mut modal) = (0.0, 0.0);
+            for row in &rows[per_band * b..per_band * (b + 1)] {
+                exact += row.coupled[m].norm_sqr();
+                modal += law(m, row).norm_sqr();
+            }
+            let db = 10.0 * (modal / exact).log10();
+            if db.abs() > 2.0 {
+                outside += 1;
+            }
+            line.push_str(&format!(" {db:+5.1}"));
+        }
+        println!("{:>22} |{line}", format!("{mic:?}"));
+    }
+    println!(
+        "{outside} of {} bands outside 2 dB",
+        mics.len() * bands.len()
+    );
 }
