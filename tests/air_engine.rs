@@ -187,7 +187,12 @@ fn each_mode_radiates_through_the_sphere_what_it_loses_to_the_air() {
     // unit modal velocity; the BEM's load takes ½ Re Z = ω ζ_rad from the mode. The two come
     // from different sums (the field's fit on a sphere of 0.25 m, the jump on the surface):
     // they agree to the fit's error and the BEM's discretisation (both under 1%, measured on
-    // the sphere tests), so within 5%.
+    // the sphere tests), so within 5%. With the air as states a mode is the decaying mode of
+    // its structure and air coordinates, its field the BEM's at its complex frequency: a
+    // coordinate of unit mass matched to a leaky resonance's pole and residue holds its
+    // energy only to O(1/Q), and the band's broadest resonance (Q 6.1) alone, coupled by its
+    // exact residue, carries 0.894 of its loss (`examples/air_led_fields.rs`). A mode's air
+    // share `a` of that is allowed beside the 5%: `5% + 0.106 a`.
     let air = asset().air().unwrap();
     let impedance = air.density * air.sound_speed;
     let mut scratch = erhu::modal::multipole::Scratch::default();
@@ -212,11 +217,11 @@ fn each_mode_radiates_through_the_sphere_what_it_loses_to_the_air() {
             "mode {k} at {f:.0} Hz ({}, air {:.2}): field carries {carried:.3e} W, the load takes {lost:.3e} W ({ratio:.3})",
             air.body.dominant[k], air.air_share[k]
         );
-        if (ratio - 1.0).abs() >= 0.05 {
+        if (ratio - 1.0).abs() >= 0.05 + 0.106 * air.air_share[k] {
             off.push(k);
         }
     }
-    assert!(off.is_empty(), "modes {off:?} off by more than 5%");
+    assert!(off.is_empty(), "modes {off:?} off by more than their bound");
     assert!(checked >= 10, "only {checked} radiating modes");
 }
 
@@ -387,4 +392,135 @@ fn the_faces_shadows_hear_the_skin_as_a_piston_in_the_box_as_the_bem_does() {
         }
     }
     assert!(worst < 2.5, "worst {worst:.2} dB");
+}
+
+/// The far field of each radiating band mode per unit modal velocity, `r p e^{jkr}` over
+/// `directions` (1 km out, where both laws are far fields to 1e-3): from the mode's BEM
+/// field and from the compact sources the microphones hear.
+struct FarFields {
+    modes: Vec<usize>,
+    fields: Vec<Vec<c64>>,
+    compact: Vec<Vec<c64>>,
+}
+
+fn far_fields(directions: &[[f64; 3]]) -> FarFields {
+    let air = asset().air().unwrap();
+    let medium = Air::new(air.density, air.sound_speed).unwrap();
+    let mut scratch = erhu::modal::multipole::Scratch::default();
+    let [lo, hi] = air.band_hz;
+    let r = 1000.0;
+    let modes: Vec<usize> = (0..air.body.omega.len())
+        .filter(|&k| {
+            let f = air.body.omega[k] / TAU;
+            (lo..=hi).contains(&f) && air.fields[k].degree > 0
+        })
+        .collect();
+    let fields = modes
+        .iter()
+        .map(|&k| {
+            directions
+                .iter()
+                .map(|u| r * air.fields[k].delayed(air.radius, u.map(|c| r * c), &mut scratch))
+                .collect()
+        })
+        .collect();
+    let compact = modes
+        .iter()
+        .map(|&k| {
+            let w = air.body.omega[k];
+            let kr = w / air.sound_speed * r;
+            directions
+                .iter()
+                .map(|u| {
+                    let x = [0, 1, 2].map(|i| air.centre[i] + r * u[i]);
+                    r * c64::new(kr.cos(), kr.sin()) * air.sources.transfer(k, w, x, medium)
+                })
+                .collect()
+        })
+        .collect();
+    FarFields {
+        modes,
+        fields,
+        compact,
+    }
+}
+
+#[test]
+fn a_struck_body_radiates_what_its_air_damping_takes() {
+    // One impulse J at the inner bridge along +z sets mode k moving at V_k = φ_k J, the real
+    // part of V_k e^{s_k t}, s_k = −ζ_k ω_k + jω_k. The air damping takes ζ_rad ω_k V_k²/(2σ_k)
+    // of its energy over the decay (σ_k = ζ_k ω_k); its far field A_k(r̂) e^{−jkr}/r per
+    // unit velocity carries `|V_k|² ∫|A_k|² dΩ / (4ρc σ_k)` through the sphere over the
+    // decay. Every radiating mode of the band, over 2,000 equal-area directions (the
+    // quadrature converged to 1e-4). Summed over the struck modes, what the fields carry
+    // balances what the damping takes within 5% (the per-mode test's bound, weighted by
+    // each mode's share of the loss, is tighter than its worst mode's).
+    //
+    // Not asserted, printed: the modes' fields also interfere, `(1/2ρc) Σ_{k≠l} Re[∫A_k A_l*
+    // dΩ V_k V_l / (σ_k + σ_l − j(ω_k − ω_l))]` (the terms at the sum frequency are O(ζ)),
+    // which the engine's damping, one ratio a mode, does not take: measured 0.944 of the
+    // loss with them where 0.981 without, with the air as states (mostly the tube-skin pair
+    // at 1.7-1.8 kHz), and 1.181 where 1.000 with the real modes (the skin's close pairs).
+    // The compact sources the microphones hear carry 0.70 of the loss mode by mode (0.81
+    // interfering), their modes from 0.003 (the tube's cross modes, whose volume velocities
+    // cancel) to 9.6 of their own.
+    let asset = asset();
+    let air = asset.air().unwrap();
+    let body = &air.body;
+    let bridge = asset.point("inner_bridge").unwrap();
+    let directions = erhu::modal::multipole::sphere_points(2000, 1.0);
+    let far = far_fields(&directions);
+    let weight = 4.0 * std::f64::consts::PI / directions.len() as f64;
+    let rho_c = air.density * air.sound_speed;
+    let v: Vec<f64> = far
+        .modes
+        .iter()
+        .map(|&k| body.points[bridge].shapes[k][2])
+        .collect();
+    let sigma: Vec<f64> = far
+        .modes
+        .iter()
+        .map(|&k| body.damping_default[k] * body.omega[k])
+        .collect();
+    let lost: Vec<f64> = (0..far.modes.len())
+        .map(|i| {
+            let k = far.modes[i];
+            air.radiation_damping[k] * body.omega[k] * v[i] * v[i] / (2.0 * sigma[i])
+        })
+        .collect();
+    let carried = |a: &[Vec<c64>], i: usize, j: usize| -> f64 {
+        let overlap: c64 = a[i].iter().zip(&a[j]).map(|(x, y)| x * y.conj()).sum();
+        let dw = body.omega[far.modes[i]] - body.omega[far.modes[j]];
+        let decay = c64::new(sigma[i] + sigma[j], -dw);
+        (overlap * weight * v[i] * v[j] / decay).re / (2.0 * rho_c)
+    };
+    let n = far.modes.len();
+    let own = |a: &[Vec<c64>]| (0..n).map(|i| carried(a, i, i)).sum::<f64>();
+    let all = |a: &[Vec<c64>]| {
+        (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .map(|(i, j)| carried(a, i, j))
+            .sum::<f64>()
+    };
+    let total: f64 = lost.iter().sum();
+    for (i, &k) in far.modes.iter().enumerate() {
+        println!(
+            "  {:.0} Hz ({}, air {:.2}): loss {:.3e} J, field {:.3}, compact {:.3}",
+            body.omega[k] / TAU,
+            body.dominant[k],
+            air.air_share[k],
+            lost[i],
+            carried(&far.fields, i, i) / lost[i],
+            carried(&far.compact, i, i) / lost[i]
+        );
+    }
+    let ratio = own(&far.fields) / total;
+    println!(
+        "{n} modes: the air damping takes {total:.4e} J; the fields carry {ratio:.4} of it \
+         ({:.4} interfering), the compact sources {:.4} ({:.4} interfering)",
+        all(&far.fields) / total,
+        own(&far.compact) / total,
+        all(&far.compact) / total
+    );
+    assert!((ratio - 1.0).abs() < 0.05, "{ratio}");
 }

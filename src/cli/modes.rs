@@ -40,10 +40,10 @@ pub struct Args {
     /// instead of on the structure's shells.
     #[arg(long, requires = "air", value_parser = super::radiate::air_size)]
     air_size: Option<f64>,
-    /// With `--air`: how the modes in air are found, `real` (each with the air's load at its
-    /// own frequency) or `states` (the air's resonances as states of their own, coupled to the
-    /// modes; the air-led modes appear with `air` dominant).
-    #[arg(long, requires = "air", value_enum, default_value = "real")]
+    /// With `--air`: how the modes in air are found, `states` (the air's resonances as states
+    /// of their own, coupled to the modes; the air-led modes appear with `air` dominant) or
+    /// `real` (each with the air's load at its own frequency).
+    #[arg(long, requires = "air", value_enum, default_value = "states")]
     air_model: super::AirModelArg,
     /// Print solver statistics (DOFs, modes, wall time, residuals) to stderr.
     #[arg(long)]

@@ -20,10 +20,10 @@ pub struct Args {
     /// Leave the air out (an asset for the in-vacuo body only, built in a fraction of the time).
     #[arg(long)]
     no_air: bool,
-    /// How the body in air's modes are found: `real` (each mode with the air's load at its
-    /// own frequency) or `states` (the air's resonances as states of their own, coupled to
-    /// the modes; the static compliance kept).
-    #[arg(long, value_enum, default_value = "real")]
+    /// How the body in air's modes are found: `states` (the air's resonances as states of
+    /// their own, coupled to the modes; the static compliance kept) or `real` (each mode with
+    /// the air's load at its own frequency).
+    #[arg(long, value_enum, default_value = "states")]
     air_model: AirModelArg,
     /// A design (JSON) over the paper's erhu: its dimensions and materials.
     #[arg(long, value_name = "FILE.json")]

@@ -62,11 +62,11 @@ pub struct AirOptions {
 pub enum AirModel {
     /// The real modes of the air-loaded equations, each with the air's load at its own
     /// frequency (`modal::air`).
-    #[default]
     RealModes,
     /// The air as states of its own, mass-coupled to the modes (`modal::air_states`): the
     /// load's frequency dependence across the air's resonances kept, the static compliance
     /// the structure's.
+    #[default]
     States,
 }
 
@@ -82,7 +82,7 @@ impl Default for AirOptions {
             air: Air::default(),
             grid: AirGrid::Structural,
             radius: 0.25,
-            model: AirModel::RealModes,
+            model: AirModel::States,
         }
     }
 }
