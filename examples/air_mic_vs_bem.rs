@@ -23,8 +23,9 @@
 //! not printed, are louder still: α 0.5 up to +8 dB, α 1 +12.5). With the real modes the
 //! held fields are 6-10 dB loud above 2 kHz. The engine would need two gains a mode a
 //! microphone (`a q̇ + b ω q`) and each mode's field evaluated again as a microphone moves.
-//! `cargo run --release --example air_mic_vs_bem [-- states]` (`states`: the body in air
-//! with the air as states of its own, `AirModel::States`).
+//! `cargo run --release --example air_mic_vs_bem [-- real]` (the body in air as the asset
+//! builds it, with the air as states of its own; `real`: the real modes in air,
+//! `AirModel::RealModes`).
 
 use erhu::acoustics::Air;
 use erhu::modal::air::AirGrid;
@@ -51,10 +52,10 @@ fn main() {
         max_freq_hz: 20_000.0,
         validation_freq_hz: 500.0,
         air: Some(AirOptions {
-            model: if std::env::args().any(|a| a == "states") {
-                AirModel::States
-            } else {
+            model: if std::env::args().any(|a| a == "real") {
                 AirModel::RealModes
+            } else {
+                AirModel::States
             },
             ..AirOptions::default()
         }),

@@ -1,4 +1,4 @@
-//! A struck body's radiated energy, the coupled BEM against the real modes the engine runs
+//! A struck body's radiated energy, the coupled BEM against the modes the engine runs
 //! (coarse mesh): a unit impulse at the bridge (a flat force spectrum) radiates
 //! `(2/π) ∫ P(ω) dω`, `P` the power a steady 1 N drive gives the air. In the coupled BEM
 //! `P` is the surface's work against the air's load, `½ Re(uᴴ Z u)`; in the modes it is
@@ -7,18 +7,19 @@
 //! on one grid: 1% steps and seven points across each mode's resonance (the coupled peaks
 //! share the modes' to 0.02%); the modes' closed form measures the grid's error. Prints
 //! the energy per third-octave band, the modes that radiate the most, and the totals.
-//! `cargo run --release --example struck_energy [-- states]` (two to seven minutes: a BEM
-//! solve at each of ~1100 frequencies; `states`: the body in air with the air as states of
-//! its own, as `erhu reduce --air-model states` builds it, and beside its modes its linear
-//! system itself: every coupled mode and air coordinate solved together, the damping a
-//! matrix, the smooth resistance at each frequency).
+//! `cargo run --release --example struck_energy [-- real]` (two to seven minutes: a BEM
+//! solve at each of ~1100 frequencies; the body in air with the air as states of its own,
+//! as `erhu reduce` builds it, and beside its modes its linear system itself: every coupled
+//! mode and air coordinate solved together, the damping a
+//! matrix, the smooth resistance at each frequency; `real`: the real modes in air).
 //!
-//! Measured, with the states: the modes +15.8% (294 J against the coupled BEM's 253.8 J),
+//! Measured: the modes +15.8% (294 J against the coupled BEM's 253.8 J),
 //! the linear system +1.1% (256.5 J), within 0.6% in the bands of the tube-skin pair, the skin
 //! and the tube's second resonance; its undamped modes, each damped by its own diagonal of
 //! the same damping at every frequency, +19.5% (303 J): what the modes leave out is the
 //! damping's cross terms, not its rise with frequency. Few carry it: kept where they exceed
 //! 0.1 of their diagonals' geometric mean (at most 104 pairs), +1.3%; 0.3 (24 pairs), +7.1%.
+//! The real modes: +23.8% (314 J).
 
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
@@ -165,7 +166,7 @@ fn main() {
         AirGrid::Structural,
     )
     .expect("the coarse body in air");
-    let (air, states) = if std::env::args().any(|a| a == "states") {
+    let (air, states) = if !std::env::args().any(|a| a == "real") {
         let top = STATES_REACH * 5000.0;
         let mut cache = SweepCache::default();
         let sweep =

@@ -271,13 +271,13 @@ fn the_compact_sources_hear_the_bem_below_the_tube_resonance() {
     // the open back, in the bands below the tube's first resonance (160-403 Hz). There the box
     // is compact (its depth is under a sixth of the wavelength, the skin's ka ≤ 0.3): the skin
     // and the back are a dipole, which a law fitted at each mode's own frequency misses by
-    // 13-41 dB. Two errors are known: the law's own, on the skin driven as a piston under
-    // 0.6 dB here with the faces' shadows (the test below); and the body in air's own
-    // excess, its modes' sum with each mode's exact BEM field being 2.7-3.6 dB above the
-    // coupled solution here (the roots' static compliance, examples/air_law_exact and
-    // examples/air_static_excess; the law measures 2.8-3.5 dB): 4 dB. Above, where the faces
-    // are no longer small, the law errs by up to 9 dB (5 kHz in front): measured by
-    // examples/air_mic_vs_bem and documented, not asserted.
+    // 13-41 dB. The law's own error on the skin driven as a piston is under 0.6 dB here with
+    // the faces' shadows (the test below); the body in air (the air as states) reproduces the
+    // coupled transfer to the receiver within 0.01 dB in these bands (examples/air_foster),
+    // its static compliance the structure's: 1 dB. (With the real modes in air, whose static
+    // compliance is 25% too large at the bridge, the law measured 2.8-3.5 dB loud here.)
+    // Above, where the faces are no longer small, the law errs by up to 7.8 dB (5 kHz
+    // beside): measured by examples/air_mic_vs_bem and documented, not asserted.
     use erhu::modal::air::AirGrid;
     use erhu::modal::preset::DampingPreset;
     use erhu::offline::radiate::{RadiateOptions, radiate, realtime_transfer};
@@ -310,7 +310,7 @@ fn the_compact_sources_hear_the_bem_below_the_tube_resonance() {
             let db = 10.0 * (modal / exact).log10();
             println!("mic {mic:?}, band {centre:.0} Hz: law {db:+.2} dB against the BEM");
             assert!(
-                db.abs() < 4.0,
+                db.abs() < 1.0,
                 "mic {mic:?}, band {centre:.0} Hz: {db:+.2} dB"
             );
         }
