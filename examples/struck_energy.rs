@@ -19,7 +19,11 @@
 //! the same damping at every frequency, +19.5% (303 J): what the modes leave out is the
 //! damping's cross terms, not its rise with frequency. Few carry it: kept where they exceed
 //! 0.1 of their diagonals' geometric mean (at most 104 pairs), +1.3%; 0.3 (24 pairs), +7.1%.
-//! The real modes: +23.8% (314 J).
+//! Held constant, as an engine could run it (each pair's term at the mean of the two modes'
+//! values, each diagonal at its own mode's frequency), and kept where, weighted by how far
+//! the two responses overlap in frequency, it is at least `τ` of the diagonals' geometric
+//! mean: none +17.9%; τ 0.3, 4 pairs, +5.3%; 0.1, 18 pairs, +3.2%; 0.03, 37 pairs, +2.0%
+//! (the kept damping positive definite in each). The real modes: +23.8% (314 J).
 
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
@@ -156,6 +160,135 @@ fn coupled_radiated(body: &BodyInAir, f: f64) -> f64 {
     load.power(&body.velocities(f, Some(&load)))
 }
 
+/// The air states' undamped modes with a constant damping, as an engine could run it: each
+/// pair's term of `φᵀC(ω)φ` held at the pair's frequencies (the mean of the two modes'
+/// values), kept where, weighted by how far the two responses overlap in frequency
+/// (`2√(σ_k σ_l)/|σ_k + σ_l − jΔω|`, `σ = D_kk/2`), it is at least `tau` of the geometric mean
+/// of the diagonals (each held at its own mode's frequency); none for an infinite `tau`.
+struct ConstantDamping {
+    omega: Vec<f64>,
+    /// All the damping, and the air's part of it, with the pairs not kept zeroed.
+    all: faer::Mat<f64>,
+    air: faer::Mat<f64>,
+    /// Each mode's structural drive at the bridge.
+    drive: Vec<f64>,
+    pairs: usize,
+    /// The least eigenvalue of `all` over its largest diagonal: negative if keeping only
+    /// some pairs left the damping indefinite.
+    least: f64,
+}
+
+impl ConstantDamping {
+    fn new(body: &BodyInAir, states: &AirStates, tau: f64) -> Self {
+        let omega_s: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
+        let zeta: Vec<f64> = states.coupled.iter().map(|&m| body.zeta[m]).collect();
+        let modes = states.load.modes(&omega_s).unwrap();
+        let n = omega_s.len();
+        let phi: Vec<Vec<f64>> = modes
+            .iter()
+            .map(|m| m.structure.iter().chain(&m.air).copied().collect())
+            .collect();
+        let m = phi.len();
+        let own = |a: usize| {
+            if a < n {
+                2.0 * zeta[a] * omega_s[a]
+            } else {
+                0.0
+            }
+        };
+        let at = |w: f64| {
+            let damping = states.load.damping(&omega_s, &zeta, w);
+            let size = damping.nrows();
+            let project = |air_only: bool| {
+                faer::Mat::<f64>::from_fn(m, m, |k, l| {
+                    let mut sum = 0.0;
+                    for a in 0..size {
+                        let pa = phi[k][a];
+                        if pa == 0.0 {
+                            continue;
+                        }
+                        for b in 0..size {
+                            let c = damping[(a, b)] - if air_only && a == b { own(a) } else { 0.0 };
+                            sum += pa * c * phi[l][b];
+                        }
+                    }
+                    sum
+                })
+            };
+            (project(false), project(true))
+        };
+        let omega: Vec<f64> = modes.iter().map(|m| m.omega).collect();
+        let held: Vec<_> = omega.iter().map(|&w| at(w)).collect();
+        let value = |which: usize, k: usize, l: usize| {
+            let pick = |i: usize| if which == 0 { &held[i].0 } else { &held[i].1 };
+            if k == l {
+                pick(k)[(k, k)]
+            } else {
+                0.5 * (pick(k)[(k, l)] + pick(l)[(k, l)])
+            }
+        };
+        let keep = |k: usize, l: usize| {
+            if k == l {
+                return true;
+            }
+            let (dk, dl) = (value(0, k, k), value(0, l, l));
+            let (sk, sl) = (0.5 * dk, 0.5 * dl);
+            let weight =
+                2.0 * (sk * sl).abs().sqrt() / c64::new(sk + sl, omega[k] - omega[l]).norm();
+            value(0, k, l).abs() * weight >= tau * (dk * dl).abs().sqrt()
+        };
+        let all =
+            faer::Mat::<f64>::from_fn(m, m, |k, l| if keep(k, l) { value(0, k, l) } else { 0.0 });
+        let air =
+            faer::Mat::<f64>::from_fn(m, m, |k, l| if keep(k, l) { value(1, k, l) } else { 0.0 });
+        let pairs = (0..m)
+            .flat_map(|k| (k + 1..m).map(move |l| (k, l)))
+            .filter(|&(k, l)| keep(k, l))
+            .count();
+        let eig = all.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+        let largest = (0..m).map(|k| all[(k, k)]).fold(0.0, f64::max);
+        let least = eig.iter().copied().fold(f64::INFINITY, f64::min) / largest;
+        let drive = (0..m)
+            .map(|k| {
+                (0..n)
+                    .map(|a| phi[k][a] * body.drive[states.coupled[a]])
+                    .sum()
+            })
+            .collect();
+        Self {
+            omega,
+            all,
+            air,
+            drive,
+            pairs,
+            least,
+        }
+    }
+
+    /// The power the air takes at `f` from the modes driven by 1 N at the bridge.
+    fn radiated(&self, f: f64) -> f64 {
+        let w = TAU * f;
+        let m = self.omega.len();
+        let operator = faer::Mat::<c64>::from_fn(m, m, |k, l| {
+            let stiff = if k == l {
+                self.omega[k].powi(2) - w * w
+            } else {
+                0.0
+            };
+            c64::new(stiff, w * self.all[(k, l)])
+        });
+        let drive = faer::Mat::<c64>::from_fn(m, 1, |k, _| c64::new(self.drive[k], 0.0));
+        let eta = operator.partial_piv_lu().solve(&drive);
+        let mut power = 0.0;
+        for k in 0..m {
+            for l in 0..m {
+                power += (eta[(k, 0)].conj() * eta[(l, 0)]).re * self.air[(k, l)];
+            }
+        }
+        0.5 * w * w * power
+    }
+}
+
 fn main() {
     let model = ErhuModel::paper(MeshSize::Coarse);
     let body = &BodyInAir::new(
@@ -245,6 +378,19 @@ fn main() {
                 "its modes with the cross terms above {tau} of their diagonals' mean ({pairs} pairs at most): {:.4e} J ({:+.2}%)",
                 trapezoid(&sparse),
                 100.0 * (trapezoid(&sparse) / e_exact - 1.0)
+            );
+        }
+    }
+    if let Some(states) = states.as_ref() {
+        for tau in [f64::INFINITY, 0.3, 0.1, 0.03] {
+            let constant = ConstantDamping::new(body, states, tau);
+            let p: Vec<f64> = grid.iter().map(|&f| constant.radiated(f)).collect();
+            println!(
+                "its modes with a constant damping, the pairs above {tau} (weighted) held at their frequencies ({} pairs, least eigenvalue {:+.2e} of the largest diagonal): {:.4e} J ({:+.2}%)",
+                constant.pairs,
+                constant.least,
+                trapezoid(&p),
+                100.0 * (trapezoid(&p) / e_exact - 1.0)
             );
         }
     }
