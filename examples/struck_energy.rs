@@ -23,7 +23,11 @@
 //! values, each diagonal at its own mode's frequency), and kept where, weighted by how far
 //! the two responses overlap in frequency, it is at least `τ` of the diagonals' geometric
 //! mean: none +17.9%; τ 0.3, 4 pairs, +5.3%; 0.1, 18 pairs, +3.2%; 0.03, 37 pairs, +2.0%
-//! (the kept damping positive definite in each). The real modes: +23.8% (314 J).
+//! (the kept damping positive definite in each). The whole of the air's damping as a Gram
+//! matrix with each mode's own frequency on its side (`ConstantDamping::gram`: the air
+//! coordinates' widths exact, the smooth resistance `(ω_k x_k)ᵀR₂(ω_l x_l) + (ω_k² x_k)ᵀR₄(ω_l²
+//! x_l)`; positive semi-definite by construction, every pair kept, constant): +0.74%, closer
+//! than the linear system with the resistance at each frequency. The real modes: +23.8% (314 J).
 
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
@@ -265,6 +269,65 @@ impl ConstantDamping {
         }
     }
 
+    /// The same modes with the whole of the air's damping as a Gram matrix, each mode's own
+    /// frequency on its side: `D_kl = Σ_j g_j y_kj y_lj + (ω_k x_k)ᵀ R₂ (ω_l x_l) + (ω_k² x_k)ᵀ
+    /// R₄ (ω_l² x_l)` (the coordinates' widths exact, the smooth resistance at each mode's
+    /// frequency on its diagonal), positive semi-definite by construction, every pair kept;
+    /// the structure's damping projected exactly.
+    fn gram(body: &BodyInAir, states: &AirStates) -> Self {
+        let omega_s: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
+        let zeta: Vec<f64> = states.coupled.iter().map(|&m| body.zeta[m]).collect();
+        let modes = states.load.modes(&omega_s).unwrap();
+        let n = omega_s.len();
+        let m = modes.len();
+        let omega: Vec<f64> = modes.iter().map(|c| c.omega).collect();
+        let [r2, r4] = &states.load.resistance;
+        let quad = |r: &faer::Mat<f64>, k: usize, l: usize, p: i32| {
+            let (xk, xl) = (&modes[k].structure, &modes[l].structure);
+            let mut sum = 0.0;
+            for a in 0..n {
+                for b in 0..n {
+                    sum += xk[a] * r[(a, b)] * xl[b];
+                }
+            }
+            sum * (omega[k] * omega[l]).powi(p)
+        };
+        let air = faer::Mat::<f64>::from_fn(m, m, |k, l| {
+            let widths: f64 = states
+                .load
+                .coordinates
+                .iter()
+                .enumerate()
+                .map(|(j, c)| c.pole.width * modes[k].air[j] * modes[l].air[j])
+                .sum();
+            widths + quad(r2, k, l, 1) + quad(r4, k, l, 2)
+        });
+        let all = faer::Mat::<f64>::from_fn(m, m, |k, l| {
+            let structure: f64 = (0..n)
+                .map(|a| modes[k].structure[a] * 2.0 * zeta[a] * omega_s[a] * modes[l].structure[a])
+                .sum();
+            air[(k, l)] + structure
+        });
+        let eig = all.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+        let largest = (0..m).map(|k| all[(k, k)]).fold(0.0, f64::max);
+        let least = eig.iter().copied().fold(f64::INFINITY, f64::min) / largest;
+        let drive = (0..m)
+            .map(|k| {
+                (0..n)
+                    .map(|a| modes[k].structure[a] * body.drive[states.coupled[a]])
+                    .sum()
+            })
+            .collect();
+        Self {
+            omega,
+            all,
+            air,
+            drive,
+            pairs: m * (m - 1) / 2,
+            least,
+        }
+    }
+
     /// The power the air takes at `f` from the modes driven by 1 N at the bridge.
     fn radiated(&self, f: f64) -> f64 {
         let w = TAU * f;
@@ -393,6 +456,17 @@ fn main() {
                 100.0 * (trapezoid(&p) / e_exact - 1.0)
             );
         }
+    }
+    if let Some(states) = states.as_ref() {
+        let gram = ConstantDamping::gram(body, states);
+        let p: Vec<f64> = grid.iter().map(|&f| gram.radiated(f)).collect();
+        println!(
+            "its modes with the air's damping as a Gram matrix, each mode's frequency on its side ({} pairs, least eigenvalue {:+.2e} of the largest diagonal): {:.4e} J ({:+.2}%)",
+            gram.pairs,
+            gram.least,
+            trapezoid(&p),
+            100.0 * (trapezoid(&p) / e_exact - 1.0)
+        );
     }
     if let Some(diagonal) = &diagonal {
         println!(
