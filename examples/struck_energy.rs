@@ -27,7 +27,12 @@
 //! matrix with each mode's own frequency on its side (`ConstantDamping::gram`: the air
 //! coordinates' widths exact, the smooth resistance `(ω_k x_k)ᵀR₂(ω_l x_l) + (ω_k² x_k)ᵀR₄(ω_l²
 //! x_l)`; positive semi-definite by construction, every pair kept, constant): +0.74%, closer
-//! than the linear system with the resistance at each frequency. The real modes: +23.8% (314 J).
+//! than the linear system with the resistance at each frequency; kept only within blocks of
+//! modes close in frequency (a block ends where neighbours are more than `g` times their
+//! summed decay rates apart; each block a principal submatrix, so still definite): g 1, 80
+//! pairs in blocks of up to 8, +3.6%; g 3, 174 pairs, blocks up to 12 (402 entries), +1.8%;
+//! g 10, 958 pairs, +0.6%. `-- gram` runs only these and the linear system. The real modes:
+//! +23.8% (314 J).
 
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
@@ -328,6 +333,40 @@ impl ConstantDamping {
         }
     }
 
+    /// [`gram`](Self::gram) kept only within blocks of modes close in frequency: a new
+    /// block starts where two neighbours are more than `gap` times their summed decay rates
+    /// apart, `|ω_{k+1} − ω_k| > gap (σ_k + σ_{k+1})`. Each block is a principal submatrix
+    /// of a positive semi-definite matrix, so the whole stays so; the pairs counted are
+    /// those kept.
+    fn gram_blocks(body: &BodyInAir, states: &AirStates, gap: f64) -> (Self, Vec<usize>) {
+        let mut g = Self::gram(body, states);
+        let m = g.omega.len();
+        let sigma: Vec<f64> = (0..m).map(|k| 0.5 * g.all[(k, k)]).collect();
+        let mut block = vec![0usize; m];
+        for k in 1..m {
+            let apart = (g.omega[k] - g.omega[k - 1]).abs() > gap * (sigma[k] + sigma[k - 1]);
+            block[k] = block[k - 1] + usize::from(apart);
+        }
+        let mut sizes = vec![0usize; block[m - 1] + 1];
+        for &b in &block {
+            sizes[b] += 1;
+        }
+        for k in 0..m {
+            for l in 0..m {
+                if block[k] != block[l] {
+                    g.all[(k, l)] = 0.0;
+                    g.air[(k, l)] = 0.0;
+                }
+            }
+        }
+        g.pairs = sizes.iter().map(|s| s * (s - 1) / 2).sum();
+        let eig = g.all.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+        let largest = (0..m).map(|k| g.all[(k, k)]).fold(0.0, f64::max);
+        g.least = eig.iter().copied().fold(f64::INFINITY, f64::min) / largest;
+        sizes.retain(|&s| s > 1);
+        (g, sizes)
+    }
+
     /// The power the air takes at `f` from the modes driven by 1 N at the bridge.
     fn radiated(&self, f: f64) -> f64 {
         let w = TAU * f;
@@ -426,7 +465,8 @@ fn main() {
             .map(|&f| sparse_radiated(body, states, f, f64::INFINITY).0)
             .collect()
     });
-    if let Some(states) = states.as_ref() {
+    let only_gram = std::env::args().any(|a| a == "gram");
+    if let Some(states) = states.as_ref().filter(|_| !only_gram) {
         for tau in [0.3, 0.1, 0.03, 0.01] {
             let mut pairs = 0;
             let sparse: Vec<f64> = grid
@@ -458,6 +498,17 @@ fn main() {
         }
     }
     if let Some(states) = states.as_ref() {
+        for gap in [1.0, 3.0, 10.0] {
+            let (blocks, sizes) = ConstantDamping::gram_blocks(body, states, gap);
+            let p: Vec<f64> = grid.iter().map(|&f| blocks.radiated(f)).collect();
+            println!(
+                "its modes with the Gram damping in blocks of modes within {gap} summed decay rates of their neighbours (sizes {sizes:?}, {} pairs, least eigenvalue {:+.2e}): {:.4e} J ({:+.2}%)",
+                blocks.pairs,
+                blocks.least,
+                trapezoid(&p),
+                100.0 * (trapezoid(&p) / e_exact - 1.0)
+            );
+        }
         let gram = ConstantDamping::gram(body, states);
         let p: Vec<f64> = grid.iter().map(|&f| gram.radiated(f)).collect();
         println!(
