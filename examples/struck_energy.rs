@@ -187,6 +187,15 @@ struct ConstantDamping {
     least: f64,
 }
 
+/// The least eigenvalue of a symmetric `damping` over its largest diagonal entry.
+fn least_eigenvalue(damping: &faer::Mat<f64>) -> f64 {
+    let eig = damping.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+    let largest = (0..damping.nrows())
+        .map(|k| damping[(k, k)])
+        .fold(0.0, f64::max);
+    eig.iter().copied().fold(f64::INFINITY, f64::min) / largest
+}
+
 impl ConstantDamping {
     fn new(body: &BodyInAir, states: &AirStates, tau: f64) -> Self {
         let omega_s: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
@@ -254,9 +263,7 @@ impl ConstantDamping {
             .flat_map(|k| (k + 1..m).map(move |l| (k, l)))
             .filter(|&(k, l)| keep(k, l))
             .count();
-        let eig = all.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
-        let largest = (0..m).map(|k| all[(k, k)]).fold(0.0, f64::max);
-        let least = eig.iter().copied().fold(f64::INFINITY, f64::min) / largest;
+        let least = least_eigenvalue(&all);
         let drive = (0..m)
             .map(|k| {
                 (0..n)
@@ -313,9 +320,7 @@ impl ConstantDamping {
                 .sum();
             air[(k, l)] + structure
         });
-        let eig = all.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
-        let largest = (0..m).map(|k| all[(k, k)]).fold(0.0, f64::max);
-        let least = eig.iter().copied().fold(f64::INFINITY, f64::min) / largest;
+        let least = least_eigenvalue(&all);
         let drive = (0..m)
             .map(|k| {
                 (0..n)
@@ -360,9 +365,7 @@ impl ConstantDamping {
             }
         }
         g.pairs = sizes.iter().map(|s| s * (s - 1) / 2).sum();
-        let eig = g.all.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
-        let largest = (0..m).map(|k| g.all[(k, k)]).fold(0.0, f64::max);
-        g.least = eig.iter().copied().fold(f64::INFINITY, f64::min) / largest;
+        g.least = least_eigenvalue(&g.all);
         sizes.retain(|&s| s > 1);
         (g, sizes)
     }
