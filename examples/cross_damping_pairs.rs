@@ -21,7 +21,6 @@ fn main() {
     let directions = sphere_points(700, 1.0);
     let weight = 4.0 * std::f64::consts::PI / directions.len() as f64;
     let rho_c = air.density * air.sound_speed;
-    let r = 1000.0;
     let mut scratch = Scratch::default();
     let modes: Vec<usize> = (0..body.omega.len())
         .filter(|&k| {
@@ -34,7 +33,7 @@ fn main() {
         .map(|&k| {
             directions
                 .iter()
-                .map(|u| r * air.fields[k].delayed(air.radius, u.map(|c| r * c), &mut scratch))
+                .map(|&u| air.fields[k].far_field(air.radius, u, &mut scratch))
                 .collect()
         })
         .collect();

@@ -395,8 +395,8 @@ fn the_faces_shadows_hear_the_skin_as_a_piston_in_the_box_as_the_bem_does() {
 }
 
 /// The far field of each radiating band mode per unit modal velocity, `r p e^{jkr}` over
-/// `directions` (1 km out, where both laws are far fields to 1e-3): from the mode's BEM
-/// field and from the compact sources the microphones hear.
+/// `directions`: from the mode's BEM field (its limit, `Multipole::far_field`) and from the
+/// compact sources the microphones hear (1 km out, a far field to 1e-3).
 struct FarFields {
     modes: Vec<usize>,
     fields: Vec<Vec<c64>>,
@@ -420,7 +420,7 @@ fn far_fields(directions: &[[f64; 3]]) -> FarFields {
         .map(|&k| {
             directions
                 .iter()
-                .map(|u| r * air.fields[k].delayed(air.radius, u.map(|c| r * c), &mut scratch))
+                .map(|&u| air.fields[k].far_field(air.radius, u, &mut scratch))
                 .collect()
         })
         .collect();

@@ -300,6 +300,28 @@ impl Multipole {
         sum * c64::new(x.cos(), x.sin())
     }
 
+    /// The far field in the direction `u` (a unit vector): the limit of `r p e^{jkr}` as `r`
+    /// grows, each outgoing wave's `h_l(kr) e^{jkr}` becoming `j^{l+1}/(kr)`; its intensity
+    /// integrated over directions is [`power`](Self::power).
+    pub fn far_field(&self, radius: f64, u: [f64; 3], scratch: &mut Scratch) -> c64 {
+        let k = self.wavenumber;
+        harmonics(self.degree, u, &mut scratch.harmonics);
+        outgoing(self.degree, k * radius, &mut scratch.at_fit);
+        let mut sum = c64::new(0.0, 0.0);
+        let mut phase = c64::new(0.0, 1.0);
+        for l in 0..=self.degree {
+            let mut part = c64::new(0.0, 0.0);
+            for j in l * l..(l + 1) * (l + 1) {
+                let [re, im] = self.coefficients[j];
+                part += c64::new(re, im) * scratch.harmonics[j];
+            }
+            sum += part * phase / scratch.at_fit[l];
+            phase *= c64::new(0.0, 1.0);
+        }
+        let x = k * radius;
+        sum * c64::new(x.cos(), x.sin()) / k
+    }
+
     /// The pressure at `x` (relative to the centre).
     pub fn pressure(&self, radius: f64, x: [f64; 3], scratch: &mut Scratch) -> c64 {
         let kr = self.wavenumber * norm(x);
@@ -724,6 +746,51 @@ mod tests {
         let power = field.power(radius, imp, &mut s);
         let want = 1.0 / (8.0 * std::f64::consts::PI * imp);
         assert!((power / want - 1.0).abs() < 1e-4, "{power} vs {want}");
+    }
+
+    #[test]
+    fn the_far_field_is_the_delayed_pressure_far_out_and_carries_the_power() {
+        // A field of every degree to 4 with arbitrary coefficients: `r p e^{jkr}` at r = 1e5
+        // radii against the limit (the next term of each wave is O(l²/kr), under 1e-4 here),
+        // and `∮|A|²/(2ρc) dΩ` against `Σ|c|²/(2ρc k²)` by 4,000 equal-area directions
+        // (the lattice's O(1/n) on a smooth integrand).
+        let (k, radius, imp) = (12.0, 0.25, 413.0);
+        let degree = 4;
+        let coefficients = (0..(degree + 1) * (degree + 1))
+            .map(|i| {
+                let i = i as f64;
+                [(1.3 * i).sin(), (0.7 * i + 0.4).cos()]
+            })
+            .collect();
+        let m = Multipole {
+            wavenumber: k,
+            degree,
+            coefficients,
+        };
+        let mut s = Scratch::default();
+        let far_out = 1e5 * radius;
+        for u in sphere_points(7, 1.0) {
+            let limit = m.far_field(radius, u, &mut s);
+            let delayed = far_out * m.delayed(radius, u.map(|c| far_out * c), &mut s);
+            assert!(
+                (limit - delayed).norm() < 1e-4 * limit.norm(),
+                "{limit} {delayed}"
+            );
+        }
+        let n = 4000;
+        let intensity: f64 = sphere_points(n, 1.0)
+            .iter()
+            .map(|&u| m.far_field(radius, u, &mut s).norm_sqr())
+            .sum::<f64>()
+            * 4.0
+            * std::f64::consts::PI
+            / n as f64
+            / (2.0 * imp);
+        let power = m.power(radius, imp, &mut s);
+        assert!(
+            (intensity / power - 1.0).abs() < 2e-3,
+            "{intensity} {power}"
+        );
     }
 
     #[test]
