@@ -24,7 +24,7 @@
 //! the two responses overlap in frequency, it is at least `τ` of the diagonals' geometric
 //! mean: none +17.9%; τ 0.3, 4 pairs, +5.3%; 0.1, 18 pairs, +3.2%; 0.03, 37 pairs, +2.0%
 //! (the kept damping positive definite in each). The whole of the air's damping as a Gram
-//! matrix with each mode's own frequency on its side (`ConstantDamping::gram`: the air
+//! matrix with each mode's own frequency on its side (`ModalDamping::gram`: the air
 //! coordinates' widths exact, the smooth resistance `(ω_k x_k)ᵀR₂(ω_l x_l) + (ω_k² x_k)ᵀR₄(ω_l²
 //! x_l)`; positive semi-definite by construction, every pair kept, constant): +0.74%, closer
 //! than the linear system with the resistance at each frequency; kept only within blocks of
@@ -38,6 +38,7 @@ use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
 use erhu::modal::air_body::STATES_REACH;
 use erhu::modal::air_states::{AirStates, air_resonances, air_states};
+use erhu::modal::foster::CoupledMode;
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize};
 use faer::c64;
@@ -95,71 +96,75 @@ fn system_radiated(body: &BodyInAir, states: &AirStates, f: f64) -> f64 {
     0.5 * w * w * power
 }
 
-/// The power the air states' undamped modes give the air driven by 1 N at the bridge, each
-/// damped by its own diagonal `φᵀC(ω)φ` of the linear system's damping at `f` and by the
-/// cross terms that exceed `tau` of the geometric mean of their diagonals (none for an
-/// infinite `tau`), the air's part `φᵀC_air(ω)φ`; the power and the pairs kept.
-fn sparse_radiated(body: &BodyInAir, states: &AirStates, f: f64, tau: f64) -> (f64, usize) {
-    let w = TAU * f;
-    let omega: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
-    let zeta: Vec<f64> = states.coupled.iter().map(|&m| body.zeta[m]).collect();
-    let damping = states.load.damping(&omega, &zeta, w);
-    let modes = states.load.modes(&omega).unwrap();
-    let n = omega.len();
-    let size = damping.nrows();
-    let phi: Vec<Vec<f64>> = modes
-        .iter()
-        .map(|m| m.structure.iter().chain(&m.air).copied().collect())
-        .collect();
-    let own = |a: usize| if a < n { 2.0 * zeta[a] * omega[a] } else { 0.0 };
-    let project = |air_only: bool| {
-        faer::Mat::<f64>::from_fn(phi.len(), phi.len(), |k, l| {
-            let mut sum = 0.0;
-            for a in 0..size {
-                for b in 0..size {
-                    let c = damping[(a, b)] - if air_only && a == b { own(a) } else { 0.0 };
-                    sum += phi[k][a] * c * phi[l][b];
-                }
-            }
-            sum
-        })
-    };
-    let (all, air) = (project(false), project(true));
-    let m = phi.len();
-    let keep = |k: usize, l: usize| {
-        k == l || all[(k, l)].abs() >= tau * (all[(k, k)] * all[(l, l)]).abs().sqrt()
-    };
-    let pairs = (0..m)
-        .flat_map(|k| (k + 1..m).map(move |l| (k, l)))
-        .filter(|&(k, l)| keep(k, l))
-        .count();
-    let operator = faer::Mat::<c64>::from_fn(m, m, |k, l| {
-        let d = if keep(k, l) { all[(k, l)] } else { 0.0 };
-        let stiff = if k == l {
-            modes[k].omega.powi(2) - w * w
-        } else {
-            0.0
-        };
-        c64::new(stiff, w * d)
-    });
-    let drive = faer::Mat::<c64>::from_fn(m, 1, |k, _| {
-        c64::new(
-            (0..n)
-                .map(|a| phi[k][a] * body.drive[states.coupled[a]])
-                .sum(),
-            0.0,
-        )
-    });
-    let eta = operator.partial_piv_lu().solve(&drive);
-    let mut power = 0.0;
-    for k in 0..m {
-        for l in 0..m {
-            if keep(k, l) {
-                power += (eta[(k, 0)].conj() * eta[(l, 0)]).re * air[(k, l)];
-            }
+/// The air states' undamped modes, which every damping below is projected on.
+struct Undamped {
+    /// The structure's coupled modes' frequencies and damping ratios, in the load's order.
+    structure_omega: Vec<f64>,
+    zeta: Vec<f64>,
+    modes: Vec<CoupledMode>,
+    /// Each mode over the structure's modes, then the air coordinates.
+    phi: Vec<Vec<f64>>,
+    /// Each mode's structural drive by 1 N at the bridge.
+    drive: Vec<f64>,
+}
+
+impl Undamped {
+    fn new(body: &BodyInAir, states: &AirStates) -> Self {
+        let structure_omega: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
+        let zeta: Vec<f64> = states.coupled.iter().map(|&m| body.zeta[m]).collect();
+        let modes = states.load.modes(&structure_omega).unwrap();
+        let phi: Vec<Vec<f64>> = modes
+            .iter()
+            .map(|m| m.structure.iter().chain(&m.air).copied().collect())
+            .collect();
+        let drive = modes
+            .iter()
+            .map(|m| {
+                m.structure
+                    .iter()
+                    .zip(&states.coupled)
+                    .map(|(x, &a)| x * body.drive[a])
+                    .sum()
+            })
+            .collect();
+        Self {
+            structure_omega,
+            zeta,
+            modes,
+            phi,
+            drive,
         }
     }
-    (0.5 * w * w * power, pairs)
+
+    /// `φᵀC(w)φ` of the linear system's damping at `w` (rad/s), and its air's part (the
+    /// structure's own `2ζΩ` taken out).
+    fn projected(&self, states: &AirStates, w: f64) -> (faer::Mat<f64>, faer::Mat<f64>) {
+        let (omega, zeta, phi) = (&self.structure_omega, &self.zeta, &self.phi);
+        let n = omega.len();
+        let damping = states.load.damping(omega, zeta, w);
+        let size = damping.nrows();
+        let m = phi.len();
+        let project = |air_only: bool| {
+            faer::Mat::<f64>::from_fn(m, m, |k, l| {
+                let mut sum = 0.0;
+                for a in 0..size {
+                    if phi[k][a] == 0.0 {
+                        continue;
+                    }
+                    for b in 0..size {
+                        let own = if air_only && a == b && a < n {
+                            2.0 * zeta[a] * omega[a]
+                        } else {
+                            0.0
+                        };
+                        sum += phi[k][a] * (damping[(a, b)] - own) * phi[l][b];
+                    }
+                }
+                sum
+            })
+        };
+        (project(false), project(true))
+    }
 }
 
 /// `½ Re(uᴴ Z u)`: the power a body driven by 1 N at the bridge gives the air in the coupled
@@ -169,140 +174,107 @@ fn coupled_radiated(body: &BodyInAir, f: f64) -> f64 {
     load.power(&body.velocities(f, Some(&load)))
 }
 
-/// The air states' undamped modes with a constant damping, as an engine could run it: each
-/// pair's term of `φᵀC(ω)φ` held at the pair's frequencies (the mean of the two modes'
-/// values), kept where, weighted by how far the two responses overlap in frequency
-/// (`2√(σ_k σ_l)/|σ_k + σ_l − jΔω|`, `σ = D_kk/2`), it is at least `tau` of the geometric mean
-/// of the diagonals (each held at its own mode's frequency); none for an infinite `tau`.
-struct ConstantDamping {
+/// The air states' undamped modes under a damping matrix: all of it, the air's part of it
+/// (zero where a pair is not kept), and how many pairs are kept.
+struct ModalDamping {
     omega: Vec<f64>,
-    /// All the damping, and the air's part of it, with the pairs not kept zeroed.
     all: faer::Mat<f64>,
     air: faer::Mat<f64>,
-    /// Each mode's structural drive at the bridge.
     drive: Vec<f64>,
     pairs: usize,
-    /// The least eigenvalue of `all` over its largest diagonal: negative if keeping only
-    /// some pairs left the damping indefinite.
-    least: f64,
 }
 
-/// The least eigenvalue of a symmetric `damping` over its largest diagonal entry.
-fn least_eigenvalue(damping: &faer::Mat<f64>) -> f64 {
-    let eig = damping.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
-    let largest = (0..damping.nrows())
-        .map(|k| damping[(k, k)])
-        .fold(0.0, f64::max);
-    eig.iter().copied().fold(f64::INFINITY, f64::min) / largest
-}
-
-impl ConstantDamping {
-    fn new(body: &BodyInAir, states: &AirStates, tau: f64) -> Self {
-        let omega_s: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
-        let zeta: Vec<f64> = states.coupled.iter().map(|&m| body.zeta[m]).collect();
-        let modes = states.load.modes(&omega_s).unwrap();
-        let n = omega_s.len();
-        let phi: Vec<Vec<f64>> = modes
-            .iter()
-            .map(|m| m.structure.iter().chain(&m.air).copied().collect())
-            .collect();
-        let m = phi.len();
-        let own = |a: usize| {
-            if a < n {
-                2.0 * zeta[a] * omega_s[a]
-            } else {
-                0.0
-            }
+impl ModalDamping {
+    /// `all` and `air` with only the pairs `keep` keeps.
+    fn kept(
+        modes: &Undamped,
+        all: &faer::Mat<f64>,
+        air: &faer::Mat<f64>,
+        keep: impl Fn(usize, usize) -> bool,
+    ) -> Self {
+        let m = modes.modes.len();
+        let keep = |k: usize, l: usize| k == l || keep(k, l);
+        let mask = |d: &faer::Mat<f64>| {
+            faer::Mat::<f64>::from_fn(m, m, |k, l| if keep(k, l) { d[(k, l)] } else { 0.0 })
         };
-        let at = |w: f64| {
-            let damping = states.load.damping(&omega_s, &zeta, w);
-            let size = damping.nrows();
-            let project = |air_only: bool| {
-                faer::Mat::<f64>::from_fn(m, m, |k, l| {
-                    let mut sum = 0.0;
-                    for a in 0..size {
-                        let pa = phi[k][a];
-                        if pa == 0.0 {
-                            continue;
-                        }
-                        for b in 0..size {
-                            let c = damping[(a, b)] - if air_only && a == b { own(a) } else { 0.0 };
-                            sum += pa * c * phi[l][b];
-                        }
-                    }
-                    sum
-                })
-            };
-            (project(false), project(true))
-        };
-        let omega: Vec<f64> = modes.iter().map(|m| m.omega).collect();
-        let held: Vec<_> = omega.iter().map(|&w| at(w)).collect();
-        let value = |which: usize, k: usize, l: usize| {
-            let pick = |i: usize| if which == 0 { &held[i].0 } else { &held[i].1 };
-            if k == l {
-                pick(k)[(k, k)]
-            } else {
-                0.5 * (pick(k)[(k, l)] + pick(l)[(k, l)])
-            }
-        };
-        let keep = |k: usize, l: usize| {
-            if k == l {
-                return true;
-            }
-            let (dk, dl) = (value(0, k, k), value(0, l, l));
-            let (sk, sl) = (0.5 * dk, 0.5 * dl);
-            let weight =
-                2.0 * (sk * sl).abs().sqrt() / c64::new(sk + sl, omega[k] - omega[l]).norm();
-            value(0, k, l).abs() * weight >= tau * (dk * dl).abs().sqrt()
-        };
-        let all =
-            faer::Mat::<f64>::from_fn(m, m, |k, l| if keep(k, l) { value(0, k, l) } else { 0.0 });
-        let air =
-            faer::Mat::<f64>::from_fn(m, m, |k, l| if keep(k, l) { value(1, k, l) } else { 0.0 });
-        let pairs = (0..m)
-            .flat_map(|k| (k + 1..m).map(move |l| (k, l)))
-            .filter(|&(k, l)| keep(k, l))
-            .count();
-        let least = least_eigenvalue(&all);
-        let drive = (0..m)
-            .map(|k| {
-                (0..n)
-                    .map(|a| phi[k][a] * body.drive[states.coupled[a]])
-                    .sum()
-            })
-            .collect();
         Self {
-            omega,
-            all,
-            air,
-            drive,
-            pairs,
-            least,
+            omega: modes.modes.iter().map(|c| c.omega).collect(),
+            all: mask(all),
+            air: mask(air),
+            drive: modes.drive.clone(),
+            pairs: (0..m)
+                .flat_map(|k| (k + 1..m).map(move |l| (k, l)))
+                .filter(|&(k, l)| keep(k, l))
+                .count(),
         }
     }
 
-    /// The same modes with the whole of the air's damping as a Gram matrix, each mode's own
-    /// frequency on its side: `D_kl = Σ_j g_j y_kj y_lj + (ω_k x_k)ᵀ R₂ (ω_l x_l) + (ω_k² x_k)ᵀ
-    /// R₄ (ω_l² x_l)` (the coordinates' widths exact, the smooth resistance at each mode's
-    /// frequency on its diagonal), positive semi-definite by construction, every pair kept;
-    /// the structure's damping projected exactly.
-    fn gram(body: &BodyInAir, states: &AirStates) -> Self {
-        let omega_s: Vec<f64> = states.coupled.iter().map(|&m| body.omega[m]).collect();
-        let zeta: Vec<f64> = states.coupled.iter().map(|&m| body.zeta[m]).collect();
-        let modes = states.load.modes(&omega_s).unwrap();
+    /// The damping of the linear system at `f`, each cross term kept where it is at least
+    /// `tau` of the geometric mean of its diagonals (none for an infinite `tau`).
+    fn at(modes: &Undamped, states: &AirStates, f: f64, tau: f64) -> Self {
+        let (all, air) = modes.projected(states, TAU * f);
+        let big = |k: usize, l: usize| {
+            all[(k, l)].abs() >= tau * (all[(k, k)] * all[(l, l)]).abs().sqrt()
+        };
+        Self::kept(modes, &all, &air, big)
+    }
+
+    /// A constant damping, as an engine could run it: each pair's term held at the pair's
+    /// frequencies (the mean of the two modes' values), each diagonal at its own mode's,
+    /// kept where, weighted by how far the two responses overlap in frequency
+    /// (`2√(σ_k σ_l)/|σ_k + σ_l − jΔω|`, `σ = D_kk/2`), it is at least `tau` of the geometric
+    /// mean of the diagonals; none for an infinite `tau`.
+    fn held(modes: &Undamped, states: &AirStates, tau: f64) -> Self {
+        let omega: Vec<f64> = modes.modes.iter().map(|c| c.omega).collect();
+        let at_modes: Vec<_> = omega.iter().map(|&w| modes.projected(states, w)).collect();
+        let m = omega.len();
+        // Which of the two projections (0: all, 1: the air's), held.
+        let hold = |which: usize| {
+            let pick = |i: usize| {
+                if which == 0 {
+                    &at_modes[i].0
+                } else {
+                    &at_modes[i].1
+                }
+            };
+            faer::Mat::<f64>::from_fn(m, m, |k, l| {
+                if k == l {
+                    pick(k)[(k, k)]
+                } else {
+                    0.5 * (pick(k)[(k, l)] + pick(l)[(k, l)])
+                }
+            })
+        };
+        let (all, air) = (hold(0), hold(1));
+        let big = |k: usize, l: usize| {
+            let (dk, dl) = (all[(k, k)], all[(l, l)]);
+            let (sk, sl) = (0.5 * dk, 0.5 * dl);
+            let weight =
+                2.0 * (sk * sl).abs().sqrt() / c64::new(sk + sl, omega[k] - omega[l]).norm();
+            all[(k, l)].abs() * weight >= tau * (dk * dl).abs().sqrt()
+        };
+        Self::kept(modes, &all, &air, big)
+    }
+
+    /// The whole of the air's damping as a Gram matrix, each mode's own frequency on its
+    /// side: `D_kl = Σ_j g_j y_kj y_lj + (ω_k x_k)ᵀ R₂ (ω_l x_l) + (ω_k² x_k)ᵀ R₄ (ω_l² x_l)`
+    /// (the coordinates' widths exact, the smooth resistance at each mode's frequency on its
+    /// diagonal), positive semi-definite by construction, every pair kept; the structure's
+    /// damping projected exactly.
+    fn gram(modes: &Undamped, states: &AirStates) -> Self {
+        let (coupled, omega_s, zeta) = (&modes.modes, &modes.structure_omega, &modes.zeta);
         let n = omega_s.len();
-        let m = modes.len();
-        let omega: Vec<f64> = modes.iter().map(|c| c.omega).collect();
+        let m = coupled.len();
         let [r2, r4] = &states.load.resistance;
         let quad = |r: &faer::Mat<f64>, k: usize, l: usize, p: i32| {
-            let (xk, xl) = (&modes[k].structure, &modes[l].structure);
+            let (xk, xl) = (&coupled[k].structure, &coupled[l].structure);
             let mut sum = 0.0;
             for a in 0..n {
                 for b in 0..n {
                     sum += xk[a] * r[(a, b)] * xl[b];
                 }
             }
-            sum * (omega[k] * omega[l]).powi(p)
+            sum * (coupled[k].omega * coupled[l].omega).powi(p)
         };
         let air = faer::Mat::<f64>::from_fn(m, m, |k, l| {
             let widths: f64 = states
@@ -310,41 +282,27 @@ impl ConstantDamping {
                 .coordinates
                 .iter()
                 .enumerate()
-                .map(|(j, c)| c.pole.width * modes[k].air[j] * modes[l].air[j])
+                .map(|(j, c)| c.pole.width * coupled[k].air[j] * coupled[l].air[j])
                 .sum();
             widths + quad(r2, k, l, 1) + quad(r4, k, l, 2)
         });
         let all = faer::Mat::<f64>::from_fn(m, m, |k, l| {
             let structure: f64 = (0..n)
-                .map(|a| modes[k].structure[a] * 2.0 * zeta[a] * omega_s[a] * modes[l].structure[a])
+                .map(|a| {
+                    coupled[k].structure[a] * 2.0 * zeta[a] * omega_s[a] * coupled[l].structure[a]
+                })
                 .sum();
             air[(k, l)] + structure
         });
-        let least = least_eigenvalue(&all);
-        let drive = (0..m)
-            .map(|k| {
-                (0..n)
-                    .map(|a| modes[k].structure[a] * body.drive[states.coupled[a]])
-                    .sum()
-            })
-            .collect();
-        Self {
-            omega,
-            all,
-            air,
-            drive,
-            pairs: m * (m - 1) / 2,
-            least,
-        }
+        Self::kept(modes, &all, &air, |_, _| true)
     }
 
     /// [`gram`](Self::gram) kept only within blocks of modes close in frequency: a new
     /// block starts where two neighbours are more than `gap` times their summed decay rates
     /// apart, `|ω_{k+1} − ω_k| > gap (σ_k + σ_{k+1})`. Each block is a principal submatrix
-    /// of a positive semi-definite matrix, so the whole stays so; the pairs counted are
-    /// those kept.
-    fn gram_blocks(body: &BodyInAir, states: &AirStates, gap: f64) -> (Self, Vec<usize>) {
-        let mut g = Self::gram(body, states);
+    /// of a positive semi-definite matrix, so the whole stays so. With the blocks' sizes.
+    fn gram_blocks(modes: &Undamped, states: &AirStates, gap: f64) -> (Self, Vec<usize>) {
+        let g = Self::gram(modes, states);
         let m = g.omega.len();
         let sigma: Vec<f64> = (0..m).map(|k| 0.5 * g.all[(k, k)]).collect();
         let mut block = vec![0usize; m];
@@ -356,18 +314,22 @@ impl ConstantDamping {
         for &b in &block {
             sizes[b] += 1;
         }
-        for k in 0..m {
-            for l in 0..m {
-                if block[k] != block[l] {
-                    g.all[(k, l)] = 0.0;
-                    g.air[(k, l)] = 0.0;
-                }
-            }
-        }
-        g.pairs = sizes.iter().map(|s| s * (s - 1) / 2).sum();
-        g.least = least_eigenvalue(&g.all);
         sizes.retain(|&s| s > 1);
-        (g, sizes)
+        let kept = Self::kept(modes, &g.all, &g.air, |k, l| block[k] == block[l]);
+        (kept, sizes)
+    }
+
+    /// The least eigenvalue of the damping over its largest diagonal entry: negative if
+    /// keeping only some pairs left it indefinite.
+    fn least(&self) -> f64 {
+        let eig = self
+            .all
+            .self_adjoint_eigenvalues(faer::Side::Lower)
+            .unwrap();
+        let largest = (0..self.all.nrows())
+            .map(|k| self.all[(k, k)])
+            .fold(0.0, f64::max);
+        eig.iter().copied().fold(f64::INFINITY, f64::min) / largest
     }
 
     /// The power the air takes at `f` from the modes driven by 1 N at the bridge.
@@ -463,19 +425,25 @@ fn main() {
     }
     // Its undamped modes, each damped by its own diagonal of the damping at every
     // frequency: the cross terms alone left out.
-    let diagonal: Option<Vec<f64>> = states.as_ref().map(|states| {
-        grid.iter()
-            .map(|&f| sparse_radiated(body, states, f, f64::INFINITY).0)
-            .collect()
-    });
+    let undamped = states.as_ref().map(|states| Undamped::new(body, states));
+    let diagonal: Option<Vec<f64>> =
+        states
+            .as_ref()
+            .zip(undamped.as_ref())
+            .map(|(states, modes)| {
+                grid.iter()
+                    .map(|&f| ModalDamping::at(modes, states, f, f64::INFINITY).radiated(f))
+                    .collect()
+            });
     let only_gram = std::env::args().any(|a| a == "gram");
-    if let Some(states) = states.as_ref().filter(|_| !only_gram) {
+    if let (Some(states), Some(modes), false) = (states.as_ref(), undamped.as_ref(), only_gram) {
         for tau in [0.3, 0.1, 0.03, 0.01] {
             let mut pairs = 0;
             let sparse: Vec<f64> = grid
                 .iter()
                 .map(|&f| {
-                    let (p, n) = sparse_radiated(body, states, f, tau);
+                    let d = ModalDamping::at(modes, states, f, tau);
+                    let (p, n) = (d.radiated(f), d.pairs);
                     pairs = pairs.max(n);
                     p
                 })
@@ -487,37 +455,37 @@ fn main() {
             );
         }
     }
-    if let Some(states) = states.as_ref() {
+    if let (Some(states), Some(modes)) = (states.as_ref(), undamped.as_ref()) {
         for tau in [f64::INFINITY, 0.3, 0.1, 0.03] {
-            let constant = ConstantDamping::new(body, states, tau);
+            let constant = ModalDamping::held(modes, states, tau);
             let p: Vec<f64> = grid.iter().map(|&f| constant.radiated(f)).collect();
             println!(
                 "its modes with a constant damping, the pairs above {tau} (weighted) held at their frequencies ({} pairs, least eigenvalue {:+.2e} of the largest diagonal): {:.4e} J ({:+.2}%)",
                 constant.pairs,
-                constant.least,
+                constant.least(),
                 trapezoid(&p),
                 100.0 * (trapezoid(&p) / e_exact - 1.0)
             );
         }
     }
-    if let Some(states) = states.as_ref() {
+    if let (Some(states), Some(modes)) = (states.as_ref(), undamped.as_ref()) {
         for gap in [1.0, 3.0, 10.0] {
-            let (blocks, sizes) = ConstantDamping::gram_blocks(body, states, gap);
+            let (blocks, sizes) = ModalDamping::gram_blocks(modes, states, gap);
             let p: Vec<f64> = grid.iter().map(|&f| blocks.radiated(f)).collect();
             println!(
                 "its modes with the Gram damping in blocks of modes within {gap} summed decay rates of their neighbours (sizes {sizes:?}, {} pairs, least eigenvalue {:+.2e}): {:.4e} J ({:+.2}%)",
                 blocks.pairs,
-                blocks.least,
+                blocks.least(),
                 trapezoid(&p),
                 100.0 * (trapezoid(&p) / e_exact - 1.0)
             );
         }
-        let gram = ConstantDamping::gram(body, states);
+        let gram = ModalDamping::gram(modes, states);
         let p: Vec<f64> = grid.iter().map(|&f| gram.radiated(f)).collect();
         println!(
             "its modes with the air's damping as a Gram matrix, each mode's frequency on its side ({} pairs, least eigenvalue {:+.2e} of the largest diagonal): {:.4e} J ({:+.2}%)",
             gram.pairs,
-            gram.least,
+            gram.least(),
             trapezoid(&p),
             100.0 * (trapezoid(&p) / e_exact - 1.0)
         );
