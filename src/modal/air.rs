@@ -745,6 +745,55 @@ pub struct AirModes {
     pub modes: Vec<AirMode>,
     /// The in-vacuo modes from `above` on lie above the band.
     pub above: usize,
+    /// The air's damping between modes of the band that one damping ratio a mode leaves
+    /// out (with the air as states; none for the real modes).
+    pub cross: Vec<CrossDamping>,
+}
+
+/// A term of the air's damping between two modes of the band, `a < b` (indices into
+/// [`AirModes::modes`]): the force on each per unit velocity of the other, in the units of
+/// a mode's own `2ζω` (1/s).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CrossDamping {
+    pub a: usize,
+    pub b: usize,
+    pub damping: f64,
+}
+
+/// Drops the weakest of `cross` until the modes' damping, each mode's own `diagonal`
+/// (`2ζω`) with the cross terms beside it, is positive definite: a damping that is not
+/// would feed some motion energy.
+pub fn keep_definite(diagonal: &[f64], cross: &mut Vec<CrossDamping>) {
+    cross.sort_by(|x, y| {
+        let size = |c: &CrossDamping| c.damping.abs() / (diagonal[c.a] * diagonal[c.b]).sqrt();
+        size(y).total_cmp(&size(x))
+    });
+    while !is_definite(diagonal, cross) {
+        cross.pop();
+    }
+    cross.sort_by_key(|c| (c.a, c.b));
+}
+
+/// Whether the modes' damping, each mode's own `diagonal` (`2ζω`) with the `cross` terms
+/// beside it (indices into `diagonal`), is positive definite.
+pub fn is_definite(diagonal: &[f64], cross: &[CrossDamping]) -> bool {
+    // Only the modes the terms join matter: the rest are their own diagonals.
+    let mut modes: Vec<usize> = cross.iter().flat_map(|c| [c.a, c.b]).collect();
+    modes.sort_unstable();
+    modes.dedup();
+    if modes.iter().any(|&m| m >= diagonal.len()) {
+        return false;
+    }
+    let at = |m: usize| modes.binary_search(&m).expect("a joined mode");
+    let mut d = Mat::<f64>::from_fn(modes.len(), modes.len(), |r, c| {
+        if r == c { diagonal[modes[r]] } else { 0.0 }
+    });
+    for c in cross {
+        let (i, j) = (at(c.a), at(c.b));
+        d[(i, j)] += c.damping;
+        d[(j, i)] += c.damping;
+    }
+    modes.is_empty() || d.llt(faer::Side::Lower).is_ok()
 }
 
 /// `D(ω)` and `I + Im Z/ω` over the sounding modes at `f`, the load interpolated from the
@@ -985,6 +1034,7 @@ pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirErro
         below: samples[0].1.negatives + count_below(lo),
         modes,
         above: samples[samples.len() - 1].1.negatives + count_below(hi),
+        cross: Vec::new(),
     })
 }
 

@@ -23,8 +23,8 @@
 //! each mode's own cost a factorisation, not an assembly.
 
 use super::air::{
-    AirError, AirGrid, AirSweep, BodyInAir, SILENT_SURFACE, SweepCache, air_modes, air_surface,
-    normal_velocity_square,
+    AirError, AirGrid, AirSweep, BodyInAir, CrossDamping, SILENT_SURFACE, SweepCache, air_modes,
+    air_surface, keep_definite, normal_velocity_square,
 };
 use super::air_states::{air_resonances, air_states};
 use super::analysis::{Modes, kinetic_shares};
@@ -469,6 +469,24 @@ pub fn air_body(
     }
     let (shadows, tube_length) = fit_shadows(&in_air, &compact, opts, run.cache)?;
     let compact = compact.with_shadows(shadows, tube_length, opts.air.sound_speed);
+    // The air's damping between the band's modes, kept only while the modes' damping with
+    // their final ratios (the lighter preset's) stays positive definite.
+    let own: Vec<f64> = (0..n)
+        .map(|k| {
+            let z = in_air_body.damping_default[k].min(in_air_body.damping_paper[k]);
+            2.0 * z * in_air_body.omega[k]
+        })
+        .collect();
+    let mut cross_damping: Vec<CrossDamping> = roots
+        .cross
+        .iter()
+        .map(|c| CrossDamping {
+            a: roots.below + c.a,
+            b: roots.below + c.b,
+            damping: c.damping,
+        })
+        .collect();
+    keep_definite(&own, &mut cross_damping);
     Ok(AirBody {
         density: opts.air.density,
         sound_speed: opts.air.sound_speed,
@@ -482,6 +500,7 @@ pub fn air_body(
         fit_error,
         surface_velocity: square,
         sources: compact,
+        cross_damping,
     })
 }
 

@@ -8,7 +8,9 @@
 //! reaches down to rest, where it is pure mass, and the static compliance is the
 //! structure's. Above the top the modes stay in vacuo, as they do beside the real modes.
 
-use super::air::{AirError, AirMode, AirModes, AirSweep, BodyInAir, Decaying};
+use super::air::{
+    AirError, AirMode, AirModes, AirSweep, BodyInAir, CrossDamping, Decaying, keep_definite,
+};
 use super::foster::{AirCoordinate, AirPole, CoupledMode, DecayingMode, FosterLoad};
 use crate::acoustics::resonance::{Contour, Resonance, resonances_in_band};
 use crate::acoustics::{BandOperator, velocity_loads};
@@ -177,9 +179,38 @@ pub struct AirStates {
 impl AirStates {
     /// The modes the engine runs: those with an air share under [`PURE_AIR`].
     pub fn for_the_engine(&self) -> AirModes {
-        let mut modes = self.modes.clone();
-        modes.modes.retain(|m| m.air_share < PURE_AIR);
-        modes
+        let all = &self.modes;
+        let kept: Vec<Option<usize>> = all
+            .modes
+            .iter()
+            .scan(0, |next, m| {
+                Some((m.air_share < PURE_AIR).then(|| {
+                    *next += 1;
+                    *next - 1
+                }))
+            })
+            .collect();
+        AirModes {
+            below: all.below,
+            modes: all
+                .modes
+                .iter()
+                .filter(|m| m.air_share < PURE_AIR)
+                .cloned()
+                .collect(),
+            above: all.above,
+            cross: all
+                .cross
+                .iter()
+                .filter_map(|c| {
+                    Some(CrossDamping {
+                        a: kept[c.a]?,
+                        b: kept[c.b]?,
+                        damping: c.damping,
+                    })
+                })
+                .collect(),
+        }
     }
 
     /// `Σ_p Re Z_p(ω)`: the resistance the air coordinates' terms give a mode of structural
@@ -247,23 +278,110 @@ pub fn air_states(
             Ok(air_mode(body, &load, &coupled, m, decaying))
         })
         .collect::<Result<_, _>>()?;
+    let cross = cross_damping(&load, &omega, &zeta, &found, &modes);
     // A silent mode is its own mode in air.
     modes.extend(
         (0..above)
             .filter(|m| body.sounding.binary_search(m).is_err())
             .map(|m| AirMode::in_vacuo(body, m)),
     );
-    modes.sort_by(|a, b| a.omega.total_cmp(&b.omega));
+    let mut order: Vec<usize> = (0..modes.len()).collect();
+    order.sort_by(|&a, &b| modes[a].omega.total_cmp(&modes[b].omega));
+    let mut position = vec![0; order.len()];
+    for (at, &i) in order.iter().enumerate() {
+        position[i] = at;
+    }
+    let cross = cross
+        .into_iter()
+        .map(|c| {
+            let (a, b) = (position[c.a], position[c.b]);
+            CrossDamping {
+                a: a.min(b),
+                b: a.max(b),
+                damping: c.damping,
+            }
+        })
+        .collect();
     Ok(AirStates {
         coupled,
         load,
         resonances: resonances.to_vec(),
         modes: AirModes {
             below: 0,
-            modes,
+            modes: order.iter().map(|&i| modes[i].clone()).collect(),
             above,
+            cross,
         },
     })
+}
+
+/// Weighted by how far two modes' responses overlap in frequency, the least share of the
+/// geometric mean of their own dampings that a cross term must reach to be kept. A struck
+/// body's radiated energy against the coupled BEM (coarse body): every cross term left out,
+/// +17.9%; kept from 0.3, +5.3% (4 pairs); 0.1, +3.2% (18); 0.03, +2.0% (37).
+pub const CROSS_DAMPING_SHARE: f64 = 0.03;
+
+/// The air's damping between the coupled modes `found` that one damping ratio a mode leaves
+/// out: `φ_aᵀ C_air(ω) φ_b` over the structure and the air coordinates (the smooth
+/// resistance and the coordinates' widths), held at the mean of its values at the two modes'
+/// frequencies, kept where `|D_ab| 2√(σ_a σ_b)/|σ_a + σ_b − jΔω| ≥ CROSS_DAMPING_SHARE
+/// √(D_a D_b)` with each mode's own `D = 2ζω = 2σ` (`modes`, in `found`'s order), and only
+/// while the whole stays positive definite. Indices in `found`'s order.
+fn cross_damping(
+    load: &FosterLoad,
+    omega: &[f64],
+    zeta: &[f64],
+    found: &[CoupledMode],
+    modes: &[AirMode],
+) -> Vec<CrossDamping> {
+    let n = omega.len();
+    let phi: Vec<Vec<f64>> = found
+        .iter()
+        .map(|m| m.structure.iter().chain(&m.air).copied().collect())
+        .collect();
+    // Each mode's row of the air's damping at its own frequency, on every mode.
+    let rows: Vec<Vec<f64>> = found
+        .par_iter()
+        .zip(&phi)
+        .map(|(m, pa)| {
+            let c = load.damping(omega, zeta, m.omega);
+            let size = c.nrows();
+            let left: Vec<f64> = (0..size)
+                .map(|b| {
+                    (0..size)
+                        .map(|a| {
+                            let own = if a == b && a < n {
+                                2.0 * zeta[a] * omega[a]
+                            } else {
+                                0.0
+                            };
+                            pa[a] * (c[(a, b)] - own)
+                        })
+                        .sum()
+                })
+                .collect();
+            phi.iter()
+                .map(|pb| left.iter().zip(pb).map(|(l, p)| l * p).sum())
+                .collect()
+        })
+        .collect();
+    let diagonal: Vec<f64> = modes.iter().map(|m| 2.0 * m.zeta() * m.omega).collect();
+    let mut cross = Vec::new();
+    for a in 0..found.len() {
+        for b in a + 1..found.len() {
+            let d = 0.5 * (rows[a][b] + rows[b][a]);
+            let (sa, sb) = (0.5 * diagonal[a], 0.5 * diagonal[b]);
+            let overlap =
+                2.0 * (sa * sb).sqrt() / c64::new(sa + sb, modes[a].omega - modes[b].omega).norm();
+            if d.is_finite()
+                && d.abs() * overlap >= CROSS_DAMPING_SHARE * (diagonal[a] * diagonal[b]).sqrt()
+            {
+                cross.push(CrossDamping { a, b, damping: d });
+            }
+        }
+    }
+    keep_definite(&diagonal, &mut cross);
+    cross
 }
 
 /// `Σ g_j |y_j|²`: what the air coordinates' widths take from a mode moving them at `air`.

@@ -10,6 +10,7 @@
 //! The header makes a truncated, corrupt or foreign file fail with a message that says which,
 //! before any JSON is parsed; the version guards against files of another layout.
 
+use super::air::{CrossDamping, is_definite};
 use super::compact::{CompactSources, Shadows};
 use super::multipole::{MAX_DEGREE, Multipole};
 use super::preset::DampingPreset;
@@ -17,17 +18,20 @@ use crate::fem::BeamSection;
 use crate::model::{Dimensions, Materials, MeshSize, OpenNotes};
 
 /// Layout version of [`ModalAsset`]; bump on any change of its fields.
-pub const FORMAT_VERSION: u32 = 6;
+pub const FORMAT_VERSION: u32 = 7;
 /// The oldest version still read: version 1 is version 3 without the air, version 2's air
 /// lacks the compact sources the microphones hear, so it is read without its air, version
 /// 3 is version 4 with the erhu's open notes, version 4 is version 5 without the faces'
-/// first moments (its microphones hear monopoles alone), and version 5 is version 6
-/// without the faces' shadows (its faces radiate alike to every side).
+/// first moments (its microphones hear monopoles alone), version 5 is version 6 without
+/// the faces' shadows (its faces radiate alike to every side), and version 6 is version 7
+/// without the air's damping between modes (its modes in air each damped alone).
 const OLDEST_VERSION: u32 = 1;
 /// The first version whose air the engine can hear.
 const AIR_VERSION: u32 = 3;
 /// The first version whose compact sources carry the faces' first moments.
 const MOMENTS_VERSION: u32 = 5;
+/// The first version whose air carries the damping between its modes.
+const CROSS_DAMPING_VERSION: u32 = 7;
 /// The first version whose compact sources carry the skin's and the back's shadows.
 const SHADOWS_VERSION: u32 = 6;
 const MAGIC: &str = "ERHU-MODAL-ASSET";
@@ -130,6 +134,11 @@ pub struct AirBody {
     /// in a version-2 file, whose air is not read.
     #[serde(default)]
     pub sources: CompactSources,
+    /// The air's damping between modes that one damping ratio a mode leaves out (indices
+    /// into `body`'s modes, `a < b`; the same under either damping preset). Empty before
+    /// version 7.
+    #[serde(default)]
+    pub cross_damping: Vec<CrossDamping>,
 }
 
 /// A mode of the full coupled instrument (eq. 13 with the strings), for validation.
@@ -419,6 +428,31 @@ impl ModalAsset {
                 .all(|(a, b)| a.name == b.name && a.position == b.position);
         if !same_points {
             return inconsistent("the body in air has other points than the body".into());
+        }
+        if self.format_version < CROSS_DAMPING_VERSION && !air.cross_damping.is_empty() {
+            return inconsistent(format!(
+                "a version-{} asset's air carries damping between modes",
+                self.format_version
+            ));
+        }
+        if air
+            .cross_damping
+            .iter()
+            .any(|c| c.a >= c.b || c.b >= n || !c.damping.is_finite())
+        {
+            return inconsistent("a damping term between modes names no pair of modes".into());
+        }
+        let own: Vec<f64> = (0..n)
+            .map(|k| {
+                let preset = air.body.damping_default[k].min(air.body.damping_paper[k]);
+                2.0 * preset * air.body.omega[k]
+            })
+            .collect();
+        if !is_definite(&own, &air.cross_damping) {
+            return inconsistent(
+                "the air's damping between modes would feed them energy (not positive definite)"
+                    .into(),
+            );
         }
         for k in 0..n {
             in_range("air share", air.air_share[k], 0.0, 1.0)?;
