@@ -259,6 +259,26 @@ impl CoupledSettings {
 
 /// Inverts the `n × n` row-major `a` into `inv` (Gauss-Jordan with partial pivoting) without
 /// allocating: `work` holds a copy of `a`.
+/// The asset's damping between modes on the modes the engine steps (`kept`, asset indices
+/// in the kernel's order), each term scaled as the modes' own damping is by the prewarp,
+/// `c √(ω̃_a ω̃_b/(ω_a ω_b))`; terms on a mode not stepped are left out.
+fn kept_cross_damping(
+    cross: &[crate::modal::air::CrossDamping],
+    kept: &[usize],
+    omega: &[f64],
+    h: f64,
+) -> Vec<(usize, usize, f64)> {
+    let at = |m: usize| kept.iter().position(|&k| k == m);
+    let warp = |m: usize| trapezoid::prewarp(omega[m], h) / omega[m];
+    cross
+        .iter()
+        .filter_map(|c| {
+            let (a, b) = (at(c.a)?, at(c.b)?);
+            Some((a, b, c.damping * (warp(c.a) * warp(c.b)).sqrt()))
+        })
+        .collect()
+}
+
 fn invert_into(a: &[f64], n: usize, work: &mut [f64], inv: &mut [f64]) {
     work[..n * n].copy_from_slice(&a[..n * n]);
     inv[..n * n].iter_mut().for_each(|x| *x = 0.0);
@@ -535,6 +555,12 @@ impl Coupled {
                     .map_err(|e| CoupledError::Asset(e.to_string()))?;
                 let sources = &air.sources;
                 body_kernel.set_sources(|k| sources.gains(kept[k]), heard);
+                body_kernel.set_cross_damping(&kept_cross_damping(
+                    &air.cross_damping,
+                    &kept,
+                    &modal_body.omega,
+                    h,
+                ));
                 Some(Microphones::new(air, s.sample_rate))
             }
             _ => None,

@@ -748,6 +748,9 @@ pub struct AirModes {
     /// The air's damping between modes of the band that one damping ratio a mode leaves
     /// out (with the air as states; none for the real modes).
     pub cross: Vec<CrossDamping>,
+    /// For each mode of the band that `cross` joins, the air's own damping on it in the
+    /// same basis (`2ζ_rad ω`, the diagonal the cross terms sit beside); none for the rest.
+    pub joined: Vec<Option<f64>>,
 }
 
 /// A term of the air's damping between two modes of the band, `a < b` (indices into
@@ -1035,6 +1038,7 @@ pub fn air_modes(body: &BodyInAir, sweep: &AirSweep) -> Result<AirModes, AirErro
         modes,
         above: samples[samples.len() - 1].1.negatives + count_below(hi),
         cross: Vec::new(),
+        joined: Vec::new(),
     })
 }
 

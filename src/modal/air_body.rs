@@ -317,6 +317,13 @@ pub fn air_body(
             // compromise over the band).
             let resistance = fit.impedance.re.max(0.0);
             radiation_damping[k] = match (&states, &sources[k], fit.decaying) {
+                // A mode the air's damping joins to others keeps its diagonal in the same
+                // basis as the cross terms.
+                (Some(_), Source::Band(p), _)
+                    if roots.joined.get(*p).copied().flatten().is_some() =>
+                {
+                    roots.joined[*p].expect("a joined mode") / (2.0 * w)
+                }
                 (Some(states), Source::Band(p), true) => {
                     let decaying = roots.modes[*p]
                         .decaying
@@ -469,13 +476,10 @@ pub fn air_body(
     }
     let (shadows, tube_length) = fit_shadows(&in_air, &compact, opts, run.cache)?;
     let compact = compact.with_shadows(shadows, tube_length, opts.air.sound_speed);
-    // The air's damping between the band's modes, kept only while the modes' damping with
-    // their final ratios (the lighter preset's) stays positive definite.
+    // The air's damping between the band's modes, kept only while the air's damping with
+    // the modes' final radiation ratios stays positive definite.
     let own: Vec<f64> = (0..n)
-        .map(|k| {
-            let z = in_air_body.damping_default[k].min(in_air_body.damping_paper[k]);
-            2.0 * z * in_air_body.omega[k]
-        })
+        .map(|k| 2.0 * radiation_damping[k] * in_air_body.omega[k])
         .collect();
     let mut cross_damping: Vec<CrossDamping> = roots
         .cross

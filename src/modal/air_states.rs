@@ -210,6 +210,12 @@ impl AirStates {
                     })
                 })
                 .collect(),
+            joined: all
+                .joined
+                .iter()
+                .zip(&kept)
+                .filter_map(|(j, k)| k.map(|_| *j))
+                .collect(),
         }
     }
 
@@ -278,7 +284,7 @@ pub fn air_states(
             Ok(air_mode(body, &load, &coupled, m, decaying))
         })
         .collect::<Result<_, _>>()?;
-    let cross = cross_damping(&load, &omega, &zeta, &found, &modes);
+    let (cross, own) = cross_damping(&load, &omega, &zeta, &found, &modes);
     // A silent mode is its own mode in air.
     modes.extend(
         (0..above)
@@ -290,6 +296,12 @@ pub fn air_states(
     let mut position = vec![0; order.len()];
     for (at, &i) in order.iter().enumerate() {
         position[i] = at;
+    }
+    let mut joined = vec![None; order.len()];
+    for c in &cross {
+        for m in [c.a, c.b] {
+            joined[position[m]] = Some(own[m]);
+        }
     }
     let cross = cross
         .into_iter()
@@ -311,6 +323,7 @@ pub fn air_states(
             modes: order.iter().map(|&i| modes[i].clone()).collect(),
             above,
             cross,
+            joined,
         },
     })
 }
@@ -333,7 +346,7 @@ fn cross_damping(
     zeta: &[f64],
     found: &[CoupledMode],
     modes: &[AirMode],
-) -> Vec<CrossDamping> {
+) -> (Vec<CrossDamping>, Vec<f64>) {
     let n = omega.len();
     let phi: Vec<Vec<f64>> = found
         .iter()
@@ -366,6 +379,7 @@ fn cross_damping(
         })
         .collect();
     let diagonal: Vec<f64> = modes.iter().map(|m| 2.0 * m.zeta() * m.omega).collect();
+    let own: Vec<f64> = (0..found.len()).map(|a| rows[a][a]).collect();
     let mut cross = Vec::new();
     for a in 0..found.len() {
         for b in a + 1..found.len() {
@@ -380,8 +394,9 @@ fn cross_damping(
             }
         }
     }
-    keep_definite(&diagonal, &mut cross);
-    cross
+    // The air's damping is a resistance: definite on its own.
+    keep_definite(&own, &mut cross);
+    (cross, own)
 }
 
 /// `Σ g_j |y_j|²`: what the air coordinates' widths take from a mode moving them at `air`.

@@ -16,6 +16,8 @@ use super::multipole::{MAX_DEGREE, Multipole};
 use super::preset::DampingPreset;
 use crate::fem::BeamSection;
 use crate::model::{Dimensions, Materials, MeshSize, OpenNotes};
+use faer::linalg::solvers::Solve;
+use faer::{Mat, c64};
 
 /// Layout version of [`ModalAsset`]; bump on any change of its fields.
 pub const FORMAT_VERSION: u32 = 7;
@@ -139,6 +141,50 @@ pub struct AirBody {
     /// version 7.
     #[serde(default)]
     pub cross_damping: Vec<CrossDamping>,
+}
+
+impl AirBody {
+    /// Each mode's velocity under modal forces `force` held at `omega` (rad/s), the modes
+    /// damped by the default preset and by the air's damping between them: the modes the
+    /// cross terms join solved together, `(Ω² − ω² + jω(D + C)) q = f`, the rest alone.
+    pub fn velocities(&self, omega: f64, force: &[f64]) -> Vec<c64> {
+        let body = &self.body;
+        let jw = c64::new(0.0, omega);
+        let mut v: Vec<c64> = (0..body.omega.len())
+            .map(|k| {
+                let (o, z) = (body.omega[k], body.damping_default[k]);
+                jw * force[k] / c64::new(o * o - omega * omega, 2.0 * z * o * omega)
+            })
+            .collect();
+        let mut joined: Vec<usize> = self.cross_damping.iter().flat_map(|c| [c.a, c.b]).collect();
+        joined.sort_unstable();
+        joined.dedup();
+        if joined.is_empty() {
+            return v;
+        }
+        let at = |m: usize| joined.binary_search(&m).expect("a joined mode");
+        let n = joined.len();
+        let mut a = Mat::<c64>::from_fn(n, n, |r, c| {
+            if r == c {
+                let k = joined[r];
+                let (o, z) = (body.omega[k], body.damping_default[k]);
+                c64::new(o * o - omega * omega, 2.0 * z * o * omega)
+            } else {
+                c64::new(0.0, 0.0)
+            }
+        });
+        for c in &self.cross_damping {
+            let (i, j) = (at(c.a), at(c.b));
+            a[(i, j)] += jw * c.damping;
+            a[(j, i)] += jw * c.damping;
+        }
+        let rhs = Mat::<c64>::from_fn(n, 1, |r, _| c64::new(force[joined[r]], 0.0));
+        let q = a.partial_piv_lu().solve(&rhs);
+        for (r, &k) in joined.iter().enumerate() {
+            v[k] = jw * q[(r, 0)];
+        }
+        v
+    }
 }
 
 /// A mode of the full coupled instrument (eq. 13 with the strings), for validation.
@@ -443,10 +489,7 @@ impl ModalAsset {
             return inconsistent("a damping term between modes names no pair of modes".into());
         }
         let own: Vec<f64> = (0..n)
-            .map(|k| {
-                let preset = air.body.damping_default[k].min(air.body.damping_paper[k]);
-                2.0 * preset * air.body.omega[k]
-            })
+            .map(|k| 2.0 * air.radiation_damping[k] * air.body.omega[k])
             .collect();
         if !is_definite(&own, &air.cross_damping) {
             return inconsistent(

@@ -185,13 +185,10 @@ pub fn realtime_transfer(
         .point("inner_bridge")
         .ok_or_else(|| AssetError::Inconsistent("no inner bridge point".into()))?;
     let w = std::f64::consts::TAU * frequency;
-    let jw = c64::new(0.0, w);
-    let velocity: Vec<c64> = (0..body.omega.len())
-        .map(|k| {
-            let (o, z) = (body.omega[k], body.damping_default[k]);
-            jw * body.points[bridge].shapes[k][2] / c64::new(o * o - w * w, 2.0 * z * o * w)
-        })
+    let force: Vec<f64> = (0..body.omega.len())
+        .map(|k| body.points[bridge].shapes[k][2])
         .collect();
+    let velocity = air.velocities(w, &force);
     Ok(mics
         .iter()
         .map(|&mic| {
