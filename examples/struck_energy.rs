@@ -37,7 +37,7 @@
 use erhu::acoustics::Air;
 use erhu::modal::air::{AirGrid, AirSweep, BodyInAir, SweepCache, air_modes};
 use erhu::modal::air_body::STATES_REACH;
-use erhu::modal::air_states::{AirStates, air_resonances, air_states};
+use erhu::modal::air_states::{AirStates, PURE_AIR, air_resonances, air_states};
 use erhu::modal::foster::CoupledMode;
 use erhu::modal::preset::DampingPreset;
 use erhu::model::{ErhuModel, MeshSize};
@@ -319,6 +319,32 @@ impl ModalDamping {
         (kept, sizes)
     }
 
+    /// Only the modes `keep` keeps, and, if `structure_between` is false, the structure's
+    /// damping between modes left out (the engine's modes each keep their own).
+    fn only(&self, keep: impl Fn(usize) -> bool, structure_between: bool) -> Self {
+        let kept: Vec<usize> = (0..self.omega.len()).filter(|&k| keep(k)).collect();
+        let m = kept.len();
+        let pick =
+            |d: &faer::Mat<f64>| faer::Mat::<f64>::from_fn(m, m, |i, j| d[(kept[i], kept[j])]);
+        let (air, mut all) = (pick(&self.air), pick(&self.all));
+        if !structure_between {
+            for i in 0..m {
+                for j in 0..m {
+                    if i != j {
+                        all[(i, j)] = air[(i, j)];
+                    }
+                }
+            }
+        }
+        Self {
+            omega: kept.iter().map(|&k| self.omega[k]).collect(),
+            all,
+            air,
+            drive: kept.iter().map(|&k| self.drive[k]).collect(),
+            pairs: self.pairs,
+        }
+    }
+
     /// The least eigenvalue of the damping over its largest diagonal entry: negative if
     /// keeping only some pairs left it indefinite.
     fn least(&self) -> f64 {
@@ -476,6 +502,26 @@ fn main() {
                 "its modes with the Gram damping in blocks of modes within {gap} summed decay rates of their neighbours (sizes {sizes:?}, {} pairs, least eigenvalue {:+.2e}): {:.4e} J ({:+.2}%)",
                 blocks.pairs,
                 blocks.least(),
+                trapezoid(&p),
+                100.0 * (trapezoid(&p) / e_exact - 1.0)
+            );
+        }
+        let (blocks, _) = ModalDamping::gram_blocks(modes, states, 3.0);
+        let engine = |k: usize| modes.modes[k].air_share() < PURE_AIR;
+        for (what, keep, structure) in [
+            ("the engine's modes", true, true),
+            ("without the structure's terms between modes", false, false),
+            (
+                "the engine's modes without the structure's terms",
+                true,
+                false,
+            ),
+        ] {
+            let d = blocks.only(|k| !keep || engine(k), structure);
+            let p: Vec<f64> = grid.iter().map(|&f| d.radiated(f)).collect();
+            println!(
+                "  blocks at 3, {what}: {} modes, {:.4e} J ({:+.2}%)",
+                d.omega.len(),
                 trapezoid(&p),
                 100.0 * (trapezoid(&p) / e_exact - 1.0)
             );

@@ -7,8 +7,10 @@ use erhu::acoustics::Air;
 use erhu::engine::body::InterfaceBody;
 use erhu::engine::microphone::Microphones;
 use erhu::engine::trapezoid::{self, Trapezoid};
+use erhu::modal::air::{AirGrid, BodyInAir};
 use erhu::modal::air_body::AirOptions;
 use erhu::modal::asset::{AssetError, Medium, ModalAsset, ValidAsset};
+use erhu::modal::preset::DampingPreset;
 use erhu::modal::reduce::{ReduceOptions, reduce};
 use erhu::model::{ErhuModel, MeshSize};
 use faer::c64;
@@ -78,7 +80,11 @@ fn engine_impulse_response(len: usize, mics: &[[f64; 3]]) -> Vec<Vec<f64>> {
                 kept.iter().position(|&k| k == c.a)?,
                 kept.iter().position(|&k| k == c.b)?,
             );
-            Some((a, b, c.damping * (warp(c.a) * warp(c.b)).sqrt()))
+            Some((
+                a,
+                b,
+                c.under(DampingPreset::Default) * (warp(c.a) * warp(c.b)).sqrt(),
+            ))
         })
         .collect();
     kernel.set_cross_damping(&cross);
@@ -212,8 +218,15 @@ fn each_mode_radiates_through_the_sphere_what_it_loses_to_the_air() {
     // coordinate of unit mass matched to a leaky resonance's pole and residue holds its
     // energy only to O(1/Q), and the band's broadest resonance (Q 6.1) alone, coupled by its
     // exact residue, carries 0.894 of its loss (`examples/air_led_fields.rs`). A mode's air
-    // share `a` of that is allowed beside the 5%: `5% + 0.106 a`.
+    // share `a` of that is allowed beside the 5%: `5% + 0.106 a`. A mode the damping between
+    // modes joins to others (most of the band's) has no loss of its own: its own term is a
+    // diagonal of a Gram matrix in the undamped modes, which with the terms beside it is
+    // what the modes lose together (on this body its decaying mode's loss is 0.22-2.2 of
+    // it). Those are held by the struck body's balance against the coupled BEM below; here
+    // the modes each damped alone (7 of them on this body: the field's fit and the load's
+    // own sum).
     let air = asset().air().unwrap();
+    let joined = |k: usize| air.cross_damping.iter().any(|c| c.a == k || c.b == k);
     let impedance = air.density * air.sound_speed;
     let mut scratch = erhu::modal::multipole::Scratch::default();
     let [lo, hi] = air.band_hz;
@@ -223,7 +236,7 @@ fn each_mode_radiates_through_the_sphere_what_it_loses_to_the_air() {
         let lost = w * air.radiation_damping[k];
         let f = w / TAU;
         let field = &air.fields[k];
-        if !(lo..=hi).contains(&f) || field.degree == 0 {
+        if !(lo..=hi).contains(&f) || field.degree == 0 || joined(k) {
             continue;
         }
         let carried = field.power(air.radius, impedance, &mut scratch);
@@ -242,7 +255,7 @@ fn each_mode_radiates_through_the_sphere_what_it_loses_to_the_air() {
         }
     }
     assert!(off.is_empty(), "modes {off:?} off by more than their bound");
-    assert!(checked >= 10, "only {checked} radiating modes");
+    assert!(checked >= 5, "only {checked} radiating modes damped alone");
 }
 
 #[test]
@@ -417,167 +430,99 @@ fn the_faces_shadows_hear_the_skin_as_a_piston_in_the_box_as_the_bem_does() {
 /// The far field of each radiating band mode per unit modal velocity, `r p e^{jkr}` over
 /// `directions`: from the mode's BEM field (its limit, `Multipole::far_field`) and from the
 /// compact sources the microphones hear (1 km out, a far field to 1e-3).
-struct FarFields {
-    modes: Vec<usize>,
-    fields: Vec<Vec<c64>>,
-    compact: Vec<Vec<c64>>,
-}
-
-fn far_fields(directions: &[[f64; 3]]) -> FarFields {
-    let air = asset().air().unwrap();
-    let medium = Air::new(air.density, air.sound_speed).unwrap();
-    let mut scratch = erhu::modal::multipole::Scratch::default();
-    let [lo, hi] = air.band_hz;
-    let r = 1000.0;
-    let modes: Vec<usize> = (0..air.body.omega.len())
-        .filter(|&k| {
-            let f = air.body.omega[k] / TAU;
-            (lo..=hi).contains(&f) && air.fields[k].degree > 0
-        })
-        .collect();
-    let fields = modes
-        .iter()
-        .map(|&k| {
-            directions
-                .iter()
-                .map(|&u| air.fields[k].far_field(air.radius, u, &mut scratch))
-                .collect()
-        })
-        .collect();
-    let compact = modes
-        .iter()
-        .map(|&k| {
-            let w = air.body.omega[k];
-            let kr = w / air.sound_speed * r;
-            directions
-                .iter()
-                .map(|u| {
-                    let x = [0, 1, 2].map(|i| air.centre[i] + r * u[i]);
-                    r * c64::new(kr.cos(), kr.sin()) * air.sources.transfer(k, w, x, medium)
-                })
-                .collect()
-        })
-        .collect();
-    FarFields {
-        modes,
-        fields,
-        compact,
-    }
-}
-
 #[test]
-fn a_struck_body_radiates_what_its_air_damping_takes() {
-    // An impulse at the inner bridge along +z (a flat force spectrum): over frequency, the
-    // modes move at `q̇(ω)`, the band's modes solved with the air's damping between them
-    // (`AirBody::velocities`). The air damping takes `(1/π) ∫ Σ_kl D_kl Re[q̇_k q̇_l*] dω`
-    // (`D_kk = 2 ζ_rad ω_k`, the cross terms beside it); each mode's far field A_k(r̂)
-    // e^{−jkr}/r per unit velocity (its field at its own frequency) carries
-    // `(1/π) ∫ (1/ρc) Σ_kl ∫A_k A_l* dΩ Re[q̇_k q̇_l*] dω` through the sphere, the modes'
-    // interference kept. Every radiating mode of the band, 2,000 equal-area directions (the
-    // quadrature converged to 1e-4), the frequencies in 1% steps from 40 Hz to 8 kHz and
-    // seven points across each mode's resonance (the same grid for both sides, whose error
-    // the two share). Without the cross terms the modes' interference went unpaid: with the
-    // air as states the fields carried 0.944 of the loss (0.981 mode by mode), with the
-    // real modes 1.181 (the skin's close pairs). Within 5%. The compact sources the
-    // microphones hear are printed beside it: 0.70 of the loss mode by mode before the cross
-    // terms, their modes from 0.003 (the tube's cross modes, whose volume velocities cancel)
-    // to 9.6 of their own.
+fn a_struck_body_loses_to_the_air_what_the_coupled_bem_radiates() {
+    // An impulse at the inner bridge along +z (a flat force spectrum) rings the body: the
+    // energy its modes lose to the air, `(2/π) ∫ P dω` with `P = ½ Σ_kl D_kl Re[q̇_k q̇_l*]`
+    // under a steady 1 N (the asset's modes solved with the air's damping between them,
+    // `AirBody::velocities`; `D` the air's part, each mode's `2ζ_rad ω` and the terms between
+    // modes), against what the coupled BEM radiates, `P = ½ Re(uᴴ Z u)` with the surface
+    // moving as the body in the BEM's load moves it: the frequency-domain solution the
+    // reduction approximates. From 150 Hz to 5 kHz, 1% steps and seven points across each
+    // mode's resonance, the same grid for both (the peaks share the modes' frequencies to
+    // 0.02%). Each mode damped alone, the modes' interference through the air goes unpaid:
+    // +18% on this body (`examples/struck_energy.rs`: +15.8% with every mode of the air
+    // states). The air states' linear system itself, every mode and coordinate solved with the
+    // resistance at each frequency, is +1.1%; its Gram damping in blocks of neighbours, as the
+    // asset carries it, +1.8%; the coarse mesh's BEM is converged to about 1% in power.
+    // Within 5%.
     let asset = asset();
     let air = asset.air().unwrap();
     let body = &air.body;
+    let in_air = BodyInAir::new(
+        &model(),
+        8000.0,
+        DampingPreset::Default,
+        Air::new(air.density, air.sound_speed).unwrap(),
+        AirGrid::Structural,
+    )
+    .expect("the body in air");
     let bridge = asset.point("inner_bridge").unwrap();
-    let directions = erhu::modal::multipole::sphere_points(2000, 1.0);
-    let far = far_fields(&directions);
-    let weight = 4.0 * std::f64::consts::PI / directions.len() as f64;
-    let rho_c = air.density * air.sound_speed;
-    let n = far.modes.len();
-    let overlaps = |a: &[Vec<c64>]| -> Vec<Vec<c64>> {
-        (0..n)
-            .map(|i| {
-                (0..n)
-                    .map(|j| {
-                        a[i].iter()
-                            .zip(&a[j])
-                            .map(|(x, y)| x * y.conj())
-                            .sum::<c64>()
-                            * weight
-                            / rho_c
-                    })
-                    .collect()
-            })
-            .collect()
-    };
-    let (fields, compact) = (overlaps(&far.fields), overlaps(&far.compact));
-    // The air's damping on the band's radiating modes.
-    let at = |m: usize| far.modes.iter().position(|&k| k == m);
-    let mut damping = vec![vec![0.0; n]; n];
-    for (i, &k) in far.modes.iter().enumerate() {
-        damping[i][i] = 2.0 * air.radiation_damping[k] * body.omega[k];
-    }
-    for c in &air.cross_damping {
-        if let (Some(i), Some(j)) = (at(c.a), at(c.b)) {
-            damping[i][j] = c.damping;
-            damping[j][i] = c.damping;
-        }
-    }
-    for c in &air.cross_damping {
-        if let (Some(i), Some(j)) = (at(c.a), at(c.b)) {
-            let norm = (damping[i][i] * damping[j][j]).sqrt();
-            println!(
-                "{:.0}/{:.0}: damping {:+.3}, fields {:+.3} {:+.3}j (diagonals {:.3} {:.3})",
-                body.omega[c.a] / TAU,
-                body.omega[c.b] / TAU,
-                c.damping / norm,
-                fields[i][j].re / norm,
-                fields[i][j].im / norm,
-                fields[i][i].re / damping[i][i],
-                fields[j][j].re / damping[j][j]
-            );
-        }
-    }
     let force: Vec<f64> = (0..body.omega.len())
         .map(|k| body.points[bridge].shapes[k][2])
         .collect();
+    let (lo, hi) = (150.0, 5000.0);
     let mut grid: Vec<f64> = (0..)
-        .map(|i| 40.0 * 1.01f64.powi(i))
-        .take_while(|&f| f < 8000.0)
+        .map(|i| lo * 1.01f64.powi(i))
+        .take_while(|&f| f < hi)
+        .chain([hi])
         .collect();
-    for &k in &far.modes {
+    for k in 0..body.omega.len() {
         let (f, z) = (body.omega[k] / TAU, body.damping_default[k]);
-        grid.extend([-3.0, -1.0, -0.3, 0.0, 0.3, 1.0, 3.0].map(|x| f * (1.0 + x * z)));
-    }
-    grid.sort_by(f64::total_cmp);
-    let mut alone = air.clone();
-    alone.cross_damping.clear();
-    for (what, air, with) in [("alone", &alone, 0.0), ("with", air, 1.0)] {
-        let (mut lost, mut carried, mut heard) = (0.0, 0.0, 0.0);
-        let mut last: Option<(f64, [f64; 3])> = None;
-        for &f in &grid {
-            let v = air.velocities(TAU * f, &force);
-            let q: Vec<c64> = far.modes.iter().map(|&k| v[k]).collect();
-            let mut p = [0.0; 3];
-            for i in 0..n {
-                for j in 0..n {
-                    let cross = (q[i] * q[j].conj()).re;
-                    let both = q[i] * q[j].conj();
-                    p[0] += damping[i][j] * cross * if i == j { 1.0 } else { with };
-                    p[1] += (fields[i][j] * both).re;
-                    p[2] += (compact[i][j] * both).re;
-                }
-            }
-            if let Some((f0, p0)) = last {
-                let dw = TAU * (f - f0) / std::f64::consts::PI;
-                lost += 0.5 * (p[0] + p0[0]) * dw;
-                carried += 0.5 * (p[1] + p0[1]) * dw;
-                heard += 0.5 * (p[2] + p0[2]) * dw;
-            }
-            last = Some((f, p));
-        }
-        let ratio = carried / lost;
-        println!(
-            "{what}: {n} modes, {} cross terms: the air damping takes {lost:.4e} J; the fields carry {ratio:.4} of it, the compact sources {:.4}",
-            air.cross_damping.len(),
-            heard / lost
+        grid.extend(
+            [-3.0, -1.0, -0.3, 0.0, 0.3, 1.0, 3.0]
+                .map(|x| f * (1.0 + x * z))
+                .into_iter()
+                .filter(|f| (lo..=hi).contains(f)),
         );
     }
+    grid.sort_by(f64::total_cmp);
+    let energy = |p: &[f64]| -> f64 {
+        (1..grid.len())
+            .map(|i| 0.5 * (p[i] + p[i - 1]) * TAU * (grid[i] - grid[i - 1]))
+            .sum::<f64>()
+            * 2.0
+            / std::f64::consts::PI
+    };
+    let radiated: Vec<f64> = grid
+        .iter()
+        .map(|&f| {
+            let load = in_air.load(f, &[]).expect("the BEM's load");
+            load.power(&in_air.velocities(f, Some(&load)))
+        })
+        .collect();
+    let lost_by = |air: &erhu::modal::asset::AirBody| -> Vec<f64> {
+        grid.iter()
+            .map(|&f| {
+                let w = TAU * f;
+                let v = air.velocities(w, &force);
+                let own: f64 = (0..v.len())
+                    .map(|k| 2.0 * air.radiation_damping[k] * body.omega[k] * v[k].norm_sqr())
+                    .sum();
+                let between: f64 = air
+                    .cross_damping
+                    .iter()
+                    .map(|c| 2.0 * c.air * (v[c.a] * v[c.b].conj()).re)
+                    .sum();
+                0.5 * (own + between)
+            })
+            .collect()
+    };
+    let mut alone = air.clone();
+    alone.cross_damping.clear();
+    let exact = energy(&radiated);
+    let (with, without) = (energy(&lost_by(air)), energy(&lost_by(&alone)));
+    println!(
+        "{} frequencies: the coupled BEM radiates {exact:.4e} J; the modes lose {with:.4e} J \
+         to the air ({:+.2}%) with the air's damping between them ({} terms), {without:.4e} J \
+         ({:+.2}%) each alone",
+        grid.len(),
+        100.0 * (with / exact - 1.0),
+        air.cross_damping.len(),
+        100.0 * (without / exact - 1.0)
+    );
+    assert!(
+        (with / exact - 1.0).abs() < 0.05,
+        "{with} J against {exact} J"
+    );
 }

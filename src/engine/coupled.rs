@@ -264,6 +264,7 @@ impl CoupledSettings {
 /// `c √(ω̃_a ω̃_b/(ω_a ω_b))`; terms on a mode not stepped are left out.
 fn kept_cross_damping(
     cross: &[crate::modal::air::CrossDamping],
+    preset: DampingPreset,
     kept: &[usize],
     omega: &[f64],
     h: f64,
@@ -274,7 +275,7 @@ fn kept_cross_damping(
         .iter()
         .filter_map(|c| {
             let (a, b) = (at(c.a)?, at(c.b)?);
-            Some((a, b, c.damping * (warp(c.a) * warp(c.b)).sqrt()))
+            Some((a, b, c.under(preset) * (warp(c.a) * warp(c.b)).sqrt()))
         })
         .collect()
 }
@@ -557,6 +558,7 @@ impl Coupled {
                 body_kernel.set_sources(|k| sources.gains(kept[k]), heard);
                 body_kernel.set_cross_damping(&kept_cross_damping(
                     &air.cross_damping,
+                    s.damping,
                     &kept,
                     &modal_body.omega,
                     h,

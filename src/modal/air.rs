@@ -753,33 +753,61 @@ pub struct AirModes {
     pub joined: Vec<Option<f64>>,
 }
 
-/// A term of the air's damping between two modes of the band, `a < b` (indices into
-/// [`AirModes::modes`]): the force on each per unit velocity of the other, in the units of
-/// a mode's own `2ζω` (1/s).
+/// A term of the damping between two modes of the band, `a < b` (indices into
+/// [`AirModes::modes`]) that one damping ratio a mode leaves out: the force on each per unit
+/// velocity of the other, in the units of a mode's own `2ζω` (1/s). The air's part, and the
+/// structure's, which the air's mixing of the structure's modes brings (`Σ_i 2ζ_i ω_i x_ai
+/// x_bi`), under each damping preset.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CrossDamping {
     pub a: usize,
     pub b: usize,
-    pub damping: f64,
+    pub air: f64,
+    /// The structure's part under each preset, in [`DampingPreset::ALL`]'s order.
+    pub structure: [f64; 2],
+}
+
+impl CrossDamping {
+    /// The whole term under `preset`: the air's part and the structure's.
+    pub fn under(&self, preset: DampingPreset) -> f64 {
+        let at = DampingPreset::ALL
+            .iter()
+            .position(|&p| p == preset)
+            .expect("every preset is in ALL");
+        self.air + self.structure[at]
+    }
 }
 
 /// Drops the weakest of `cross` until the modes' damping, each mode's own `diagonal`
-/// (`2ζω`) with the cross terms beside it, is positive definite: a damping that is not
-/// would feed some motion energy.
-pub fn keep_definite(diagonal: &[f64], cross: &mut Vec<CrossDamping>) {
+/// (`2ζω`) with the cross terms' `value` beside it, is passive ([`is_passive`]): a damping
+/// that is not would feed some motion energy.
+pub fn keep_passive(
+    diagonal: &[f64],
+    cross: &mut Vec<CrossDamping>,
+    value: impl Fn(&CrossDamping) -> f64,
+) {
     cross.sort_by(|x, y| {
-        let size = |c: &CrossDamping| c.damping.abs() / (diagonal[c.a] * diagonal[c.b]).sqrt();
+        let size = |c: &CrossDamping| value(c).abs() / (diagonal[c.a] * diagonal[c.b]).sqrt();
         size(y).total_cmp(&size(x))
     });
-    while !is_definite(diagonal, cross) {
+    while !is_passive(diagonal, cross, &value) {
         cross.pop();
     }
     cross.sort_by_key(|c| (c.a, c.b));
 }
 
-/// Whether the modes' damping, each mode's own `diagonal` (`2ζω`) with the `cross` terms
-/// beside it (indices into `diagonal`), is positive definite.
-pub fn is_definite(diagonal: &[f64], cross: &[CrossDamping]) -> bool {
+/// A semi-definite damping's least eigenvalue may round below zero by this share of its
+/// largest diagonal term and still count as passive.
+const PASSIVE_ROUNDING: f64 = 1e-9;
+
+/// Whether the modes' damping, each mode's own `diagonal` (`2ζω`) with the `cross` terms'
+/// `value` beside it (indices into `diagonal`), is positive semi-definite (to
+/// [`PASSIVE_ROUNDING`]): it takes energy from every motion, or none.
+pub fn is_passive(
+    diagonal: &[f64],
+    cross: &[CrossDamping],
+    value: impl Fn(&CrossDamping) -> f64,
+) -> bool {
     // Only the modes the terms join matter: the rest are their own diagonals.
     let mut modes: Vec<usize> = cross.iter().flat_map(|c| [c.a, c.b]).collect();
     modes.sort_unstable();
@@ -787,14 +815,22 @@ pub fn is_definite(diagonal: &[f64], cross: &[CrossDamping]) -> bool {
     if modes.iter().any(|&m| m >= diagonal.len()) {
         return false;
     }
+    if modes.iter().any(|&m| !(diagonal[m] >= 0.0)) {
+        return false;
+    }
+    let largest = modes.iter().map(|&m| diagonal[m]).fold(0.0, f64::max);
     let at = |m: usize| modes.binary_search(&m).expect("a joined mode");
     let mut d = Mat::<f64>::from_fn(modes.len(), modes.len(), |r, c| {
-        if r == c { diagonal[modes[r]] } else { 0.0 }
+        if r == c {
+            diagonal[modes[r]] + PASSIVE_ROUNDING * largest
+        } else {
+            0.0
+        }
     });
     for c in cross {
         let (i, j) = (at(c.a), at(c.b));
-        d[(i, j)] += c.damping;
-        d[(j, i)] += c.damping;
+        d[(i, j)] += value(c);
+        d[(j, i)] += value(c);
     }
     modes.is_empty() || d.llt(faer::Side::Lower).is_ok()
 }

@@ -24,7 +24,7 @@
 
 use super::air::{
     AirError, AirGrid, AirSweep, BodyInAir, CrossDamping, SILENT_SURFACE, SweepCache, air_modes,
-    air_surface, keep_definite, normal_velocity_square,
+    air_surface, keep_passive, normal_velocity_square,
 };
 use super::air_states::{air_resonances, air_states};
 use super::analysis::{Modes, kinetic_shares};
@@ -317,13 +317,6 @@ pub fn air_body(
             // compromise over the band).
             let resistance = fit.impedance.re.max(0.0);
             radiation_damping[k] = match (&states, &sources[k], fit.decaying) {
-                // A mode the air's damping joins to others keeps its diagonal in the same
-                // basis as the cross terms.
-                (Some(_), Source::Band(p), _)
-                    if roots.joined.get(*p).copied().flatten().is_some() =>
-                {
-                    roots.joined[*p].expect("a joined mode") / (2.0 * w)
-                }
                 (Some(states), Source::Band(p), true) => {
                     let decaying = roots.modes[*p]
                         .decaying
@@ -348,6 +341,16 @@ pub fn air_body(
             fit_error[k] = fit.error;
             done += 1;
             (run.progress)(AirStage::Fields, done, asked.len());
+        }
+    }
+    // A mode the air's damping joins to others keeps its own term of that damping, in the
+    // same basis as the terms between them (so the whole stays semi-definite), whether or
+    // not its surface moved enough to be asked for a field.
+    for (k, s) in sources.iter().enumerate() {
+        if let Source::Band(p) = *s
+            && let Some(own) = roots.joined.get(p).copied().flatten()
+        {
+            radiation_damping[k] = own / (2.0 * omega[k]);
         }
     }
     // Above the band, each mode radiates with the efficiency the band's top measured (it
@@ -476,21 +479,44 @@ pub fn air_body(
     }
     let (shadows, tube_length) = fit_shadows(&in_air, &compact, opts, run.cache)?;
     let compact = compact.with_shadows(shadows, tube_length, opts.air.sound_speed);
-    // The air's damping between the band's modes, kept only while the air's damping with
-    // the modes' final radiation ratios stays positive definite.
-    let own: Vec<f64> = (0..n)
-        .map(|k| 2.0 * radiation_damping[k] * in_air_body.omega[k])
+    // The damping between the band's modes: the air's (from the air states), and the
+    // structure's under each preset from the modes' mixing of the structure's, kept only
+    // while the air's part and each preset's whole stay positive semi-definite beside the
+    // modes' own terms (by construction they do: this guards the rounding).
+    let structure_zeta: Vec<&[f64]> = DampingPreset::ALL
+        .iter()
+        .map(|&p| body.damping(p))
         .collect();
     let mut cross_damping: Vec<CrossDamping> = roots
         .cross
         .iter()
-        .map(|c| CrossDamping {
-            a: roots.below + c.a,
-            b: roots.below + c.b,
-            damping: c.damping,
+        .map(|c| {
+            let (x, y) = (&roots.modes[c.a].coordinates, &roots.modes[c.b].coordinates);
+            CrossDamping {
+                a: roots.below + c.a,
+                b: roots.below + c.b,
+                structure: std::array::from_fn(|p| {
+                    (0..x.len())
+                        .map(|i| 2.0 * structure_zeta[p][i] * body.omega[i] * x[i] * y[i])
+                        .sum()
+                }),
+                ..*c
+            }
         })
         .collect();
-    keep_definite(&own, &mut cross_damping);
+    let own: Vec<f64> = (0..n)
+        .map(|k| 2.0 * radiation_damping[k] * in_air_body.omega[k])
+        .collect();
+    keep_passive(&own, &mut cross_damping, |c| c.air);
+    for preset in DampingPreset::ALL {
+        let whole: Vec<f64> = in_air_body
+            .damping(preset)
+            .iter()
+            .zip(&in_air_body.omega)
+            .map(|(z, w)| 2.0 * z * w)
+            .collect();
+        keep_passive(&whole, &mut cross_damping, |c| c.under(preset));
+    }
     Ok(AirBody {
         density: opts.air.density,
         sound_speed: opts.air.sound_speed,

@@ -8,9 +8,7 @@
 //! reaches down to rest, where it is pure mass, and the static compliance is the
 //! structure's. Above the top the modes stay in vacuo, as they do beside the real modes.
 
-use super::air::{
-    AirError, AirMode, AirModes, AirSweep, BodyInAir, CrossDamping, Decaying, keep_definite,
-};
+use super::air::{AirError, AirMode, AirModes, AirSweep, BodyInAir, CrossDamping, Decaying};
 use super::foster::{AirCoordinate, AirPole, CoupledMode, DecayingMode, FosterLoad};
 use crate::acoustics::resonance::{Contour, Resonance, resonances_in_band};
 use crate::acoustics::{BandOperator, velocity_loads};
@@ -206,7 +204,7 @@ impl AirStates {
                     Some(CrossDamping {
                         a: kept[c.a]?,
                         b: kept[c.b]?,
-                        damping: c.damping,
+                        ..*c
                     })
                 })
                 .collect(),
@@ -284,7 +282,7 @@ pub fn air_states(
             Ok(air_mode(body, &load, &coupled, m, decaying))
         })
         .collect::<Result<_, _>>()?;
-    let (cross, own) = cross_damping(&load, &omega, &zeta, &found, &modes);
+    let (cross, own) = gram_damping(&load, &omega, &zeta, &found);
     // A silent mode is its own mode in air.
     modes.extend(
         (0..above)
@@ -310,7 +308,7 @@ pub fn air_states(
             CrossDamping {
                 a: a.min(b),
                 b: a.max(b),
-                damping: c.damping,
+                ..c
             }
         })
         .collect();
@@ -328,74 +326,95 @@ pub fn air_states(
     })
 }
 
-/// Weighted by how far two modes' responses overlap in frequency, the least share of the
-/// geometric mean of their own dampings that a cross term must reach to be kept. A struck
-/// body's radiated energy against the coupled BEM (coarse body): every cross term left out,
-/// +17.9%; kept from 0.3, +5.3% (4 pairs); 0.1, +3.2% (18); 0.03, +2.0% (37).
-pub const CROSS_DAMPING_SHARE: f64 = 0.03;
+/// Two neighbours in frequency among the modes the engine runs share a block of the air's
+/// damping while they lie within this many times their summed decay rates of each other,
+/// `|ω_{k+1} − ω_k| ≤ BLOCK_GAP (σ_k + σ_{k+1})`. A struck body's radiated energy against the
+/// coupled BEM (coarse body): each mode damped alone, +17.9%; the whole Gram damping, +0.74%;
+/// in blocks at 1, +3.6% (80 pairs); at 3, +1.8% (174 pairs, blocks of up to 12 modes); at
+/// 10, +0.6% (958 pairs). Beyond a few decay rates apart two modes' responses barely overlap,
+/// so what passes between them is paid for in pairs the engine would run for nothing.
+pub const BLOCK_GAP: f64 = 3.0;
 
 /// The air's damping between the coupled modes `found` that one damping ratio a mode leaves
-/// out: `φ_aᵀ C_air(ω) φ_b` over the structure and the air coordinates (the smooth
-/// resistance and the coordinates' widths), held at the mean of its values at the two modes'
-/// frequencies, kept where `|D_ab| 2√(σ_a σ_b)/|σ_a + σ_b − jΔω| ≥ CROSS_DAMPING_SHARE
-/// √(D_a D_b)` with each mode's own `D = 2ζω = 2σ` (`modes`, in `found`'s order), and only
-/// while the whole stays positive definite. Indices in `found`'s order.
-fn cross_damping(
+/// out, as a Gram matrix with each mode's own frequency on its side:
+/// `D_kl = Σ_j g_j y_kj y_lj + (ω_k x_k)ᵀ R₂ (ω_l x_l) + (ω_k² x_k)ᵀ R₄ (ω_l² x_l)` (the air
+/// coordinates' widths exact, the smooth resistance `R₂ω² + R₄ω⁴` at each mode's frequency on
+/// its diagonal): positive semi-definite by construction, since each side is the same map of
+/// its mode. Kept only between the modes the engine runs (air share under [`PURE_AIR`]) in
+/// blocks of neighbours in frequency ([`BLOCK_GAP`], the decay rates from the air's
+/// diagonal and the structure's `Σ 2ζ_a ω_a x_a²`): each block a principal submatrix, so the
+/// whole stays semi-definite. Returns the terms between modes (indices in `found`'s order)
+/// and each mode's own air damping `D_kk` (1/s).
+fn gram_damping(
     load: &FosterLoad,
     omega: &[f64],
     zeta: &[f64],
     found: &[CoupledMode],
-    modes: &[AirMode],
 ) -> (Vec<CrossDamping>, Vec<f64>) {
     let n = omega.len();
-    let phi: Vec<Vec<f64>> = found
-        .iter()
-        .map(|m| m.structure.iter().chain(&m.air).copied().collect())
-        .collect();
-    // Each mode's row of the air's damping at its own frequency, on every mode.
-    let rows: Vec<Vec<f64>> = found
+    let [r2, r4] = &load.resistance;
+    // Each mode's structure seen by the two orders of the smooth resistance: `ω x` and
+    // `ω² x`, and `R` applied to each.
+    let sides: Vec<[Vec<f64>; 4]> = found
         .par_iter()
-        .zip(&phi)
-        .map(|(m, pa)| {
-            let c = load.damping(omega, zeta, m.omega);
-            let size = c.nrows();
-            let left: Vec<f64> = (0..size)
-                .map(|b| {
-                    (0..size)
-                        .map(|a| {
-                            let own = if a == b && a < n {
-                                2.0 * zeta[a] * omega[a]
-                            } else {
-                                0.0
-                            };
-                            pa[a] * (c[(a, b)] - own)
-                        })
-                        .sum()
-                })
-                .collect();
-            phi.iter()
-                .map(|pb| left.iter().zip(pb).map(|(l, p)| l * p).sum())
-                .collect()
+        .map(|m| {
+            let once: Vec<f64> = m.structure.iter().map(|x| m.omega * x).collect();
+            let twice: Vec<f64> = once.iter().map(|x| m.omega * x).collect();
+            let apply = |r: &Mat<f64>, x: &[f64]| -> Vec<f64> {
+                (0..n)
+                    .map(|a| (0..n).map(|b| r[(a, b)] * x[b]).sum())
+                    .collect()
+            };
+            let (r_once, r_twice) = (apply(r2, &once), apply(r4, &twice));
+            [once, twice, r_once, r_twice]
         })
         .collect();
-    let diagonal: Vec<f64> = modes.iter().map(|m| 2.0 * m.zeta() * m.omega).collect();
-    let own: Vec<f64> = (0..found.len()).map(|a| rows[a][a]).collect();
+    let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(a, b)| a * b).sum() };
+    let air = |k: usize, l: usize| -> f64 {
+        let widths: f64 = load
+            .coordinates
+            .iter()
+            .enumerate()
+            .map(|(j, c)| c.pole.width * found[k].air[j] * found[l].air[j])
+            .sum();
+        widths + dot(&sides[k][0], &sides[l][2]) + dot(&sides[k][1], &sides[l][3])
+    };
+    let own: Vec<f64> = (0..found.len()).map(|k| air(k, k)).collect();
+    let structure = |k: usize| -> f64 {
+        (0..n)
+            .map(|a| 2.0 * zeta[a] * omega[a] * found[k].structure[a].powi(2))
+            .sum()
+    };
+    let mut run: Vec<usize> = (0..found.len())
+        .filter(|&k| found[k].air_share() < PURE_AIR)
+        .collect();
+    run.sort_by(|&a, &b| found[a].omega.total_cmp(&found[b].omega));
+    let sigma: Vec<f64> = (0..found.len())
+        .map(|k| 0.5 * (own[k] + structure(k)))
+        .collect();
     let mut cross = Vec::new();
-    for a in 0..found.len() {
-        for b in a + 1..found.len() {
-            let d = 0.5 * (rows[a][b] + rows[b][a]);
-            let (sa, sb) = (0.5 * diagonal[a], 0.5 * diagonal[b]);
-            let overlap =
-                2.0 * (sa * sb).sqrt() / c64::new(sa + sb, modes[a].omega - modes[b].omega).norm();
-            if d.is_finite()
-                && d.abs() * overlap >= CROSS_DAMPING_SHARE * (diagonal[a] * diagonal[b]).sqrt()
-            {
-                cross.push(CrossDamping { a, b, damping: d });
+    let mut block: Vec<usize> = Vec::new();
+    for (i, &k) in run.iter().enumerate() {
+        let apart = i > 0 && {
+            let j = run[i - 1];
+            (found[k].omega - found[j].omega).abs() > BLOCK_GAP * (sigma[k] + sigma[j])
+        };
+        if apart {
+            block.clear();
+        }
+        for &j in &block {
+            let d = air(j, k);
+            if d.is_finite() && d != 0.0 {
+                cross.push(CrossDamping {
+                    a: j.min(k),
+                    b: j.max(k),
+                    air: d,
+                    structure: [0.0; 2],
+                });
             }
         }
+        block.push(k);
     }
-    // The air's damping is a resistance: definite on its own.
-    keep_definite(&own, &mut cross);
     (cross, own)
 }
 

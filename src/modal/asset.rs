@@ -10,7 +10,7 @@
 //! The header makes a truncated, corrupt or foreign file fail with a message that says which,
 //! before any JSON is parsed; the version guards against files of another layout.
 
-use super::air::{CrossDamping, is_definite};
+use super::air::{CrossDamping, is_passive};
 use super::compact::{CompactSources, Shadows};
 use super::multipole::{MAX_DEGREE, Multipole};
 use super::preset::DampingPreset;
@@ -136,9 +136,9 @@ pub struct AirBody {
     /// in a version-2 file, whose air is not read.
     #[serde(default)]
     pub sources: CompactSources,
-    /// The air's damping between modes that one damping ratio a mode leaves out (indices
-    /// into `body`'s modes, `a < b`; the same under either damping preset). Empty before
-    /// version 7.
+    /// The damping between modes that one damping ratio a mode leaves out (indices into
+    /// `body`'s modes, `a < b`): the air's, and the structure's under each preset. Empty
+    /// before version 7.
     #[serde(default)]
     pub cross_damping: Vec<CrossDamping>,
 }
@@ -175,8 +175,9 @@ impl AirBody {
         });
         for c in &self.cross_damping {
             let (i, j) = (at(c.a), at(c.b));
-            a[(i, j)] += jw * c.damping;
-            a[(j, i)] += jw * c.damping;
+            let d = c.under(DampingPreset::Default);
+            a[(i, j)] += jw * d;
+            a[(j, i)] += jw * d;
         }
         let rhs = Mat::<c64>::from_fn(n, 1, |r, _| c64::new(force[joined[r]], 0.0));
         let q = a.partial_piv_lu().solve(&rhs);
@@ -481,19 +482,31 @@ impl ModalAsset {
                 self.format_version
             ));
         }
-        if air
-            .cross_damping
-            .iter()
-            .any(|c| c.a >= c.b || c.b >= n || !c.damping.is_finite())
-        {
+        if air.cross_damping.iter().any(|c| {
+            c.a >= c.b
+                || c.b >= n
+                || !c.air.is_finite()
+                || c.structure.iter().any(|s| !s.is_finite())
+        }) {
             return inconsistent("a damping term between modes names no pair of modes".into());
         }
         let own: Vec<f64> = (0..n)
             .map(|k| 2.0 * air.radiation_damping[k] * air.body.omega[k])
             .collect();
-        if !is_definite(&own, &air.cross_damping) {
+        let passive = is_passive(&own, &air.cross_damping, |c| c.air)
+            && DampingPreset::ALL.into_iter().all(|preset| {
+                let whole: Vec<f64> = air
+                    .body
+                    .damping(preset)
+                    .iter()
+                    .zip(&air.body.omega)
+                    .map(|(z, w)| 2.0 * z * w)
+                    .collect();
+                is_passive(&whole, &air.cross_damping, |c| c.under(preset))
+            });
+        if !passive {
             return inconsistent(
-                "the air's damping between modes would feed them energy (not positive definite)"
+                "the damping between the air's modes would feed them energy (not positive semi-definite)"
                     .into(),
             );
         }
