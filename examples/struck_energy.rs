@@ -31,7 +31,11 @@
 //! modes close in frequency (a block ends where neighbours are more than `g` times their
 //! summed decay rates apart; each block a principal submatrix, so still definite): g 1, 80
 //! pairs in blocks of up to 8, +3.6%; g 3, 174 pairs, blocks up to 12 (402 entries), +1.8%;
-//! g 10, 958 pairs, +0.6%. `-- gram` runs only these and the linear system. The real modes:
+//! g 10, 958 pairs, +0.6%. At g 3 on the modes the engine runs (air share under
+//! `PURE_AIR`, 55 of 62) +1.64%; without the structure's damping between modes (each mode
+//! keeping its own, as it would if only the air's terms were run) +6.9%: the air's mixing of
+//! the structure's modes brings the structure's damping between them too, and it must be
+//! run beside the air's. `-- gram` runs only these and the linear system. The real modes:
 //! +23.8% (314 J).
 
 use erhu::acoustics::Air;

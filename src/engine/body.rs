@@ -1,6 +1,7 @@
 //! The body substructure from the asset, driven one way at a point (the `uncoupled` model:
 //! the author's earlier method, where the string never feels the body).
 
+use super::mode_coupling::ModeCoupling;
 use super::simd::{Isa, Simd, WithSimd};
 use super::trapezoid::{self, Trapezoid, TwoPole};
 use crate::modal::asset::BodyModes;
@@ -192,16 +193,8 @@ pub struct InterfaceBody {
     ready: bool,
     commits: u32,
     isa: Isa,
-    /// The air's damping between modes ([`set_cross_damping`](Self::set_cross_damping)):
-    /// each term's two slots in `cross_modes` and its coefficient (1/s).
-    cross: Vec<(u32, u32, f32)>,
-    /// The modes the terms join, the force each feels this sample, and their shapes on
-    /// every interface row (refreshed with the shapes).
-    cross_modes: Vec<u32>,
-    cross_force: Vec<f32>,
-    cross_rows: Vec<[f32; INTERFACE_ROWS]>,
-    /// Whether `cross_force` is this sample's (and `u_free` holds its displacement).
-    cross_ready: bool,
+    /// The damping between modes ([`set_cross_damping`](Self::set_cross_damping)).
+    coupling: ModeCoupling,
 }
 
 /// The first pass of a commit: each mode's force `-Σ_i shape_i λ_i` under the interface
@@ -413,11 +406,7 @@ impl InterfaceBody {
             ready: false,
             commits: 0,
             isa: Isa::detect(),
-            cross: Vec::new(),
-            cross_modes: Vec::new(),
-            cross_force: Vec::new(),
-            cross_rows: Vec::new(),
-            cross_ready: false,
+            coupling: ModeCoupling::default(),
         }
     }
 
@@ -436,66 +425,20 @@ impl InterfaceBody {
         self.lay_out();
     }
 
-    /// Damps the modes together as well as each alone: term `(a, b, c)` pushes mode `a`
-    /// with `−c v_b` and mode `b` with `−c v_a` (`c` in 1/s, as a mode's own `2ζω̃`, at
-    /// the prewarped frequencies; the modes' indices as [`new`](Self::new) took them). The modes' velocity at the end of
-    /// the sample is predicted, `v + h a`, so the forces are known before the interface's
-    /// solve and its free displacements carry them: the rule stays consistent with the
-    /// interface's compliance, and the prediction errs by `h²ȧ/2`, a relative `(ωh)²/2` of
-    /// a term (2% at 2 kHz and 48 kHz). The terms are small beside the modes' own damping (a
-    /// positive definite whole), so the explicit part stays stable (`c h` is below 1e-2).
+    /// Damps the modes together as well as each alone ([`ModeCoupling`]): term `(a, b, c)`
+    /// pushes mode `a` with `−c v_b` and mode `b` with `−c v_a` (`c` in 1/s, as a mode's own
+    /// `2ζω̃`, at the prewarped frequencies; the modes' indices as [`new`](Self::new) took
+    /// them). The forces join the interface's at each commit; the free displacements the
+    /// interface is solved against leave them out, so the rows end a sample `h²/4 φ f/D`
+    /// from where the solve put them, and the next solve starts from where they are.
     /// Allocates; call it once, before stepping.
     pub fn set_cross_damping(&mut self, terms: &[(usize, usize, f64)]) {
-        self.cross_modes.clear();
-        self.cross.clear();
-        let slot = |k: usize, modes: &mut Vec<u32>| -> u32 {
-            match modes.iter().position(|&m| m as usize == k) {
-                Some(s) => s as u32,
-                None => {
-                    modes.push(k as u32);
-                    (modes.len() - 1) as u32
-                }
-            }
-        };
-        for &(a, b, c) in terms {
-            if a == b || a >= self.len || b >= self.len || !c.is_finite() {
-                continue;
-            }
-            let (sa, sb) = (
-                slot(a, &mut self.cross_modes),
-                slot(b, &mut self.cross_modes),
-            );
-            self.cross.push((sa, sb, c as f32));
-        }
-        self.cross_force = vec![0.0; self.cross_modes.len()];
-        self.cross_rows = vec![[0.0; INTERFACE_ROWS]; self.cross_modes.len()];
-        self.refresh_cross_rows();
-        self.cross_ready = false;
+        self.coupling = ModeCoupling::new(terms, self.len);
     }
 
-    /// The cross-damped modes' shapes on every interface row, as stored.
-    fn refresh_cross_rows(&mut self) {
-        for s in 0..self.cross_modes.len() {
-            let k = self.cross_modes[s] as usize;
-            for i in 0..INTERFACE_ROWS {
-                self.cross_rows[s][i] = self.shape(k, i) as f32;
-            }
-        }
-    }
-
-    /// This sample's cross-damping forces from the state it starts from.
-    fn cross_forces(&mut self) {
-        let h = self.h as f32;
-        self.cross_force.iter_mut().for_each(|f| *f = 0.0);
-        for &(sa, sb, c) in &self.cross {
-            let (a, b) = (
-                self.cross_modes[sa as usize] as usize,
-                self.cross_modes[sb as usize] as usize,
-            );
-            let (va, vb) = (self.v[a] + h * self.a[a], self.v[b] + h * self.a[b]);
-            self.cross_force[sa as usize] -= c * vb;
-            self.cross_force[sb as usize] -= c * va;
-        }
+    /// How many modes the damping between modes joins, and how many terms it runs a sample.
+    pub fn cross_damping_size(&self) -> (usize, usize) {
+        self.coupling.size()
     }
 
     /// The value a shape is stored as (f32): what the pass sees, for building matrices
@@ -523,9 +466,7 @@ impl InterfaceBody {
         }
         self.stored_rows = self.live_count.div_ceil(4).max(1) * 4;
         self.lay_out();
-        self.refresh_cross_rows();
         self.ready = false;
-        self.cross_ready = false;
     }
 
     /// Blocks `shapes_by_row` and `sources_by_row` for the pass's vector width.
@@ -574,27 +515,12 @@ impl InterfaceBody {
             self.pass(None);
             self.ready = true;
         }
-        if !self.cross_ready && !self.cross.is_empty() {
-            // The cross forces move the rows by `h²/4 · φ f / D` over the sample.
-            self.cross_forces();
-            let q = 0.25 * (self.h * self.h) as f32;
-            for (s, &k) in self.cross_modes.iter().enumerate() {
-                let g = q * self.dinv[k as usize] * self.cross_force[s];
-                for (u, &shape) in self.u_free.iter_mut().zip(&self.cross_rows[s]) {
-                    *u += f64::from(shape * g);
-                }
-            }
-            self.cross_ready = true;
-        }
         self.u_free
     }
 
     /// Ends the sample with interface forces `lambda` on the body (the string's end pulls
     /// with `-lambda`) and predicts the next; returns the receiver's velocity.
     pub fn commit(&mut self, lambda: &[f64; INTERFACE_ROWS]) -> f64 {
-        if !self.cross_ready && !self.cross.is_empty() {
-            self.cross_forces();
-        }
         let out = self.pass(Some(lambda));
         self.ready = true;
         self.commits += 1;
@@ -627,8 +553,14 @@ impl InterfaceBody {
                 },
                 ForcePass::scalar,
             );
-            for (&k, &f) in self.cross_modes.iter().zip(&self.cross_force) {
-                self.force[k as usize] += f;
+            if !self.coupling.is_empty() {
+                self.coupling.add_forces(
+                    self.isa,
+                    &self.v,
+                    &self.a,
+                    self.h as f32,
+                    &mut self.force,
+                );
             }
         }
         let commit = lambda.is_some();
@@ -648,7 +580,6 @@ impl InterfaceBody {
         for r in 0..count {
             self.u_free[live[r]] = u[r] as f64;
         }
-        self.cross_ready = false;
         out as f64
     }
 
@@ -668,8 +599,6 @@ impl InterfaceBody {
         self.ready = false;
         self.commits = 0;
         self.source_out = [0.0; SOURCES];
-        self.cross_force.iter_mut().for_each(|f| *f = 0.0);
-        self.cross_ready = false;
     }
 }
 

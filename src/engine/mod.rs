@@ -15,6 +15,7 @@ pub mod instrument;
 pub mod intonation;
 pub mod mapping;
 pub mod microphone;
+pub mod mode_coupling;
 pub mod monitor;
 pub mod output;
 pub mod performer;

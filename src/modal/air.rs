@@ -815,7 +815,10 @@ pub fn is_passive(
     if modes.iter().any(|&m| m >= diagonal.len()) {
         return false;
     }
-    if modes.iter().any(|&m| !(diagonal[m] >= 0.0)) {
+    if modes
+        .iter()
+        .any(|&m| diagonal[m].is_nan() || diagonal[m] < 0.0)
+    {
         return false;
     }
     let largest = modes.iter().map(|&m| diagonal[m]).fold(0.0, f64::max);
