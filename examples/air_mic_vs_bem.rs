@@ -5,16 +5,20 @@
 //!
 //! Beside the law as the engine runs it, the same sources as older assets hear them:
 //! without the skin's and the back's shadows (version 5) and without the faces' dipoles
-//! (version 4).
+//! (version 4), their modes each damped alone as those assets' were.
 //!
 //! Last, a law the engine does not run: each mode heard through its own field as the asset
 //! holds it (`AirBody::fields`; with the states the decaying mode's at its complex
-//! frequency), a complex gain held at every frequency with the propagation delay put back,
-//! alone and crossed over (Linkwitz-Riley, fourth order) from the compact sources below `f_c`.
-//! Measured with the states (5 microphones × 16 bands): the compact sources leave 18 of the
-//! 80 outside 2 dB, the worst +7.8 dB (beside, 5 kHz) and -6.3 dB (behind, 4 kHz); crossed
-//! over at 1 kHz, 12 of 80, the worst +5.8 dB (beside, 3.2 kHz), every band to 1.6 kHz within
-//! 1.2 dB but one (+4.9 dB behind at 1 kHz). The fields alone are 10-27 dB loud below 400 Hz
+//! frequency, so the modes each damped alone, as their decaying modes are), a complex gain
+//! held at every frequency with the propagation delay put back, alone and crossed over
+//! (Linkwitz-Riley, fourth order) from the compact sources below `f_c`. Measured with the
+//! states (5 microphones × 16 bands): the compact sources leave 19 of the 80 outside 2 dB
+//! with the damping between modes (18 with each mode damped alone: the tube-skin pair's band
+//! at 508 Hz falls from -1.0..-1.4 dB to -2.1..-2.5, the compact sources' own deficit there,
+//! and the tube's second resonance at 1.6 kHz rises from -2.2..-4.5 to -0.1..-2.0), the
+//! worst +7.7 dB (beside, 5 kHz) and -6.3 dB (45°, 3.2 kHz); the held fields crossed over
+//! at 1 kHz, 12 of 80, the worst +6.0 dB (beside, 3.2 kHz), every band to 1.6 kHz within
+//! 1.2 dB but one (+5.0 dB behind at 1 kHz). The fields alone are 10-27 dB loud below 400 Hz
 //! (a field held from one frequency misses the front and the back cancelling) and loud above
 //! 2 kHz, where the tube-skin pair at 1680 and 1820 Hz (the tube's second resonance, Q 8.5,
 //! shared by two modes) keep their resonant fields far above their frequency: at 3.2 kHz
@@ -93,6 +97,7 @@ fn main() {
                 .clone()
                 .with_tube_length(model.dimensions.box_depth, air.sound_speed);
             air.sources.shadows = None;
+            air.cross_damping.clear();
             if version < 5 {
                 air.sources.skin_moment.clear();
                 air.sources.walls_moment.clear();
@@ -101,8 +106,16 @@ fn main() {
         ModalAsset::from_bytes(&a.to_bytes()).expect("an older asset")
     };
     let (unshadowed, monopoles) = (older(5), older(4));
+    let alone = {
+        let mut a = asset.clone().into_inner();
+        if let Some(air) = a.air.as_mut() {
+            air.cross_damping.clear();
+        }
+        ModalAsset::from_bytes(&a.to_bytes()).expect("the asset without its terms")
+    };
     let laws = [
         ("the engine's law: dipoles and shadows", &asset),
+        ("the same with each mode damped alone (version 6)", &alone),
         ("without the shadows (version 5)", &unshadowed),
         ("monopoles alone (version 4)", &monopoles),
     ];
@@ -111,7 +124,8 @@ fn main() {
             realtime_transfer(asset, row.frequency, &[mics[m]]).unwrap()[0]
         });
     }
-    held_fields(&asset, &mics, &bands, per_band, &rows);
+    // A mode's field is its decaying mode's, which pairs with the modes each damped alone.
+    held_fields(&alone, &mics, &bands, per_band, &rows);
 }
 
 /// Each mode's own held field against the coupled BEM, alone and crossed over from the
@@ -130,6 +144,9 @@ fn held_fields(
     };
     let body = &air.body;
     let bridge = asset.point("inner_bridge").expect("the inner bridge");
+    let force: Vec<f64> = (0..body.omega.len())
+        .map(|k| body.points[bridge].shapes[k][2])
+        .collect();
     let mut scratch = Scratch::default();
     // Each microphone's distance from the fields' centre and each mode's held field there.
     let heard: Vec<(f64, Vec<c64>)> = mics
@@ -158,10 +175,9 @@ fn held_fields(
             let jw = c64::new(0.0, w);
             let delay = c64::new(0.0, -w * r / medium.sound_speed).exp();
             let (mut compact, mut fields) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0));
+            let velocities = air.velocities(w, &force);
             for (k, &field) in held.iter().enumerate() {
-                let (o, z) = (body.omega[k], body.damping_default[k]);
-                let v = jw * body.points[bridge].shapes[k][2]
-                    / c64::new(o * o - w * w, 2.0 * z * o * w);
+                let v = velocities[k];
                 let law = air.sources.transfer(k, w, mics[m], medium) * v;
                 compact += law;
                 // Modes with no field of their own (silent, or above the band's operator)

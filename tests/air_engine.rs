@@ -441,11 +441,12 @@ fn a_struck_body_loses_to_the_air_what_the_coupled_bem_radiates() {
     // reduction approximates. From 150 Hz to 5 kHz, 1% steps and seven points across each
     // mode's resonance, the same grid for both (the peaks share the modes' frequencies to
     // 0.02%). Each mode damped alone, the modes' interference through the air goes unpaid:
-    // +18% on this body (`examples/struck_energy.rs`: +15.8% with every mode of the air
-    // states). The air states' linear system itself, every mode and coordinate solved with the
-    // resistance at each frequency, is +1.1%; its Gram damping in blocks of neighbours, as the
-    // asset carries it, +1.8%; the coarse mesh's BEM is converged to about 1% in power.
-    // Within 5%.
+    // the same modes without the terms between them lose +17.5% (printed), damped as before
+    // by each decaying mode's loss +15.8% (`examples/struck_energy.rs`), and with the air's
+    // terms but not the structure's +6.6%. The air states' linear system itself, every mode
+    // and coordinate solved with the resistance at each frequency, is +1.1%; its Gram
+    // damping in blocks, as the asset carries it, +1.5% (measured); the coarse mesh's BEM is
+    // converged to about 1% in power. Within 5%.
     let asset = asset();
     let air = asset.air().unwrap();
     let body = &air.body;
@@ -510,8 +511,28 @@ fn a_struck_body_loses_to_the_air_what_the_coupled_bem_radiates() {
     };
     let mut alone = air.clone();
     alone.cross_damping.clear();
+    let (lost_with, lost_alone) = (lost_by(air), lost_by(&alone));
     let exact = energy(&radiated);
-    let (with, without) = (energy(&lost_by(air)), energy(&lost_by(&alone)));
+    let (with, without) = (energy(&lost_with), energy(&lost_alone));
+    // Band by band (third octaves from 150 Hz), where the energy goes.
+    for band in 0..15 {
+        let (b0, b1) = (
+            lo * 2f64.powf(band as f64 / 3.0),
+            lo * 2f64.powf((band + 1) as f64 / 3.0),
+        );
+        let part = |p: &[f64]| -> f64 {
+            (1..grid.len())
+                .filter(|&i| grid[i - 1] >= b0 && grid[i] <= b1)
+                .map(|i| 0.5 * (p[i] + p[i - 1]) * TAU * (grid[i] - grid[i - 1]))
+                .sum()
+        };
+        let e = part(&radiated);
+        println!(
+            "band {b0:.0}-{b1:.0} Hz: the modes lose {:+.1}% with the terms, {:+.1}% each alone",
+            100.0 * (part(&lost_with) / e - 1.0),
+            100.0 * (part(&lost_alone) / e - 1.0)
+        );
+    }
     println!(
         "{} frequencies: the coupled BEM radiates {exact:.4e} J; the modes lose {with:.4e} J \
          to the air ({:+.2}%) with the air's damping between them ({} terms), {without:.4e} J \

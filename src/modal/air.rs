@@ -797,7 +797,9 @@ pub fn keep_passive(
 }
 
 /// A semi-definite damping's least eigenvalue may round below zero by this share of its
-/// largest diagonal term and still count as passive.
+/// largest diagonal term and still count as passive: the Gram sums round to about 1e-15 of
+/// it, and a motion fed at 1e-9 of the strongest damping would take longer than a day to
+/// grow by a factor e.
 const PASSIVE_ROUNDING: f64 = 1e-9;
 
 /// Whether the modes' damping, each mode's own `diagonal` (`2ζω`) with the `cross` terms'
