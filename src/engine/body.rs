@@ -433,7 +433,7 @@ impl InterfaceBody {
     /// from where the solve put them, and the next solve starts from where they are.
     /// Allocates; call it once, before stepping.
     pub fn set_cross_damping(&mut self, terms: &[(usize, usize, f64)]) {
-        self.coupling = ModeCoupling::new(terms, self.len);
+        self.coupling = ModeCoupling::new(terms, self.len, self.h);
     }
 
     /// How many modes the damping between modes joins, and how many terms it runs a sample.

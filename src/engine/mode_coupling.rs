@@ -48,30 +48,58 @@ pub struct ModeCoupling {
     consecutive: Option<usize>,
 }
 
+/// The largest `h |c|` of a term the explicit rule runs. A block of two modes damped
+/// together at their own rate `d` each and `c` between them, the modes' own terms implicit and
+/// `c` explicit, multiplies their velocities each sample by `(1 − hd/2 ∓ hc)/(1 + hd/2)`,
+/// stable while `h|c| ≤ 2`; the prediction `v + h a` and the modes' stiffness take some of
+/// that margin, so a quarter of it. On the paper asset at 48 kHz the air's terms reach
+/// 0.005 and the default preset's whole 0.008; under the paper's stiffness-proportional
+/// damping (`C = 1e-4 K`), whose terms grow as ω², 0.27 at 3 kHz and 0.61-0.69 from 4 kHz.
+pub const EXPLICIT_LIMIT: f64 = 0.5;
+
+/// Union-find parents of `len` modes joined by `terms` (each root the least of its set).
+fn roots(terms: &[(usize, usize, f64)], len: usize) -> Vec<usize> {
+    let mut parent: Vec<usize> = (0..len).collect();
+    for &(a, b, _) in terms {
+        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+        parent[ra.max(rb)] = ra.min(rb);
+    }
+    parent
+}
+
+/// `k`'s root, halving the path on the way.
+fn root(parent: &mut [usize], mut k: usize) -> usize {
+    while parent[k] != k {
+        parent[k] = parent[parent[k]];
+        k = parent[k];
+    }
+    k
+}
+
 impl ModeCoupling {
     /// The blocks that the terms `(a, b, c)` join (modes `a ≠ b` below `len`; `c` the force
-    /// on each per unit velocity of the other, 1/s); terms naming no pair of modes, or not
-    /// finite, are left out. Modes joined through any chain of terms share a block.
+    /// on each per unit velocity of the other, 1/s), for samples of `h` seconds; terms naming
+    /// no pair of modes, or not finite, are left out. Modes joined through any chain of terms
+    /// share a block. A block with a term of `h |c|` above [`EXPLICIT_LIMIT`] is left out
+    /// whole (its modes each keep their own damping, so a semi-definite whole stays so).
     /// Allocates: build it off the audio thread.
-    pub fn new(terms: &[(usize, usize, f64)], len: usize) -> Self {
+    pub fn new(terms: &[(usize, usize, f64)], len: usize, h: f64) -> Self {
         let terms: Vec<(usize, usize, f64)> = terms
             .iter()
             .copied()
             .filter(|&(a, b, c)| a != b && a < len && b < len && c.is_finite())
             .collect();
-        // Union-find over the modes the terms name.
-        let mut parent: Vec<usize> = (0..len).collect();
-        fn root(parent: &mut [usize], mut k: usize) -> usize {
-            while parent[k] != k {
-                parent[k] = parent[parent[k]];
-                k = parent[k];
-            }
-            k
+        let mut parent = roots(&terms, len);
+        let mut strongest = vec![0.0f64; len];
+        for &(a, _, c) in &terms {
+            let r = root(&mut parent, a);
+            strongest[r] = strongest[r].max(h * c.abs());
         }
-        for &(a, b, _) in &terms {
-            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
-            parent[ra.max(rb)] = ra.min(rb);
-        }
+        let terms: Vec<(usize, usize, f64)> = terms
+            .into_iter()
+            .filter(|&(a, _, _)| strongest[root(&mut parent, a)] <= EXPLICIT_LIMIT)
+            .collect();
+        let mut parent = roots(&terms, len);
         let mut joined: Vec<usize> = terms.iter().flat_map(|&(a, b, _)| [a, b]).collect();
         joined.sort_unstable();
         joined.dedup();
@@ -263,7 +291,7 @@ mod tests {
     /// to `start`, on the widest instruction set and on the scalar loop.
     fn forces(terms: &[(usize, usize, f64)], v: &[f32], start: f32) -> [Vec<f32>; 2] {
         [Isa::detect(), Isa::Scalar].map(|isa| {
-            let mut c = ModeCoupling::new(terms, v.len());
+            let mut c = ModeCoupling::new(terms, v.len(), 1e-3);
             let mut force = vec![start; v.len()];
             c.add_forces(isa, v, &vec![0.0; v.len()], 1e-3, &mut force);
             force
@@ -278,7 +306,7 @@ mod tests {
     fn the_forces_are_the_terms_on_the_other_modes_velocities() {
         // Two blocks: {1, 4, 2} through a chain, {0, 3} alone; mode 5 free.
         let terms = [(1, 4, 2.0), (4, 2, -3.0), (0, 3, 5.0), (1, 2, 0.5)];
-        assert_eq!(ModeCoupling::new(&terms, 6).size(), (5, 9 + 4));
+        assert_eq!(ModeCoupling::new(&terms, 6, 1e-3).size(), (5, 9 + 4));
         let want = [
             -5.0 * 4.0,
             -(2.0 * 5.0 + 0.5 * 3.0),
@@ -296,7 +324,7 @@ mod tests {
     fn consecutive_modes_give_the_same_forces() {
         // Blocks {2, 3, 4} and {5, 6}: consecutive from mode 2.
         let terms = [(2, 3, 1.5), (3, 4, -0.5), (2, 4, 0.25), (5, 6, 2.0)];
-        assert_eq!(ModeCoupling::new(&terms, 8).consecutive, Some(2));
+        assert_eq!(ModeCoupling::new(&terms, 8, 1e-3).consecutive, Some(2));
         let want = [
             1.0,
             1.0,
@@ -335,15 +363,23 @@ mod tests {
 
     #[test]
     fn the_velocity_is_predicted_to_the_samples_end() {
-        let mut c = ModeCoupling::new(&[(0, 1, 1.0)], 2);
+        let mut c = ModeCoupling::new(&[(0, 1, 1.0)], 2, 1e-3);
         let mut force = [0.0f32; 2];
         c.add_forces(Isa::detect(), &[0.0, 1.0], &[0.0, 100.0], 0.01, &mut force);
         assert!((force[0] + 2.0).abs() < 1e-6, "{force:?}");
     }
 
     #[test]
+    fn a_block_too_strong_for_the_explicit_rule_is_left_out_whole() {
+        // {0, 1, 2} has a term of h|c| = 0.6; {3, 4} one of 0.3.
+        let terms = [(0, 1, 100.0), (1, 2, 600.0), (3, 4, 300.0)];
+        let c = ModeCoupling::new(&terms, 5, 1e-3);
+        assert_eq!(c.size(), (2, 4));
+    }
+
+    #[test]
     fn terms_naming_no_pair_are_left_out() {
-        let c = ModeCoupling::new(&[(0, 0, 1.0), (0, 7, 1.0), (1, 2, f64::NAN)], 3);
+        let c = ModeCoupling::new(&[(0, 0, 1.0), (0, 7, 1.0), (1, 2, f64::NAN)], 3, 1e-3);
         assert!(c.is_empty());
     }
 }
