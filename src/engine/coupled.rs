@@ -262,29 +262,6 @@ impl CoupledSettings {
 /// The asset's damping between modes on the modes the engine steps (`kept`, asset indices
 /// in the kernel's order), each term scaled as the modes' own damping is by the prewarp,
 /// `c √(ω̃_a ω̃_b/(ω_a ω_b))`; terms on a mode not stepped are left out.
-/// Each of `len` modes' block of the damping between modes (the least mode it is joined
-/// to through any chain of terms), or `None` for a mode damped alone.
-fn damping_blocks(cross: &[crate::modal::air::CrossDamping], len: usize) -> Vec<Option<usize>> {
-    let mut least: Vec<usize> = (0..len).collect();
-    // Relaxed to a fixed point: each term pulls both its modes to the lesser block.
-    let mut changed = true;
-    while changed {
-        changed = false;
-        for c in cross.iter().filter(|c| c.a < len && c.b < len) {
-            let m = least[c.a].min(least[c.b]);
-            if least[c.a] != m || least[c.b] != m {
-                (least[c.a], least[c.b]) = (m, m);
-                changed = true;
-            }
-        }
-    }
-    let mut joined = vec![false; len];
-    for c in cross.iter().filter(|c| c.a < len && c.b < len) {
-        (joined[c.a], joined[c.b]) = (true, true);
-    }
-    (0..len).map(|k| joined[k].then_some(least[k])).collect()
-}
-
 fn kept_cross_damping(
     cross: &[crate::modal::air::CrossDamping],
     preset: DampingPreset,
@@ -446,7 +423,12 @@ impl Coupled {
             (Medium::Air, Ok(air)) => {
                 let loudest = air.surface_velocity.iter().copied().fold(0.0, f64::max);
                 let moves = |k: usize| air.surface_velocity[k] > SILENT_SURFACE * loudest;
-                let block = damping_blocks(&air.cross_damping, modal_body.omega.len());
+                let terms: Vec<(usize, usize, f64)> = air
+                    .cross_damping
+                    .iter()
+                    .map(|c| (c.a, c.b, c.air))
+                    .collect();
+                let block = super::mode_coupling::blocks(&terms, modal_body.omega.len());
                 kept.sort_by_key(|&k| (block[k].unwrap_or(usize::MAX), !moves(k), k));
                 kept.iter()
                     .rposition(|&k| moves(k))

@@ -57,10 +57,23 @@ pub struct ModeCoupling {
 /// damping (`C = 1e-4 K`), whose terms grow as ω², 0.27 at 3 kHz and 0.61-0.69 from 4 kHz.
 pub const EXPLICIT_LIMIT: f64 = 0.5;
 
+/// Each of `len` modes' block under `terms`: the least mode it is joined to through any
+/// chain of them, or `None` for a mode damped alone.
+pub fn blocks(terms: &[(usize, usize, f64)], len: usize) -> Vec<Option<usize>> {
+    let mut parent = roots(terms, len);
+    let mut joined = vec![false; len];
+    for &(a, b, _) in terms.iter().filter(|t| t.0 < len && t.1 < len) {
+        (joined[a], joined[b]) = (true, true);
+    }
+    (0..len)
+        .map(|k| joined[k].then(|| root(&mut parent, k)))
+        .collect()
+}
+
 /// Union-find parents of `len` modes joined by `terms` (each root the least of its set).
 fn roots(terms: &[(usize, usize, f64)], len: usize) -> Vec<usize> {
     let mut parent: Vec<usize> = (0..len).collect();
-    for &(a, b, _) in terms {
+    for &(a, b, _) in terms.iter().filter(|t| t.0 < len && t.1 < len) {
         let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
         parent[ra.max(rb)] = ra.min(rb);
     }
@@ -375,6 +388,15 @@ mod tests {
         let terms = [(0, 1, 100.0), (1, 2, 600.0), (3, 4, 300.0)];
         let c = ModeCoupling::new(&terms, 5, 1e-3);
         assert_eq!(c.size(), (2, 4));
+    }
+
+    #[test]
+    fn blocks_are_named_by_their_least_mode() {
+        let block = blocks(&[(3, 1, 1.0), (5, 3, 1.0), (2, 4, 1.0), (6, 9, 1.0)], 7);
+        assert_eq!(
+            block,
+            [None, Some(1), Some(2), Some(1), Some(2), Some(1), None]
+        );
     }
 
     #[test]
