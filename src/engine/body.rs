@@ -433,7 +433,11 @@ impl InterfaceBody {
     /// from where the solve put them, and the next solve starts from where they are.
     /// Allocates; call it once, before stepping.
     pub fn set_cross_damping(&mut self, terms: &[(usize, usize, f64)]) {
-        self.coupling = ModeCoupling::new(terms, self.len, self.h);
+        // Each mode's prewarped ω̃h from its coefficients: ω̃²/D over 1/D.
+        let omega_h: Vec<f64> = (0..self.len)
+            .map(|k| (f64::from(self.stiffness[k]) / f64::from(self.dinv[k])).sqrt() * self.h)
+            .collect();
+        self.coupling = ModeCoupling::new(terms, self.len, self.h, &omega_h);
     }
 
     /// How many modes the damping between modes joins, and how many terms it runs a sample.

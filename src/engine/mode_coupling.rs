@@ -57,6 +57,13 @@ pub struct ModeCoupling {
 /// damping (`C = 1e-4 K`), whose terms grow as ω², 0.27 at 3 kHz and 0.61-0.69 from 4 kHz.
 pub const EXPLICIT_LIMIT: f64 = 0.5;
 
+/// The largest prewarped `ω̃h` of a mode the explicit rule follows: its prediction `v + h a`
+/// errs by a relative `(ω̃h)²/2` of its term, a half here. At 48 kHz every mode of the
+/// erhu's band (to 5.7 kHz, `ω̃h` 0.78) is followed; at 11,025 Hz, where the modes near
+/// the band's top are stepped at `ω̃h` up to 3, their blocks, run, pulled a bowed A4 to
+/// 487 Hz; there the modes from 1.6 kHz up keep their own damping alone.
+pub const FAST_LIMIT: f64 = 1.0;
+
 /// Each of `len` modes' block under `terms`: the least mode it is joined to through any
 /// chain of them, or `None` for a mode damped alone.
 pub fn blocks(terms: &[(usize, usize, f64)], len: usize) -> Vec<Option<usize>> {
@@ -93,10 +100,11 @@ impl ModeCoupling {
     /// The blocks that the terms `(a, b, c)` join (modes `a ≠ b` below `len`; `c` the force
     /// on each per unit velocity of the other, 1/s), for samples of `h` seconds; terms naming
     /// no pair of modes, or not finite, are left out. Modes joined through any chain of terms
-    /// share a block. A block with a term of `h |c|` above [`EXPLICIT_LIMIT`] is left out
-    /// whole (its modes each keep their own damping, so a semi-definite whole stays so).
+    /// share a block. A block with a term of `h |c|` above [`EXPLICIT_LIMIT`], or a mode of
+    /// prewarped `ω̃h` (`omega_h`, one a mode) above [`FAST_LIMIT`], is left out whole (its
+    /// modes each keep their own damping, so a semi-definite whole stays so).
     /// Allocates: build it off the audio thread.
-    pub fn new(terms: &[(usize, usize, f64)], len: usize, h: f64) -> Self {
+    pub fn new(terms: &[(usize, usize, f64)], len: usize, h: f64, omega_h: &[f64]) -> Self {
         let terms: Vec<(usize, usize, f64)> = terms
             .iter()
             .copied()
@@ -104,9 +112,15 @@ impl ModeCoupling {
             .collect();
         let mut parent = roots(&terms, len);
         let mut strongest = vec![0.0f64; len];
-        for &(a, _, c) in &terms {
+        let fast = |k: usize| omega_h.get(k).is_none_or(|&w| !(w <= FAST_LIMIT));
+        for &(a, b, c) in &terms {
             let r = root(&mut parent, a);
-            strongest[r] = strongest[r].max(h * c.abs());
+            let gain = if fast(a) || fast(b) {
+                f64::INFINITY
+            } else {
+                h * c.abs()
+            };
+            strongest[r] = strongest[r].max(gain);
         }
         let terms: Vec<(usize, usize, f64)> = terms
             .into_iter()
@@ -304,7 +318,7 @@ mod tests {
     /// to `start`, on the widest instruction set and on the scalar loop.
     fn forces(terms: &[(usize, usize, f64)], v: &[f32], start: f32) -> [Vec<f32>; 2] {
         [Isa::detect(), Isa::Scalar].map(|isa| {
-            let mut c = ModeCoupling::new(terms, v.len(), 1e-3);
+            let mut c = ModeCoupling::new(terms, v.len(), 1e-3, &vec![0.1; v.len()]);
             let mut force = vec![start; v.len()];
             c.add_forces(isa, v, &vec![0.0; v.len()], 1e-3, &mut force);
             force
@@ -319,7 +333,10 @@ mod tests {
     fn the_forces_are_the_terms_on_the_other_modes_velocities() {
         // Two blocks: {1, 4, 2} through a chain, {0, 3} alone; mode 5 free.
         let terms = [(1, 4, 2.0), (4, 2, -3.0), (0, 3, 5.0), (1, 2, 0.5)];
-        assert_eq!(ModeCoupling::new(&terms, 6, 1e-3).size(), (5, 9 + 4));
+        assert_eq!(
+            ModeCoupling::new(&terms, 6, 1e-3, &[0.1; 6]).size(),
+            (5, 9 + 4)
+        );
         let want = [
             -5.0 * 4.0,
             -(2.0 * 5.0 + 0.5 * 3.0),
@@ -337,7 +354,10 @@ mod tests {
     fn consecutive_modes_give_the_same_forces() {
         // Blocks {2, 3, 4} and {5, 6}: consecutive from mode 2.
         let terms = [(2, 3, 1.5), (3, 4, -0.5), (2, 4, 0.25), (5, 6, 2.0)];
-        assert_eq!(ModeCoupling::new(&terms, 8, 1e-3).consecutive, Some(2));
+        assert_eq!(
+            ModeCoupling::new(&terms, 8, 1e-3, &[0.1; 8]).consecutive,
+            Some(2)
+        );
         let want = [
             1.0,
             1.0,
@@ -376,7 +396,7 @@ mod tests {
 
     #[test]
     fn the_velocity_is_predicted_to_the_samples_end() {
-        let mut c = ModeCoupling::new(&[(0, 1, 1.0)], 2, 1e-3);
+        let mut c = ModeCoupling::new(&[(0, 1, 1.0)], 2, 1e-3, &[0.1; 2]);
         let mut force = [0.0f32; 2];
         c.add_forces(Isa::detect(), &[0.0, 1.0], &[0.0, 100.0], 0.01, &mut force);
         assert!((force[0] + 2.0).abs() < 1e-6, "{force:?}");
@@ -386,8 +406,11 @@ mod tests {
     fn a_block_too_strong_for_the_explicit_rule_is_left_out_whole() {
         // {0, 1, 2} has a term of h|c| = 0.6; {3, 4} one of 0.3.
         let terms = [(0, 1, 100.0), (1, 2, 600.0), (3, 4, 300.0)];
-        let c = ModeCoupling::new(&terms, 5, 1e-3);
+        let c = ModeCoupling::new(&terms, 5, 1e-3, &[0.1; 5]);
         assert_eq!(c.size(), (2, 4));
+        // ... and {3, 4} too once mode 4 is stepped too coarsely to be followed.
+        let c = ModeCoupling::new(&terms, 5, 1e-3, &[0.1, 0.1, 0.1, 0.1, 1.5]);
+        assert!(c.is_empty());
     }
 
     #[test]
@@ -401,7 +424,12 @@ mod tests {
 
     #[test]
     fn terms_naming_no_pair_are_left_out() {
-        let c = ModeCoupling::new(&[(0, 0, 1.0), (0, 7, 1.0), (1, 2, f64::NAN)], 3, 1e-3);
+        let c = ModeCoupling::new(
+            &[(0, 0, 1.0), (0, 7, 1.0), (1, 2, f64::NAN)],
+            3,
+            1e-3,
+            &[0.1; 3],
+        );
         assert!(c.is_empty());
     }
 }
