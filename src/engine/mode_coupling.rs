@@ -112,7 +112,7 @@ impl ModeCoupling {
             .collect();
         let mut parent = roots(&terms, len);
         let mut strongest = vec![0.0f64; len];
-        let fast = |k: usize| omega_h.get(k).is_none_or(|&w| !(w <= FAST_LIMIT));
+        let fast = |k: usize| omega_h.get(k).is_none_or(|&w| w.is_nan() || w > FAST_LIMIT);
         for &(a, b, c) in &terms {
             let r = root(&mut parent, a);
             let gain = if fast(a) || fast(b) {
