@@ -26,7 +26,7 @@ use super::air::{
     AirError, AirGrid, AirSweep, BodyInAir, CrossDamping, SILENT_SURFACE, SweepCache, air_modes,
     air_surface, keep_passive, normal_velocity_square,
 };
-use super::air_states::{air_resonances, air_states};
+use super::air_states::{DEFINITE_MARGIN, air_resonances, air_states};
 use super::analysis::{Modes, kinetic_shares};
 use super::asset::{AirBody, BodyModes, BodyPoint};
 use super::compact::{CompactSources, Faces, Shadows, faces};
@@ -496,9 +496,10 @@ pub fn air_body(
                 a: roots.below + c.a,
                 b: roots.below + c.b,
                 structure: std::array::from_fn(|p| {
-                    (0..x.len())
-                        .map(|i| 2.0 * structure_zeta[p][i] * body.omega[i] * x[i] * y[i])
-                        .sum()
+                    (1.0 - DEFINITE_MARGIN)
+                        * (0..x.len())
+                            .map(|i| 2.0 * structure_zeta[p][i] * body.omega[i] * x[i] * y[i])
+                            .sum::<f64>()
                 }),
                 ..*c
             }

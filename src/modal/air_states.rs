@@ -335,6 +335,15 @@ pub fn air_states(
 /// so what passes between them is paid for in pairs the engine would run for nothing.
 pub const BLOCK_GAP: f64 = 3.0;
 
+/// The terms between modes are kept at `1 − DEFINITE_MARGIN` of the Gram matrix's, so that
+/// each block's damping is positive definite with this share of its diagonal to spare. The
+/// air's part alone is only semi-definite (a tube-skin pair's block is nearly of rank one:
+/// one combination of the two modes undamped by the air), and the engine's explicit rule
+/// for the terms errs by a small share of them: with no margin a light combination can be
+/// fed (a re-reduced gaohu's body, bowed, locked onto its body at 564 Hz); a tenth holds
+/// it.
+pub const DEFINITE_MARGIN: f64 = 0.1;
+
 /// The air's damping between the coupled modes `found` that one damping ratio a mode leaves
 /// out, as a Gram matrix with each mode's own frequency on its side:
 /// `D_kl = Σ_j g_j y_kj y_lj + (ω_k x_k)ᵀ R₂ (ω_l x_l) + (ω_k² x_k)ᵀ R₄ (ω_l² x_l)` (the air
@@ -403,7 +412,7 @@ fn gram_damping(
             block.clear();
         }
         for &j in &block {
-            let d = air(j, k);
+            let d = (1.0 - DEFINITE_MARGIN) * air(j, k);
             if d.is_finite() && d != 0.0 {
                 cross.push(CrossDamping {
                     a: j.min(k),
