@@ -445,7 +445,8 @@ fn a_struck_body_loses_to_the_air_what_the_coupled_bem_radiates() {
     // by each decaying mode's loss +15.8% (`examples/struck_energy.rs`), and with the air's
     // terms but not the structure's +6.6%. The air states' linear system itself, every mode
     // and coordinate solved with the resistance at each frequency, is +1.1%; its Gram
-    // damping in blocks, as the asset carries it, +1.5% (measured); the coarse mesh's BEM is
+    // damping in blocks +1.5%, and kept at nine tenths of it as the asset carries it (a
+    // margin for the engine's explicit rule) +4.1%; the coarse mesh's BEM is
     // converged to about 1% in power. Within 5%.
     let asset = asset();
     let air = asset.air().unwrap();
