@@ -69,24 +69,14 @@ fn engine_impulse_response(len: usize, mics: &[[f64; 3]]) -> Vec<Vec<f64>> {
     });
     let sources = &air.sources;
     kernel.set_sources(|k| sources.gains(kept[k]), kept.len());
-    // The air's damping between modes, on the kept modes, scaled by the prewarp as the
-    // modes' own.
-    let warp = |m: usize| trapezoid::prewarp(body.omega[m], h) / body.omega[m];
-    let cross: Vec<(usize, usize, f64)> = air
-        .cross_damping
-        .iter()
-        .filter_map(|c| {
-            let (a, b) = (
-                kept.iter().position(|&k| k == c.a)?,
-                kept.iter().position(|&k| k == c.b)?,
-            );
-            Some((
-                a,
-                b,
-                c.under(DampingPreset::Default) * (warp(c.a) * warp(c.b)).sqrt(),
-            ))
-        })
-        .collect();
+    // The damping between modes on the kept modes, scaled by the prewarp as the modes' own.
+    let cross = erhu::engine::mode_coupling::stepped_terms(
+        &air.cross_damping,
+        DampingPreset::Default,
+        &kept,
+        &body.omega,
+        h,
+    );
     kernel.set_cross_damping(&cross);
     let mut heard = Microphones::new(air, FS);
     for (i, &mic) in mics.iter().enumerate() {

@@ -20,6 +20,7 @@ use super::body::{INTERFACE_ROWS, InterfaceBody};
 use super::bow::{BowInput, directions};
 use super::friction::{ContactForce, FrictionLaw, ThetaContact};
 use super::microphone::{MICROPHONES, MicrophoneError, Microphones};
+use super::mode_coupling;
 use super::segment::{
     Axis, AxisSpec, BowCommit, ModeDamping, PointShape, Predicted, Segment, SegmentStep,
     advance_all,
@@ -259,27 +260,6 @@ impl CoupledSettings {
 
 /// Inverts the `n × n` row-major `a` into `inv` (Gauss-Jordan with partial pivoting) without
 /// allocating: `work` holds a copy of `a`.
-/// The asset's damping between modes on the modes the engine steps (`kept`, asset indices
-/// in the kernel's order), each term scaled as the modes' own damping is by the prewarp,
-/// `c √(ω̃_a ω̃_b/(ω_a ω_b))`; terms on a mode not stepped are left out.
-fn kept_cross_damping(
-    cross: &[crate::modal::air::CrossDamping],
-    preset: DampingPreset,
-    kept: &[usize],
-    omega: &[f64],
-    h: f64,
-) -> Vec<(usize, usize, f64)> {
-    let at = |m: usize| kept.iter().position(|&k| k == m);
-    let warp = |m: usize| trapezoid::prewarp(omega[m], h) / omega[m];
-    cross
-        .iter()
-        .filter_map(|c| {
-            let (a, b) = (at(c.a)?, at(c.b)?);
-            Some((a, b, c.under(preset) * (warp(c.a) * warp(c.b)).sqrt()))
-        })
-        .collect()
-}
-
 fn invert_into(a: &[f64], n: usize, work: &mut [f64], inv: &mut [f64]) {
     work[..n * n].copy_from_slice(&a[..n * n]);
     inv[..n * n].iter_mut().for_each(|x| *x = 0.0);
@@ -428,7 +408,7 @@ impl Coupled {
                     .iter()
                     .map(|c| (c.a, c.b, c.air))
                     .collect();
-                let block = super::mode_coupling::blocks(&terms, modal_body.omega.len());
+                let block = mode_coupling::blocks(&terms, modal_body.omega.len());
                 kept.sort_by_key(|&k| (block[k].unwrap_or(usize::MAX), !moves(k), k));
                 kept.iter()
                     .rposition(|&k| moves(k))
@@ -565,7 +545,7 @@ impl Coupled {
                     .map_err(|e| CoupledError::Asset(e.to_string()))?;
                 let sources = &air.sources;
                 body_kernel.set_sources(|k| sources.gains(kept[k]), heard);
-                body_kernel.set_cross_damping(&kept_cross_damping(
+                body_kernel.set_cross_damping(&mode_coupling::stepped_terms(
                     &air.cross_damping,
                     s.damping,
                     &kept,

@@ -9,6 +9,9 @@
 //! so the explicit part stays stable.
 
 use super::simd::{Isa, PAD, Simd, WithSimd};
+use super::trapezoid;
+use crate::modal::air::CrossDamping;
+use crate::modal::preset::DampingPreset;
 
 /// The f32 lanes a block's columns are padded to: the widest vector's ([`PAD`] f64), so
 /// every instruction set's vectors tile them.
@@ -63,6 +66,31 @@ pub const EXPLICIT_LIMIT: f64 = 0.5;
 /// the band's top are stepped at `ω̃h` up to 3, their blocks, run, pulled a bowed A4 to
 /// 487 Hz; there the modes from 1.6 kHz up keep their own damping alone.
 pub const FAST_LIMIT: f64 = 1.0;
+
+/// The asset's damping between modes `cross` under `preset` on the modes the engine steps
+/// (`kept`: asset indices in the kernel's order), each term scaled as the modes' own damping
+/// is by the prewarp at step `h`, `c √(ω̃_a ω̃_b/(ω_a ω_b))` (`omega`: the asset's
+/// frequencies); terms on a mode not stepped are left out.
+pub fn stepped_terms(
+    cross: &[CrossDamping],
+    preset: DampingPreset,
+    kept: &[usize],
+    omega: &[f64],
+    h: f64,
+) -> Vec<(usize, usize, f64)> {
+    let mut at = vec![None; omega.len()];
+    for (i, &k) in kept.iter().enumerate() {
+        at[k] = Some(i);
+    }
+    let warp = |m: usize| trapezoid::prewarp(omega[m], h) / omega[m];
+    cross
+        .iter()
+        .filter_map(|c| {
+            let (a, b) = ((*at.get(c.a)?)?, (*at.get(c.b)?)?);
+            Some((a, b, c.under(preset) * (warp(c.a) * warp(c.b)).sqrt()))
+        })
+        .collect()
+}
 
 /// Each of `len` modes' block under `terms`: the least mode it is joined to through any
 /// chain of them, or `None` for a mode damped alone.
