@@ -310,10 +310,11 @@ impl WithSimd for ForcesPass<'_> {
             let columns = &matrix[b.matrix / lanes..b.matrix / lanes + b.size * vectors];
             let velocity = &c.velocity[b.start..b.start + b.size];
             let out = &mut force[b.force / lanes..b.force / lanes + vectors];
-            if b.width == LANES {
-                // One lane group (every block of the erhu's): its sums held in registers,
-                // their count a constant of the instruction set.
-                const MOST: usize = LANES;
+            // One lane group (every block of the erhu's): its sums held in registers, their
+            // count a constant of the instruction set (two vectors under AVX2, one under
+            // AVX-512).
+            const MOST: usize = 2;
+            if b.width == LANES && LANES / S::F32_LANES <= MOST {
                 let vectors = LANES / S::F32_LANES;
                 let mut sum = [zero; MOST];
                 for (column, &u) in columns.chunks_exact(vectors).zip(velocity) {
