@@ -4,7 +4,9 @@
 //! `valgrind --tool=callgrind target/release/examples/step_instructions [semitones] [samples]`.
 //! The bowed outer string is stopped `semitones` above A4 (default 12, A5). A third argument
 //! `air` steps the body in air with two microphones (1 m in front, 0.5 m apart), so the two
-//! counts give the microphones' cost; `pair`, with the plugin's mid-side pair (three).
+//! counts give the microphones' cost; `pair`, with the plugin's mid-side pair (three);
+//! `alone`, in air with two microphones but each mode damped alone (the asset's damping
+//! between modes cleared), so `air` beside it gives that damping's cost.
 //! `ERHU_ASSET=FILE` steps that asset instead of the embedded one.
 
 use erhu::engine::bow::BowInput;
@@ -19,11 +21,21 @@ fn main() {
     let samples: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(20_000);
     let medium_arg = args.next();
     let pair = medium_arg.as_deref() == Some("pair");
-    let in_air = pair || medium_arg.as_deref() == Some("air");
-    let asset = match std::env::var_os("ERHU_ASSET") {
+    let alone = medium_arg.as_deref() == Some("alone");
+    let in_air = pair || alone || medium_arg.as_deref() == Some("air");
+    let mut asset = match std::env::var_os("ERHU_ASSET") {
         Some(path) => ModalAsset::load(std::path::Path::new(&path)).expect("the asset"),
         None => ModalAsset::embedded(),
     };
+    if alone {
+        let mut bare = asset.into_inner();
+        if let Some(air) = bare.air.as_mut() {
+            air.cross_damping.clear();
+        }
+        asset = bare
+            .validated()
+            .expect("the asset without its damping between modes");
+    }
     let open = [asset.strings[0].length, asset.strings[1].length];
     let settings = CoupledSettings {
         bowed: StringId::Outer,

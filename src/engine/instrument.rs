@@ -56,8 +56,11 @@ pub const HARMONICS: std::ops::RangeInclusive<u8> = 2..=6;
 pub const TOUCH_IMPEDANCES: f64 = 2.0;
 /// Most a harmonic's bow stands from the bridge, as a share of the loop's length.
 pub const HARMONIC_BETA: f64 = 0.18;
-/// Share of the set bow force a harmonic is played with.
-pub const HARMONIC_FORCE_SHARE: f64 = 0.5;
+/// Share of the set bow force a harmonic is played with: at half, in air, the inner
+/// string's fourth harmonic, whose partial meets the body's modes near 1.2 kHz that the
+/// air damps together, jumps to its eighth partial; from 0.55 it speaks, and much more
+/// force flattens it (at the whole force 15 cents below its modes).
+pub const HARMONIC_FORCE_SHARE: f64 = 0.6;
 /// A light finger lands on (or leaves) the string over this long (s): its damping ramps, so
 /// a ringing string meets no step of force.
 const TOUCH_SECONDS: f64 = 0.005;
@@ -136,7 +139,8 @@ pub fn played_bow(
 /// the bridge, so Schelleng's β is the bow's distance over the loop's length; and the finger
 /// that selects it also drains the partials with no node under it, which raises the least
 /// force that keeps one slip a period above a stopped string's of the loop's length (at a
-/// quarter of the open force, the inner string's fourth harmonic does not speak). The
+/// quarter of the open force, or at half in air, the inner string's fourth harmonic does
+/// not speak). The
 /// share is of the string's force, `impedance_scale` ([`impedance_force_scale`]) times the
 /// set force.
 pub fn harmonic_bow(

@@ -17,15 +17,14 @@ use crate::modal::preset::DampingPreset;
 /// every instruction set's vectors tile them.
 const LANES: usize = 2 * PAD;
 
-/// One block: its first slot (into the joined modes) and size, its padded width, and where
-/// its columns and its forces start (in f32).
+/// One block, or consecutive blocks packed into one lane group: its first slot (into the
+/// joined modes) and size, its padded width, and where its columns start (in f32).
 #[derive(Clone, Copy, Debug)]
 struct Block {
     start: usize,
     size: usize,
     width: usize,
     matrix: usize,
-    force: usize,
 }
 
 /// Blocks of modes damped together.
@@ -38,16 +37,17 @@ pub struct ModeCoupling {
     /// width (symmetric, zero on its diagonal: each mode's own term is its own damping), the
     /// blocks one after another.
     matrix: Vec<f32>,
-    /// This sample's predicted velocities, by slot, and forces, by block (padded).
-    velocity: Vec<f32>,
-    force: Vec<f32>,
-    /// Each slot's place in `force`.
-    lane: Vec<u32>,
+    /// The slots' velocities, accelerations and forces gathered, when the joined modes are
+    /// not consecutive (or the arrays end within the padding), to `reach`.
+    gathered: [Vec<f32>; 3],
+    /// One past the last lane a block's forces are added to, from the first slot: each
+    /// block adds its padded width, zeros past its own modes.
+    reach: usize,
     /// How many terms of the blocks' matrices are not padding.
     terms: usize,
     /// The first joined mode, when the joined modes are consecutive in the blocks' order
-    /// (as the coupled model lays the body's modes out): their velocities and forces are
-    /// then read and written as slices.
+    /// (as the coupled model lays the body's modes out): their forces are then added in
+    /// place, with no gathering.
     consecutive: Option<usize>,
 }
 
@@ -162,25 +162,38 @@ impl ModeCoupling {
             joined.iter().map(|&k| (root(&mut parent, k), k)).collect();
         by_block.sort_unstable();
         let modes: Vec<u32> = by_block.iter().map(|&(_, k)| k as u32).collect();
-        let mut blocks: Vec<Block> = Vec::new();
-        let (mut matrix_at, mut force_at) = (0, 0);
+        // The blocks' sizes in order, then packed: consecutive blocks that fit one lane
+        // group together run as one, zeros between them, since a block's fixed cost is
+        // several of its columns'.
+        let mut sizes: Vec<usize> = Vec::new();
         let mut s = 0;
         while s < by_block.len() {
             let size = by_block[s..]
                 .iter()
                 .take_while(|w| w.0 == by_block[s].0)
                 .count();
-            let width = size.div_ceil(LANES) * LANES;
-            blocks.push(Block {
-                start: s,
-                size,
-                width,
-                matrix: matrix_at,
-                force: force_at,
-            });
-            matrix_at += size * width;
-            force_at += width;
+            sizes.push(size);
             s += size;
+        }
+        let terms_run = sizes.iter().map(|n| n * n).sum();
+        let mut blocks: Vec<Block> = Vec::new();
+        let (mut matrix_at, mut start) = (0, 0);
+        for &size in &sizes {
+            match blocks.last_mut() {
+                Some(last) if last.size + size <= LANES => last.size += size,
+                _ => blocks.push(Block {
+                    start,
+                    size,
+                    width: 0,
+                    matrix: 0,
+                }),
+            }
+            start += size;
+        }
+        for b in &mut blocks {
+            b.width = b.size.div_ceil(LANES) * LANES;
+            b.matrix = matrix_at;
+            matrix_at += b.size * b.width;
         }
         let mut slot = vec![usize::MAX; len];
         for (s, &k) in modes.iter().enumerate() {
@@ -196,13 +209,7 @@ impl ModeCoupling {
                 matrix[block.matrix + column * block.width + row] -= c as f32;
             }
         }
-        let lane = (0..modes.len())
-            .map(|s| {
-                let block = blocks[block_of(s)];
-                (block.force + s - block.start) as u32
-            })
-            .collect();
-        let n = modes.len();
+        let reach = blocks.iter().map(|b| b.start + b.width).max().unwrap_or(0);
         let consecutive = modes.first().map(|&m| m as usize).filter(|&first| {
             modes
                 .iter()
@@ -210,14 +217,13 @@ impl ModeCoupling {
                 .all(|(s, &k)| k as usize == first + s)
         });
         Self {
+            gathered: std::array::from_fn(|_| vec![0.0; reach]),
             consecutive,
             modes,
-            terms: blocks.iter().map(|b| b.size * b.size).sum(),
+            terms: terms_run,
             blocks,
             matrix,
-            velocity: vec![0.0; n],
-            force: vec![0.0; force_at],
-            lane,
+            reach,
         }
     }
 
@@ -235,58 +241,66 @@ impl ModeCoupling {
     /// `a` at its start, for a sample of `h` seconds, on `isa`'s vectors.
     #[inline]
     pub fn add_forces(&mut self, isa: Isa, v: &[f32], a: &[f32], h: f32, force: &mut [f32]) {
-        let n = self.modes.len();
-        match self.consecutive {
-            Some(first) => {
-                let (v, a) = (&v[first..first + n], &a[first..first + n]);
-                for ((u, &v), &a) in self.velocity.iter_mut().zip(v).zip(a) {
-                    *u = v + h * a;
-                }
-            }
-            None => {
-                for (u, &k) in self.velocity.iter_mut().zip(&self.modes) {
-                    let k = k as usize;
-                    *u = v[k] + h * a[k];
-                }
-            }
+        if self.modes.is_empty() {
+            return;
         }
-        isa.dispatch(ForcesPass { coupling: self }, ForcesPass::scalar);
-        match self.consecutive {
-            Some(first) => {
-                for b in &self.blocks {
-                    let at = first + b.start;
-                    for (f, &g) in force[at..at + b.size]
-                        .iter_mut()
-                        .zip(&self.force[b.force..b.force + b.size])
-                    {
-                        *f += g;
-                    }
-                }
-            }
-            None => {
-                for (&k, &lane) in self.modes.iter().zip(&self.lane) {
-                    force[k as usize] += self.force[lane as usize];
-                }
-            }
+        let n = self.modes.len();
+        let in_place = self.consecutive.filter(|&first| {
+            first + n <= v.len().min(a.len()) && first + self.reach <= force.len()
+        });
+        if let Some(first) = in_place {
+            let pass = ForcesPass {
+                blocks: &self.blocks,
+                matrix: &self.matrix,
+                v: &v[first..first + n],
+                a: &a[first..first + n],
+                h,
+                force: &mut force[first..first + self.reach],
+            };
+            isa.dispatch(pass, ForcesPass::scalar);
+            return;
+        }
+        // Modes not consecutive, or arrays too short for the blocks' padding: gathered.
+        let [gv, ga, gf] = &mut self.gathered;
+        for (s, &k) in self.modes.iter().enumerate() {
+            (gv[s], ga[s]) = (v[k as usize], a[k as usize]);
+        }
+        gf.iter_mut().for_each(|f| *f = 0.0);
+        let pass = ForcesPass {
+            blocks: &self.blocks,
+            matrix: &self.matrix,
+            v: &gv[..n],
+            a: &ga[..n],
+            h,
+            force: gf,
+        };
+        isa.dispatch(pass, ForcesPass::scalar);
+        for (&k, &f) in self.modes.iter().zip(gf.iter()) {
+            force[k as usize] += f;
         }
     }
 }
 
-/// Each block's forces from its modes' predicted velocities, column by column (the matrix
-/// is symmetric): each column an axpy over the block.
+/// Each block's forces added to its modes' from their predicted velocities `v + h a`,
+/// column by column (the matrix is symmetric): each column an axpy over the block. Slot
+/// `s` is `v[s]`, `a[s]`, `force[s]`; each block adds its padded width (zeros past its own
+/// modes, onto the next block's or the padding).
 struct ForcesPass<'a> {
-    coupling: &'a mut ModeCoupling,
+    blocks: &'a [Block],
+    matrix: &'a [f32],
+    v: &'a [f32],
+    a: &'a [f32],
+    h: f32,
+    force: &'a mut [f32],
 }
 
 impl ForcesPass<'_> {
     fn scalar(self) {
-        let c = self.coupling;
-        for b in &c.blocks {
-            let out = &mut c.force[b.force..b.force + b.width];
-            out.iter_mut().for_each(|f| *f = 0.0);
-            let columns = &c.matrix[b.matrix..b.matrix + b.size * b.width];
-            let velocity = &c.velocity[b.start..b.start + b.size];
-            for (column, &u) in columns.chunks_exact(b.width).zip(velocity) {
+        for b in self.blocks {
+            let columns = &self.matrix[b.matrix..b.matrix + b.size * b.width];
+            let out = &mut self.force[b.start..b.start + b.size];
+            for (j, column) in columns.chunks_exact(b.width).enumerate() {
+                let u = self.v[b.start + j] + self.h * self.a[b.start + j];
                 for (f, &m) in out.iter_mut().zip(column) {
                     *f += m * u;
                 }
@@ -295,43 +309,75 @@ impl ForcesPass<'_> {
     }
 }
 
+/// `S`'s vector at the start of `x`, which need not be aligned.
+#[inline(always)]
+fn load<S: Simd>(x: &[f32]) -> S::f32s {
+    pulp::bytemuck::pod_read_unaligned(pulp::bytemuck::cast_slice(&x[..S::F32_LANES]))
+}
+
+/// Writes `value` at the start of `x`, which need not be aligned.
+#[inline(always)]
+fn store<S: Simd>(x: &mut [f32], value: S::f32s) {
+    pulp::bytemuck::cast_slice_mut::<f32, u8>(&mut x[..S::F32_LANES])
+        .copy_from_slice(pulp::bytemuck::bytes_of(&value));
+}
+
+/// The sums of a block's first `USED` vectors of rows over its columns (`vectors` to a
+/// column), each column times its mode's predicted velocity `v + h a`.
+#[inline(always)]
+fn column_sums<S: Simd, const USED: usize>(
+    simd: S,
+    columns: &[S::f32s],
+    vectors: usize,
+    v: &[f32],
+    a: &[f32],
+    h: f32,
+) -> [S::f32s; USED] {
+    let mut sum = [simd.splat_f32s(0.0); USED];
+    for ((column, &v), &a) in columns.chunks_exact(vectors).zip(v).zip(a) {
+        let u = simd.splat_f32s(h.mul_add(a, v));
+        for g in 0..USED {
+            sum[g] = simd.mul_add_e_f32s(column[g], u, sum[g]);
+        }
+    }
+    sum
+}
+
 impl WithSimd for ForcesPass<'_> {
     type Output = ();
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) {
-        let c = self.coupling;
         let lanes = S::F32_LANES;
-        let (matrix, _) = S::as_simd_f32s(&c.matrix);
-        let (force, _) = S::as_mut_simd_f32s(&mut c.force);
-        let zero = simd.splat_f32s(0.0);
-        for b in &c.blocks {
+        let (matrix, _) = S::as_simd_f32s(self.matrix);
+        for b in self.blocks {
             let vectors = b.width / lanes;
             let columns = &matrix[b.matrix / lanes..b.matrix / lanes + b.size * vectors];
-            let velocity = &c.velocity[b.start..b.start + b.size];
-            let out = &mut force[b.force / lanes..b.force / lanes + vectors];
-            // One lane group (every block of the erhu's): its sums held in registers, their
-            // count a constant of the instruction set (two vectors under AVX2, one under
-            // AVX-512).
-            const MOST: usize = 2;
-            if b.width == LANES && LANES / S::F32_LANES <= MOST {
-                let vectors = LANES / S::F32_LANES;
-                let mut sum = [zero; MOST];
-                for (column, &u) in columns.chunks_exact(vectors).zip(velocity) {
-                    let u = simd.splat_f32s(u);
-                    for g in 0..vectors {
-                        sum[g] = simd.mul_add_e_f32s(column[g], u, sum[g]);
+            let v = &self.v[b.start..b.start + b.size];
+            let a = &self.a[b.start..b.start + b.size];
+            let out = &mut self.force[b.start..b.start + b.width];
+            // A block within one lane group (every block of the erhu's): its sums held in
+            // registers, only the vectors its modes reach (one under AVX-512, one or two
+            // under AVX2).
+            if b.width == LANES && LANES / lanes <= 2 {
+                // The constant, so that each column's vectors are known to be there.
+                let vectors = LANES / lanes;
+                if b.size <= lanes {
+                    let [sum] = column_sums::<S, 1>(simd, columns, vectors, v, a, self.h);
+                    store::<S>(out, simd.add_f32s(load::<S>(out), sum));
+                } else {
+                    let sums = column_sums::<S, 2>(simd, columns, vectors, v, a, self.h);
+                    for (g, sum) in sums.into_iter().enumerate() {
+                        let at = &mut out[g * lanes..];
+                        store::<S>(at, simd.add_f32s(load::<S>(at), sum));
                     }
                 }
-                out.copy_from_slice(&sum[..vectors]);
             } else {
-                for f in out.iter_mut() {
-                    *f = zero;
-                }
-                for (column, &u) in columns.chunks_exact(vectors).zip(velocity) {
-                    let u = simd.splat_f32s(u);
-                    for (f, &m) in out.iter_mut().zip(column) {
-                        *f = simd.mul_add_e_f32s(m, u, *f);
+                for ((column, &v), &a) in columns.chunks_exact(vectors).zip(v).zip(a) {
+                    let u = simd.splat_f32s(self.h.mul_add(a, v));
+                    for (g, &m) in column.iter().enumerate() {
+                        let at = &mut out[g * lanes..];
+                        store::<S>(at, simd.mul_add_e_f32s(m, u, load::<S>(at)));
                     }
                 }
             }
@@ -344,14 +390,25 @@ mod tests {
     use super::*;
 
     /// The forces on `len` modes of velocities `v` (accelerations zero) under `terms`, added
-    /// to `start`, on the widest instruction set and on the scalar loop.
-    fn forces(terms: &[(usize, usize, f64)], v: &[f32], start: f32) -> [Vec<f32>; 2] {
-        [Isa::detect(), Isa::Scalar].map(|isa| {
-            let mut c = ModeCoupling::new(terms, v.len(), 1e-3, &vec![0.1; v.len()]);
-            let mut force = vec![start; v.len()];
-            c.add_forces(isa, v, &vec![0.0; v.len()], 1e-3, &mut force);
-            force
-        })
+    /// to `start`, on every instruction set this CPU has, on arrays padded as the body's
+    /// (added in place when the modes are consecutive) and on arrays ending at the last
+    /// mode (gathered).
+    fn forces(terms: &[(usize, usize, f64)], v: &[f32], start: f32) -> Vec<Vec<f32>> {
+        let mut all = Vec::new();
+        for isa in Isa::all() {
+            for padding in [0, LANES] {
+                let len = v.len();
+                let mut c = ModeCoupling::new(terms, len, 1e-3, &vec![0.1; len]);
+                let mut velocity = v.to_vec();
+                velocity.resize(len + padding, 0.0);
+                let mut force = vec![start; len + padding];
+                let a = vec![0.0; len + padding];
+                c.add_forces(isa, &velocity, &a, 1e-3, &mut force);
+                force.truncate(len);
+                all.push(force);
+            }
+        }
+        all
     }
 
     fn close(got: &[f32], want: &[f32]) -> bool {
@@ -398,6 +455,33 @@ mod tests {
             1.0,
         ];
         for got in forces(&terms, &[9.0, 9.0, 1.0, -2.0, 3.0, 0.5, 4.0, 9.0], 1.0) {
+            assert!(close(&got, &want), "{got:?}");
+        }
+    }
+
+    #[test]
+    fn blocks_packed_into_lane_groups_keep_their_own_forces() {
+        // Chains of 3, 6 and 5 modes (one lane group together), then 9 and 2 (a second,
+        // past one AVX2 vector), consecutive from mode 1; modes 0 and 26 free.
+        let mut terms = Vec::new();
+        let mut first = 1;
+        for size in [3usize, 6, 5, 9, 2] {
+            for k in first..first + size - 1 {
+                terms.push((k, k + 1, 0.5 + (k as f64 * 0.7).sin()));
+            }
+            terms.push((first, first + size - 1, 0.25));
+            first += size;
+        }
+        let len = first + 1;
+        let c = ModeCoupling::new(&terms, len, 1e-3, &vec![0.1; len]);
+        assert_eq!((c.blocks.len(), c.consecutive), (2, Some(1)));
+        let v: Vec<f32> = (0..len).map(|k| (k as f32 * 1.3).cos()).collect();
+        let mut want = vec![0.0f32; len];
+        for &(a, b, c) in &terms {
+            want[a] -= c as f32 * v[b];
+            want[b] -= c as f32 * v[a];
+        }
+        for got in forces(&terms, &v, 0.0) {
             assert!(close(&got, &want), "{got:?}");
         }
     }

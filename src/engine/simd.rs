@@ -50,6 +50,19 @@ impl Isa {
         Isa::Scalar
     }
 
+    /// Every instruction set this CPU has, the scalar reference first: what a test runs a
+    /// kernel on to hold each path to the others.
+    pub fn all() -> Vec<Isa> {
+        #[allow(unused_mut)]
+        let mut all = vec![Isa::Scalar];
+        #[cfg(target_arch = "x86_64")]
+        {
+            all.extend(pulp::x86::V3::try_new().map(Isa::V3));
+            all.extend(pulp::x86::V4::try_new().map(Isa::V4));
+        }
+        all
+    }
+
     /// f32 lanes of this instruction set's vectors.
     pub fn f32_lanes(self) -> usize {
         match self {
