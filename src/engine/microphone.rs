@@ -169,8 +169,18 @@ impl WithSimd for TubePass<'_> {
         let [a1, a2] = self.a.map(|c| S::as_simd_f64s(c).0);
         let (s0, _) = S::as_mut_simd_f64s(self.s0);
         let (s1, _) = S::as_mut_simd_f64s(self.s1);
+        // Every column cut to the states' length, so no access in the loop is checked.
+        let n = s0.len();
+        let (b0, b1, b2, a1, a2, s1) = (
+            &b0[..n],
+            &b1[..n],
+            &b2[..n],
+            &a1[..n],
+            &a2[..n],
+            &mut s1[..n],
+        );
         let mut sum = simd.splat_f64s(0.0);
-        for i in 0..s0.len() {
+        for i in 0..n {
             let y = simd.mul_add_e_f64s(b0[i], x, s0[i]);
             let fed = simd.mul_add_e_f64s(b1[i], x, s1[i]);
             s0[i] = simd.sub_f64s(fed, simd.mul_f64s(a1[i], y));
@@ -226,12 +236,13 @@ impl Tap {
 }
 
 /// A delay line with one writer and any number of readers; its length a power of two, so
-/// wrapping is a mask.
+/// wrapping is a mask. Each sample is written twice, a length apart, so a reader's four
+/// taps are always four consecutive values: one index and one bounds check a read.
 #[derive(Clone, Debug)]
 pub struct DelayLine {
     buffer: Vec<f64>,
     mask: usize,
-    /// Where the newest sample is.
+    /// Where the newest sample is (below the length; its copy a length above).
     newest: usize,
 }
 
@@ -240,7 +251,7 @@ impl DelayLine {
     pub fn new(sample_rate: f64, c: f64) -> Self {
         let len = ((MAX_DISTANCE / c * sample_rate).ceil() as usize + 8).next_power_of_two();
         Self {
-            buffer: vec![0.0; len],
+            buffer: vec![0.0; 2 * len],
             mask: len - 1,
             newest: 0,
         }
@@ -248,19 +259,23 @@ impl DelayLine {
 
     /// Longest delay it holds (samples).
     pub fn longest(&self) -> f64 {
-        (self.buffer.len() - 4) as f64
+        (self.mask + 1 - 4) as f64
     }
 
     pub fn push(&mut self, x: f64) {
         self.newest = (self.newest + 1) & self.mask;
+        let len = self.mask + 1;
         self.buffer[self.newest] = x;
+        self.buffer[self.newest + len] = x;
     }
 
     /// The signal at `tap` (made for a delay within [`longest`](Self::longest)).
     pub fn read(&self, tap: &Tap) -> f64 {
-        let at = |i: usize| self.buffer[(self.newest.wrapping_sub(tap.back + i)) & self.mask];
+        // The oldest of the four taps, and the three newer after it.
+        let oldest = self.newest.wrapping_sub(tap.back + 3) & self.mask;
+        let x = &self.buffer[oldest..oldest + 4];
         let w = &tap.weights;
-        w[0] * at(0) + w[1] * at(1) + w[2] * at(2) + w[3] * at(3)
+        w[0] * x[3] + w[1] * x[2] + w[2] * x[1] + w[3] * x[0]
     }
 
     pub fn reset(&mut self) {
