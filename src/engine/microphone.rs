@@ -236,13 +236,14 @@ impl Tap {
 }
 
 /// A delay line with one writer and any number of readers; its length a power of two, so
-/// wrapping is a mask. Each sample is written twice, a length apart, so a reader's four
-/// taps are always four consecutive values: one index and one bounds check a read.
+/// wrapping is a mask. The first three samples are written again past its end, so a
+/// reader's four taps are always four consecutive values: one index and one bounds check
+/// a read.
 #[derive(Clone, Debug)]
 pub struct DelayLine {
     buffer: Vec<f64>,
     mask: usize,
-    /// Where the newest sample is (below the length; its copy a length above).
+    /// Where the newest sample is (below the length).
     newest: usize,
 }
 
@@ -251,7 +252,7 @@ impl DelayLine {
     pub fn new(sample_rate: f64, c: f64) -> Self {
         let len = ((MAX_DISTANCE / c * sample_rate).ceil() as usize + 8).next_power_of_two();
         Self {
-            buffer: vec![0.0; 2 * len],
+            buffer: vec![0.0; len + 3],
             mask: len - 1,
             newest: 0,
         }
@@ -266,12 +267,15 @@ impl DelayLine {
         self.newest = (self.newest + 1) & self.mask;
         let len = self.mask + 1;
         self.buffer[self.newest] = x;
-        self.buffer[self.newest + len] = x;
+        if self.newest < 3 {
+            self.buffer[self.newest + len] = x;
+        }
     }
 
     /// The signal at `tap` (made for a delay within [`longest`](Self::longest)).
     pub fn read(&self, tap: &Tap) -> f64 {
-        // The oldest of the four taps, and the three newer after it.
+        // The oldest of the four taps, and the three newer after it (past the end, the
+        // copies of the first three).
         let oldest = self.newest.wrapping_sub(tap.back + 3) & self.mask;
         let x = &self.buffer[oldest..oldest + 4];
         let w = &tap.weights;
@@ -542,6 +546,29 @@ mod tests {
     use super::*;
     use crate::modal::compact::CompactSources;
     use faer::c64;
+
+    /// Across the buffer's wrap, where a read's four taps run into the copies past its end,
+    /// every whole and fractional delay reads what was written (a ramp: cubic Lagrange is
+    /// exact on it).
+    #[test]
+    fn the_delay_line_reads_across_its_wrap() {
+        let mut line = DelayLine::new(48_000.0, 343.0);
+        let len = line.mask + 1;
+        let delays = [1.0, 1.5, 2.0, 2.25, 3.0, 100.7, line.longest()];
+        for n in 0..3 * len {
+            line.push(n as f64);
+            if n + 1 >= len {
+                for &d in &delays {
+                    let y = line.read(&Tap::new(d, 1.0));
+                    let want = n as f64 - d;
+                    assert!(
+                        (y - want).abs() <= 1e-12 * n as f64,
+                        "sample {n}, delay {d}: {y}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_delay_line_delays_a_sine_by_a_fraction_of_a_sample() {
