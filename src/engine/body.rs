@@ -770,13 +770,14 @@ mod tests {
         ((k * 7 + i * 3) % 11) as f64 * 0.1 - 0.45
     }
 
-    /// The f32 pass, vectorised and scalar, follows the f64 update within 2·10⁻⁵ of the
-    /// peaks. f32 rounds each operation to 6·10⁻⁸; the slowest mode (120 Hz, ζ = 1 %)
-    /// remembers ~6,000 samples, so its errors add to ~5·10⁻⁶ as a random walk (4·10⁻⁴ only
-    /// if every one had the same sign). 2·10⁻⁵ is four random walks; measured ~10⁻⁶.
+    /// The f32 pass, on every instruction set the CPU has, follows the f64 update within
+    /// 2·10⁻⁵ of the peaks. f32 rounds each operation to 6·10⁻⁸; the slowest mode (120 Hz,
+    /// ζ = 1 %) remembers ~6,000 samples, so its errors add to ~5·10⁻⁶ as a random walk
+    /// (4·10⁻⁴ only if every one had the same sign). 2·10⁻⁵ is four random walks; measured
+    /// ~10⁻⁶.
     #[test]
     fn the_f32_body_pass_follows_the_f64_update() {
-        for isa in [Isa::detect(), Isa::Scalar] {
+        for isa in Isa::all() {
             let (mut body, mut reference) = bodies(mixed_shapes);
             body.set_isa(isa);
             let (du, dout) = deviation(&mut body, &mut reference);

@@ -630,27 +630,31 @@ mod tests {
         assert!((0..100).all(|n| none.process(n as f64) == 0.0));
     }
 
-    /// The bank side by side on this CPU's vectors steps what the scalar loop steps, to the
-    /// fused multiply-adds' rounding (one part in 1e12 of the output's largest).
+    /// The bank side by side on each of this CPU's vectors steps what the scalar loop
+    /// steps, to the fused multiply-adds' rounding (one part in 1e12 of the output's
+    /// largest).
     #[test]
     fn the_tube_bank_runs_alike_on_every_instruction_set() {
         let sources = CompactSources::new(vec![], vec![], [0.0; 3], 0.13, 5.03e-3, 343.2);
-        let mut scalar = Tube::new(&sources.tube, 48_000.0);
-        scalar.set_isa(Isa::Scalar);
-        let mut vector = Tube::new(&sources.tube, 48_000.0);
-        vector.set_isa(Isa::detect());
-        let (mut worst, mut largest) = (0.0f64, 0.0f64);
-        for n in 0..4096u32 {
-            // A deterministic wide-band input.
-            let x = (f64::from(n.wrapping_mul(2_654_435_761) % 1000) / 500.0) - 1.0;
-            let (a, b) = (scalar.process(x), vector.process(x));
-            worst = worst.max((a - b).abs());
-            largest = largest.max(a.abs());
+        for isa in Isa::all() {
+            let mut scalar = Tube::new(&sources.tube, 48_000.0);
+            scalar.set_isa(Isa::Scalar);
+            let mut vector = Tube::new(&sources.tube, 48_000.0);
+            vector.set_isa(isa);
+            let (mut worst, mut largest) = (0.0f64, 0.0f64);
+            for n in 0..4096u32 {
+                // A deterministic wide-band input.
+                let x = (f64::from(n.wrapping_mul(2_654_435_761) % 1000) / 500.0) - 1.0;
+                let (a, b) = (scalar.process(x), vector.process(x));
+                worst = worst.max((a - b).abs());
+                largest = largest.max(a.abs());
+            }
+            assert!(
+                largest > 0.0 && worst <= 1e-12 * largest,
+                "{}: {worst:e} of {largest:e}",
+                isa.name()
+            );
         }
-        assert!(
-            largest > 0.0 && worst <= 1e-12 * largest,
-            "{worst:e} of {largest:e}"
-        );
     }
 
     #[test]
